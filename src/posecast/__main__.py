@@ -1,0 +1,5 @@
+import sys
+
+from posecast.cli import main
+
+sys.exit(main())

@@ -1,0 +1,86 @@
+"""Rotation functions that evaluation protocols and losses need exactly as the original code had them.
+
+Shape contract as in :mod:`posecast.rotations.conversions`: any leading shape.
+"""
+
+from __future__ import annotations
+
+import math
+
+import roma
+import torch
+
+__all__ = [
+    "project_to_rotation",
+    "rotmat_to_euler_martinez",
+    "geodesic_angle",
+    "quat_to_euler_zyx",
+    "wrap_angle",
+]
+
+
+def project_to_rotation(matrix: torch.Tensor) -> torch.Tensor:
+    """Nearest rotation ``U diag(1, 1, det(UVᵀ)) Vᵀ`` of (..., 3, 3) matrices (SPEC §4)."""
+    # protocol: SPEC §4 — predictions (never targets) are projected before any metric.
+    return roma.special_procrustes(matrix)
+
+
+def rotmat_to_euler_martinez(rotmat: torch.Tensor) -> torch.Tensor:
+    """(..., 3, 3) → (..., 3) Euler angles ``(e1, e2, e3)`` exactly as Martinez's ``rotmat2euler``.
+
+    Gimbal lock (``R[0,2] = ±1`` exactly) follows the original's special case: ``e3 = 0``,
+    ``e2 = -π/2`` for +1 and ``+π/2`` for −1, ``e1 = atan2(R[0,1], R[0,2])`` (SPEC §4).
+    """
+    r02 = rotmat[..., 0, 2]
+    locked = (r02 == 1) | (r02 == -1)
+    # protocol: SPEC §4 — the regular branch divides by cos(e2) as the original does; at the
+    # lock the division is by zero, so it is evaluated on a safe stand-in and replaced below.
+    safe_r02 = torch.where(locked, torch.zeros_like(r02), r02)
+    e2 = -torch.asin(safe_r02)
+    cos_e2 = torch.cos(e2)
+    e1 = torch.atan2(rotmat[..., 1, 2] / cos_e2, rotmat[..., 2, 2] / cos_e2)
+    e3 = torch.atan2(rotmat[..., 0, 1] / cos_e2, rotmat[..., 0, 0] / cos_e2)
+    delta = torch.atan2(rotmat[..., 0, 1], r02)
+    half_pi = torch.full_like(r02, math.pi / 2)
+    e1 = torch.where(locked, delta, e1)
+    e2 = torch.where(locked, torch.where(r02 == -1, half_pi, -half_pi), e2)
+    e3 = torch.where(locked, torch.zeros_like(e3), e3)
+    return torch.stack([e1, e2, e3], dim=-1)
+
+
+def geodesic_angle(rot_a: torch.Tensor, rot_b: torch.Tensor) -> torch.Tensor:
+    """Angle (rad) of ``rot_a rot_bᵀ`` for (..., 3, 3) rotations → (...).
+
+    Follows OpenCV's ``Rodrigues``: ``acos`` of the clamped cosine, and exactly 0 where the sine
+    term is below 1e-5 and the cosine is positive (SPEC §4).
+    """
+    diff = rot_a @ rot_b.transpose(-1, -2)
+    trace = diff.diagonal(dim1=-2, dim2=-1).sum(-1)
+    cos = ((trace - 1) / 2).clamp(-1.0, 1.0)
+    axis = torch.stack(
+        [diff[..., 2, 1] - diff[..., 1, 2], diff[..., 0, 2] - diff[..., 2, 0], diff[..., 1, 0] - diff[..., 0, 1]],
+        dim=-1,
+    )
+    sin = 0.5 * axis.norm(dim=-1)
+    angle = torch.acos(cos)
+    # protocol: SPEC §4 — OpenCV returns a zero vector for tiny rotations.
+    return torch.where((sin < 1e-5) & (cos > 0), torch.zeros_like(angle), angle)
+
+
+def quat_to_euler_zyx(quat: torch.Tensor, eps: float = 0.0) -> torch.Tensor:
+    """(..., 4) unit quaternions (w first) → (..., 3) angles ``(x, y, z)`` of ``R = Rz(z) Ry(y) Rx(x)``.
+
+    The decomposition QuaterNet's loss uses. ``eps`` keeps ``asin`` away from ±1 so its
+    gradient stays finite.
+    """
+    w, x, y, z = quat.unbind(-1)
+    roll = torch.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = torch.asin((2 * (w * y - x * z)).clamp(-1 + eps, 1 - eps))
+    yaw = torch.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return torch.stack([roll, pitch, yaw], dim=-1)
+
+
+def wrap_angle(angle: torch.Tensor) -> torch.Tensor:
+    """Wrap angles to (−π, π]."""
+    wrapped = torch.remainder(angle + math.pi, 2 * math.pi) - math.pi  # [−π, π)
+    return torch.where(wrapped == -math.pi, torch.full_like(wrapped, math.pi), wrapped)

@@ -1,0 +1,12 @@
+"""Skeletons (SMPL, H3.6M) and vectorized forward kinematics."""
+
+from posecast.skeleton import skeleton as _skeleton
+from posecast.skeleton.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
+
+__all__ = ["Skeleton", "get_skeleton", "SKELETON_NAMES", "SMPL", "H36M"]
+
+
+def __getattr__(name: str):
+    if name in ("SMPL", "H36M"):
+        return getattr(_skeleton, name)
+    raise AttributeError(name)

@@ -1,0 +1,195 @@
+"""The kinematic tree: parents, bone offsets, major joints, composition order, and forward kinematics."""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import dataclass, field
+from functools import cached_property
+from importlib import resources
+
+import numpy as np
+import torch
+
+__all__ = ["Skeleton", "SMPL", "H36M", "get_skeleton", "SKELETON_NAMES"]
+
+
+@dataclass(frozen=True)
+class Skeleton:
+    """A kinematic tree.
+
+    ``composition`` says how a joint's global rotation is built (skeletons.json):
+    ``"right"``: ``G_j = G_parent @ R_j`` and ``p_j = p_parent + G_parent @ offset_j`` (SMPL);
+    ``"left"`` (row vectors): ``G_j = R_j @ G_parent`` and ``p_j = p_parent + offset_jᵀ @ G_parent`` (H3.6M).
+    Offsets are in thigh units. The root sits at the origin for every metric (SPEC §3).
+    """
+
+    name: str
+    joint_names: tuple[str, ...]
+    parents: tuple[int, ...]
+    offsets: tuple[tuple[float, float, float], ...]
+    major_joints: tuple[int, ...]
+    composition: str
+    _levels: tuple[tuple[int, ...], ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        n = len(self.parents)
+        if len(self.joint_names) != n or len(self.offsets) != n:
+            raise ValueError(f"skeleton {self.name!r}: {n} parents, {len(self.joint_names)} names, {len(self.offsets)} offsets")
+        if self.composition not in ("left", "right"):
+            raise ValueError(f"skeleton {self.name!r}: composition must be 'left' or 'right', got {self.composition!r}")
+        if any(p >= j for j, p in enumerate(self.parents)):
+            raise ValueError(f"skeleton {self.name!r}: every parent must come before its child")
+        depth = [0] * n
+        for j, p in enumerate(self.parents):
+            depth[j] = 0 if p < 0 else depth[p] + 1
+        levels = tuple(tuple(j for j in range(n) if depth[j] == d) for d in range(max(depth) + 1))
+        object.__setattr__(self, "_levels", levels)
+
+    @property
+    def num_joints(self) -> int:
+        return len(self.parents)
+
+    @property
+    def num_major(self) -> int:
+        return len(self.major_joints)
+
+    @property
+    def levels(self) -> tuple[tuple[int, ...], ...]:
+        """Joints grouped by tree depth, root level first."""
+        return self._levels
+
+    @cached_property
+    def major_parents(self) -> tuple[int, ...]:
+        """For each major joint, the index (into ``major_joints``) of its nearest major ancestor, −1 if none."""
+        position = {j: k for k, j in enumerate(self.major_joints)}
+        result = []
+        for j in self.major_joints:
+            p = self.parents[j]
+            while p >= 0 and p not in position:
+                p = self.parents[p]
+            result.append(position.get(p, -1))
+        return tuple(result)
+
+    def offsets_tensor(self, like: torch.Tensor) -> torch.Tensor:
+        """(J, 3) offsets with the dtype and device of ``like``."""
+        return torch.as_tensor(np.asarray(self.offsets), dtype=like.dtype, device=like.device)
+
+    def full_from_major(self, major: torch.Tensor) -> torch.Tensor:
+        """(..., K, 3, 3) rotations of the major joints → (..., J, 3, 3), the others identity."""
+        if major.shape[-3] != self.num_major:
+            raise ValueError(f"skeleton {self.name!r} has {self.num_major} major joints, got {major.shape[-3]}")
+        full = torch.eye(3, dtype=major.dtype, device=major.device).expand(*major.shape[:-3], self.num_joints, 3, 3)
+        full = full.clone()
+        full[..., list(self.major_joints), :, :] = major
+        return full
+
+    def _compose(self, parent_global: torch.Tensor, local: torch.Tensor) -> torch.Tensor:
+        return parent_global @ local if self.composition == "right" else local @ parent_global
+
+    def local_to_global(self, local: torch.Tensor) -> torch.Tensor:
+        """(..., J, 3, 3) local rotations → global rotations, one batched product per tree depth."""
+        self._check_joints(local.shape[-3])
+        levels = [local[..., list(self.levels[0]), :, :]]
+        index = {j: (0, k) for k, j in enumerate(self.levels[0])}
+        for d, joints in enumerate(self.levels[1:], start=1):
+            parent_level = levels[d - 1]
+            parent_pos = [index[self.parents[j]][1] for j in joints]
+            parent_global = parent_level[..., parent_pos, :, :]
+            levels.append(self._compose(parent_global, local[..., list(joints), :, :]))
+            index.update({j: (d, k) for k, j in enumerate(joints)})
+        return self._scatter(levels, axis=-3)
+
+    def forward_kinematics(self, local: torch.Tensor) -> torch.Tensor:
+        """(..., J, 3, 3) local rotations → (..., J, 3) joint positions, root at the origin (SPEC §3)."""
+        self._check_joints(local.shape[-3])
+        offsets = self.offsets_tensor(local)
+        glob = self.local_to_global(local)
+        pos_levels = [torch.zeros(*local.shape[:-3], len(self.levels[0]), 3, dtype=local.dtype, device=local.device)]
+        index = {j: k for k, j in enumerate(self.levels[0])}
+        for d, joints in enumerate(self.levels[1:], start=1):
+            parents = [self.parents[j] for j in joints]
+            parent_global = glob[..., parents, :, :]
+            off = offsets[list(joints)]
+            if self.composition == "right":
+                bone = (parent_global @ off.unsqueeze(-1)).squeeze(-1)
+            else:
+                bone = (off.unsqueeze(-2) @ parent_global).squeeze(-2)
+            parent_pos = pos_levels[d - 1][..., [index[p] for p in parents], :]
+            pos_levels.append(parent_pos + bone)
+            index.update({j: k for k, j in enumerate(joints)})
+        return self._scatter(pos_levels, axis=-2)
+
+    def _scatter(self, levels: list[torch.Tensor], axis: int) -> torch.Tensor:
+        """Concatenate per-depth blocks along the joint ``axis`` and put them back in joint order."""
+        order = torch.tensor([j for joints in self.levels for j in joints])
+        inverse = torch.empty_like(order)
+        inverse[order] = torch.arange(len(order))
+        stacked = torch.cat(levels, dim=axis)
+        return stacked.index_select(stacked.dim() + axis, inverse.to(stacked.device))
+
+    def _check_joints(self, n: int) -> None:
+        if n != self.num_joints:
+            raise ValueError(f"skeleton {self.name!r} has {self.num_joints} joints, got {n}")
+
+
+def _load_presets() -> dict[str, Skeleton]:
+    data = json.loads(resources.files("posecast.skeleton").joinpath("skeletons.json").read_text())
+    smpl = data["smpl"]
+    rest = np.asarray(smpl["rest_joint_locations_m"], dtype=np.float64)
+    parents = smpl["parents"]
+    offsets = np.stack([rest[j] - rest[p] if p >= 0 else rest[j] for j, p in enumerate(parents)])
+    offsets = offsets / np.linalg.norm(rest[4] - rest[1])  # thigh units (skeletons.json "unit_length")
+    offsets[0] = 0.0  # the protocol places the root at the origin
+    h36m = data["h36m"]
+    h36m_offsets = np.asarray(h36m["bone_offsets_mm"], dtype=np.float64)
+    h36m_offsets = h36m_offsets / np.linalg.norm(h36m_offsets[7])  # 442.894413 mm, one thigh
+    return {
+        "smpl": Skeleton(
+            name="smpl",
+            joint_names=tuple(smpl["joint_names"]),
+            parents=tuple(parents),
+            offsets=tuple(map(tuple, offsets.tolist())),
+            major_joints=tuple(smpl["major_joints"]),
+            composition="right",
+        ),
+        "h36m": Skeleton(
+            name="h36m",
+            joint_names=H36M_JOINT_NAMES,
+            parents=tuple(h36m["parents"]),
+            offsets=tuple(map(tuple, h36m_offsets.tolist())),
+            major_joints=tuple(h36m["major_joints"]),
+            composition="left",
+        ),
+    }
+
+
+# Joint order of Martinez's h3.6m exp-map release (32 joints; "site" joints are end effectors).
+H36M_JOINT_NAMES = (
+    "hips", "r_up_leg", "r_leg", "r_foot", "r_toe", "r_toe_site",
+    "l_up_leg", "l_leg", "l_foot", "l_toe", "l_toe_site",
+    "spine", "spine1", "neck", "head", "head_site",
+    "l_shoulder", "l_arm", "l_forearm", "l_hand", "l_thumb", "l_thumb_site", "l_wrist_end", "l_wrist_site",
+    "r_shoulder", "r_arm", "r_forearm", "r_hand", "r_thumb", "r_thumb_site", "r_wrist_end", "r_wrist_site",
+)  # fmt: skip
+
+SKELETON_NAMES = ("smpl", "h36m")
+
+
+@functools.cache
+def _presets() -> dict[str, Skeleton]:
+    return _load_presets()
+
+
+def get_skeleton(name: str) -> Skeleton:
+    """The preset skeleton ``"smpl"`` or ``"h36m"`` (read from the package on first use)."""
+    if name not in SKELETON_NAMES:
+        raise ValueError(f"unknown skeleton {name!r}; expected one of {list(SKELETON_NAMES)}")
+    return _presets()[name]
+
+
+def __getattr__(name: str) -> Skeleton:
+    # SMPL and H36M are built lazily so that importing posecast reads no file.
+    if name in ("SMPL", "H36M"):
+        return get_skeleton(name.lower())
+    raise AttributeError(name)
