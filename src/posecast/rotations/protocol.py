@@ -19,10 +19,38 @@ __all__ = [
 ]
 
 
-def project_to_rotation(matrix: torch.Tensor) -> torch.Tensor:
-    """Nearest rotation ``U diag(1, 1, det(UVᵀ)) Vᵀ`` of (..., 3, 3) matrices (SPEC §4)."""
+def _inverse_transpose(m: torch.Tensor) -> torch.Tensor:
+    """(..., 3, 3) → ``M⁻ᵀ`` by cofactors (much faster than a batched LU for 3×3 blocks)."""
+    rows = m.unbind(-2)
+    cof = torch.stack([torch.linalg.cross(rows[1], rows[2]), torch.linalg.cross(rows[2], rows[0]), torch.linalg.cross(rows[0], rows[1])], dim=-2)
+    det = (rows[0] * cof[..., 0, :]).sum(-1)
+    return cof / det[..., None, None]
+
+
+def project_to_rotation(matrix: torch.Tensor, *, iterations: int = 12) -> torch.Tensor:
+    """Nearest rotation ``U diag(1, 1, det(UVᵀ)) Vᵀ`` of (..., 3, 3) matrices (SPEC §4).
+
+    Where ``det M > 0`` the answer is the orthogonal polar factor ``UVᵀ``, which Newton's iteration
+    ``R ← (R + R⁻ᵀ) / 2`` reaches to machine precision in a few steps, about ten times faster
+    than a batched SVD. Matrices with ``det M ≤ 0`` or that did not converge go through the SVD.
+    """
     # protocol: SPEC §4 — predictions (never targets) are projected before any metric.
-    return roma.special_procrustes(matrix)
+    r = matrix
+    for _ in range(iterations):
+        r = 0.5 * (r + _inverse_transpose(r))
+    eye = torch.eye(3, dtype=matrix.dtype, device=matrix.device)
+    tol = 1e-10 if matrix.dtype == torch.float64 else 1e-5
+    converged = (torch.linalg.det(matrix) > 0) & ((r.transpose(-1, -2) @ r - eye).abs().amax((-1, -2)) < tol)
+    if bool(converged.all()):
+        return r
+    svd = roma.special_procrustes(matrix[~converged])
+    return _replace(r, ~converged, svd)
+
+
+def _replace(values: torch.Tensor, where: torch.Tensor, replacement: torch.Tensor) -> torch.Tensor:
+    out = values.clone()
+    out[where] = replacement
+    return out
 
 
 def rotmat_to_euler_martinez(rotmat: torch.Tensor) -> torch.Tensor:

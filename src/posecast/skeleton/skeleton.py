@@ -11,6 +11,8 @@ from importlib import resources
 import numpy as np
 import torch
 
+from posecast.errors import InputError
+
 __all__ = ["Skeleton", "SMPL", "H36M", "get_skeleton", "SKELETON_NAMES"]
 
 
@@ -102,21 +104,27 @@ class Skeleton:
 
     def forward_kinematics(self, local: torch.Tensor) -> torch.Tensor:
         """(..., J, 3, 3) local rotations → (..., J, 3) joint positions, root at the origin (SPEC §3)."""
-        self._check_joints(local.shape[-3])
-        offsets = self.offsets_tensor(local)
-        glob = self.local_to_global(local)
-        pos_levels = [torch.zeros(*local.shape[:-3], len(self.levels[0]), 3, dtype=local.dtype, device=local.device)]
+        return self.positions_from_global(self.local_to_global(local))
+
+    def positions_from_global(self, glob: torch.Tensor) -> torch.Tensor:
+        """(..., J, 3, 3) global rotations → (..., J, 3) positions, root at the origin.
+
+        Every bone vector (parent's global rotation applied to the offset) is computed at once;
+        only the cumulative sum down the tree goes level by level.
+        """
+        self._check_joints(glob.shape[-3])
+        offsets = self.offsets_tensor(glob)
+        parents = [max(p, 0) for p in self.parents]
+        parent_global = glob[..., parents, :, :]  # (..., J, 3, 3)
+        if self.composition == "right":
+            bones = (parent_global @ offsets.unsqueeze(-1)).squeeze(-1)
+        else:
+            bones = (offsets.unsqueeze(-2) @ parent_global).squeeze(-2)
+        pos_levels = [torch.zeros_like(bones[..., list(self.levels[0]), :])]
         index = {j: k for k, j in enumerate(self.levels[0])}
         for d, joints in enumerate(self.levels[1:], start=1):
-            parents = [self.parents[j] for j in joints]
-            parent_global = glob[..., parents, :, :]
-            off = offsets[list(joints)]
-            if self.composition == "right":
-                bone = (parent_global @ off.unsqueeze(-1)).squeeze(-1)
-            else:
-                bone = (off.unsqueeze(-2) @ parent_global).squeeze(-2)
-            parent_pos = pos_levels[d - 1][..., [index[p] for p in parents], :]
-            pos_levels.append(parent_pos + bone)
+            parent_pos = pos_levels[d - 1][..., [index[self.parents[j]] for j in joints], :]
+            pos_levels.append(parent_pos + bones[..., list(joints), :])
             index.update({j: k for k, j in enumerate(joints)})
         return self._scatter(pos_levels, axis=-2)
 
@@ -184,7 +192,7 @@ def _presets() -> dict[str, Skeleton]:
 def get_skeleton(name: str) -> Skeleton:
     """The preset skeleton ``"smpl"`` or ``"h36m"`` (read from the package on first use)."""
     if name not in SKELETON_NAMES:
-        raise ValueError(f"unknown skeleton {name!r}; expected one of {list(SKELETON_NAMES)}")
+        raise InputError(f"unknown skeleton {name!r}; expected one of {list(SKELETON_NAMES)}")
     return _presets()[name]
 
 
