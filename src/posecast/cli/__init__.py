@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 
 from posecast.errors import InputError
 
@@ -12,7 +13,7 @@ __all__ = ["main"]
 
 # One entry per sub-command module in this package; each defines register(subparsers), which adds
 # its parser and sets ``func(args) -> int``.
-COMMAND_MODULES = ("score", "baseline")
+COMMAND_MODULES = ("score", "baseline", "prepare", "render", "export")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -23,8 +24,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> str:
+    return f"posecast: warning: {message}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    warnings.formatwarning = _one_line_warning
     try:
         return int(args.func(args) or 0)
     except (InputError, FileNotFoundError) as err:

@@ -1,0 +1,43 @@
+"""``posecast score``: score predictions from any model or codebase with an exact protocol."""
+
+from __future__ import annotations
+
+import argparse
+
+from posecast.errors import InputError
+from posecast.evaluation import PROTOCOLS
+from posecast.evaluation.scoring import score
+from posecast.evaluation.tables import format_result
+from posecast.fileio import load_npz, write_json
+from posecast.rotations import REPRESENTATION_SIZES
+from posecast.skeleton import SKELETON_NAMES
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "score",
+        help="score predictions (an .npz with pred and target) with a protocol",
+        description="Score predictions. The .npz holds 'pred' and 'target' of shape (N, T, J·D) and, "
+        "optionally, 'actions' (N,) of action names. For H3.6M, Martinez rows (N, T, 99) are accepted as they are.",
+    )
+    p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")
+    p.add_argument("--pred", required=True, metavar="FILE.npz")
+    p.add_argument("--skeleton", default=None, help=f"one of {', '.join(SKELETON_NAMES)} (default: the protocol's)")
+    p.add_argument("--rep", default="rotmat", help=f"one of {', '.join(REPRESENTATION_SIZES)} (default rotmat)")
+    p.add_argument("--json", default=None, metavar="OUT", help="also write the result as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    arrays = load_npz(args.pred)
+    missing = [key for key in ("pred", "target") if key not in arrays]
+    if missing:
+        raise InputError(f"{args.pred}: missing array(s) {', '.join(missing)} (found: {', '.join(arrays) or 'none'})")
+    try:
+        result = score(arrays["pred"], arrays["target"], protocol=args.protocol, skeleton=args.skeleton, rep=args.rep, actions=arrays.get("actions"))
+    except InputError as err:
+        raise InputError(f"{args.pred}: {err}") from None
+    print(format_result(result), end="")
+    if args.json:
+        write_json(args.json, result)
+    return 0

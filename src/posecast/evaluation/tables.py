@@ -1,0 +1,66 @@
+"""Result tables in the paper's layout, as plain text, Markdown, CSV or LaTeX.
+
+AMASS (Tables 5 and 7): one row per metric, one column per horizon in ms, values "until t".
+H3.6M (Table 6): one row per action, the per-frame SRNN Euler error at 80…1000 ms.
+"""
+
+from __future__ import annotations
+
+from posecast.evaluation.protocols import get_protocol
+
+__all__ = ["result_table", "render_table", "format_result"]
+
+METRIC_LABELS = {"euler": "Euler", "joint_angle": "Joint angle", "positional": "Positional", "auc": "PCK (AUC)"}
+
+
+def _ms(frames: float, fps: float) -> str:
+    return f"{round(frames * 1000 / fps):d}"
+
+
+def result_table(result: dict) -> tuple[list[str], list[list[str]]]:
+    """(header, rows) of strings for one scored result (the ``posecast score --json`` dict)."""
+    protocol = get_protocol(result["protocol"])
+    if protocol.is_h36m:
+        frames = [f for f in protocol.report_frames if f < len(result["per_frame"]["euler"])]
+        # protocol: SPEC §5 — 0-based target frame i is (i + 1) frames after the seed.
+        header = ["milliseconds", *(_ms(f + 1, protocol.fps) for f in frames)]
+        rows = [[action, *(f"{values[f]:.3f}" for f in frames)] for action, values in result["srnn_euler"].items()]
+        return header, rows
+    horizons = [int(h) for h in result["until"]]
+    header = ["milliseconds", *(_ms(h, protocol.fps) for h in horizons)]
+    rows = []
+    for metric, label in METRIC_LABELS.items():
+        digits = 2 if metric in ("euler", "auc") else 3
+        rows.append([label, *(f"{result['until'][str(h)][metric]:.{digits}f}" for h in horizons)])
+    return header, rows
+
+
+def render_table(header: list[str], rows: list[list[str]], *, style: str = "text") -> str:
+    """Render a table as ``text`` (aligned columns), ``markdown``, ``csv`` or ``latex``."""
+    if style == "csv":
+        return "\n".join(",".join(cells) for cells in [header, *rows]) + "\n"
+    if style == "markdown":
+        lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        lines += ["| " + " | ".join(cells) + " |" for cells in rows]
+        return "\n".join(lines) + "\n"
+    if style == "latex":
+        def tex(cells):
+            return " & ".join(c.replace("_", r"\_").replace("±", r"$\pm$") for c in cells) + r" \\"
+
+        body = [r"\begin{tabular}{l" + "r" * (len(header) - 1) + "}", r"\toprule", tex(header), r"\midrule"]
+        body += [tex(cells) for cells in rows] + [r"\bottomrule", r"\end{tabular}"]
+        return "\n".join(body) + "\n"
+    if style != "text":
+        raise ValueError(f"unknown table style {style!r}")
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+    fmt = lambda cells: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
+    return "\n".join([fmt(header), *(fmt(r) for r in rows)]) + "\n"
+
+
+def format_result(result: dict, *, style: str = "text", title: str | None = None) -> str:
+    """A titled table for one result."""
+    protocol = get_protocol(result["protocol"])
+    what = "per-frame Euler error (SRNN protocol)" if protocol.is_h36m else "values until t (sums; PCK as AUC)"
+    heading = title or f"{protocol.name} · {result['n_samples']} samples · {what}"
+    table = render_table(*result_table(result), style=style)
+    return f"{heading}\n{table}" if style == "text" else table

@@ -1,0 +1,120 @@
+import json
+
+import numpy as np
+import pytest
+import roma
+import torch
+
+from posecast.cli import main
+from posecast.errors import InputError
+from posecast.evaluation import score
+from posecast.evaluation.runner import evaluate_samples, zero_velocity_predictor
+from posecast.evaluation.samples import protocol_samples
+
+
+def _rotmat_predictions(n=6, t=60, noise=0.1, seed=0):
+    gen = torch.Generator().manual_seed(seed)
+    target = roma.random_rotmat((n, t, 15), dtype=torch.float64)
+    offset = roma.rotvec_to_rotmat(noise * torch.randn(n, t, 15, 3, generator=gen, dtype=torch.float64))
+    return (target @ offset).flatten(-3).numpy(), target.flatten(-3).numpy()
+
+
+def test_json_shape_amass():
+    pred, target = _rotmat_predictions()
+    result = score(pred, target, protocol="amass-spl", skeleton="smpl", rep="rotmat")
+    assert set(result) == {"protocol", "n_samples", "per_frame", "until"}
+    assert result["n_samples"] == 6
+    assert set(result["per_frame"]) == {"euler", "joint_angle", "positional", "pck"}
+    assert list(result["per_frame"]["pck"]) == ["0.001", "0.005", "0.01", "0.02", "0.05", "0.1", "0.15", "0.2", "0.3"]
+    assert list(result["until"]) == ["3", "6", "12", "18", "24", "36", "48", "60"]
+    assert set(result["until"]["60"]) == {"euler", "joint_angle", "positional", "auc"}
+    json.dumps(result)  # plain JSON types only
+
+
+def test_until_sums_per_frame_and_short_term_uses_24_frame_mask():
+    pred, target = _rotmat_predictions()
+    long = score(pred, target, protocol="amass-spl", skeleton="smpl", rep="rotmat")
+    short = score(pred[:, :24], target[:, :24], protocol="amass-spl", skeleton="smpl", rep="rotmat")
+    for h in ("3", "12", "24"):
+        assert long["until"][h] == pytest.approx(short["until"][h])
+    assert long["until"]["60"]["joint_angle"] == pytest.approx(sum(long["per_frame"]["joint_angle"]))
+    assert long["until"]["36"]["euler"] == pytest.approx(sum(long["per_frame"]["euler"][:36]))
+
+
+def test_representations_agree():
+    pred, target = _rotmat_predictions(n=3, t=6)
+    ref = score(pred, target, protocol="amass-spl", skeleton="smpl", rep="rotmat")
+    for rep, fn in (("quat", roma.rotmat_to_unitquat), ("expmap", roma.rotmat_to_rotvec)):
+        conv = lambda x: fn(torch.from_numpy(x).unflatten(-1, (15, 3, 3))).flatten(-2).numpy()  # noqa: E731
+        if rep == "quat":
+            conv = lambda x: roma.quat_xyzw_to_wxyz(fn(torch.from_numpy(x).unflatten(-1, (15, 3, 3)))).flatten(-2).numpy()  # noqa: E731
+        other = score(conv(pred), conv(target), protocol="amass-spl", skeleton="smpl", rep=rep)
+        assert other["until"]["6"] == pytest.approx(ref["until"]["6"], rel=1e-6)
+
+
+def test_bad_inputs_raise_input_error():
+    pred, target = _rotmat_predictions(n=2, t=4)
+    with pytest.raises(InputError, match="differ in shape"):
+        score(pred[:, :3], target, protocol="amass-spl", rep="rotmat")
+    bad = pred.copy()
+    bad[0, 0, 0] = np.nan
+    with pytest.raises(InputError, match="NaN"):
+        score(bad, target, protocol="amass-spl", rep="rotmat")
+    with pytest.raises(InputError, match="values a frame"):
+        score(pred[..., :100], target[..., :100], protocol="amass-spl", rep="rotmat")
+    with pytest.raises(InputError, match="unknown protocol"):
+        score(pred, target, protocol="amass", rep="rotmat")
+    with pytest.raises(InputError, match="unknown representation"):
+        score(pred, target, protocol="amass-spl", rep="euler")
+    with pytest.raises(InputError, match="unknown skeleton"):
+        score(pred, target, protocol="amass-spl", skeleton="cmu", rep="rotmat")
+    with pytest.raises(InputError, match="not made of rotation"):
+        score(pred, 2 * target, protocol="amass-spl", rep="rotmat")
+
+
+def _run_cli(args, capsys):
+    code = main(args)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_score_cli_and_errors(tmp_path, capsys):
+    pred, target = _rotmat_predictions(n=2, t=24)
+    good = tmp_path / "pred.npz"
+    np.savez(good, pred=pred, target=target)
+    out = tmp_path / "out" / "score.json"
+    code, stdout, _ = _run_cli(["score", "--protocol", "amass-spl", "--pred", str(good), "--json", str(out)], capsys)
+    assert code == 0 and "PCK (AUC)" in stdout
+    assert json.loads(out.read_text())["n_samples"] == 2
+
+    np.savez(tmp_path / "nokey.npz", pred=pred)
+    cases = {
+        str(tmp_path / "missing.npz"): "no such file",
+        str(tmp_path / "nokey.npz"): "missing array(s) target",
+    }
+    for path, message in cases.items():
+        code, _, stderr = _run_cli(["score", "--protocol", "amass-spl", "--pred", path], capsys)
+        assert code == 2 and message in stderr and path in stderr
+        assert len(stderr.strip().splitlines()) == 1 and "Traceback" not in stderr
+    code, _, stderr = _run_cli(["score", "--protocol", "amass-spl", "--pred", str(good), "--rep", "quat"], capsys)
+    assert code == 2 and "values a frame" in stderr
+
+
+def test_existing_json_is_not_damaged_by_a_failed_run(tmp_path, capsys):
+    out = tmp_path / "score.json"
+    out.write_text('{"kept": true}')
+    code, _, _ = _run_cli(["score", "--protocol", "amass-spl", "--pred", str(tmp_path / "none.npz"), "--json", str(out)], capsys)
+    assert code == 2 and json.loads(out.read_text()) == {"kept": True}
+
+
+def test_zero_velocity_on_a_synthetic_store(tmp_path):
+    from posecast.data.synthetic import write_synthetic_store
+
+    store = write_synthetic_store(tmp_path / "store", 8, seed=1, length=420)
+    samples = protocol_samples(store, "amass-spl")
+    # 420-frame test sequences give windows at 0, 120, 240 (stride 120, length 180)
+    n_test = len(store.sequences("test"))
+    assert samples.seed.shape == (3 * n_test, 120, 24, 3) and samples.target.shape[1] == 60
+    result = evaluate_samples(zero_velocity_predictor, samples)
+    per_frame = np.asarray(result["per_frame"]["joint_angle"])
+    assert per_frame[0] > 0 and per_frame[-1] > per_frame[0]  # errors grow with the horizon

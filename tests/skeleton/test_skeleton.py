@@ -1,0 +1,99 @@
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import roma
+import torch
+from torch.testing import assert_close
+
+from posecast.errors import InputError
+from posecast.rotations import expmap_to_rotmat
+from posecast.skeleton import Skeleton, get_skeleton
+
+SPEC_SKELETONS = Path(__file__).resolve().parents[2].parent / "shared" / "spec" / "skeletons.json"
+
+
+def _naive_fk(skel: Skeleton, local: torch.Tensor):
+    """Joint by joint, straight from the composition rule of skeletons.json."""
+    off = skel.offsets_tensor(local)
+    glob, pos = [None] * skel.num_joints, [None] * skel.num_joints
+    for j, p in enumerate(skel.parents):
+        if p < 0:
+            glob[j], pos[j] = local[..., j, :, :], torch.zeros_like(local[..., j, :, 0])
+        elif skel.composition == "right":
+            glob[j] = glob[p] @ local[..., j, :, :]
+            pos[j] = pos[p] + (glob[p] @ off[j, :, None])[..., 0]
+        else:
+            glob[j] = local[..., j, :, :] @ glob[p]
+            pos[j] = pos[p] + (off[j][None, :] @ glob[p])[..., 0, :]
+    return torch.stack(glob, -3), torch.stack(pos, -2)
+
+
+@pytest.mark.parametrize("name", ["smpl", "h36m"])
+def test_fk_matches_joint_by_joint_reference(name):
+    skel = get_skeleton(name)
+    torch.manual_seed(0)
+    local = roma.random_rotmat((2, 3, skel.num_joints)).double()
+    glob, pos = _naive_fk(skel, local)
+    assert_close(skel.local_to_global(local), glob)
+    assert_close(skel.forward_kinematics(local), pos)
+
+
+def test_smpl_offsets_are_in_thigh_units():
+    smpl = get_skeleton("smpl")
+    assert np.linalg.norm(smpl.offsets[4]) == pytest.approx(1.0)  # l_knee − l_hip: one thigh
+    assert smpl.offsets[0] == (0.0, 0.0, 0.0)
+    if SPEC_SKELETONS.exists():
+        rest = np.asarray(json.loads(SPEC_SKELETONS.read_text())["smpl"]["rest_joint_locations_m"])
+        assert np.linalg.norm(rest[4] - rest[1]) == pytest.approx(0.365560, abs=1e-6)
+
+
+def test_h36m_offsets_divided_by_442_894413():
+    h36m = get_skeleton("h36m")
+    assert h36m.offsets[7] == pytest.approx((0.0, -1.0, 0.0))
+    assert h36m.offsets[2][1] == pytest.approx(-442.894612 / 442.894413)
+    assert h36m.num_joints == 32 and h36m.num_major == 21 and h36m.composition == "left"
+
+
+def test_hand_solved_pose_smpl_right_multiplication():
+    # Bend the left hip 90° about x: the knee offset (mostly −y) swings towards ±z.
+    smpl = get_skeleton("smpl")
+    local = torch.eye(3, dtype=torch.float64).repeat(24, 1, 1)
+    local[1] = expmap_to_rotmat(torch.tensor([math.pi / 2, 0, 0], dtype=torch.float64))
+    pos = smpl.forward_kinematics(local)
+    off = torch.tensor(smpl.offsets, dtype=torch.float64)
+    ox, oy, oz = off[4]
+    # Rx(90°) @ (x, y, z) = (x, −z, y)
+    assert_close(pos[4], off[1] + torch.stack([ox, -oz, oy]))
+    assert_close(pos[2], off[2])  # the other hip does not move
+
+
+def test_hand_solved_pose_h36m_left_multiplication():
+    h36m = get_skeleton("h36m")
+    local = torch.eye(3, dtype=torch.float64).repeat(32, 1, 1)
+    rz = expmap_to_rotmat(torch.tensor([0, 0, math.pi / 2], dtype=torch.float64))
+    local[1] = rz
+    pos = h36m.forward_kinematics(local)
+    off = torch.tensor(h36m.offsets, dtype=torch.float64)
+    # row vector times Rz(90°) (column form [[0,-1,0],[1,0,0],[0,0,1]]): (x, y, z) @ Rz = (y, −x, z)
+    x, y, z = off[2]
+    assert_close(pos[2], off[1] + torch.stack([y, -x, z]))
+
+
+def test_full_from_major_and_major_parents():
+    smpl = get_skeleton("smpl")
+    major = roma.random_rotmat((4, 15))
+    full = smpl.full_from_major(major)
+    assert_close(full[:, list(smpl.major_joints)], major)
+    assert_close(full[:, 0], torch.eye(3).expand(4, 3, 3))
+    # SMPL-15: joints 1, 2, 3 hang from the (non-major) root; 4 (l_knee) from 1 (l_hip) = index 0
+    assert smpl.major_parents[:4] == (-1, -1, -1, 0)
+    with pytest.raises(ValueError):
+        smpl.full_from_major(roma.random_rotmat((4, 14)))
+
+
+def test_unknown_skeleton():
+    with pytest.raises(InputError, match="unknown skeleton"):
+        get_skeleton("cmu-31")
