@@ -4,28 +4,24 @@ from __future__ import annotations
 
 import argparse
 
+from posecast.api import BASELINES, baseline
 from posecast.evaluation import PROTOCOLS
-from posecast.evaluation.runner import evaluate_samples, zero_velocity_predictor
-from posecast.evaluation.samples import protocol_samples
 from posecast.evaluation.tables import format_result
 from posecast.fileio import write_json
-
-BASELINES = {"zero-velocity": zero_velocity_predictor}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("baseline", help="score a baseline (zero-velocity) on a dataset with a protocol")
     p.add_argument("name", choices=sorted(BASELINES))
     p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")
-    p.add_argument("--data", required=True, metavar="DIR", help="a prepared store, or a raw H3.6M folder (S1 … S11)")
+    p.add_argument("--data", required=True, metavar="DIR", help="a prepared store, a raw H3.6M folder (S1 … S11), or 'synthetic'")
     p.add_argument("--target-frames", type=int, default=None, help="frames to predict (default: the protocol's)")
     p.add_argument("--json", default=None, metavar="OUT", help="also write the result as JSON")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    samples = protocol_samples(args.data, args.protocol, target_frames=args.target_frames)
-    result = evaluate_samples(BASELINES[args.name], samples)
+    result = baseline(args.name, protocol=args.protocol, data=args.data, target_frames=args.target_frames)
     print(format_result(result), end="")
     if args.json:
         write_json(args.json, result)

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.errors import InputError
+from posecast.api import score_file
 from posecast.evaluation import PROTOCOLS
-from posecast.evaluation.scoring import score
 from posecast.evaluation.tables import format_result
-from posecast.fileio import load_npz, write_json
+from posecast.fileio import write_json
 from posecast.rotations import REPRESENTATION_SIZES
 from posecast.skeleton import SKELETON_NAMES
 
@@ -29,14 +28,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    arrays = load_npz(args.pred)
-    missing = [key for key in ("pred", "target") if key not in arrays]
-    if missing:
-        raise InputError(f"{args.pred}: missing array(s) {', '.join(missing)} (found: {', '.join(arrays) or 'none'})")
-    try:
-        result = score(arrays["pred"], arrays["target"], protocol=args.protocol, skeleton=args.skeleton, rep=args.rep, actions=arrays.get("actions"))
-    except InputError as err:
-        raise InputError(f"{args.pred}: {err}") from None
+    result = score_file(args.pred, protocol=args.protocol, skeleton=args.skeleton, rep=args.rep)
     print(format_result(result), end="")
     if args.json:
         write_json(args.json, result)

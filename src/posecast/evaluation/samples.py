@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tempfile
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -10,11 +11,12 @@ import numpy as np
 
 from posecast.data.formats.h36m import H36M_ACTIONS, read_h36m
 from posecast.data.store import MotionStore
+from posecast.data.synthetic import write_synthetic_store
 from posecast.data.windows import amass_test_windows, srnn_windows
 from posecast.errors import InputError
 from posecast.evaluation.protocols import Protocol, get_protocol
 
-__all__ = ["ProtocolSamples", "protocol_samples", "open_data"]
+__all__ = ["ProtocolSamples", "protocol_samples", "open_data", "synthetic_store", "SYNTHETIC"]
 
 
 @dataclass(frozen=True)
@@ -32,14 +34,29 @@ class ProtocolSamples:
     skipped: tuple[str, ...] = ()
 
 
+#: ``--data synthetic`` means the built-in generator's default data set (no download).
+SYNTHETIC = "synthetic"
+
+
 def open_data(path: str | Path) -> MotionStore | Path:
-    """A prepared store if ``path`` holds ``index.json``, else the raw folder itself."""
+    """A prepared store if ``path`` holds ``index.json``, the built-in synthetic store for
+    ``"synthetic"``, else the raw folder itself."""
+    if str(path) == SYNTHETIC and not Path(path).exists():
+        return synthetic_store()
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such data folder")
     if (path / "index.json").is_file():
         return MotionStore.open(path)
     return path
+
+
+def synthetic_store(*, seed: int = 0) -> MotionStore:
+    """The default synthetic data set (40 SMPL sequences at 60 fps), written once into a temporary folder."""
+    folder = Path(tempfile.gettempdir()) / f"posecast-synthetic-{seed}"
+    if not (folder / "index.json").is_file():
+        write_synthetic_store(folder, seed=seed)
+    return MotionStore.open(folder)
 
 
 def protocol_samples(data, protocol: str | Protocol, *, target_frames: int | None = None) -> ProtocolSamples:

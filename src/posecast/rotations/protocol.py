@@ -20,31 +20,39 @@ __all__ = [
 
 
 def _inverse_transpose(m: torch.Tensor) -> torch.Tensor:
-    """(..., 3, 3) → ``M⁻ᵀ`` by cofactors (much faster than a batched LU for 3×3 blocks)."""
-    rows = m.unbind(-2)
-    cof = torch.stack([torch.linalg.cross(rows[1], rows[2]), torch.linalg.cross(rows[2], rows[0]), torch.linalg.cross(rows[0], rows[1])], dim=-2)
-    det = (rows[0] * cof[..., 0, :]).sum(-1)
+    """(..., 3, 3) → ``M⁻ᵀ`` from cofactors (much faster than a batched LU for 3×3 blocks)."""
+    a, b, c = m[..., 0, :], m[..., 1, :], m[..., 2, :]
+
+    def cross(u, v):
+        return torch.stack([u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1], u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2], u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]], -1)
+
+    cof = torch.stack([cross(b, c), cross(c, a), cross(a, b)], dim=-2)
+    det = (a * cof[..., 0, :]).sum(-1)
     return cof / det[..., None, None]
 
 
-def project_to_rotation(matrix: torch.Tensor, *, iterations: int = 12) -> torch.Tensor:
+def project_to_rotation(matrix: torch.Tensor, *, max_iterations: int = 30) -> torch.Tensor:
     """Nearest rotation ``U diag(1, 1, det(UVᵀ)) Vᵀ`` of (..., 3, 3) matrices (SPEC §4).
 
     Where ``det M > 0`` the answer is the orthogonal polar factor ``UVᵀ``, which Newton's iteration
-    ``R ← (R + R⁻ᵀ) / 2`` reaches to machine precision in a few steps, about ten times faster
-    than a batched SVD. Matrices with ``det M ≤ 0`` or that did not converge go through the SVD.
+    ``R ← (R + R⁻ᵀ) / 2`` reaches to machine precision in a few steps, several times faster than
+    a batched SVD. Matrices with ``det M ≤ 0`` or that did not converge go through the SVD.
     """
     # protocol: SPEC §4 — predictions (never targets) are projected before any metric.
+    tol = 1e-12 if matrix.dtype == torch.float64 else 1e-6
     r = matrix
-    for _ in range(iterations):
-        r = 0.5 * (r + _inverse_transpose(r))
+    for _ in range(max_iterations):
+        nxt = 0.5 * (r + _inverse_transpose(r))
+        # a singular matrix turns NaN; it goes through the SVD below and must not stop the others
+        step = (nxt - r).abs().nan_to_num(0.0).amax() if nxt.numel() else torch.zeros(())
+        r = nxt
+        if not bool(step > tol):
+            break
     eye = torch.eye(3, dtype=matrix.dtype, device=matrix.device)
-    tol = 1e-10 if matrix.dtype == torch.float64 else 1e-5
-    converged = (torch.linalg.det(matrix) > 0) & ((r.transpose(-1, -2) @ r - eye).abs().amax((-1, -2)) < tol)
+    converged = (torch.linalg.det(matrix) > 0) & ((r.transpose(-1, -2) @ r - eye).abs().amax((-1, -2)) < 100 * tol)
     if bool(converged.all()):
         return r
-    svd = roma.special_procrustes(matrix[~converged])
-    return _replace(r, ~converged, svd)
+    return _replace(r, ~converged, roma.special_procrustes(matrix[~converged]))
 
 
 def _replace(values: torch.Tensor, where: torch.Tensor, replacement: torch.Tensor) -> torch.Tensor:
