@@ -1,0 +1,54 @@
+"""``posecast report``: compare evaluated runs in the paper's layout (Markdown, CSV, LaTeX, PCK curves)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from posecast.evaluation.report import LAYOUTS, comparison_table, group_runs, load_run
+from posecast.evaluation.tables import render_table
+from posecast.fileio import atomic_write_text
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "report",
+        help="compare runs in the paper's layout",
+        description="Compare runs (folders with eval/<protocol>.json, or result JSON files). Runs of the same preset "
+        "with different seeds are averaged (mean ± std). Layouts: long = Table 5 (600/800/1000 ms), "
+        "short = Table 7 (100–400 ms), h36m = Table 6 (per action, 80–400 ms).",
+    )
+    p.add_argument("runs", nargs="+", metavar="RUN")
+    p.add_argument("--protocol", default=None, help="which eval/<protocol>.json to read when a run has several")
+    p.add_argument("--layout", choices=sorted(LAYOUTS), default=None, help="default: h36m for H3.6M protocols, else long and short")
+    p.add_argument("--out", default=None, metavar="DIR", help="write report.md, report.csv, report.tex and PCK / error curves here")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    groups = group_runs([load_run(path, protocol=args.protocol) for path in args.runs])
+    protocol = next(iter(groups.values()))[0].result["protocol"]
+    layouts = [args.layout] if args.layout else (["h36m"] if protocol.startswith("h36m") else ["short", "long"])
+    tables = {layout: comparison_table(groups, layout=layout) for layout in layouts}
+    for layout, table in tables.items():
+        print(f"{protocol} · {layout} term" if layout != "h36m" else protocol)
+        print(render_table(*table))
+    if args.out:
+        write_report(Path(args.out), groups, tables, protocol=protocol)
+        print(f"wrote {args.out}/report.md")
+    return 0
+
+
+def write_report(out: Path, groups, tables, *, protocol: str) -> None:
+    from posecast.viz.plots import plot_error_curves, plot_pck, save_figure
+
+    markdown = [f"# posecast report · {protocol}", ""]
+    for layout, (header, rows) in tables.items():
+        markdown += [f"## {layout} term" if layout != "h36m" else "## per action", "", render_table(header, rows, style="markdown")]
+        atomic_write_text(out / f"report-{layout}.csv", render_table(header, rows, style="csv"))
+        atomic_write_text(out / f"report-{layout}.tex", render_table(header, rows, style="latex"))
+    results = {label: runs[0].result for label, runs in groups.items()}  # curves: the first seed of each
+    save_figure(plot_pck(results), out / "pck.png")
+    save_figure(plot_error_curves(results), out / "errors.png")
+    markdown += ["![PCK curves](pck.png)", "", "![error versus horizon](errors.png)", ""]
+    atomic_write_text(out / "report.md", "\n".join(markdown))

@@ -1,0 +1,70 @@
+import json
+
+import numpy as np
+import pytest
+import roma
+import torch
+
+from posecast.cli import main
+from posecast.errors import InputError
+from posecast.evaluation import score
+from posecast.evaluation.report import comparison_table, group_runs, load_run
+
+
+def _result(noise: float, seed: int) -> dict:
+    gen = torch.Generator().manual_seed(seed)
+    target = roma.random_rotmat((4, 60, 15), dtype=torch.float64)
+    pred = target @ roma.rotvec_to_rotmat(noise * torch.randn(4, 60, 15, 3, generator=gen, dtype=torch.float64))
+    return score(pred.flatten(-3).numpy(), target.flatten(-3).numpy(), protocol="amass-spl", rep="rotmat")
+
+
+def _write_run(folder, preset, seed, result):
+    (folder / "eval").mkdir(parents=True)
+    (folder / "eval" / "amass-spl.json").write_text(json.dumps({**result, "preset": preset, "seed": seed}))
+    return folder
+
+
+def test_seeds_of_a_preset_give_mean_and_std(tmp_path):
+    a, b, c = _result(0.1, 0), _result(0.1, 1), _result(0.3, 2)
+    runs = [
+        load_run(_write_run(tmp_path / "a", "amass/rnn-spl", 0, a)),
+        load_run(_write_run(tmp_path / "b", "amass/rnn-spl", 1, b)),
+        load_run(_write_run(tmp_path / "c", "amass/rnn", 0, c)),
+    ]
+    groups = group_runs(runs)
+    assert list(groups) == ["amass/rnn-spl", "amass/rnn"]
+    header, rows = comparison_table(groups, layout="long")
+    assert header[:4] == ["model", "Euler 600", "Euler 800", "Euler 1000"]
+    ja = [a["until"]["60"]["joint_angle"], b["until"]["60"]["joint_angle"]]
+    col = header.index("Joint angle 1000")
+    assert rows[0][col] == f"{np.mean(ja):.3f} ± {np.std(ja):.3f}"
+    assert rows[1][col] == f"{c['until']['60']['joint_angle']:.3f}"
+    short_header, _ = comparison_table(groups, layout="short")
+    assert "PCK (AUC) 400" in short_header
+
+
+def test_report_errors(tmp_path):
+    with pytest.raises(InputError, match="no evaluation result"):
+        load_run(tmp_path)
+    bad = tmp_path / "bad.json"
+    bad.write_text("{nope")
+    with pytest.raises(InputError, match="invalid JSON"):
+        load_run(bad)
+    r = _result(0.1, 0)
+    other = dict(r, protocol="h36m-srnn")
+    (tmp_path / "x.json").write_text(json.dumps(r))
+    (tmp_path / "y.json").write_text(json.dumps(other))
+    with pytest.raises(InputError, match="different protocols"):
+        group_runs([load_run(tmp_path / "x.json"), load_run(tmp_path / "y.json")])
+
+
+def test_report_cli_writes_markdown_csv_latex_and_curves(tmp_path, capsys):
+    run = _write_run(tmp_path / "run", "amass/rnn-spl", 0, _result(0.1, 0))
+    out = tmp_path / "report"
+    assert main(["report", str(run), "--out", str(out)]) == 0
+    for name in ("report.md", "report-long.csv", "report-short.tex", "pck.png", "errors.png"):
+        assert (out / name).is_file(), name
+    md = (out / "report.md").read_text()
+    assert "| amass/rnn-spl |" in md and "PCK (AUC) 1000" in md
+    assert r"\begin{tabular}" in (out / "report-long.tex").read_text()
+    assert main(["report", str(tmp_path / "missing")]) == 2
