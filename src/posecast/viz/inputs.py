@@ -1,0 +1,196 @@
+"""What ``posecast render`` and ``posecast export`` read: a motion file or one sample of a predictions file.
+
+Both come out as a :class:`Clip`: local rotation matrices of every joint of a skeleton, per track.
+
+- Motion files (format detected from the suffix and the layout): ``.bvh`` (any hierarchy);
+  H3.6M rows (``.txt``/``.csv``/``.npz`` key ``expmap``, 99 values a frame); AMASS (``.npz`` key
+  ``poses``, or ``.txt`` with 66 values a frame); CMU (117 values a frame; read, but posecast has
+  no CMU skeleton to draw it with). Readers are those of :mod:`posecast.data.formats`.
+- Predictions files: the ``posecast score`` layout, an ``.npz`` with ``pred`` and ``target``
+  (N, T, F) and optionally ``seed`` (N, Ts, F), F = K·D (major joints), J·D (all joints) or, for
+  H3.6M exp-maps, Martinez's 99 columns; D from ``rep`` (rotmat 9, quat 4, expmap 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from posecast.data.formats import read_amass, read_cmu, read_h36m, read_h36m_rows
+from posecast.data.formats.bvh import BvhMotion, read_bvh
+from posecast.data.motion import Motion
+from posecast.errors import InputError
+from posecast.rotations import REPRESENTATION_SIZES, convert, expmap_to_rotmat, project_to_rotation
+from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
+
+__all__ = ["Clip", "is_predictions_file", "read_motion_file", "motion_clip", "prediction_clip", "DEFAULT_FPS"]
+
+#: frame rate of a predictions file, which does not store one (the protocols' rates, SPEC §5).
+DEFAULT_FPS = {"smpl": 60.0, "h36m": 25.0}
+
+
+@dataclass
+class Clip:
+    """Local rotations to draw or export.
+
+    ``tracks``: ``{label: (T, J, 3, 3)}`` local rotations of every joint of ``skeleton`` (in its
+    composition); ``seed``: (Ts, J, 3, 3) or None; ``trans``: ``{label: (T, 3)}`` root positions
+    in the skeleton's units where known (BVH files); ``fps``; ``source`` for messages.
+    """
+
+    skeleton: Skeleton
+    fps: float
+    tracks: dict[str, torch.Tensor]
+    seed: torch.Tensor | None = None
+    trans: dict[str, np.ndarray] = field(default_factory=dict)
+    source: str = ""
+
+
+def is_predictions_file(path: str | Path) -> bool:
+    """True for an ``.npz`` holding ``pred`` (a predictions file), False for anything else."""
+    path = Path(path)
+    if path.suffix.lower() != ".npz" or not path.is_file():
+        return False
+    return "pred" in _npz_keys(path)
+
+
+def _npz_keys(path: Path) -> list[str]:
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            return list(archive.files)
+    except Exception as err:  # BadZipFile, OSError, ValueError
+        raise InputError(f"{path}: cannot read npz archive: {err}") from None
+
+
+def _text_columns(path: Path) -> int:
+    with open(path) as f:
+        for line in f:
+            if line.strip():
+                return len(line.split(","))
+    raise InputError(f"{path}: no frames")
+
+
+def read_motion_file(path: str | Path) -> Motion:
+    """Read any supported motion file → :class:`Motion` (a :class:`BvhMotion` for ``.bvh``)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: file not found")
+    suffix = path.suffix.lower()
+    if suffix == ".bvh":
+        return read_bvh(path)
+    if suffix == ".npz":
+        keys = _npz_keys(path)
+        if "pred" in keys:
+            raise InputError(f"{path}: a predictions file; render one sample of it with --sample")
+        if "poses" in keys:
+            return read_amass(path)
+        if "expmap" in keys:
+            with np.load(path) as archive:
+                columns = archive["expmap"].shape[-1]
+            return _read_rows(path, columns)
+        raise InputError(f"{path}: no 'poses', 'expmap' or 'pred' array (has {sorted(keys)})")
+    if suffix in (".txt", ".csv"):
+        columns = _text_columns(path)
+        return read_amass(path) if columns == 66 else _read_rows(path, columns)
+    raise InputError(f"{path}: unsupported file type {suffix!r} (expected .bvh, .npz, .txt or .csv)")
+
+
+def _read_rows(path: Path, columns: int) -> Motion:
+    if columns == 117:
+        return read_cmu(path)
+    if columns != 99:
+        raise InputError(f"{path}: {columns} values a frame is neither H3.6M (99) nor CMU (117)")
+    try:
+        return read_h36m(path)
+    except InputError as err:
+        if "not an H3.6M file name" not in str(err):
+            raise
+    rows = read_h36m_rows(path)  # a file outside the S{subject}/{action}_{sub} naming scheme
+    return Motion(expmap=rows[:, 3:].reshape(len(rows), 32, 3), trans=rows[:, :3], fps=25.0, skeleton="h36m", meta={"source": str(path)})
+
+
+def _skeleton_of(motion: Motion, where: str) -> Skeleton:
+    if isinstance(motion, BvhMotion) and motion.skeleton == "bvh":
+        return motion.to_skeleton(name=Path(where).stem)
+    if motion.skeleton not in SKELETON_NAMES:
+        raise InputError(f"{where}: posecast has no {motion.skeleton!r} skeleton to draw or export this motion with")
+    return get_skeleton(motion.skeleton)
+
+
+def motion_clip(path: str | Path, *, start: int = 0, frames: int | None = None, trans: bool = False) -> Clip:
+    """A motion file's frames ``start .. start+frames`` as a one-track clip (``"sequence"``).
+
+    ``trans``: keep the root translation — only for BVH files, whose positions share the units
+    of their offsets (the other formats store it in mm or m, not in the skeleton's thigh units).
+    """
+    motion = read_motion_file(path)
+    skeleton = _skeleton_of(motion, str(path))
+    total = motion.num_frames
+    if start < 0 or start >= total:
+        raise InputError(f"{path}: --start {start} is outside the {total} frames (at {motion.fps:g} fps)")
+    stop = total if frames is None else start + frames
+    if frames is not None and (frames < 1 or stop > total):
+        raise InputError(f"{path}: frames {start}..{stop} do not fit in the {total} frames (at {motion.fps:g} fps)")
+    local = expmap_to_rotmat(torch.as_tensor(motion.expmap[start:stop], dtype=torch.float64))
+    clip = Clip(skeleton=skeleton, fps=motion.fps, tracks={"sequence": local}, source=str(path))
+    if trans:
+        if not isinstance(motion, BvhMotion) or motion.trans is None:
+            raise InputError(f"{path}: root translation is only drawn for BVH files with root position channels")
+        clip.trans["sequence"] = np.asarray(motion.trans[start:stop], dtype=np.float64)
+    return clip
+
+
+def _to_rotations(x: np.ndarray, *, skeleton: Skeleton, rep: str, name: str, where: str) -> torch.Tensor:
+    """(T, F) flat poses of one sample → (T, J, 3, 3) local rotations of every joint."""
+    d = REPRESENTATION_SIZES[rep]
+    x = torch.as_tensor(x, dtype=torch.float64)
+    if not torch.isfinite(x).all():
+        raise InputError(f"{where}: {name} holds NaN or Inf")
+    f = x.shape[-1]
+    if skeleton.name == "h36m" and rep == "expmap" and f == 3 + 3 * skeleton.num_joints:
+        x, f = x[..., 3:], f - 3  # Martinez rows: drop the root position
+    if f not in (skeleton.num_major * d, skeleton.num_joints * d):
+        raise InputError(f"{where}: {name} has {f} values a frame; {skeleton.name} {rep} takes "
+                         f"{skeleton.num_major * d} (major joints) or {skeleton.num_joints * d} (all joints)")  # fmt: skip
+    joints = x.unflatten(-1, (-1, d))  # (T, K or J, D)
+    if rep == "quat" and bool((joints.norm(dim=-1) < 1e-6).any()):
+        raise InputError(f"{where}: {name} holds zero-norm quaternions")
+    if rep == "quat":
+        joints = joints / joints.norm(dim=-1, keepdim=True)
+    rot = convert(joints, rep, "rotmat").unflatten(-1, (3, 3))
+    if rep == "rotmat":
+        rot = project_to_rotation(rot)  # raw network matrices: draw the nearest rotation (as SPEC §4 scores it)
+    return skeleton.full_from_major(rot) if rot.shape[-3] == skeleton.num_major else rot
+
+
+def prediction_clip(path: str | Path, *, skeleton: str, rep: str, sample: int = 0, fps: float | None = None) -> Clip:
+    """Sample ``sample`` of a predictions file → clip with tracks ``prediction`` and ``ground truth`` (and the seed)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: file not found")
+    if skeleton not in SKELETON_NAMES:
+        raise InputError(f"{path}: unknown skeleton {skeleton!r}; expected one of {list(SKELETON_NAMES)}")
+    if rep not in REPRESENTATION_SIZES:
+        raise InputError(f"{path}: unknown representation {rep!r}; expected one of {sorted(REPRESENTATION_SIZES)}")
+    skel = get_skeleton(skeleton)
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {k: np.asarray(archive[k]) for k in ("pred", "target", "seed") if k in archive.files}
+    except Exception as err:
+        raise InputError(f"{path}: cannot read npz archive: {err}") from None
+    if "pred" not in arrays:
+        raise InputError(f"{path}: no 'pred' array (the 'posecast score' layout has pred and target)")
+    for name, arr in arrays.items():
+        if arr.ndim != 3:
+            raise InputError(f"{path}: {name} must have shape (N, T, F), got {arr.shape}")
+    n = arrays["pred"].shape[0]
+    if not 0 <= sample < n:
+        raise InputError(f"{path}: --sample {sample} is outside the {n} samples")
+    rot = {k: _to_rotations(v[sample], skeleton=skel, rep=rep, name=k, where=str(path)) for k, v in arrays.items()}
+    tracks = {"prediction": rot["pred"]}
+    if "target" in rot:
+        tracks["ground truth"] = rot["target"]
+    return Clip(skeleton=skel, fps=fps or DEFAULT_FPS[skeleton], tracks=tracks, seed=rot.get("seed"), source=str(path))

@@ -1,0 +1,180 @@
+"""Metric plots from evaluation results: PCK curves per horizon (the paper's Fig. 8) and error-versus-horizon curves.
+
+Input: one evaluation result per run, in the JSON shape ``posecast score --json`` writes
+(``RUN/eval/<protocol>.json``)::
+
+    {"protocol": str, "n_samples": int,
+     "per_frame": {"euler": [T], "joint_angle": [T], "positional": [T], "pck": {"<rho>": [T]}},
+     "until": {"<t>": {...}}}
+
+Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas, never through pyplot,
+so nothing opens a window and no global figure state is touched.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from posecast.errors import InputError
+
+__all__ = [
+    "PROTOCOL_FPS",
+    "load_result",
+    "pck_until",
+    "pck_threshold_count",
+    "plot_pck",
+    "plot_error_curves",
+    "save_figure",
+]
+
+#: frames per second of each protocol's target frames (SPEC §1, §5).
+PROTOCOL_FPS = {"amass-spl": 60.0, "h36m-srnn": 25.0, "h36m-256": 25.0}
+
+_METRIC_LABELS = {
+    "euler": "Euler angle error (rad)",
+    "joint_angle": "joint angle error (rad)",
+    "positional": "positional error (thigh units)",
+}
+
+
+def load_result(source: str | Path | Mapping) -> dict:
+    """An evaluation result from a JSON file or an already-loaded mapping; checks its shape.
+
+    Raises :class:`InputError` naming the file for a missing file, bad JSON, or a missing
+    ``per_frame`` table.
+    """
+    where = "result"
+    if isinstance(source, Mapping):
+        result = dict(source)
+    else:
+        path = Path(source)
+        where = str(path)
+        if not path.is_file():
+            raise InputError(f"{path}: file not found")
+        try:
+            result = json.loads(path.read_text())
+        except json.JSONDecodeError as err:
+            raise InputError(f"{path}:{err.lineno}: not valid JSON: {err.msg}") from None
+    per_frame = result.get("per_frame") if isinstance(result, dict) else None
+    if not isinstance(per_frame, Mapping):
+        raise InputError(f"{where}: no 'per_frame' table (expected the 'posecast score --json' shape)")
+    return result
+
+
+def pck_until(result: Mapping, t: int) -> tuple[np.ndarray, np.ndarray]:
+    """PCK at horizon ``t`` frames: thresholds (R,) ascending and the mean over frames 1..t (R,)."""
+    pck = result["per_frame"].get("pck")
+    if not pck:
+        raise InputError("result has no per-frame PCK values")
+    thresholds = sorted(pck, key=float)
+    values = np.asarray([pck[k] for k in thresholds], dtype=np.float64)  # (R, T)
+    if t < 1 or t > values.shape[1]:
+        raise InputError(f"horizon of {t} frames is outside the {values.shape[1]} scored frames")
+    # protocol: SPEC §4 — the "until t" PCK is the mean (not the sum) of the per-frame values.
+    return np.asarray([float(k) for k in thresholds]), values[:, :t].mean(axis=1)
+
+
+def pck_threshold_count(t: int) -> int:
+    """How many of the 9 thresholds the PCK curve (and AUC) at horizon ``t`` uses."""
+    # protocol: SPEC §4 — shorter horizons stop early to avoid saturation (Fig. 8 of the paper).
+    return 6 if t < 6 else 7 if t < 12 else 8 if t < 18 else 9
+
+
+def _fps(result: Mapping, fps: float | None) -> float:
+    if fps is not None:
+        return float(fps)
+    protocol = result.get("protocol")
+    if protocol not in PROTOCOL_FPS:
+        raise InputError(f"unknown protocol {protocol!r}: pass fps= explicitly")
+    return PROTOCOL_FPS[protocol]
+
+
+def _new_figure(num_panels: int, *, panel_size: tuple[float, float], dpi: int) -> Figure:
+    fig = Figure(figsize=(panel_size[0] * num_panels, panel_size[1]), dpi=dpi, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def plot_pck(
+    results: Mapping[str, Mapping | str | Path],
+    *,
+    horizons_ms: Sequence[float] = (100, 200, 300, 400),
+    fps: float | None = None,
+    limit_thresholds: bool = True,
+    panel_size: tuple[float, float] = (3.2, 3.0),
+    dpi: int = 100,
+) -> Figure:
+    """PCK versus threshold ρ, one panel per horizon, one line per run (``{label: result}``).
+
+    ``fps``: the frame rate of the target frames; by default taken from each result's protocol.
+    A horizon of ``ms`` milliseconds is ``round(ms · fps / 1000)`` frames. ``limit_thresholds``:
+    use only the thresholds :func:`pck_threshold_count` gives for that horizon, as Fig. 8 does.
+    """
+    loaded = {label: load_result(r) for label, r in results.items()}
+    if not loaded:
+        raise InputError("plot_pck needs at least one result")
+    fig = _new_figure(len(horizons_ms), panel_size=panel_size, dpi=dpi)
+    axes = fig.subplots(1, len(horizons_ms), squeeze=False, sharey=True)[0]
+    for ax, ms in zip(axes, horizons_ms):
+        for label, result in loaded.items():
+            t = max(1, int(round(ms * _fps(result, fps) / 1000.0)))
+            rho, pck = pck_until(result, t)
+            if limit_thresholds:
+                rho, pck = rho[: pck_threshold_count(t)], pck[: pck_threshold_count(t)]
+            ax.plot(rho, pck, marker="o", markersize=3, label=label)
+        ax.set_title(f"{ms:g} ms")
+        ax.set_xlabel("threshold ρ (thigh units)")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("PCK")
+    axes[0].set_ylim(0.0, 1.02)
+    axes[-1].legend(loc="lower right", fontsize="small")
+    return fig
+
+
+def plot_error_curves(
+    results: Mapping[str, Mapping | str | Path],
+    *,
+    metrics: Sequence[str] = ("euler", "joint_angle", "positional"),
+    fps: float | None = None,
+    cumulative: bool = False,
+    panel_size: tuple[float, float] = (3.6, 3.0),
+    dpi: int = 100,
+) -> Figure:
+    """Error versus prediction horizon (ms), one panel per metric, one line per run.
+
+    ``cumulative``: plot the "until t" sums of SPEC §4 (the numbers of Tables 5 and 7) instead of
+    the per-frame values. Frame i (1-based) of the target sits at ``i · 1000 / fps`` ms.
+    """
+    loaded = {label: load_result(r) for label, r in results.items()}
+    if not loaded:
+        raise InputError("plot_error_curves needs at least one result")
+    fig = _new_figure(len(metrics), panel_size=panel_size, dpi=dpi)
+    axes = fig.subplots(1, len(metrics), squeeze=False)[0]
+    for ax, metric in zip(axes, metrics):
+        for label, result in loaded.items():
+            if metric not in result["per_frame"]:
+                raise InputError(f"result {label!r} has no per-frame {metric!r} values")
+            values = np.asarray(result["per_frame"][metric], dtype=np.float64)  # (T,)
+            if cumulative:
+                values = np.cumsum(values)  # protocol: SPEC §4 — "until t" = sum over frames 1..t
+            ms = np.arange(1, len(values) + 1) * 1000.0 / _fps(result, fps)
+            ax.plot(ms, values, label=label)
+        ax.set_xlabel("horizon (ms)")
+        ax.set_ylabel(("sum of " if cumulative else "") + _METRIC_LABELS.get(metric, metric))
+        ax.grid(True, alpha=0.3)
+    axes[-1].legend(loc="upper left", fontsize="small")
+    return fig
+
+
+def save_figure(fig: Figure, path: str | Path) -> Path:
+    """Write ``fig`` to ``path`` (format from the suffix: png, pdf, svg); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return path

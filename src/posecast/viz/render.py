@@ -1,0 +1,325 @@
+"""Skeleton renders in the style of the paper's Fig. 7: PNG strips, GIF and MP4 animations.
+
+Every function here draws joint *positions* ``(T, J, 3)`` (from :func:`positions_from_rotations`)
+with the skeleton's ``parents``. A figure shows *tracks* — ``{label: positions}``, e.g.
+``{"prediction": ..., "ground truth": ...}`` — either one row each (``layout="side"``) or all in
+one row in their colours (``layout="overlay"``); prediction orange, ground truth green, the seed
+black. The first column of a strip (the first frames of an animation) is the seed.
+
+Axes: ``up`` names the data axis that points up, with its sign (``"+y"`` for SMPL, H3.6M and BVH
+rest poses, whose bodies face +z). :func:`detect_up` finds it from the root's rotation, so data
+whose root orientation lives in a z-up world (raw AMASS) stands upright too. Limits are fixed over
+the whole sequence and equal on the three axes. Figures use the Agg canvas, never pyplot.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import torch
+from matplotlib import animation
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from posecast.errors import InputError
+from posecast.skeleton import Skeleton
+
+__all__ = [
+    "TRACK_COLORS",
+    "SEED_COLOR",
+    "positions_from_rotations",
+    "detect_up",
+    "view_rotation",
+    "prediction_tracks",
+    "render_strip",
+    "render_animation",
+    "render",
+    "ffmpeg_path",
+]
+
+#: colours of the usual tracks; any other label is drawn in blue.
+TRACK_COLORS = {"prediction": "tab:orange", "ground truth": "tab:green", "sequence": "tab:blue"}
+SEED_COLOR = "black"
+
+# Rotations taking a signed data axis to the plot's z (up), keeping the body's front (+z for a y-up
+# rest pose) towards matplotlib's default camera (which looks from −y). Rows are the plot axes.
+_VIEWS = {
+    "+y": ((1, 0, 0), (0, 0, -1), (0, 1, 0)),
+    "-y": ((1, 0, 0), (0, 0, 1), (0, -1, 0)),
+    "+z": ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+    "-z": ((1, 0, 0), (0, -1, 0), (0, 0, -1)),
+    "+x": ((0, 1, 0), (0, 0, 1), (1, 0, 0)),
+    "-x": ((0, 1, 0), (0, 0, -1), (-1, 0, 0)),
+}
+
+
+def positions_from_rotations(
+    local: torch.Tensor | np.ndarray,
+    skeleton: Skeleton,
+    *,
+    trans: np.ndarray | torch.Tensor | None = None,
+) -> np.ndarray:
+    """Local rotations (..., J, 3, 3) of every joint, or (..., K, 3, 3) of the major joints → positions (..., J, 3).
+
+    ``trans`` (..., 3) is added to every joint (root positions, in the skeleton's units); without
+    it the root stays at the origin.
+    """
+    local = torch.as_tensor(np.asarray(local) if not torch.is_tensor(local) else local, dtype=torch.float64)
+    if local.shape[-3] == skeleton.num_major and skeleton.num_major != skeleton.num_joints:
+        local = skeleton.full_from_major(local)
+    positions = skeleton.forward_kinematics(local).numpy()
+    if trans is not None:
+        positions = positions + np.asarray(trans, dtype=np.float64)[..., None, :]
+    return positions
+
+
+def detect_up(root_rotation: torch.Tensor | np.ndarray, *, composition: str = "right", rest_up: str = "+y") -> str:
+    """The signed data axis that points up most of the time, from root rotations (T, 3, 3).
+
+    The rest pose stands along ``rest_up``; each frame's root rotation turns that vector (column
+    vectors for ``"right"``, row vectors for ``"left"``); the axis nearest to the mean wins.
+    """
+    rot = np.asarray(root_rotation, dtype=np.float64).reshape(-1, 3, 3)
+    up = np.zeros(3)
+    up["xyz".index(rest_up[1])] = 1.0 if rest_up[0] == "+" else -1.0
+    turned = rot @ up if composition == "right" else up @ rot  # (T, 3)
+    mean = turned.mean(axis=0)
+    k = int(np.argmax(np.abs(mean)))
+    return ("+" if mean[k] >= 0 else "-") + "xyz"[k]
+
+
+def view_rotation(up: str) -> np.ndarray:
+    """(3, 3) rotation from data coordinates to plot coordinates (plot z up) for the signed axis ``up``."""
+    if up not in _VIEWS:
+        raise InputError(f"up axis must be one of {sorted(_VIEWS)}, got {up!r}")
+    return np.asarray(_VIEWS[up], dtype=np.float64)
+
+
+def prediction_tracks(pred: np.ndarray, target: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """``{"prediction": pred, "ground truth": target}`` (positions (T, J, 3)); target may be None."""
+    tracks = {"prediction": pred}
+    if target is not None:
+        tracks["ground truth"] = target
+    return tracks
+
+
+# --------------------------------------------------------------------------------------- drawing
+
+
+class _Scene:
+    """Tracks in plot coordinates, the panel layout, fixed limits, and one set of lines per panel."""
+
+    def __init__(self, tracks, *, parents, seed, layout, up, colors):
+        if not tracks:
+            raise InputError("nothing to render: no tracks")
+        if layout not in ("side", "overlay"):
+            raise InputError(f"layout must be 'side' or 'overlay', got {layout!r}")
+        rot = view_rotation(up)
+        self.parents = tuple(parents)
+        self.tracks = {k: self._check(v, k) @ rot.T for k, v in tracks.items()}
+        lengths = {v.shape[0] for v in self.tracks.values()}
+        if len(lengths) != 1:
+            raise InputError(f"tracks differ in length: { {k: v.shape[0] for k, v in self.tracks.items()} }")
+        self.num_frames = lengths.pop()
+        self.seed = None if seed is None else self._check(seed, "seed") @ rot.T
+        self.colors = {k: (colors or {}).get(k, TRACK_COLORS.get(k, "tab:blue")) for k in self.tracks}
+        self.rows = [[k] for k in self.tracks] if layout == "side" else [list(self.tracks)]
+        every = np.concatenate([v.reshape(-1, 3) for v in self.tracks.values()] + ([self.seed.reshape(-1, 3)] if self.seed is not None else []))
+        lo, hi = every.min(axis=0), every.max(axis=0)
+        self.center = (lo + hi) / 2
+        self.half = max(float((hi - lo).max()) / 2 * 1.05, 1e-3)
+
+    def _check(self, positions, label):
+        arr = np.asarray(positions, dtype=np.float64)
+        if arr.ndim != 3 or arr.shape[1:] != (len(self.parents), 3):
+            raise InputError(f"{label}: positions must have shape (T, {len(self.parents)}, 3), got {arr.shape}")
+        if not np.isfinite(arr).all():
+            raise InputError(f"{label}: positions hold NaN or Inf")
+        return arr
+
+    def setup_axes(self, ax, *, elev, azim):
+        c, h = self.center, self.half
+        ax.set_xlim(c[0] - h, c[0] + h)
+        ax.set_ylim(c[1] - h, c[1] + h)
+        ax.set_zlim(c[2] - h, c[2] + h)
+        ax.set_box_aspect((1, 1, 1), zoom=1.35)
+        ax.view_init(elev=elev, azim=azim)
+        ax.set_axis_off()
+
+    def bones(self, ax, color, linewidth):
+        """One Line3D per bone, to be updated with :meth:`draw`."""
+        return [ax.plot([0, 0], [0, 0], [0, 0], color=color, linewidth=linewidth, solid_capstyle="round")[0]
+                for j, p in enumerate(self.parents) if p >= 0]  # fmt: skip
+
+    def draw(self, lines, pose):
+        """Put the bone lines of ``pose`` (J, 3) into ``lines``."""
+        k = 0
+        for j, p in enumerate(self.parents):
+            if p < 0:
+                continue
+            seg = pose[[p, j]]
+            lines[k].set_data_3d(seg[:, 0], seg[:, 1], seg[:, 2])
+            k += 1
+
+    def set_color(self, lines, color):
+        for line in lines:
+            line.set_color(color)
+
+
+def _figure(num_rows: int, num_cols: int, *, panel_px: int, dpi: int) -> Figure:
+    fig = Figure(figsize=(num_cols * panel_px / dpi, num_rows * panel_px / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    fig.subplots_adjust(left=0, right=1, bottom=0, top=1, wspace=0, hspace=0)
+    return fig
+
+
+def render_strip(
+    path: str | Path,
+    tracks: Mapping[str, np.ndarray],
+    *,
+    parents: Sequence[int],
+    seed: np.ndarray | None = None,
+    every: int = 5,
+    layout: str = "side",
+    up: str = "+y",
+    panel_px: int = 200,
+    dpi: int = 100,
+    elev: float = 15.0,
+    azim: float = -70.0,
+    linewidth: float = 2.0,
+    colors: Mapping[str, str] | None = None,
+    fps: float | None = None,
+) -> Path:
+    """A PNG strip: the last seed pose (if ``seed`` (Ts, J, 3) is given), then every ``every``-th frame.
+
+    ``tracks``: ``{label: positions (T, J, 3)}``. The frames shown are ``every-1, 2·every-1, ...``
+    (1-based multiples of ``every``) after a seed, ``0, every, ...`` without one, plus the last frame. The image is exactly
+    ``(columns · panel_px) × (rows · panel_px)`` pixels; rows = tracks for ``layout="side"``, 1 for
+    ``"overlay"``. ``fps`` labels the columns in ms instead of frame numbers.
+    """
+    path = Path(path)
+    scene = _Scene(tracks, parents=parents, seed=seed, layout=layout, up=up, colors=colors)
+    if every < 1:
+        raise InputError(f"every must be at least 1, got {every}")
+    first = every - 1 if scene.seed is not None else 0  # after a seed, frame 0 is already one step ahead
+    frames = list(range(first, scene.num_frames, every))
+    if not frames or frames[-1] != scene.num_frames - 1:
+        frames.append(scene.num_frames - 1)
+    columns = ([None] if scene.seed is not None else []) + frames  # None: the last seed pose
+    fig = _figure(len(scene.rows), len(columns), panel_px=panel_px, dpi=dpi)
+    for r, labels in enumerate(scene.rows):
+        for c, frame in enumerate(columns):
+            ax = fig.add_subplot(len(scene.rows), len(columns), r * len(columns) + c + 1, projection="3d")
+            scene.setup_axes(ax, elev=elev, azim=azim)
+            if frame is None:
+                scene.draw(scene.bones(ax, SEED_COLOR, linewidth), scene.seed[-1])
+                caption = "seed"
+            else:
+                for label in labels:
+                    scene.draw(scene.bones(ax, scene.colors[label], linewidth), scene.tracks[label][frame])
+                step = frame + (1 if scene.seed is not None else 0)  # time after the last seed frame, or since frame 0
+                caption = f"{step * 1000 / fps:.0f} ms" if fps else f"frame {step}"
+            ax.text2D(0.5, 0.02, caption, transform=ax.transAxes, ha="center", fontsize=8)
+            if c == 0:
+                ax.text2D(0.02, 0.95, " / ".join(labels), transform=ax.transAxes, fontsize=8, va="top")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    return path
+
+
+def ffmpeg_path() -> str | None:
+    """The ffmpeg executable matplotlib would use, or the one bundled with ``imageio-ffmpeg``; None if neither."""
+    configured = matplotlib.rcParams["animation.ffmpeg_path"]
+    found = shutil.which(configured)
+    if found:
+        return found
+    try:
+        import imageio_ffmpeg  # optional: pip install posecast[video]
+    except ImportError:
+        return None
+    try:
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except RuntimeError:
+        return None
+
+
+def render_animation(
+    path: str | Path,
+    tracks: Mapping[str, np.ndarray],
+    *,
+    parents: Sequence[int],
+    fps: float,
+    seed: np.ndarray | None = None,
+    layout: str = "side",
+    up: str = "+y",
+    panel_px: int = 240,
+    dpi: int = 100,
+    elev: float = 15.0,
+    azim: float = -70.0,
+    linewidth: float = 2.0,
+    colors: Mapping[str, str] | None = None,
+) -> Path:
+    """A GIF (``.gif``, Pillow) or MP4 (``.mp4``, needs ffmpeg) of the seed frames then the tracks.
+
+    Panels are laid out side by side (one a track) or overlaid. The animation has ``Ts + T``
+    frames, drawn at ``fps``: during the seed every panel shows the seed in black. Pillow merges
+    consecutive identical frames of a GIF into one longer frame.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise InputError(f"{path}: animations are written as .gif or .mp4, got {suffix!r}")
+    exe = ffmpeg_path() if suffix == ".mp4" else None
+    if suffix == ".mp4" and exe is None:
+        raise InputError(f"{path}: MP4 needs an ffmpeg encoder; install ffmpeg or `pip install imageio-ffmpeg`, or write a .gif")
+    scene = _Scene(tracks, parents=parents, seed=seed, layout=layout, up=up, colors=colors)
+    num_seed = 0 if scene.seed is None else scene.seed.shape[0]
+    fig = _figure(1, len(scene.rows), panel_px=panel_px, dpi=dpi)
+    panels = []
+    for c, labels in enumerate(scene.rows):
+        ax = fig.add_subplot(1, len(scene.rows), c + 1, projection="3d")
+        scene.setup_axes(ax, elev=elev, azim=azim)
+        ax.text2D(0.02, 0.95, " / ".join(labels), transform=ax.transAxes, fontsize=8, va="top")
+        caption = ax.text2D(0.5, 0.02, "", transform=ax.transAxes, ha="center", fontsize=8)
+        panels.append((labels, [scene.bones(ax, scene.colors[k], linewidth) for k in labels], caption))
+
+    def update(i):
+        for labels, line_sets, caption in panels:
+            for label, lines in zip(labels, line_sets):
+                if i < num_seed:
+                    scene.set_color(lines, SEED_COLOR)
+                    scene.draw(lines, scene.seed[i])
+                else:
+                    scene.set_color(lines, scene.colors[label])
+                    scene.draw(lines, scene.tracks[label][i - num_seed])
+            t = i - num_seed + (1 if num_seed else 0)  # after a seed: ms past its last frame; else since frame 0
+            caption.set_text(f"seed {i + 1}/{num_seed}" if i < num_seed else f"+{t * 1000 / fps:.0f} ms")
+        return []
+
+    anim = animation.FuncAnimation(fig, update, frames=num_seed + scene.num_frames, blit=False)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".gif":
+        writer = animation.PillowWriter(fps=fps)
+        anim.save(path, writer=writer, dpi=dpi)
+    else:
+        with matplotlib.rc_context({"animation.ffmpeg_path": exe}):
+            anim.save(path, writer=animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"]), dpi=dpi)
+    return path
+
+
+def render(path: str | Path, tracks: Mapping[str, np.ndarray], *, parents: Sequence[int], fps: float, **options) -> Path:
+    """Write a strip (``.png``) or an animation (``.gif``, ``.mp4``), chosen by the suffix of ``path``.
+
+    ``options`` go to :func:`render_strip` or :func:`render_animation` (``seed``, ``layout``, ``up``, ...).
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix == ".png":
+        return render_strip(path, tracks, parents=parents, fps=fps, **options)
+    if suffix in (".gif", ".mp4"):
+        options.pop("every", None)
+        return render_animation(path, tracks, parents=parents, fps=fps, **options)
+    raise InputError(f"{path}: output must be .png, .gif or .mp4, got {suffix!r}")
