@@ -1,0 +1,119 @@
+"""The one interface every motion model follows, and the recurrent unrolling the backbones share.
+
+All tensors are flat normalized features ``(B, T, N)``, ``N = K·M`` (K major joints, M values a joint).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple, Sequence
+
+import torch
+from torch import nn
+
+from posecast.errors import InputError
+from posecast.rotations import REPRESENTATION_SIZES
+from posecast.skeleton import Skeleton
+
+__all__ = ["MotionModel", "ModelOutput", "unroll", "make_cell"]
+
+
+class ModelOutput(NamedTuple):
+    """What ``MotionModel.forward`` returns: the loss compares ``pred`` with ``target`` and adds ``extra_loss``."""
+
+    pred: torch.Tensor  # (B, T, N)
+    target: torch.Tensor  # (B, T, N), the frames ``pred`` predicts
+    extra_loss: torch.Tensor  # () model-specific term (QuaterNet's norm penalty), else 0
+
+
+class MotionModel(nn.Module):
+    """Base class: ``forward`` for training (the model's own teacher-forcing rule), ``predict`` for test.
+
+    Subclasses set ``default_loss`` (a key of ``posecast.training.losses.LOSSES``) so the trainer
+    can choose the paper's objective without knowing the model's name.
+    """
+
+    default_loss: str = "mse"
+    model_name: str = ""  # set by ``register_model``
+
+    def __init__(self, *, skeleton: Skeleton, rep: str):
+        super().__init__()
+        if rep not in REPRESENTATION_SIZES:
+            raise InputError(f"unknown representation {rep!r}; expected one of {list(REPRESENTATION_SIZES)}")
+        self.skeleton_name = skeleton.name
+        self.rep = rep
+        self.num_joints = skeleton.num_major
+        self.joint_size = REPRESENTATION_SIZES[rep]
+        self.feature_size = self.num_joints * self.joint_size
+
+    def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:
+        """Training pass: seed ``(B, Ts, N)``, target ``(B, Tt, N)`` → predictions and what they must match."""
+        raise NotImplementedError
+
+    def predict(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
+        """Autoregressive test pass: seed ``(B, Ts, N)`` → ``(B, num_frames, N)``, own output fed back."""
+        raise NotImplementedError
+
+    def on_epoch_end(self) -> None:
+        """Called by the trainer after every epoch (QuaterNet decays its teacher-forcing ratio)."""
+
+    @property
+    def is_trainable(self) -> bool:
+        """False for models without parameters (zero-velocity): the trainer only evaluates them."""
+        return any(p.requires_grad for p in self.parameters())
+
+    def _check(self, seed: torch.Tensor, target: torch.Tensor | None = None) -> None:
+        for name, x in (("seed", seed), ("target", target)):
+            if x is None:
+                continue
+            if x.dim() != 3 or x.shape[-1] != self.feature_size:
+                raise InputError(
+                    f"{type(self).__name__}: {name} must be (B, T, {self.feature_size}) "
+                    f"({self.num_joints} joints × {self.joint_size} {self.rep}), got {tuple(x.shape)}"
+                )
+        if seed.shape[1] < 1:
+            raise InputError(f"{type(self).__name__}: the seed needs at least one frame, got {tuple(seed.shape)}")
+        if target is not None and target.shape[0] != seed.shape[0]:
+            raise InputError(f"{type(self).__name__}: seed {tuple(seed.shape)} and target {tuple(target.shape)} differ in batch")
+
+
+#: ``step(inputs (B, L, N), state) -> (pred (B, L, N), raw (B, L, N), state)``: runs L frames and
+#: returns, for each, the prediction of the frame after it and the head's raw output.
+Step = Callable[[torch.Tensor, object], tuple[torch.Tensor, torch.Tensor, object]]
+
+
+def unroll(
+    step: Step,
+    first: torch.Tensor,
+    state: object,
+    *,
+    num_frames: int,
+    targets: torch.Tensor | None = None,
+    teacher: Sequence[bool] | None = None,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Predict ``num_frames`` frames starting from input ``first`` ``(B, 1, N)`` and a recurrent ``state``.
+
+    The input of step t > 0 is ``targets[:, t − 1]`` where ``teacher[t]`` is true, else the
+    prediction of step t − 1 (``teacher`` defaults to all false: the autoregressive test setting).
+    Consecutive ground-truth inputs go through ``step`` as one sequence, so full teacher forcing is
+    a single cell call. Returns predictions and raw head outputs, both ``(B, num_frames, N)``.
+    """
+    teacher = [False] * num_frames if teacher is None else list(teacher)
+    preds, raws = [], []
+    inputs, t = first, 0
+    while t < num_frames:
+        end = t + 1
+        while end < num_frames and teacher[end]:
+            end += 1
+        if end > t + 1:  # steps t+1 .. end-1 read the ground truth: one call for the whole run
+            inputs = torch.cat([inputs, targets[:, t : end - 1]], dim=1)
+        pred, raw, state = step(inputs, state)  # (B, end − t, N)
+        preds.append(pred)
+        raws.append(raw)
+        inputs, t = pred[:, -1:], end
+    return torch.cat(preds, dim=1), torch.cat(raws, dim=1)
+
+
+def make_cell(cell: str, input_size: int, hidden: int, *, num_layers: int = 1) -> nn.RNNBase:
+    """A batch-first ``nn.LSTM`` or ``nn.GRU``."""
+    kind = {"lstm": nn.LSTM, "gru": nn.GRU}[cell]
+    return kind(input_size, hidden, num_layers=num_layers, batch_first=True)

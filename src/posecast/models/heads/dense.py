@@ -1,0 +1,36 @@
+"""The plain output layers: ``Linear(hidden)-ReLU-Linear(N)`` and a single ``Linear(N)``."""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+__all__ = ["DenseHead", "LinearHead"]
+
+
+class DenseHead(nn.Module):
+    """Context ``(..., C)`` → ``(..., N)`` through ``Linear(hidden)-ReLU-Linear(N)``.
+
+    With biases on both layers: RNN = 34,816 (input layer) + 5,246,976 (LSTM, one bias) +
+    984,000 (Linear 1024→960) + 129,735 (Linear 960→135) = 6,395,527, the authors' count (SPEC §6).
+    """
+
+    def __init__(self, context_size: int, out_size: int, *, hidden: int = 960):
+        super().__init__()
+        self.hidden = nn.Linear(context_size, hidden)
+        self.out = nn.Linear(hidden, out_size)
+
+    def forward(self, context: torch.Tensor) -> torch.Tensor:
+        return self.out(F.relu(self.hidden(context)))
+
+
+class LinearHead(nn.Module):
+    """Context ``(..., C)`` → ``(..., N)`` through one ``Linear`` (Martinez's Seq2seq, Pavllo's QuaterNet)."""
+
+    def __init__(self, context_size: int, out_size: int):
+        super().__init__()
+        self.out = nn.Linear(context_size, out_size)
+
+    def forward(self, context: torch.Tensor) -> torch.Tensor:
+        return self.out(context)

@@ -1,0 +1,89 @@
+"""QuaterNet / QuaterNet-SPL (Pavllo et al. 2018, as in Aksan et al. 2019 appendix §8.1).
+
+Quaternions (w first), no normalization. Two stacked GRUs (1000 units) start from a learned state;
+the seed without its last frame sets the state, then every step predicts ``out = head(h_t)`` and
+
+    q̂_{t+1} = normalize(out ⊗ q_t)        (per joint, Hamilton product)
+
+with the penalty ``norm_penalty · mean((‖out‖² − 1)²)`` on the raw output as ``extra_loss``. In
+training each target step reads the ground truth with probability ``teacher_forcing_ratio`` (one
+draw a step for the whole batch), else the previous prediction; the ratio decays by
+``teacher_forcing_decay`` after every epoch. In eval mode ``forward`` reads the ground truth.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from posecast.errors import InputError
+from posecast.models.base import ModelOutput, MotionModel, make_cell, unroll
+from posecast.models.config import ModelConfig
+from posecast.models.heads import build_head
+from posecast.models.registry import register_model
+from posecast.rotations import quat_multiply, quat_normalize
+from posecast.skeleton import Skeleton
+
+__all__ = ["QuaterNet"]
+
+
+@register_model("quaternet")
+class QuaterNet(MotionModel):
+    default_loss = "euler"
+
+    def __init__(self, cfg: ModelConfig, *, skeleton: Skeleton, rep: str):
+        if rep != "quat":
+            raise InputError(f"QuaterNet works on quaternions (rep='quat'), got rep={rep!r}")
+        super().__init__(skeleton=skeleton, rep=rep)
+        self.cell = make_cell(cfg.cell, self.feature_size, cfg.hidden, num_layers=cfg.num_layers)
+        self.initial_state = nn.Parameter(0.01 * torch.randn(cfg.num_layers, 1, cfg.hidden))  # learned h0
+        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, joint_size=self.joint_size)
+        self.norm_penalty = cfg.norm_penalty
+        self.teacher_forcing_ratio = cfg.teacher_forcing_ratio
+        self.teacher_forcing_decay = cfg.teacher_forcing_decay
+
+    def _start(self, seed: torch.Tensor):
+        state = self.initial_state.expand(-1, seed.shape[0], -1).contiguous()  # (L, B, H)
+        if isinstance(self.cell, nn.LSTM):  # a learned hidden state; the cell state starts at zero
+            state = (state, torch.zeros_like(state))
+        if seed.shape[1] > 1:
+            state = self.cell(seed[:, :-1], state)[1]
+        return state
+
+    def _step(self, inputs: torch.Tensor, state):
+        context, state = self.cell(inputs, state)  # (B, L, H)
+        raw = self.head(context)  # (B, L, K·4)
+        shape = (*inputs.shape[:-1], self.num_joints, 4)
+        pred = quat_normalize(quat_multiply(raw.view(shape), inputs.view(shape)))  # (B, L, K, 4)
+        return pred.flatten(-2), raw, state
+
+    def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:
+        self._check(seed, target)
+        num_frames = target.shape[1]
+        if self.training:
+            teacher = (torch.rand(num_frames) < self.teacher_forcing_ratio).tolist()
+        else:
+            teacher = [True] * num_frames
+        pred, raw = unroll(
+            self._step, seed[:, -1:], self._start(seed), num_frames=num_frames, targets=target, teacher=teacher
+        )
+        return ModelOutput(pred, target, self._penalty(raw))
+
+    def predict(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
+        self._check(seed)
+        pred, _ = unroll(self._step, seed[:, -1:], self._start(seed), num_frames=num_frames)
+        return pred
+
+    def _penalty(self, raw: torch.Tensor) -> torch.Tensor:
+        squared_norm = raw.unflatten(-1, (self.num_joints, 4)).square().sum(-1)  # (B, T, K)
+        return self.norm_penalty * (squared_norm - 1).square().mean()
+
+    def on_epoch_end(self) -> None:
+        self.teacher_forcing_ratio *= self.teacher_forcing_decay
+
+    # The ratio is training state: it travels in the state dict so that a resumed run continues it.
+    def get_extra_state(self) -> dict:
+        return {"teacher_forcing_ratio": self.teacher_forcing_ratio}
+
+    def set_extra_state(self, state: dict) -> None:
+        self.teacher_forcing_ratio = float(state["teacher_forcing_ratio"])

@@ -1,0 +1,62 @@
+"""Seq2seq / Seq2seq-SPL (Martinez et al. 2017, as in Aksan et al. 2019 appendix §8.1).
+
+Encoder and decoder share ONE recurrent cell: the seed without its last frame sets the state, the
+decoder starts from the last seed frame and predicts residuals ``x̂_{t+1} = x_t + head(h_t)``; the
+loss covers the target frames. The cell reads the pose directly (no input layer).
+
+Variants: *supervised* (the decoder reads the ground truth in training), *sampling* (it reads its
+own predictions, as at test time), *dropout* (ground truth, dropout ``input_dropout`` on the inputs).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from posecast.models.base import ModelOutput, MotionModel, make_cell, unroll
+from posecast.models.config import ModelConfig
+from posecast.models.heads import build_head
+from posecast.models.registry import register_model
+from posecast.skeleton import Skeleton
+
+__all__ = ["Seq2seq"]
+
+
+@register_model("seq2seq")
+class Seq2seq(MotionModel):
+    def __init__(self, cfg: ModelConfig, *, skeleton: Skeleton, rep: str):
+        super().__init__(skeleton=skeleton, rep=rep)
+        self.default_loss = "joint_wise" if cfg.head == "spl" else "mse"
+        self.variant = cfg.seq2seq_variant
+        self.input_dropout = nn.Dropout(cfg.input_dropout if self.variant == "dropout" else 0.0)
+        self.cell = make_cell(cfg.cell, self.feature_size, cfg.hidden, num_layers=cfg.num_layers)
+        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, joint_size=self.joint_size)
+
+    def _step(self, inputs: torch.Tensor, state):
+        context, state = self.cell(self.input_dropout(inputs), state)  # (B, L, H)
+        raw = self.head(context)  # (B, L, N)
+        return inputs + raw, raw, state  # residual on the clean input
+
+    def _encode(self, seed: torch.Tensor):
+        if seed.shape[1] == 1:
+            return None
+        return self.cell(self.input_dropout(seed[:, :-1]), None)[1]  # the encoder's outputs are unused
+
+    def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:
+        self._check(seed, target)
+        num_frames = target.shape[1]
+        feed_truth = self.variant != "sampling"
+        pred, _ = unroll(
+            self._step,
+            seed[:, -1:],
+            self._encode(seed),
+            num_frames=num_frames,
+            targets=target,
+            teacher=[feed_truth] * num_frames,
+        )
+        return ModelOutput(pred, target, seed.new_zeros(()))
+
+    def predict(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
+        self._check(seed)
+        pred, _ = unroll(self._step, seed[:, -1:], self._encode(seed), num_frames=num_frames)
+        return pred

@@ -1,0 +1,1 @@
+"""Training: the trainer, losses, schedules, early stopping, checkpoints."""

@@ -1,0 +1,39 @@
+"""Training objectives on flat features ``(B, T, K·M)``; every one is ``loss(pred, target, *, joint_size)``."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import torch
+
+from posecast.rotations import quat_to_euler_zyx, wrap_angle
+
+__all__ = ["joint_wise_loss", "mse_loss", "euler_loss", "LOSSES"]
+
+
+def joint_wise_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int) -> torch.Tensor:
+    """SPL's joint-wise loss: mean over batch and time of the sum over joints of each joint's L2 error (SPEC §6)."""
+    error = (pred - target).unflatten(-1, (-1, joint_size))  # (B, T, K, M)
+    return torch.linalg.vector_norm(error, dim=-1).sum(-1).mean()
+
+
+def mse_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int | None = None) -> torch.Tensor:
+    """Mean squared error over every value (the baselines' objective); ``joint_size`` is unused."""
+    return (pred - target).square().mean()
+
+
+def euler_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int = 4) -> torch.Tensor:
+    """QuaterNet's objective: mean |wrap(Euler_zyx(q̂) − Euler_zyx(q))| over quaternions (w first)."""
+    if joint_size != 4:
+        raise ValueError(f"euler_loss needs quaternions (joint_size 4), got joint_size {joint_size}")
+    # eps keeps asin's gradient finite at gimbal lock; 1e-6 is inside float32's resolution near 1.
+    pred_euler = quat_to_euler_zyx(pred.unflatten(-1, (-1, 4)), eps=1e-6)  # (B, T, K, 3)
+    target_euler = quat_to_euler_zyx(target.unflatten(-1, (-1, 4)), eps=1e-6)
+    return wrap_angle(pred_euler - target_euler).abs().mean()
+
+
+LOSSES: dict[str, Callable[..., torch.Tensor]] = {
+    "joint_wise": joint_wise_loss,
+    "mse": mse_loss,
+    "euler": euler_loss,
+}

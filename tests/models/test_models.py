@@ -1,0 +1,228 @@
+"""Every registered backbone × head: shapes, gradients, teacher forcing, and predict ≡ forward on own outputs."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+import torch
+from omegaconf import OmegaConf
+
+from posecast.errors import InputError
+from posecast.models import MotionModel, ModelConfig, ModelOutput, build_model, list_models, register_model
+from posecast.models.config import HEADS
+
+REPS = {"quaternet": "quat", "seq2seq": "expmap"}  # the representation each backbone is used with
+CASES = [(name, head) for name in list_models() for head in HEADS]
+
+
+def tiny(backbone: str, head: str = "spl", **overrides) -> ModelConfig:
+    layers = 2 if backbone == "quaternet" else 1
+    fields = dict(hidden=8, embed=6, head_hidden=10, spl_hidden=4, num_layers=layers, input_dropout=0.1)
+    return ModelConfig(backbone=backbone, head=head, **{**fields, **overrides})
+
+
+def build(backbone: str, head: str = "spl", *, skeleton: str = "smpl", **overrides) -> MotionModel:
+    torch.manual_seed(0)
+    return build_model(tiny(backbone, head, **overrides), skeleton=skeleton, rep=REPS.get(backbone, "rotmat"))
+
+
+def inputs(model: MotionModel, *, seed_frames: int = 4, target_frames: int = 3, batch: int = 2):
+    shape = (batch, seed_frames + target_frames, model.num_joints, model.joint_size)
+    frames = torch.randn(shape)
+    if model.rep == "quat":
+        frames = frames / frames.norm(dim=-1, keepdim=True)
+    frames = frames.flatten(-2)
+    return frames[:, :seed_frames], frames[:, seed_frames:]
+
+
+def test_every_backbone_is_registered():
+    assert set(list_models()) >= {"zero_velocity", "rnn", "seq2seq", "quaternet"}
+
+
+@pytest.mark.parametrize(("name", "head"), CASES)
+def test_output_shapes_and_finite(name, head):
+    model = build(name, head)
+    seed, target = inputs(model)
+    out = model(seed, target)
+    assert isinstance(out, ModelOutput)
+    assert out.pred.shape == out.target.shape
+    assert out.pred.shape[-1] == model.feature_size
+    assert out.extra_loss.shape == ()
+    assert torch.isfinite(out.pred).all() and torch.isfinite(out.extra_loss)
+    pred = model.predict(seed, 5)
+    assert pred.shape == (2, 5, model.feature_size) and torch.isfinite(pred).all()
+
+
+@pytest.mark.parametrize(("name", "head"), CASES)
+def test_gradient_reaches_every_parameter(name, head):
+    model = build(name, head)
+    if not model.is_trainable:
+        assert not list(model.parameters())
+        return
+    seed, target = inputs(model)
+    out = model(seed, target)
+    ((out.pred - out.target).square().mean() + out.extra_loss).backward()
+    missing = [n for n, p in model.named_parameters() if p.grad is None or not p.grad.abs().sum() > 0]
+    assert not missing, f"{name}/{head}: no gradient for {missing}"
+
+
+@pytest.mark.parametrize(("name", "head"), CASES)
+def test_predict_equals_forward_fed_its_own_outputs(name, head):
+    model = build(name, head).eval()
+    seed, _ = inputs(model)
+    with torch.no_grad():
+        pred = model.predict(seed, 4)
+        out = model(seed, pred)
+    # RNN: frame Ts − 1 onwards of the all-frames output predicts the target frames.
+    torch.testing.assert_close(out.pred[:, -4:], pred)
+    torch.testing.assert_close(out.target[:, -4:], pred)
+
+
+@pytest.mark.parametrize("name", ["rnn", "seq2seq", "quaternet"])
+def test_prediction_is_a_residual_of_the_input(name):
+    model = build(name, "linear").eval()
+    with torch.no_grad():
+        model.head.out.weight.zero_()
+        model.head.out.bias.zero_()
+        if name == "quaternet":
+            model.head.out.bias.view(-1, 4)[:, 0] = 1.0  # identity quaternion ⊗ q = q
+    seed, _ = inputs(model)
+    with torch.no_grad():
+        pred = model.predict(seed, 3)
+    torch.testing.assert_close(pred, seed[:, -1:].expand(-1, 3, -1))
+
+
+def test_zero_velocity_repeats_the_last_seed_frame():
+    model = build("zero_velocity")
+    seed, target = inputs(model)
+    out = model(seed, target)
+    torch.testing.assert_close(out.pred, seed[:, -1:].expand_as(target))
+    assert out.target is target and not model.is_trainable
+
+
+def test_rnn_compares_every_next_frame():
+    model = build("rnn", cell="gru")
+    seed, target = inputs(model)
+    out = model(seed, target)
+    torch.testing.assert_close(out.target, torch.cat([seed, target], 1)[:, 1:])
+    assert model.default_loss == "joint_wise" and build("rnn", "dense").default_loss == "mse"
+
+
+def test_seq2seq_variants_feed_truth_or_own_predictions():
+    seed, target = inputs(build("seq2seq"))
+    other = target + 1.0
+    for variant, reads_truth in (("supervised", True), ("dropout", True), ("sampling", False)):
+        model = build("seq2seq", seq2seq_variant=variant).eval()
+        with torch.no_grad():
+            a, b = model(seed, target).pred, model(seed, other).pred
+        torch.testing.assert_close(a[:, 0], b[:, 0])  # the first step reads the last seed frame
+        assert (not torch.allclose(a[:, 1:], b[:, 1:])) == reads_truth, variant
+        if not reads_truth:
+            torch.testing.assert_close(a, model.predict(seed, target.shape[1]))
+    assert build("seq2seq", seq2seq_variant="dropout").input_dropout.p == 0.1
+    assert build("seq2seq", seq2seq_variant="supervised").input_dropout.p == 0.0
+
+
+def test_seq2seq_shares_one_cell():
+    model = build("seq2seq")
+    cells = [m for m in model.modules() if isinstance(m, torch.nn.RNNBase)]
+    assert len(cells) == 1
+
+
+def test_quaternet_teacher_forcing_ratio_decays_and_is_saved():
+    model = build("quaternet", teacher_forcing_decay=0.5)
+    assert model.teacher_forcing_ratio == 1.0
+    model.on_epoch_end()
+    model.on_epoch_end()
+    assert model.teacher_forcing_ratio == 0.25
+    fresh = build("quaternet")
+    fresh.load_state_dict(model.state_dict())
+    assert fresh.teacher_forcing_ratio == 0.25
+
+
+def test_quaternet_without_teacher_forcing_trains_on_its_own_predictions():
+    model = build("quaternet", teacher_forcing_ratio=0.0).train()
+    seed, target = inputs(model)
+    out = model(seed, target)
+    torch.testing.assert_close(out.pred, model.predict(seed, target.shape[1]))
+    quats = out.pred.view(*out.pred.shape[:-1], -1, 4)
+    torch.testing.assert_close(quats.norm(dim=-1), torch.ones(quats.shape[:-1]))
+
+
+def test_quaternet_penalty_is_on_the_raw_output():
+    model = build("quaternet", "linear", norm_penalty=0.01).eval()
+    with torch.no_grad():
+        model.head.out.weight.zero_()
+        model.head.out.bias.fill_(1.0)  # every raw quaternion (1, 1, 1, 1): ‖out‖² = 4
+    seed, target = inputs(model)
+    out = model(seed, target)
+    torch.testing.assert_close(out.extra_loss, torch.tensor(0.01 * 9.0))
+
+
+def test_quaternet_with_an_lstm_cell():
+    model = build("quaternet", cell="lstm")
+    seed, target = inputs(model)
+    assert torch.isfinite(model(seed, target).pred).all()
+
+
+def test_quaternet_needs_quaternions():
+    with pytest.raises(InputError, match="quat"):
+        build_model(tiny("quaternet"), skeleton="smpl", rep="rotmat")
+
+
+@pytest.mark.parametrize("name", ["rnn", "seq2seq"])
+def test_h36m_skeleton_and_every_representation(name):
+    for rep in ("rotmat", "quat", "expmap"):
+        torch.manual_seed(0)
+        model = build_model(tiny(name, spl_variant="sparse", cell="gru"), skeleton="h36m", rep=rep)
+        seed, target = inputs(model, seed_frames=2, target_frames=2, batch=1)
+        assert model(seed, target).pred.shape[-1] == 21 * {"rotmat": 9, "quat": 4, "expmap": 3}[rep]
+
+
+def test_one_frame_seed():
+    for name in ("rnn", "seq2seq", "quaternet"):
+        model = build(name)
+        seed, target = inputs(model, seed_frames=1)
+        assert model.predict(seed, 2).shape == (2, 2, model.feature_size)
+        assert torch.isfinite(model(seed, target).pred).all()
+
+
+def test_wrong_feature_size_is_an_input_error():
+    model = build("rnn")
+    with pytest.raises(InputError, match=r"\(B, T, 135\)"):
+        model.predict(torch.zeros(2, 3, 134), 2)
+
+
+# --- registry and config -----------------------------------------------------------------------
+
+
+def test_register_model_refuses_a_duplicate():
+    with pytest.raises(ValueError, match="already registered"):
+
+        @register_model("rnn")
+        class Again(MotionModel):
+            pass
+
+
+def test_unknown_model_and_unknown_key_are_input_errors():
+    with pytest.raises(InputError, match="unknown model 'lstm3'"):
+        build_model(ModelConfig(backbone="lstm3"), skeleton="smpl", rep="rotmat")
+    with pytest.raises(InputError, match="unknown keys"):
+        build_model({"backbone": "rnn", "units": 3}, skeleton="smpl", rep="rotmat")
+
+
+def test_config_validates_its_choices():
+    with pytest.raises(InputError, match="spl_variant"):
+        ModelConfig(spl_variant="full")
+    with pytest.raises(InputError, match="cell"):
+        ModelConfig(cell="rnn")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        ModelConfig().hidden = 3  # type: ignore[misc]
+
+
+def test_build_from_an_omegaconf_structured_config():
+    cfg = OmegaConf.merge(OmegaConf.structured(ModelConfig), OmegaConf.from_dotlist(["hidden=8", "spl_hidden=4"]))
+    model = build_model(cfg, skeleton="smpl", rep="rotmat")
+    assert model.cell.hidden_size == 8
+    assert build_model(OmegaConf.to_object(cfg), skeleton="smpl", rep="rotmat").cell.hidden_size == 8
