@@ -1,0 +1,34 @@
+"""``posecast prepare DATASET --raw DIR --out DIR``: build a training store from a raw dataset folder."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["register"]
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "prepare",
+        help="convert a raw dataset folder into a memory-mapped training store",
+        description="Convert every motion file of a raw dataset folder (original formats and .npz copies) into "
+        "a prepared store: poses.npy (all frames), trans.npy, index.json. Written atomically.",
+    )
+    parser.add_argument("dataset", metavar="DATASET", help="h36m | amass | cmu")
+    parser.add_argument("--raw", required=True, metavar="DIR", help="the raw dataset folder")
+    parser.add_argument("--out", required=True, metavar="DIR", help="the store folder to write (an existing store is replaced)")
+    parser.add_argument("--splits", metavar="DIR", help="AMASS: folder with training/validation/test_fnames.txt (SPL's lists)")
+    parser.add_argument("--seed", type=int, default=0, help="salt of the deterministic hash split (default 0)")
+    parser.add_argument("--source-fps", type=float, default=None, help="AMASS: source frame rate of files that store none (default 120)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from posecast.data.prepare import prepare  # imported on use: `posecast --help` stays fast
+
+    report = prepare(args.dataset, raw=args.raw, out=args.out, splits=args.splits, seed=args.seed,
+                     source_fps=args.source_fps, progress=not args.no_progress)  # fmt: skip
+    for line in report.lines():
+        print(line)
+    return 0

@@ -1,0 +1,89 @@
+"""The one helper pair between per-joint rotations and the flat network vector.
+
+``to_features``   (B, T, J, 3) exp-maps of every joint → (B, T, K·D) over the K major joints.
+``from_features`` (B, T, K·D) → (B, T, K, 3, 3) local rotation matrices of the major joints.
+D is 9 (``rotmat``, row-major), 4 (``quat``, w first) or 3 (``expmap``). Any leading shape works
+in place of B; the time axis is the one before the joints.
+
+Also the H3.6M Martinez rows (99 values: root position + 32 joints × 3 exp-map) ↔ joints.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from posecast.rotations import REPRESENTATION_SIZES, convert, expmap_to_rotmat, quat_continuous, quat_normalize, quat_to_rotmat
+from posecast.skeleton import Skeleton, get_skeleton
+
+__all__ = ["feature_size", "to_features", "from_features", "expmap_rows_to_joints", "joints_to_expmap_rows"]
+
+
+def _skeleton(skeleton: Skeleton | str) -> Skeleton:
+    return get_skeleton(skeleton) if isinstance(skeleton, str) else skeleton
+
+
+def _rep_size(rep: str) -> int:
+    if rep not in REPRESENTATION_SIZES:
+        raise ValueError(f"unknown representation {rep!r}; expected one of {sorted(REPRESENTATION_SIZES)}")
+    return REPRESENTATION_SIZES[rep]
+
+
+def feature_size(skeleton: Skeleton | str, rep: str) -> int:
+    """K·D: values a frame of the flat network vector."""
+    return _skeleton(skeleton).num_major * _rep_size(rep)
+
+
+def to_features(expmap: torch.Tensor, skeleton: Skeleton | str, rep: str) -> torch.Tensor:
+    """(..., T, J, 3) local exp-maps of all joints → (..., T, K·D) of the major joints in ``rep``.
+
+    ``expmap`` passes through unchanged (Martinez's models read the raw exp-maps); quaternions
+    are made sign-continuous along T (SPEC §2), so a sequence must be given whole, not frame by frame.
+    """
+    skel = _skeleton(skeleton)
+    d = _rep_size(rep)
+    expmap = torch.as_tensor(expmap)
+    if expmap.dim() < 3 or expmap.shape[-1] != 3 or expmap.shape[-2] != skel.num_joints:
+        raise ValueError(f"expected (..., T, {skel.num_joints}, 3) exp-maps for skeleton {skel.name!r}, got {tuple(expmap.shape)}")
+    major = expmap[..., list(skel.major_joints), :]  # (..., T, K, 3)
+    x = convert(major, "expmap", rep)  # (..., T, K, D)
+    if rep == "quat":
+        x = quat_continuous(x, dim=-3)  # protocol: SPEC §2 — sign-continuous along time
+    return x.reshape(*x.shape[:-2], skel.num_major * d)
+
+
+def from_features(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -> torch.Tensor:
+    """(..., K·D) flat features → (..., K, 3, 3) local rotation matrices of the major joints.
+
+    Quaternions are normalized first; rotation matrices are returned as predicted, not projected
+    (the metrics project predictions by SVD themselves, SPEC §4).
+    """
+    skel = _skeleton(skeleton)
+    d = _rep_size(rep)
+    if x.shape[-1] != skel.num_major * d:
+        raise ValueError(f"expected {skel.num_major} × {d} = {skel.num_major * d} features ({rep}), got {x.shape[-1]}")
+    per_joint = x.reshape(*x.shape[:-1], skel.num_major, d)  # (..., K, D)
+    if rep == "rotmat":
+        return per_joint.reshape(*per_joint.shape[:-1], 3, 3)
+    if rep == "quat":
+        return quat_to_rotmat(quat_normalize(per_joint))
+    return expmap_to_rotmat(per_joint)
+
+
+def expmap_rows_to_joints(rows):
+    """Martinez rows (..., 99) → (..., 32, 3) exp-maps (joint j = columns 3+3j … 3+3j+2). numpy or torch."""
+    if rows.shape[-1] != 99:
+        raise ValueError(f"H3.6M rows have 99 values, got {rows.shape[-1]}")
+    return rows[..., 3:].reshape(*rows.shape[:-1], 32, 3)
+
+
+def joints_to_expmap_rows(joints, *, root_position=None):
+    """(..., 32, 3) exp-maps → Martinez rows (..., 99); columns 0–2 from ``root_position`` (..., 3) or zero."""
+    if tuple(joints.shape[-2:]) != (32, 3):
+        raise ValueError(f"expected (..., 32, 3) H3.6M exp-maps, got {tuple(joints.shape)}")
+    flat = joints.reshape(*joints.shape[:-2], 96)
+    if isinstance(joints, torch.Tensor):
+        root = torch.zeros_like(flat[..., :3]) if root_position is None else torch.as_tensor(root_position).to(flat)
+        return torch.cat([root, flat], dim=-1)
+    root = np.zeros_like(flat[..., :3]) if root_position is None else np.asarray(root_position, dtype=flat.dtype)
+    return np.concatenate([root, flat], axis=-1)

@@ -1,0 +1,54 @@
+"""CMU motion capture in the exp-map benchmark format of Li et al. (CVPR 2018).
+
+File layout, field by field
+---------------------------
+- Path ``{train,test}/{action}/{action}_{n}.txt``: comma separated text, one frame a line.
+- 117 values a frame: columns 0–2 the absolute root position (CMU ASF length units), then
+  38 "joints" × 3 exp-map values (joint 0 the root orientation); 41 columns are always zero.
+- Captured at 120 Hz (not stored in the file); the benchmark loaders keep every 2nd frame.
+- The development copy stores the same table as ``.npz`` (key ``expmap``, (T, 117) float32).
+
+There is no CMU :class:`~posecast.skeleton.Skeleton` preset yet; motions carry ``skeleton="cmu"``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from posecast.data.formats._common import read_table
+from posecast.data.motion import Motion
+
+__all__ = ["CMU_FPS", "CMU_COLUMNS", "CMU_NUM_JOINTS", "read_cmu_rows", "read_cmu"]
+
+CMU_FPS = 120.0
+CMU_COLUMNS = 117
+CMU_NUM_JOINTS = 38
+
+
+def read_cmu_rows(path: str | Path, *, downsample: bool = True) -> np.ndarray:
+    """The raw (T, 117) float32 rows; every 2nd frame (60 fps) when ``downsample``."""
+    rows = read_table(path, columns=CMU_COLUMNS, key="expmap")
+    # protocol: SPEC §1 — the CMU benchmark loaders keep frames range(0, T, 2).
+    return np.ascontiguousarray(rows[::2]) if downsample else rows
+
+
+def read_cmu(path: str | Path, *, downsample: bool = True) -> Motion:
+    """Read one CMU file (``.txt`` or ``.npz``) → :class:`Motion` (T, 38, 3), ``skeleton="cmu"``.
+
+    ``meta``: action (the parent folder), split (``train``/``test`` when the grandparent folder
+    is one of them), name ``{action}/{stem}``, source, source_fps.
+    """
+    path = Path(path)
+    rows = read_cmu_rows(path, downsample=downsample)
+    split = path.parent.parent.name if path.parent.parent.name in ("train", "test") else None
+    meta = {
+        "action": path.parent.name,
+        "split": split,
+        "name": f"{path.parent.name}/{path.stem}",
+        "source": str(path),
+        "source_fps": CMU_FPS,
+    }
+    expmap = rows[:, 3:].reshape(len(rows), CMU_NUM_JOINTS, 3)
+    return Motion(expmap=expmap, trans=rows[:, :3], fps=CMU_FPS / 2 if downsample else CMU_FPS, skeleton="cmu", meta=meta)

@@ -1,0 +1,89 @@
+"""Human3.6M in the exponential-map format of Martinez et al. (the ``h3.6m`` release).
+
+File layout, field by field
+---------------------------
+- Path ``S{subject}/{action}_{subaction}.txt``: comma separated text, one frame a line, 50 fps.
+- 99 values a frame: columns 0–2 the root position (Martinez stores the per-frame root
+  translation there), then 32 joints × 3 exp-map values: joint j at columns ``3+3j .. 3+3j+2``.
+  Joint 0 is the root orientation; the joint order is ``posecast.skeleton.H36M_JOINT_NAMES``.
+- The development copy stores the same table as ``.npz`` (key ``expmap``, shape (T, 99), float32),
+  same relative path with ``.npz``.
+
+The h36m-srnn protocol scores Martinez's rows as they are, so :func:`read_h36m_rows` gives the raw
+(T, 99) table; :class:`~posecast.data.motion.Motion` keeps the same numbers split into ``trans``
+(columns 0–2) and ``expmap`` (columns 3–98), and ``features.joints_to_expmap_rows`` rebuilds the rows.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from posecast.data.formats._common import read_table
+from posecast.data.motion import Motion
+from posecast.errors import InputError
+
+__all__ = [
+    "H36M_ACTIONS",
+    "H36M_FPS",
+    "H36M_COLUMNS",
+    "H36M_TRAIN_SUBJECTS",
+    "H36M_TEST_SUBJECTS",
+    "parse_h36m_name",
+    "read_h36m_rows",
+    "read_h36m",
+]
+
+#: the 15 actions (SPEC §1), in the order of Martinez's code.
+H36M_ACTIONS = (
+    "walking", "eating", "smoking", "discussion", "directions", "greeting", "phoning", "posing",
+    "purchases", "sitting", "sittingdown", "takingphoto", "waiting", "walkingdog", "walkingtogether",
+)  # fmt: skip
+H36M_FPS = 50.0
+H36M_COLUMNS = 99
+H36M_NUM_JOINTS = 32
+H36M_TRAIN_SUBJECTS = (1, 6, 7, 8, 9, 11)  # SPEC §1
+H36M_TEST_SUBJECTS = (5,)  # SPEC §1: test and validation
+
+_NAME = re.compile(r"^(?P<action>[a-z]+)_(?P<sub>\d+)$")
+_SUBJECT = re.compile(r"^S(?P<subject>\d+)$")
+
+
+def parse_h36m_name(path: str | Path) -> dict:
+    """``.../S5/walking_1.txt`` → ``{"subject": 5, "action": "walking", "subaction": 1, "name": "S5/walking_1"}``.
+
+    Raises :class:`InputError` for a name outside the ``S{subject}/{action}_{sub}`` pattern or an
+    action that is not one of the 15 of SPEC §1.
+    """
+    path = Path(path)
+    subject = _SUBJECT.match(path.parent.name)
+    name = _NAME.match(path.stem)
+    if subject is None or name is None:
+        raise InputError(f"{path}: not an H3.6M file name (expected S{{subject}}/{{action}}_{{subaction}}.txt)")
+    action = name["action"]
+    if action not in H36M_ACTIONS:
+        raise InputError(f"{path}: unknown H3.6M action {action!r}")
+    subj = int(subject["subject"])
+    return {"subject": subj, "action": action, "subaction": int(name["sub"]), "name": f"S{subj}/{path.stem}"}
+
+
+def read_h36m_rows(path: str | Path, *, downsample: bool = True) -> np.ndarray:
+    """The raw Martinez rows: (T, 99) float32; at 25 fps when ``downsample`` (else the 50 fps source)."""
+    rows = read_table(path, columns=H36M_COLUMNS, key="expmap")
+    # protocol: SPEC §1 — 25 fps are the even frames of the 50 fps file (Martinez keeps x[::2]).
+    return np.ascontiguousarray(rows[::2]) if downsample else rows
+
+
+def read_h36m(path: str | Path, *, downsample: bool = True) -> Motion:
+    """Read one H3.6M file (``.txt`` or ``.npz`` copy) → :class:`Motion` on the ``h36m`` skeleton.
+
+    ``expmap`` (T, 32, 3) = columns 3–98, ``trans`` (T, 3) = columns 0–2, fps 25 (50 without
+    ``downsample``). ``meta``: subject, action, subaction, name, source, source_fps.
+    """
+    info = parse_h36m_name(path)
+    rows = read_h36m_rows(path, downsample=downsample)
+    expmap = rows[:, 3:].reshape(len(rows), H36M_NUM_JOINTS, 3)
+    meta = {**info, "source": str(path), "source_fps": H36M_FPS}
+    return Motion(expmap=expmap, trans=rows[:, :3], fps=H36M_FPS / 2 if downsample else H36M_FPS, skeleton="h36m", meta=meta)

@@ -1,0 +1,53 @@
+"""The in-memory motion clip every reader returns."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from posecast.errors import InputError
+
+__all__ = ["Motion"]
+
+
+@dataclass
+class Motion:
+    """One motion sequence in local axis-angle form.
+
+    ``expmap``   (T, J, 3) float32: local axis-angle of EVERY joint of ``skeleton`` (joint 0 is the
+                 root orientation; non-modelled joints are zero, i.e. the identity).
+    ``trans``    (T, 3) float32 root position / translation, or None where the source has none.
+    ``fps``      frames per second of ``expmap``.
+    ``skeleton`` skeleton name: ``"smpl"``, ``"h36m"`` or ``"cmu"`` (CMU has no preset yet).
+    ``meta``     free-form facts about the source (subject, action, source file, source fps …).
+    """
+
+    expmap: np.ndarray
+    trans: np.ndarray | None
+    fps: float
+    skeleton: str
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.expmap = np.ascontiguousarray(self.expmap, dtype=np.float32)
+        where = self.meta.get("source", "motion")
+        if self.expmap.ndim != 3 or self.expmap.shape[-1] != 3:
+            raise InputError(f"{where}: expmap must have shape (T, J, 3), got {self.expmap.shape}")
+        if self.trans is not None:
+            self.trans = np.ascontiguousarray(self.trans, dtype=np.float32)
+            if self.trans.shape != (self.expmap.shape[0], 3):
+                raise InputError(f"{where}: trans must have shape ({self.expmap.shape[0]}, 3), got {self.trans.shape}")
+        self.fps = float(self.fps)
+
+    @property
+    def num_frames(self) -> int:
+        return int(self.expmap.shape[0])
+
+    @property
+    def num_joints(self) -> int:
+        return int(self.expmap.shape[1])
+
+    def with_frames(self, expmap: np.ndarray, trans: np.ndarray | None, fps: float) -> "Motion":
+        """A copy with new frames (after resampling or slicing); ``meta`` is copied."""
+        return replace(self, expmap=expmap, trans=trans, fps=fps, meta=dict(self.meta))

@@ -1,0 +1,284 @@
+"""The prepared training store: every frame of a dataset in one memory-mapped array.
+
+Folder layout (``FORMAT_VERSION`` 1)
+------------------------------------
+- ``poses.npy``  (F, J, 3) float32: local axis-angle of all sequences, concatenated.
+- ``trans.npy``  (F, 3) float32 root positions, only where some sequence has them (zeros for
+  the sequences that do not; their record says ``has_trans: false``).
+- ``index.json`` top level: ``format_version, dataset, skeleton, fps, num_frames, num_joints,
+  split_aliases`` and ``sequences``: one record per sequence with ``name, split, start, length,
+  action, subject, subaction, source, has_trans`` (``start`` is the first row in ``poses.npy``).
+
+``split_aliases`` maps a split that has no sequences of its own to the one it reuses: H3.6M
+validates on its test subject 5 (SPEC §1), so it holds ``{"validation": "test"}``.
+
+Writing is atomic: :class:`StoreWriter` fills a temporary sibling folder and renames it into
+place on :meth:`~StoreWriter.commit`; an error or an exception leaves any existing store intact.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import struct
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from posecast.data.motion import Motion
+from posecast.errors import InputError
+
+__all__ = ["FORMAT_VERSION", "SPLITS", "SequenceRecord", "MotionStore", "StoreWriter"]
+
+FORMAT_VERSION = 1
+SPLITS = ("train", "validation", "test")
+_HEADER_BYTES = 128  # fixed .npy header size, so the shape can be written after streaming the data
+
+
+@dataclass(frozen=True)
+class SequenceRecord:
+    """One sequence of a store. ``id`` is its position in ``index.json``; ``start``/``length`` in frames."""
+
+    id: int
+    name: str
+    split: str
+    start: int
+    length: int
+    action: str | None = None
+    subject: str | int | None = None
+    subaction: int | None = None
+    source: str | None = None
+    has_trans: bool = False
+
+
+class MotionStore:
+    """A prepared store opened read-only; ``poses`` and ``trans`` are memory maps."""
+
+    def __init__(self, path: Path, index: dict, poses: np.ndarray, trans: np.ndarray | None):
+        self.path = path
+        self.index = index
+        self.dataset: str = index["dataset"]
+        self.skeleton: str = index["skeleton"]
+        self.fps: float = float(index["fps"])
+        self.split_aliases: dict[str, str] = dict(index.get("split_aliases", {}))
+        self.records: tuple[SequenceRecord, ...] = tuple(
+            SequenceRecord(id=i, **{k: v for k, v in rec.items() if k != "id"}) for i, rec in enumerate(index["sequences"])
+        )
+        self.all_poses = poses  # (F, J, 3)
+        self.all_trans = trans  # (F, 3) or None
+        self._starts = np.array([r.start for r in self.records], dtype=np.int64)
+        self._lengths = np.array([r.length for r in self.records], dtype=np.int64)
+
+    @classmethod
+    def open(cls, path: str | Path) -> "MotionStore":
+        """Memory-map the store at ``path``; raises :class:`InputError` if it is missing or inconsistent."""
+        path = Path(path)
+        index_file = path / "index.json"
+        if not index_file.is_file():
+            raise InputError(f"{path}: not a prepared store (no index.json); run `posecast prepare` first")
+        try:
+            index = json.loads(index_file.read_text())
+        except json.JSONDecodeError as err:
+            raise InputError(f"{index_file}: invalid JSON: {err}") from None
+        if index.get("format_version") != FORMAT_VERSION:
+            raise InputError(f"{index_file}: store format {index.get('format_version')} is not {FORMAT_VERSION}; prepare it again")
+        try:
+            poses = np.load(path / "poses.npy", mmap_mode="r")
+            trans = np.load(path / "trans.npy", mmap_mode="r") if (path / "trans.npy").is_file() else None
+        except (OSError, ValueError) as err:
+            raise InputError(f"{path}: cannot map the store arrays: {err}") from None
+        if poses.ndim != 3 or poses.shape[0] != index["num_frames"] or poses.shape[2] != 3:
+            raise InputError(f"{path / 'poses.npy'}: shape {poses.shape} does not match index.json ({index['num_frames']} frames)")
+        return cls(path, index, poses, trans)
+
+    # --- queries ---------------------------------------------------------------------------
+    @property
+    def num_joints(self) -> int:
+        return int(self.all_poses.shape[1])
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """(S,) int64 frame counts of all sequences, by record id."""
+        return self._lengths.copy()
+
+    def sequences(self, split: str | None = None) -> list[SequenceRecord]:
+        """Records of ``split`` (``train`` | ``validation`` | ``test``; aliases applied), or all for None."""
+        if split is None:
+            return list(self.records)
+        if split not in SPLITS:
+            raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
+        label = self.split_aliases.get(split, split)
+        return [r for r in self.records if r.split == label]
+
+    def _record(self, record: SequenceRecord | int) -> SequenceRecord:
+        return self.records[record if isinstance(record, (int, np.integer)) else record.id]
+
+    def poses(self, record: SequenceRecord | int) -> np.ndarray:
+        """(T, J, 3) read-only view of one sequence's poses."""
+        r = self._record(record)
+        return self.all_poses[r.start : r.start + r.length]
+
+    def trans(self, record: SequenceRecord | int) -> np.ndarray | None:
+        """(T, 3) view of one sequence's root positions, None where it has none."""
+        r = self._record(record)
+        if self.all_trans is None or not r.has_trans:
+            return None
+        return self.all_trans[r.start : r.start + r.length]
+
+    def gather(self, seq_ids: Sequence[int] | Sequence[SequenceRecord] | np.ndarray, starts: np.ndarray, length: int) -> np.ndarray:
+        """Windows ``poses(seq_ids[n])[starts[n] : starts[n] + length]`` → (N, length, J, 3) float32.
+
+        ``starts`` are relative to each sequence. One fancy-indexing read of the flat array
+        (``offset + starts[:, None] + arange(length)``); raises ValueError for a window that
+        leaves its sequence.
+        """
+        if _is_record_list(seq_ids):
+            seq_ids = [r.id for r in seq_ids]
+        ids = np.asarray(seq_ids, dtype=np.int64)
+        starts = np.asarray(starts, dtype=np.int64)
+        if ids.shape != starts.shape or ids.ndim != 1:
+            raise ValueError(f"seq_ids and starts must be matching 1-D arrays, got {ids.shape} and {starts.shape}")
+        if len(ids) and (ids.min() < 0 or ids.max() >= len(self.records)):
+            raise ValueError(f"sequence ids must lie in [0, {len(self.records)})")
+        bad = (starts < 0) | (starts + length > self._lengths[ids])
+        if bad.any():
+            n = int(np.argmax(bad))
+            raise ValueError(f"window {n} ({starts[n]}..{starts[n] + length}) leaves sequence {ids[n]} of length {self._lengths[ids[n]]}")
+        rows = (self._starts[ids] + starts)[:, None] + np.arange(length, dtype=np.int64)  # (N, length)
+        return np.asarray(self.all_poses[rows], dtype=np.float32)
+
+    def __len__(self) -> int:
+        return len(self.records)
+
+    def __repr__(self) -> str:
+        counts = {s: len(self.sequences(s)) for s in SPLITS}
+        return f"MotionStore({str(self.path)!r}, dataset={self.dataset!r}, skeleton={self.skeleton!r}, fps={self.fps:g}, sequences={counts})"
+
+
+def _is_record_list(values) -> bool:
+    return isinstance(values, (list, tuple)) and len(values) > 0 and isinstance(values[0], SequenceRecord)
+
+
+def _npy_header(shape: tuple[int, ...], dtype: np.dtype) -> bytes:
+    """A version-1.0 ``.npy`` header padded to exactly ``_HEADER_BYTES`` (the format allows padding)."""
+    text = repr({"descr": np.lib.format.dtype_to_descr(np.dtype(dtype)), "fortran_order": False, "shape": tuple(shape)})
+    body = text.encode("latin1")
+    pad = _HEADER_BYTES - 10 - len(body) - 1
+    if pad < 0:
+        raise ValueError(f"shape {shape} too long for the fixed npy header")
+    return b"\x93NUMPY\x01\x00" + struct.pack("<H", _HEADER_BYTES - 10) + body + b" " * pad + b"\n"
+
+
+class StoreWriter:
+    """Stream motions into a new store; nothing appears at ``out_dir`` until :meth:`commit`.
+
+    Use as a context manager: leaving the block with an exception removes the temporary folder,
+    leaving the block normally commits. ``out_dir`` may be an existing store (it is replaced
+    only after the new one is complete) but not another non-empty folder.
+    """
+
+    def __init__(self, out_dir: str | Path, *, dataset: str, skeleton: str, fps: float, split_aliases: dict[str, str] | None = None):
+        self.out_dir = Path(out_dir)
+        if self.out_dir.exists() and not self.out_dir.is_dir():
+            raise InputError(f"{self.out_dir}: exists and is not a folder")
+        if self.out_dir.exists() and not (self.out_dir / "index.json").is_file() and any(self.out_dir.iterdir()):
+            raise InputError(f"{self.out_dir}: exists, is not empty and is not a posecast store; refusing to replace it")
+        self.out_dir.parent.mkdir(parents=True, exist_ok=True)
+        self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.tmp-", dir=self.out_dir.parent))
+        os.chmod(self._tmp, 0o755)  # mkdtemp makes it private; a store is an ordinary readable folder
+        self._meta = {"dataset": dataset, "skeleton": skeleton, "fps": float(fps), "split_aliases": dict(split_aliases or {})}
+        self._poses = open(self._tmp / "poses.npy", "wb")
+        self._trans = open(self._tmp / "trans.npy", "wb")
+        for f in (self._poses, self._trans):
+            f.write(b"\0" * _HEADER_BYTES)  # placeholder, the real header is written on commit
+        self._records: list[dict] = []
+        self._frames = 0
+        self._joints: int | None = None
+        self._done = False
+
+    def add(self, motion: Motion, *, name: str, split: str, action: str | None = None, subject: str | int | None = None,
+            subaction: int | None = None, source: str | None = None) -> None:  # fmt: skip
+        """Append one sequence (its fps must equal the store's)."""
+        if split not in SPLITS:
+            raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
+        if abs(motion.fps - self._meta["fps"]) > 1e-6:
+            raise ValueError(f"{name}: motion at {motion.fps:g} fps, store at {self._meta['fps']:g} fps")
+        if self._joints is None:
+            self._joints = motion.num_joints
+        elif motion.num_joints != self._joints:
+            raise InputError(f"{source or name}: {motion.num_joints} joints, the other sequences have {self._joints}")
+        self._poses.write(np.ascontiguousarray(motion.expmap, dtype="<f4").tobytes())
+        trans = motion.trans if motion.trans is not None else np.zeros((motion.num_frames, 3), np.float32)
+        self._trans.write(np.ascontiguousarray(trans, dtype="<f4").tobytes())
+        self._records.append({
+            "name": name, "split": split, "start": self._frames, "length": motion.num_frames, "action": action,
+            "subject": subject, "subaction": subaction, "source": source,
+            "has_trans": motion.trans is not None,
+        })  # fmt: skip
+        self._frames += motion.num_frames
+
+    @property
+    def num_sequences(self) -> int:
+        return len(self._records)
+
+    def commit(self) -> Path:
+        """Finish the arrays and index, then move the folder into place (replacing an old store)."""
+        if self._done:
+            return self.out_dir
+        if not self._records:
+            self.abort()
+            raise InputError(f"{self.out_dir}: no sequences to write")
+        joints = int(self._joints)
+        for f, shape in ((self._poses, (self._frames, joints, 3)), (self._trans, (self._frames, 3))):
+            f.seek(0)
+            f.write(_npy_header(shape, np.dtype("<f4")))
+            f.flush()
+            os.fsync(f.fileno())
+            f.close()
+        if not any(r["has_trans"] for r in self._records):
+            (self._tmp / "trans.npy").unlink()
+        index = {"format_version": FORMAT_VERSION, **self._meta, "num_frames": self._frames, "num_joints": joints,
+                 "sequences": self._records}  # fmt: skip
+        (self._tmp / "index.json").write_text(json.dumps(index, indent=1))
+        self._replace()
+        self._done = True
+        return self.out_dir
+
+    def _replace(self) -> None:
+        # Two renames: the old store moves aside only once the new one is complete, and is
+        # deleted only after the new one is in place.
+        old = None
+        if self.out_dir.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.old-", dir=self.out_dir.parent))
+            os.rmdir(old)
+            os.replace(self.out_dir, old)
+        try:
+            os.replace(self._tmp, self.out_dir)
+        except OSError:
+            if old is not None:
+                os.replace(old, self.out_dir)
+            raise
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+
+    def abort(self) -> None:
+        """Drop the temporary folder; any existing store stays as it was."""
+        for f in (self._poses, self._trans):
+            if not f.closed:
+                f.close()
+        shutil.rmtree(self._tmp, ignore_errors=True)
+        self._done = True
+
+    def __enter__(self) -> "StoreWriter":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is not None:
+            self.abort()
+        elif not self._done:
+            self.commit()
+

@@ -1,0 +1,101 @@
+"""The prepared store: round trip, vectorized gather, atomic writes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from posecast.data.motion import Motion
+from posecast.data.store import MotionStore, StoreWriter
+from posecast.errors import InputError
+
+
+def _motions(rng, lengths, joints=5, trans=True):
+    return [
+        Motion(expmap=rng.normal(size=(n, joints, 3)), trans=rng.normal(size=(n, 3)) if trans else None, fps=25.0, skeleton="h36m")
+        for n in lengths
+    ]
+
+
+def _write(path, motions, splits=None):
+    with StoreWriter(path, dataset="toy", skeleton="h36m", fps=25.0, split_aliases={"validation": "test"}) as w:
+        for i, m in enumerate(motions):
+            w.add(m, name=f"seq{i}", split=(splits or ["train", "test"])[i % len(splits or ["train", "test"])], action="walk", subject=i)
+    return MotionStore.open(path)
+
+
+def test_round_trip(tmp_path, rng):
+    motions = _motions(rng, [7, 12, 5])
+    store = _write(tmp_path / "store", motions)
+    assert len(store) == 3 and store.fps == 25.0 and store.skeleton == "h36m" and store.num_joints == 5
+    assert isinstance(store.all_poses, np.memmap)
+    for rec, m in zip(store.sequences(), motions):
+        np.testing.assert_array_equal(store.poses(rec), m.expmap)
+        np.testing.assert_array_equal(store.trans(rec), m.trans)
+    assert [r.name for r in store.sequences("train")] == ["seq0", "seq2"]
+    assert store.sequences("validation") == store.sequences("test")  # the alias
+    np.testing.assert_array_equal(store.lengths, [7, 12, 5])
+    index = json.loads((tmp_path / "store" / "index.json").read_text())
+    assert index["format_version"] == 1 and index["num_frames"] == 24
+    assert index["sequences"][1]["start"] == 7 and index["sequences"][1]["subject"] == 1
+
+
+def test_gather_equals_naive_slicing(tmp_path, rng):
+    store = _write(tmp_path / "store", _motions(rng, [30, 12, 20]))
+    ids = np.array([0, 2, 1, 0, 2])
+    starts = np.array([0, 10, 2, 25, 0])
+    got = store.gather(ids, starts, 5)
+    expected = np.stack([store.poses(int(i))[s : s + 5] for i, s in zip(ids, starts)])
+    assert got.shape == (5, 5, 5, 3) and got.dtype == np.float32
+    np.testing.assert_array_equal(got, expected)
+    by_record = store.gather(store.sequences()[:2], np.array([1, 1]), 3)  # records work as ids
+    np.testing.assert_array_equal(by_record, store.gather([0, 1], [1, 1], 3))
+    with pytest.raises(ValueError, match="leaves sequence 1 of length 12"):
+        store.gather([1], [8], 5)
+    with pytest.raises(ValueError, match="leaves sequence"):
+        store.gather([0], [-1], 5)
+
+
+def test_sequences_without_trans(tmp_path, rng):
+    store = _write(tmp_path / "store", _motions(rng, [4, 4], trans=False))
+    assert store.all_trans is None and store.trans(0) is None
+    assert not (tmp_path / "store" / "trans.npy").exists()
+
+
+def test_failed_write_keeps_old_store(tmp_path, rng):
+    path = tmp_path / "store"
+    old = _write(path, _motions(rng, [6, 6]))
+    before = np.array(old.all_poses)
+    with pytest.raises(RuntimeError):
+        with StoreWriter(path, dataset="toy", skeleton="h36m", fps=25.0) as w:
+            w.add(_motions(rng, [9])[0], name="new", split="train")
+            raise RuntimeError("conversion failed half way")
+    again = MotionStore.open(path)
+    np.testing.assert_array_equal(again.all_poses, before)
+    assert [p.name for p in tmp_path.iterdir()] == ["store"]  # no temporary folder left
+    new = _write(path, _motions(rng, [3]))  # a successful write replaces it
+    assert len(new) == 1 and sorted(p.name for p in tmp_path.iterdir()) == ["store"]
+
+
+def test_writer_refuses_other_folders_and_mismatches(tmp_path, rng):
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / "notes.txt").write_text("keep me")
+    with pytest.raises(InputError, match="not a posecast store"):
+        StoreWriter(other, dataset="toy", skeleton="h36m", fps=25.0)
+    with StoreWriter(tmp_path / "s", dataset="toy", skeleton="h36m", fps=25.0) as w:
+        with pytest.raises(ValueError, match="motion at 60 fps, store at 25 fps"):
+            w.add(Motion(expmap=np.zeros((3, 5, 3)), trans=None, fps=60.0, skeleton="h36m"), name="x", split="train")
+        w.add(_motions(rng, [3])[0], name="a", split="train")
+        with pytest.raises(InputError, match="4 joints, the other sequences have 5"):
+            w.add(Motion(expmap=np.zeros((3, 4, 3)), trans=None, fps=25.0, skeleton="h36m"), name="b", split="train")
+
+
+def test_open_errors(tmp_path):
+    with pytest.raises(InputError, match="not a prepared store"):
+        MotionStore.open(tmp_path)
+    (tmp_path / "index.json").write_text('{"format_version": 99}')
+    with pytest.raises(InputError, match="store format 99"):
+        MotionStore.open(tmp_path)
