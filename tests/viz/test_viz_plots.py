@@ -9,7 +9,8 @@ import pytest
 from matplotlib.image import imread
 
 from posecast.errors import InputError
-from posecast.viz.plots import load_result, pck_threshold_count, pck_until, plot_error_curves, plot_pck, save_figure
+from posecast.metrics import auc_threshold_count
+from posecast.viz.plots import load_result, pck_until, plot_error_curves, plot_pck, save_figure
 
 THRESHOLDS = [0.001, 0.005, 0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3]
 
@@ -40,7 +41,7 @@ def test_pck_until_is_the_mean_over_the_first_t_frames():
 
 
 def test_threshold_count_follows_spec():
-    assert [pck_threshold_count(t) for t in (3, 6, 12, 18, 24)] == [6, 7, 8, 9, 9]
+    assert [auc_threshold_count(t) for t in (3, 6, 12, 18, 24)] == [6, 7, 8, 9, 9]
 
 
 def test_pck_plot_panels_lines_and_png(tmp_path):

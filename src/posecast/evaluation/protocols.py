@@ -6,14 +6,7 @@ from dataclasses import dataclass
 
 from posecast.errors import InputError
 
-__all__ = ["Protocol", "PROTOCOLS", "get_protocol", "H36M_ACTIONS"]
-
-#: the 15 H3.6M actions (SPEC §1).
-H36M_ACTIONS = (
-    "directions", "discussion", "eating", "greeting", "phoning", "posing", "purchases", "sitting",
-    "sittingdown", "smoking", "takingphoto", "waiting", "walking", "walkingdog", "walkingtogether",
-)  # fmt: skip
-
+__all__ = ["Protocol", "PROTOCOLS", "get_protocol"]
 
 @dataclass(frozen=True)
 class Protocol:

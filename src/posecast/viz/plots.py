@@ -22,12 +22,12 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from posecast.errors import InputError
+from posecast.metrics import auc_threshold_count
 
 __all__ = [
     "PROTOCOL_FPS",
     "load_result",
     "pck_until",
-    "pck_threshold_count",
     "plot_pck",
     "plot_error_curves",
     "save_figure",
@@ -80,12 +80,6 @@ def pck_until(result: Mapping, t: int) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray([float(k) for k in thresholds]), values[:, :t].mean(axis=1)
 
 
-def pck_threshold_count(t: int) -> int:
-    """How many of the 9 thresholds the PCK curve (and AUC) at horizon ``t`` uses."""
-    # protocol: SPEC §4 — shorter horizons stop early to avoid saturation (Fig. 8 of the paper).
-    return 6 if t < 6 else 7 if t < 12 else 8 if t < 18 else 9
-
-
 def _fps(result: Mapping, fps: float | None) -> float:
     if fps is not None:
         return float(fps)
@@ -114,7 +108,7 @@ def plot_pck(
 
     ``fps``: the frame rate of the target frames; by default taken from each result's protocol.
     A horizon of ``ms`` milliseconds is ``round(ms · fps / 1000)`` frames. ``limit_thresholds``:
-    use only the thresholds :func:`pck_threshold_count` gives for that horizon, as Fig. 8 does.
+    use only the thresholds :func:`posecast.metrics.auc_threshold_count` gives for that horizon, as Fig. 8 does.
     """
     loaded = {label: load_result(r) for label, r in results.items()}
     if not loaded:
@@ -126,7 +120,7 @@ def plot_pck(
             t = max(1, int(round(ms * _fps(result, fps) / 1000.0)))
             rho, pck = pck_until(result, t)
             if limit_thresholds:
-                rho, pck = rho[: pck_threshold_count(t)], pck[: pck_threshold_count(t)]
+                rho, pck = rho[: auc_threshold_count(t)], pck[: auc_threshold_count(t)]
             ax.plot(rho, pck, marker="o", markersize=3, label=label)
         ax.set_title(f"{ms:g} ms")
         ax.set_xlabel("threshold ρ (thigh units)")
