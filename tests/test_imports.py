@@ -17,7 +17,7 @@ LAYERS = {
     "forecaster": 5,
     "evaluation": 6,
     "training": 7, "config": 7.5,
-    "api": 8,
+    "api": 8, "demo": 8,
     "cli": 9, "__main__": 10, "__init__": 10, "configs": 10,
 }  # fmt: skip
 

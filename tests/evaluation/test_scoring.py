@@ -118,3 +118,17 @@ def test_zero_velocity_on_a_synthetic_store(tmp_path):
     result = evaluate_samples(zero_velocity_predictor, samples)
     per_frame = np.asarray(result["per_frame"]["joint_angle"])
     assert per_frame[0] > 0 and per_frame[-1] > per_frame[0]  # errors grow with the horizon
+
+
+def test_h36m_euler_projects_predictions_first():
+    # rotation-matrix predictions slightly off SO(3) (as a network writes them): |R[0,2]| may
+    # exceed 1, which gives NaN Euler angles unless the prediction is projected (SPEC §4)
+    gen = torch.Generator().manual_seed(5)
+    target = roma.random_rotmat((8, 25, 21), dtype=torch.float64)
+    pred = target @ roma.rotvec_to_rotmat(0.05 * torch.randn(8, 25, 21, 3, generator=gen, dtype=torch.float64))
+    pred = pred * 1.01
+    pred[0, 0, 1] = torch.tensor([[0.0, 0.0, 1.02], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]], dtype=torch.float64)
+    result = score(pred.flatten(-3).numpy(), target.flatten(-3).numpy(), protocol="h36m-srnn", rep="rotmat")
+    assert np.isfinite(result["srnn_euler"]["all"]).all()
+    exact = score((pred / 1.01).flatten(-3).numpy(), target.flatten(-3).numpy(), protocol="h36m-srnn", rep="rotmat")
+    np.testing.assert_allclose(result["srnn_euler"]["all"][1:], exact["srnn_euler"]["all"][1:], rtol=1e-3)

@@ -13,7 +13,7 @@ __all__ = ["main"]
 
 # One entry per sub-command module in this package; each defines register(subparsers), which adds
 # its parser and sets ``func(args) -> int``.
-COMMAND_MODULES = ("score", "baseline", "prepare", "render", "export", "train", "evaluate", "list_cmd")
+COMMAND_MODULES = ("score", "baseline", "prepare", "render", "export", "train", "evaluate", "list_cmd", "report", "demo")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from posecast.evaluation.report import LAYOUTS, comparison_table, group_runs, load_run
+from posecast.evaluation.report import LAYOUTS, comparison_table, group_runs, load_run, write_report
 from posecast.evaluation.tables import render_table
-from posecast.fileio import atomic_write_text
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,18 +36,3 @@ def run(args: argparse.Namespace) -> int:
         write_report(Path(args.out), groups, tables, protocol=protocol)
         print(f"wrote {args.out}/report.md")
     return 0
-
-
-def write_report(out: Path, groups, tables, *, protocol: str) -> None:
-    from posecast.viz.plots import plot_error_curves, plot_pck, save_figure
-
-    markdown = [f"# posecast report · {protocol}", ""]
-    for layout, (header, rows) in tables.items():
-        markdown += [f"## {layout} term" if layout != "h36m" else "## per action", "", render_table(header, rows, style="markdown")]
-        atomic_write_text(out / f"report-{layout}.csv", render_table(header, rows, style="csv"))
-        atomic_write_text(out / f"report-{layout}.tex", render_table(header, rows, style="latex"))
-    results = {label: runs[0].result for label, runs in groups.items()}  # curves: the first seed of each
-    save_figure(plot_pck(results), out / "pck.png")
-    save_figure(plot_error_curves(results), out / "errors.png")
-    markdown += ["![PCK curves](pck.png)", "", "![error versus horizon](errors.png)", ""]
-    atomic_write_text(out / "report.md", "\n".join(markdown))

@@ -7,6 +7,7 @@ paper's ablation tables average several runs.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,8 +15,10 @@ import numpy as np
 
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
+from posecast.evaluation.tables import render_table
+from posecast.fileio import atomic_write_text
 
-__all__ = ["RunResult", "load_run", "group_runs", "comparison_table", "LAYOUTS"]
+__all__ = ["RunResult", "load_run", "group_runs", "comparison_table", "write_report", "LAYOUTS"]
 
 METRICS = (("euler", "Euler"), ("joint_angle", "Joint angle"), ("positional", "Positional"), ("auc", "PCK (AUC)"))
 
@@ -111,3 +114,31 @@ def comparison_table(groups: dict[str, list[RunResult]], *, layout: str) -> tupl
             cells += [_cell([_until_value(r.result, f, metric) for r in runs], digits) for f in frames]
         rows.append([label, *cells])
     return header, rows
+
+
+def write_report(out: Path, groups: dict[str, list[RunResult]], tables: dict[str, tuple[list[str], list[list[str]]]], *,
+                 protocol: str, title: str | None = None, intro: Sequence[str] = (),
+                 appendix: Sequence[str] = ()) -> Path:  # fmt: skip
+    """Write ``report.md`` (the tables and curves), ``report-<layout>.csv`` / ``.tex``, ``pck.png`` and ``errors.png``.
+
+    ``tables``: ``{layout: comparison_table(...)}``. ``intro`` and ``appendix`` are Markdown lines put
+    under the title and after the figures (``posecast demo`` says there what it trained).
+    """
+    from posecast.viz.plots import plot_error_curves, plot_pck, save_figure  # matplotlib only when writing
+
+    out = Path(out)
+    markdown = [title or f"# posecast report · {protocol}", ""]
+    if intro:
+        markdown += [*intro, ""]
+    for layout, (header, rows) in tables.items():
+        markdown += [f"## {layout} term" if layout != "h36m" else "## per action", "", render_table(header, rows, style="markdown")]
+        atomic_write_text(out / f"report-{layout}.csv", render_table(header, rows, style="csv"))
+        atomic_write_text(out / f"report-{layout}.tex", render_table(header, rows, style="latex"))
+    results = {label: runs[0].result for label, runs in groups.items()}  # curves: the first seed of each
+    save_figure(plot_pck(results), out / "pck.png")
+    save_figure(plot_error_curves(results), out / "errors.png")
+    markdown += ["![PCK curves](pck.png)", "", "![error versus horizon](errors.png)", ""]
+    if appendix:
+        markdown += [*appendix, ""]
+    atomic_write_text(out / "report.md", "\n".join(markdown))
+    return out / "report.md"

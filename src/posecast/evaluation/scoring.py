@@ -8,7 +8,7 @@ import torch
 from posecast.errors import InputError
 from posecast.evaluation.protocols import Protocol, get_protocol
 from posecast.metrics import PCK_THRESHOLDS, euler_error_per_sample, per_frame_metrics, until
-from posecast.rotations import REPRESENTATION_SIZES, convert
+from posecast.rotations import REPRESENTATION_SIZES, convert, project_to_rotation
 from posecast.skeleton import Skeleton, get_skeleton
 
 __all__ = ["score", "to_local_rotations", "score_rotations"]
@@ -76,8 +76,10 @@ def score_rotations(
     result: dict = {"protocol": protocol.name, "n_samples": int(n)}
     srnn = None
     if protocol.is_h36m:
-        # protocol: SPEC §5 — H3.6M's Euler error is Martinez's: full skeleton, per-sample mask.
-        srnn = euler_error_per_sample(_h36m_full(pred, skeleton), _h36m_full(target, skeleton))  # (N, T)
+        # protocol: SPEC §5 — H3.6M's Euler error is Martinez's: full skeleton, per-sample mask;
+        # protocol: SPEC §4 — on predictions projected to the nearest rotation, as every metric.
+        projected = project_to_rotation(pred.to(torch.float64))
+        srnn = euler_error_per_sample(_h36m_full(projected, skeleton), _h36m_full(target.to(torch.float64), skeleton))  # (N, T)
         per_frame["euler"] = srnn.mean(0).numpy()
     result["per_frame"] = {
         "euler": per_frame["euler"].tolist(),

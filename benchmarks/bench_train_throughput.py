@@ -1,0 +1,149 @@
+"""Training throughput of the paper's presets on this machine, and the FLOP rate it achieves.
+
+For each preset: samples/s of full training steps (forward, joint-wise loss, backward, gradient
+clip, Adam) on random normalized batches of the preset's shape, the FLOPs of one step counted by
+``torch.utils.flop_counter.FlopCounterMode``, and the achieved GFLOP/s against a float32
+matrix-multiply peak measured in the same run. FlopCounterMode has no formula for the fused
+``aten.lstm`` kernel (a GRU on CPU decomposes into counted matrix products), so recurrent layers
+it does not see are counted analytically: ``2·G·H·(I + H)`` per layer, frame and sample forward
+(G = 4 gates for LSTM, 3 for GRU) and twice that backward.
+
+    python benchmarks/bench_train_throughput.py [--presets amass/rnn-spl h36m/rnn-spl] [--steps 5]
+        [--batch 64] [--threads N] [--device cpu] [--json benchmarks/out/train_throughput.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import time
+from pathlib import Path
+
+import torch
+from torch.utils.flop_counter import FlopCounterMode
+
+from posecast.config import load_config
+from posecast.models import build_model
+from posecast.training.losses import LOSSES
+
+
+def matmul_peak(device: torch.device, *, size: int = 2048, repeats: int = 10) -> float:
+    """GFLOP/s of a square float32 matrix product (the best of ``repeats``)."""
+    a, b = torch.randn(size, size, device=device), torch.randn(size, size, device=device)
+    best = float("inf")
+    for _ in range(repeats):
+        _sync(device)
+        t0 = time.perf_counter()
+        a @ b
+        _sync(device)
+        best = min(best, time.perf_counter() - t0)
+    return 2 * size**3 / best / 1e9
+
+
+def _sync(device: torch.device) -> None:
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+def _setup(preset: str, *, batch: int, device: torch.device):
+    cfg = load_config(preset)
+    skeleton = "h36m" if cfg.data.dataset == "h36m" else "smpl"
+    model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation).to(device)
+    seed = torch.randn(batch, cfg.data.seed_frames, model.feature_size, device=device)
+    target = torch.randn(batch, cfg.data.target_frames, model.feature_size, device=device)
+    loss_name = model.default_loss if cfg.train.loss == "auto" else cfg.train.loss
+    loss_fn = functools.partial(LOSSES[loss_name], joint_size=model.joint_size)
+    optimizer = torch.optim.Adam(model.parameters(), lr=cfg.train.lr)
+    return cfg, model, (seed, target), loss_fn, optimizer
+
+
+def _rnn_calls(model) -> tuple[list, list]:
+    """Forward hooks that record ``(module, input shape)`` of every recurrent layer call."""
+    calls, handles = [], []
+    for module in model.modules():
+        if isinstance(module, torch.nn.RNNBase):
+            handles.append(module.register_forward_hook(lambda m, inputs, out: calls.append((m, inputs[0].shape))))
+    return calls, handles
+
+
+def _counted(module: torch.nn.RNNBase) -> bool:
+    """Whether FlopCounterMode sees this kind of recurrent layer's forward at all."""
+    counter = FlopCounterMode(display=False)
+    probe = torch.zeros(1, 2, module.input_size, device=next(module.parameters()).device)
+    with counter, torch.no_grad():
+        module(probe)
+    return counter.get_total_flops() > 0
+
+
+def _rnn_flops(module: torch.nn.RNNBase, shape) -> int:
+    """Forward plus backward FLOPs of one call of a batch-first recurrent layer on ``shape`` (B, T, I)."""
+    gates = {"LSTM": 4, "GRU": 3}.get(module.mode, 1)
+    batch, frames, size = shape[0], shape[1], module.input_size
+    forward = 0
+    for _ in range(module.num_layers):
+        forward += 2 * gates * module.hidden_size * (size + module.hidden_size) * batch * frames
+        size = module.hidden_size
+    return 3 * forward
+
+
+def _step(model, batch, loss_fn, optimizer, clip: float) -> None:
+    out = model(*batch)
+    loss = loss_fn(out.pred, out.target) + out.extra_loss
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(model.parameters(), clip)
+    optimizer.step()
+
+
+def bench_preset(preset: str, *, batch: int, steps: int, device: torch.device, peak: float) -> dict:
+    cfg, model, data, loss_fn, optimizer = _setup(preset, batch=batch, device=device)
+    model.train()
+    counter = FlopCounterMode(display=False)
+    calls, handles = _rnn_calls(model)
+    with counter:  # one step, counted (also the warm-up)
+        _step(model, data, loss_fn, optimizer, cfg.train.clip)
+    for handle in handles:
+        handle.remove()
+    flops = counter.get_total_flops() + sum(_rnn_flops(m, shape) for m, shape in calls if not _counted(m))
+    _sync(device)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        _step(model, data, loss_fn, optimizer, cfg.train.clip)
+    _sync(device)
+    seconds = (time.perf_counter() - t0) / steps
+    gflops = flops / seconds / 1e9
+    return {"preset": preset, "batch": batch, "frames": cfg.data.seed_frames + cfg.data.target_frames,
+            "parameters": sum(p.numel() for p in model.parameters()), "step_s": seconds,
+            "samples_per_s": batch / seconds, "gflop_per_step": flops / 1e9, "gflop_per_s": gflops,
+            "fraction_of_matmul_peak": gflops / peak}  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--presets", nargs="+", default=["amass/rnn-spl", "h36m/rnn-spl"])
+    parser.add_argument("--steps", type=int, default=5)
+    parser.add_argument("--batch", type=int, default=64)
+    parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--json", default="benchmarks/out/train_throughput.json")
+    args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    device = torch.device(args.device)
+    peak = matmul_peak(device)
+    rows = [bench_preset(p, batch=args.batch, steps=args.steps, device=device, peak=peak) for p in args.presets]
+    print(f"device {device}, {torch.get_num_threads()} threads, float32 matmul peak {peak:.1f} GFLOP/s")
+    print(f"{'preset':<16} {'params':>10} {'step s':>8} {'samples/s':>10} {'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8}")
+    for r in rows:
+        print(f"{r['preset']:<16} {r['parameters']:>10,} {r['step_s']:>8.3f} {r['samples_per_s']:>10.1f} "
+              f"{r['gflop_per_step']:>11.2f} {r['gflop_per_s']:>8.1f} {r['fraction_of_matmul_peak']:>8.1%}")  # fmt: skip
+    out = Path(args.json)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"device": str(device), "threads": torch.get_num_threads(), "matmul_peak_gflop_s": peak,
+                               "results": rows}, indent=1))  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,121 @@
+"""Experiment configs: YAML presets and dotted overrides on one OmegaConf structured schema.
+
+``load_config("h36m/rnn-spl", ["train.lr=5e-4"])`` starts from the defaults of
+:class:`~posecast.training.config.ExperimentConfig`, merges the preset (after its ``base:`` chain)
+and then the overrides; an unknown key or a value of the wrong type raises
+:class:`~posecast.errors.InputError` naming the key. Presets live in ``posecast/configs/<dataset>/``.
+"""
+
+from __future__ import annotations
+
+import os
+from importlib import resources
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from posecast.errors import InputError
+from posecast.training.config import ExperimentConfig
+
+__all__ = ["load_config", "apply_overrides", "config_from_dict", "config_to_yaml", "list_presets", "preset_path"]
+
+_BASE_KEY = "base"  # a preset may start from another preset and change a few keys
+
+
+def list_presets() -> list[str]:
+    """Every preset name, ``<dataset>/<row>``, sorted."""
+    root = resources.files("posecast.configs")
+    names = []
+    for group in root.iterdir():
+        if group.is_dir() and not group.name.startswith(("_", ".")):
+            names += [f"{group.name}/{f.name[:-5]}" for f in group.iterdir() if f.name.endswith(".yaml")]
+    return sorted(names)
+
+
+def preset_path(name: str) -> Path:
+    """The YAML file of preset ``name`` (``"amass/rnn-spl"``)."""
+    path = Path(str(resources.files("posecast.configs").joinpath(f"{name}.yaml")))
+    if not path.is_file():
+        raise InputError(f"unknown preset {name!r}; `posecast list presets` shows the {len(list_presets())} presets")
+    return path
+
+
+def load_config(preset: str | os.PathLike | None = None, overrides: list[str] | tuple[str, ...] = ()) -> ExperimentConfig:
+    """Compose defaults ← preset (a name or a YAML path) ← ``key=value`` overrides."""
+    merged = OmegaConf.structured(ExperimentConfig)
+    if preset is not None:
+        merged = _merge(merged, _read_preset(preset), source=str(preset))
+        if not merged.name:
+            merged = _merge(merged, {"name": _preset_name(preset)}, source=str(preset))
+    return _to_object(_merge_overrides(merged, overrides), source=str(preset) if preset else "config")
+
+
+def apply_overrides(cfg: ExperimentConfig, overrides: list[str] | tuple[str, ...]) -> ExperimentConfig:
+    """``cfg`` with ``key=value`` overrides applied (the same checks as :func:`load_config`)."""
+    return _to_object(_merge_overrides(OmegaConf.structured(cfg), overrides), source="config")
+
+
+def _merge_overrides(merged: DictConfig, overrides) -> DictConfig:
+    for item in overrides:
+        if "=" not in item:
+            raise InputError(f"override {item!r}: expected key=value, like train.lr=5e-4")
+        merged = _merge(merged, OmegaConf.from_dotlist([item]), source=f"override {item!r}")
+    return merged
+
+
+def config_from_dict(data: dict) -> ExperimentConfig:
+    """An :class:`ExperimentConfig` from its ``to_dict()`` form (as stored in a checkpoint)."""
+    return _to_object(_merge(OmegaConf.structured(ExperimentConfig), data, source="stored config"), source="stored config")
+
+
+def config_to_yaml(cfg: ExperimentConfig) -> str:
+    return cfg.to_yaml()
+
+
+def _preset_name(preset: str | os.PathLike) -> str:
+    text = str(preset)
+    return Path(text).stem if text.endswith((".yaml", ".yml")) else text
+
+
+def _read_preset(preset: str | os.PathLike, seen: tuple[str, ...] = ()) -> DictConfig:
+    """The preset's keys with its ``base:`` chain merged underneath (plain, not yet validated)."""
+    text = str(preset)
+    path = Path(text) if text.endswith((".yaml", ".yml")) else preset_path(text)
+    if not path.is_file():
+        raise InputError(f"{path}: no such config file")
+    if str(path) in seen:
+        raise InputError(f"{path}: preset base chain loops through {' -> '.join(seen)}")
+    try:
+        node = OmegaConf.load(path)
+    except Exception as err:  # yaml.YAMLError and friends
+        raise InputError(f"{path}: not a YAML config ({str(err).splitlines()[0]})") from err
+    if not isinstance(node, DictConfig):
+        raise InputError(f"{path}: a config must be a YAML mapping")
+    base = node.pop(_BASE_KEY, None)
+    if base is None:
+        return node
+    return OmegaConf.merge(_read_preset(base, seen + (str(path),)), node)
+
+
+def _merge(schema: DictConfig, update, *, source: str) -> DictConfig:
+    try:
+        return OmegaConf.merge(schema, update)
+    except OmegaConfBaseException as err:
+        raise InputError(f"{source}: {_describe(err)}") from None
+
+
+def _to_object(merged: DictConfig, *, source: str) -> ExperimentConfig:
+    try:
+        return OmegaConf.to_object(merged)
+    except OmegaConfBaseException as err:
+        raise InputError(f"{source}: {_describe(err)}") from None
+    except InputError as err:  # a dataclass __post_init__ rejected a value
+        raise InputError(f"{source}: {err}") from None
+
+
+def _describe(err: OmegaConfBaseException) -> str:
+    key = getattr(err, "full_key", None) or "?"
+    message = str(err).splitlines()[0]
+    kind = "unknown key" if type(err).__name__ == "ConfigKeyError" else "bad value for"
+    return f"{kind} {key!r}: {message}"

@@ -1,0 +1,5 @@
+# QuaterNet (Pavllo et al.) on AMASS (Table 5): hidden output layer 960 before the quaternion product.
+base: amass/quaternet-spl
+model:
+  head: dense
+  head_hidden: 960

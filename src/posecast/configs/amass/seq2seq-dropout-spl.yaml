@@ -1,0 +1,5 @@
+# Seq2seq-dropout-SPL on AMASS (Table 5).
+base: amass/seq2seq-spl
+model:
+  seq2seq_variant: dropout
+  input_dropout: 0.1

@@ -1,0 +1,5 @@
+# Seq2seq-sampling-SPL on AMASS (Table 5).
+base: amass/seq2seq-spl
+model:
+  seq2seq_variant: sampling
+  input_dropout: 0.0

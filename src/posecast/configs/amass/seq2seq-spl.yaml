@@ -1,0 +1,29 @@
+# Seq2seq-SPL on AMASS (Table 5): exp-maps, one shared LSTM 1024, dense SPL 64, ground truth fed to the decoder.
+model:
+  backbone: seq2seq
+  cell: lstm
+  hidden: 1024
+  num_layers: 1
+  input_dropout: 0.0
+  seq2seq_variant: supervised
+  head: spl
+  spl_variant: dense
+  spl_tree: kinematic
+  spl_hidden: 64
+data:
+  dataset: amass
+  representation: expmap
+  normalization: variance   # protocol: SPEC §2
+  seed_frames: 120
+  target_frames: 24
+  batch_size: 64
+train:
+  loss: joint_wise
+  lr: 1.0e-3
+  decay: staircase
+  decay_rate: 0.95
+  decay_every: 1000
+  clip: 1.0
+  validate_every: 1000
+eval:
+  protocol: amass-spl

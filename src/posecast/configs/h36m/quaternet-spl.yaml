@@ -1,0 +1,31 @@
+# QuaterNet-SPL on H3.6M: quaternions without normalization, two GRU 1000, sparse SPL 128,
+# Euler loss, learning rate and teacher forcing decayed once an epoch, gradient clip 0.1 (SPEC §6).
+model:
+  backbone: quaternet
+  cell: gru
+  hidden: 1000
+  num_layers: 2
+  input_dropout: 0.0
+  head: spl
+  spl_variant: sparse
+  spl_tree: kinematic
+  spl_hidden: 128
+  teacher_forcing_ratio: 1.0
+  teacher_forcing_decay: 0.98
+  norm_penalty: 0.01
+data:
+  dataset: h36m
+  representation: quat
+  normalization: none       # protocol: SPEC §2
+  seed_frames: 50
+  target_frames: 25
+  batch_size: 64
+train:
+  loss: euler
+  lr: 1.0e-3
+  decay: epoch
+  decay_rate: 0.96
+  clip: 0.1
+  validate_every: 1000
+eval:
+  protocol: h36m-srnn

@@ -1,0 +1,7 @@
+# A tiny plain RNN (dense output layer, MSE) for tests and the demo.
+base: synthetic/rnn-spl
+model:
+  head: dense
+  head_hidden: 32
+train:
+  loss: mse

@@ -1,0 +1,135 @@
+"""A trained model packaged for use: network + normalizer + skeleton + representation.
+
+``Forecaster.load(path)`` rebuilds everything from one checkpoint file (a training checkpoint of
+``RUN/checkpoints/`` or a file written by :meth:`Forecaster.save`); nothing else is read.
+
+Checkpoint fields used here: ``"forecaster"`` = ``{"model_config": dict, "skeleton": str,
+"representation": str, "normalizer": Normalizer.state_dict(), "meta": dict}`` and ``"model"`` =
+the network's state dict. Training checkpoints carry more (``"config"``, ``"train"``).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from dataclasses import asdict
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from posecast.data.features import from_features, to_features
+from posecast.data.normalization import Normalizer
+from posecast.errors import InputError
+from posecast.fileio import atomic_write_bytes
+from posecast.models import MotionModel, ModelConfig, build_model
+from posecast.skeleton import Skeleton, get_skeleton
+
+__all__ = ["Forecaster", "FORECASTER_FORMAT"]
+
+FORECASTER_FORMAT = "posecast-checkpoint-1"
+
+
+class Forecaster(nn.Module):
+    """Predict future poses from a seed of exp-maps, in the units and joints of the dataset.
+
+    ``meta`` holds free-form facts about the model (dataset, fps, preset) for reports.
+    """
+
+    def __init__(self, model: MotionModel, *, model_config: ModelConfig, skeleton: Skeleton | str, rep: str,
+                 normalizer: Normalizer, meta: dict | None = None):  # fmt: skip
+        super().__init__()
+        self.model = model
+        self.model_config = model_config
+        self.skeleton = get_skeleton(skeleton) if isinstance(skeleton, str) else skeleton
+        self.rep = rep
+        self.normalizer = normalizer
+        self.meta = dict(meta or {})
+
+    # --- prediction ------------------------------------------------------------------------
+    @torch.no_grad()
+    def predict_features(self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256) -> torch.Tensor:
+        """Seed exp-maps (N, Ts, J, 3) of every joint → (N, num_frames, K·D) raw features in ``rep``, un-normalized.
+
+        The network runs on its own device in batches of ``batch_size``; the result is on the seed's device.
+        """
+        seed_expmap = torch.as_tensor(seed_expmap)
+        if seed_expmap.dim() != 4 or seed_expmap.shape[-2:] != (self.skeleton.num_joints, 3):
+            raise InputError(f"seed must be (N, T, {self.skeleton.num_joints}, 3) exp-maps of skeleton "
+                             f"{self.skeleton.name!r}, got {tuple(seed_expmap.shape)}")  # fmt: skip
+        was_training = self.model.training
+        self.model.eval()
+        device = self.device
+        try:
+            parts = []
+            for begin in range(0, seed_expmap.shape[0], batch_size):
+                chunk = seed_expmap[begin : begin + batch_size].to(device=device, dtype=torch.float32)
+                seed = self.normalizer.normalize(to_features(chunk, self.skeleton, self.rep))  # (B, Ts, K·D)
+                pred = self.model.predict(seed, num_frames)  # (B, T, K·D), normalized
+                parts.append(self.normalizer.denormalize(pred))
+        finally:
+            self.model.train(was_training)
+        if not parts:
+            return seed_expmap.new_zeros(0, num_frames, self.model.feature_size, dtype=torch.float32)
+        return torch.cat(parts).to(seed_expmap.device)  # the result follows the input's device
+
+    def predict(self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256) -> torch.Tensor:
+        """Seed exp-maps (N, Ts, J, 3) → local rotation matrices (N, num_frames, K, 3, 3) of the major joints.
+
+        Quaternions are normalized, rotation matrices returned as predicted (metrics project them).
+        """
+        features = self.predict_features(seed_expmap, num_frames, batch_size=batch_size)
+        return from_features(features, self.skeleton, self.rep)
+
+    @property
+    def device(self) -> torch.device:
+        tensor = next(self.model.parameters(), None)
+        return tensor.device if tensor is not None else torch.device("cpu")
+
+    # --- files -----------------------------------------------------------------------------
+    def payload(self) -> dict:
+        """The checkpoint section that rebuilds this forecaster (weights go under ``"model"``)."""
+        return {"model_config": asdict(self.model_config), "skeleton": self.skeleton.name, "representation": self.rep,
+                "normalizer": self.normalizer.state_dict(), "meta": dict(self.meta)}  # fmt: skip
+
+    def save(self, path: str | os.PathLike, *, extra: dict | None = None) -> Path:
+        """Write an atomic checkpoint that :meth:`load` reads; ``extra`` keys are stored beside it."""
+        buffer = io.BytesIO()
+        torch.save({"format": FORECASTER_FORMAT, **(extra or {}), "forecaster": self.payload(),
+                    "model": self.model.state_dict()}, buffer)  # fmt: skip
+        atomic_write_bytes(path, buffer.getvalue())
+        return Path(path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, *, map_location: str | torch.device = "cpu") -> "Forecaster":
+        """Rebuild a forecaster from a checkpoint file alone."""
+        path = Path(path)
+        if path.is_dir():
+            path = _checkpoint_in_run(path)
+        if not path.is_file():
+            raise InputError(f"{path}: no such checkpoint")
+        ckpt = torch.load(path, map_location=map_location, weights_only=True)
+        return cls.from_checkpoint(ckpt, source=str(path))
+
+    @classmethod
+    def from_checkpoint(cls, ckpt: dict, *, source: str = "checkpoint") -> "Forecaster":
+        if not isinstance(ckpt, dict) or "forecaster" not in ckpt or "model" not in ckpt:
+            raise InputError(f"{source}: not a posecast checkpoint (no 'forecaster' and 'model' entries)")
+        info = ckpt["forecaster"]
+        model_config = ModelConfig(**info["model_config"])
+        model = build_model(model_config, skeleton=info["skeleton"], rep=info["representation"])
+        model.load_state_dict(ckpt["model"])
+        model.eval()
+        normalizer = Normalizer.from_state_dict(info["normalizer"])
+        return cls(model, model_config=model_config, skeleton=info["skeleton"], rep=info["representation"],
+                   normalizer=normalizer, meta=info.get("meta", {}))  # fmt: skip
+
+
+def _checkpoint_in_run(run_dir: Path) -> Path:
+    """A run folder's best checkpoint, else its last one."""
+    for name in ("best.pt", "last.pt"):
+        candidate = run_dir / "checkpoints" / name
+        if candidate.is_file():
+            return candidate
+    raise InputError(f"{run_dir}: no checkpoints/best.pt or checkpoints/last.pt in this run folder")
+

@@ -1,0 +1,102 @@
+"""Training batches: random windows of a ``MotionStore``, as normalized network features.
+
+A background thread may prepare the next batches while the current one trains; every batch
+carries the sampler state *after* it was drawn, so a checkpoint stores the position of the
+batches actually consumed, not of those waiting in the queue.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+
+from posecast.data.features import to_features
+from posecast.data.normalization import Normalizer
+from posecast.skeleton import Skeleton
+from posecast.training.sampler import WindowSampler
+
+__all__ = ["TrainBatches"]
+
+
+class TrainBatches:
+    """``next_batch() -> (seed (B, Ts, N), target (B, Tt, N))`` float32, normalized.
+
+    ``record_ids``: the store records the sampler's sequence indices refer to. ``rows``: the part
+    of every global batch this process trains on (DDP shards; all rows by default).
+    ``prefetch``: batches prepared ahead in a thread (0 = on demand).
+    """
+
+    def __init__(self, store, *, record_ids: Sequence[int], sampler: WindowSampler, skeleton: Skeleton, rep: str,
+                 normalizer: Normalizer, seed_frames: int, target_frames: int, rows: slice = slice(None),
+                 prefetch: int = 0):  # fmt: skip
+        self.store, self.record_ids = store, np.asarray(record_ids, dtype=np.int64)
+        self.sampler, self.skeleton, self.rep, self.normalizer = sampler, skeleton, rep, normalizer
+        self.seed_frames, self.target_frames, self.rows, self.prefetch = seed_frames, target_frames, rows, prefetch
+        self._state = sampler.state_dict()
+        self._queue: queue.Queue | None = None
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def next_batch(self) -> tuple[torch.Tensor, torch.Tensor]:
+        if self.prefetch <= 0:
+            batch, self._state = self._draw()
+            return batch
+        if self._thread is None:
+            self._start()
+        item = self._queue.get()
+        if isinstance(item, BaseException):
+            raise item
+        batch, self._state = item
+        return batch
+
+    def state_dict(self) -> dict:
+        return self._state
+
+    def load_state_dict(self, state: dict) -> None:
+        self.close()
+        self.sampler.load_state_dict(state)
+        self._state = state
+
+    def close(self) -> None:
+        """Stop the prefetch thread (the sampler then stands after the last consumed batch)."""
+        if self._thread is not None:
+            self._stop.set()
+            while self._thread.is_alive():
+                try:
+                    self._queue.get_nowait()
+                except queue.Empty:
+                    self._thread.join(0.01)
+            self._thread = None
+            self.sampler.load_state_dict(self._state)
+
+    def _draw(self):
+        seq, starts = self.sampler.next_batch()
+        state = self.sampler.state_dict()
+        seq, starts = seq[self.rows], starts[self.rows]
+        window = self.seed_frames + self.target_frames
+        poses = torch.from_numpy(self.store.gather(self.record_ids[seq], starts, window))  # (B, T, J, 3)
+        x = self.normalizer.normalize(to_features(poses, self.skeleton, self.rep)).float()  # (B, T, N)
+        return (x[:, : self.seed_frames].contiguous(), x[:, self.seed_frames :].contiguous()), state
+
+    def _start(self) -> None:
+        self._stop.clear()
+        self._queue = queue.Queue(maxsize=self.prefetch)
+        self._thread = threading.Thread(target=self._produce, name="posecast-batches", daemon=True)
+        self._thread.start()
+
+    def _produce(self) -> None:
+        try:
+            while not self._stop.is_set():
+                item = self._draw()
+                while not self._stop.is_set():
+                    try:
+                        self._queue.put(item, timeout=0.1)
+                        break
+                    except queue.Full:
+                        continue
+        except BaseException as err:  # surfaced to the consumer by next_batch
+            self._queue.put(err)

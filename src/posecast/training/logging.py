@@ -1,0 +1,93 @@
+"""What a run reports: ``RUN/log.jsonl``, a tqdm progress bar, and TensorBoard where it is installed."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+__all__ = ["RunLogger"]
+
+
+class RunLogger:
+    """One JSON object a line in ``log.jsonl`` (steps, validations, events); only rank 0 writes.
+
+    The progress bar shows loss, learning rate and the last validation score. TensorBoard
+    scalars go to ``RUN/tensorboard`` when ``torch.utils.tensorboard`` can be imported.
+    """
+
+    def __init__(self, run_dir: Path, *, enabled: bool, progress: bool, total: int):
+        self.path = Path(run_dir) / "log.jsonl"
+        self.enabled, self.progress, self.total = enabled, progress, total
+        self._bar = self._tb = self._file = None
+        self._postfix: dict[str, str] = {}
+        self._t0 = time.perf_counter()
+
+    def open(self, step: int) -> None:
+        if not self.enabled:
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = open(self.path, "a")
+        if self.progress:
+            from tqdm.auto import tqdm
+
+            # disable=None: no bar where stderr is not a terminal (batch jobs, log files)
+            self._bar = tqdm(total=self.total, initial=step, desc="train", unit="step", dynamic_ncols=True, disable=None)
+        self._tb = _tensorboard_writer(self.path.parent / "tensorboard")
+
+    def step(self, step: int, *, loss: float, lr: float, grad_norm: float, epoch: int, every: int) -> None:
+        if not self.enabled:
+            return
+        if self._bar is not None:
+            self._bar.update(1)
+        if step % every and step != 1:
+            return
+        self._postfix.update(loss=f"{loss:.4g}", lr=f"{lr:.3g}")
+        self._refresh()
+        self.event({"step": step, "epoch": epoch, "loss": loss, "lr": lr, "grad_norm": grad_norm})
+        self._scalars(step, {"train/loss": loss, "train/lr": lr, "train/grad_norm": grad_norm})
+
+    def validation(self, step: int, *, score: float, best: float, bad_rounds: int) -> None:
+        if not self.enabled:
+            return
+        self._postfix["val"] = f"{score:.4g}"
+        self._refresh()
+        self.event({"step": step, "validation": score, "best": best, "bad_rounds": bad_rounds})
+        self._scalars(step, {"val/score": score})
+
+    def event(self, record: dict) -> None:
+        if self._file is None:
+            return
+        record = {**record, "time": round(time.perf_counter() - self._t0, 3)}
+        self._file.write(json.dumps(record) + "\n")
+        self._file.flush()
+
+    def truncate_after(self, step: int) -> None:
+        """Drop lines of steps after ``step`` (a killed run logged past its last checkpoint)."""
+        if not self.enabled or not self.path.is_file():
+            return
+        keep = [line for line in self.path.read_text().splitlines() if line and json.loads(line).get("step", 0) <= step]
+        self.path.write_text("".join(line + "\n" for line in keep))
+
+    def close(self) -> None:
+        for handle in (self._bar, self._tb, self._file):
+            if handle is not None:
+                handle.close()
+        self._bar = self._tb = self._file = None
+
+    def _refresh(self) -> None:
+        if self._bar is not None:
+            self._bar.set_postfix(self._postfix, refresh=False)
+
+    def _scalars(self, step: int, values: dict[str, float]) -> None:
+        if self._tb is not None:
+            for key, value in values.items():
+                self._tb.add_scalar(key, value, step)
+
+
+def _tensorboard_writer(folder: Path):
+    try:  # optional: TensorBoard is an extra (pip install posecast[tensorboard])
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        return None
+    return SummaryWriter(str(folder))

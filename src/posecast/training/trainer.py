@@ -1,0 +1,225 @@
+"""The optimisation loop: Adam, decayed learning rate, gradient clipping, validation, early stopping.
+
+The trainer knows nothing of datasets or model names. It reads batches from a *batch source*
+(``next_batch() -> (seed, target)`` and ``state_dict``/``load_state_dict``), calls the model's
+``forward(seed, target) -> ModelOutput`` and minimises ``loss_fn(pred, target) + extra_loss``.
+Everything a bit-exact resume needs (weights, optimiser, step, random states, sampler position,
+early-stopping state) goes into ``RUN/checkpoints/last.pt``; the best validation into ``best.pt``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import torch
+from torch import nn
+
+from posecast.training.checkpoint import capture_rng_state, load_checkpoint, restore_rng_state, save_atomic
+from posecast.training.config import TrainConfig
+from posecast.training.distributed import DistInfo, broadcast_float
+from posecast.training.early_stopping import EarlyStopping
+from posecast.training.logging import RunLogger
+from posecast.training.schedules import learning_rate
+
+__all__ = ["Trainer", "TrainingDiverged", "FitResult", "BatchSource", "CHECKPOINT_FORMAT"]
+
+CHECKPOINT_FORMAT = "posecast-checkpoint-1"
+
+
+class TrainingDiverged(RuntimeError):
+    """The loss or the gradient norm became NaN or Inf; the last good checkpoint is kept."""
+
+
+class BatchSource(Protocol):
+    def next_batch(self) -> tuple[torch.Tensor, torch.Tensor]: ...
+    def state_dict(self) -> dict: ...
+    def load_state_dict(self, state: dict) -> None: ...
+
+
+@dataclass(frozen=True)
+class FitResult:
+    step: int
+    best_score: float
+    best_step: int
+    stopped_early: bool
+
+
+class Trainer:
+    """Train ``model`` on ``batches`` under ``config``, writing checkpoints and logs into ``run_dir``.
+
+    ``validate_fn(model) -> float`` (lower is better) scores the model in eval mode; it runs on
+    rank 0 only and its score is broadcast. ``payload`` is stored in every checkpoint beside the
+    weights (the experiment config and what a Forecaster needs to rebuild the model).
+    """
+
+    def __init__(self, model: nn.Module, *, batches: BatchSource, config: TrainConfig, run_dir: str | Path,
+                 loss_fn: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
+                 validate_fn: Callable[[nn.Module], float] | None = None, steps_per_epoch: int = 1,
+                 payload: dict | None = None, dist: DistInfo = DistInfo(), device: torch.device | str = "cpu",
+                 progress: bool = True):  # fmt: skip
+        self.model, self.batches, self.cfg = model, batches, config
+        self.run_dir, self.loss_fn, self.validate_fn = Path(run_dir), loss_fn, validate_fn
+        self.steps_per_epoch = max(1, int(config.steps_per_epoch or steps_per_epoch))
+        self.payload, self.dist, self.device = dict(payload or {}), dist, torch.device(device)
+        self.trainable = any(p.requires_grad for p in model.parameters())
+        self.optimizer = torch.optim.Adam(model.parameters(), lr=config.lr) if self.trainable else None  # default betas
+        self.net = self._wrap(model)
+        self.stopper = EarlyStopping(patience=config.patience, min_improvement=config.min_improvement)
+        self.step, self.finished, self.last_score, self.last_validated = 0, False, math.nan, -1
+        self.log = RunLogger(self.run_dir, enabled=dist.is_main, progress=progress, total=config.max_steps)
+
+    # --- public --------------------------------------------------------------------------
+    @property
+    def checkpoint_dir(self) -> Path:
+        return self.run_dir / "checkpoints"
+
+    @property
+    def epoch(self) -> int:
+        return self.step // self.steps_per_epoch
+
+    def fit(self) -> FitResult:
+        """Train until ``max_steps`` or early stopping, then load the best validated weights."""
+        self.log.open(self.step)
+        try:
+            if not self.finished:
+                self._loop()
+                if not self.stopper.should_stop and self.last_validated != self.step:
+                    self._validate()  # the end of a run is always validated
+                self.finished = True
+                self._save_last()
+            self._restore_best()
+        finally:
+            self.log.close()
+            getattr(self.batches, "close", lambda: None)()  # stops a prefetch thread
+        return FitResult(self.step, self.stopper.best, self.stopper.best_step, self.stopper.should_stop)
+
+    def _loop(self) -> None:
+        while self.trainable and self.step < self.cfg.max_steps:
+            self._train_step()
+            if self.cfg.validate_every and self.step % self.cfg.validate_every == 0:
+                self._validate()
+                if self.stopper.should_stop:
+                    return
+            if self.cfg.checkpoint_every and self.step % self.cfg.checkpoint_every == 0:
+                self._save_last()
+
+    def resume(self, path: str | Path | None = None) -> int:
+        """Continue from ``last.pt`` (or ``path``): weights, optimiser, step, RNG and sampler states."""
+        ckpt = load_checkpoint(path or self.checkpoint_dir / "last.pt")
+        state = ckpt["train"]
+        self.model.load_state_dict(ckpt["model"])
+        if self.optimizer is not None:
+            self.optimizer.load_state_dict(state["optimizer"])
+        self.batches.load_state_dict(state["batches"])
+        self.stopper.load_state_dict(state["early_stopping"])
+        self.step = int(state["step"])
+        # a finished run goes on where max_steps was raised since (and it did not stop early)
+        self.finished = bool(state["finished"]) and (self.stopper.should_stop or self.step >= self.cfg.max_steps)
+        self.last_score, self.last_validated = float(state["last_score"]), int(state["last_validated"])
+        restore_rng_state(state["rng"][min(self.dist.rank, len(state["rng"]) - 1)])
+        self.log.truncate_after(self.step)
+        return self.step
+
+    # --- one step ------------------------------------------------------------------------
+    def _train_step(self) -> None:
+        seed, target = (x.to(self.device) for x in self.batches.next_batch())
+        lr = self._lr()
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+        self.net.train()
+        out = self.net(seed, target)
+        loss = self.loss_fn(out.pred, out.target) + out.extra_loss
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        # the norm is of the all-reduced gradient, so every rank takes the same decision below
+        max_norm = self.cfg.clip if self.cfg.clip > 0 else math.inf
+        norm = float(torch.nn.utils.clip_grad_norm_(self.model.parameters(), max_norm))
+        value = self._mean_over_ranks(loss.detach())
+        if not (math.isfinite(value) and math.isfinite(norm)):
+            self._diverged(value, norm)
+        self.optimizer.step()
+        self.step += 1
+        if self.step % self.steps_per_epoch == 0:
+            getattr(self.model, "on_epoch_end", lambda: None)()
+        self.log.step(self.step, loss=value, lr=lr, grad_norm=norm, epoch=self.epoch, every=self.cfg.log_every)
+
+    def _lr(self) -> float:
+        c = self.cfg
+        return learning_rate(self.step, self.epoch, base=c.lr, mode=c.decay, rate=c.decay_rate, every=c.decay_every)
+
+    def _mean_over_ranks(self, loss: torch.Tensor) -> float:
+        if self.dist.enabled:
+            loss = loss.clone()
+            torch.distributed.all_reduce(loss)
+            loss /= self.dist.world_size
+        return float(loss)
+
+    def _diverged(self, loss: float, norm: float) -> None:
+        last = self.checkpoint_dir / "last.pt"
+        kept = f"the last good checkpoint {last} is kept" if last.is_file() else "no checkpoint was written yet"
+        message = f"training diverged at step {self.step + 1}: loss {loss}, gradient norm {norm}; {kept}"
+        self.log.event({"step": self.step + 1, "diverged": True, "loss": loss, "grad_norm": norm})
+        raise TrainingDiverged(message)
+
+    # --- validation and checkpoints --------------------------------------------------------
+    def _validate(self) -> None:
+        if self.validate_fn is None:
+            return
+        score = math.nan
+        if self.dist.is_main:
+            self.model.eval()
+            with torch.no_grad():
+                score = float(self.validate_fn(self.model))
+        score = broadcast_float(score, self.dist, device=self.device)
+        self.last_score, self.last_validated = score, self.step
+        improved = self.stopper.update(score, step=self.step)
+        self.log.validation(self.step, score=score, best=self.stopper.best, bad_rounds=self.stopper.bad_rounds)
+        if improved:
+            self._save("best.pt", with_train_state=False)
+
+    def _save_last(self) -> None:
+        self._save("last.pt", with_train_state=True)
+
+    def _save(self, name: str, *, with_train_state: bool) -> None:
+        rng = self._gather_rng() if with_train_state else None
+        if not self.dist.is_main:
+            return
+        ckpt = {"format": CHECKPOINT_FORMAT, **self.payload, "model": self.model.state_dict(),
+                "step": self.step, "score": self.last_score}  # fmt: skip
+        if with_train_state:
+            ckpt["train"] = {
+                "step": self.step, "finished": self.finished, "last_score": self.last_score,
+                "last_validated": self.last_validated,
+                "optimizer": self.optimizer.state_dict() if self.optimizer is not None else {},
+                "batches": self.batches.state_dict(), "early_stopping": self.stopper.state_dict(), "rng": rng,
+            }  # fmt: skip
+        save_atomic(ckpt, self.checkpoint_dir / name)
+
+    def _gather_rng(self) -> list[dict]:
+        """Every rank's random state (dropout masks differ per rank), collected on rank 0."""
+        state = capture_rng_state()
+        if not self.dist.enabled:
+            return [state]
+        states = [None] * self.dist.world_size
+        torch.distributed.all_gather_object(states, state)
+        return states
+
+    def _restore_best(self) -> None:
+        # Only rank 0 goes on to test the model, and only it can be sure to see the files it
+        # wrote (the other ranks may run on other nodes).
+        best = self.checkpoint_dir / "best.pt"
+        if self.dist.is_main and self.validate_fn is not None and best.is_file():
+            self.model.load_state_dict(load_checkpoint(best)["model"])
+            self.log.event({"step": self.step, "restored_best": self.stopper.best_step, "best": self.stopper.best})
+
+    def _wrap(self, model: nn.Module) -> nn.Module:
+        if not (self.dist.enabled and self.trainable):
+            return model
+        from torch.nn.parallel import DistributedDataParallel
+
+        ids = [self.device.index] if self.device.type == "cuda" else None
+        return DistributedDataParallel(model, device_ids=ids)

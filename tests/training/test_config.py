@@ -1,0 +1,123 @@
+import pytest
+import torch
+
+from posecast.config import apply_overrides, config_from_dict, list_presets, load_config, preset_path
+from posecast.errors import InputError
+from posecast.models import build_model
+
+PRESETS = list_presets()
+
+
+def test_every_paper_row_has_a_preset_for_both_datasets():
+    rows = ["rnn", "rnn-spl", "rnn-mean", "rnn-per-joint", "rnn-spl-indep", "rnn-spl-random", "rnn-spl-reverse",
+            "seq2seq", "seq2seq-spl", "seq2seq-sampling", "seq2seq-sampling-spl", "seq2seq-dropout",
+            "seq2seq-dropout-spl", "quaternet", "quaternet-spl", "zero-velocity"]  # fmt: skip
+    for dataset in ("amass", "h36m"):
+        assert {f"{dataset}/{row}" for row in rows} <= set(PRESETS)
+    assert {"synthetic/rnn-spl", "synthetic/rnn"} <= set(PRESETS)
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_preset_loads_and_builds_its_model(name):
+    cfg = load_config(name)
+    assert cfg.name == name
+    skeleton = "h36m" if name.startswith("h36m/") else "smpl"
+    with torch.device("meta"):  # the architecture only, no memory
+        model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
+    assert model.feature_size == model.num_joints * {"rotmat": 9, "quat": 4, "expmap": 3}[cfg.data.representation]
+
+
+@pytest.mark.parametrize("name, fields", [
+    ("h36m/rnn-spl", dict(cell="gru", head="spl", spl_variant="sparse", spl_hidden=64, rep="rotmat", loss="joint_wise", rate=0.98)),
+    ("amass/rnn-spl", dict(cell="lstm", head="spl", spl_variant="dense", spl_hidden=64, rep="rotmat", loss="joint_wise", rate=0.98)),
+    ("amass/seq2seq-sampling-spl", dict(cell="lstm", spl_variant="dense", rep="expmap", loss="joint_wise", rate=0.95)),
+    ("h36m/seq2seq-spl", dict(cell="gru", spl_variant="sparse", spl_hidden=64, rep="expmap", rate=0.95)),
+    ("amass/quaternet-spl", dict(cell="gru", spl_variant="sparse", spl_hidden=128, rep="quat", loss="euler")),
+    ("h36m/quaternet-spl", dict(cell="gru", spl_variant="sparse", spl_hidden=128, rep="quat", loss="euler")),
+    ("amass/rnn", dict(head="dense", loss="mse")),
+    ("amass/rnn-mean", dict(head="dense", loss="mse")),
+    ("amass/rnn-per-joint", dict(head="dense", loss="joint_wise")),
+])  # fmt: skip
+def test_table4_and_spec6_settings(name, fields):
+    cfg = load_config(name)
+    m, d, t = cfg.model, cfg.data, cfg.train
+    got = dict(cell=m.cell, head=m.head, spl_variant=m.spl_variant, spl_hidden=m.spl_hidden, rep=d.representation,
+               loss=t.loss, rate=t.decay_rate)  # fmt: skip
+    assert {k: got[k] for k in fields} == fields
+
+
+def test_quaternet_training_settings():
+    cfg = load_config("amass/quaternet")
+    assert (cfg.data.normalization, cfg.train.decay, cfg.train.decay_rate, cfg.train.clip) == ("none", "epoch", 0.96, 0.1)
+    assert cfg.model.teacher_forcing_decay == 0.98
+
+
+def test_window_sizes_per_dataset():
+    assert (load_config("amass/rnn").data.seed_frames, load_config("amass/rnn").data.target_frames) == (120, 24)
+    assert (load_config("h36m/rnn").data.seed_frames, load_config("h36m/rnn").data.target_frames) == (50, 25)
+
+
+def test_ablations_change_only_the_spl_tree_or_variant():
+    base = load_config("h36m/rnn-spl").model
+    assert load_config("h36m/rnn-spl-reverse").model == base.__class__(**{**base.__dict__, "spl_tree": "reverse"})
+    assert load_config("h36m/rnn-spl-indep").model.spl_variant == "indep"
+    assert load_config("h36m/rnn-spl-random").model.spl_tree == "random"
+
+
+def test_parameter_counts_of_the_authors_amass_models():
+    # SPEC §6 counts come from TensorFlow, whose LSTM has one bias vector; torch's has two (+4·1024).
+    expected = {"amass/rnn-spl": 6_295_303, "amass/rnn": 6_395_527, "amass/seq2seq-spl": 5_376_557, "amass/seq2seq": 4_428_845}
+    for name, count in expected.items():
+        cfg = load_config(name)
+        with torch.device("meta"):
+            model = build_model(cfg.model, skeleton="smpl", rep=cfg.data.representation)
+        assert sum(p.numel() for p in model.parameters()) - 4 * cfg.model.hidden == count, name
+
+
+def test_override_changes_the_value():
+    cfg = load_config("amass/rnn-spl", ["train.lr=5e-4", "model.hidden=512", "data.windows=uniform"])
+    assert (cfg.train.lr, cfg.model.hidden, cfg.data.windows) == (5e-4, 512, "uniform")
+
+
+@pytest.mark.parametrize("override, message", [
+    ("train.lrr=1", "unknown key 'train.lrr'"),
+    ("nosection.x=1", "unknown key 'nosection'"),
+    ("train.lr=fast", "'train.lr'"),
+    ("model.hidden=1.5", "'model.hidden'"),
+    ("model.cell=rnn", "cell"),
+    ("data.representation=euler", "data.representation"),
+    ("train.lr", "expected key=value"),
+])  # fmt: skip
+def test_bad_overrides_raise_input_error_naming_the_key(override, message):
+    with pytest.raises(InputError, match=message.replace(".", r"\.").replace("(", r"\(")):
+        load_config("amass/rnn-spl", [override])
+
+
+def test_unknown_preset_and_bad_yaml(tmp_path):
+    with pytest.raises(InputError, match="unknown preset 'amass/nope'"):
+        load_config("amass/nope")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("train:\n  lr: [1, 2\n")
+    with pytest.raises(InputError, match="bad.yaml"):
+        load_config(bad)
+    typo = tmp_path / "typo.yaml"
+    typo.write_text("train:\n  learning_rate: 0.1\n")
+    with pytest.raises(InputError, match="train.learning_rate"):
+        load_config(typo)
+
+
+def test_yaml_file_with_a_base_preset(tmp_path):
+    path = tmp_path / "mine.yaml"
+    path.write_text("base: h36m/rnn-spl\ntrain:\n  lr: 2.0e-4\n")
+    cfg = load_config(path)
+    assert cfg.name == "mine" and cfg.train.lr == 2e-4 and cfg.model.cell == "gru"
+
+
+def test_dict_and_yaml_round_trip(tmp_path):
+    cfg = load_config("amass/quaternet-spl", ["train.seed=5"])
+    assert config_from_dict(cfg.to_dict()) == cfg
+    path = tmp_path / "config.yaml"
+    path.write_text(cfg.to_yaml())
+    assert load_config(path) == cfg
+    assert apply_overrides(cfg, ["train.max_steps=7"]).train.max_steps == 7
+    assert preset_path("amass/rnn").name == "rnn.yaml"
