@@ -13,7 +13,7 @@ class Protocol:
     """One evaluation protocol.
 
     ``horizons``: frame counts of the "until t" table; ``report_frames``: 0-based target frames
-    that per-frame tables print; ``ms_per_frame`` turns frames into milliseconds.
+    that per-frame tables print (H3.6M).
     """
 
     name: str
@@ -22,14 +22,10 @@ class Protocol:
     seed_frames: int
     target_frames: int
     horizons: tuple[int, ...]
-    report_frames: tuple[int, ...]
     euler_batch: int | None
+    report_frames: tuple[int, ...] = ()
     srnn_rounds: int = 0
     short_term_frames: int | None = None
-
-    @property
-    def ms_per_frame(self) -> float:
-        return 1000.0 / self.fps
 
     @property
     def is_h36m(self) -> bool:
@@ -41,8 +37,7 @@ PROTOCOLS = {
     # Short-term table values (t ≤ 24) use the Euler mask of a 24-frame prediction.
     "amass-spl": Protocol(
         name="amass-spl", skeleton="smpl", fps=60.0, seed_frames=120, target_frames=60,
-        horizons=(3, 6, 12, 18, 24, 36, 48, 60), report_frames=(5, 11, 17, 23, 35, 47, 59),
-        euler_batch=256, short_term_frames=24,
+        horizons=(3, 6, 12, 18, 24, 36, 48, 60), euler_batch=256, short_term_frames=24,
     ),
     # protocol: SPEC §5 — Martinez's 8 windows per action, 50 seed + 25 target frames at 25 fps.
     "h36m-srnn": Protocol(

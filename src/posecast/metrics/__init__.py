@@ -1,13 +1,11 @@
 """Metrics of the SPL evaluation (SPEC §4): Euler, joint angle, positional, PCK and their tables."""
 
-from posecast.metrics.aggregation import AMASS_HORIZONS, H36M_REPORT_FRAMES, auc, auc_threshold_count, until
+from posecast.metrics.aggregation import auc, auc_threshold_count, until
 from posecast.metrics.euler import euler_error_batched, euler_error_per_sample
 from posecast.metrics.kinematic import PCK_THRESHOLDS, joint_angle_error, joint_distances, pck, positional_error
 from posecast.metrics.per_frame import per_frame_metrics
 
 __all__ = [
-    "AMASS_HORIZONS",
-    "H36M_REPORT_FRAMES",
     "PCK_THRESHOLDS",
     "auc",
     "auc_threshold_count",

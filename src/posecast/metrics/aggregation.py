@@ -4,12 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["until", "auc", "auc_threshold_count", "AMASS_HORIZONS", "H36M_REPORT_FRAMES"]
-
-#: AMASS table horizons in frames at 60 fps: 50, 100, 200, 300, 400, 600, 800, 1000 ms (SPEC §4).
-AMASS_HORIZONS = (3, 6, 12, 18, 24, 36, 48, 60)
-#: 0-based target-frame indices that H3.6M tables print: 80, 160, 320, 400, 560, 1000 ms at 25 fps (SPEC §5).
-H36M_REPORT_FRAMES = (1, 3, 7, 9, 13, 24)
+__all__ = ["until", "auc", "auc_threshold_count"]
 
 
 def auc_threshold_count(t: int) -> int:
