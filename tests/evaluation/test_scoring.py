@@ -132,3 +132,14 @@ def test_h36m_euler_projects_predictions_first():
     assert np.isfinite(result["srnn_euler"]["all"]).all()
     exact = score((pred / 1.01).flatten(-3).numpy(), target.flatten(-3).numpy(), protocol="h36m-srnn", rep="rotmat")
     np.testing.assert_allclose(result["srnn_euler"]["all"][1:], exact["srnn_euler"]["all"][1:], rtol=1e-3)
+
+
+def test_api_train_then_evaluate(tmp_path):
+    import posecast.api as pc
+    from posecast.data.synthetic import write_synthetic_store
+
+    write_synthetic_store(tmp_path / "store", 6, seed=2, length=400)
+    fit = pc.train("synthetic/rnn-spl", ["train.max_steps=3", "train.validate_every=3"], data=tmp_path / "store", out=tmp_path / "run")
+    assert fit.step == 3 and (tmp_path / "run" / "checkpoints" / "best.pt").is_file()
+    result = pc.evaluate(tmp_path / "run", protocol="amass-spl", data=tmp_path / "store")
+    assert result["protocol"] == "amass-spl" and np.isfinite(result["until"]["60"]["joint_angle"])

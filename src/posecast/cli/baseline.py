@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 
 from posecast.api import BASELINES, baseline
+from posecast.cli._output import show_result
 from posecast.evaluation import PROTOCOLS
-from posecast.evaluation.tables import format_result
-from posecast.fileio import write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,7 +21,4 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     result = baseline(args.name, protocol=args.protocol, data=args.data, target_frames=args.target_frames)
-    print(format_result(result), end="")
-    if args.json:
-        write_json(args.json, result)
-    return 0
+    return show_result(result, json_path=args.json)

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from posecast.cli._output import show_result
 from posecast.evaluation import PROTOCOLS
-from posecast.evaluation.tables import format_result
-from posecast.fileio import write_json
 from posecast.forecaster import Forecaster
 from posecast.training.experiment import evaluate_forecaster
 
@@ -27,7 +26,4 @@ def run(args: argparse.Namespace) -> int:
     forecaster = Forecaster.load(args.checkpoint)
     result = evaluate_forecaster(forecaster, args.data, args.protocol, target_frames=args.target_frames)
     result = {**result, "checkpoint": str(args.checkpoint), "preset": forecaster.meta.get("preset", "")}
-    print(format_result(result), end="")
-    if args.json:
-        write_json(args.json, result)
-    return 0
+    return show_result(result, json_path=args.json)

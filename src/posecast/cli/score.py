@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 
 from posecast.api import score_file
+from posecast.cli._output import show_result
 from posecast.evaluation import PROTOCOLS
-from posecast.evaluation.tables import format_result
-from posecast.fileio import write_json
 from posecast.rotations import REPRESENTATION_SIZES
 from posecast.skeleton import SKELETON_NAMES
 
@@ -29,7 +28,4 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     result = score_file(args.pred, protocol=args.protocol, skeleton=args.skeleton, rep=args.rep)
-    print(format_result(result), end="")
-    if args.json:
-        write_json(args.json, result)
-    return 0
+    return show_result(result, json_path=args.json)
