@@ -18,7 +18,7 @@ from omegaconf.errors import OmegaConfBaseException
 from posecast.errors import InputError
 from posecast.training.config import ExperimentConfig
 
-__all__ = ["load_config", "apply_overrides", "config_from_dict", "config_to_yaml", "list_presets", "preset_path"]
+__all__ = ["load_config", "apply_overrides", "config_from_dict", "list_presets", "preset_path"]
 
 _BASE_KEY = "base"  # a preset may start from another preset and change a few keys
 
@@ -67,10 +67,6 @@ def _merge_overrides(merged: DictConfig, overrides) -> DictConfig:
 def config_from_dict(data: dict) -> ExperimentConfig:
     """An :class:`ExperimentConfig` from its ``to_dict()`` form (as stored in a checkpoint)."""
     return _to_object(_merge(OmegaConf.structured(ExperimentConfig), data, source="stored config"), source="stored config")
-
-
-def config_to_yaml(cfg: ExperimentConfig) -> str:
-    return cfg.to_yaml()
 
 
 def _preset_name(preset: str | os.PathLike) -> str:

@@ -4,8 +4,9 @@
 ``RUN/checkpoints/`` or a file written by :meth:`Forecaster.save`); nothing else is read.
 
 Checkpoint fields used here: ``"forecaster"`` = ``{"model_config": dict, "skeleton": str,
-"representation": str, "normalizer": Normalizer.state_dict(), "meta": dict}`` and ``"model"`` =
-the network's state dict. Training checkpoints carry more (``"config"``, ``"train"``).
+"representation": str, "normalizer": Normalizer.state_dict(), "meta": dict}`` (plus
+``"skeleton_spec"``, the :meth:`Skeleton.to_dict` form, for a skeleton that is no preset, e.g. a
+BVH store's) and ``"model"`` = the network's state dict. Training checkpoints carry more (``"config"``, ``"train"``).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from posecast.data.normalization import Normalizer
 from posecast.errors import InputError
 from posecast.fileio import atomic_write_bytes
 from posecast.models import MotionModel, ModelConfig, build_model
-from posecast.skeleton import Skeleton, get_skeleton
+from posecast.skeleton import SKELETON_NAMES, Skeleton, resolve_skeleton
 
 __all__ = ["Forecaster", "FORECASTER_FORMAT"]
 
@@ -41,7 +42,7 @@ class Forecaster(nn.Module):
         super().__init__()
         self.model = model
         self.model_config = model_config
-        self.skeleton = get_skeleton(skeleton) if isinstance(skeleton, str) else skeleton
+        self.skeleton = resolve_skeleton(skeleton)
         self.rep = rep
         self.normalizer = normalizer
         self.meta = dict(meta or {})
@@ -89,8 +90,11 @@ class Forecaster(nn.Module):
     # --- files -----------------------------------------------------------------------------
     def payload(self) -> dict:
         """The checkpoint section that rebuilds this forecaster (weights go under ``"model"``)."""
-        return {"model_config": asdict(self.model_config), "skeleton": self.skeleton.name, "representation": self.rep,
-                "normalizer": self.normalizer.state_dict(), "meta": dict(self.meta)}  # fmt: skip
+        payload = {"model_config": asdict(self.model_config), "skeleton": self.skeleton.name, "representation": self.rep,
+                   "normalizer": self.normalizer.state_dict(), "meta": dict(self.meta)}  # fmt: skip
+        if self.skeleton.name not in SKELETON_NAMES:
+            payload["skeleton_spec"] = self.skeleton.to_dict()  # no preset to look it up by name
+        return payload
 
     def save(self, path: str | os.PathLike, *, extra: dict | None = None) -> Path:
         """Write an atomic checkpoint that :meth:`load` reads; ``extra`` keys are stored beside it."""
@@ -117,11 +121,12 @@ class Forecaster(nn.Module):
             raise InputError(f"{source}: not a posecast checkpoint (no 'forecaster' and 'model' entries)")
         info = ckpt["forecaster"]
         model_config = ModelConfig(**info["model_config"])
-        model = build_model(model_config, skeleton=info["skeleton"], rep=info["representation"])
+        skeleton = resolve_skeleton(info.get("skeleton_spec") or info["skeleton"])
+        model = build_model(model_config, skeleton=skeleton, rep=info["representation"])
         model.load_state_dict(ckpt["model"])
         model.eval()
         normalizer = Normalizer.from_state_dict(info["normalizer"])
-        return cls(model, model_config=model_config, skeleton=info["skeleton"], rep=info["representation"],
+        return cls(model, model_config=model_config, skeleton=skeleton, rep=info["representation"],
                    normalizer=normalizer, meta=info.get("meta", {}))  # fmt: skip
 
 

@@ -5,22 +5,24 @@ from __future__ import annotations
 import pytest
 import torch
 
-from posecast.models import ModelConfig, build_model
+from posecast.config import load_config
+from posecast.models import build_model, parameter_count
 
-AUTHORS = [
-    ("RNN-SPL", dict(backbone="rnn", head="spl", spl_variant="dense", spl_hidden=64), "rotmat", 6_295_303),
-    ("RNN", dict(backbone="rnn", head="dense"), "rotmat", 6_395_527),
-    ("Seq2seq-SPL", dict(backbone="seq2seq", head="spl", spl_variant="dense", spl_hidden=64), "expmap", 5_376_557),
-    ("Seq2seq", dict(backbone="seq2seq", head="linear"), "expmap", 4_428_845),
-]
+# preset → the count SPEC §6 gives (TensorFlow cells: one bias vector)
+AUTHORS = {"amass/rnn-spl": 6_295_303, "amass/rnn": 6_395_527, "amass/seq2seq-spl": 5_376_557, "amass/seq2seq": 4_428_845}
 
 
-@pytest.mark.parametrize(("label", "fields", "rep", "expected"), AUTHORS, ids=[a[0] for a in AUTHORS])
-def test_parameter_count_matches_the_authors(label, fields, rep, expected):
-    model = build_model(ModelConfig(cell="lstm", hidden=1024, **fields), skeleton="smpl", rep=rep)
-    total = sum(p.numel() for p in model.parameters())
-    # TF's LSTM has one bias vector, torch's two (b_ih and b_hh): drop the second.
-    second_bias = sum(
-        p.numel() for m in model.modules() if isinstance(m, torch.nn.RNNBase) for n, p in m.named_parameters() if "bias_hh" in n
-    )
-    assert total - second_bias == expected, f"{label}: {total - second_bias:,} != {expected:,}"
+@pytest.mark.parametrize(("preset", "expected"), AUTHORS.items())
+def test_parameter_count_matches_the_authors(preset, expected):
+    cfg = load_config(preset)
+    with torch.device("meta"):  # the architecture only, no memory
+        model = build_model(cfg.model, skeleton="smpl", rep=cfg.data.representation)
+    got = parameter_count(model, one_rnn_bias=True)
+    assert got == expected, f"{preset}: {got:,} != {expected:,}"
+    # torch's LSTM has two bias vectors (b_ih and b_hh): 4·1024 more
+    assert parameter_count(model) == expected + 4 * cfg.model.hidden
+
+
+def test_one_rnn_bias_drops_the_second_bias_of_every_layer():
+    gru = torch.nn.GRU(3, 5, num_layers=2)
+    assert parameter_count(gru) - parameter_count(gru, one_rnn_bias=True) == 2 * 3 * 5

@@ -52,6 +52,30 @@ def test_quaternet_training_settings():
     assert cfg.model.teacher_forcing_decay == 0.98
 
 
+# Training sequences of each dataset's split (SPEC §1): SPL's AMASS list; H3.6M subjects 1, 6, 7, 8, 9, 11
+# × 15 actions × 2 subactions. With the trainer's epoch (one window a sequence) they fix the epoch length.
+TRAIN_SEQUENCES = {"amass": 7865, "h36m": 180}
+
+
+@pytest.mark.parametrize("name", [p for p in PRESETS if p.split("/")[0] in TRAIN_SEQUENCES])
+def test_schedules_still_train_at_the_first_validation(name):
+    """Per-epoch decays tuned for AMASS's 123-step epoch must not vanish in H3.6M's 3-step one."""
+    from posecast.training.sampler import WindowSampler
+    from posecast.training.schedules import learning_rate
+
+    cfg = load_config(name)
+    t, window = cfg.train, cfg.data.seed_frames + cfg.data.target_frames
+    sampler = WindowSampler([window] * TRAIN_SEQUENCES[cfg.data.dataset], window=window,
+                            batch_size=cfg.data.batch_size, seed=0)  # fmt: skip
+    step = t.validate_every
+    epoch = step // sampler.steps_per_epoch()
+    lr = learning_rate(step, epoch, base=t.lr, mode=t.decay, rate=t.decay_rate, every=t.decay_every)
+    assert lr >= 0.5 * t.lr, f"{name}: lr {lr:.3g} at step {step}"
+    if cfg.model.backbone == "quaternet":
+        ratio = cfg.model.teacher_forcing_ratio * cfg.model.teacher_forcing_decay**epoch
+        assert ratio >= 0.1, f"{name}: teacher-forcing ratio {ratio:.3g} at step {step}"
+
+
 def test_window_sizes_per_dataset():
     assert (load_config("amass/rnn").data.seed_frames, load_config("amass/rnn").data.target_frames) == (120, 24)
     assert (load_config("h36m/rnn").data.seed_frames, load_config("h36m/rnn").data.target_frames) == (50, 25)
@@ -62,16 +86,6 @@ def test_ablations_change_only_the_spl_tree_or_variant():
     assert load_config("h36m/rnn-spl-reverse").model == base.__class__(**{**base.__dict__, "spl_tree": "reverse"})
     assert load_config("h36m/rnn-spl-indep").model.spl_variant == "indep"
     assert load_config("h36m/rnn-spl-random").model.spl_tree == "random"
-
-
-def test_parameter_counts_of_the_authors_amass_models():
-    # SPEC §6 counts come from TensorFlow, whose LSTM has one bias vector; torch's has two (+4·1024).
-    expected = {"amass/rnn-spl": 6_295_303, "amass/rnn": 6_395_527, "amass/seq2seq-spl": 5_376_557, "amass/seq2seq": 4_428_845}
-    for name, count in expected.items():
-        cfg = load_config(name)
-        with torch.device("meta"):
-            model = build_model(cfg.model, skeleton="smpl", rep=cfg.data.representation)
-        assert sum(p.numel() for p in model.parameters()) - 4 * cfg.model.hidden == count, name
 
 
 def test_override_changes_the_value():

@@ -102,6 +102,26 @@ def test_early_stopping_restores_the_best_weights(tmp_path):
         torch.testing.assert_close(value, seen[4.0][key])
 
 
+def test_an_epoch_is_the_batch_sources_pass_unless_configured(tmp_path):
+    class Pass(Batches):
+        def steps_per_epoch(self):
+            return 7
+
+    class Decaying(Linear):
+        epochs = 0
+
+        def on_epoch_end(self):
+            self.epochs += 1
+
+    make = lambda **kw: Trainer(Decaying(), batches=Pass(), config=TrainConfig(max_steps=21, validate_every=0, **kw),  # noqa: E731
+                                run_dir=tmp_path, loss_fn=_mse, progress=False)  # fmt: skip
+    trainer = make(decay="epoch", decay_rate=0.5)
+    assert trainer.steps_per_epoch == 7  # not one step: per-epoch decays would run 7× too fast
+    trainer.fit()
+    assert trainer.model.epochs == 3 and trainer._lr() == pytest.approx(1e-3 * 0.5**3)
+    assert make(steps_per_epoch=4).steps_per_epoch == 4
+
+
 def test_model_without_parameters_is_only_validated(tmp_path):
     class Still(nn.Module):
         def forward(self, seed, target):

@@ -20,10 +20,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="export a sequence or a prediction sample to BVH",
         description="Export to BVH. INPUT is a motion file (.bvh; H3.6M .txt/.npz; AMASS .npz) or a predictions "
         ".npz (pred, target (N, T, J·D), optional seed) as 'posecast score' reads it; a prediction is "
-        "written after its seed frames.",
+        "written after its seed frames. With --checkpoint, the model's prediction of a protocol sample "
+        "(--protocol, --data; e.g. a BVH store with --protocol bvh-spl) is written.",
     )
     p.add_argument("format", choices=("bvh",), help="output format")
-    p.add_argument("input", metavar="INPUT", help="motion file or predictions .npz")
+    p.add_argument("input", nargs="?", default=None, metavar="INPUT", help="motion file or predictions .npz")
     p.add_argument("--out", required=True, metavar="FILE.bvh")
     p.add_argument("--start", type=int, default=0, help="first frame of a motion file")
     p.add_argument("--frames", type=int, default=None, help="number of frames of a motion file (default: to the end)")
@@ -36,7 +37,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scale", type=float, default=1.0, help="multiply offsets and positions (thigh units → e.g. cm)")
     p.add_argument("--order", default="ZYX", help="rotation channel order, e.g. ZYX, ZXY, XYZ (default ZYX)")
     p.add_argument("--trans", action="store_true", help="keep the root translation (BVH inputs)")
-    p.set_defaults(func=run, checkpoint=None)
+    p.add_argument("--checkpoint", default=None, metavar="CKPT", help="a checkpoint or run folder to predict with")
+    p.add_argument("--protocol", default=None, help="protocol of the sample to predict (with --checkpoint)")
+    p.add_argument("--data", default=None, metavar="DIR", help="prepared store or H3.6M folder (with --checkpoint --protocol)")
+    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:

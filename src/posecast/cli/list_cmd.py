@@ -34,23 +34,27 @@ def _first_comment(path) -> str:
 
 
 def _models() -> str:
-    """Each registered backbone with the parameter counts of its AMASS presets (SMPL, 15 joints)."""
+    """Each registered backbone with the parameter counts of its AMASS presets (SMPL, 15 joints).
+
+    "TF count" leaves out the second bias torch's LSTM/GRU cells carry: the authors' TensorFlow
+    cells have one, so that column is the number SPEC §6 gives (RNN-SPL 6,295,303).
+    """
     import torch
 
     from posecast.config import list_presets, load_config
-    from posecast.models import build_model, list_models
+    from posecast.models import build_model, list_models, parameter_count
 
     rows = []
     for backbone in list_models():
         presets = [p for p in list_presets() if p.startswith("amass/") and load_config(p).model.backbone == backbone]
         if not presets:
-            rows.append((backbone, "-", "-"))
+            rows.append((backbone, "-", "-", "-"))
         for name in presets:
             cfg = load_config(name)
             with torch.device("meta"):  # shapes only: counting needs no memory and no initialisation
                 model = build_model(cfg.model, skeleton="smpl", rep=cfg.data.representation)
-            rows.append((backbone, name, f"{sum(p.numel() for p in model.parameters()):,}"))
-    header = ("model", "AMASS preset", "parameters")
-    widths = [max(len(r[i]) for r in rows + [header]) for i in range(3)]
-    lines = [f"{a:<{widths[0]}}  {b:<{widths[1]}}  {c:>{widths[2]}}" for a, b, c in [header, *rows]]
+            rows.append((backbone, name, f"{parameter_count(model):,}", f"{parameter_count(model, one_rnn_bias=True):,}"))
+    header = ("model", "AMASS preset", "parameters", "TF count (one RNN bias)")
+    widths = [max(len(r[i]) for r in rows + [header]) for i in range(len(header))]
+    lines = [f"{a:<{widths[0]}}  {b:<{widths[1]}}  {c:>{widths[2]}}  {d:>{widths[3]}}" for a, b, c, d in [header, *rows]]
     return "\n".join(lines) + "\n"

@@ -71,12 +71,14 @@ def _checkpoint_clip(args: argparse.Namespace):
 
     forecaster = Forecaster.load(args.checkpoint)
     skel = forecaster.skeleton
-    default = "amass-spl" if skel.name == "smpl" else "h36m-srnn"
+    default = {"smpl": "amass-spl", "h36m": "h36m-srnn"}.get(skel.name, "bvh-spl")
     proto = get_protocol(args.protocol or default)
-    if proto.skeleton != skel.name:
+    if not proto.accepts_skeleton(skel.name):
         raise InputError(f"{args.checkpoint}: model skeleton {skel.name!r} does not match protocol {proto.name} ({proto.skeleton})")
     if args.data is not None:
         samples = protocol_samples(args.data, proto)
+        if not samples.scoring_skeleton().same_joints(skel):
+            raise InputError(f"{args.data}: the data's skeleton has other joints than the model's {skel.name!r}")
         n = samples.seed.shape[0]
         if not 0 <= args.sample < n:
             raise InputError(f"{args.data}: --sample {args.sample} is outside the {n} samples of {proto.name}")

@@ -150,7 +150,7 @@ def fit_normalizer(store, *, rep: str, mode: str = "variance", split: str = "tra
     One sequence at a time (features of a whole sequence, so quaternions are sign-continuous
     within it); ``skeleton`` defaults to the store's.
     """
-    skel = skeleton if skeleton is not None else store.skeleton
+    skel = skeleton if skeleton is not None else store.skeleton_object()
     normalizer = Normalizer(mode)
     normalizer.reset(feature_size(skel, rep))
     for record in store.sequences(split):

@@ -9,6 +9,12 @@ Folder layout (``FORMAT_VERSION`` 1)
   split_aliases`` and ``sequences``: one record per sequence with ``name, split, start, length,
   action, subject, subaction, source, has_trans`` (``start`` is the first row in ``poses.npy``).
 
+Stores whose skeleton is no preset (``posecast prepare bvh``) also hold ``skeleton_spec``: the
+skeleton itself (:meth:`~posecast.skeleton.Skeleton.to_dict`: names, parents, offsets in thigh
+units, major joints, composition), and ``info``: free-form facts of the conversion (the unit
+length, the source frame rate). :meth:`MotionStore.skeleton_object` builds the skeleton of any
+store. Older stores without these keys read as before (format version 1 still).
+
 ``split_aliases`` maps a split that has no sequences of its own to the one it reuses: H3.6M
 validates on its test subject 5 (SPEC §1), so it holds ``{"validation": "test"}``.
 
@@ -31,6 +37,7 @@ import numpy as np
 
 from posecast.data.motion import Motion
 from posecast.errors import InputError
+from posecast.skeleton import Skeleton, resolve_skeleton, skeleton_from_dict
 
 __all__ = ["FORMAT_VERSION", "SPLITS", "SequenceRecord", "MotionStore", "StoreWriter"]
 
@@ -72,6 +79,7 @@ class MotionStore:
         self.all_trans = trans  # (F, 3) or None
         self._starts = np.array([r.start for r in self.records], dtype=np.int64)
         self._lengths = np.array([r.length for r in self.records], dtype=np.int64)
+        self._skeleton: Skeleton | None = None
 
     @classmethod
     def open(cls, path: str | Path) -> "MotionStore":
@@ -96,6 +104,24 @@ class MotionStore:
         return cls(path, index, poses, trans)
 
     # --- queries ---------------------------------------------------------------------------
+    @property
+    def info(self) -> dict:
+        """Facts of the conversion recorded by ``posecast prepare`` (empty for most datasets)."""
+        return dict(self.index.get("info", {}))
+
+    def skeleton_object(self) -> Skeleton:
+        """The store's :class:`Skeleton`: the one it records (``skeleton_spec``), else the preset it names."""
+        if self._skeleton is None:
+            spec = self.index.get("skeleton_spec")
+            if spec is not None:
+                self._skeleton = skeleton_from_dict(spec, where=str(self.path / "index.json"))
+            else:
+                try:
+                    self._skeleton = resolve_skeleton(self.skeleton)
+                except InputError as err:
+                    raise InputError(f"{self.path}: {err}") from None
+        return self._skeleton
+
     @property
     def num_joints(self) -> int:
         return int(self.all_poses.shape[1])
@@ -178,10 +204,12 @@ class StoreWriter:
 
     Use as a context manager: leaving the block with an exception removes the temporary folder,
     leaving the block normally commits. ``out_dir`` may be an existing store (it is replaced
-    only after the new one is complete) but not another non-empty folder.
+    only after the new one is complete) but not another non-empty folder. ``skeleton``: a preset
+    name, or a :class:`Skeleton` recorded in full (``skeleton_spec``); ``info``: facts for ``index.json``.
     """
 
-    def __init__(self, out_dir: str | Path, *, dataset: str, skeleton: str, fps: float, split_aliases: dict[str, str] | None = None):
+    def __init__(self, out_dir: str | Path, *, dataset: str, skeleton: str | Skeleton, fps: float,
+                 split_aliases: dict[str, str] | None = None, info: dict | None = None):  # fmt: skip
         self.out_dir = Path(out_dir)
         if self.out_dir.exists() and not self.out_dir.is_dir():
             raise InputError(f"{self.out_dir}: exists and is not a folder")
@@ -191,6 +219,11 @@ class StoreWriter:
         self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.tmp-", dir=self.out_dir.parent))
         os.chmod(self._tmp, 0o755)  # mkdtemp makes it private; a store is an ordinary readable folder
         self._meta = {"dataset": dataset, "skeleton": skeleton, "fps": float(fps), "split_aliases": dict(split_aliases or {})}
+        self._skeleton = skeleton if isinstance(skeleton, Skeleton) else None
+        if self._skeleton is not None:
+            # A skeleton that is no preset travels with the store (index.json "skeleton_spec").
+            self._meta.update(skeleton=skeleton.name, skeleton_spec=skeleton.to_dict())
+        self.info: dict = dict(info or {})  # written on commit, so facts learnt while adding count too
         self._poses = open(self._tmp / "poses.npy", "wb")
         self._trans = open(self._tmp / "trans.npy", "wb")
         for f in (self._poses, self._trans):
@@ -207,6 +240,8 @@ class StoreWriter:
             raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
         if abs(motion.fps - self._meta["fps"]) > 1e-6:
             raise ValueError(f"{name}: motion at {motion.fps:g} fps, store at {self._meta['fps']:g} fps")
+        if self._skeleton is not None and motion.num_joints != self._skeleton.num_joints:
+            raise InputError(f"{source or name}: {motion.num_joints} joints, the store's skeleton has {self._skeleton.num_joints}")
         if self._joints is None:
             self._joints = motion.num_joints
         elif motion.num_joints != self._joints:
@@ -241,7 +276,8 @@ class StoreWriter:
             f.close()
         if not any(r["has_trans"] for r in self._records):
             (self._tmp / "trans.npy").unlink()
-        index = {"format_version": FORMAT_VERSION, **self._meta, "num_frames": self._frames, "num_joints": joints,
+        info = {"info": self.info} if self.info else {}
+        index = {"format_version": FORMAT_VERSION, **self._meta, **info, "num_frames": self._frames, "num_joints": joints,
                  "sequences": self._records}  # fmt: skip
         (self._tmp / "index.json").write_text(json.dumps(index, indent=1))
         self._replace()

@@ -12,12 +12,14 @@ __all__ = ["Protocol", "PROTOCOLS", "get_protocol"]
 class Protocol:
     """One evaluation protocol.
 
+    ``skeleton``: the preset it scores, or None for the data's own skeleton (``bvh-spl``: a store
+    that records its skeleton, :meth:`~posecast.data.store.MotionStore.skeleton_object`).
     ``horizons``: frame counts of the "until t" table; ``report_frames``: 0-based target frames
     that per-frame tables print (H3.6M).
     """
 
     name: str
-    skeleton: str
+    skeleton: str | None
     fps: float
     seed_frames: int
     target_frames: int
@@ -26,6 +28,15 @@ class Protocol:
     report_frames: tuple[int, ...] = ()
     srnn_rounds: int = 0
     short_term_frames: int | None = None
+
+    @property
+    def uses_data_skeleton(self) -> bool:
+        """True where the windows are scored on the store's own skeleton, not a preset."""
+        return self.skeleton is None
+
+    def accepts_skeleton(self, name: str) -> bool:
+        """Whether data or a model on skeleton ``name`` can be scored with this protocol."""
+        return self.skeleton is None or self.skeleton == name
 
     @property
     def is_h36m(self) -> bool:
@@ -37,6 +48,12 @@ PROTOCOLS = {
     # Short-term table values (t ≤ 24) use the Euler mask of a 24-frame prediction.
     "amass-spl": Protocol(
         name="amass-spl", skeleton="smpl", fps=60.0, seed_frames=120, target_frames=60,
+        horizons=(3, 6, 12, 18, 24, 36, 48, 60), euler_batch=256, short_term_frames=24,
+    ),
+    # amass-spl's windows and metrics on the store's own skeleton (`posecast prepare bvh`), at 60 fps.
+    # Numbers are not comparable with the paper's AMASS tables: another skeleton, another data set.
+    "bvh-spl": Protocol(
+        name="bvh-spl", skeleton=None, fps=60.0, seed_frames=120, target_frames=60,
         horizons=(3, 6, 12, 18, 24, 36, 48, 60), euler_batch=256, short_term_frames=24,
     ),
     # protocol: SPEC §5 — Martinez's 8 windows per action, 50 seed + 25 target frames at 25 fps.

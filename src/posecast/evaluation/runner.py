@@ -10,7 +10,6 @@ import torch
 from posecast.evaluation.samples import ProtocolSamples
 from posecast.evaluation.scoring import score_rotations
 from posecast.rotations import expmap_to_rotmat
-from posecast.skeleton import get_skeleton
 
 __all__ = ["evaluate_samples", "zero_velocity_predictor", "Predictor"]
 
@@ -26,7 +25,7 @@ def zero_velocity_predictor(seed: torch.Tensor, num_frames: int) -> torch.Tensor
 
 def evaluate_samples(predict: Predictor, samples: ProtocolSamples, *, batch_size: int = 256) -> dict:
     """Predict every window (in batches of ``batch_size``) and score with the samples' protocol."""
-    skeleton = get_skeleton(samples.protocol.skeleton)
+    skeleton = samples.scoring_skeleton()
     seed = torch.from_numpy(np.ascontiguousarray(samples.seed, dtype=np.float32))
     num_frames = samples.target.shape[1]
     with torch.no_grad():

@@ -15,6 +15,7 @@ from posecast.data.synthetic import write_synthetic_store
 from posecast.data.windows import amass_test_windows, srnn_windows
 from posecast.errors import InputError
 from posecast.evaluation.protocols import Protocol, get_protocol
+from posecast.skeleton import Skeleton, get_skeleton
 
 __all__ = ["ProtocolSamples", "protocol_samples", "open_data", "synthetic_store", "SYNTHETIC"]
 
@@ -24,7 +25,8 @@ class ProtocolSamples:
     """Seed and target windows of a protocol, local exp-maps of every skeleton joint.
 
     ``seed`` (N, Ts, J, 3), ``target`` (N, Tt, J, 3); ``actions`` (N,) names or None;
-    ``skipped``: actions left out because files were missing (each named in a warning).
+    ``skipped``: actions left out because files were missing (each named in a warning);
+    ``skeleton``: the skeleton the windows are scored on (the protocol's preset, or the store's own).
     """
 
     protocol: Protocol
@@ -32,6 +34,11 @@ class ProtocolSamples:
     target: np.ndarray
     actions: np.ndarray | None
     skipped: tuple[str, ...] = ()
+    skeleton: Skeleton | None = None
+
+    def scoring_skeleton(self) -> Skeleton:
+        """The skeleton to score with: the samples' own, else the protocol's preset."""
+        return self.skeleton if self.skeleton is not None else get_skeleton(self.protocol.skeleton)
 
 
 #: ``--data synthetic`` means the built-in generator's default data set (no download).
@@ -68,8 +75,12 @@ def protocol_samples(data, protocol: str | Protocol, *, target_frames: int | Non
         return _h36m_samples(data, proto, target_frames)
     if not isinstance(data, MotionStore):
         raise InputError(f"{data}: the {proto.name} protocol needs a prepared store (run `posecast prepare amass` first)")
-    if data.skeleton != proto.skeleton:
-        raise InputError(f"{data.path}: store skeleton {data.skeleton!r} does not match protocol {proto.name} ({proto.skeleton})")
+    if not proto.accepts_skeleton(data.skeleton):
+        raise InputError(f"{data.path}: store skeleton {data.skeleton!r} does not match protocol {proto.name} ({proto.skeleton})"
+                         + ("; score a store with its own skeleton with --protocol bvh-spl" if "skeleton_spec" in data.index else ""))
+    if proto.uses_data_skeleton and abs(data.fps - proto.fps) > 1e-6:
+        raise InputError(f"{data.path}: the {proto.name} windows are {proto.fps:g} fps frames, the store is at {data.fps:g} fps "
+                         f"(prepare it with --fps {proto.fps:g})")  # fmt: skip
     records = data.sequences("test")
     if not records:
         raise InputError(f"{data.path}: the store has no test sequences")
@@ -78,7 +89,8 @@ def protocol_samples(data, protocol: str | Protocol, *, target_frames: int | Non
     local, starts = amass_test_windows(lengths)
     ids = np.array([r.id for r in records])[local]
     window = data.gather(ids, starts, proto.seed_frames + target_frames)
-    return ProtocolSamples(proto, window[:, : proto.seed_frames], window[:, proto.seed_frames :], None)
+    seed, target = window[:, : proto.seed_frames], window[:, proto.seed_frames :]
+    return ProtocolSamples(proto, seed, target, None, skeleton=data.skeleton_object())
 
 
 def _h36m_sequences(data, action: str) -> tuple[dict[int, np.ndarray], list[str]]:

@@ -122,6 +122,8 @@ def score(pred, target, *, protocol: str, skeleton: str | None = None, rep: str 
     Returns the JSON-ready dict ``{"protocol", "n_samples", "per_frame", "until", ["srnn_euler"]}``.
     """
     proto = get_protocol(protocol)
+    if skeleton is None and proto.uses_data_skeleton:
+        raise InputError(f"protocol {proto.name} scores the data's own skeleton; pass skeleton= (a Skeleton)")
     skel = get_skeleton(skeleton or proto.skeleton) if isinstance(skeleton, (str, type(None))) else skeleton
     pred_rot = to_local_rotations(pred, skeleton=skel, rep=rep, name="pred")
     target_rot = to_local_rotations(target, skeleton=skel, rep=rep, name="target")

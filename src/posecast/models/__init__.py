@@ -4,7 +4,7 @@ Importing this package registers every backbone: ``zero_velocity``, ``rnn``, ``s
 """
 
 from posecast.models import quaternet, rnn, seq2seq, zero_velocity  # noqa: F401  (registers the backbones)
-from posecast.models.base import ModelOutput, MotionModel
+from posecast.models.base import ModelOutput, MotionModel, parameter_count
 from posecast.models.config import ModelConfig
 from posecast.models.heads import DenseHead, LinearHead, SPLHead, build_head, spl_inputs
 from posecast.models.quaternet import QuaterNet
@@ -19,6 +19,7 @@ __all__ = [
     "ModelConfig",
     "build_model",
     "list_models",
+    "parameter_count",
     "register_model",
     "build_head",
     "DenseHead",

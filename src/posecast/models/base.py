@@ -14,7 +14,7 @@ from posecast.errors import InputError
 from posecast.rotations import REPRESENTATION_SIZES
 from posecast.skeleton import Skeleton
 
-__all__ = ["MotionModel", "ModelOutput", "unroll", "make_cell"]
+__all__ = ["MotionModel", "ModelOutput", "unroll", "make_cell", "parameter_count"]
 
 
 class ModelOutput(NamedTuple):
@@ -117,3 +117,22 @@ def make_cell(cell: str, input_size: int, hidden: int, *, num_layers: int = 1) -
     """A batch-first ``nn.LSTM`` or ``nn.GRU``."""
     kind = {"lstm": nn.LSTM, "gru": nn.GRU}[cell]
     return kind(input_size, hidden, num_layers=num_layers, batch_first=True)
+
+
+def parameter_count(model: nn.Module, *, one_rnn_bias: bool = False) -> int:
+    """The number of parameters of ``model``.
+
+    ``one_rnn_bias``: leave out the second bias (``bias_hh_l*``) torch's LSTM/GRU layers carry. The
+    authors' TensorFlow cells have one bias vector, so this is the count SPEC §6 states
+    (RNN-SPL 6,295,303 where torch counts 6,299,399).
+    """
+    total = sum(p.numel() for p in model.parameters())
+    if one_rnn_bias:
+        total -= sum(
+            p.numel()
+            for m in model.modules()
+            if isinstance(m, nn.RNNBase)
+            for name, p in m.named_parameters(recurse=False)
+            if name.startswith("bias_hh")
+        )
+    return total

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
@@ -13,7 +14,7 @@ import torch
 
 from posecast.errors import InputError
 
-__all__ = ["Skeleton", "SMPL", "H36M", "get_skeleton", "SKELETON_NAMES"]
+__all__ = ["Skeleton", "SMPL", "H36M", "get_skeleton", "SKELETON_NAMES", "skeleton_from_dict", "resolve_skeleton"]
 
 
 @dataclass(frozen=True)
@@ -51,6 +52,21 @@ class Skeleton:
     @property
     def num_joints(self) -> int:
         return len(self.parents)
+
+    def same_joints(self, other: "Skeleton") -> bool:
+        """Same joint names, parents and major joints (offsets may differ): a model of one fits the other."""
+        return (self.joint_names, self.parents, self.major_joints) == (other.joint_names, other.parents, other.major_joints)
+
+    def to_dict(self) -> dict:
+        """The plain-JSON form :func:`skeleton_from_dict` reads (a store's ``index.json``, a checkpoint)."""
+        return {
+            "name": self.name,
+            "joint_names": list(self.joint_names),
+            "parents": list(self.parents),
+            "offsets": [list(o) for o in self.offsets],
+            "major_joints": list(self.major_joints),
+            "composition": self.composition,
+        }
 
     @property
     def num_major(self) -> int:
@@ -194,6 +210,39 @@ def get_skeleton(name: str) -> Skeleton:
     if name not in SKELETON_NAMES:
         raise InputError(f"unknown skeleton {name!r}; expected one of {list(SKELETON_NAMES)}")
     return _presets()[name]
+
+
+_DICT_FIELDS = ("name", "joint_names", "parents", "offsets", "major_joints", "composition")
+
+
+def skeleton_from_dict(spec: Mapping, *, where: str = "skeleton") -> Skeleton:
+    """A :class:`Skeleton` from :meth:`Skeleton.to_dict`'s form; raises :class:`InputError` naming ``where``."""
+    missing = [k for k in _DICT_FIELDS if k not in spec]
+    if missing:
+        raise InputError(f"{where}: skeleton definition lacks {', '.join(missing)}")
+    try:
+        return Skeleton(
+            name=str(spec["name"]),
+            joint_names=tuple(str(n) for n in spec["joint_names"]),
+            parents=tuple(int(p) for p in spec["parents"]),
+            offsets=tuple(tuple(float(v) for v in o) for o in spec["offsets"]),
+            major_joints=tuple(int(j) for j in spec["major_joints"]),
+            composition=str(spec["composition"]),
+        )
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{where}: bad skeleton definition: {err}") from None
+
+
+def resolve_skeleton(spec: "Skeleton | str | Mapping") -> Skeleton:
+    """A skeleton from what a store, a checkpoint or a caller holds: a :class:`Skeleton` as it is,
+    a preset name (:func:`get_skeleton`) or a definition dict (:func:`skeleton_from_dict`)."""
+    if isinstance(spec, Skeleton):
+        return spec
+    if isinstance(spec, str):
+        return get_skeleton(spec)
+    if isinstance(spec, Mapping):
+        return skeleton_from_dict(spec)
+    raise TypeError(f"expected a Skeleton, a preset name or a skeleton dict, got {type(spec).__name__}")
 
 
 def __getattr__(name: str) -> Skeleton:

@@ -53,6 +53,10 @@ class TrainBatches:
         batch, self._state = item
         return batch
 
+    def steps_per_epoch(self) -> int:
+        """Batches in one epoch: one pass of the sampler over the training sequences (``WindowSampler``)."""
+        return self.sampler.steps_per_epoch()
+
     def state_dict(self) -> dict:
         return self._state
 

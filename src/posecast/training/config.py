@@ -11,18 +11,22 @@ from dataclasses import asdict, dataclass, field
 
 from omegaconf import OmegaConf
 
+from posecast.data.normalization import NORMALIZATION_MODES
 from posecast.errors import InputError
 from posecast.models.config import ModelConfig
+from posecast.rotations import REPRESENTATION_SIZES
+from posecast.training.losses import LOSSES
 from posecast.training.sampler import WINDOW_MODES
 from posecast.training.schedules import DECAY_MODES
 
 __all__ = ["DataConfig", "TrainConfig", "EvalConfig", "ExperimentConfig", "REPRESENTATIONS", "NORMALIZATIONS",
            "PROTOCOLS", "LOSS_NAMES"]
 
-REPRESENTATIONS = ("rotmat", "quat", "expmap")
-NORMALIZATIONS = ("variance", "std", "none")
-PROTOCOLS = ("amass-spl", "h36m-srnn", "h36m-256")
-LOSS_NAMES = ("auto", "joint_wise", "mse", "euler")  # "auto": the model's default_loss
+# Derived from the code that implements them, so a new one needs no second list here.
+REPRESENTATIONS = tuple(REPRESENTATION_SIZES)
+NORMALIZATIONS = NORMALIZATION_MODES
+PROTOCOLS = ("amass-spl", "bvh-spl", "h36m-srnn", "h36m-256")
+LOSS_NAMES = ("auto", *LOSSES)  # "auto": the model's default_loss
 
 
 def _check(section: str, name: str, value, allowed) -> None:
@@ -35,7 +39,7 @@ class DataConfig:
     """What the model reads.
 
     store: a folder made by ``posecast prepare`` (the CLI's ``--data`` sets it).
-    dataset: ``"amass"`` | ``"h36m"`` | ``"synthetic"``, for the reader of the config (the store
+    dataset: ``"amass"`` | ``"h36m"`` | ``"cmu"`` | ``"bvh"`` | ``"synthetic"``, for the reader of the config (the store
         itself says its skeleton and frame rate).
     representation / normalization: SPEC §2; ``"variance"`` divides by the variance (SPL's quirk).
     seed_frames, target_frames: window = seed + target (AMASS 120 + 24 at 60 fps, H3.6M 50 + 25 at 25 fps).
@@ -73,7 +77,10 @@ class TrainConfig:
     max_steps: the most optimiser steps; validate_every, checkpoint_every: in steps (0 = only at the end).
     patience, min_improvement: early stopping (0 = never stop early); the counter resets only on a
         relative improvement above ``min_improvement``.
-    steps_per_epoch: 0 = one pass of the window sampler over the training sequences.
+    steps_per_epoch: the epoch of ``decay="epoch"`` and QuaterNet's teacher-forcing decay; 0 = one
+        window from every training sequence, ``ceil(sequences / batch_size)`` steps (Pavllo et al.'s
+        and SPL's epoch: 123 steps on SPL's AMASS split, 3 on H3.6M; ``windows="uniform"`` keeps
+        the same count).
     log_every: steps between lines of ``log.jsonl``.
     device: ``"auto"`` | ``"cpu"`` | ``"cuda"`` (each DDP rank takes its ``LOCAL_RANK``'s GPU).
     num_workers: threads that gather the next batch while the current one trains (0 = inline).

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import torch
 import torch.distributed as dist
 
-__all__ = ["DistInfo", "setup_distributed", "teardown_distributed", "resolve_device", "shard", "broadcast_float", "barrier"]
+__all__ = ["DistInfo", "setup_distributed", "teardown_distributed", "resolve_device", "shard", "broadcast_float"]
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,3 @@ def broadcast_float(value: float, info: DistInfo, *, device: torch.device) -> fl
     dist.broadcast(t, src=0)
     return float(t.item())
 
-
-def barrier(info: DistInfo) -> None:
-    if info.enabled:
-        dist.barrier()

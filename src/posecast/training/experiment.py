@@ -24,7 +24,6 @@ from posecast.evaluation.samples import protocol_samples
 from posecast.fileio import write_json
 from posecast.forecaster import Forecaster
 from posecast.models import build_model
-from posecast.skeleton import get_skeleton
 from posecast.training.batches import TrainBatches
 from posecast.training.checkpoint import load_checkpoint
 from posecast.training.config import ExperimentConfig
@@ -50,6 +49,9 @@ def seed_everything(seed: int) -> None:
 def evaluate_forecaster(forecaster: Forecaster, data, protocol: str, *, target_frames: int | None = None) -> dict:
     """Score ``forecaster`` on the windows of ``protocol`` from ``data`` (a store, its folder, a raw H3.6M folder)."""
     samples = protocol_samples(data, protocol, target_frames=target_frames)
+    if not samples.scoring_skeleton().same_joints(forecaster.skeleton):
+        raise InputError(f"{getattr(data, 'path', data)}: the data's skeleton {samples.scoring_skeleton().name!r} has other joints "
+                         f"than the model's {forecaster.skeleton.name!r}")  # fmt: skip
     return evaluate_samples(forecaster.predict, samples)
 
 
@@ -80,14 +82,14 @@ def build_trainer(cfg: ExperimentConfig, *, run_dir: str | Path, dist: DistInfo 
         raise InputError("no data store: set data.store (the CLI's --data) to a folder made by `posecast prepare`")
     store = MotionStore.open(cfg.data.store)
     _check_store(cfg, store)
-    skeleton = get_skeleton(store.skeleton)
+    skeleton = store.skeleton_object()  # a preset, or the skeleton a BVH store records
     seed_everything(cfg.train.seed)
     normalizer = _normalizer(cfg, store, run_dir=run_dir, resume=resume)
     model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation).to(device)
     meta = {"dataset": store.dataset, "fps": store.fps, "preset": cfg.name, "seed": cfg.train.seed}
     forecaster = Forecaster(model, model_config=cfg.model, skeleton=skeleton, rep=cfg.data.representation,
                             normalizer=normalizer, meta=meta)  # fmt: skip
-    batches, steps_per_epoch = _batches(cfg, store, skeleton=skeleton, normalizer=normalizer, dist=dist)
+    batches = _batches(cfg, store, skeleton=skeleton, normalizer=normalizer, dist=dist)
     validate_fn = _validate_fn(cfg, store, forecaster) if dist.is_main else (lambda model: float("nan"))
     loss_name = model.default_loss if cfg.train.loss == "auto" else cfg.train.loss
     loss_fn = functools.partial(LOSSES[loss_name], joint_size=model.joint_size)
@@ -95,7 +97,7 @@ def build_trainer(cfg: ExperimentConfig, *, run_dir: str | Path, dist: DistInfo 
     if dist.is_main:
         _write_config(cfg, run_dir)
     trainer = Trainer(model, batches=batches, config=cfg.train, run_dir=run_dir, loss_fn=loss_fn,
-                      validate_fn=validate_fn, steps_per_epoch=steps_per_epoch, payload=payload, dist=dist,
+                      validate_fn=validate_fn, payload=payload, dist=dist,
                       device=device, progress=progress)  # fmt: skip
     return trainer, forecaster, store
 
@@ -106,7 +108,7 @@ def _check_store(cfg: ExperimentConfig, store: MotionStore) -> None:
         raise InputError(f"{store.path}: a {store.dataset!r} store, but {cfg.name or 'the config'} is for "
                          f"{cfg.data.dataset!r} (override data.dataset={store.dataset} if that is intended)")  # fmt: skip
     protocol = get_protocol(cfg.eval.protocol)
-    if protocol.skeleton != store.skeleton:
+    if not protocol.accepts_skeleton(store.skeleton):
         raise InputError(f"{store.path}: skeleton {store.skeleton!r}, but protocol {protocol.name} scores {protocol.skeleton!r}")
 
 
@@ -133,7 +135,7 @@ def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer,
     batches = TrainBatches(store, record_ids=[r.id for r in records], sampler=sampler, skeleton=skeleton,
                            rep=d.representation, normalizer=normalizer, seed_frames=d.seed_frames,
                            target_frames=d.target_frames, rows=rows, prefetch=cfg.train.num_workers)  # fmt: skip
-    return batches, sampler.steps_per_epoch()
+    return batches
 
 
 def _validate_fn(cfg: ExperimentConfig, store: MotionStore, forecaster: Forecaster):

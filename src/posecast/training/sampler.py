@@ -39,7 +39,11 @@ class WindowSampler:
         return len(self.ids)
 
     def steps_per_epoch(self) -> int:
-        """Batches in one pass over the kept sequences (at least 1)."""
+        """Batches in one pass over the kept sequences (at least 1); the trainer's epoch.
+
+        Batches run on across passes, so with ``ceil`` an epoch is up to one batch more than a
+        pass. In ``"uniform"`` mode it is the same number of batches (as many windows as sequences).
+        """
         return max(1, -(-len(self.ids) // self.batch_size))
 
     def next_batch(self) -> tuple[np.ndarray, np.ndarray]:

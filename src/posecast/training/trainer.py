@@ -18,6 +18,7 @@ from typing import Protocol
 import torch
 from torch import nn
 
+from posecast.forecaster import FORECASTER_FORMAT
 from posecast.training.checkpoint import capture_rng_state, load_checkpoint, restore_rng_state, save_atomic
 from posecast.training.config import TrainConfig
 from posecast.training.distributed import DistInfo, broadcast_float
@@ -27,7 +28,7 @@ from posecast.training.schedules import learning_rate
 
 __all__ = ["Trainer", "TrainingDiverged", "FitResult", "BatchSource", "CHECKPOINT_FORMAT"]
 
-CHECKPOINT_FORMAT = "posecast-checkpoint-1"
+CHECKPOINT_FORMAT = FORECASTER_FORMAT  # one format: Forecaster.load reads training checkpoints as they are
 
 
 class TrainingDiverged(RuntimeError):
@@ -54,16 +55,24 @@ class Trainer:
     ``validate_fn(model) -> float`` (lower is better) scores the model in eval mode; it runs on
     rank 0 only and its score is broadcast. ``payload`` is stored in every checkpoint beside the
     weights (the experiment config and what a Forecaster needs to rebuild the model).
+
+    An *epoch* (the unit of ``decay="epoch"`` and of the model's ``on_epoch_end``, QuaterNet's
+    per-epoch decays) is ``config.steps_per_epoch`` steps if set, else ``steps_per_epoch``, else
+    the batch source's own ``steps_per_epoch()`` (``TrainBatches``: one window from every training
+    sequence, Pavllo et al.'s epoch), else one step.
     """
 
     def __init__(self, model: nn.Module, *, batches: BatchSource, config: TrainConfig, run_dir: str | Path,
                  loss_fn: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
-                 validate_fn: Callable[[nn.Module], float] | None = None, steps_per_epoch: int = 1,
+                 validate_fn: Callable[[nn.Module], float] | None = None, steps_per_epoch: int | None = None,
                  payload: dict | None = None, dist: DistInfo = DistInfo(), device: torch.device | str = "cpu",
                  progress: bool = True):  # fmt: skip
         self.model, self.batches, self.cfg = model, batches, config
         self.run_dir, self.loss_fn, self.validate_fn = Path(run_dir), loss_fn, validate_fn
-        self.steps_per_epoch = max(1, int(config.steps_per_epoch or steps_per_epoch))
+        # A batch source that knows its pass length gives the epoch; a default of one step would make
+        # QuaterNet's per-epoch decays per-step ones (lr ×0.96 a step) without any warning.
+        own = getattr(batches, "steps_per_epoch", None)
+        self.steps_per_epoch = max(1, int(config.steps_per_epoch or steps_per_epoch or (own() if own else 1)))
         self.payload, self.dist, self.device = dict(payload or {}), dist, torch.device(device)
         self.trainable = any(p.requires_grad for p in model.parameters())
         self.optimizer = torch.optim.Adam(model.parameters(), lr=config.lr) if self.trainable else None  # default betas

@@ -19,7 +19,6 @@ from posecast.data.windows import SRNN_SEED_FRAMES, SRNN_TARGET_FRAMES, amass_va
 from posecast.errors import InputError
 from posecast.metrics import euler_error_per_sample, per_frame_metrics
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
-from posecast.skeleton import get_skeleton
 
 __all__ = ["make_validator", "Validator", "PredictFn"]
 
@@ -32,10 +31,6 @@ class Validator:
 
     def __init__(self, seed: torch.Tensor, target: torch.Tensor, *, kind: str, skeleton):
         self.seed, self.target, self.kind, self.skeleton = seed, target, kind, skeleton
-
-    @property
-    def num_windows(self) -> int:
-        return int(self.seed.shape[0])
 
     def __call__(self, predict: PredictFn) -> float:
         pred = predict(self.seed, self.target.shape[1]).to(torch.float64)
@@ -56,7 +51,7 @@ def make_validator(store, *, protocol: str, seed_frames: int, frames: int) -> Va
 
 
 def _centre_validator(store, *, seed_frames: int, frames: int) -> Validator:
-    skeleton = get_skeleton(store.skeleton)
+    skeleton = store.skeleton_object()
     records = store.sequences("validation")
     window = seed_frames + frames
     keep, starts = amass_validation_windows([r.length for r in records], window=window)
@@ -68,7 +63,7 @@ def _centre_validator(store, *, seed_frames: int, frames: int) -> Validator:
 
 
 def _srnn_validator(store) -> Validator:
-    skeleton = get_skeleton(store.skeleton)
+    skeleton = store.skeleton_object()
     by_action: dict[str, dict[int, object]] = {}
     for record in store.sequences("validation"):
         by_action.setdefault(record.action, {})[int(record.subaction)] = record

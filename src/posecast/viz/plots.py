@@ -34,7 +34,7 @@ __all__ = [
 ]
 
 #: frames per second of each protocol's target frames (SPEC §1, §5).
-PROTOCOL_FPS = {"amass-spl": 60.0, "h36m-srnn": 25.0, "h36m-256": 25.0}
+PROTOCOL_FPS = {"amass-spl": 60.0, "bvh-spl": 60.0, "h36m-srnn": 25.0, "h36m-256": 25.0}
 
 _METRIC_LABELS = {
     "euler": "Euler angle error (rad)",

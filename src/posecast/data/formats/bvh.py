@@ -24,12 +24,21 @@ local rotation, which is the same rotation in column-vector form. :func:`read_bv
 the file's joint names and parents are those of a preset, so a written file reads back as the
 same :class:`~posecast.data.motion.Motion` (``skeleton="smpl"`` or ``"h36m"``); any other file
 reads as ``skeleton="bvh"`` with its own hierarchy (:meth:`BvhMotion.to_skeleton`).
+
+BVH datasets (``posecast prepare bvh``)
+---------------------------------------
+:func:`dataset_skeleton` turns a file's hierarchy into the skeleton a store records: offsets in
+*thigh units* (divided by the length of the first leg bone, hip → knee: the OFFSET of the knee
+joint, found by :func:`thigh_unit`), the root offset zeroed (metrics place the root at the origin,
+SPEC §3), right composition, and as major joints every joint but the root (each BVH joint has
+rotation channels; End Sites have none) or a given list. :func:`hierarchy_difference` says where
+two files' hierarchies differ, so a dataset whose files do not share one skeleton is refused.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -41,7 +50,8 @@ from posecast.errors import InputError
 from posecast.rotations import expmap_to_rotmat, rotmat_to_expmap
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
 
-__all__ = ["BvhMotion", "read_bvh", "write_bvh", "BVH_ROTATION_ORDERS"]
+__all__ = ["BvhMotion", "read_bvh", "write_bvh", "BVH_ROTATION_ORDERS", "thigh_unit", "dataset_skeleton",
+           "hierarchy_difference"]
 
 _AXES = "XYZ"
 #: every allowed rotation channel order (the letters in the order the channels are listed).
@@ -423,3 +433,94 @@ def _matching_preset(names: tuple[str, ...], parents: tuple[int, ...]) -> tuple[
         if wanted == parent_names:
             return name, [position[n] for n in skel.joint_names]
     return None, []
+
+
+# -------------------------------------------------------------------------------- BVH datasets
+
+# A joint named like this sits at the hip; its first child is the knee (CMU "LeftUpLeg" → "LeftLeg").
+_THIGH_NAMES = ("upleg", "up_leg", "upperleg", "upper_leg", "thigh", "femur")
+_KNEE_NAMES = ("knee",)  # SMPL "l_knee", Mixamo-style "LeftKnee"
+
+
+def thigh_unit(motion: BvhMotion, *, knee: str | None = None) -> tuple[str, float]:
+    """(knee joint name, length of its OFFSET in file units): the first leg bone, hip → knee.
+
+    ``knee`` names the joint; by default it is the first child of the first joint named like
+    ``*UpLeg`` / ``*Thigh`` (hierarchy order), else the first joint named like ``*Knee``.
+    """
+    where = motion.meta.get("source", "bvh")
+    names = list(motion.joint_names)
+    if knee is None:
+        knee = _find_knee(names, motion.parents)
+        if knee is None:
+            raise InputError(f"{where}: no joint named like *UpLeg, *Thigh or *Knee to measure the thigh with; "
+                             "name the knee joint (--unit-joint)")  # fmt: skip
+    if knee not in names:
+        raise InputError(f"{where}: no joint {knee!r} to measure the thigh with (joints: {', '.join(names)})")
+    length = float(np.linalg.norm(np.asarray(motion.offsets)[names.index(knee)]))
+    if not length > 1e-9:
+        raise InputError(f"{where}: joint {knee!r} has a zero OFFSET; name another knee joint (--unit-joint)")
+    return knee, length
+
+
+def _find_knee(names: list[str], parents: tuple[int, ...]) -> str | None:
+    for j, name in enumerate(names):
+        if any(k in name.lower() for k in _THIGH_NAMES):
+            children = [c for c, p in enumerate(parents) if p == j]
+            if children:
+                return names[children[0]]
+    return next((n for n in names if any(k in n.lower() for k in _KNEE_NAMES)), None)
+
+
+def dataset_skeleton(motion: BvhMotion, *, major_joints: list[str] | tuple[str, ...] | None = None,
+                     knee: str | None = None, name: str = "bvh") -> tuple[Skeleton, dict]:  # fmt: skip
+    """The skeleton a BVH store records for the hierarchy of ``motion``, and how it was measured.
+
+    Returns ``(skeleton, {"unit_joint", "unit_length"})``: offsets divided by the thigh
+    (:func:`thigh_unit`), root offset zero, major joints ``major_joints`` (names; default every
+    joint but the root) in hierarchy order.
+    """
+    where = motion.meta.get("source", "bvh")
+    if motion.meta.get("composition", "right") != "right":
+        raise InputError(f"{where}: read it with match_preset=False; a BVH dataset keeps the file's own hierarchy")
+    knee, unit = thigh_unit(motion, knee=knee)
+    skel = motion.to_skeleton(unit=unit, name=name)
+    offsets = [list(o) for o in skel.offsets]
+    offsets[0] = [0.0, 0.0, 0.0]  # protocol: SPEC §3 — the root sits at the origin
+    majors = _major_indices(skel, major_joints, where=where)
+    skel = replace(skel, offsets=tuple(map(tuple, offsets)), major_joints=majors)
+    return skel, {"unit_joint": knee, "unit_length": unit}
+
+
+def _major_indices(skel: Skeleton, names: list[str] | tuple[str, ...] | None, *, where: str) -> tuple[int, ...]:
+    if names is None:
+        return tuple(range(1, skel.num_joints))
+    unknown = [n for n in names if n not in skel.joint_names]
+    if unknown:
+        raise InputError(f"{where}: major joints {', '.join(map(repr, unknown))} are not in the hierarchy "
+                         f"(joints: {', '.join(skel.joint_names)})")  # fmt: skip
+    index = sorted({skel.joint_names.index(n) for n in names})
+    if 0 in index:
+        raise InputError(f"{where}: the root {skel.joint_names[0]!r} cannot be a major joint (metrics set it to the identity, SPEC §3)")
+    if not index:
+        raise InputError(f"{where}: no major joints given")
+    return tuple(index)
+
+
+def hierarchy_difference(motion: BvhMotion, reference: BvhMotion, *, atol: float = 1e-4) -> str | None:
+    """Where the hierarchy of ``motion`` first differs from ``reference`` (joint names, parents,
+    non-root offsets within ``atol`` file units, in hierarchy order), or None if it is the same."""
+    a_names, b_names = motion.joint_names, reference.joint_names
+    for j in range(max(len(a_names), len(b_names))):
+        if j >= len(a_names):
+            return f"joint {j} {b_names[j]!r} of the reference is missing"
+        if j >= len(b_names):
+            return f"joint {j} {a_names[j]!r} is not in the reference"
+        if a_names[j] != b_names[j]:
+            return f"joint {j} is {a_names[j]!r}, the reference has {b_names[j]!r}"
+        if motion.parents[j] != reference.parents[j]:
+            return f"joint {a_names[j]!r} has another parent than in the reference"
+        a, b = np.asarray(motion.offsets[j]), np.asarray(reference.offsets[j])
+        if j > 0 and not np.allclose(a, b, atol=atol, rtol=0):
+            return f"joint {a_names[j]!r} has OFFSET {_fmt(a)}, the reference {_fmt(b)}"
+    return None
