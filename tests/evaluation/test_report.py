@@ -68,3 +68,23 @@ def test_report_cli_writes_markdown_csv_latex_and_curves(tmp_path, capsys):
     assert "| amass/rnn-spl |" in md and "PCK (AUC) 1000" in md
     assert r"\begin{tabular}" in (out / "report-long.tex").read_text()
     assert main(["report", str(tmp_path / "missing")]) == 2
+
+
+def test_layout_must_fit_the_protocol(tmp_path):
+    run = load_run(_write_run(tmp_path / "a", "amass/rnn", 0, _result(0.1, 0)))
+    with pytest.raises(InputError, match="does not fit protocol amass-spl"):
+        comparison_table(group_runs([run]), layout="h36m")
+
+
+def test_h36m_table_keeps_only_actions_every_run_scored(tmp_path):
+    gen = torch.Generator().manual_seed(0)
+    target = roma.random_rotmat((4, 25, 21), dtype=torch.float64)
+    pred = target @ roma.rotvec_to_rotmat(0.1 * torch.randn(4, 25, 21, 3, generator=gen, dtype=torch.float64))
+    flat = lambda x: x.flatten(-3).numpy()  # noqa: E731
+    both = score(flat(pred), flat(target), protocol="h36m-srnn", rep="rotmat", actions=np.array(["walking", "walking", "eating", "eating"]))
+    walk = score(flat(pred[:2]), flat(target[:2]), protocol="h36m-srnn", rep="rotmat", actions=np.array(["walking", "walking"]))
+    for name, result in (("a.json", both), ("b.json", walk)):
+        (tmp_path / name).write_text(json.dumps(result))
+    header, rows = comparison_table(group_runs([load_run(tmp_path / "a.json"), load_run(tmp_path / "b.json")]), layout="h36m")
+    assert header[1:] == ["walking 80", "walking 160", "walking 320", "walking 400"]
+    assert rows[0][1] == f"{both['srnn_euler']['walking'][1]:.3f}"

@@ -101,3 +101,30 @@ def test_render_checkpoint_prediction_on_frames_of_a_file(tmp_path):
     argv = ["render", str(bvh), "--checkpoint", str(ckpt), "--start", "2", "--every", "25", "--out", str(out)]
     assert main(argv) == 0
     assert imread(out).shape[:2] == (2 * 200, 2 * 200)  # seed + the 25th (last) target frame
+
+
+def test_render_checkpoint_draws_prediction_and_truth_in_one_frame(tmp_path):
+    """SMPL models do not predict the root: the ground truth and seed are drawn with the same
+    (identity) root as the prediction, so a zero-velocity prediction starts at the last seed pose."""
+    import argparse
+
+    from posecast.cli.render import load_clip
+    from posecast.data.normalization import Normalizer
+    from posecast.data.store import StoreWriter
+    from posecast.data.synthetic import generate
+    from posecast.forecaster import Forecaster
+    from posecast.models import ModelConfig, build_model
+
+    skel = get_skeleton("smpl")
+    with StoreWriter(tmp_path / "store", dataset="amass", skeleton="smpl", fps=60.0) as writer:
+        for i, motion in enumerate(generate(2, seed=0, length=200)):
+            motion.expmap[:, 0] = [1.2, 0.3, -0.4]  # a turned root, as real AMASS data has
+            writer.add(motion, name=f"s{i}", split=("train", "test")[i], source=f"s{i}")
+    config = ModelConfig(backbone="zero_velocity")
+    normalizer = Normalizer("none").fit(np.zeros((4, skel.num_major * 9), np.float32))
+    model = build_model(config, skeleton="smpl", rep="rotmat")
+    ckpt = Forecaster(model, model_config=config, skeleton="smpl", rep="rotmat", normalizer=normalizer).save(tmp_path / "zv.pt")
+    args = argparse.Namespace(checkpoint=str(ckpt), protocol="amass-spl", data=str(tmp_path / "store"), sample=0, input=None)
+    clip = load_clip(args)
+    torch.testing.assert_close(clip.tracks["prediction"][0], clip.seed[-1])
+    torch.testing.assert_close(clip.tracks["ground truth"][:, 0], torch.eye(3, dtype=torch.float64).expand(60, 3, 3))

@@ -100,11 +100,14 @@ def _checkpoint_clip(args: argparse.Namespace):
         raise InputError("render --checkpoint: give --data (with --protocol) or an INPUT motion file")
     seed_t = torch.as_tensor(np.asarray(seed), dtype=torch.float32)[None]
     pred = forecaster.predict(seed_t, target.shape[0])[0].to(torch.float64)  # (T, K, 3, 3)
-    tracks = {
-        "prediction": skel.full_from_major(project_to_rotation(pred)),
-        "ground truth": expmap_to_rotmat(torch.as_tensor(np.asarray(target), dtype=torch.float64)),
-    }
-    seed_rot = expmap_to_rotmat(torch.as_tensor(np.asarray(seed), dtype=torch.float64))
+    major = list(skel.major_joints)
+
+    def as_modelled(expmap) -> torch.Tensor:
+        # the joints the model predicts, the others (SMPL: the root) at rest, as in the prediction
+        return skel.full_from_major(expmap_to_rotmat(torch.as_tensor(np.asarray(expmap)[:, major], dtype=torch.float64)))
+
+    tracks = {"prediction": skel.full_from_major(project_to_rotation(pred)), "ground truth": as_modelled(target)}
+    seed_rot = as_modelled(seed)
     return Clip(skeleton=skel, fps=proto.fps, tracks=tracks, seed=seed_rot, source=source)
 
 

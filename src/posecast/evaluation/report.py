@@ -94,10 +94,13 @@ def comparison_table(groups: dict[str, list[RunResult]], *, layout: str) -> tupl
         raise InputError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
     first = next(iter(groups.values()))[0].result
     protocol = get_protocol(first["protocol"])
+    if (layout == "h36m") != protocol.is_h36m:
+        raise InputError(f"layout {layout!r} does not fit protocol {protocol.name}; use " + ("h36m" if protocol.is_h36m else "short or long"))
     ms = LAYOUTS[layout]
     frames = [round(m * protocol.fps / 1000) for m in ms]
     if protocol.is_h36m:
-        actions = list(first["srnn_euler"])
+        # only actions every run scored: a run that skipped an action (missing files) has no value for it
+        actions = [a for a in first["srnn_euler"] if all(a in r.result["srnn_euler"] for runs in groups.values() for r in runs)]
         header = ["model", *(f"{a} {m}" for a in actions for m in ms)]
         rows = []
         for label, runs in groups.items():

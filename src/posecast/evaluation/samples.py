@@ -12,7 +12,7 @@ import numpy as np
 from posecast.data.formats.h36m import H36M_ACTIONS, read_h36m
 from posecast.data.store import MotionStore
 from posecast.data.synthetic import write_synthetic_store
-from posecast.data.windows import amass_test_windows, srnn_windows
+from posecast.data.windows import _SRNN_FIRST, _SRNN_MARGIN, AMASS_WINDOW, amass_test_windows, srnn_windows
 from posecast.errors import InputError
 from posecast.evaluation.protocols import Protocol, get_protocol
 from posecast.skeleton import Skeleton, get_skeleton
@@ -70,7 +70,12 @@ def protocol_samples(data, protocol: str | Protocol, *, target_frames: int | Non
     """All evaluation windows of ``protocol`` from ``data`` (a store, a store folder or a raw H3.6M folder)."""
     proto = get_protocol(protocol) if isinstance(protocol, str) else protocol
     data = open_data(data) if isinstance(data, (str, Path)) else data
-    target_frames = target_frames or proto.target_frames
+    target_frames = proto.target_frames if target_frames is None else int(target_frames)
+    # amass-spl / bvh-spl windows are 180 frames (120 seed + at most 60 target); Martinez's SRNN
+    # draws keep 150 frames clear after the start (50 seed + at most 100 target).
+    most = AMASS_WINDOW - proto.seed_frames if not proto.is_h36m else _SRNN_MARGIN - proto.seed_frames
+    if not 1 <= target_frames <= most:
+        raise InputError(f"--target-frames must lie in 1..{most} for protocol {proto.name}, got {target_frames}")
     if proto.is_h36m:
         return _h36m_samples(data, proto, target_frames)
     if not isinstance(data, MotionStore):
@@ -124,6 +129,10 @@ def _h36m_samples(data, proto: Protocol, target_frames: int) -> ProtocolSamples:
             warnings.warn(f"skipping {action}: missing {', '.join(missing)}", stacklevel=2)
             skipped.append(action)
             continue
+        for sub, frames_of_sub in sequences.items():
+            if len(frames_of_sub) - _SRNN_MARGIN <= _SRNN_FIRST:  # randint(16, T − 150) needs T − 150 > 16
+                raise InputError(f"{getattr(data, 'path', data)}: S5/{action}_{sub} has {len(frames_of_sub)} frames at 25 fps; "
+                                 f"the {proto.name} windows need more than {_SRNN_FIRST + _SRNN_MARGIN}")
         subs, starts = srnn_windows(len(sequences[1]), len(sequences[2]), rounds=proto.srnn_rounds)
         frames = np.arange(proto.seed_frames + target_frames)
         windows = np.empty((len(starts), len(frames), *sequences[1].shape[1:]), dtype=np.float32)

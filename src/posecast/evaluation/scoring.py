@@ -66,8 +66,10 @@ def score_rotations(
     """Score local rotations (N, T, K or J, 3, 3); returns the ``posecast score --json`` dict."""
     if pred.shape != target.shape:
         raise InputError(f"pred {tuple(pred.shape)} and target {tuple(target.shape)} differ in shape")
-    _check_rotations(target, "target")
     n, t = pred.shape[:2]
+    if n == 0 or t == 0:
+        raise InputError(f"nothing to score: {n} samples of {t} frames")
+    _check_rotations(target, "target")
     horizons = tuple(h for h in protocol.horizons if h <= t)
     short = protocol.short_term_frames
     prefixes = (short,) if short is not None and t > short else ()
@@ -123,8 +125,10 @@ def score(pred, target, *, protocol: str, skeleton: str | None = None, rep: str 
     """
     proto = get_protocol(protocol)
     if skeleton is None and proto.uses_data_skeleton:
-        raise InputError(f"protocol {proto.name} scores the data's own skeleton; pass skeleton= (a Skeleton)")
+        raise InputError(f"protocol {proto.name} scores a store's own skeleton: use `posecast evaluate` on that store, or score(..., skeleton=store.skeleton_object()) in Python")
     skel = get_skeleton(skeleton or proto.skeleton) if isinstance(skeleton, (str, type(None))) else skeleton
+    if not proto.accepts_skeleton(skel.name):
+        raise InputError(f"protocol {proto.name} scores the {proto.skeleton} skeleton, not {skel.name}")
     pred_rot = to_local_rotations(pred, skeleton=skel, rep=rep, name="pred")
     target_rot = to_local_rotations(target, skeleton=skel, rep=rep, name="target")
     return score_rotations(pred_rot, target_rot, protocol=proto, skeleton=skel, actions=actions)
