@@ -104,3 +104,11 @@ def test_srnn_zero_velocity_walking_reproduces_spec(h36m_dir):
     keep = eg.std(axis=1, keepdims=True) > 1e-4  # per sample, over its target frames
     per_frame = np.sqrt((((eg - ep) * keep) ** 2).sum(-1)).mean(0)
     np.testing.assert_allclose(per_frame[[1, 3, 7, 9]], [0.39, 0.68, 0.99, 1.15], atol=0.005)
+
+
+def test_srnn_windows_refuse_too_short_sequences():
+    from posecast.data.windows import srnn_windows
+    from posecast.errors import InputError
+
+    with pytest.raises(InputError, match="subaction 2 has 166 frames"):
+        srnn_windows(400, 166)

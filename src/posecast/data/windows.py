@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from posecast.errors import InputError
+
 __all__ = [
     "AMASS_WINDOW",
     "AMASS_STRIDE",
@@ -93,6 +95,9 @@ def srnn_windows(T1: int, T2: int, *, rounds: int = 4) -> tuple[np.ndarray, np.n
     # protocol: SPEC §5 — a fresh RandomState(1234567890) per action; each round draws
     # randint(16, T1 − 150) for subaction 1 and then randint(16, T2 − 150) for subaction 2.
     # The draws are sequential by nature (one RNG stream), a loop over 2·rounds scalars.
+    for sub, length in ((1, T1), (2, T2)):
+        if length - _SRNN_MARGIN <= _SRNN_FIRST:
+            raise InputError(f"subaction {sub} has {length} frames at 25 fps; the SRNN windows need more than {_SRNN_FIRST + _SRNN_MARGIN}")
     rng = np.random.RandomState(SRNN_SEED)
     starts = np.empty(2 * rounds, dtype=np.int64)
     for i in range(rounds):
