@@ -1,7 +1,10 @@
-"""What every scoring command does with its result: print the paper-layout table, optionally write JSON."""
+"""What the scoring commands share: their protocol options, and printing (and writing) the result."""
 
 from __future__ import annotations
 
+import argparse
+
+from posecast.evaluation import PROTOCOLS
 from posecast.evaluation.tables import format_result
 from posecast.fileio import write_json
 
@@ -11,3 +14,11 @@ def show_result(result: dict, *, json_path: str | None) -> int:
     if json_path:
         write_json(json_path, result)
     return 0
+
+
+def add_protocol_options(p: argparse.ArgumentParser, *, data_help: str) -> None:
+    """--protocol, --data, --target-frames and --json, as baseline and evaluate take them."""
+    p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")
+    p.add_argument("--data", required=True, metavar="DIR", help=data_help)
+    p.add_argument("--target-frames", type=int, default=None, help="frames to predict (default: the protocol's)")
+    p.add_argument("--json", default=None, metavar="OUT", help="also write the result as JSON")

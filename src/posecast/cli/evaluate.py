@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.cli._output import show_result
-from posecast.evaluation import PROTOCOLS
+from posecast.cli._output import add_protocol_options, show_result
 from posecast.forecaster import Forecaster
 from posecast.training.experiment import evaluate_forecaster
 
@@ -15,10 +14,7 @@ __all__ = ["register", "run"]
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("evaluate", help="score a trained checkpoint (or run folder) with a protocol")
     p.add_argument("checkpoint", metavar="CKPT", help="a checkpoint file, or a run folder (its best.pt)")
-    p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")
-    p.add_argument("--data", required=True, metavar="DIR", help="a prepared store, or a raw H3.6M folder (S1 … S11)")
-    p.add_argument("--target-frames", type=int, default=None, help="frames to predict (default: the protocol's)")
-    p.add_argument("--json", default=None, metavar="OUT", help="also write the result as JSON")
+    add_protocol_options(p, data_help="a prepared store, or a raw H3.6M folder (S1 … S11)")
     p.set_defaults(func=run)
 
 
