@@ -6,10 +6,13 @@ clip, Adam) on random normalized batches of the preset's shape, the FLOPs of one
 matrix-multiply peak measured in the same run. FlopCounterMode has no formula for the fused
 ``aten.lstm`` kernel (a GRU on CPU decomposes into counted matrix products), so recurrent layers
 it does not see are counted analytically: ``2·G·H·(I + H)`` per layer, frame and sample forward
-(G = 4 gates for LSTM, 3 for GRU) and twice that backward.
+(G = 4 gates for LSTM, 3 for GRU) and twice that backward. siMLPe (``h36m3d/simlpe``) is all
+matrix products (DCT, linear layers), which FlopCounterMode counts; its layer norms are not counted.
 
-    python benchmarks/bench_train_throughput.py [--presets amass/rnn-spl h36m/rnn-spl] [--steps 5]
-        [--batch 64] [--threads N] [--device cpu] [--json benchmarks/out/train_throughput.json]
+    python benchmarks/bench_train_throughput.py [--presets amass/rnn-spl h36m/rnn-spl h36m3d/simlpe] [--steps 5]
+        [--batch B] [--threads N] [--device cpu] [--json benchmarks/out/train_throughput.json]
+
+``--batch`` defaults to each preset's own batch size (RNNs 64, siMLPe 256).
 """
 
 from __future__ import annotations
@@ -49,12 +52,13 @@ def _sync(device: torch.device) -> None:
 def _setup(preset: str, *, batch: int, device: torch.device):
     cfg = load_config(preset)
     skeleton = "h36m" if cfg.data.dataset == "h36m" else "smpl"
+    batch = batch or cfg.data.batch_size
     model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation).to(device)
     seed = torch.randn(batch, cfg.data.seed_frames, model.feature_size, device=device)
     target = torch.randn(batch, cfg.data.target_frames, model.feature_size, device=device)
     loss_name = model.default_loss if cfg.train.loss == "auto" else cfg.train.loss
     loss_fn = functools.partial(LOSSES[loss_name], joint_size=model.joint_size)
-    optimizer = torch.optim.Adam(model.parameters(), lr=cfg.train.lr)
+    optimizer = torch.optim.Adam(model.parameters(), lr=cfg.train.lr, weight_decay=cfg.train.weight_decay)
     return cfg, model, (seed, target), loss_fn, optimizer
 
 
@@ -92,12 +96,14 @@ def _step(model, batch, loss_fn, optimizer, clip: float) -> None:
     loss = loss_fn(out.pred, out.target) + out.extra_loss
     optimizer.zero_grad(set_to_none=True)
     loss.backward()
-    torch.nn.utils.clip_grad_norm_(model.parameters(), clip)
+    if clip > 0:  # 0 = no clipping (siMLPe)
+        torch.nn.utils.clip_grad_norm_(model.parameters(), clip)
     optimizer.step()
 
 
 def bench_preset(preset: str, *, batch: int, steps: int, device: torch.device, peak: float) -> dict:
     cfg, model, data, loss_fn, optimizer = _setup(preset, batch=batch, device=device)
+    batch = data[0].shape[0]
     model.train()
     counter = FlopCounterMode(display=False)
     calls, handles = _rnn_calls(model)
@@ -121,9 +127,9 @@ def bench_preset(preset: str, *, batch: int, steps: int, device: torch.device, p
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--presets", nargs="+", default=["amass/rnn-spl", "h36m/rnn-spl"])
+    parser.add_argument("--presets", nargs="+", default=["amass/rnn-spl", "h36m/rnn-spl", "h36m3d/simlpe"])
     parser.add_argument("--steps", type=int, default=5)
-    parser.add_argument("--batch", type=int, default=64)
+    parser.add_argument("--batch", type=int, default=None, help="default: each preset's data.batch_size")
     parser.add_argument("--threads", type=int, default=None)
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--json", default="benchmarks/out/train_throughput.json")
@@ -135,9 +141,9 @@ def main() -> None:
     peak = matmul_peak(device)
     rows = [bench_preset(p, batch=args.batch, steps=args.steps, device=device, peak=peak) for p in args.presets]
     print(f"device {device}, {torch.get_num_threads()} threads, float32 matmul peak {peak:.1f} GFLOP/s")
-    print(f"{'preset':<16} {'params':>10} {'step s':>8} {'samples/s':>10} {'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8}")
+    print(f"{'preset':<20} {'batch':>5} {'params':>10} {'step s':>8} {'samples/s':>10} {'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8}")
     for r in rows:
-        print(f"{r['preset']:<16} {r['parameters']:>10,} {r['step_s']:>8.3f} {r['samples_per_s']:>10.1f} "
+        print(f"{r['preset']:<20} {r['batch']:>5} {r['parameters']:>10,} {r['step_s']:>8.3f} {r['samples_per_s']:>10.1f} "
               f"{r['gflop_per_step']:>11.2f} {r['gflop_per_s']:>8.1f} {r['fraction_of_matmul_peak']:>8.1%}")  # fmt: skip
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)

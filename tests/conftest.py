@@ -1,12 +1,15 @@
-"""Shared fixtures: the real datasets (skipped where absent) and a single torch thread per test run."""
+"""Shared fixtures: the real datasets (skipped where absent), small H3.6M and CMU data made here, one torch thread."""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
+
+from posecast.data.prepare import prepare
 
 torch.set_num_threads(1)  # the CI machine has 2 cores; tests stay predictable and light
 
@@ -33,3 +36,51 @@ def h36m_dir(datasets_dir: Path) -> Path:
     if not (path / "S5").is_dir():
         pytest.skip(f"H3.6M exp-map copy not found at {path}")
     return path
+
+def _smooth(rng: np.random.Generator, frames: int, columns: int, scale: float = 0.4) -> np.ndarray:
+    t = np.arange(frames)[:, None] / 50.0
+    freq, phase = rng.uniform(0.2, 1.0, columns), rng.uniform(0, 2 * np.pi, columns)
+    return (scale * np.sin(2 * np.pi * freq * t + phase)).astype(np.float32)
+
+
+def _write(path: Path, table: np.ndarray) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(path, table, delimiter=",", fmt="%.7f")
+
+
+@pytest.fixture(scope="session")
+def small_h36m(tmp_path_factory) -> Path:
+    """S1, S5, S6 and S11, walking and eating, subactions 1 and 2: 420–450 frames at 50 fps (210–225 at 25)."""
+    raw = tmp_path_factory.mktemp("h36m") / "raw"
+    rng = np.random.default_rng(7)
+    for subject in (1, 5, 6, 11):
+        for action in ("walking", "eating"):
+            for sub in (1, 2):
+                _write(raw / f"S{subject}" / f"{action}_{sub}.txt", _smooth(rng, 420 + 10 * sub + 2 * subject, 99))
+    return raw
+
+
+@pytest.fixture(scope="session")
+def small_h36m_store(small_h36m, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("h36m-store") / "store"
+    prepare("h36m", raw=small_h36m, out=out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
+def small_cmu(tmp_path_factory) -> Path:
+    """Li et al.'s layout: train/{walking,running}/*_1..2 and test/{walking,running}/*_1, 240–260 frames at 120 Hz."""
+    raw = tmp_path_factory.mktemp("cmu") / "raw"
+    rng = np.random.default_rng(8)
+    for split, count in (("train", 2), ("test", 1)):
+        for action in ("walking", "running"):
+            for k in range(1, count + 1):
+                _write(raw / split / action / f"{action}_{k}.txt", _smooth(rng, 240 + 10 * k, 117))
+    return raw
+
+
+@pytest.fixture(scope="session")
+def small_cmu_store(small_cmu, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("cmu-store") / "store"
+    prepare("cmu", raw=small_cmu, out=out, progress=False)
+    return out

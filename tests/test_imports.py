@@ -1,25 +1,25 @@
 """The import direction of docs/architecture.md: a module imports only from lower layers (or its own package)."""
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "posecast"
 
-# layer of each top-level part; data, metrics and models are siblings and must not import each other
-LAYERS = {
-    "errors": 0, "fileio": 0.5,
-    "rotations": 1,
-    "skeleton": 2,
-    "data": 3, "metrics": 3, "models": 3,
-    "viz": 4,
-    "forecaster": 5,
-    "evaluation": 6,
-    "training": 7, "config": 7.5,
-    "api": 8, "demo": 8,
-    "cli": 9, "__main__": 10, "__init__": 10, "configs": 10,
-}  # fmt: skip
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "architecture.md"
+ABOVE_ALL = {"__init__", "configs"}  # the package's own __init__ and the YAML presets
+
+
+def _layers() -> dict[str, int]:
+    """The layer of each top-level part, read from the one line of docs/architecture.md that states the order."""
+    line = next(line for line in DOCS.read_text().splitlines() if line.startswith("LAYERS:"))
+    groups = line.removeprefix("LAYERS:").split("←")
+    return {name: level for level, group in enumerate(groups) for name in re.findall(r"`([\w]+)`", group)}
+
+
+LAYERS = _layers()
 
 
 def _part(path: Path) -> str:
@@ -44,9 +44,11 @@ FILES = sorted(PACKAGE.rglob("*.py"))
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_imports_point_down(path):
     part = _part(path)
-    assert part in LAYERS, f"{part} has no layer in tests/test_imports.py"
+    if part in ABOVE_ALL:
+        return
+    assert part in LAYERS, f"{part} has no layer in the LAYERS line of docs/architecture.md"
     for imported in _imports(path):
         if imported == part:
             continue
-        assert imported in LAYERS, f"{path.name} imports unknown part posecast.{imported}"
+        assert imported in LAYERS, f"{path.name} imports posecast.{imported}, which has no layer in docs/architecture.md"
         assert LAYERS[imported] < LAYERS[part], f"{path.relative_to(PACKAGE)} ({part}) imports posecast.{imported}, a layer above or beside it"

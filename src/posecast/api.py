@@ -6,16 +6,14 @@ from pathlib import Path
 
 from posecast.config import load_config
 from posecast.errors import InputError
-from posecast.evaluation.runner import evaluate_samples, zero_velocity_predictor
+from posecast.evaluation.runner import BASELINES, baseline_forecaster, evaluate_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.evaluation.scoring import score
 from posecast.fileio import load_npz
 from posecast.forecaster import Forecaster
-from posecast.training.experiment import evaluate_forecaster, train_experiment
+from posecast.training.experiment import train_experiment
 
-__all__ = ["score", "score_file", "baseline", "train", "evaluate", "BASELINES"]
-
-BASELINES = {"zero-velocity": zero_velocity_predictor}
+__all__ = ["score", "score_file", "baseline", "train", "evaluate", "import_model", "BASELINES", "IMPORTS"]
 
 
 def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, rep: str = "rotmat") -> dict:
@@ -24,6 +22,11 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
     missing = [key for key in ("pred", "target") if key not in arrays]
     if missing:
         raise InputError(f"{path}: missing array(s) {', '.join(missing)} (found: {', '.join(arrays) or 'none'})")
+    for key in ("pred", "target"):
+        if arrays[key].dtype.kind != "f":
+            raise InputError(f"{path}: {key!r} holds {arrays[key].dtype} values, expected floating-point numbers")
+    if "actions" in arrays and arrays["actions"].dtype.kind not in "US":
+        raise InputError(f"{path}: 'actions' holds {arrays['actions'].dtype} values, expected action names (strings)")
     try:
         return score(arrays["pred"], arrays["target"], protocol=protocol, skeleton=skeleton, rep=rep, actions=arrays.get("actions"))
     except InputError as err:
@@ -31,11 +34,12 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
 
 
 def baseline(name: str, *, protocol: str, data, target_frames: int | None = None) -> dict:
-    """Score a parameter-free baseline on ``data`` (a store, a raw H3.6M folder, or ``"synthetic"``)."""
+    """Score a parameter-free baseline (``BASELINES``: zero-velocity, constant-velocity) on ``data``
+    (a store, a raw H3.6M or CMU folder, or ``"synthetic"``) with any protocol."""
     if name not in BASELINES:
         raise InputError(f"unknown baseline {name!r}; expected one of {', '.join(BASELINES)}")
     samples = protocol_samples(data, protocol, target_frames=target_frames)
-    return evaluate_samples(BASELINES[name], samples)
+    return evaluate_samples(baseline_forecaster(name, skeleton=samples.scoring_skeleton(), protocol=protocol), samples)
 
 
 def train(preset: str | Path, overrides: tuple[str, ...] | list[str] = (), *, data: str | Path, out: str | Path):
@@ -48,3 +52,48 @@ def evaluate(checkpoint: str | Path, *, protocol: str, data, target_frames: int 
     """Score a checkpoint (or run folder) with a protocol; ``posecast evaluate``."""
     forecaster = Forecaster.load(checkpoint)
     return evaluate_forecaster(forecaster, data, protocol, target_frames=target_frames)
+
+
+#: ``posecast import KIND``: the released weights each kind reads, and the preset its run gets.
+IMPORTS = {"simlpe": "h36m3d/simlpe"}
+
+
+def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
+    """Turn another project's released weights into a posecast run folder; ``posecast import``.
+
+    ``simlpe``: siMLPe's H3.6M ``state_dict`` (``h36m_model_40000.pth``; key names
+    ``motion_transformer.transformer.N`` or ``motion_mlp.mlps.N``). ``out`` gets ``config.yaml``
+    (the resolved preset ``h36m3d/simlpe``) and ``checkpoints/best.pt``, which ``Forecaster.load``,
+    ``posecast evaluate``, ``render`` and ``report`` read like a trained run's. Returns the checkpoint.
+    """
+    import hashlib
+
+    import torch
+
+    from posecast.data.normalization import Normalizer
+    from posecast.fileio import atomic_write_text, load_torch_file
+    from posecast.models import build_model
+    from posecast.models.simlpe import load_released
+
+    if kind not in IMPORTS:
+        raise InputError(f"unknown import {kind!r}; expected one of {', '.join(IMPORTS)}")
+    checkpoint, out = Path(checkpoint), Path(out)
+    best = out / "checkpoints" / "best.pt"
+    if best.exists():
+        raise InputError(f"{out}: already holds a run (checkpoints/best.pt); choose another --out")
+    state = load_torch_file(checkpoint, what="siMLPe state dict")
+    cfg = load_config(IMPORTS[kind])
+    skeleton = "h36m"
+    with torch.random.fork_rng():  # the weights are overwritten: building must not move the caller's RNG
+        model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
+    load_released(model, state, source=str(checkpoint))
+    model.eval()
+    normalizer = Normalizer.identity(model.feature_size)  # siMLPe reads raw metres
+    sha = hashlib.sha256(checkpoint.read_bytes()).hexdigest()
+    meta = {"dataset": cfg.data.dataset, "fps": 25.0, "preset": cfg.name, "seed": cfg.train.seed,
+            "imported_from": {"kind": kind, "file": checkpoint.name, "sha256": sha}}  # fmt: skip
+    forecaster = Forecaster(model, model_config=cfg.model, skeleton=skeleton, rep=cfg.data.representation,
+                            normalizer=normalizer, meta=meta)  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "config.yaml", cfg.to_yaml())
+    return forecaster.save(best, extra={"config": cfg.to_dict(), "step": 0, "score": float("nan")})

@@ -11,12 +11,15 @@ from __future__ import annotations
 import os
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from posecast.errors import InputError
-from posecast.training.config import ExperimentConfig
+
+if TYPE_CHECKING:  # imported where used: listing presets needs no torch
+    from posecast.training.config import ExperimentConfig
 
 __all__ = ["load_config", "apply_overrides", "config_from_dict", "list_presets", "preset_path"]
 
@@ -43,6 +46,8 @@ def preset_path(name: str) -> Path:
 
 def load_config(preset: str | os.PathLike | None = None, overrides: list[str] | tuple[str, ...] = ()) -> ExperimentConfig:
     """Compose defaults ← preset (a name or a YAML path) ← ``key=value`` overrides."""
+    from posecast.training.config import ExperimentConfig
+
     merged = OmegaConf.structured(ExperimentConfig)
     if preset is not None:
         merged = _merge(merged, _read_preset(preset), source=str(preset))
@@ -66,6 +71,8 @@ def _merge_overrides(merged: DictConfig, overrides) -> DictConfig:
 
 def config_from_dict(data: dict) -> ExperimentConfig:
     """An :class:`ExperimentConfig` from its ``to_dict()`` form (as stored in a checkpoint)."""
+    from posecast.training.config import ExperimentConfig
+
     return _to_object(_merge(OmegaConf.structured(ExperimentConfig), data, source="stored config"), source="stored config")
 
 
@@ -91,10 +98,13 @@ def _read_preset(preset: str | os.PathLike, seen: tuple[str, ...] = ()) -> DictC
     base = node.pop(_BASE_KEY, None)
     if base is None:
         return node
+    if not isinstance(base, str):
+        raise InputError(f"{path}: bad value for 'base': a preset name or YAML file, got {base!r}")
     return OmegaConf.merge(_read_preset(base, seen + (str(path),)), node)
 
 
 def _merge(schema: DictConfig, update, *, source: str) -> DictConfig:
+    _check_sections(schema, update, source=source)
     try:
         return OmegaConf.merge(schema, update)
     except OmegaConfBaseException as err:
@@ -108,6 +118,20 @@ def _to_object(merged: DictConfig, *, source: str) -> ExperimentConfig:
         raise InputError(f"{source}: {_describe(err)}") from None
     except InputError as err:  # a dataclass __post_init__ rejected a value
         raise InputError(f"{source}: {err}") from None
+
+
+def _check_sections(schema: DictConfig, update, *, source: str, prefix: str = "") -> None:
+    """A section (``model``, ``train``, ...) given a plain value: OmegaConf's merge error names no key."""
+    if not isinstance(update, (dict, DictConfig)):
+        return
+    for key in update:
+        node = schema.get(key) if isinstance(schema, DictConfig) and key in schema else None
+        if isinstance(node, DictConfig):
+            value = update[key]
+            if not isinstance(value, (dict, DictConfig)):
+                raise InputError(f"{source}: bad value for {prefix + str(key)!r}: a section of fields (key: value lines), "
+                                 f"got {value!r}")  # fmt: skip
+            _check_sections(node, value, source=source, prefix=f"{prefix}{key}.")
 
 
 def _describe(err: OmegaConfBaseException) -> str:

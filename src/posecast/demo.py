@@ -30,7 +30,7 @@ from posecast.data.synthetic import write_synthetic_store
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.report import comparison_table, group_runs, load_run, write_report
-from posecast.evaluation.runner import evaluate_samples, zero_velocity_predictor
+from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
 from posecast.evaluation.tables import render_table
 from posecast.fileio import write_json
@@ -153,7 +153,7 @@ def _train(name: str, preset: str, label: str, store: MotionStore, samples: Prot
     run_dir = out / "runs" / name
     # The test windows are gathered once and shared by both models and the baseline.
     fit = train_experiment(cfg, run_dir=run_dir, progress=progress,
-                           test_fn=lambda forecaster, _store, _protocol: evaluate_samples(forecaster.predict, samples))  # fmt: skip
+                           test_fn=lambda forecaster, _store, _protocol: evaluate_samples(forecaster, samples))  # fmt: skip
     forecaster = Forecaster.load(run_dir)  # what a user gets back from the run folder
     result = load_run(run_dir, protocol=DEMO_PROTOCOL).result
     parameters = sum(p.numel() for p in forecaster.model.parameters())
@@ -162,7 +162,7 @@ def _train(name: str, preset: str, label: str, store: MotionStore, samples: Prot
 
 def _evaluate_baseline(samples: ProtocolSamples, *, out: Path, seed: int) -> dict:
     run_dir = out / "runs" / BASELINE
-    result = {**evaluate_samples(zero_velocity_predictor, samples), "run": str(run_dir), "preset": BASELINE, "seed": seed}
+    result = {**evaluate_samples(baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol=DEMO_PROTOCOL), samples), "run": str(run_dir), "preset": BASELINE, "seed": seed}
     write_json(run_dir / "eval" / f"{DEMO_PROTOCOL}.json", result)
     return result
 
@@ -179,13 +179,16 @@ def _write_demo_report(out: Path, groups: dict, models: list[DemoModel], baselin
     tables = {layout: comparison_table(groups, layout=layout) for layout in ("short", "long")}
     window = _most_moving_window(samples)
     gif = _render_window(report_dir / "prediction.gif", models, samples, window=window)
+    page = _write_view(report_dir / "view.html", models, samples)
     intro = _description(models, baseline, samples, store=store, seed=seed, clock=clock)
     fps = samples.protocol.fps
     appendix = ["## One test window", "",
                 f"![seed, predictions and ground truth of test window {window}]({gif.name})", "",
                 f"Test window {window}, the one that moves most: the last {GIF_SEED_FRAMES / fps:g} s of the seed "
                 f"in black, then each model's {samples.target.shape[1] / fps:g} s of prediction beside the ground "
-                f"truth, at {fps / GIF_EVERY:g} frames a second."]  # fmt: skip
+                f"truth, at {fps / GIF_EVERY:g} frames a second.", "",
+                f"[{page.name}]({page.name}): every test window, both models and zero-velocity in an interactive "
+                f"3D viewer (open it in a browser; it works offline)."]  # fmt: skip
     return write_report(report_dir, groups, tables, protocol=DEMO_PROTOCOL, title="# posecast demo · amass-spl on synthetic data",
                         intro=intro, appendix=appendix)  # fmt: skip
 
@@ -266,6 +269,17 @@ def _render_window(path: Path, models: list[DemoModel], samples: ProtocolSamples
     colors = {m.label: f"C{i}" for i, m in enumerate(models)}
     return render(path, tracks, parents=skeleton.parents, fps=samples.protocol.fps / GIF_EVERY, seed=seed_positions,
                   layout="side", up="+y", colors=colors, panel_px=200)  # fmt: skip
+
+
+def _write_view(path: Path, models: list[DemoModel], samples: ProtocolSamples) -> Path:
+    """report/view.html: the test windows with both models and zero-velocity, in ``posecast view``'s page."""
+    from posecast.evaluation.viewer import forecasters_view_set
+    from posecast.viz.view import write_view
+
+    forecasters = {m.label: m.forecaster for m in models}
+    forecasters[BASELINE] = baseline_forecaster(BASELINE, skeleton=samples.scoring_skeleton(), protocol=DEMO_PROTOCOL)
+    view_set = forecasters_view_set(forecasters, samples, data="synthetic test split (posecast demo)")
+    return write_view(path, view_set, title=f"posecast demo · {DEMO_PROTOCOL} test windows")
 
 
 def _summary(result: DemoResult, groups: dict) -> list[str]:

@@ -1,30 +1,127 @@
-"""Small file helpers shared by every layer: atomic writes and readable loading errors."""
+"""Small file helpers shared by every layer: atomic writes, output checks, locks and readable loading errors.
+
+Every failure caused by the user's files or environment (a folder that cannot be written, a full
+disk, a damaged checkpoint, a run folder in use) is an :class:`~posecast.errors.InputError` whose
+one-line message names the path and the reason.
+"""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
+import shutil
 import tempfile
+import threading
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
 from posecast.errors import InputError
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "write_json", "load_npz"]
+__all__ = [
+    "TEMP_SUFFIX",
+    "LockedError",
+    "WriteError",
+    "atomic_output",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "check_writable",
+    "clean_temp_files",
+    "current_umask",
+    "exclusive_lock",
+    "load_npz",
+    "load_torch_file",
+    "os_reason",
+    "write_json",
+]
+
+TEMP_SUFFIX = ".tmp"  # atomic writes go to ".<name>.<random>.tmp" beside their target
+_umask_lock = threading.Lock()
+
+
+class LockedError(InputError):
+    """A run folder or store is being written by another process."""
+
+
+class WriteError(InputError, OSError):
+    """An output could not be written (a full disk, a read-only folder): an :class:`InputError` for
+    the CLI (one line, exit 2), and still an ``OSError`` for code that catches those."""
+
+
+def os_reason(err: OSError) -> str:
+    """The OS's words for ``err`` ("No space left on device"), without the temporary file's name."""
+    return err.strerror or (errno.errorcode.get(err.errno, "") if err.errno else "") or str(err) or type(err).__name__
+
+
+def current_umask() -> int:
+    with _umask_lock:  # os.umask can only be read by setting it
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return mask
+
+
+def _new_file_mode(path: Path) -> int:
+    """The mode a plain ``open(path, "w")`` would give: the replaced file's, else 0666 less the umask."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except OSError:
+        return 0o666 & ~current_umask()
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and ``os.replace``: readers see the old or the new file, never half of one."""
+    """Write ``data`` to ``path`` through a temporary file and ``os.replace``: readers see the old or the new file, never half of one.
+
+    The file keeps the mode of the file it replaces (a new one: the umask's). A failure (a full
+    disk, a read-only folder) leaves ``path`` as it was, removes the temporary file and raises
+    :class:`InputError` naming ``path`` and the OS's reason.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=TEMP_SUFFIX)
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
+            os.fchmod(f.fileno(), _new_file_mode(path))
             os.fsync(f.fileno())
         os.replace(tmp, path)
+    except OSError as err:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+        raise WriteError(f"{path}: cannot write ({os_reason(err)})") from None
+    except BaseException:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+@contextmanager
+def atomic_output(path: str | Path):
+    """For writers that want a file name (matplotlib, ffmpeg): yield a temporary path beside ``path``
+    with the same suffix; on success it replaces ``path`` (keeping the mode, as
+    :func:`atomic_write_bytes`), on any failure it is removed and ``path`` stays as it was."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=f"{TEMP_SUFFIX}{path.suffix}")
+        os.close(fd)
+    except OSError as err:
+        raise WriteError(f"{path}: cannot write ({os_reason(err)})") from None
+    try:
+        yield Path(tmp)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fchmod(fd, _new_file_mode(path))
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    except OSError as err:
+        Path(tmp).unlink(missing_ok=True)
+        raise WriteError(f"{path}: cannot write ({os_reason(err)})") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -38,13 +135,158 @@ def write_json(path: str | Path, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=1) + "\n")
 
 
+def check_writable(path: str | Path, *, folder: bool = False, what: str = "output") -> Path:
+    """Fail early, before any work, where ``path`` cannot be written.
+
+    ``folder``: ``path`` is a folder to create or write into (a run folder, a store), else a file.
+    Checks that a file is not a folder (and the other way round), that no file stands where a
+    parent folder must be, and that a temporary file can be created where the output will go.
+    Raises :class:`InputError` naming the path and the reason; returns ``path``.
+    """
+    path = Path(path)
+    if path.exists() or path.is_symlink():
+        if folder and not path.is_dir():
+            raise InputError(f"{path}: the {what} must be a folder, but a file of that name exists")
+        if not folder and path.is_dir():
+            raise InputError(f"{path}: the {what} must be a file, but it is a folder")
+    probe = path if (folder and path.is_dir()) else path.parent
+    while not probe.exists():  # the nearest folder that exists; the rest is created later
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(f"{path}: cannot write the {what}: {probe} is a file, not a folder")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=probe, prefix=".posecast-write-check.", suffix=TEMP_SUFFIX)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as err:
+        raise InputError(f"{path}: cannot write the {what} in {probe} ({os_reason(err)})") from None
+    return path
+
+
+def clean_temp_files(folder: str | Path, *, patterns: tuple[str, ...] = (f".*{TEMP_SUFFIX}", f".*{TEMP_SUFFIX}.*")) -> list[Path]:
+    """Remove leftovers of killed writers in ``folder`` (files or folders matching ``patterns``).
+
+    Call it only while holding the folder's :func:`exclusive_lock`: then every match is an
+    orphan of an earlier, dead process, never a file another process is still writing.
+    """
+    folder = Path(folder)
+    removed = []
+    if not folder.is_dir():
+        return removed
+    for pattern in patterns:
+        for item in folder.glob(pattern):
+            if item.name.endswith(".lock"):
+                continue
+            try:
+                if item.is_dir() and not item.is_symlink():
+                    shutil.rmtree(item)
+                else:
+                    item.unlink()
+                removed.append(item)
+            except OSError:
+                pass  # another cleaner got there first, or it is not ours to remove
+    return removed
+
+
+@contextmanager
+def exclusive_lock(lock_file: str | Path, *, what: str):
+    """Hold an exclusive ``flock`` on ``lock_file`` for the block; ``what`` names the locked thing.
+
+    A second process gets :class:`LockedError` at once (no waiting). The OS releases the lock when
+    its process ends, however it ends, so the lock file a killed process left is no obstacle: the
+    next process locks it again. On a normal exit the file is removed (while still locked; a
+    process that opened it meanwhile sees it is no longer the file at that path and starts over).
+    """
+    import fcntl
+
+    lock_file = Path(lock_file)
+    for _ in range(100):
+        try:
+            lock_file.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(lock_file, os.O_RDWR | os.O_CREAT, 0o666 & ~current_umask())
+        except OSError as err:
+            raise InputError(f"{lock_file}: cannot create the lock file of {what} ({os_reason(err)})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip()
+            os.close(fd)
+            by = f" (pid {holder})" if holder.isdigit() else ""
+            raise LockedError(f"{what} is in use by another posecast process{by}; wait for it to finish "
+                              f"(lock file {lock_file})") from None  # fmt: skip
+        try:
+            current = os.stat(lock_file).st_ino
+        except FileNotFoundError:
+            current = None
+        if current == os.fstat(fd).st_ino:
+            break
+        os.close(fd)  # the holder removed this file as we locked it: lock the new one
+    else:
+        raise LockedError(f"{what}: could not take the lock {lock_file}")
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield lock_file
+    finally:
+        try:
+            lock_file.unlink(missing_ok=True)
+        except OSError:
+            pass
+        os.close(fd)  # releases the lock
+
+
+def load_torch_file(path: str | Path, *, what: str = "checkpoint", format: str | None = None,
+                    map_location="cpu") -> dict:  # fmt: skip
+    """``torch.load(path, weights_only=True)`` of a posecast file, any failure an :class:`InputError` naming it.
+
+    Nothing in the file can run code (``weights_only``); an empty, truncated or foreign file, or
+    one that is no dict (or whose ``format`` is not ``format``), is reported as such.
+    """
+    import pickle
+
+    import torch
+
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path}: a folder, not a {what} file")
+    if not path.is_file():
+        raise InputError(f"{path}: no such {what}")
+    if path.stat().st_size == 0:
+        raise InputError(f"{path}: empty file (0 bytes), not a posecast {what}")
+    try:
+        obj = torch.load(path, map_location=map_location, weights_only=True)
+    except pickle.UnpicklingError:  # garbage, or objects and code that weights_only refuses to build or run
+        raise InputError(f"{path}: not a posecast {what} (not a torch file of plain tensors and numbers; "
+                         "nothing in it was run)") from None  # fmt: skip
+    except (EOFError, RuntimeError, OSError, ValueError, TypeError, KeyError, AttributeError, ImportError,
+            UnicodeDecodeError, IndexError, MemoryError) as err:  # fmt: skip
+        raise InputError(f"{path}: damaged, truncated or not a posecast {what} ({type(err).__name__}: {_first_line(err)})") from None
+    if not isinstance(obj, dict):
+        raise InputError(f"{path}: not a posecast {what} (holds a {type(obj).__name__}, not a dict)")
+    if format is not None and obj.get("format") != format:
+        found = obj.get("format")
+        raise InputError(f"{path}: not a posecast {what} (format {found!r}, expected {format!r})")
+    return obj
+
+
+def _first_line(err: BaseException) -> str:
+    text = str(err).strip()
+    return text.splitlines()[0][:200] if text else type(err).__name__
+
+
 def load_npz(path: str | Path) -> dict[str, np.ndarray]:
     """All arrays of an ``.npz`` file; a missing or unreadable file is an :class:`InputError`."""
     path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path}: a folder, not an .npz file")
     if not path.is_file():
         raise InputError(f"{path}: no such file")
     try:
         with np.load(path, allow_pickle=False) as data:
+            if not hasattr(data, "files"):
+                raise InputError(f"{path}: a single .npy array, not an .npz archive")
             return {key: data[key] for key in data.files}
-    except (OSError, ValueError) as err:
-        raise InputError(f"{path}: not a readable .npz file ({err})") from None
+    except InputError:
+        raise
+    except Exception as err:  # noqa: BLE001 — BadZipFile, EOFError, OSError, ValueError (object arrays): the file's fault
+        raise InputError(f"{path}: not a readable .npz file ({_first_line(err)})") from None

@@ -19,10 +19,10 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from posecast.data.features import from_features, to_features
+from posecast.data.features import features_to_positions, from_features, to_features
 from posecast.data.normalization import Normalizer
 from posecast.errors import InputError
-from posecast.fileio import atomic_write_bytes
+from posecast.fileio import atomic_write_bytes, load_torch_file
 from posecast.models import MotionModel, ModelConfig, build_model
 from posecast.skeleton import SKELETON_NAMES, Skeleton, resolve_skeleton
 
@@ -79,8 +79,16 @@ class Forecaster(nn.Module):
 
         Quaternions are normalized, rotation matrices returned as predicted (metrics project them).
         """
+        if self.rep == "xyz":
+            raise InputError("this model predicts positions (representation xyz): use predict_positions")
         features = self.predict_features(seed_expmap, num_frames, batch_size=batch_size)
         return from_features(features, self.skeleton, self.rep)
+
+    def predict_positions(self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256) -> torch.Tensor:
+        """Seed exp-maps (N, Ts, J, 3) → positions in mm (N, num_frames, P, 3) of ``skeleton.position_joints``,
+        root at the origin: a positions model's output, or forward kinematics of a rotation model's (SPEC §7)."""
+        features = self.predict_features(seed_expmap, num_frames, batch_size=batch_size)
+        return features_to_positions(features, self.skeleton, self.rep)
 
     @property
     def device(self) -> torch.device:
@@ -110,9 +118,7 @@ class Forecaster(nn.Module):
         path = Path(path)
         if path.is_dir():
             path = _checkpoint_in_run(path)
-        if not path.is_file():
-            raise InputError(f"{path}: no such checkpoint")
-        ckpt = torch.load(path, map_location=map_location, weights_only=True)
+        ckpt = load_torch_file(path, what="checkpoint", format=FORECASTER_FORMAT, map_location=map_location)
         return cls.from_checkpoint(ckpt, source=str(path))
 
     @classmethod
@@ -120,12 +126,20 @@ class Forecaster(nn.Module):
         if not isinstance(ckpt, dict) or "forecaster" not in ckpt or "model" not in ckpt:
             raise InputError(f"{source}: not a posecast checkpoint (no 'forecaster' and 'model' entries)")
         info = ckpt["forecaster"]
-        model_config = ModelConfig(**info["model_config"])
-        skeleton = resolve_skeleton(info.get("skeleton_spec") or info["skeleton"])
-        model = build_model(model_config, skeleton=skeleton, rep=info["representation"])
-        model.load_state_dict(ckpt["model"])
+        try:  # a damaged file: missing or mistyped entries, weights of other shapes than its config builds
+            model_config = ModelConfig(**info["model_config"])
+            skeleton = resolve_skeleton(info.get("skeleton_spec") or info["skeleton"])
+            model = build_model(model_config, skeleton=skeleton, rep=info["representation"])
+            model.load_state_dict(ckpt["model"])
+            normalizer = Normalizer.from_state_dict(info["normalizer"])
+            if normalizer.num_channels not in (None, model.feature_size):
+                raise InputError(f"normalizer of {normalizer.num_channels} channels, the model has {model.feature_size}")
+        except InputError as err:
+            raise InputError(f"{source}: {err}") from None
+        except (KeyError, TypeError, ValueError, RuntimeError, AttributeError) as err:
+            detail = " ".join(str(err).split())[:300]
+            raise InputError(f"{source}: damaged checkpoint ({type(err).__name__}: {detail})") from None
         model.eval()
-        normalizer = Normalizer.from_state_dict(info["normalizer"])
         return cls(model, model_config=model_config, skeleton=skeleton, rep=info["representation"],
                    normalizer=normalizer, meta=info.get("meta", {}))  # fmt: skip
 

@@ -156,7 +156,7 @@ eval: {protocol: bvh-spl, validation_frames: 10}
 
 def test_train_evaluate_and_predict_on_a_bvh_store(bvh_dir, tmp_path, capsys):
     from posecast.forecaster import Forecaster
-    from posecast.training.experiment import evaluate_forecaster
+    from posecast.evaluation.runner import evaluate_forecaster
 
     raw, lists = bvh_dir
     store_dir, run = tmp_path / "store", tmp_path / "run"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from posecast.data.synthetic import SYNTHETIC_KINDS, generate, generate_one, write_synthetic_store
 from posecast.data.windows import amass_test_windows
@@ -59,3 +60,58 @@ def test_linear_predictor_beats_zero_velocity():
         err_model.append(np.abs(np.array(history[p:]) - target).mean())
         err_zero.append(np.abs(x[seed_end - 1] - target).mean())
     assert np.mean(err_model) < 0.6 * np.mean(err_zero)
+
+
+def _euler_singularity_share(expmap: np.ndarray) -> float:
+    """Largest share, over the major joints, of frames whose Martinez middle angle is within ~18° of ±π/2."""
+    import torch
+
+    from posecast.rotations import expmap_to_rotmat
+    from posecast.skeleton import get_skeleton
+
+    major = list(get_skeleton("smpl").major_joints)
+    r02 = expmap_to_rotmat(torch.from_numpy(expmap[:, major]).double())[..., 0, 2].abs()  # sin of the middle angle
+    return float((r02 > 0.95).double().mean(0).max())
+
+
+def _noisy_euler_to_joint_angle(expmap: np.ndarray) -> float:
+    """Euler / joint-angle sum until 1000 ms for the poses perturbed by 0.05 rad (a good model's errors)."""
+    import torch
+
+    from posecast.evaluation import score
+    from posecast.rotations import expmap_to_rotmat
+    from posecast.skeleton import get_skeleton
+
+    major = list(get_skeleton("smpl").major_joints)
+    frames = len(expmap) // 60 * 60
+    target = expmap_to_rotmat(torch.from_numpy(expmap[:frames, major]).double()).reshape(-1, 60, len(major), 3, 3)
+    gen = torch.Generator().manual_seed(0)
+    pred = target @ expmap_to_rotmat(0.05 * torch.randn(*target.shape[:-2], 3, generator=gen, dtype=torch.float64))
+    until = score(pred.flatten(-3).numpy(), target.flatten(-3).numpy(), protocol="amass-spl", skeleton="smpl")["until"]["60"]
+    return until["euler"] / until["joint_angle"]
+
+
+def _synthetic_frames() -> np.ndarray:
+    return np.concatenate([m.expmap for m in generate(24, seed=0, length=600, kinds=SYNTHETIC_KINDS)])
+
+
+def test_no_joint_is_parked_at_the_euler_singularity():
+    """Issue #9 C1: the running elbows sat at the middle angle ≈ π/2, where Martinez's Euler error wraps."""
+    frames = _synthetic_frames()
+    assert _euler_singularity_share(frames) < 0.05  # ACCAD: 0.039 (the next test)
+    # Euler and joint angle then tell the same story: ACCAD gives 2.6 for the same perturbation
+    assert 1.5 < _noisy_euler_to_joint_angle(frames) < 4.0
+
+
+@pytest.mark.data
+def test_euler_to_joint_angle_ratio_is_that_of_real_accad_motion(datasets_dir):
+    from posecast.data.formats.amass import read_amass
+
+    files = sorted((datasets_dir / "amass_accad_body66").rglob("*.npz"))[::4]
+    if not files:
+        pytest.skip("no ACCAD .npz files")
+    real = np.concatenate([read_amass(f).expmap for f in files])
+    synthetic = _synthetic_frames()
+    assert _euler_singularity_share(synthetic) <= max(_euler_singularity_share(real), 0.01)
+    ratio_real, ratio_synthetic = _noisy_euler_to_joint_angle(real), _noisy_euler_to_joint_angle(synthetic)
+    assert abs(np.log(ratio_synthetic / ratio_real)) < np.log(1.5), (ratio_synthetic, ratio_real)

@@ -7,7 +7,7 @@ import pytest
 
 from posecast.cli import main
 from posecast.data.windows import srnn_windows
-from posecast.evaluation.runner import evaluate_samples, zero_velocity_predictor
+from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 
 pytestmark = pytest.mark.data
@@ -24,7 +24,7 @@ MARTINEZ_ZERO_VELOCITY = {
 def srnn_result(h36m_dir):
     with pytest.warns(UserWarning, match="skipping"):  # the copy lacks some S5 files
         samples = protocol_samples(h36m_dir, "h36m-srnn")
-    return evaluate_samples(zero_velocity_predictor, samples)
+    return evaluate_samples(baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol="h36m-srnn"), samples)
 
 
 @pytest.mark.parametrize("action", sorted(MARTINEZ_ZERO_VELOCITY))

@@ -8,7 +8,7 @@ import torch
 from posecast.cli import main
 from posecast.errors import InputError
 from posecast.evaluation import score
-from posecast.evaluation.runner import evaluate_samples, zero_velocity_predictor
+from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 
 
@@ -22,7 +22,7 @@ def _rotmat_predictions(n=6, t=60, noise=0.1, seed=0):
 def test_json_shape_amass():
     pred, target = _rotmat_predictions()
     result = score(pred, target, protocol="amass-spl", skeleton="smpl", rep="rotmat")
-    assert set(result) == {"protocol", "n_samples", "per_frame", "until"}
+    assert set(result) == {"protocol", "n_samples", "fps", "per_frame", "until"}
     assert result["n_samples"] == 6
     assert set(result["per_frame"]) == {"euler", "joint_angle", "positional", "pck"}
     assert list(result["per_frame"]["pck"]) == ["0.001", "0.005", "0.01", "0.02", "0.05", "0.1", "0.15", "0.2", "0.3"]
@@ -67,7 +67,7 @@ def test_bad_inputs_raise_input_error():
     with pytest.raises(InputError, match="unknown representation"):
         score(pred, target, protocol="amass-spl", rep="euler")
     with pytest.raises(InputError, match="unknown skeleton"):
-        score(pred, target, protocol="amass-spl", skeleton="cmu", rep="rotmat")
+        score(pred, target, protocol="amass-spl", skeleton="kinect", rep="rotmat")
     with pytest.raises(InputError, match="not made of rotation"):
         score(pred, 2 * target, protocol="amass-spl", rep="rotmat")
 
@@ -115,7 +115,7 @@ def test_zero_velocity_on_a_synthetic_store(tmp_path):
     # 420-frame test sequences give windows at 0, 120, 240 (stride 120, length 180)
     n_test = len(store.sequences("test"))
     assert samples.seed.shape == (3 * n_test, 120, 24, 3) and samples.target.shape[1] == 60
-    result = evaluate_samples(zero_velocity_predictor, samples)
+    result = evaluate_samples(baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol="amass-spl"), samples)
     per_frame = np.asarray(result["per_frame"]["joint_angle"])
     assert per_frame[0] > 0 and per_frame[-1] > per_frame[0]  # errors grow with the horizon
 

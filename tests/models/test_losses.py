@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from posecast.rotations import expmap_to_quat
-from posecast.training.losses import LOSSES, euler_loss, joint_wise_loss, mse_loss
+from posecast.training.losses import LOSSES, euler_loss, joint_wise_loss, mse_loss, position_velocity_loss
 
 
 def test_joint_wise_loss_sums_joint_norms_and_averages_frames():
@@ -59,4 +59,17 @@ def test_euler_loss_needs_quaternions():
 
 
 def test_losses_by_name():
-    assert LOSSES == {"joint_wise": joint_wise_loss, "mse": mse_loss, "euler": euler_loss}
+    assert LOSSES == {"joint_wise": joint_wise_loss, "mse": mse_loss, "euler": euler_loss,
+                      "position_velocity": position_velocity_loss}
+
+
+def test_position_velocity_loss_by_hand():
+    # one joint, two frames: errors (3, 4, 0) and (0, 0, 0) → distances 5 and 0; velocity error
+    # (−3, −4, 0) → 5. Mean distance 2.5 + mean velocity distance 5 (siMLPe, SPEC §8).
+    pred = torch.tensor([[[3.0, 4.0, 0.0], [1.0, 1.0, 1.0]]])
+    target = torch.tensor([[[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]])
+    torch.testing.assert_close(position_velocity_loss(pred, target, joint_size=3), torch.tensor(7.5))
+    # a single frame has no velocity term
+    torch.testing.assert_close(position_velocity_loss(pred[:, :1], target[:, :1], joint_size=3), torch.tensor(5.0))
+    with pytest.raises(ValueError, match="joint_size 3"):
+        position_velocity_loss(torch.zeros(1, 2, 9), torch.zeros(1, 2, 9), joint_size=9)

@@ -18,7 +18,8 @@ CASES = [(name, head) for name in list_models() for head in HEADS]
 
 def tiny(backbone: str, head: str = "spl", **overrides) -> ModelConfig:
     layers = 2 if backbone == "quaternet" else 1
-    fields = dict(hidden=8, embed=6, head_hidden=10, spl_hidden=4, num_layers=layers, input_dropout=0.1)
+    fields = dict(hidden=8, embed=6, head_hidden=10, spl_hidden=4, num_layers=layers, input_dropout=0.1,
+                  simlpe_frames=4, simlpe_blocks=2, simlpe_out=2)  # siMLPe: 4-frame window, roll-outs of 2
     return ModelConfig(backbone=backbone, head=head, **{**fields, **overrides})
 
 
@@ -37,7 +38,7 @@ def inputs(model: MotionModel, *, seed_frames: int = 4, target_frames: int = 3, 
 
 
 def test_every_backbone_is_registered():
-    assert set(list_models()) >= {"zero_velocity", "rnn", "seq2seq", "quaternet"}
+    assert set(list_models()) >= {"zero_velocity", "rnn", "seq2seq", "quaternet", "simlpe"}
 
 
 @pytest.mark.parametrize(("name", "head"), CASES)

@@ -70,20 +70,16 @@ def test_h36m_validation_equals_the_srnn_protocol(h36m_dir, tmp_path):
     import torch
 
     from posecast.data.store import MotionStore
-    from posecast.evaluation.runner import evaluate_samples
+    from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
     from posecast.evaluation.samples import protocol_samples
-    from posecast.rotations import expmap_to_rotmat
     from posecast.skeleton import get_skeleton
     from posecast.training.validation import make_validator
 
     assert main(["prepare", "h36m", "--raw", str(h36m_dir), "--out", str(tmp_path / "store"), "--no-progress"]) == 0
     store = MotionStore.open(tmp_path / "store")
-    joints = list(get_skeleton("h36m").major_joints)
+    zero_velocity = baseline_forecaster("zero-velocity", skeleton=get_skeleton("h36m"), protocol="h36m-srnn")
 
-    def zero_velocity(seed, n):
-        return expmap_to_rotmat(seed[:, -1:, joints].double()).expand(-1, n, -1, -1, -1)
-
-    score = make_validator(store, protocol="h36m-srnn", seed_frames=50, frames=25)(zero_velocity)
+    score = make_validator(store, protocol="h36m-srnn")(zero_velocity)
     result = evaluate_samples(zero_velocity, protocol_samples(store, "h36m-srnn"))
     expected = np.mean([np.mean(v) for v in result["srnn_euler"].values()])
     torch.testing.assert_close(torch.tensor(score, dtype=torch.float64), torch.tensor(expected, dtype=torch.float64))

@@ -3,7 +3,9 @@ import torch
 
 from posecast.config import apply_overrides, config_from_dict, list_presets, load_config, preset_path
 from posecast.errors import InputError
+from posecast.evaluation import get_protocol
 from posecast.models import build_model
+from posecast.skeleton import get_skeleton
 
 PRESETS = list_presets()
 
@@ -21,10 +23,12 @@ def test_every_paper_row_has_a_preset_for_both_datasets():
 def test_preset_loads_and_builds_its_model(name):
     cfg = load_config(name)
     assert cfg.name == name
-    skeleton = "h36m" if name.startswith("h36m/") else "smpl"
+    skeleton = get_skeleton({"h36m": "h36m", "cmu": "cmu"}.get(cfg.data.dataset, "smpl"))
     with torch.device("meta"):  # the architecture only, no memory
         model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
-    assert model.feature_size == model.num_joints * {"rotmat": 9, "quat": 4, "expmap": 3}[cfg.data.representation]
+    assert model.feature_size == model.num_joints * {"rotmat": 9, "quat": 4, "expmap": 3, "xyz": 3}[cfg.data.representation]
+    assert model.num_joints == len(skeleton.modelled_joints(cfg.data.representation))
+    assert get_protocol(cfg.eval.protocol).accepts_skeleton(skeleton.name) or cfg.data.dataset == "synthetic"
 
 
 @pytest.mark.parametrize("name, fields", [

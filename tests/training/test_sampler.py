@@ -13,7 +13,7 @@ def test_per_sequence_pass_visits_every_sequence_once():
     assert sampler.steps_per_epoch() == 1
 
 
-@pytest.mark.parametrize("mode", ["per-sequence", "uniform"])
+@pytest.mark.parametrize("mode", ["per-sequence", "uniform", "all"])
 def test_state_continues_the_stream(mode):
     sampler = WindowSampler([100, 80, 64, 90], window=32, batch_size=3, seed=7, mode=mode)
     sampler.next_batch()
@@ -37,3 +37,40 @@ def test_uniform_starts_are_valid():
 def test_no_sequence_long_enough():
     with pytest.raises(ValueError, match="30 frames"):
         WindowSampler([10, 20], window=30, batch_size=2, seed=0)
+
+
+def test_all_mode_takes_every_window_once_a_pass_and_drops_the_last_incomplete_batch():
+    lengths = [40, 10, 35]  # windows of 30: 11 + 0 + 6 = 17 a pass; batches of 5 → 3 full, 2 dropped
+    sampler = WindowSampler(lengths, window=30, batch_size=5, seed=3, mode="all")
+    assert sampler.steps_per_epoch() == 3
+    for _ in range(2):  # two passes, each a fresh order
+        pairs = [pair for _ in range(3) for pair in zip(*(a.tolist() for a in sampler.next_batch()))]
+        assert len(set(pairs)) == 15  # no window twice within a pass
+        assert set(pairs) <= {(0, s) for s in range(11)} | {(2, s) for s in range(6)}
+    first = WindowSampler(lengths, window=30, batch_size=5, seed=3, mode="all")
+    orders = [np.concatenate([first.next_batch()[1] for _ in range(3)]) for _ in range(2)]
+    assert not np.array_equal(*orders)  # shuffled anew each pass
+
+
+def test_all_mode_with_fewer_windows_than_a_batch_runs_on_into_the_next_pass():
+    sampler = WindowSampler([32], window=30, batch_size=5, seed=0, mode="all")  # 3 windows
+    seqs, starts = sampler.next_batch()
+    assert len(starts) == 5 and sorted(starts[:3].tolist()) == [0, 1, 2]
+
+
+def test_time_reversal_draws_from_the_same_stream():
+    sampler = WindowSampler([100, 80], window=30, batch_size=400, seed=5, mode="all", time_reversal=0.5)
+    sampler.next_batch()
+    flips = sampler.draw_reversed(400)
+    assert 150 < flips.sum() < 250  # about half
+    state = sampler.state_dict()
+    expected = (sampler.next_batch(), sampler.draw_reversed(400))
+    other = WindowSampler([100, 80], window=30, batch_size=400, seed=5, mode="all", time_reversal=0.5)
+    other.load_state_dict(state)
+    np.testing.assert_array_equal(other.next_batch()[1], expected[0][1])
+    np.testing.assert_array_equal(other.draw_reversed(400), expected[1])
+    # probability 0 draws nothing: the stream is that of a sampler without the augmentation
+    plain = WindowSampler([100, 80], window=30, batch_size=4, seed=5, mode="uniform")
+    off = WindowSampler([100, 80], window=30, batch_size=4, seed=5, mode="uniform", time_reversal=0.0)
+    assert not off.draw_reversed(4).any()
+    np.testing.assert_array_equal(plain.next_batch()[1], off.next_batch()[1])

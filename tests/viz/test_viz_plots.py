@@ -20,6 +20,7 @@ def made_up_result(frames: int = 24, *, offset: float = 0.0) -> dict:
     return {
         "protocol": "amass-spl",
         "n_samples": 10,
+        "fps": 60.0,
         "per_frame": {
             "euler": (0.1 * t + offset).tolist(),
             "joint_angle": (0.02 * t + offset).tolist(),
@@ -77,5 +78,6 @@ def test_bad_results(tmp_path):
         load_result(bad)
     with pytest.raises(InputError, match="per_frame"):
         load_result({"protocol": "amass-spl"})
-    with pytest.raises(InputError, match="unknown protocol"):
-        plot_pck({"x": {**made_up_result(), "protocol": "mine"}})
+    no_rate = {key: value for key, value in made_up_result().items() if key != "fps"}
+    with pytest.raises(InputError, match="states no fps"):
+        plot_pck({"x": no_rate})

@@ -9,9 +9,9 @@ from posecast.cli._output import add_protocol_options, show_result
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("baseline", help="score a baseline (zero-velocity) on a dataset with a protocol")
+    p = sub.add_parser("baseline", help="score a baseline (zero-velocity, constant-velocity) on a dataset with any protocol")
     p.add_argument("name", choices=sorted(BASELINES))
-    add_protocol_options(p, data_help="a prepared store, a raw H3.6M folder (S1 … S11), or 'synthetic'")
+    add_protocol_options(p, data_help="a prepared store, a raw H3.6M (S1 … S11) or CMU (train/, test/) folder, or 'synthetic'")
     p.set_defaults(func=run)
 
 

@@ -6,7 +6,7 @@ import argparse
 
 from posecast.cli._output import add_protocol_options, show_result
 from posecast.forecaster import Forecaster
-from posecast.training.experiment import evaluate_forecaster
+from posecast.evaluation.runner import evaluate_forecaster
 
 __all__ = ["register", "run"]
 
@@ -14,7 +14,7 @@ __all__ = ["register", "run"]
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("evaluate", help="score a trained checkpoint (or run folder) with a protocol")
     p.add_argument("checkpoint", metavar="CKPT", help="a checkpoint file, or a run folder (its best.pt)")
-    add_protocol_options(p, data_help="a prepared store, or a raw H3.6M folder (S1 … S11)")
+    add_protocol_options(p, data_help="a prepared store, or a raw H3.6M (S1 … S11) or CMU (train/, test/) folder")
     p.set_defaults(func=run)
 
 

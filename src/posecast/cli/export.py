@@ -7,6 +7,7 @@ from pathlib import Path
 
 import torch
 
+from posecast.cli._args import nonnegative_int, positive_float, positive_int
 from posecast.errors import InputError
 from posecast.rotations import REPRESENTATION_SIZES, rotmat_to_expmap
 from posecast.skeleton import SKELETON_NAMES
@@ -26,15 +27,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("format", choices=("bvh",), help="output format")
     p.add_argument("input", nargs="?", default=None, metavar="INPUT", help="motion file or predictions .npz")
     p.add_argument("--out", required=True, metavar="FILE.bvh")
-    p.add_argument("--start", type=int, default=0, help="first frame of a motion file")
-    p.add_argument("--frames", type=int, default=None, help="number of frames of a motion file (default: to the end)")
-    p.add_argument("--sample", type=int, default=0, help="sample index in a predictions file (default 0)")
+    p.add_argument("--start", type=nonnegative_int, default=0, help="first frame of a motion file")
+    p.add_argument("--frames", type=positive_int, default=None, help="number of frames of a motion file (default: to the end)")
+    p.add_argument("--sample", type=nonnegative_int, default=0, help="sample index in a predictions file (default 0)")
     p.add_argument("--skeleton", default=None, choices=SKELETON_NAMES, help="skeleton of a predictions file")
     p.add_argument("--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of a predictions file")
-    p.add_argument("--fps", type=float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)")
+    p.add_argument("--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)")
     p.add_argument("--track", default="prediction", choices=("prediction", "target"), help="which track of a predictions file")
     p.add_argument("--no-seed", action="store_true", help="leave the seed frames out of a prediction")
-    p.add_argument("--scale", type=float, default=1.0, help="multiply offsets and positions (thigh units → e.g. cm)")
+    p.add_argument("--scale", type=positive_float, default=1.0, help="multiply offsets and positions (thigh units → e.g. cm)")
     p.add_argument("--order", default="ZYX", help="rotation channel order, e.g. ZYX, ZXY, XYZ (default ZYX)")
     p.add_argument("--trans", action="store_true", help="keep the root translation (BVH inputs)")
     p.add_argument("--checkpoint", default=None, metavar="CKPT", help="a checkpoint or run folder to predict with")

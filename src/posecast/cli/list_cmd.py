@@ -1,4 +1,4 @@
-"""``posecast list presets|models``: the shipped experiment presets, the registered models."""
+"""``posecast list presets|models|protocols``: the shipped presets, the registered models, the protocol registry."""
 
 from __future__ import annotations
 
@@ -8,13 +8,24 @@ __all__ = ["register", "run"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("list", help="list the experiment presets or the registered models")
-    p.add_argument("what", choices=("presets", "models"))
+    p = sub.add_parser(
+        "list",
+        help="list the experiment presets or the registered models",
+        description="presets: every shipped preset (one per row of Tables 5-7; `posecast train PRESET`) with its "
+        "description. models: every registered backbone with the parameter counts of its AMASS presets; "
+        '"TF count (one RNN bias)" leaves out the second bias vector that torch\'s LSTM/GRU cells carry and '
+        "the authors' TensorFlow cells do not, so it is the number the paper gives.",
+    )
+    p.add_argument("what", nargs="?", choices=("presets", "models", "protocols"), help="what to list (without it: what can be listed)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    print(_presets() if args.what == "presets" else _models(), end="")
+    if args.what is None:
+        print("posecast list presets     the shipped experiment presets\nposecast list models      the registered models with "
+              "parameter counts\nposecast list protocols   the evaluation protocols")
+        return 0
+    print({"presets": _presets, "models": _models, "protocols": _protocols}[args.what](), end="")
     return 0
 
 
@@ -26,11 +37,25 @@ def _presets() -> str:
     return "".join(f"{name:<{width}}  {_first_comment(preset_path(name))}\n" for name in names)
 
 
+def _protocols() -> str:
+    from posecast.evaluation.protocols import PROTOCOLS
+
+    rows = [(p.name, p.skeleton or "store's", f"{p.fps:g}", f"{p.seed_frames} + {p.target_frames}", p.metric, p.description)
+            for p in PROTOCOLS.values()]  # fmt: skip
+    header = ("protocol", "skeleton", "fps", "frames", "metric", "")
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header) - 1)]
+    return "".join("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1] + "\n" for r in [header, *rows])
+
+
 def _first_comment(path) -> str:
+    """The preset's leading comment block as one line (whole sentences, never cut)."""
+    block = []
     for line in path.read_text().splitlines():
         if line.startswith("#"):
-            return line.lstrip("# ").strip()
-    return ""
+            block.append(line.lstrip("# ").strip())
+        elif block or line.strip():
+            break
+    return " ".join(part for part in block if part)
 
 
 def _models() -> str:
@@ -57,4 +82,8 @@ def _models() -> str:
     header = ("model", "AMASS preset", "parameters", "TF count (one RNN bias)")
     widths = [max(len(r[i]) for r in rows + [header]) for i in range(len(header))]
     lines = [f"{a:<{widths[0]}}  {b:<{widths[1]}}  {c:>{widths[2]}}  {d:>{widths[3]}}" for a, b, c, d in [header, *rows]]
-    return "\n".join(lines) + "\n"
+    note = (
+        "TF count: without the second bias vector of torch's LSTM/GRU cells (the authors' TensorFlow cells have one), "
+        "the count the paper reports."
+    )
+    return "\n".join(lines) + "\n\n" + note + "\n"

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from posecast.cli._args import positive_float
+
 __all__ = ["register"]
 
 
@@ -19,8 +21,8 @@ def register(subparsers) -> None:
     parser.add_argument("--out", required=True, metavar="DIR", help="the store folder to write (an existing store is replaced)")
     parser.add_argument("--splits", metavar="DIR", help="AMASS, BVH: folder with training/validation/test_fnames.txt (SPL's lists)")
     parser.add_argument("--seed", type=int, default=0, help="salt of the deterministic hash split (default 0)")
-    parser.add_argument("--source-fps", type=float, default=None, help="AMASS: source frame rate of files that store none (default 120)")
-    parser.add_argument("--fps", type=float, default=None, help="BVH: frame rate of the store (default 60; 120 Hz keeps every 2nd frame)")
+    parser.add_argument("--source-fps", type=positive_float, default=None, help="AMASS: source frame rate of files that store none (default 120)")
+    parser.add_argument("--fps", type=positive_float, default=None, help="BVH: frame rate of the store (default 60; 120 Hz keeps every 2nd frame)")
     parser.add_argument("--major-joints", default=None, metavar="A,B,...",
                         help="BVH: comma-separated joints the models predict (default every joint but the root)")
     parser.add_argument("--unit-joint", default=None, metavar="NAME",

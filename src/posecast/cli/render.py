@@ -11,7 +11,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from posecast.cli._args import nonnegative_int, positive_float, positive_int
 from posecast.errors import InputError
+from posecast.fileio import atomic_output
 from posecast.rotations import REPRESENTATION_SIZES, expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import SKELETON_NAMES
 
@@ -31,20 +33,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("input", nargs="?", default=None, metavar="INPUT", help="motion file or predictions .npz")
     p.add_argument("--out", required=True, metavar="FILE", help="output .png, .gif or .mp4")
-    p.add_argument("--start", type=int, default=0, help="first frame of a motion file (at the reader's rate)")
-    p.add_argument("--frames", type=int, default=None, help="number of frames of a motion file (default: to the end)")
-    p.add_argument("--sample", type=int, default=0, help="sample index in a predictions file or protocol (default 0)")
+    p.add_argument("--start", type=nonnegative_int, default=0, help="first frame of a motion file (at the reader's rate)")
+    p.add_argument("--frames", type=positive_int, default=None, help="number of frames of a motion file (default: to the end)")
+    p.add_argument("--sample", type=nonnegative_int, default=0, help="sample index in a predictions file or protocol (default 0)")
     p.add_argument("--skeleton", default=None, choices=SKELETON_NAMES, help="skeleton of a predictions file")
     p.add_argument("--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of a predictions file")
-    p.add_argument("--fps", type=float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)")
+    p.add_argument("--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)")
     p.add_argument("--checkpoint", default=None, metavar="CKPT", help="a checkpoint or run folder to predict with")
     p.add_argument("--protocol", default=None, help="protocol of the sample to predict (with --checkpoint)")
     p.add_argument("--data", default=None, metavar="DIR", help="prepared store or H3.6M folder (with --checkpoint --protocol)")
-    p.add_argument("--every", type=int, default=5, help="PNG strip: draw every k-th frame (default 5)")
+    p.add_argument("--every", type=positive_int, default=5, help="PNG strip: draw every k-th frame (default 5)")
     p.add_argument("--layout", default="side", choices=("side", "overlay"), help="tracks side by side or overlaid")
     p.add_argument("--up", default="auto", choices=_UP_CHOICES, help="data axis that points up (default: from the root rotation)")
     p.add_argument("--trans", action="store_true", help="keep the root translation (BVH inputs)")
-    p.add_argument("--seed-frames", type=int, default=None, help="animation: how many seed frames to play first (default all)")
+    p.add_argument("--seed-frames", type=nonnegative_int, default=None, help="animation: how many seed frames to play first (default all)")
     p.set_defaults(func=run)
 
 
@@ -64,15 +66,14 @@ def load_clip(args: argparse.Namespace):
 
 
 def _checkpoint_clip(args: argparse.Namespace):
-    from posecast.evaluation import get_protocol
+    from posecast.evaluation.protocols import default_protocol, get_protocol
     from posecast.evaluation.samples import protocol_samples
     from posecast.forecaster import Forecaster
     from posecast.viz.inputs import Clip, read_motion_file
 
     forecaster = Forecaster.load(args.checkpoint)
     skel = forecaster.skeleton
-    default = {"smpl": "amass-spl", "h36m": "h36m-srnn"}.get(skel.name, "bvh-spl")
-    proto = get_protocol(args.protocol or default)
+    proto = get_protocol(args.protocol) if args.protocol else default_protocol(skel.name)
     if not proto.accepts_skeleton(skel.name):
         raise InputError(f"{args.checkpoint}: model skeleton {skel.name!r} does not match protocol {proto.name} ({proto.skeleton})")
     if args.data is not None:
@@ -132,6 +133,8 @@ def run(args: argparse.Namespace) -> int:
         seed = seed[-args.seed_frames :] if args.seed_frames > 0 else None
     if args.every < 1:
         raise InputError(f"--every must be at least 1, got {args.every}")
-    path = render(out, tracks, parents=skel.parents, fps=clip.fps, seed=seed, **options)
+    with atomic_output(out) as tmp:  # an old file stays whole until the new one is complete
+        render(tmp, tracks, parents=skel.parents, fps=clip.fps, seed=seed, **options)
+    path = out
     print(f"wrote {path}")
     return 0

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.api import score_file
 from posecast.cli._output import show_result
 from posecast.evaluation import PROTOCOLS
 from posecast.rotations import REPRESENTATION_SIZES
@@ -16,16 +15,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         "score",
         help="score predictions (an .npz with pred and target) with a protocol",
         description="Score predictions. The .npz holds 'pred' and 'target' of shape (N, T, J·D) and, "
-        "optionally, 'actions' (N,) of action names. For H3.6M, Martinez rows (N, T, 99) are accepted as they are.",
+        "optionally, 'actions' (N,) of action names. For H3.6M, Martinez rows (N, T, 99) are accepted as they are (the representation is inferred from the values a frame).",
     )
     p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")
     p.add_argument("--pred", required=True, metavar="FILE.npz")
     p.add_argument("--skeleton", default=None, help=f"one of {', '.join(SKELETON_NAMES)} (default: the protocol's)")
-    p.add_argument("--rep", default="rotmat", help=f"one of {', '.join(REPRESENTATION_SIZES)} (default rotmat)")
+    p.add_argument("--rep", default=None, help=f"one of {', '.join(REPRESENTATION_SIZES)} (default: inferred from the values a frame)")
     p.add_argument("--json", default=None, metavar="OUT", help="also write the result as JSON")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from posecast.api import score_file
+
     result = score_file(args.pred, protocol=args.protocol, skeleton=args.skeleton, rep=args.rep)
     return show_result(result, json_path=args.json)

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from posecast.errors import InputError
+from posecast.fileio import check_writable
 
 __all__ = ["register", "run"]
 
@@ -31,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="continue the run in RUN (or --out) from its last checkpoint")  # fmt: skip
     p.add_argument("--no-eval", action="store_true", help="skip the test evaluation after training")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, overrides_into="spec")  # KEY=VALUE after the options joins spec
 
 
 def run(args: argparse.Namespace) -> int:
@@ -56,6 +57,7 @@ def _resolve(args: argparse.Namespace):
     """The run folder and the experiment config (a fresh one, or the stored one when resuming)."""
     from posecast.config import apply_overrides, config_from_dict, load_config
     from posecast.training.checkpoint import load_checkpoint
+    from posecast.training.trainer import CHECKPOINT_FORMAT
 
     preset = next((item for item in args.spec if "=" not in item), None)
     overrides = [item for item in args.spec if item is not preset]
@@ -66,7 +68,13 @@ def _resolve(args: argparse.Namespace):
         last = run_dir / "checkpoints" / "last.pt"
         if not last.is_file():
             raise InputError(f"{last}: nothing to resume (give the run folder: --resume RUN)")
-        stored = config_from_dict(load_checkpoint(last)["config"])
+        ckpt = load_checkpoint(last, format=CHECKPOINT_FORMAT)
+        if not isinstance(ckpt.get("config"), dict):
+            raise InputError(f"{last}: not a training checkpoint (no stored config); nothing to resume")
+        try:
+            stored = config_from_dict(ckpt["config"])
+        except InputError as err:
+            raise InputError(f"{last}: {err}") from None
         if preset is None:
             return run_dir, apply_overrides(stored, overrides)
         cfg = load_config(preset, overrides)
@@ -78,6 +86,7 @@ def _resolve(args: argparse.Namespace):
     if preset is None or args.out is None:
         raise InputError("train needs PRESET_OR_YAML and --out RUN (or --resume RUN)")
     run_dir = Path(args.out)
+    check_writable(run_dir, folder=True, what="run folder")
     if (run_dir / "checkpoints" / "last.pt").is_file():
         raise InputError(f"{run_dir}: holds a run already; continue it with --resume {run_dir} or choose another --out")
     return run_dir, load_config(preset, overrides)

@@ -1,9 +1,12 @@
 """The one helper pair between per-joint rotations and the flat network vector.
 
-``to_features``   (B, T, J, 3) exp-maps of every joint → (B, T, K·D) over the K major joints.
+``to_features``   (B, T, J, 3) exp-maps of every joint → (B, T, K·D) over the K modelled joints.
 ``from_features`` (B, T, K·D) → (B, T, K, 3, 3) local rotation matrices of the major joints.
-D is 9 (``rotmat``, row-major), 4 (``quat``, w first) or 3 (``expmap``). Any leading shape works
-in place of B; the time axis is the one before the joints.
+``features_to_positions`` (B, T, K·D) → (B, T, P, 3) positions in mm of the position joints.
+D is 9 (``rotmat``, row-major), 4 (``quat``, w first), 3 (``expmap``) or 3 (``xyz``: positions in
+**metres**, root at the origin, of ``Skeleton.position_joints``, the input siMLPe and the 3D-joint
+papers use, SPEC §7–8). The modelled joints are the major joints for rotations, the position
+joints for ``xyz``. Any leading shape works in place of B; the time axis is the one before the joints.
 
 Also the H3.6M Martinez rows (99 values: root position + 32 joints × 3 exp-map) ↔ joints.
 """
@@ -13,10 +16,13 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from posecast.rotations import REPRESENTATION_SIZES, convert, expmap_to_rotmat, quat_continuous, quat_normalize, quat_to_rotmat
-from posecast.skeleton import Skeleton, get_skeleton
+from posecast.rotations import convert, expmap_to_rotmat, quat_continuous, quat_normalize, quat_to_rotmat
+from posecast.skeleton import REPRESENTATIONS, Skeleton, get_skeleton
 
-__all__ = ["feature_size", "to_features", "from_features", "expmap_rows_to_joints", "joints_to_expmap_rows"]
+__all__ = ["REPRESENTATIONS", "feature_size", "to_features", "from_features", "features_to_positions",
+           "expmap_rows_to_joints", "joints_to_expmap_rows"]
+
+_MM_PER_METRE = 1000.0
 
 
 def _skeleton(skeleton: Skeleton | str) -> Skeleton:
@@ -24,14 +30,14 @@ def _skeleton(skeleton: Skeleton | str) -> Skeleton:
 
 
 def _rep_size(rep: str) -> int:
-    if rep not in REPRESENTATION_SIZES:
-        raise ValueError(f"unknown representation {rep!r}; expected one of {sorted(REPRESENTATION_SIZES)}")
-    return REPRESENTATION_SIZES[rep]
+    if rep not in REPRESENTATIONS:
+        raise ValueError(f"unknown representation {rep!r}; expected one of {sorted(REPRESENTATIONS)}")
+    return REPRESENTATIONS[rep]
 
 
 def feature_size(skeleton: Skeleton | str, rep: str) -> int:
     """K·D: values a frame of the flat network vector."""
-    return _skeleton(skeleton).num_major * _rep_size(rep)
+    return len(_skeleton(skeleton).modelled_joints(rep)) * _rep_size(rep)
 
 
 def to_features(expmap: torch.Tensor, skeleton: Skeleton | str, rep: str) -> torch.Tensor:
@@ -45,11 +51,15 @@ def to_features(expmap: torch.Tensor, skeleton: Skeleton | str, rep: str) -> tor
     expmap = torch.as_tensor(expmap)
     if expmap.dim() < 3 or expmap.shape[-1] != 3 or expmap.shape[-2] != skel.num_joints:
         raise ValueError(f"expected (..., T, {skel.num_joints}, 3) exp-maps for skeleton {skel.name!r}, got {tuple(expmap.shape)}")
+    if rep == "xyz":
+        positions = skel.positions_mm(expmap_to_rotmat(expmap.to(torch.float64)))  # (..., T, J, 3) mm
+        metres = positions[..., list(skel.position_joints), :] / _MM_PER_METRE
+        return metres.to(expmap.dtype).flatten(-2)
     major = expmap[..., list(skel.major_joints), :]  # (..., T, K, 3)
     x = convert(major, "expmap", rep)  # (..., T, K, D)
     if rep == "quat":
         x = quat_continuous(x, dim=-3)  # protocol: SPEC §2 — sign-continuous along time
-    return x.reshape(*x.shape[:-2], skel.num_major * d)
+    return x.flatten(-2)
 
 
 def from_features(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -> torch.Tensor:
@@ -60,6 +70,8 @@ def from_features(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -> torch.
     """
     skel = _skeleton(skeleton)
     d = _rep_size(rep)
+    if rep == "xyz":
+        raise ValueError("xyz features are positions, not rotations: use features_to_positions")
     if x.shape[-1] != skel.num_major * d:
         raise ValueError(f"expected {skel.num_major} × {d} = {skel.num_major * d} features ({rep}), got {x.shape[-1]}")
     per_joint = x.reshape(*x.shape[:-1], skel.num_major, d)  # (..., K, D)
@@ -68,6 +80,22 @@ def from_features(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -> torch.
     if rep == "quat":
         return quat_to_rotmat(quat_normalize(per_joint))
     return expmap_to_rotmat(per_joint)
+
+
+def features_to_positions(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -> torch.Tensor:
+    """(..., K·D) flat features → (..., P, 3) positions in mm of ``skeleton.position_joints``.
+
+    ``xyz`` features are metres already; rotations go through forward kinematics with the other
+    joints at the identity and the root rotation removed (SPEC §7: a rotation model's predictions
+    become positions by the same FK as the ground truth).
+    """
+    skel = _skeleton(skeleton)
+    if rep == "xyz":
+        if x.shape[-1] != len(skel.position_joints) * 3:
+            raise ValueError(f"expected {len(skel.position_joints)} × 3 xyz features, got {x.shape[-1]}")
+        return x.unflatten(-1, (-1, 3)) * _MM_PER_METRE
+    local = skel.full_from_major(from_features(x, skel, rep).to(torch.float64))  # (..., J, 3, 3)
+    return skel.positions_mm(local)[..., list(skel.position_joints), :]
 
 
 def expmap_rows_to_joints(rows):

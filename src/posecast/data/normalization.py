@@ -67,6 +67,11 @@ class Normalizer:
         self.scale = None if scale is None else np.asarray(scale, np.float64)
         self._moments: _Moments | None = None
 
+    @classmethod
+    def identity(cls, channels: int) -> "Normalizer":
+        """A fitted no-op normalizer of ``channels`` values (parameter-free baselines)."""
+        return cls("none", mean=np.zeros(channels), scale=np.ones(channels))
+
     # --- fitting -------------------------------------------------------------------------
     def fit(self, features, *, chunk_frames: int = 65536) -> "Normalizer":
         """Statistics over all frames of ``features`` (..., C): array, memmap or tensor. Returns self."""
@@ -144,8 +149,10 @@ class Normalizer:
         return f"Normalizer(mode={self.mode!r}, channels={self.num_channels})"
 
 
-def fit_normalizer(store, *, rep: str, mode: str = "variance", split: str = "train", skeleton=None) -> Normalizer:
-    """Fit a :class:`Normalizer` on the features of every ``split`` sequence of a ``MotionStore``.
+def fit_normalizer(store, *, rep: str, mode: str = "variance", split: str = "train", skeleton=None,
+                   records=None) -> Normalizer:  # fmt: skip
+    """Fit a :class:`Normalizer` on the features of every ``split`` sequence of a ``MotionStore``
+    (or of ``records``, the training sequences a protocol picks).
 
     One sequence at a time (features of a whole sequence, so quaternions are sign-continuous
     within it); ``skeleton`` defaults to the store's.
@@ -153,7 +160,7 @@ def fit_normalizer(store, *, rep: str, mode: str = "variance", split: str = "tra
     skel = skeleton if skeleton is not None else store.skeleton_object()
     normalizer = Normalizer(mode)
     normalizer.reset(feature_size(skel, rep))
-    for record in store.sequences(split):
+    for record in store.sequences(split) if records is None else records:
         poses = torch.from_numpy(np.array(store.poses(record)))  # (T, J, 3), copied out of the read-only map
         normalizer.update(to_features(poses[None], skel, rep))
     return normalizer.finalize()

@@ -25,6 +25,7 @@ Where a ``.txt`` and its ``.npz`` copy both exist, the original ``.txt`` is read
 
 from __future__ import annotations
 
+import math
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -139,8 +140,10 @@ def prepare(dataset: str, *, raw: str | Path, out: str | Path, splits: str | Pat
         raise InputError(f"--splits is for amass and bvh only; {dataset} has fixed splits (SPEC §1)")
     if dataset != "bvh" and (fps is not None or major_joints is not None or unit_joint is not None):
         raise InputError(f"--fps, --major-joints and --unit-joint are for bvh only; {dataset} has the protocol's (SPEC §1)")
+    if source_fps is not None and not (math.isfinite(source_fps) and source_fps > 0):
+        raise InputError(f"--source-fps must be a positive number, got {source_fps}")
     if dataset == "bvh":
-        return prepare_bvh(raw, out=out, splits=splits, seed=seed, fps=fps or BVH_DEFAULT_FPS,
+        return prepare_bvh(raw, out=out, splits=splits, seed=seed, fps=BVH_DEFAULT_FPS if fps is None else fps,
                            major_joints=major_joints, unit_joint=unit_joint, progress=progress)  # fmt: skip
     started = time.perf_counter()
     raw = Path(raw)
@@ -148,13 +151,15 @@ def prepare(dataset: str, *, raw: str | Path, out: str | Path, splits: str | Pat
     lists = SplitLists.from_dir(splits) if splits is not None else None
     aliases = {"validation": "test"} if dataset in ("h36m", "cmu") else {}
     report = PrepareReport(out=Path(out), dataset=dataset, files=len(files), split_aliases=aliases)
+    unmatched = None
     with StoreWriter(out, dataset=dataset, skeleton=_SKELETON[dataset], fps=_FPS[dataset], split_aliases=aliases) as writer:
-        for path in tqdm(files, desc=f"prepare {dataset}", unit="file", disable=not progress):
+        for path in tqdm(files, desc=f"prepare {dataset}", unit="file", disable=None if progress else True):
             rel = path.relative_to(raw).as_posix()
             if dataset == "amass":
                 split = _listed_split(rel, raw=raw, lists=lists, seed=seed)
                 if split is None:
                     report.unmatched += 1
+                    unmatched = unmatched or rel
                     continue
                 motion = read_amass(path, fps=source_fps)
                 if motion.num_frames < AMASS_MIN_FRAMES:
@@ -168,7 +173,10 @@ def prepare(dataset: str, *, raw: str | Path, out: str | Path, splits: str | Pat
             report.sequences[split] += 1
             report.frames[split] += motion.num_frames
         if writer.num_sequences == 0:
-            raise InputError(f"{raw}: no sequence left to write (unmatched {report.unmatched}, too short {report.dropped_short})")
+            why = [f"{report.dropped_short} of them shorter than {AMASS_MIN_FRAMES} frames at 60 fps"] if report.dropped_short else []
+            if unmatched is not None:
+                why.insert(0, f"{report.unmatched} match no split list entry: {lists.describe_mismatch(unmatched)}")
+            raise InputError(f"{raw}: no sequence left to write from {len(files)} files ({'; '.join(why)})")
     report.seconds = time.perf_counter() - started
     return report
 
@@ -211,8 +219,8 @@ def prepare_bvh(raw: str | Path, *, out: str | Path, fps: float = BVH_DEFAULT_FP
     differ raises :class:`InputError` naming it and the first differing joint. Offsets and root
     positions are divided by the thigh (:func:`~posecast.data.formats.bvh.thigh_unit`).
     """
-    if not fps > 0:
-        raise InputError(f"--fps must be positive, got {fps}")
+    if not (math.isfinite(fps) and fps > 0):
+        raise InputError(f"--fps must be a positive number, got {fps}")
     started = time.perf_counter()
     raw = Path(raw)
     files = find_motion_files(raw, suffixes=_BVH_SUFFIX_RANK)
@@ -221,12 +229,14 @@ def prepare_bvh(raw: str | Path, *, out: str | Path, fps: float = BVH_DEFAULT_FP
     skeleton, unit = dataset_skeleton(first, major_joints=major_joints, knee=unit_joint)
     report = PrepareReport(out=Path(out), dataset="bvh", files=len(files))
     info = {**unit, "unit_source": files[0].relative_to(raw).as_posix(), "source_fps": [], "resampling": []}
+    unmatched = None
     with StoreWriter(out, dataset="bvh", skeleton=skeleton, fps=fps) as writer:
-        for path in tqdm(files, desc="prepare bvh", unit="file", disable=not progress):
+        for path in tqdm(files, desc="prepare bvh", unit="file", disable=None if progress else True):
             rel = path.relative_to(raw).as_posix()
             split = _listed_split(rel, raw=raw, lists=lists, seed=seed)
             if split is None:
                 report.unmatched += 1
+                unmatched = unmatched or rel
                 continue
             motion = first if path == files[0] else _read_plain_bvh(path)
             _check_hierarchy(motion, first, path=path, reference=files[0])
@@ -237,7 +247,8 @@ def prepare_bvh(raw: str | Path, *, out: str | Path, fps: float = BVH_DEFAULT_FP
             report.sequences[split] += 1
             report.frames[split] += motion.num_frames
         if writer.num_sequences == 0:
-            raise InputError(f"{raw}: no sequence left to write ({report.unmatched} files match no entry of the split lists)")
+            raise InputError(f"{raw}: no sequence left to write: none of the {len(files)} files matches the split lists; "
+                             f"{lists.describe_mismatch(unmatched)}")  # fmt: skip
         writer.info.update(info)
     report.notes += _bvh_notes(skeleton, info, fps=fps)
     report.seconds = time.perf_counter() - started

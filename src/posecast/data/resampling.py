@@ -10,7 +10,6 @@ frames, translations linearly.
 from __future__ import annotations
 
 import numpy as np
-import roma
 import torch
 
 from posecast.data.motion import Motion
@@ -55,6 +54,8 @@ def slerp_expmap(expmap: np.ndarray, positions: np.ndarray) -> np.ndarray:
     weight = torch.from_numpy(np.clip(positions - lo, 0.0, 1.0))[:, None, None]  # (T', 1, 1)
     source = torch.from_numpy(np.ascontiguousarray(expmap, dtype=np.float64))
     r0, r1 = source[lo], source[hi]  # (T', J, 3)
+    import roma  # here: its import costs about a second (torch._dynamo)
+
     delta = roma.rotvec_composition([roma.rotvec_inverse(r0), r1])  # angle ≤ π: the shortest arc
     out = roma.rotvec_composition([r0, weight * delta])
     return out.to(torch.float32).numpy()

@@ -130,7 +130,11 @@ class SplitLists:
                 if not path.is_file():
                     continue
                 found = True
-                for line in path.read_text().splitlines():
+                try:
+                    text = path.read_text()
+                except UnicodeDecodeError:
+                    raise InputError(f"{path}: not a text file of relative paths (binary content)") from None
+                for line in text.splitlines():
                     line = line.strip()
                     if not line or line.startswith("#"):
                         continue
@@ -143,7 +147,16 @@ class SplitLists:
                 break
         if not found:
             raise InputError(f"{directory}: no split lists (expected training_fnames.txt, validation_fnames.txt, test_fnames.txt)")
+        if not entries:
+            raise InputError(f"{directory}: the split lists name no files (one relative path a line)")
         return cls(entries, directory)
+
+    def describe_mismatch(self, rel_path: str) -> str:
+        """Why nothing matched: a file that found no entry beside an entry of the lists, for the message."""
+        dataset, stem = next(iter(self.exact))
+        return (f"e.g. {rel_path!r} matches no entry of the split lists in {self.source} "
+                f"({len(self.exact)} entries such as '{dataset}/{stem}'; entries are matched by their "
+                "first folder (the AMASS sub-dataset) and file name)")
 
     def lookup(self, rel_path: str, *, raw_name: str | None = None) -> str | None:
         """The split of a raw file (relative path), or None where it matches no entry."""

@@ -24,6 +24,7 @@ place on :meth:`~StoreWriter.commit`; an error or an exception leaves any existi
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -37,6 +38,7 @@ import numpy as np
 
 from posecast.data.motion import Motion
 from posecast.errors import InputError
+from posecast.fileio import check_writable, clean_temp_files, current_umask, exclusive_lock, os_reason
 from posecast.skeleton import Skeleton, resolve_skeleton, skeleton_from_dict
 
 __all__ = ["FORMAT_VERSION", "SPLITS", "SequenceRecord", "MotionStore", "StoreWriter"]
@@ -90,17 +92,16 @@ class MotionStore:
             raise InputError(f"{path}: not a prepared store (no index.json); run `posecast prepare` first")
         try:
             index = json.loads(index_file.read_text())
-        except json.JSONDecodeError as err:
+        except (json.JSONDecodeError, UnicodeDecodeError) as err:
             raise InputError(f"{index_file}: invalid JSON: {err}") from None
+        if not isinstance(index, dict):
+            raise InputError(f"{index_file}: not a store index (a JSON {type(index).__name__}, not an object)")
         if index.get("format_version") != FORMAT_VERSION:
             raise InputError(f"{index_file}: store format {index.get('format_version')} is not {FORMAT_VERSION}; prepare it again")
-        try:
-            poses = np.load(path / "poses.npy", mmap_mode="r")
-            trans = np.load(path / "trans.npy", mmap_mode="r") if (path / "trans.npy").is_file() else None
-        except (OSError, ValueError) as err:
-            raise InputError(f"{path}: cannot map the store arrays: {err}") from None
-        if poses.ndim != 3 or poses.shape[0] != index["num_frames"] or poses.shape[2] != 3:
-            raise InputError(f"{path / 'poses.npy'}: shape {poses.shape} does not match index.json ({index['num_frames']} frames)")
+        _check_index(index, index_file)
+        poses = _map_array(path / "poses.npy")
+        trans = _map_array(path / "trans.npy") if (path / "trans.npy").is_file() else None
+        _check_arrays(path, index, poses, trans)
         return cls(path, index, poses, trans)
 
     # --- queries ---------------------------------------------------------------------------
@@ -185,6 +186,69 @@ class MotionStore:
         return f"MotionStore({str(self.path)!r}, dataset={self.dataset!r}, skeleton={self.skeleton!r}, fps={self.fps:g}, sequences={counts})"
 
 
+def _map_array(file: Path) -> np.ndarray:
+    try:
+        return np.load(file, mmap_mode="r", allow_pickle=False)
+    except (OSError, ValueError, EOFError) as err:  # missing, truncated (mmap longer than the file), not .npy
+        raise InputError(f"{file}: cannot map the store array ({err}); the store is damaged (prepare it again)") from None
+
+
+_RECORD_KEYS = {f for f in SequenceRecord.__dataclass_fields__ if f != "id"}
+
+
+def _check_index(index: dict, where: Path) -> None:
+    """The types and ranges of ``index.json``, so a damaged store fails on open, naming what is wrong."""
+
+    def need(ok: bool, message: str) -> None:
+        if not ok:
+            raise InputError(f"{where}: {message}; the store is damaged (prepare it again)")
+
+    for key, kind in (("dataset", str), ("skeleton", str), ("fps", (int, float)), ("num_frames", int), ("sequences", list)):
+        need(key in index, f"no {key!r} entry")
+        need(isinstance(index[key], kind) and not isinstance(index[key], bool), f"{key!r} has the wrong type ({index[key]!r:.60})")
+    need(np.isfinite(index["fps"]) and index["fps"] > 0, f"'fps' must be a positive number, got {index['fps']}")
+    need(index["num_frames"] >= 0, f"'num_frames' must not be negative, got {index['num_frames']}")
+    aliases = index.get("split_aliases", {})
+    need(isinstance(aliases, dict) and all(isinstance(k, str) and v in SPLITS for k, v in aliases.items()),
+         f"'split_aliases' must map split names to splits, got {aliases!r:.80}")  # fmt: skip
+    frames = index["num_frames"]
+    for i, rec in enumerate(index["sequences"]):
+        need(isinstance(rec, dict), f"sequence {i} is not an object")
+        unknown = set(rec) - _RECORD_KEYS - {"id"}
+        need(not unknown, f"sequence {i} has unknown fields {sorted(unknown)}")
+        need(isinstance(rec.get("name"), str), f"sequence {i} has no name")
+        need(rec.get("split") in SPLITS, f"sequence {i} ({rec['name']}): split {rec.get('split')!r} is none of {SPLITS}")
+        start, length = rec.get("start"), rec.get("length")
+        need(all(isinstance(v, int) and not isinstance(v, bool) for v in (start, length)),
+             f"sequence {i} ({rec['name']}): start and length must be integers, got {start!r} and {length!r}")  # fmt: skip
+        need(start >= 0 and length >= 1 and start + length <= frames,
+             f"sequence {i} ({rec['name']}): frames {start}..{start + length} lie outside the {frames} frames of poses.npy")  # fmt: skip
+        need(isinstance(rec.get("has_trans", False), bool), f"sequence {i} ({rec['name']}): has_trans must be true or false")
+
+
+def _check_arrays(path: Path, index: dict, poses: np.ndarray, trans: np.ndarray | None) -> None:
+    """Shapes and dtypes against ``index.json``, and every value finite (one pass over the maps)."""
+    where = path / "poses.npy"
+    if poses.ndim != 3 or poses.shape[0] != index["num_frames"] or poses.shape[2] != 3:
+        raise InputError(f"{where}: shape {poses.shape} does not match index.json ({index['num_frames']} frames)")
+    if "num_joints" in index and poses.shape[1] != index["num_joints"]:
+        raise InputError(f"{where}: {poses.shape[1]} joints, index.json says {index['num_joints']}")
+    if poses.dtype.kind != "f":
+        raise InputError(f"{where}: {poses.dtype} values, a store holds floating-point poses; prepare it again")
+    if trans is not None and (trans.shape != (poses.shape[0], 3) or trans.dtype.kind != "f"):
+        raise InputError(f"{path / 'trans.npy'}: shape {trans.shape} {trans.dtype}, expected ({poses.shape[0]}, 3) floats")
+    for name, array in (("poses.npy", poses), ("trans.npy", trans)):
+        if array is None:
+            continue
+        step = max(1, (1 << 22) // max(1, int(np.prod(array.shape[1:]))))  # about 16 MB a chunk
+        for begin in range(0, len(array), step):
+            chunk = np.asarray(array[begin : begin + step])
+            if not np.isfinite(chunk).all():
+                bad_rows = ~np.isfinite(chunk.reshape(len(chunk), -1)).all(axis=1)
+                frame = begin + int(np.argmax(bad_rows))
+                raise InputError(f"{path / name}: NaN or Inf values (first at frame {frame}); the store is damaged (prepare it again)")
+
+
 def _is_record_list(values) -> bool:
     return isinstance(values, (list, tuple)) and len(values) > 0 and isinstance(values[0], SequenceRecord)
 
@@ -215,23 +279,54 @@ class StoreWriter:
             raise InputError(f"{self.out_dir}: exists and is not a folder")
         if self.out_dir.exists() and not (self.out_dir / "index.json").is_file() and any(self.out_dir.iterdir()):
             raise InputError(f"{self.out_dir}: exists, is not empty and is not a posecast store; refusing to replace it")
-        self.out_dir.parent.mkdir(parents=True, exist_ok=True)
-        self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.tmp-", dir=self.out_dir.parent))
-        os.chmod(self._tmp, 0o755)  # mkdtemp makes it private; a store is an ordinary readable folder
+        check_writable(self.out_dir, folder=True, what="store")
+        # One writer a store: .<name>.lock beside it (the store folder itself is renamed on commit).
+        self._lock = exclusive_lock(self.out_dir.parent / f".{self.out_dir.name}.lock", what=f"store {self.out_dir}")
+        self._lock.__enter__()
+        self._done = False
+        try:
+            self._recover_leftovers()
+            self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.tmp-", dir=self.out_dir.parent))
+            os.chmod(self._tmp, 0o777 & ~current_umask())  # mkdtemp makes it private; a store is an ordinary folder
+        except OSError as err:
+            self._release()
+            raise InputError(f"{self.out_dir}: cannot write the store ({os_reason(err)})") from None
         self._meta = {"dataset": dataset, "skeleton": skeleton, "fps": float(fps), "split_aliases": dict(split_aliases or {})}
         self._skeleton = skeleton if isinstance(skeleton, Skeleton) else None
         if self._skeleton is not None:
             # A skeleton that is no preset travels with the store (index.json "skeleton_spec").
             self._meta.update(skeleton=skeleton.name, skeleton_spec=skeleton.to_dict())
         self.info: dict = dict(info or {})  # written on commit, so facts learnt while adding count too
-        self._poses = open(self._tmp / "poses.npy", "wb")
-        self._trans = open(self._tmp / "trans.npy", "wb")
-        for f in (self._poses, self._trans):
-            f.write(b"\0" * _HEADER_BYTES)  # placeholder, the real header is written on commit
         self._records: list[dict] = []
         self._frames = 0
         self._joints: int | None = None
-        self._done = False
+        with self._writing():
+            self._poses = open(self._tmp / "poses.npy", "wb")
+            self._trans = open(self._tmp / "trans.npy", "wb")
+            for f in (self._poses, self._trans):
+                f.write(b"\0" * _HEADER_BYTES)  # placeholder, the real header is written on commit
+
+    def _recover_leftovers(self) -> None:
+        """Under the lock: what a killed writer left beside the store. A store moved aside but never
+        replaced (killed between the two renames of :meth:`_replace`) comes back; the rest goes."""
+        old = sorted(self.out_dir.parent.glob(f".{self.out_dir.name}.old-*"))
+        if old and not self.out_dir.exists() and (old[-1] / "index.json").is_file():
+            os.replace(old[-1], self.out_dir)
+        clean_temp_files(self.out_dir.parent, patterns=(f".{self.out_dir.name}.tmp-*", f".{self.out_dir.name}.old-*"))
+
+    @contextlib.contextmanager
+    def _writing(self):
+        """A failing write (a full disk) aborts the store and is reported with its path."""
+        try:
+            yield
+        except OSError as err:
+            self.abort()
+            raise InputError(f"{self.out_dir}: cannot write the store ({os_reason(err)}); any earlier store is kept") from None
+
+    def _release(self) -> None:
+        if self._lock is not None:
+            self._lock.__exit__(None, None, None)
+            self._lock = None
 
     def add(self, motion: Motion, *, name: str, split: str, action: str | None = None, subject: str | int | None = None,
             subaction: int | None = None, source: str | None = None) -> None:  # fmt: skip
@@ -246,9 +341,10 @@ class StoreWriter:
             self._joints = motion.num_joints
         elif motion.num_joints != self._joints:
             raise InputError(f"{source or name}: {motion.num_joints} joints, the other sequences have {self._joints}")
-        self._poses.write(np.ascontiguousarray(motion.expmap, dtype="<f4").tobytes())
-        trans = motion.trans if motion.trans is not None else np.zeros((motion.num_frames, 3), np.float32)
-        self._trans.write(np.ascontiguousarray(trans, dtype="<f4").tobytes())
+        with self._writing():
+            self._poses.write(np.ascontiguousarray(motion.expmap, dtype="<f4").tobytes())
+            trans = motion.trans if motion.trans is not None else np.zeros((motion.num_frames, 3), np.float32)
+            self._trans.write(np.ascontiguousarray(trans, dtype="<f4").tobytes())
         self._records.append({
             "name": name, "split": split, "start": self._frames, "length": motion.num_frames, "action": action,
             "subject": subject, "subaction": subaction, "source": source,
@@ -268,20 +364,22 @@ class StoreWriter:
             self.abort()
             raise InputError(f"{self.out_dir}: no sequences to write")
         joints = int(self._joints)
-        for f, shape in ((self._poses, (self._frames, joints, 3)), (self._trans, (self._frames, 3))):
-            f.seek(0)
-            f.write(_npy_header(shape, np.dtype("<f4")))
-            f.flush()
-            os.fsync(f.fileno())
-            f.close()
-        if not any(r["has_trans"] for r in self._records):
-            (self._tmp / "trans.npy").unlink()
-        info = {"info": self.info} if self.info else {}
-        index = {"format_version": FORMAT_VERSION, **self._meta, **info, "num_frames": self._frames, "num_joints": joints,
-                 "sequences": self._records}  # fmt: skip
-        (self._tmp / "index.json").write_text(json.dumps(index, indent=1))
-        self._replace()
+        with self._writing():
+            for f, shape in ((self._poses, (self._frames, joints, 3)), (self._trans, (self._frames, 3))):
+                f.seek(0)
+                f.write(_npy_header(shape, np.dtype("<f4")))
+                f.flush()
+                os.fsync(f.fileno())
+                f.close()
+            if not any(r["has_trans"] for r in self._records):
+                (self._tmp / "trans.npy").unlink()
+            info = {"info": self.info} if self.info else {}
+            index = {"format_version": FORMAT_VERSION, **self._meta, **info, "num_frames": self._frames,
+                     "num_joints": joints, "sequences": self._records}  # fmt: skip
+            (self._tmp / "index.json").write_text(json.dumps(index, indent=1))
+            self._replace()
         self._done = True
+        self._release()
         return self.out_dir
 
     def _replace(self) -> None:
@@ -303,11 +401,12 @@ class StoreWriter:
 
     def abort(self) -> None:
         """Drop the temporary folder; any existing store stays as it was."""
-        for f in (self._poses, self._trans):
-            if not f.closed:
+        for f in (getattr(self, "_poses", None), getattr(self, "_trans", None)):
+            if f is not None and not f.closed:
                 f.close()
         shutil.rmtree(self._tmp, ignore_errors=True)
         self._done = True
+        self._release()
 
     def __enter__(self) -> "StoreWriter":
         return self

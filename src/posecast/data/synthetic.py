@@ -19,7 +19,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import roma
 import torch
 
 from posecast.data.motion import Motion
@@ -37,11 +36,16 @@ _BODY = 22  # joints 0–21 move; the hands 22, 23 stay identity as in AMASS
 # Per kind: stride frequency range (Hz) and the gait amplitudes (rad).
 _STYLES = {
     "walk": dict(freq=(0.8, 1.1), hip=0.45, knee=0.9, ankle=0.25, arm=0.35, elbow0=0.25, elbow=0.2, twist=0.12, lean=0.05, yaw=0.0),
-    "run": dict(freq=(1.2, 1.6), hip=0.7, knee=1.5, ankle=0.35, arm=0.6, elbow0=1.3, elbow=0.3, twist=0.18, lean=0.2, yaw=0.0),
+    "run": dict(freq=(1.2, 1.6), hip=0.7, knee=1.5, ankle=0.35, arm=0.6, elbow0=0.7, elbow=0.35, twist=0.18, lean=0.2, yaw=0.0),
     "arm_swing": dict(freq=(0.5, 0.9), hip=0.05, knee=0.1, ankle=0.03, arm=0.9, elbow0=0.3, elbow=0.5, twist=0.1, lean=0.02, yaw=0.0),
     "turn": dict(freq=(0.6, 0.9), hip=0.25, knee=0.5, ankle=0.1, arm=0.15, elbow0=0.2, elbow=0.1, twist=0.05, lean=0.0, yaw=0.5),
 }  # fmt: skip
 _ARM_DOWN = 1.25  # rad: lowers the T-pose arms to the sides
+# The elbow bends about its y axis, the middle angle of Martinez's Euler decomposition, which is
+# singular at ±π/2: there Euler errors wrap and stop agreeing with joint angles. Elbows stay below
+# this (peak flexion 0.7 + 1.2 · 0.35 ≈ 1.1 rad when running), so, as in real AMASS motion, almost
+# no frame lies near the singularity (tests/data/test_synthetic.py compares with ACCAD).
+_ELBOW_MAX = 1.15
 _NOISE = 0.02  # rad: amplitude of the smooth per-channel noise
 
 
@@ -79,7 +83,8 @@ def _angles(kind: str, t: np.ndarray, rng: np.random.Generator) -> tuple[np.ndar
         q = phi + np.pi * side * anti
         a[:, shoulder, 0] = amp * style["arm"] * np.sin(q + np.pi * anti)
         a[:, shoulder, 2] = sign * _ARM_DOWN
-        a[:, elbow, 1] = sign * (style["elbow0"] + amp * style["elbow"] * (1 + np.sin(q + np.pi * anti - lag)) / 2)
+        flexion = style["elbow0"] + amp * style["elbow"] * (1 + np.sin(q + np.pi * anti - lag)) / 2
+        a[:, elbow, 1] = sign * np.minimum(flexion, _ELBOW_MAX)
         a[:, _L_COLLAR + side, 2] = sign * 0.05 * amp * np.sin(2 * q)
     twist = amp * style["twist"] * np.sin(phi)
     for joint, share in ((_SPINE1, 0.4), (_SPINE2, 0.3), (_SPINE3, 0.3)):
@@ -104,6 +109,8 @@ def _angles(kind: str, t: np.ndarray, rng: np.random.Generator) -> tuple[np.ndar
 
 def _angles_to_expmap(angles: np.ndarray) -> np.ndarray:
     """(T, J, 3) angles → (T, J, 3) axis-angle of ``R_x(a) R_y(b) R_z(c)``."""
+    import roma  # here: its import costs about a second (torch._dynamo)
+
     x = torch.from_numpy(angles)
     eye = torch.eye(3, dtype=x.dtype)
     rx, ry, rz = (roma.rotvec_to_rotmat(x[..., i : i + 1] * eye[i]) for i in range(3))

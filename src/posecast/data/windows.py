@@ -21,6 +21,7 @@ __all__ = [
     "amass_validation_windows",
     "random_windows",
     "srnn_windows",
+    "cmu_windows",
 ]
 
 AMASS_WINDOW = 180  # protocol: SPEC §5 — 120 seed + up to 60 target frames at 60 fps
@@ -105,3 +106,18 @@ def srnn_windows(T1: int, T2: int, *, rounds: int = 4) -> tuple[np.ndarray, np.n
         starts[2 * i + 1] = rng.randint(_SRNN_FIRST, T2 - _SRNN_MARGIN)
     subactions = np.tile(np.array([1, 2], dtype=np.int64), rounds)
     return subactions, starts
+
+
+_CMU_WINDOW = 75  # protocol: SPEC §9 — 50 seed + 25 target frames after each draw
+
+
+def cmu_windows(length: int, *, draws: int = 8, name: str = "sequence") -> np.ndarray:
+    """Li et al.'s / LTD's CMU test draws for one file of ``length`` frames (60 Hz): (draws,) starts.
+
+    The window is ``x[start : start + 75]``: 50 seed then 25 target frames.
+    """
+    # protocol: SPEC §9 — a fresh RandomState(1234567890) per test file; draws randint(0, N − 75).
+    if length <= _CMU_WINDOW:
+        raise InputError(f"{name} has {length} frames at 60 Hz; the CMU windows need more than {_CMU_WINDOW}")
+    rng = np.random.RandomState(SRNN_SEED)
+    return np.array([rng.randint(0, length - _CMU_WINDOW) for _ in range(draws)], dtype=np.int64)

@@ -1,6 +1,7 @@
-"""Evaluation protocols (amass-spl, h36m-srnn, h36m-256), scoring and tables."""
+"""Evaluation: the protocol registry, windows, scoring (rotation metrics and MPJPE), tables and reports."""
 
-from posecast.evaluation.protocols import PROTOCOLS, Protocol, get_protocol
-from posecast.evaluation.scoring import score, score_rotations, to_local_rotations
+from posecast.evaluation.protocols import PROTOCOLS, Protocol, get_protocol, list_protocols, register_protocol
+from posecast.evaluation.scoring import score, score_positions, score_rotations, to_local_rotations, to_positions
 
-__all__ = ["PROTOCOLS", "Protocol", "get_protocol", "score", "score_rotations", "to_local_rotations"]
+__all__ = ["PROTOCOLS", "Protocol", "get_protocol", "list_protocols", "register_protocol", "score", "score_positions",
+           "score_rotations", "to_local_rotations", "to_positions"]

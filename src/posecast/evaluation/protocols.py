@@ -1,33 +1,82 @@
-"""The evaluation protocols of SPEC §5: what they window, what they report."""
+"""The protocol registry: every evaluation protocol is one :class:`Protocol` entry here.
+
+A protocol holds everything that differs between protocols — dataset and skeleton, frame rate, the
+window sampler of each split, seed and target lengths, the metric family, the printed horizons, the
+table layout and the validation criterion. Windows (``samples``), scoring, validation during
+training, tables, plots, renders and the CLI's choices all read it; a new protocol is one
+:func:`register_protocol` call below plus its tests.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 from posecast.errors import InputError
 
-__all__ = ["Protocol", "PROTOCOLS", "get_protocol"]
+__all__ = ["Protocol", "PROTOCOLS", "get_protocol", "default_protocol", "list_protocols", "register_protocol", "SAMPLERS", "METRICS"]
+
+#: window samplers (``posecast.evaluation.samples``): SPL's AMASS windows, Martinez's SRNN draws
+#: per H3.6M action, Li et al.'s / LTD's draws per CMU test file.
+SAMPLERS = ("amass", "srnn", "cmu")
+#: metric families: the rotation metrics of SPEC §4 (with the table of SPEC §5), or MPJPE in mm (SPEC §7, §9).
+METRICS = ("rotation", "mpjpe")
+_EULER = ("spl", "martinez", "li")
+_LAYOUTS = ("until", "per_action", "mpjpe")
+_VALIDATION = ("joint_angle_sum", "euler_mean", "mpjpe_mean")
+
 
 @dataclass(frozen=True)
 class Protocol:
     """One evaluation protocol.
 
-    ``skeleton``: the preset it scores, or None for the data's own skeleton (``bvh-spl``: a store
-    that records its skeleton, :meth:`~posecast.data.store.MotionStore.skeleton_object`).
-    ``horizons``: frame counts of the "until t" table; ``report_frames``: 0-based target frames
-    that per-frame tables print (H3.6M).
+    dataset: the store it reads (``"amass"``, ``"bvh"``, ``"h36m"``, ``"cmu"``); skeleton: the preset
+        it scores, or None for a store's own (``bvh-spl``).
+    sampler, rounds: the windows (:data:`SAMPLERS`); ``rounds``: SRNN rounds of two draws, or CMU
+        draws per file. seed_frames, target_frames: the window is the seed then the target.
+    subjects: H3.6M subjects of each split (``{"test": (5,), ...}``); None: the store's own splits.
+    metric: :data:`METRICS`. euler: the Euler error's mask — ``"spl"`` (per batch of
+        ``euler_batch`` windows), ``"martinez"`` (full skeleton, per window over its target frames),
+        ``"li"`` (full skeleton, per window over seed and target frames).
+    horizons: frame counts of the "until t" table (rotation protocols of AMASS); report_frames:
+        0-based target frames that per-frame tables print; report_ms: their labels (default: the
+        frame's time at ``fps``).
+    layout: ``"until"`` (Tables 5 and 7), ``"per_action"`` (Table 6), ``"mpjpe"`` (actions × horizons).
+    validation: what early stopping watches on the validation split, lower is better —
+        ``"joint_angle_sum"`` over the first ``validation_frames`` frames, ``"euler_mean"`` or
+        ``"mpjpe_mean"`` over all target frames; validation_rounds: SRNN rounds at validation (0: as test).
     """
 
     name: str
+    description: str
+    dataset: str
     skeleton: str | None
     fps: float
+    sampler: str
     seed_frames: int
     target_frames: int
-    horizons: tuple[int, ...]
-    euler_batch: int | None
+    metric: str
+    layout: str
+    validation: str
+    rounds: int = 0
+    subjects: Mapping[str, tuple[int, ...]] | None = None
+    euler: str = "spl"
+    euler_batch: int | None = None
+    horizons: tuple[int, ...] = ()
     report_frames: tuple[int, ...] = ()
-    srnn_rounds: int = 0
+    report_labels_ms: tuple[int, ...] = ()
     short_term_frames: int | None = None
+    validation_frames: int = 0
+    validation_rounds: int = 0
+    extra: Mapping[str, object] = field(default_factory=dict)
+
+    def __post_init__(self):
+        for name, allowed in (("sampler", SAMPLERS), ("metric", METRICS), ("euler", _EULER),
+                              ("layout", _LAYOUTS), ("validation", _VALIDATION)):  # fmt: skip
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"protocol {self.name}: {name}={getattr(self, name)!r}; expected one of {allowed}")
+        if self.report_labels_ms and len(self.report_labels_ms) != len(self.report_frames):
+            raise ValueError(f"protocol {self.name}: one label per report frame")
 
     @property
     def uses_data_skeleton(self) -> bool:
@@ -39,38 +88,90 @@ class Protocol:
         return self.skeleton is None or self.skeleton == name
 
     @property
-    def is_h36m(self) -> bool:
-        return self.srnn_rounds > 0
+    def report_ms(self) -> tuple[int, ...]:
+        """The labels (ms) of :attr:`report_frames`."""
+        # protocol: SPEC §5 — 0-based target frame i is (i + 1) frames after the seed.
+        return self.report_labels_ms or tuple(round((f + 1) * 1000 / self.fps) for f in self.report_frames)
+
+    def split_subjects(self, split: str) -> tuple[int, ...] | None:
+        """The H3.6M subjects of ``split``, or None where the store's own split decides."""
+        return None if self.subjects is None else tuple(self.subjects[split])
 
 
-PROTOCOLS = {
-    # protocol: SPEC §5 — 120 seed frames at 60 fps; 24 target frames short term, 60 long term.
-    # Short-term table values (t ≤ 24) use the Euler mask of a 24-frame prediction.
-    "amass-spl": Protocol(
-        name="amass-spl", skeleton="smpl", fps=60.0, seed_frames=120, target_frames=60,
-        horizons=(3, 6, 12, 18, 24, 36, 48, 60), euler_batch=256, short_term_frames=24,
-    ),
-    # amass-spl's windows and metrics on the store's own skeleton (`posecast prepare bvh`), at 60 fps.
-    # Numbers are not comparable with the paper's AMASS tables: another skeleton, another data set.
-    "bvh-spl": Protocol(
-        name="bvh-spl", skeleton=None, fps=60.0, seed_frames=120, target_frames=60,
-        horizons=(3, 6, 12, 18, 24, 36, 48, 60), euler_batch=256, short_term_frames=24,
-    ),
-    # protocol: SPEC §5 — Martinez's 8 windows per action, 50 seed + 25 target frames at 25 fps.
-    "h36m-srnn": Protocol(
-        name="h36m-srnn", skeleton="h36m", fps=25.0, seed_frames=50, target_frames=25,
-        horizons=(2, 4, 8, 10, 14, 25), report_frames=(1, 3, 7, 9, 13, 24), euler_batch=None, srnn_rounds=4,
-    ),
-    # protocol: SPEC §5 — the same draws continued for 128 rounds: 256 windows per action.
-    "h36m-256": Protocol(
-        name="h36m-256", skeleton="h36m", fps=25.0, seed_frames=50, target_frames=25,
-        horizons=(2, 4, 8, 10, 14, 25), report_frames=(1, 3, 7, 9, 13, 24), euler_batch=None, srnn_rounds=128,
-    ),
-}  # fmt: skip
+PROTOCOLS: dict[str, Protocol] = {}
 
 
-def get_protocol(name: str) -> Protocol:
+def register_protocol(protocol: Protocol) -> Protocol:
+    """Add ``protocol`` to the registry; a second protocol of the same name is an error."""
+    if protocol.name in PROTOCOLS:
+        raise ValueError(f"protocol {protocol.name!r} is already registered")
+    PROTOCOLS[protocol.name] = protocol
+    return protocol
+
+
+def list_protocols() -> list[str]:
+    """The registered protocol names, in registration order."""
+    return list(PROTOCOLS)
+
+
+def default_protocol(skeleton: str) -> Protocol:
+    """The first registered rotation protocol of a preset skeleton (``bvh-spl`` for a store's own)."""
+    return next((p for p in PROTOCOLS.values() if p.skeleton == skeleton and p.metric == "rotation"), PROTOCOLS["bvh-spl"])
+
+
+def get_protocol(name: str | Protocol) -> Protocol:
+    """The registered protocol ``name`` (a :class:`Protocol` passes through)."""
+    if isinstance(name, Protocol):
+        return name
     try:
         return PROTOCOLS[name]
-    except KeyError:
+    except (KeyError, TypeError):
         raise InputError(f"unknown protocol {name!r}; expected one of {', '.join(PROTOCOLS)}") from None
+
+
+_AMASS = dict(fps=60.0, sampler="amass", seed_frames=120, target_frames=60, metric="rotation", layout="until",
+              euler="spl", euler_batch=256, horizons=(3, 6, 12, 18, 24, 36, 48, 60), short_term_frames=24,
+              validation="joint_angle_sum", validation_frames=24)  # fmt: skip
+# protocol: SPEC §5 — 120 seed frames at 60 fps; 24 target frames short term, 60 long term; the Euler
+# mask per batch of 256 windows; short-term values (t ≤ 24) use the mask of a 24-frame prediction.
+register_protocol(Protocol(name="amass-spl", description="SPL's AMASS protocol (Tables 5, 7)",
+                           dataset="amass", skeleton="smpl", **_AMASS))  # fmt: skip
+# amass-spl's windows and metrics on the store's own skeleton (`posecast prepare bvh`): comparable
+# between models on one BVH store, not with published AMASS tables.
+register_protocol(Protocol(name="bvh-spl", description="amass-spl's windows and metrics on a BVH store's own skeleton",
+                           dataset="bvh", skeleton=None, **_AMASS))  # fmt: skip
+
+_H36M_FRAMES = (1, 3, 7, 9, 13, 24)  # protocol: SPEC §5 — 80, 160, 320, 400, 560, 1000 ms
+_H36M_SRNN = dict(dataset="h36m", skeleton="h36m", fps=25.0, sampler="srnn", seed_frames=50, target_frames=25,
+                  metric="rotation", layout="per_action", euler="martinez", horizons=(2, 4, 8, 10, 14, 25),
+                  report_frames=_H36M_FRAMES, validation="euler_mean",
+                  subjects={"train": (1, 6, 7, 8, 9, 11), "validation": (5,), "test": (5,)})  # fmt: skip
+# protocol: SPEC §5 — Martinez's 8 windows per action of subject 5 (validation: the same, SPEC §1).
+register_protocol(Protocol(name="h36m-srnn", description="Martinez's 8 SRNN windows per action (Table 6)",
+                           rounds=4, **_H36M_SRNN))  # fmt: skip
+# protocol: SPEC §5 — the same draws continued for 128 rounds: 256 windows per action.
+register_protocol(Protocol(name="h36m-256", description="the SRNN draws continued: 256 windows per action",
+                           rounds=128, **_H36M_SRNN))  # fmt: skip
+
+_H36M_3D = dict(dataset="h36m", skeleton="h36m", fps=25.0, sampler="srnn", target_frames=25, metric="mpjpe",
+                layout="mpjpe", validation="mpjpe_mean", validation_rounds=4,
+                report_frames=(1, 3, 7, 9, 13, 17, 21, 24),  # 80, 160, 320, 400, 560, 720, 880, 1000 ms
+                # protocol: SPEC §7 — train on 1, 6, 7, 8, 9; validate on 11 (HisRepItself); test on 5.
+                subjects={"train": (1, 6, 7, 8, 9), "validation": (11,), "test": (5,)})  # fmt: skip
+# protocol: SPEC §7 — the windows of h36m-256 with 50 input frames (HisRepItself, siMLPe).
+register_protocol(Protocol(name="h36m-3d-256", description="MPJPE (mm), 256 windows per action, 50 input frames",
+                           rounds=128, seed_frames=50, **_H36M_3D))  # fmt: skip
+# protocol: SPEC §7 — the target frames of h36m-srnn with 10 input frames (LTD).
+register_protocol(Protocol(name="h36m-3d-8", description="MPJPE (mm), the 8 SRNN windows per action, 10 input frames",
+                           rounds=4, seed_frames=10, **_H36M_3D))  # fmt: skip
+
+# protocol: SPEC §9 — 60 Hz frames, but the published labels are H3.6M's 25 fps ones; kept as printed.
+_CMU = dict(dataset="cmu", skeleton="cmu", fps=60.0, sampler="cmu", rounds=8, target_frames=25,
+            report_frames=_H36M_FRAMES, report_labels_ms=(80, 160, 320, 400, 560, 1000))  # fmt: skip
+# protocol: SPEC §9 — Li et al.'s Euler error, 8 windows per test file, 50 seed frames.
+register_protocol(Protocol(name="cmu-euler-8", description="CMU-Mocap Euler error (Li et al.), 8 windows per action",
+                           seed_frames=50, metric="rotation", layout="per_action", euler="li",
+                           horizons=(2, 4, 8, 10, 14, 25), validation="euler_mean", **_CMU))  # fmt: skip
+# protocol: SPEC §9 — LTD's MPJPE on the same windows, 10 input frames.
+register_protocol(Protocol(name="cmu-3d-8", description="CMU-Mocap MPJPE (LTD units), 8 windows per action, 10 input frames",
+                           seed_frames=10, metric="mpjpe", layout="mpjpe", validation="mpjpe_mean", **_CMU))  # fmt: skip

@@ -27,7 +27,11 @@ LAYOUTS = {
     "long": (600, 800, 1000),  # Table 5
     "short": (100, 200, 300, 400),  # Table 7 and the paper's Table 2
     "h36m": (80, 160, 320, 400),  # Table 6
+    "3d": (80, 160, 320, 400, 560, 720, 880, 1000),  # the 3D-joint papers (SPEC §7, §9): MPJPE per action
 }
+
+#: the layouts ``posecast report`` prints by default for each ``Protocol.layout``.
+DEFAULT_LAYOUTS = {"until": ("short", "long"), "per_action": ("h36m",), "mpjpe": ("3d",)}
 
 
 @dataclass(frozen=True)
@@ -45,6 +49,8 @@ def load_run(path: str | Path, *, protocol: str | None = None) -> RunResult:
     path = Path(path)
     if path.is_file():
         files = [path]
+    elif not path.exists():
+        raise InputError(f"{path}: no such run folder or result file")
     else:
         folder = path / "eval"
         files = sorted(folder.glob(f"{protocol}.json" if protocol else "*.json")) if folder.is_dir() else []
@@ -54,11 +60,17 @@ def load_run(path: str | Path, *, protocol: str | None = None) -> RunResult:
             raise InputError(f"{path}: results for several protocols ({', '.join(f.stem for f in files)}); choose one with --protocol")
     try:
         result = json.loads(files[0].read_text())
-    except json.JSONDecodeError as err:
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise InputError(f"{files[0]}: invalid JSON: {err}") from None
-    for key in ("protocol", "per_frame", "until"):
+    if not isinstance(result, dict):
+        raise InputError(f"{files[0]}: not a posecast result (a JSON {type(result).__name__}, not an object)")
+    needs = ("average" if result.get("unit") == "mm" else "until") if isinstance(result, dict) else "until"
+    for key, kind in (("protocol", str), ("per_frame", dict), (needs, dict)):
         if key not in result:
             raise InputError(f"{files[0]}: not a posecast result (no {key!r})")
+        if not isinstance(result[key], kind):
+            raise InputError(f"{files[0]}: not a posecast result ({key!r} is a {type(result[key]).__name__})")
+    result.setdefault("fps", get_protocol(result["protocol"]).fps)  # results written before they carried it
     label = result.get("preset") or result.get("run") or (path.stem if path.is_file() else path.name)
     return RunResult(label=str(label), seed=result.get("seed"), result=result, path=path)
 
@@ -94,11 +106,16 @@ def comparison_table(groups: dict[str, list[RunResult]], *, layout: str) -> tupl
         raise InputError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
     first = next(iter(groups.values()))[0].result
     protocol = get_protocol(first["protocol"])
-    if (layout == "h36m") != protocol.is_h36m:
-        raise InputError(f"layout {layout!r} does not fit protocol {protocol.name}; use " + ("h36m" if protocol.is_h36m else "short or long"))
+    if layout not in DEFAULT_LAYOUTS[protocol.layout]:
+        raise InputError(f"layout {layout!r} does not fit protocol {protocol.name}; use {' or '.join(DEFAULT_LAYOUTS[protocol.layout])}")
     ms = LAYOUTS[layout]
+    if protocol.layout == "mpjpe":
+        return _mpjpe_table(groups, ms, protocol)
     frames = [round(m * protocol.fps / 1000) for m in ms]
-    if protocol.is_h36m:
+    if protocol.layout == "per_action":
+        # protocol: SPEC §9 — CMU prints H3.6M's labels at 60 Hz frames: take the protocol's own frame of each label
+        labels = dict(zip(protocol.report_ms, protocol.report_frames))
+        frames = [labels[m] + 1 if m in labels else f for m, f in zip(ms, frames)]
         # only actions every run scored: a run that skipped an action (missing files) has no value for it
         actions = [a for a in first["srnn_euler"] if all(a in r.result["srnn_euler"] for runs in groups.values() for r in runs)]
         header = ["model", *(f"{a} {m}" for a in actions for m in ms)]
@@ -119,6 +136,23 @@ def comparison_table(groups: dict[str, list[RunResult]], *, layout: str) -> tupl
     return header, rows
 
 
+def _mpjpe_table(groups: dict[str, list[RunResult]], ms: tuple[int, ...], protocol) -> tuple[list[str], list[list[str]]]:
+    """Rows (model, action) and (model, average) × the horizons: MPJPE in mm, mean ± std over seeds."""
+    first = next(iter(groups.values()))[0].result
+    actions = [a for a in first["actions"] if all(a in r.result["actions"] for runs in groups.values() for r in runs)]
+    labels = dict(zip(protocol.report_ms, protocol.report_frames))
+    frames = [labels[m] for m in ms if m in labels]
+    header = ["model", "action", *(str(m) for m in ms if m in labels)]
+    rows = []
+    for label, runs in groups.items():
+        for action in actions:
+            rows.append([label, action, *(_cell([r.result["actions"][action]["mpjpe"][f] for r in runs], 1) for f in frames)])
+        # protocol: SPEC §7 — the average row is the mean over actions (of those every run scored).
+        average = [[float(np.mean([r.result["actions"][a]["mpjpe"][f] for a in actions])) for f in frames] for r in runs]
+        rows.append([label, "average", *(_cell([v[i] for v in average], 1) for i in range(len(frames)))])
+    return header, rows
+
+
 def write_report(out: Path, groups: dict[str, list[RunResult]], tables: dict[str, tuple[list[str], list[list[str]]]], *,
                  protocol: str, title: str | None = None, intro: Sequence[str] = (),
                  appendix: Sequence[str] = ()) -> Path:  # fmt: skip
@@ -134,13 +168,17 @@ def write_report(out: Path, groups: dict[str, list[RunResult]], tables: dict[str
     if intro:
         markdown += [*intro, ""]
     for layout, (header, rows) in tables.items():
-        markdown += [f"## {layout} term" if layout != "h36m" else "## per action", "", render_table(header, rows, style="markdown")]
+        heading = f"## {layout} term" if layout in ("short", "long") else "## per action"
+        markdown += [heading, "", render_table(header, rows, style="markdown")]
         atomic_write_text(out / f"report-{layout}.csv", render_table(header, rows, style="csv"))
         atomic_write_text(out / f"report-{layout}.tex", render_table(header, rows, style="latex"))
     results = {label: runs[0].result for label, runs in groups.items()}  # curves: the first seed of each
-    save_figure(plot_pck(results), out / "pck.png")
-    save_figure(plot_error_curves(results), out / "errors.png")
-    markdown += ["![PCK curves](pck.png)", "", "![error versus horizon](errors.png)", ""]
+    if get_protocol(protocol).metric == "rotation":
+        save_figure(plot_pck(results), out / "pck.png")
+        markdown += ["![PCK curves](pck.png)", ""]
+    metrics = ("euler", "joint_angle", "positional") if get_protocol(protocol).metric == "rotation" else ("mpjpe",)
+    save_figure(plot_error_curves(results, metrics=metrics), out / "errors.png")
+    markdown += ["![error versus horizon](errors.png)", ""]
     if appendix:
         markdown += [*appendix, ""]
     atomic_write_text(out / "report.md", "\n".join(markdown))

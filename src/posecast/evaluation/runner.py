@@ -1,39 +1,86 @@
-"""Run a predictor over a protocol's windows and score it."""
+"""The one evaluation path: a forecaster predicts a protocol's windows, the protocol's metric scores them.
+
+Test (``posecast evaluate``, the end of ``posecast train``), validation during training and the
+parameter-free baselines all run :func:`evaluate_samples`.
+"""
 
 from __future__ import annotations
-
-from typing import Callable
 
 import numpy as np
 import torch
 
-from posecast.evaluation.samples import ProtocolSamples
-from posecast.evaluation.scoring import score_rotations
+from posecast.data.features import feature_size
+from posecast.data.normalization import Normalizer
+from posecast.errors import InputError
+from posecast.evaluation.protocols import get_protocol
+from posecast.evaluation.samples import ProtocolSamples, protocol_samples
+from posecast.evaluation.scoring import score_positions, score_rotations
+from posecast.forecaster import Forecaster
+from posecast.models import ModelConfig, build_model
 from posecast.rotations import expmap_to_rotmat
+from posecast.skeleton import Skeleton
 
-__all__ = ["evaluate_samples", "zero_velocity_predictor", "Predictor"]
+__all__ = ["evaluate_samples", "evaluate_forecaster", "predict_samples", "score_samples", "baseline_forecaster", "BASELINES"]
 
-#: ``predict(seed_expmap (N, Ts, J, 3), num_frames) -> local rotation matrices (N, T, K or J, 3, 3)``
-Predictor = Callable[[torch.Tensor, int], torch.Tensor]
-
-
-def zero_velocity_predictor(seed: torch.Tensor, num_frames: int) -> torch.Tensor:
-    """Repeat the last seed frame (SPEC §6), every joint."""
-    last = expmap_to_rotmat(seed[:, -1:])  # (N, 1, J, 3, 3)
-    return last.expand(-1, num_frames, -1, -1, -1)
+#: ``posecast baseline NAME`` → the registered parameter-free model it runs.
+BASELINES = {"zero-velocity": "zero_velocity", "constant-velocity": "constant_velocity"}
 
 
-def evaluate_samples(predict: Predictor, samples: ProtocolSamples, *, batch_size: int = 256) -> dict:
-    """Predict every window (in batches of ``batch_size``) and score with the samples' protocol."""
-    skeleton = samples.scoring_skeleton()
+def baseline_forecaster(name: str, *, skeleton: Skeleton, protocol) -> Forecaster:
+    """A parameter-free baseline as a forecaster in the protocol's representation (positions for MPJPE)."""
+    if name not in BASELINES:
+        raise InputError(f"unknown baseline {name!r}; expected one of {', '.join(BASELINES)}")
+    rep = "xyz" if get_protocol(protocol).metric == "mpjpe" else "rotmat"
+    config = ModelConfig(backbone=BASELINES[name])
+    model = build_model(config, skeleton=skeleton, rep=rep)
+    # The baselines extrapolate real rotations or positions: no normalization.
+    return Forecaster(model, model_config=config, skeleton=skeleton, rep=rep,
+                      normalizer=Normalizer.identity(feature_size(skeleton, rep)), meta={"baseline": name})  # fmt: skip
+
+
+def predict_samples(forecaster: Forecaster, samples: ProtocolSamples) -> torch.Tensor:
+    """The forecaster's predictions of every window: local rotations (N, T, K, 3, 3), or positions in
+    mm (N, T, P, 3) for the MPJPE protocols."""
+    if not samples.scoring_skeleton().same_joints(forecaster.skeleton):
+        raise InputError(f"the data's skeleton {samples.scoring_skeleton().name!r} has other joints than the model's "
+                         f"{forecaster.skeleton.name!r}")  # fmt: skip
     seed = torch.from_numpy(np.ascontiguousarray(samples.seed, dtype=np.float32))
     num_frames = samples.target.shape[1]
-    with torch.no_grad():
-        pred = torch.cat([predict(seed[i : i + batch_size], num_frames).to(torch.float64) for i in range(0, len(seed), batch_size)])
-    target = expmap_to_rotmat(torch.from_numpy(samples.target).to(torch.float64))
-    if pred.shape[-3] != target.shape[-3]:
-        target = target[..., list(skeleton.major_joints), :, :]
-    result = score_rotations(pred, target, protocol=samples.protocol, skeleton=skeleton, actions=samples.actions)
+    if samples.protocol.metric == "mpjpe":
+        return forecaster.predict_positions(seed, num_frames).to(torch.float64)
+    if forecaster.rep == "xyz":
+        raise InputError(f"a positions (xyz) model cannot be scored with the rotation protocol {samples.protocol.name}; "
+                         "use a 3D protocol (h36m-3d-256, h36m-3d-8, cmu-3d-8)")  # fmt: skip
+    return forecaster.predict(seed, num_frames).to(torch.float64)
+
+
+def evaluate_samples(forecaster: Forecaster, samples: ProtocolSamples) -> dict:
+    """Predict every window of ``samples`` and score it with the samples' protocol."""
+    return score_samples(predict_samples(forecaster, samples), samples)
+
+
+def score_samples(pred: torch.Tensor, samples: ProtocolSamples) -> dict:
+    """Score predictions of every window (:func:`predict_samples`' output) with the samples' protocol."""
+    skeleton = samples.scoring_skeleton()
+    target = expmap_to_rotmat(torch.from_numpy(samples.target).to(torch.float64))  # (N, T, J, 3, 3)
+    if samples.protocol.metric == "mpjpe":
+        # protocol: SPEC §7, §9 — ground truth by FK of every joint in mm, root position and rotation removed.
+        result = score_positions(pred, skeleton.positions_mm(target), protocol=samples.protocol, skeleton=skeleton,
+                                 actions=samples.actions)  # fmt: skip
+    else:
+        seed = expmap_to_rotmat(torch.from_numpy(samples.seed).to(torch.float64))
+        result = score_rotations(pred, target[..., list(skeleton.major_joints), :, :], protocol=samples.protocol,
+                                 skeleton=skeleton, actions=samples.actions, seed=seed)  # fmt: skip
     if samples.skipped:
         result["skipped_actions"] = list(samples.skipped)
     return result
+
+
+def evaluate_forecaster(forecaster: Forecaster, data, protocol, *, split: str = "test",
+                        target_frames: int | None = None) -> dict:  # fmt: skip
+    """Score ``forecaster`` on the windows of ``protocol`` from ``data`` (a store, its folder, a raw H3.6M or CMU folder)."""
+    proto = get_protocol(protocol)
+    samples = protocol_samples(data, proto, split=split, target_frames=target_frames)  # checks the data's skeleton
+    if not proto.accepts_skeleton(forecaster.skeleton.name):
+        raise InputError(f"the model's skeleton {forecaster.skeleton.name!r} does not match protocol {proto.name} ({proto.skeleton})")
+    return evaluate_samples(forecaster, samples)

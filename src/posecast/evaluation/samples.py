@@ -1,4 +1,8 @@
-"""The evaluation windows of each protocol, built from a prepared store or a raw H3.6M folder."""
+"""The windows of each protocol and split, from a prepared store or a raw H3.6M / CMU folder.
+
+One function, :func:`protocol_samples`, serves test and validation alike: the protocol's sampler
+(``Protocol.sampler``) cuts the windows of the split it is asked for.
+"""
 
 from __future__ import annotations
 
@@ -9,15 +13,26 @@ from pathlib import Path
 
 import numpy as np
 
+from posecast.data.formats.cmu import CMU_ACTIONS, read_cmu
 from posecast.data.formats.h36m import H36M_ACTIONS, read_h36m
-from posecast.data.store import MotionStore
+from posecast.data.store import MotionStore, SequenceRecord
 from posecast.data.synthetic import write_synthetic_store
-from posecast.data.windows import _SRNN_FIRST, _SRNN_MARGIN, AMASS_WINDOW, amass_test_windows, srnn_windows
+from posecast.data.windows import (
+    _SRNN_FIRST,
+    _SRNN_MARGIN,
+    AMASS_WINDOW,
+    amass_test_windows,
+    amass_validation_windows,
+    cmu_windows,
+    srnn_windows,
+)
 from posecast.errors import InputError
 from posecast.evaluation.protocols import Protocol, get_protocol
 from posecast.skeleton import Skeleton, get_skeleton
 
-__all__ = ["ProtocolSamples", "protocol_samples", "open_data", "synthetic_store", "SYNTHETIC"]
+__all__ = ["ProtocolSamples", "protocol_samples", "protocol_records", "open_data", "synthetic_store", "SYNTHETIC"]
+
+_SRNN_SEED = 50  # the SRNN and CMU draws place the seed/target boundary 50 frames after the draw
 
 
 @dataclass(frozen=True)
@@ -35,6 +50,7 @@ class ProtocolSamples:
     actions: np.ndarray | None
     skipped: tuple[str, ...] = ()
     skeleton: Skeleton | None = None
+    split: str = "test"
 
     def scoring_skeleton(self) -> Skeleton:
         """The skeleton to score with: the samples' own, else the protocol's preset."""
@@ -66,82 +82,160 @@ def synthetic_store(*, seed: int = 0) -> MotionStore:
     return MotionStore.open(folder)
 
 
-def protocol_samples(data, protocol: str | Protocol, *, target_frames: int | None = None) -> ProtocolSamples:
-    """All evaluation windows of ``protocol`` from ``data`` (a store, a store folder or a raw H3.6M folder)."""
-    proto = get_protocol(protocol) if isinstance(protocol, str) else protocol
+def _subject_number(subject) -> int | None:
+    text = str(subject).upper().removeprefix("S")
+    return int(text) if text.isdigit() else None
+
+
+def protocol_records(store: MotionStore, protocol: str | Protocol, split: str) -> list[SequenceRecord]:
+    """The store's sequences of ``split`` as the protocol defines it: its subjects (H3.6M), else the store's split."""
+    proto = get_protocol(protocol)
+    subjects = proto.split_subjects(split)
+    if subjects is None:
+        return store.sequences(split)
+    return [r for r in store.records if _subject_number(r.subject) in subjects]
+
+
+def protocol_samples(data, protocol: str | Protocol, *, split: str = "test", target_frames: int | None = None) -> ProtocolSamples:
+    """All windows of ``protocol`` on ``split`` (``"test"`` or ``"validation"``) of ``data`` (a store,
+    a store folder, a raw H3.6M or CMU folder, or ``"synthetic"``)."""
+    proto = get_protocol(protocol)
     data = open_data(data) if isinstance(data, (str, Path)) else data
-    target_frames = proto.target_frames if target_frames is None else int(target_frames)
-    # amass-spl / bvh-spl windows are 180 frames (120 seed + at most 60 target); Martinez's SRNN
-    # draws keep 150 frames clear after the start (50 seed + at most 100 target).
-    most = AMASS_WINDOW - proto.seed_frames if not proto.is_h36m else _SRNN_MARGIN - proto.seed_frames
+    if target_frames is None:
+        target_frames = proto.validation_frames if split == "validation" and proto.validation_frames else proto.target_frames
+    target_frames = int(target_frames)
+    # amass windows are 180 frames (120 seed + at most 60 target); Martinez's SRNN draws keep 150 frames
+    # clear after the draw (50 seed + at most 100 target); a CMU draw leaves 75 frames (50 + 25).
+    most = {"amass": AMASS_WINDOW - proto.seed_frames, "srnn": _SRNN_MARGIN - _SRNN_SEED, "cmu": proto.target_frames}[proto.sampler]
     if not 1 <= target_frames <= most:
         raise InputError(f"--target-frames must lie in 1..{most} for protocol {proto.name}, got {target_frames}")
-    if proto.is_h36m:
-        return _h36m_samples(data, proto, target_frames)
-    if not isinstance(data, MotionStore):
-        raise InputError(f"{data}: the {proto.name} protocol needs a prepared store (run `posecast prepare amass` first)")
-    if not proto.accepts_skeleton(data.skeleton):
-        raise InputError(f"{data.path}: store skeleton {data.skeleton!r} does not match protocol {proto.name} ({proto.skeleton})"
-                         + ("; score a store with its own skeleton with --protocol bvh-spl" if "skeleton_spec" in data.index else ""))
-    if proto.uses_data_skeleton and abs(data.fps - proto.fps) > 1e-6:
-        raise InputError(f"{data.path}: the {proto.name} windows are {proto.fps:g} fps frames, the store is at {data.fps:g} fps "
-                         f"(prepare it with --fps {proto.fps:g})")  # fmt: skip
-    records = data.sequences("test")
+    if isinstance(data, MotionStore):
+        _check_store(data, proto)
+    elif proto.sampler == "amass":
+        raise InputError(f"{data}: the {proto.name} protocol needs a prepared store (run `posecast prepare {proto.dataset}` first)")
+    build = {"amass": _amass_samples, "srnn": _srnn_samples, "cmu": _cmu_samples}[proto.sampler]
+    return build(data, proto, split, target_frames)
+
+
+def _check_store(store: MotionStore, proto: Protocol) -> None:
+    if not proto.accepts_skeleton(store.skeleton):
+        hint = "; score a store with its own skeleton with --protocol bvh-spl" if "skeleton_spec" in store.index else ""
+        raise InputError(f"{store.path}: store skeleton {store.skeleton!r} does not match protocol {proto.name} ({proto.skeleton}){hint}")
+    if abs(store.fps - proto.fps) > 1e-6:
+        raise InputError(f"{store.path}: the {proto.name} windows are {proto.fps:g} fps frames, the store is at {store.fps:g} fps"
+                         + (f" (prepare it with --fps {proto.fps:g})" if proto.uses_data_skeleton else ""))  # fmt: skip
+
+
+def _amass_samples(store: MotionStore, proto: Protocol, split: str, target_frames: int) -> ProtocolSamples:
+    records = protocol_records(store, proto, split)
     if not records:
-        raise InputError(f"{data.path}: the store has no test sequences")
+        raise InputError(f"{store.path}: the store has no {split} sequences")
     lengths = np.array([r.length for r in records])
-    # protocol: SPEC §5 — windows of seed + 60 frames (180) with stride 120 over every test sequence.
-    local, starts = amass_test_windows(lengths)
+    window = proto.seed_frames + target_frames
+    if split == "test":
+        # protocol: SPEC §5 — windows of seed + 60 frames (180) with stride 120 over every test sequence.
+        local, starts = amass_test_windows(lengths)
+    else:
+        # protocol: SPEC §5 — validation: one centred window per sequence.
+        local, starts = amass_validation_windows(lengths, window=window)
+        if len(local) == 0:
+            raise InputError(f"{store.path}: no {split} sequence has the {window} frames a validation window needs")
     ids = np.array([r.id for r in records])[local]
-    window = data.gather(ids, starts, proto.seed_frames + target_frames)
-    seed, target = window[:, : proto.seed_frames], window[:, proto.seed_frames :]
-    return ProtocolSamples(proto, seed, target, None, skeleton=data.skeleton_object())
+    frames = store.gather(ids, starts, window)
+    return ProtocolSamples(proto, frames[:, : proto.seed_frames], frames[:, proto.seed_frames :], None,
+                           skeleton=store.skeleton_object(), split=split)  # fmt: skip
 
 
-def _h36m_sequences(data, action: str) -> tuple[dict[int, np.ndarray], list[str]]:
-    """Subject 5's subactions 1 and 2 of ``action`` at 25 fps, (T, 32, 3) each, and what is missing."""
+def _h36m_pair(data, subject: int, action: str) -> tuple[dict[int, np.ndarray], list[str]]:
+    """Subactions 1 and 2 of ``action`` of ``subject`` at 25 fps, (T, 32, 3) each, and what is missing."""
     found, missing = {}, []
     for sub in (1, 2):
         if isinstance(data, MotionStore):
-            recs = [r for r in data.records if str(r.subject) in ("5", "S5") and r.action == action and r.subaction == sub]
+            recs = [r for r in data.records if _subject_number(r.subject) == subject and r.action == action and r.subaction == sub]
             if recs:
                 found[sub] = np.asarray(data.poses(recs[0]))
             else:
-                missing.append(f"{data.path}: S5/{action}_{sub}")
+                missing.append(f"{data.path}: S{subject}/{action}_{sub}")
         else:
-            files = [data / "S5" / f"{action}_{sub}{ext}" for ext in (".txt", ".npz")]
+            files = [data / f"S{subject}" / f"{action}_{sub}{ext}" for ext in (".txt", ".npz")]
             path = next((f for f in files if f.is_file()), None)
             if path is None:
-                missing.append(f"{data / 'S5' / action}_{sub}.txt (or .npz)")
+                missing.append(f"{data / f'S{subject}' / action}_{sub}.txt (or .npz)")
             else:
                 found[sub] = read_h36m(path).expmap  # 25 fps, protocol: SPEC §1
     return found, missing
 
 
-def _h36m_samples(data, proto: Protocol, target_frames: int) -> ProtocolSamples:
-    if isinstance(data, MotionStore) and (data.dataset != "h36m" or data.fps != 25):
-        raise InputError(f"{data.path}: the {proto.name} protocol needs an H3.6M store at 25 fps, got {data.dataset} at {data.fps:g} fps")
-    seeds, targets, actions, skipped = [], [], [], []
+def _window_frames(proto: Protocol, target_frames: int) -> np.ndarray:
+    # protocol: SPEC §7, §9 — frames [draw + 50 − I, draw + 50 + T): the target always starts 50
+    # frames after the draw; a protocol with fewer input frames I takes the last ones.
+    return np.arange(_SRNN_SEED - proto.seed_frames, _SRNN_SEED + target_frames)
+
+
+def _cut(sequences: list[np.ndarray], which: np.ndarray, starts: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    """Windows ``sequences[which[n]][starts[n] + frames]`` → (N, W, J, 3)."""
+    out = np.empty((len(starts), len(frames), *sequences[0].shape[1:]), dtype=np.float32)
+    for k, sequence in enumerate(sequences):  # one gather per source sequence (two or one), not per window
+        pick = which == k
+        out[pick] = sequence[starts[pick][:, None] + frames]
+    return out
+
+
+def _srnn_samples(data, proto: Protocol, split: str, target_frames: int) -> ProtocolSamples:
+    if isinstance(data, MotionStore) and data.dataset != "h36m":
+        raise InputError(f"{data.path}: the {proto.name} protocol needs an H3.6M store, got {data.dataset}")
+    (subject,) = proto.split_subjects(split)
+    rounds = proto.validation_rounds if split == "validation" and proto.validation_rounds else proto.rounds
+    frames = _window_frames(proto, target_frames)
+    windows, actions, skipped = [], [], []
     for action in H36M_ACTIONS:
-        sequences, missing = _h36m_sequences(data, action)
+        sequences, missing = _h36m_pair(data, subject, action)
         if missing:
             # Never report an action from a partial set of windows.
-            warnings.warn(f"skipping {action}: missing {', '.join(missing)}", stacklevel=2)
+            warnings.warn(f"skipping {action}: missing {', '.join(missing)}", stacklevel=3)
             skipped.append(action)
             continue
         for sub, frames_of_sub in sequences.items():
             if len(frames_of_sub) - _SRNN_MARGIN <= _SRNN_FIRST:  # randint(16, T − 150) needs T − 150 > 16
-                raise InputError(f"{getattr(data, 'path', data)}: S5/{action}_{sub} has {len(frames_of_sub)} frames at 25 fps; "
-                                 f"the {proto.name} windows need more than {_SRNN_FIRST + _SRNN_MARGIN}")
-        subs, starts = srnn_windows(len(sequences[1]), len(sequences[2]), rounds=proto.srnn_rounds)
-        frames = np.arange(proto.seed_frames + target_frames)
-        windows = np.empty((len(starts), len(frames), *sequences[1].shape[1:]), dtype=np.float32)
-        for sub in (1, 2):
-            pick = subs == sub
-            windows[pick] = sequences[sub][starts[pick][:, None] + frames]  # (n, W, 32, 3)
-        seeds.append(windows[:, : proto.seed_frames])
-        targets.append(windows[:, proto.seed_frames :])
+                raise InputError(f"{getattr(data, 'path', data)}: S{subject}/{action}_{sub} has {len(frames_of_sub)} frames at "
+                                 f"25 fps; the {proto.name} windows need more than {_SRNN_FIRST + _SRNN_MARGIN}")  # fmt: skip
+        subs, starts = srnn_windows(len(sequences[1]), len(sequences[2]), rounds=rounds)
+        windows.append(_cut([sequences[1], sequences[2]], subs - 1, starts, frames))
         actions += [action] * len(starts)
-    if not seeds:
-        raise InputError(f"{getattr(data, 'path', data)}: no H3.6M action of subject 5 is complete")
-    return ProtocolSamples(proto, np.concatenate(seeds), np.concatenate(targets), np.array(actions), tuple(skipped))
+    if not windows:
+        raise InputError(f"{getattr(data, 'path', data)}: no H3.6M action of subject {subject} is complete")
+    return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split)
+
+
+def _cmu_test_file(data, action: str, split: str) -> tuple[np.ndarray | None, str]:
+    """The 60 Hz exp-maps (T, 38, 3) of ``{action}_1`` of the split (SPEC §9: one test file per action)."""
+    if isinstance(data, MotionStore):
+        recs = [r for r in data.sequences(split) if r.action == action and r.name.split("/")[-1] == f"{action}_1"]
+        return (np.asarray(data.poses(recs[0])) if recs else None), f"{data.path}: {split} {action}/{action}_1"
+    files = [data / "test" / action / f"{action}_1{ext}" for ext in (".txt", ".npz")]
+    path = next((f for f in files if f.is_file()), None)
+    return (read_cmu(path).expmap if path else None), f"{data / 'test' / action / action}_1.txt (or .npz)"
+
+
+def _cmu_samples(data, proto: Protocol, split: str, target_frames: int) -> ProtocolSamples:
+    if isinstance(data, MotionStore) and data.dataset != "cmu":
+        raise InputError(f"{data.path}: the {proto.name} protocol needs a CMU store, got {data.dataset}")
+    frames = _window_frames(proto, target_frames)
+    windows, actions, skipped = [], [], []
+    for action in CMU_ACTIONS:
+        sequence, where = _cmu_test_file(data, action, split)
+        if sequence is None:
+            warnings.warn(f"skipping {action}: missing {where}", stacklevel=3)
+            skipped.append(action)
+            continue
+        starts = cmu_windows(len(sequence), draws=proto.rounds, name=where)
+        windows.append(_cut([sequence], np.zeros(len(starts), dtype=np.int64), starts, frames))
+        actions += [action] * len(starts)
+    if not windows:
+        raise InputError(f"{getattr(data, 'path', data)}: no CMU test file of the {len(CMU_ACTIONS)} actions was found")
+    return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split)
+
+
+def _split_windows(proto, windows, actions, skipped, split) -> ProtocolSamples:
+    seed, target = windows[:, : proto.seed_frames], windows[:, proto.seed_frames :]
+    return ProtocolSamples(proto, seed, target, actions, skipped, skeleton=get_skeleton(proto.skeleton), split=split)

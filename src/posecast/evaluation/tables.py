@@ -1,12 +1,15 @@
 """Result tables in the paper's layout, as plain text, Markdown, CSV or LaTeX.
 
-AMASS (Tables 5 and 7): one row per metric, one column per horizon in ms, values "until t".
-H3.6M (Table 6): one row per action, the per-frame SRNN Euler error at 80…1000 ms.
+The protocol's ``layout`` decides: ``until`` (AMASS, Tables 5 and 7): one row per metric, one column
+per horizon in ms, values "until t"; ``per_action`` (H3.6M Table 6, CMU): one row per action, the
+per-frame Euler error at 80…1000 ms; ``mpjpe`` (3D protocols): one row per action and their
+average, MPJPE in mm at the protocol's horizons.
 """
 
 from __future__ import annotations
 
 from posecast.evaluation.protocols import get_protocol
+from posecast.skeleton import get_skeleton
 
 __all__ = ["result_table", "render_table", "format_result"]
 
@@ -20,10 +23,16 @@ def _ms(frames: float, fps: float) -> str:
 def result_table(result: dict) -> tuple[list[str], list[list[str]]]:
     """(header, rows) of strings for one scored result (the ``posecast score --json`` dict)."""
     protocol = get_protocol(result["protocol"])
-    if protocol.is_h36m:
+    if protocol.layout == "mpjpe":
+        frames = result["report_frames"]
+        header = ["milliseconds", *(str(ms) for ms in result["horizons_ms"])]
+        rows = [[action, *(f"{values['mpjpe'][f]:.1f}" for f in frames)] for action, values in result["actions"].items()]
+        rows.append(["average", *(f"{result['average']['mpjpe'][f]:.1f}" for f in frames)])
+        return header, rows
+    if protocol.layout == "per_action":
+        labels = dict(zip(protocol.report_frames, protocol.report_ms))
         frames = [f for f in protocol.report_frames if f < len(result["per_frame"]["euler"])]
-        # protocol: SPEC §5 — 0-based target frame i is (i + 1) frames after the seed.
-        header = ["milliseconds", *(_ms(f + 1, protocol.fps) for f in frames)]
+        header = ["milliseconds", *(str(labels[f]) for f in frames)]
         rows = [[action, *(f"{values[f]:.3f}" for f in frames)] for action, values in result["srnn_euler"].items()]
         return header, rows
     horizons = [int(h) for h in result["until"]]
@@ -60,7 +69,9 @@ def render_table(header: list[str], rows: list[list[str]], *, style: str = "text
 def format_result(result: dict, *, style: str = "text", title: str | None = None) -> str:
     """A titled table for one result."""
     protocol = get_protocol(result["protocol"])
-    what = "per-frame Euler error (SRNN protocol)" if protocol.is_h36m else "values until t (sums; PCK as AUC)"
+    what = {"per_action": "per-frame Euler error (rad) per action",
+            "mpjpe": f"MPJPE (mm, all {get_skeleton(protocol.skeleton).num_joints} joints) per action",
+            "until": "values until t (sums; PCK as AUC)"}[protocol.layout]  # fmt: skip
     heading = title or f"{protocol.name} · {result['n_samples']} samples · {what}"
     table = render_table(*result_table(result), style=style)
     return f"{heading}\n{table}" if style == "text" else table

@@ -6,7 +6,7 @@ import torch
 
 from posecast.rotations import rotmat_to_euler_martinez
 
-__all__ = ["euler_error_batched", "euler_error_per_sample", "STD_THRESHOLD"]
+__all__ = ["euler_error_batched", "euler_error_from_angles", "euler_error_per_sample", "STD_THRESHOLD"]
 
 #: dimensions whose ground-truth std is at most this are not scored (SPEC §4, §5).
 STD_THRESHOLD = 1e-4
@@ -25,16 +25,25 @@ def euler_error_batched(pred: torch.Tensor, target: torch.Tensor, *, batch_size:
     frame is one L2 norm over all kept dimensions (not a mean over joints).
     ``batch_size`` splits the N samples into consecutive batches, each with its own mask.
     """
-    n, t = pred.shape[:2]
     pred_e = rotmat_to_euler_martinez(pred).flatten(2)  # (N, T, J·3)
     target_e = rotmat_to_euler_martinez(target).flatten(2)
+    return euler_error_from_angles(pred_e, target_e, batch_size=batch_size)
+
+
+def euler_error_from_angles(pred_e: torch.Tensor, target_e: torch.Tensor, *, batch_size: int | None = None) -> torch.Tensor:
+    """:func:`euler_error_batched` from Martinez Euler angles (N, T, J·3) already computed → (N, T).
+
+    Lets a caller convert once and score several horizons (the mask of a t-frame prediction is
+    that of the first t frames).
+    """
+    n, t = pred_e.shape[:2]
     # protocol: SPEC §4 — the mask is per evaluation batch of `batch_size` samples (256 in SPL's
     # evaluation), std over all of that batch's frames, population std as numpy computes it.
     size = n if batch_size is None else batch_size
-    batch_of = torch.arange(n, device=pred.device) // size  # (N,)
+    batch_of = torch.arange(n, device=target_e.device) // size  # (N,)
     num_batches = int(batch_of[-1]) + 1 if n else 0
     counts = torch.bincount(batch_of, minlength=num_batches).to(target_e.dtype) * t  # (NB,)
-    sums = torch.zeros(num_batches, target_e.shape[-1], dtype=target_e.dtype, device=pred.device)
+    sums = torch.zeros(num_batches, target_e.shape[-1], dtype=target_e.dtype, device=target_e.device)
     sums.index_add_(0, batch_of, target_e.sum(1))
     means = sums / counts[:, None]
     squares = torch.zeros_like(sums).index_add_(0, batch_of, (target_e - means[batch_of][:, None]).square().sum(1))
@@ -43,11 +52,13 @@ def euler_error_batched(pred: torch.Tensor, target: torch.Tensor, *, batch_size:
     return _masked_l2(pred_e, target_e, keep)
 
 
-def euler_error_per_sample(pred: torch.Tensor, target: torch.Tensor, *, ignore_root: bool = True) -> torch.Tensor:
+def euler_error_per_sample(pred: torch.Tensor, target: torch.Tensor, *, ignore_root: bool = True,
+                           mask_from: torch.Tensor | None = None) -> torch.Tensor:  # fmt: skip
     """H3.6M SRNN-protocol Euler error: (N, T, J, 3, 3) local rotations → (N, T).
 
     As Martinez's evaluation: the root's three angles are zeroed, and per sample the dimensions
-    whose target std over that sample's frames exceeds 1e-4 are kept (SPEC §5).
+    whose target std over that sample's frames exceeds 1e-4 are kept (SPEC §5). ``mask_from``
+    (N, W, J, 3, 3): take the std over these true frames instead (CMU: seed and target, SPEC §9).
     """
     pred_e = rotmat_to_euler_martinez(pred).flatten(2)  # (N, T, J·3)
     target_e = rotmat_to_euler_martinez(target).flatten(2)
@@ -57,6 +68,9 @@ def euler_error_per_sample(pred: torch.Tensor, target: torch.Tensor, *, ignore_r
         target_e = target_e.clone()
         pred_e[..., :3] = 0
         target_e[..., :3] = 0
-    # protocol: SPEC §5 — the mask is per sample, over its target frames.
-    keep = (target_e.std(dim=1, unbiased=False, keepdim=True) > STD_THRESHOLD).to(target_e.dtype)  # (N, 1, J·3)
+    # protocol: SPEC §5 — the mask is per sample, over its target frames (SPEC §9: CMU's over all 75).
+    source = target_e if mask_from is None else rotmat_to_euler_martinez(mask_from).flatten(2)
+    keep = (source.std(dim=1, unbiased=False, keepdim=True) > STD_THRESHOLD).to(target_e.dtype)  # (N, 1, J·3)
+    if ignore_root:
+        keep[..., :3] = 0
     return _masked_l2(pred_e, target_e, keep)

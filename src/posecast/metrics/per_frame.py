@@ -2,18 +2,28 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+
 import torch
 
 from posecast.errors import InputError
-from posecast.metrics.euler import euler_error_batched
-from posecast.metrics.kinematic import PCK_THRESHOLDS, joint_angle_error, joint_distances, pck, positional_error
-from posecast.rotations import project_to_rotation
+from posecast.metrics.euler import euler_error_from_angles
+from posecast.metrics.kinematic import PCK_THRESHOLDS, pck, positional_error
+from posecast.rotations import geodesic_angle, project_to_rotation, rotmat_to_euler_martinez
 from posecast.skeleton import Skeleton
 
-__all__ = ["per_frame_metrics", "full_rotations", "EULER_BATCH"]
+__all__ = ["per_frame_metrics", "full_rotations", "all_finite", "EULER_BATCH"]
 
 #: SPL's evaluation scores consecutive batches of this many samples, each with its own Euler mask.
 EULER_BATCH = 256
+
+
+def all_finite(x: torch.Tensor) -> bool:
+    """Whether ``x`` holds no NaN or Inf; one sum decides in the common case (a NaN or Inf makes it non-finite)."""
+    if x.numel() == 0 or bool(torch.isfinite(x.sum())):
+        return True
+    return bool(torch.isfinite(x).all())  # the sum may overflow although every value is finite
 
 
 def full_rotations(rot: torch.Tensor, skeleton: Skeleton) -> torch.Tensor:
@@ -44,7 +54,8 @@ def per_frame_metrics(
 
     Args:
         pred, target: (N, T, K, 3, 3) local rotation matrices of the major joints (or all J joints;
-            non-major ones are then replaced by the identity), un-normalized.
+            non-major ones are then replaced by the identity), un-normalized; float32 or float64
+            (computed in float64, one batch at a time).
         euler_batch: samples per Euler-mask batch (256 in the AMASS protocol; None: one batch).
         euler_prefixes: frame counts t for which the Euler error is also computed as if only the
             first t frames had been predicted (the mask then spans those frames only); returned
@@ -54,24 +65,154 @@ def per_frame_metrics(
     """
     if pred.shape != target.shape:
         raise InputError(f"pred {tuple(pred.shape)} and target {tuple(target.shape)} differ in shape")
-    pred = pred.to(torch.float64)
-    target = target.to(torch.float64)
-    if not (torch.isfinite(pred).all() and torch.isfinite(target).all()):
+    if not (all_finite(pred) and all_finite(target)):
         raise InputError("pred or target holds NaN or Inf values")
     chunk = euler_batch or max(pred.shape[0], 1)
     names = ["euler", "joint_angle", "positional", "pck", *(f"euler@{t}" for t in euler_prefixes)]
     parts: dict[str, list[torch.Tensor]] = {name: [] for name in names}
-    # Batches keep memory bounded and carry the protocol's per-batch Euler mask.
-    for begin in range(0, pred.shape[0], chunk):
+    plan = _MajorTree(skeleton)
+    # Batches keep memory bounded and carry the protocol's per-batch Euler mask. Each batch is
+    # cast to float64 on its own (exact from float32), so a float32 input is never copied whole.
+    with _idle_cores_threads():
+        for begin in range(0, pred.shape[0], chunk):
+            _score_batch(plan, pred[begin : begin + chunk], target[begin : begin + chunk], parts, euler_prefixes, thresholds)
+    return {name: torch.cat(values) for name, values in parts.items()}
+
+
+@contextlib.contextmanager
+def _idle_cores_threads():
+    """Run with as many intra-op threads as there are idle cores (at least 1, at most torch's setting).
+
+    On cores that other processes keep busy, a parallel region waits for its slowest thread to be
+    scheduled again: two threads on two shared cores ran the AMASS scoring 1.4–6× slower than
+    one (benchmarks/RESULTS.md). The 1-minute load average tells how busy the machine is.
+    """
+    before = torch.get_num_threads()
+    try:
+        busy = os.getloadavg()[0]
+    except OSError:  # not available on this platform
+        busy = 0.0
+    idle = int((os.cpu_count() or 1) - busy + 0.5)
+    torch.set_num_threads(max(1, min(before, idle)))
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+def _score_batch(plan, pred, target, parts, euler_prefixes, thresholds, *, piece: int = 64) -> None:
+    """Metrics of one batch of samples (one Euler mask), appended to ``parts``.
+
+    The rotations go ``piece`` samples at a time (a few MB a tensor), so the temporaries stay
+    small whatever the batch; only the Euler angles of the whole batch are kept, for its mask.
+    """
+    p_e, g_e = [], []
+    for begin in range(0, pred.shape[0], piece):
         # protocol: SPEC §4 — predictions (not targets) are projected to the nearest rotation first.
-        p = full_rotations(project_to_rotation(pred[begin : begin + chunk]), skeleton)
-        g = full_rotations(target[begin : begin + chunk], skeleton)
-        parts["euler"].append(euler_error_batched(p, g))
-        for t in euler_prefixes:
-            parts[f"euler@{t}"].append(euler_error_batched(p[:, :t], g[:, :t]))
-        p_glob, g_glob = skeleton.local_to_global(p), skeleton.local_to_global(g)
-        parts["joint_angle"].append(joint_angle_error(p_glob, g_glob, skeleton))
-        dist = joint_distances(p_glob, g_glob, skeleton)
+        p = plan.major_locals(project_to_rotation(plan.take_major(pred[begin : begin + piece]).to(torch.float64)))
+        g = plan.major_locals(plan.take_major(target[begin : begin + piece]).to(torch.float64))
+        # Euler angles of the major joints: the others are identities, whose dimensions the mask drops.
+        p_e.append(rotmat_to_euler_martinez(p).flatten(2))  # (b, T, K·3)
+        g_e.append(rotmat_to_euler_martinez(g).flatten(2))
+        p_glob, g_glob = plan.globals(p), plan.globals(g)  # (b, T, K, 3, 3)
+        parts["joint_angle"].append(geodesic_angle(p_glob, g_glob).mean(-1))
+        dist = (plan.positions(p_glob) - plan.positions(g_glob)).norm(dim=-1)  # (b, T, K)
         parts["positional"].append(positional_error(dist))
         parts["pck"].append(pck(dist, thresholds))
-    return {name: torch.cat(values) for name, values in parts.items()}
+    p_e, g_e = torch.cat(p_e), torch.cat(g_e)
+    parts["euler"].append(euler_error_from_angles(p_e, g_e))
+    for t in euler_prefixes:
+        parts[f"euler@{t}"].append(euler_error_from_angles(p_e[:, :t], g_e[:, :t]))
+
+
+class _MajorTree:
+    """Global rotations and positions of the major joints alone, for the metrics.
+
+    The protocol sets every other joint's local rotation (and the root's) to the identity
+    (SPEC §3), so a major joint's global rotation is its nearest major ancestor's composed with
+    its own local one, and a bone below a non-major joint is turned by that joint's nearest major
+    ancestor. Products with an identity are exact in floating point: the values equal those of
+    the full tree (:func:`full_rotations`, ``local_to_global``, ``positions_from_global``), with
+    about K/J of the work.
+    """
+
+    def __init__(self, skeleton: Skeleton):
+        self.skeleton = skeleton
+        major, parents = list(skeleton.major_joints), skeleton.parents
+        slot = {j: k for k, j in enumerate(major)}
+        self.major = major
+        self.root_slot = slot.get(0)  # protocol: SPEC §3 — the root rotation is the identity
+        # rotation levels: major joints by depth in the tree of nearest major ancestors
+        mparents = skeleton.major_parents
+        depth = []
+        for k in range(len(major)):
+            d, p = 0, mparents[k]
+            while p >= 0:
+                d, p = d + 1, mparents[p]
+            depth.append(d)
+        self.rot_levels = [[k for k in range(len(major)) if depth[k] == d] for d in range(max(depth, default=-1) + 1)]
+        self.rot_parents = mparents
+
+        def source(j: int) -> int:  # slot whose global rotation joint j has; -1: the identity
+            while j >= 0 and j not in slot:
+                j = parents[j]
+            return slot.get(j, -1) if j >= 0 else -1
+
+        # position joints: the major joints and their ancestors, level by level as the full tree
+        needed = set()
+        for j in major:
+            while j >= 0 and j not in needed:
+                needed.add(j)
+                j = parents[j]
+        self.pos_levels = [[j for j in level if j in needed] for level in skeleton.levels]
+        self.pos_joints = [j for level in self.pos_levels for j in level]
+        self.bone_source = [source(parents[j]) if parents[j] >= 0 else -1 for j in self.pos_joints]
+        order = {j: i for i, j in enumerate(self.pos_joints)}
+        self.pos_parent = [order.get(parents[j], -1) for j in self.pos_joints]
+        self.major_in_pos = [order[j] for j in major]
+
+    def take_major(self, rot: torch.Tensor) -> torch.Tensor:
+        """(..., K or J, 3, 3) → (..., K, 3, 3) the major joints' rotations."""
+        skeleton = self.skeleton
+        if rot.shape[-3] == skeleton.num_major:
+            return rot
+        if rot.shape[-3] == skeleton.num_joints:
+            return rot[..., self.major, :, :]
+        raise InputError(
+            f"skeleton {skeleton.name!r} has {skeleton.num_major} major of {skeleton.num_joints} joints, got {rot.shape[-3]} joints"
+        )
+
+    def major_locals(self, rot: torch.Tensor) -> torch.Tensor:
+        """The root's rotation (when it is a major joint) set to the identity (SPEC §3)."""
+        if self.root_slot is None:
+            return rot
+        rot = rot.clone()
+        rot[..., self.root_slot, :, :] = torch.eye(3, dtype=rot.dtype, device=rot.device)
+        return rot
+
+    def globals(self, local: torch.Tensor) -> torch.Tensor:
+        """(..., K, 3, 3) local → global rotations of the major joints, one product per depth."""
+        out = local.clone()
+        right = self.skeleton.composition == "right"
+        for level in self.rot_levels[1:]:
+            parent = out[..., [self.rot_parents[k] for k in level], :, :]
+            own = local[..., level, :, :]
+            out[..., level, :, :] = parent @ own if right else own @ parent
+        return out
+
+    def positions(self, glob: torch.Tensor) -> torch.Tensor:
+        """(..., K, 3, 3) global rotations of the major joints → (..., K, 3) their positions, root at the origin."""
+        offsets = self.skeleton.offsets_tensor(glob)[self.pos_joints]  # (P, 3)
+        eye = torch.eye(3, dtype=glob.dtype, device=glob.device).expand(*glob.shape[:-3], 1, 3, 3)
+        rotations = torch.cat([glob, eye], dim=-3)[..., self.bone_source, :, :]  # -1 → the identity
+        if self.skeleton.composition == "right":
+            bones = (rotations @ offsets.unsqueeze(-1)).squeeze(-1)  # (..., P, 3)
+        else:
+            bones = (offsets.unsqueeze(-2) @ rotations).squeeze(-2)
+        positions = torch.zeros_like(bones)
+        start = len(self.pos_levels[0])  # the roots stay at the origin
+        for level in self.pos_levels[1:]:
+            rows = list(range(start, start + len(level)))
+            positions[..., rows, :] = positions[..., [self.pos_parent[i] for i in rows], :] + bones[..., rows, :]
+            start += len(level)
+        return positions[..., self.major_in_pos, :]

@@ -11,8 +11,7 @@ import torch
 from torch import nn
 
 from posecast.errors import InputError
-from posecast.rotations import REPRESENTATION_SIZES
-from posecast.skeleton import Skeleton
+from posecast.skeleton import REPRESENTATIONS, Skeleton
 
 __all__ = ["MotionModel", "ModelOutput", "unroll", "make_cell", "parameter_count"]
 
@@ -37,12 +36,12 @@ class MotionModel(nn.Module):
 
     def __init__(self, *, skeleton: Skeleton, rep: str):
         super().__init__()
-        if rep not in REPRESENTATION_SIZES:
-            raise InputError(f"unknown representation {rep!r}; expected one of {list(REPRESENTATION_SIZES)}")
+        if rep not in REPRESENTATIONS:
+            raise InputError(f"unknown representation {rep!r}; expected one of {list(REPRESENTATIONS)}")
         self.skeleton_name = skeleton.name
         self.rep = rep
-        self.num_joints = skeleton.num_major
-        self.joint_size = REPRESENTATION_SIZES[rep]
+        self.num_joints = len(skeleton.modelled_joints(rep))  # major joints, or position joints for xyz
+        self.joint_size = REPRESENTATIONS[rep]
         self.feature_size = self.num_joints * self.joint_size
 
     def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:

@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from posecast.errors import InputError
 
-__all__ = ["ModelConfig", "CELLS", "HEADS", "SPL_VARIANTS", "SPL_TREES", "SEQ2SEQ_VARIANTS"]
+__all__ = ["ModelConfig", "CELLS", "HEADS", "SPL_VARIANTS", "SPL_TREES", "SEQ2SEQ_VARIANTS", "SIMLPE_HEAD_ON"]
 
 CELLS = ("lstm", "gru")
 HEADS = ("dense", "linear", "spl")
 SPL_VARIANTS = ("sparse", "dense", "indep")
 SPL_TREES = ("kinematic", "random", "reverse")
 SEQ2SEQ_VARIANTS = ("supervised", "sampling", "dropout")
+SIMLPE_HEAD_ON = ("coefficients", "frames")
 
 
 @dataclass(frozen=True)
@@ -38,6 +40,10 @@ class ModelConfig:
     teacher_forcing_ratio, teacher_forcing_decay: QuaterNet's initial probability of feeding the
         ground truth at a target step, and its factor after every epoch.
     norm_penalty: QuaterNet's weight on ``mean((‖out‖² − 1)²)``.
+    simlpe_frames, simlpe_blocks, simlpe_out: siMLPe's input frames (the DCT length), blocks and
+        frames a roll-out predicts (SPEC §8: 50, 48, 10).
+    simlpe_head_on: where siMLPe's output layer runs: ``"coefficients"`` (each DCT coefficient row,
+        siMLPe's ``fc_out``) or ``"frames"`` (each decoded future frame; siMLPe-SPL).
     """
 
     backbone: str = "rnn"
@@ -56,6 +62,10 @@ class ModelConfig:
     teacher_forcing_ratio: float = 1.0
     teacher_forcing_decay: float = 0.98
     norm_penalty: float = 0.01
+    simlpe_frames: int = 50
+    simlpe_blocks: int = 48
+    simlpe_out: int = 10
+    simlpe_head_on: str = "coefficients"
 
     def __post_init__(self):
         for name, allowed in (
@@ -64,6 +74,7 @@ class ModelConfig:
             ("spl_variant", SPL_VARIANTS),
             ("spl_tree", SPL_TREES),
             ("seq2seq_variant", SEQ2SEQ_VARIANTS),
+            ("simlpe_head_on", SIMLPE_HEAD_ON),
         ):
             if getattr(self, name) not in allowed:
                 raise InputError(f"model config: {name}={getattr(self, name)!r}; expected one of {list(allowed)}")
@@ -74,3 +85,17 @@ class ModelConfig:
             raise InputError(f"model config: input_dropout must be in [0, 1), got {self.input_dropout}")
         if not 0.0 <= self.teacher_forcing_ratio <= 1.0:
             raise InputError(f"model config: teacher_forcing_ratio must be in [0, 1], got {self.teacher_forcing_ratio}")
+        if self.spl_tree_seed < 0:
+            raise InputError(f"model config: spl_tree_seed must not be negative, got {self.spl_tree_seed}")
+        if not 0.0 < self.teacher_forcing_decay <= 1.0:
+            raise InputError(f"model config: teacher_forcing_decay must be in (0, 1], got {self.teacher_forcing_decay}")
+        if not (math.isfinite(self.norm_penalty) and self.norm_penalty >= 0):
+            raise InputError(f"model config: norm_penalty must be a finite number ≥ 0, got {self.norm_penalty}")
+        for name in ("simlpe_frames", "simlpe_out"):
+            if getattr(self, name) < 1:
+                raise InputError(f"model config: {name} must be positive, got {getattr(self, name)}")
+        if self.simlpe_blocks < 0:
+            raise InputError(f"model config: simlpe_blocks must not be negative, got {self.simlpe_blocks}")
+        if self.simlpe_out > self.simlpe_frames:
+            raise InputError(f"model config: simlpe_out={self.simlpe_out} frames cannot exceed the "
+                             f"simlpe_frames={self.simlpe_frames} a roll-out decodes")  # fmt: skip

@@ -37,7 +37,7 @@ class QuaterNet(MotionModel):
         super().__init__(skeleton=skeleton, rep=rep)
         self.cell = make_cell(cfg.cell, self.feature_size, cfg.hidden, num_layers=cfg.num_layers)
         self.initial_state = nn.Parameter(0.01 * torch.randn(cfg.num_layers, 1, cfg.hidden))  # learned h0
-        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, joint_size=self.joint_size)
+        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, rep=rep)
         self.norm_penalty = cfg.norm_penalty
         self.teacher_forcing_ratio = cfg.teacher_forcing_ratio
         self.teacher_forcing_decay = cfg.teacher_forcing_decay

@@ -30,7 +30,7 @@ class RNN(MotionModel):
         self.input_dropout = nn.Dropout(cfg.input_dropout)
         self.embed = nn.Linear(self.feature_size, cfg.embed)
         self.cell = make_cell(cfg.cell, cfg.embed, cfg.hidden, num_layers=cfg.num_layers)
-        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, joint_size=self.joint_size)
+        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, rep=rep)
 
     def _step(self, inputs: torch.Tensor, state):
         x = F.relu(self.embed(self.input_dropout(inputs)))  # (B, L, E)

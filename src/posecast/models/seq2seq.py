@@ -30,7 +30,7 @@ class Seq2seq(MotionModel):
         self.variant = cfg.seq2seq_variant
         self.input_dropout = nn.Dropout(cfg.input_dropout if self.variant == "dropout" else 0.0)
         self.cell = make_cell(cfg.cell, self.feature_size, cfg.hidden, num_layers=cfg.num_layers)
-        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, joint_size=self.joint_size)
+        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, rep=rep)
 
     def _step(self, inputs: torch.Tensor, state):
         context, state = self.cell(self.input_dropout(inputs), state)  # (B, L, H)

@@ -7,7 +7,6 @@ roma does the work; this module fixes posecast's quaternion convention (roma is 
 
 from __future__ import annotations
 
-import roma
 import torch
 
 __all__ = [
@@ -24,44 +23,52 @@ __all__ = [
     "REPRESENTATION_SIZES",
 ]
 
+
+def _roma():
+    """roma, imported on first use: its import pulls in ``torch._dynamo`` (about 1 s of every command's start)."""
+    import roma
+
+    return roma
+
+
 #: values a joint takes in each representation (SPEC §2).
 REPRESENTATION_SIZES = {"rotmat": 9, "quat": 4, "expmap": 3}
 
 
 def expmap_to_rotmat(expmap: torch.Tensor) -> torch.Tensor:
     """(..., 3) axis-angle → (..., 3, 3) rotation matrix (Rodrigues)."""
-    return roma.rotvec_to_rotmat(expmap)
+    return _roma().rotvec_to_rotmat(expmap)
 
 
 def rotmat_to_expmap(rotmat: torch.Tensor) -> torch.Tensor:
     """(..., 3, 3) rotation matrix → (..., 3) axis-angle with angle in [0, π]."""
-    return roma.rotmat_to_rotvec(rotmat)
+    return _roma().rotmat_to_rotvec(rotmat)
 
 
 def quat_to_rotmat(quat: torch.Tensor) -> torch.Tensor:
     """(..., 4) unit quaternion (w, x, y, z) → (..., 3, 3)."""
-    return roma.unitquat_to_rotmat(roma.quat_wxyz_to_xyzw(quat))
+    return _roma().unitquat_to_rotmat(_roma().quat_wxyz_to_xyzw(quat))
 
 
 def rotmat_to_quat(rotmat: torch.Tensor) -> torch.Tensor:
     """(..., 3, 3) → (..., 4) unit quaternion (w, x, y, z)."""
-    return roma.quat_xyzw_to_wxyz(roma.rotmat_to_unitquat(rotmat))
+    return _roma().quat_xyzw_to_wxyz(_roma().rotmat_to_unitquat(rotmat))
 
 
 def expmap_to_quat(expmap: torch.Tensor) -> torch.Tensor:
     """(..., 3) axis-angle → (..., 4) unit quaternion (w, x, y, z)."""
-    return roma.quat_xyzw_to_wxyz(roma.rotvec_to_unitquat(expmap))
+    return _roma().quat_xyzw_to_wxyz(_roma().rotvec_to_unitquat(expmap))
 
 
 def quat_to_expmap(quat: torch.Tensor) -> torch.Tensor:
     """(..., 4) unit quaternion (w, x, y, z) → (..., 3) axis-angle."""
-    return roma.unitquat_to_rotvec(roma.quat_wxyz_to_xyzw(quat))
+    return _roma().unitquat_to_rotvec(_roma().quat_wxyz_to_xyzw(quat))
 
 
 def quat_multiply(q: torch.Tensor, r: torch.Tensor) -> torch.Tensor:
     """Hamilton product ``q ⊗ r`` of (..., 4) quaternions, w first (not necessarily unit)."""
-    xyzw = roma.quat_product(roma.quat_wxyz_to_xyzw(q), roma.quat_wxyz_to_xyzw(r))
-    return roma.quat_xyzw_to_wxyz(xyzw)
+    xyzw = _roma().quat_product(_roma().quat_wxyz_to_xyzw(q), _roma().quat_wxyz_to_xyzw(r))
+    return _roma().quat_xyzw_to_wxyz(xyzw)
 
 
 def quat_normalize(quat: torch.Tensor, eps: float = 1e-8) -> torch.Tensor:

@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import math
 
-import roma
 import torch
+
+from posecast.rotations.conversions import _roma
 
 __all__ = [
     "project_to_rotation",
@@ -19,15 +20,15 @@ __all__ = [
 ]
 
 
+def _cofactors(m: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(..., 3, 3) → cofactor matrix (..., 3, 3) and determinant (...)."""
+    cof = torch.linalg.cross(m.roll(-1, -2), m.roll(-2, -2), dim=-1)  # row i: row i+1 × row i+2
+    return cof, (m[..., 0, :] * cof[..., 0, :]).sum(-1)
+
+
 def _inverse_transpose(m: torch.Tensor) -> torch.Tensor:
     """(..., 3, 3) → ``M⁻ᵀ`` from cofactors (much faster than a batched LU for 3×3 blocks)."""
-    a, b, c = m[..., 0, :], m[..., 1, :], m[..., 2, :]
-
-    def cross(u, v):
-        return torch.stack([u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1], u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2], u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]], -1)
-
-    cof = torch.stack([cross(b, c), cross(c, a), cross(a, b)], dim=-2)
-    det = (a * cof[..., 0, :]).sum(-1)
+    cof, det = _cofactors(m)
     return cof / det[..., None, None]
 
 
@@ -40,19 +41,22 @@ def project_to_rotation(matrix: torch.Tensor, *, max_iterations: int = 30) -> to
     """
     # protocol: SPEC §4 — predictions (never targets) are projected before any metric.
     tol = 1e-12 if matrix.dtype == torch.float64 else 1e-6
-    r = matrix
+    r, det_matrix = matrix, None
     for _ in range(max_iterations):
-        nxt = 0.5 * (r + _inverse_transpose(r))
+        cof, det = _cofactors(r)
+        det_matrix = det if det_matrix is None else det_matrix
+        nxt = 0.5 * (r + cof / det[..., None, None])
         # a singular matrix turns NaN; it goes through the SVD below and must not stop the others
         step = (nxt - r).abs().nan_to_num(0.0).amax() if nxt.numel() else torch.zeros(())
         r = nxt
         if not bool(step > tol):
             break
     eye = torch.eye(3, dtype=matrix.dtype, device=matrix.device)
-    converged = (torch.linalg.det(matrix) > 0) & ((r.transpose(-1, -2) @ r - eye).abs().amax((-1, -2)) < 100 * tol)
+    det_matrix = torch.linalg.det(matrix) if det_matrix is None else det_matrix
+    converged = (det_matrix > 0) & ((r.transpose(-1, -2) @ r - eye).abs().amax((-1, -2)) < 100 * tol)
     if bool(converged.all()):
         return r
-    return _replace(r, ~converged, roma.special_procrustes(matrix[~converged]))
+    return _replace(r, ~converged, _roma().special_procrustes(matrix[~converged]))
 
 
 def _replace(values: torch.Tensor, where: torch.Tensor, replacement: torch.Tensor) -> torch.Tensor:

@@ -1,9 +1,16 @@
-"""Skeletons (SMPL, H3.6M) and vectorized forward kinematics."""
+"""Skeletons (SMPL, H3.6M, CMU) and vectorized forward kinematics."""
 
 from posecast.skeleton import skeleton as _skeleton
-from posecast.skeleton.skeleton import SKELETON_NAMES, Skeleton, get_skeleton, resolve_skeleton, skeleton_from_dict
+from posecast.skeleton.skeleton import (
+    REPRESENTATIONS,
+    SKELETON_NAMES,
+    Skeleton,
+    get_skeleton,
+    resolve_skeleton,
+    skeleton_from_dict,
+)
 
-__all__ = ["Skeleton", "get_skeleton", "resolve_skeleton", "skeleton_from_dict", "SKELETON_NAMES", "SMPL", "H36M"]
+__all__ = ["REPRESENTATIONS", "Skeleton", "get_skeleton", "resolve_skeleton", "skeleton_from_dict", "SKELETON_NAMES", "SMPL", "H36M"]
 
 
 def __getattr__(name: str):

@@ -13,8 +13,14 @@ import numpy as np
 import torch
 
 from posecast.errors import InputError
+from posecast.rotations import REPRESENTATION_SIZES
 
-__all__ = ["Skeleton", "SMPL", "H36M", "get_skeleton", "SKELETON_NAMES", "skeleton_from_dict", "resolve_skeleton"]
+__all__ = ["Skeleton", "SMPL", "H36M", "get_skeleton", "SKELETON_NAMES", "skeleton_from_dict", "resolve_skeleton",
+           "REPRESENTATIONS"]
+
+#: values a joint of each representation of the network vector: the rotations, and ``xyz``
+#: (joint positions; the skeleton decides which joints, :meth:`Skeleton.modelled_joints`).
+REPRESENTATIONS = {**REPRESENTATION_SIZES, "xyz": 3}
 
 
 @dataclass(frozen=True)
@@ -25,6 +31,11 @@ class Skeleton:
     ``"right"``: ``G_j = G_parent @ R_j`` and ``p_j = p_parent + G_parent @ offset_j`` (SMPL);
     ``"left"`` (row vectors): ``G_j = R_j @ G_parent`` and ``p_j = p_parent + offset_jᵀ @ G_parent`` (H3.6M).
     Offsets are in thigh units. The root sits at the origin for every metric (SPEC §3).
+
+    The 3D-joint protocols (SPEC §7, §9) add: ``position_joints``, the joints a positions model
+    predicts (default: every joint but the root); ``coinciding``, ``(joint, twin)`` pairs whose
+    positions are copied from the twin before MPJPE; ``mm_per_unit``, millimetres in one offset unit
+    (the thigh length; 1.0 where unknown, e.g. BVH stores).
     """
 
     name: str
@@ -33,6 +44,9 @@ class Skeleton:
     offsets: tuple[tuple[float, float, float], ...]
     major_joints: tuple[int, ...]
     composition: str
+    position_joints: tuple[int, ...] = ()
+    coinciding: tuple[tuple[int, int], ...] = ()
+    mm_per_unit: float = 1.0
     _levels: tuple[tuple[int, ...], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -48,6 +62,11 @@ class Skeleton:
             depth[j] = 0 if p < 0 else depth[p] + 1
         levels = tuple(tuple(j for j in range(n) if depth[j] == d) for d in range(max(depth) + 1))
         object.__setattr__(self, "_levels", levels)
+        if not self.position_joints:
+            object.__setattr__(self, "position_joints", tuple(range(1, n)))
+        for joints in (self.major_joints, self.position_joints, [j for pair in self.coinciding for j in pair]):
+            if any(not 0 <= j < n for j in joints):
+                raise ValueError(f"skeleton {self.name!r}: joint index out of range 0..{n - 1} in {list(joints)}")
 
     @property
     def num_joints(self) -> int:
@@ -66,11 +85,27 @@ class Skeleton:
             "offsets": [list(o) for o in self.offsets],
             "major_joints": list(self.major_joints),
             "composition": self.composition,
+            "position_joints": list(self.position_joints),
+            "coinciding": [list(pair) for pair in self.coinciding],
+            "mm_per_unit": self.mm_per_unit,
         }
 
     @property
     def num_major(self) -> int:
         return len(self.major_joints)
+
+    def modelled_joints(self, rep: str) -> tuple[int, ...]:
+        """The joints a network predicts in representation ``rep``: positions (``"xyz"``) or rotations."""
+        return self.position_joints if rep == "xyz" else self.major_joints
+
+    def modelled_parents(self, rep: str) -> tuple[int, ...]:
+        """:attr:`position_parents` for ``"xyz"``, else :attr:`major_parents` (the SPL's tree)."""
+        return self.position_parents if rep == "xyz" else self.major_parents
+
+    @cached_property
+    def position_parents(self) -> tuple[int, ...]:
+        """For each position joint, the index (into ``position_joints``) of its nearest predicted ancestor, −1 if none."""
+        return self._nearest_ancestors(self.position_joints)
 
     @property
     def levels(self) -> tuple[tuple[int, ...], ...]:
@@ -80,9 +115,12 @@ class Skeleton:
     @cached_property
     def major_parents(self) -> tuple[int, ...]:
         """For each major joint, the index (into ``major_joints``) of its nearest major ancestor, −1 if none."""
-        position = {j: k for k, j in enumerate(self.major_joints)}
+        return self._nearest_ancestors(self.major_joints)
+
+    def _nearest_ancestors(self, subset: tuple[int, ...]) -> tuple[int, ...]:
+        position = {j: k for k, j in enumerate(subset)}
         result = []
-        for j in self.major_joints:
+        for j in subset:
             p = self.parents[j]
             while p >= 0 and p not in position:
                 p = self.parents[p]
@@ -121,6 +159,13 @@ class Skeleton:
     def forward_kinematics(self, local: torch.Tensor) -> torch.Tensor:
         """(..., J, 3, 3) local rotations → (..., J, 3) joint positions, root at the origin (SPEC §3)."""
         return self.positions_from_global(self.local_to_global(local))
+
+    def positions_mm(self, local: torch.Tensor) -> torch.Tensor:
+        """(..., J, 3, 3) local rotations of every joint → (..., J, 3) positions in mm, root at the
+        origin; the root's own rotation is not applied (SPEC §7, §9: root position and rotation removed)."""
+        local = local.clone()
+        local[..., list(self.levels[0]), :, :] = torch.eye(3, dtype=local.dtype, device=local.device)
+        return self.forward_kinematics(local) * self.mm_per_unit
 
     def positions_from_global(self, glob: torch.Tensor) -> torch.Tensor:
         """(..., J, 3, 3) global rotations → (..., J, 3) positions, root at the origin.
@@ -167,7 +212,12 @@ def _load_presets() -> dict[str, Skeleton]:
     offsets[0] = 0.0  # the protocol places the root at the origin
     h36m = data["h36m"]
     h36m_offsets = np.asarray(h36m["bone_offsets_mm"], dtype=np.float64)
-    h36m_offsets = h36m_offsets / np.linalg.norm(h36m_offsets[7])  # 442.894413 mm, one thigh
+    h36m_thigh = float(np.linalg.norm(h36m_offsets[7]))  # 442.894413 mm
+    h36m_offsets = h36m_offsets / h36m_thigh
+    cmu = data["cmu"]
+    cmu_offsets = np.asarray(cmu["bone_offsets_ltd"], dtype=np.float64)
+    cmu_thigh = float(np.linalg.norm(cmu_offsets[3]))  # the femur, in LTD units ("mm")
+    smpl_thigh_mm = 1000.0 * float(np.linalg.norm(rest[4] - rest[1]))
     return {
         "smpl": Skeleton(
             name="smpl",
@@ -176,6 +226,7 @@ def _load_presets() -> dict[str, Skeleton]:
             offsets=tuple(map(tuple, offsets.tolist())),
             major_joints=tuple(smpl["major_joints"]),
             composition="right",
+            mm_per_unit=smpl_thigh_mm,
         ),
         "h36m": Skeleton(
             name="h36m",
@@ -184,8 +235,29 @@ def _load_presets() -> dict[str, Skeleton]:
             offsets=tuple(map(tuple, h36m_offsets.tolist())),
             major_joints=tuple(h36m["major_joints"]),
             composition="left",
+            # protocol: SPEC §7 — 22 predicted joints; six end sites coincide with a twin.
+            position_joints=tuple(h36m["used_joints_3d"]),
+            coinciding=_pairs(h36m["coinciding_joints"]),
+            mm_per_unit=h36m_thigh,
+        ),
+        "cmu": Skeleton(
+            name="cmu",
+            joint_names=CMU_JOINT_NAMES,
+            parents=tuple(cmu["parents"]),
+            offsets=tuple(map(tuple, (cmu_offsets / cmu_thigh).tolist())),
+            major_joints=tuple(cmu["major_joints"]),
+            composition="left",
+            # protocol: SPEC §9 — LTD's 25 predicted joints and its coinciding joints.
+            position_joints=tuple(cmu["used_joints_3d"]),
+            coinciding=_pairs(cmu["coinciding_joints"]),
+            mm_per_unit=cmu_thigh,
         ),
     }
+
+
+def _pairs(mapping: dict) -> tuple[tuple[int, int], ...]:
+    """``{"joint": twin}`` → sorted ``(joint, twin)`` pairs."""
+    return tuple(sorted((int(j), int(twin)) for j, twin in mapping.items()))
 
 
 # Joint order of Martinez's h3.6m exp-map release (32 joints; "site" joints are end effectors).
@@ -197,7 +269,17 @@ H36M_JOINT_NAMES = (
     "r_shoulder", "r_arm", "r_forearm", "r_hand", "r_thumb", "r_thumb_site", "r_wrist_end", "r_wrist_site",
 )  # fmt: skip
 
-SKELETON_NAMES = ("smpl", "h36m")
+# CMU's 38 joints in Li et al.'s exp-map column order, named after the ASF bone that ends there
+# (l_/r_ as in the ASF; "site" joints are end effectors).
+CMU_JOINT_NAMES = (
+    "root", "l_hipjoint", "l_femur", "l_tibia", "l_foot", "l_toes", "l_toes_site",
+    "r_hipjoint", "r_femur", "r_tibia", "r_foot", "r_toes", "r_toes_site",
+    "lowerback", "upperback", "thorax", "lowerneck", "upperneck", "head", "head_site",
+    "l_clavicle", "l_humerus", "l_radius", "l_wrist", "l_hand", "l_fingers", "l_fingers_site", "l_thumb", "l_thumb_site",
+    "r_clavicle", "r_humerus", "r_radius", "r_wrist", "r_hand", "r_fingers", "r_fingers_site", "r_thumb", "r_thumb_site",
+)  # fmt: skip
+
+SKELETON_NAMES = ("smpl", "h36m", "cmu")
 
 
 @functools.cache
@@ -206,13 +288,13 @@ def _presets() -> dict[str, Skeleton]:
 
 
 def get_skeleton(name: str) -> Skeleton:
-    """The preset skeleton ``"smpl"`` or ``"h36m"`` (read from the package on first use)."""
+    """The preset skeleton ``"smpl"``, ``"h36m"`` or ``"cmu"`` (read from the package on first use)."""
     if name not in SKELETON_NAMES:
         raise InputError(f"unknown skeleton {name!r}; expected one of {list(SKELETON_NAMES)}")
     return _presets()[name]
 
 
-_DICT_FIELDS = ("name", "joint_names", "parents", "offsets", "major_joints", "composition")
+_DICT_FIELDS = ("name", "joint_names", "parents", "offsets", "major_joints", "composition")  # required
 
 
 def skeleton_from_dict(spec: Mapping, *, where: str = "skeleton") -> Skeleton:
@@ -228,6 +310,9 @@ def skeleton_from_dict(spec: Mapping, *, where: str = "skeleton") -> Skeleton:
             offsets=tuple(tuple(float(v) for v in o) for o in spec["offsets"]),
             major_joints=tuple(int(j) for j in spec["major_joints"]),
             composition=str(spec["composition"]),
+            position_joints=tuple(int(j) for j in spec.get("position_joints", ())),
+            coinciding=tuple((int(a), int(b)) for a, b in spec.get("coinciding", ())),
+            mm_per_unit=float(spec.get("mm_per_unit", 1.0)),
         )
     except (TypeError, ValueError) as err:
         raise InputError(f"{where}: bad skeleton definition: {err}") from None

@@ -3,7 +3,7 @@
 from posecast.training.checkpoint import capture_rng_state, load_checkpoint, restore_rng_state, save_atomic
 from posecast.training.config import DataConfig, EvalConfig, ExperimentConfig, TrainConfig
 from posecast.training.early_stopping import EarlyStopping
-from posecast.training.experiment import build_trainer, evaluate_forecaster, seed_everything, train_experiment
+from posecast.training.experiment import build_trainer, seed_everything, train_experiment
 from posecast.training.losses import LOSSES, euler_loss, joint_wise_loss, mse_loss
 from posecast.training.schedules import learning_rate, per_epoch, staircase
 from posecast.training.trainer import FitResult, Trainer, TrainingDiverged
@@ -19,7 +19,6 @@ __all__ = [
     "EarlyStopping",
     "train_experiment",
     "build_trainer",
-    "evaluate_forecaster",
     "seed_everything",
     "save_atomic",
     "load_checkpoint",

@@ -79,10 +79,14 @@ class TrainBatches:
 
     def _draw(self):
         seq, starts = self.sampler.next_batch()
+        reverse = self.sampler.draw_reversed(len(seq))  # time-reversal augmentation (siMLPe), same stream
         state = self.sampler.state_dict()
-        seq, starts = seq[self.rows], starts[self.rows]
+        seq, starts, reverse = seq[self.rows], starts[self.rows], reverse[self.rows]
         window = self.seed_frames + self.target_frames
         poses = torch.from_numpy(self.store.gather(self.record_ids[seq], starts, window))  # (B, T, J, 3)
+        if reverse.any():
+            flip = torch.from_numpy(np.flatnonzero(reverse))
+            poses[flip] = poses[flip].flip(1)  # the whole window, seed and target, backwards in time
         x = self.normalizer.normalize(to_features(poses, self.skeleton, self.rep)).float()  # (B, T, N)
         return (x[:, : self.seed_frames].contiguous(), x[:, self.seed_frames :].contiguous()), state
 

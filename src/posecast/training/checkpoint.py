@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from posecast.fileio import atomic_write_bytes
+from posecast.fileio import atomic_write_bytes, load_torch_file
 
 __all__ = ["save_atomic", "load_checkpoint", "capture_rng_state", "restore_rng_state"]
 
@@ -31,12 +31,16 @@ def save_atomic(obj: dict, path: str | os.PathLike) -> Path:
     return Path(path)
 
 
-def load_checkpoint(path: str | os.PathLike) -> dict:
-    """Read a checkpoint onto the CPU (tensors only: no pickled code runs)."""
+def load_checkpoint(path: str | os.PathLike, *, format: str | None = None) -> dict:
+    """Read a checkpoint onto the CPU (tensors only: no pickled code runs).
+
+    A damaged or foreign file (or, given ``format``, one of another format) is an
+    :class:`~posecast.errors.InputError` naming it.
+    """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise FileNotFoundError(f"{path}: no such checkpoint")
-    return torch.load(path, map_location="cpu", weights_only=True)
+    return load_torch_file(path, what="checkpoint", format=format)
 
 
 def capture_rng_state() -> dict:

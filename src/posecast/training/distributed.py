@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import torch
 import torch.distributed as dist
 
+from posecast.errors import InputError
+
 __all__ = ["DistInfo", "setup_distributed", "teardown_distributed", "resolve_device", "shard", "broadcast_float"]
 
 
@@ -38,6 +40,10 @@ def resolve_device(name: str, *, local_rank: int = 0) -> torch.device:
     if name == "auto":
         name = "cuda" if torch.cuda.is_available() else "cpu"
     if name == "cuda":
+        if not torch.cuda.is_available():
+            raise InputError("train.device=cuda, but this torch build finds no CUDA device; use train.device=cpu or auto")
+        if local_rank >= torch.cuda.device_count():
+            raise InputError(f"LOCAL_RANK {local_rank}: this machine has only {torch.cuda.device_count()} CUDA devices")
         return torch.device("cuda", local_rank)
     return torch.device(name)
 

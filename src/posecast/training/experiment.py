@@ -7,6 +7,7 @@ into ``RUN/eval/<protocol>.json``; ``test_fn`` replaces that test, ``evaluate=Fa
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import random
 from collections.abc import Callable
@@ -19,9 +20,9 @@ from posecast.data.normalization import Normalizer, fit_normalizer
 from posecast.data.store import MotionStore
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
-from posecast.evaluation.runner import evaluate_samples
-from posecast.evaluation.samples import protocol_samples
-from posecast.fileio import write_json
+from posecast.evaluation.runner import evaluate_forecaster
+from posecast.evaluation.samples import protocol_records
+from posecast.fileio import atomic_write_text, check_writable, clean_temp_files, exclusive_lock, write_json
 from posecast.forecaster import Forecaster
 from posecast.models import build_model
 from posecast.training.batches import TrainBatches
@@ -30,10 +31,12 @@ from posecast.training.config import ExperimentConfig
 from posecast.training.distributed import DistInfo, setup_distributed, shard, teardown_distributed
 from posecast.training.losses import LOSSES
 from posecast.training.sampler import WindowSampler
-from posecast.training.trainer import FitResult, Trainer
+from posecast.training.trainer import CHECKPOINT_FORMAT, FitResult, Trainer
 from posecast.training.validation import make_validator
 
-__all__ = ["train_experiment", "build_trainer", "evaluate_forecaster", "seed_everything", "TestFn"]
+__all__ = ["train_experiment", "build_trainer", "seed_everything", "TestFn"]
+
+_LOCK_NAME = ".lock"  # RUN/.lock: held (flock) by the process that trains into RUN
 
 #: ``test_fn(forecaster, store, protocol) -> dict`` in the ``posecast score --json`` shape.
 TestFn = Callable[[Forecaster, MotionStore, str], dict]
@@ -46,31 +49,61 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def evaluate_forecaster(forecaster: Forecaster, data, protocol: str, *, target_frames: int | None = None) -> dict:
-    """Score ``forecaster`` on the windows of ``protocol`` from ``data`` (a store, its folder, a raw H3.6M folder)."""
-    samples = protocol_samples(data, protocol, target_frames=target_frames)
-    if not samples.scoring_skeleton().same_joints(forecaster.skeleton):
-        raise InputError(f"{getattr(data, 'path', data)}: the data's skeleton {samples.scoring_skeleton().name!r} has other joints "
-                         f"than the model's {forecaster.skeleton.name!r}")  # fmt: skip
-    return evaluate_samples(forecaster.predict, samples)
-
-
 def train_experiment(cfg: ExperimentConfig, *, run_dir: str | Path, resume: bool = False, evaluate: bool = True,
                      test_fn: TestFn | None = None, progress: bool = True) -> FitResult:  # fmt: skip
     """Train ``cfg`` into ``run_dir`` (``resume``: continue its ``last.pt``), then test the best weights."""
     test_fn = (test_fn or evaluate_forecaster) if evaluate else None
     info, device = setup_distributed(cfg.train.device)
+    created = not Path(run_dir).exists()
     try:
-        trainer, forecaster, store = build_trainer(cfg, run_dir=run_dir, dist=info, device=device, resume=resume,
-                                                   progress=progress)  # fmt: skip
-        if resume:
-            trainer.resume()
-        result = trainer.fit()
-        if test_fn is not None and info.is_main:
-            _write_eval(test_fn(forecaster, store, cfg.eval.protocol), cfg, run_dir=Path(run_dir))
-        return result
+        # rank 0 owns the run folder: one process at a time, the leftovers of killed ones removed
+        with run_lock(run_dir) if info.is_main else contextlib.nullcontext():
+            if info.is_main:
+                _prepare_run_dir(Path(run_dir), resume=resume)
+            trainer, forecaster, store = build_trainer(cfg, run_dir=run_dir, dist=info, device=device, resume=resume,
+                                                       progress=progress)  # fmt: skip
+            if resume:
+                trainer.resume()
+            result = trainer.fit()
+            if test_fn is not None and info.is_main:
+                _write_eval(test_fn(forecaster, store, cfg.eval.protocol), cfg, run_dir=Path(run_dir))
+            return result
+    except BaseException:
+        if created and info.is_main:
+            _remove_empty_folders(Path(run_dir))  # a run that failed before writing anything leaves nothing
+        raise
     finally:
         teardown_distributed()
+
+
+def _remove_empty_folders(run_dir: Path) -> None:
+    for folder in (run_dir / "checkpoints", run_dir / "eval", run_dir):
+        try:
+            folder.rmdir()
+        except OSError:
+            pass  # not empty (or not there): keep it
+
+
+def run_lock(run_dir: str | Path):
+    """An exclusive lock on a run folder (``RUN/.lock``) for as long as a process trains into it."""
+    run_dir = Path(run_dir)
+    check_writable(run_dir, folder=True, what="run folder")
+    return exclusive_lock(run_dir / _LOCK_NAME, what=f"run folder {run_dir}")
+
+
+def _prepare_run_dir(run_dir: Path, *, resume: bool) -> None:
+    """Under the run lock: remove temporary files of killed runs; a fresh run starts fresh files."""
+    for folder in (run_dir, run_dir / "checkpoints", run_dir / "eval"):
+        clean_temp_files(folder)
+    last = run_dir / "checkpoints" / "last.pt"
+    if resume and not last.is_file():
+        raise InputError(f"{last}: nothing to resume (no checkpoint in {run_dir})")
+    if not resume:
+        if last.is_file():  # another process may have finished a run here since the CLI looked
+            raise InputError(f"{run_dir}: holds a run already; continue it with --resume {run_dir} or choose another --out")
+        # What a run killed before its first checkpoint left: its log and best weights are no part of this run.
+        for stale in (run_dir / "log.jsonl", run_dir / "checkpoints" / "best.pt"):
+            stale.unlink(missing_ok=True)
 
 
 def build_trainer(cfg: ExperimentConfig, *, run_dir: str | Path, dist: DistInfo = DistInfo(),
@@ -86,6 +119,8 @@ def build_trainer(cfg: ExperimentConfig, *, run_dir: str | Path, dist: DistInfo 
     seed_everything(cfg.train.seed)
     normalizer = _normalizer(cfg, store, run_dir=run_dir, resume=resume)
     model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation).to(device)
+    if model.is_trainable and cfg.train.max_steps < 1:
+        raise InputError(f"train.max_steps={cfg.train.max_steps}: model {cfg.model.backbone!r} has weights to train; give at least 1 step")
     meta = {"dataset": store.dataset, "fps": store.fps, "preset": cfg.name, "seed": cfg.train.seed}
     forecaster = Forecaster(model, model_config=cfg.model, skeleton=skeleton, rep=cfg.data.representation,
                             normalizer=normalizer, meta=meta)  # fmt: skip
@@ -116,19 +151,26 @@ def _normalizer(cfg: ExperimentConfig, store: MotionStore, *, run_dir: Path, res
     """Fitted on the training frames, or read back from the run being resumed (the same numbers)."""
     last = run_dir / "checkpoints" / "last.pt"
     if resume and last.is_file():
-        return Normalizer.from_state_dict(load_checkpoint(last)["forecaster"]["normalizer"])
-    return fit_normalizer(store, rep=cfg.data.representation, mode=cfg.data.normalization)
+        ckpt = load_checkpoint(last, format=CHECKPOINT_FORMAT)
+        try:
+            return Normalizer.from_state_dict(ckpt["forecaster"]["normalizer"])
+        except (KeyError, TypeError, ValueError) as err:
+            raise InputError(f"{last}: damaged checkpoint (no usable normalizer: {type(err).__name__} {err})") from None
+    records = protocol_records(store, cfg.eval.protocol, "train")
+    return fit_normalizer(store, rep=cfg.data.representation, mode=cfg.data.normalization, records=records)
 
 
 def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer, dist: DistInfo):
     d = cfg.data
-    records = store.sequences("train")
+    # The protocol picks the training sequences: H3.6M 3D trains on subjects 1, 6, 7, 8, 9 (SPEC §7).
+    records = protocol_records(store, cfg.eval.protocol, "train")
     if not records:
-        raise InputError(f"{store.path}: the store has no training sequences")
+        subjects = get_protocol(cfg.eval.protocol).split_subjects("train")
+        raise InputError(f"{store.path}: the store has no training sequences" + (f" of subjects {list(subjects)}" if subjects else ""))
     window = d.seed_frames + d.target_frames
     try:
         sampler = WindowSampler([r.length for r in records], window=window, batch_size=d.batch_size,
-                                seed=cfg.train.seed, mode=d.windows)  # fmt: skip
+                                seed=cfg.train.seed, mode=d.windows, time_reversal=d.time_reversal)  # fmt: skip
         rows = shard(d.batch_size, dist)
     except ValueError as err:
         raise InputError(f"{store.path}: {err}") from None
@@ -139,14 +181,12 @@ def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer,
 
 
 def _validate_fn(cfg: ExperimentConfig, store: MotionStore, forecaster: Forecaster):
-    frames = cfg.eval.validation_frames or cfg.data.target_frames
-    validator = make_validator(store, protocol=cfg.eval.protocol, seed_frames=cfg.data.seed_frames, frames=frames)
-    return lambda model: validator(forecaster.predict)
+    validator = make_validator(store, protocol=cfg.eval.protocol, frames=cfg.eval.validation_frames or None)
+    return lambda model: validator(forecaster)
 
 
 def _write_config(cfg: ExperimentConfig, run_dir: Path) -> None:
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "config.yaml").write_text(cfg.to_yaml())
+    atomic_write_text(run_dir / "config.yaml", cfg.to_yaml())
 
 
 def _write_eval(result: dict, cfg: ExperimentConfig, *, run_dir: Path) -> Path:

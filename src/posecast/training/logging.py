@@ -6,6 +6,9 @@ import json
 import time
 from pathlib import Path
 
+from posecast.errors import InputError
+from posecast.fileio import atomic_write_text, os_reason
+
 __all__ = ["RunLogger"]
 
 
@@ -26,8 +29,11 @@ class RunLogger:
     def open(self, step: int) -> None:
         if not self.enabled:
             return
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "a")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = open(self.path, "a")
+        except OSError as err:
+            raise InputError(f"{self.path}: cannot write the run log ({os_reason(err)})") from None
         if self.progress:
             from tqdm.auto import tqdm
 
@@ -59,15 +65,36 @@ class RunLogger:
         if self._file is None:
             return
         record = {**record, "time": round(time.perf_counter() - self._t0, 3)}
-        self._file.write(json.dumps(record) + "\n")
-        self._file.flush()
+        try:
+            self._file.write(json.dumps(record) + "\n")
+            self._file.flush()
+        except OSError as err:  # a full disk: a torn last line at worst, which --resume drops
+            raise InputError(f"{self.path}: cannot write the run log ({os_reason(err)})") from None
 
     def truncate_after(self, step: int) -> None:
         """Drop lines of steps after ``step`` (a killed run logged past its last checkpoint)."""
         if not self.enabled or not self.path.is_file():
             return
-        keep = [line for line in self.path.read_text().splitlines() if line and json.loads(line).get("step", 0) <= step]
-        self.path.write_text("".join(line + "\n" for line in keep))
+        try:
+            text = self.path.read_text()
+        except (OSError, UnicodeDecodeError) as err:
+            raise InputError(f"{self.path}: cannot read the run log ({err})") from None
+        lines = text.splitlines()
+        keep = []
+        for number, line in enumerate(lines, start=1):
+            if not line.strip():
+                continue
+            try:
+                record = json.loads(line)
+            except json.JSONDecodeError:
+                if number == len(lines):
+                    break  # a torn last line (the disk filled up while logging): dropped
+                raise InputError(f"{self.path}:{number}: not a JSON line; the run log is damaged") from None
+            if not isinstance(record, dict):
+                raise InputError(f"{self.path}:{number}: not a JSON object; the run log is damaged")
+            if record.get("step", 0) <= step:
+                keep.append(line)
+        atomic_write_text(self.path, "".join(line + "\n" for line in keep))
 
     def close(self) -> None:
         for handle in (self._bar, self._tb, self._file):

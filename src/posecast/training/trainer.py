@@ -18,6 +18,7 @@ from typing import Protocol
 import torch
 from torch import nn
 
+from posecast.errors import InputError
 from posecast.forecaster import FORECASTER_FORMAT
 from posecast.training.checkpoint import capture_rng_state, load_checkpoint, restore_rng_state, save_atomic
 from posecast.training.config import TrainConfig
@@ -75,10 +76,13 @@ class Trainer:
         self.steps_per_epoch = max(1, int(config.steps_per_epoch or steps_per_epoch or (own() if own else 1)))
         self.payload, self.dist, self.device = dict(payload or {}), dist, torch.device(device)
         self.trainable = any(p.requires_grad for p in model.parameters())
-        self.optimizer = torch.optim.Adam(model.parameters(), lr=config.lr) if self.trainable else None  # default betas
+        # default betas; weight_decay is Adam's L2 term (torch.optim.Adam, as siMLPe uses it), not AdamW's
+        self.optimizer = (torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+                          if self.trainable else None)  # fmt: skip
         self.net = self._wrap(model)
         self.stopper = EarlyStopping(patience=config.patience, min_improvement=config.min_improvement)
         self.step, self.finished, self.last_score, self.last_validated = 0, False, math.nan, -1
+        self.resumed_finished = False  # resumed a run that had already finished: nothing new to log
         self.log = RunLogger(self.run_dir, enabled=dist.is_main, progress=progress, total=config.max_steps)
 
     # --- public --------------------------------------------------------------------------
@@ -118,18 +122,24 @@ class Trainer:
 
     def resume(self, path: str | Path | None = None) -> int:
         """Continue from ``last.pt`` (or ``path``): weights, optimiser, step, RNG and sampler states."""
-        ckpt = load_checkpoint(path or self.checkpoint_dir / "last.pt")
-        state = ckpt["train"]
-        self.model.load_state_dict(ckpt["model"])
-        if self.optimizer is not None:
-            self.optimizer.load_state_dict(state["optimizer"])
-        self.batches.load_state_dict(state["batches"])
-        self.stopper.load_state_dict(state["early_stopping"])
-        self.step = int(state["step"])
-        # a finished run goes on where max_steps was raised since (and it did not stop early)
-        self.finished = bool(state["finished"]) and (self.stopper.should_stop or self.step >= self.cfg.max_steps)
-        self.last_score, self.last_validated = float(state["last_score"]), int(state["last_validated"])
-        restore_rng_state(state["rng"][min(self.dist.rank, len(state["rng"]) - 1)])
+        path = Path(path or self.checkpoint_dir / "last.pt")
+        ckpt = load_checkpoint(path, format=CHECKPOINT_FORMAT)
+        try:  # a damaged or foreign checkpoint: missing entries, weights of other shapes
+            state = ckpt["train"]
+            self.model.load_state_dict(ckpt["model"])
+            if self.optimizer is not None:
+                self.optimizer.load_state_dict(state["optimizer"])
+            self.batches.load_state_dict(state["batches"])
+            self.stopper.load_state_dict(state["early_stopping"])
+            self.step = int(state["step"])
+            # a finished run goes on where max_steps was raised since (and it did not stop early)
+            self.finished = bool(state["finished"]) and (self.stopper.should_stop or self.step >= self.cfg.max_steps)
+            self.resumed_finished = self.finished
+            self.last_score, self.last_validated = float(state["last_score"]), int(state["last_validated"])
+            restore_rng_state(state["rng"][min(self.dist.rank, len(state["rng"]) - 1)])
+        except (KeyError, TypeError, ValueError, RuntimeError, IndexError, AttributeError) as err:
+            detail = " ".join(str(err).split())[:300]
+            raise InputError(f"{path}: not a resumable training checkpoint ({type(err).__name__}: {detail})") from None
         self.log.truncate_after(self.step)
         return self.step
 
@@ -158,7 +168,8 @@ class Trainer:
 
     def _lr(self) -> float:
         c = self.cfg
-        return learning_rate(self.step, self.epoch, base=c.lr, mode=c.decay, rate=c.decay_rate, every=c.decay_every)
+        return learning_rate(self.step, self.epoch, base=c.lr, mode=c.decay, rate=c.decay_rate, every=c.decay_every,
+                             milestones=c.lr_milestones, values=c.lr_values)  # fmt: skip
 
     def _mean_over_ranks(self, loss: torch.Tensor) -> float:
         if self.dist.enabled:
@@ -184,11 +195,20 @@ class Trainer:
             with torch.no_grad():
                 score = float(self.validate_fn(self.model))
         score = broadcast_float(score, self.dist, device=self.device)
+        if not math.isfinite(score):
+            self._invalid_score(score)
         self.last_score, self.last_validated = score, self.step
         improved = self.stopper.update(score, step=self.step)
         self.log.validation(self.step, score=score, best=self.stopper.best, bad_rounds=self.stopper.bad_rounds)
         if improved:
             self._save("best.pt", with_train_state=False)
+
+    def _invalid_score(self, score: float) -> None:
+        last = self.checkpoint_dir / "last.pt"
+        kept = f"the last good checkpoint {last} is kept" if last.is_file() else "no checkpoint was written yet"
+        self.log.event({"step": self.step, "validation": str(score), "diverged": True})
+        raise TrainingDiverged(f"validation score {score} at step {self.step}: the model's predictions are not finite "
+                               f"numbers; {kept}")  # fmt: skip
 
     def _save_last(self) -> None:
         self._save("last.pt", with_train_state=True)
@@ -222,7 +242,9 @@ class Trainer:
         # wrote (the other ranks may run on other nodes).
         best = self.checkpoint_dir / "best.pt"
         if self.dist.is_main and self.validate_fn is not None and best.is_file():
-            self.model.load_state_dict(load_checkpoint(best)["model"])
+            self.model.load_state_dict(load_checkpoint(best, format=CHECKPOINT_FORMAT)["model"])
+            if self.resumed_finished:
+                return  # this run logged its restored_best line when it finished
             self.log.event({"step": self.step, "restored_best": self.stopper.best_step, "best": self.stopper.best})
 
     def _wrap(self, model: nn.Module) -> nn.Module:

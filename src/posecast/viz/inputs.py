@@ -29,7 +29,7 @@ from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
 __all__ = ["Clip", "is_predictions_file", "read_motion_file", "motion_clip", "prediction_clip", "DEFAULT_FPS"]
 
 #: frame rate of a predictions file, which does not store one (the protocols' rates, SPEC §5).
-DEFAULT_FPS = {"smpl": 60.0, "h36m": 25.0}
+DEFAULT_FPS = {"smpl": 60.0, "h36m": 25.0, "cmu": 60.0}
 
 
 @dataclass
@@ -66,10 +66,13 @@ def _npz_keys(path: Path) -> list[str]:
 
 
 def _text_columns(path: Path) -> int:
-    with open(path) as f:
-        for line in f:
-            if line.strip():
-                return len(line.split(","))
+    try:
+        with open(path) as f:
+            for line in f:
+                if line.strip():
+                    return len(line.split(","))
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text table (binary content)") from None
     raise InputError(f"{path}: no frames")
 
 
@@ -88,9 +91,11 @@ def read_motion_file(path: str | Path) -> Motion:
         if "poses" in keys:
             return read_amass(path)
         if "expmap" in keys:
-            with np.load(path) as archive:
-                columns = archive["expmap"].shape[-1]
-            return _read_rows(path, columns)
+            with np.load(path, allow_pickle=False) as archive:
+                shape = archive["expmap"].shape if "expmap" in archive.files else ()
+            if len(shape) != 2:
+                raise InputError(f"{path}: 'expmap' must be a (T, 99 or 117) table, got shape {shape}")
+            return _read_rows(path, shape[-1])
         raise InputError(f"{path}: no 'poses', 'expmap' or 'pred' array (has {sorted(keys)})")
     if suffix in (".txt", ".csv"):
         columns = _text_columns(path)
@@ -146,6 +151,8 @@ def motion_clip(path: str | Path, *, start: int = 0, frames: int | None = None, 
 def _to_rotations(x: np.ndarray, *, skeleton: Skeleton, rep: str, name: str, where: str) -> torch.Tensor:
     """(T, F) flat poses of one sample → (T, J, 3, 3) local rotations of every joint."""
     d = REPRESENTATION_SIZES[rep]
+    if x.dtype.kind != "f":
+        raise InputError(f"{where}: {name} holds {x.dtype} values, expected floating-point numbers")
     x = torch.as_tensor(x, dtype=torch.float64)
     if not torch.isfinite(x).all():
         raise InputError(f"{where}: {name} holds NaN or Inf")
@@ -161,6 +168,12 @@ def _to_rotations(x: np.ndarray, *, skeleton: Skeleton, rep: str, name: str, whe
     if rep == "quat":
         joints = joints / joints.norm(dim=-1, keepdim=True)
     rot = convert(joints, rep, "rotmat").unflatten(-1, (3, 3))
+    if rep == "rotmat" and name != "pred":  # ground truth must be rotations; a network's raw output need not be
+        eye = torch.eye(3, dtype=rot.dtype)
+        error = float((rot @ rot.transpose(-1, -2) - eye).abs().amax()) if rot.numel() else 0.0
+        if error > 1e-3 or bool((torch.linalg.det(rot) <= 0).any()):
+            raise InputError(f"{where}: {name} is not made of rotation matrices (largest |RRᵀ − I| = {error:.3g}); "
+                             "check --rep")  # fmt: skip
     if rep == "rotmat":
         rot = project_to_rotation(rot)  # raw network matrices: draw the nearest rotation (as SPEC §4 scores it)
     return skeleton.full_from_major(rot) if rot.shape[-3] == skeleton.num_major else rot

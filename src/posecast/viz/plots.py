@@ -25,7 +25,6 @@ from posecast.errors import InputError
 from posecast.metrics import auc_threshold_count
 
 __all__ = [
-    "PROTOCOL_FPS",
     "load_result",
     "pck_until",
     "plot_pck",
@@ -33,10 +32,9 @@ __all__ = [
     "save_figure",
 ]
 
-#: frames per second of each protocol's target frames (SPEC §1, §5).
-PROTOCOL_FPS = {"amass-spl": 60.0, "bvh-spl": 60.0, "h36m-srnn": 25.0, "h36m-256": 25.0}
 
 _METRIC_LABELS = {
+    "mpjpe": "MPJPE (mm)",
     "euler": "Euler angle error (rad)",
     "joint_angle": "joint angle error (rad)",
     "positional": "positional error (thigh units)",
@@ -83,10 +81,9 @@ def pck_until(result: Mapping, t: int) -> tuple[np.ndarray, np.ndarray]:
 def _fps(result: Mapping, fps: float | None) -> float:
     if fps is not None:
         return float(fps)
-    protocol = result.get("protocol")
-    if protocol not in PROTOCOL_FPS:
-        raise InputError(f"unknown protocol {protocol!r}: pass fps= explicitly")
-    return PROTOCOL_FPS[protocol]
+    if "fps" not in result:  # results carry their protocol's frame rate (posecast.evaluation)
+        raise InputError(f"result of protocol {result.get('protocol')!r} states no fps: pass fps= explicitly")
+    return float(result["fps"])
 
 
 def _new_figure(num_panels: int, *, panel_size: tuple[float, float], dpi: int) -> Figure:
@@ -106,7 +103,7 @@ def plot_pck(
 ) -> Figure:
     """PCK versus threshold ρ, one panel per horizon, one line per run (``{label: result}``).
 
-    ``fps``: the frame rate of the target frames; by default taken from each result's protocol.
+    ``fps``: the frame rate of the target frames; by default each result's ``fps``.
     A horizon of ``ms`` milliseconds is ``round(ms · fps / 1000)`` frames. ``limit_thresholds``:
     use only the thresholds :func:`posecast.metrics.auc_threshold_count` gives for that horizon, as Fig. 8 does.
     """

@@ -69,8 +69,11 @@ def _read_npz(path: Path, key: str) -> np.ndarray:
         with np.load(path, allow_pickle=False) as archive:
             if key not in archive.files:
                 raise InputError(f"{path}: no array {key!r} in the archive (has {sorted(archive.files)})")
-            return np.asarray(archive[key])
+            table = np.asarray(archive[key])
     except InputError:
         raise
-    except Exception as err:  # zipfile.BadZipFile, ValueError for pickled content, OSError
+    except Exception as err:  # zipfile.BadZipFile, ValueError for pickled content, OSError, EOFError
         raise InputError(f"{path}: cannot read npz archive: {err}") from None
+    if table.dtype.kind != "f":
+        raise InputError(f"{path}: {key!r} holds {table.dtype} values, expected floating-point numbers")
+    return table

@@ -41,26 +41,49 @@ def _decode(value: np.ndarray) -> str:
     return item.decode("utf-8", errors="replace") if isinstance(item, bytes) else str(item)
 
 
+def _numbers(archive, key: str, path: Path) -> np.ndarray:
+    """Field ``key`` of an AMASS archive; a field of strings or other non-numbers is an :class:`InputError`."""
+    value = np.asarray(archive[key])
+    if value.dtype.kind not in "fiu" or value.dtype == np.bool_:
+        raise InputError(f"{path}: {key!r} holds {value.dtype} values, expected numbers")
+    return value
+
+
 def _read_official(path: Path) -> tuple[np.ndarray, dict]:
     """``poses`` and the other fields of an AMASS npz archive (any of them may be absent but poses)."""
     try:
         archive = np.load(path, allow_pickle=False)
     except Exception as err:  # BadZipFile, ValueError (pickled object arrays), OSError
         raise InputError(f"{path}: cannot read npz archive: {err}") from None
+    if not hasattr(archive, "files"):
+        raise InputError(f"{path}: a single .npy array, not an .npz archive")
     with archive:
         if "poses" not in archive.files:
             raise InputError(f"{path}: no array 'poses' in the archive (has {sorted(archive.files)})")
-        poses = np.asarray(archive["poses"])
-        fields = {}
-        if "trans" in archive.files:
-            fields["trans"] = np.asarray(archive["trans"], dtype=np.float32)
-        for key in ("mocap_framerate", "mocap_frame_rate"):  # AMASS SMPL-H / SMPL-X spelling
-            if key in archive.files:
-                fields["fps"] = float(np.asarray(archive[key]).item())
-        if "gender" in archive.files:
-            fields["gender"] = _decode(archive["gender"])
-        if "betas" in archive.files:
-            fields["betas"] = np.asarray(archive["betas"], dtype=np.float64).ravel().tolist()
+        try:
+            poses = _numbers(archive, "poses", path)
+            if poses.dtype.kind != "f":
+                raise InputError(f"{path}: 'poses' holds {poses.dtype} values, expected floating-point axis-angles")
+            fields = {}
+            if "trans" in archive.files:
+                fields["trans"] = _numbers(archive, "trans", path).astype(np.float32)
+            for key in ("mocap_framerate", "mocap_frame_rate"):  # AMASS SMPL-H / SMPL-X spelling
+                if key in archive.files:
+                    rate = _numbers(archive, key, path)
+                    if rate.size != 1:
+                        raise InputError(f"{path}: {key!r} must be one number, got shape {rate.shape}")
+                    fields["fps"] = float(rate.item())
+            if "gender" in archive.files:
+                gender = np.asarray(archive["gender"])
+                if gender.dtype.kind not in "US" or gender.size != 1:
+                    raise InputError(f"{path}: 'gender' must be one string, got {gender.dtype} of shape {gender.shape}")
+                fields["gender"] = _decode(gender)
+            if "betas" in archive.files:
+                fields["betas"] = _numbers(archive, "betas", path).astype(np.float64).ravel().tolist()
+        except InputError:
+            raise
+        except Exception as err:  # noqa: BLE001 — a damaged member of the zip (BadZipFile, EOFError, ValueError, OSError)
+            raise InputError(f"{path}: cannot read npz archive: {err}") from None
     if poses.ndim != 2 or poses.shape[0] == 0:
         raise InputError(f"{path}: 'poses' must be a (T, C) table with T > 0, got shape {poses.shape}")
     if poses.shape[1] not in _POSE_WIDTHS:

@@ -42,11 +42,11 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-import roma
 import torch
 
 from posecast.data.motion import Motion
 from posecast.errors import InputError
+from posecast.fileio import atomic_write_text
 from posecast.rotations import expmap_to_rotmat, rotmat_to_expmap
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
 
@@ -135,6 +135,8 @@ def write_bvh(
     local = expmap_to_rotmat(rot)  # (T, J, 3, 3)
     if skel.composition == "left":
         local = local.transpose(-1, -2)  # row-vector rotation → the same rotation for column vectors
+    import roma  # here: its import costs about a second (torch._dynamo)
+
     euler = torch.rad2deg(roma.rotmat_to_euler(order, local)).numpy()  # (T, J, 3), listed order
     # MOTION columns follow the hierarchy's depth-first order, not posecast's joint order.
     motion = np.concatenate([root_pos * scale, euler[:, _depth_first(skel)].reshape(num_frames, -1)], axis=1)
@@ -143,8 +145,7 @@ def write_bvh(
     _write_joint(lines, skel, 0, depth=0, order=order, scale=scale)
     lines += ["MOTION", f"Frames: {num_frames}", f"Frame Time: {1.0 / fps:.8f}"]
     lines += [" ".join(f"{v:.6f}" for v in row) for row in motion]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(lines) + "\n")
+    atomic_write_text(path, "\n".join(lines) + "\n")
     return path
 
 
@@ -249,11 +250,21 @@ def read_bvh(path: str | Path, *, match_preset: bool = True) -> BvhMotion:
     _read_block(src, joints, words[1], parent=-1)
     if src.peek() and src.peek()[0] == "ROOT":
         raise src.error("more than one ROOT is not supported")
+    seen = set()
+    for joint in joints:
+        if joint.name in seen:
+            raise InputError(f"{path}: joint name {joint.name!r} occurs twice; each joint needs its own name")
+        seen.add(joint.name)
     fps, table = _read_motion(src, joints)
     return _to_motion(path, joints, fps, table, match_preset=match_preset)
 
 
-def _read_block(src: _Lines, joints: list[_Joint], name: str, *, parent: int) -> None:
+_MAX_DEPTH = 256  # joints deep; a body has about 10, and Python's recursion would give out near 1000
+
+
+def _read_block(src: _Lines, joints: list[_Joint], name: str, *, parent: int, depth: int = 0) -> None:
+    if depth > _MAX_DEPTH:
+        raise src.error(f"joint {name!r} is nested more than {_MAX_DEPTH} levels deep; not a body hierarchy")
     line, words = src.next("{")
     if words != ["{"]:
         raise src.error(f"expected '{{' after joint {name!r}, got {' '.join(words)!r}", line)
@@ -276,7 +287,7 @@ def _read_block(src: _Lines, joints: list[_Joint], name: str, *, parent: int) ->
         elif key == "JOINT":
             if len(words) != 2:
                 raise src.error(f"expected 'JOINT name', got {' '.join(words)!r}", line)
-            _read_block(src, joints, words[1], parent=index)
+            _read_block(src, joints, words[1], parent=index, depth=depth + 1)
         elif key == "End" and words[1:] == ["Site"]:
             joint.end_site = _read_end_site(src)
         else:
@@ -366,6 +377,8 @@ def _read_motion(src: _Lines, joints: list[_Joint]) -> tuple[float, np.ndarray]:
 
 def _to_motion(path: Path, joints: list[_Joint], fps: float, table: np.ndarray, *, match_preset: bool) -> BvhMotion:
     num_frames, num_joints = table.shape[0], len(joints)
+    import roma  # here: its import costs about a second (torch._dynamo)
+
     local = torch.eye(3, dtype=torch.float64).repeat(num_frames, num_joints, 1, 1)
     trans = None
     joint_positions = {}

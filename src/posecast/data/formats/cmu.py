@@ -8,7 +8,7 @@ File layout, field by field
 - Captured at 120 Hz (not stored in the file); the benchmark loaders keep every 2nd frame.
 - The development copy stores the same table as ``.npz`` (key ``expmap``, (T, 117) float32).
 
-There is no CMU :class:`~posecast.skeleton.Skeleton` preset yet; motions carry ``skeleton="cmu"``.
+Motions carry ``skeleton="cmu"``, the 38-joint preset of :func:`posecast.skeleton.get_skeleton`.
 """
 
 from __future__ import annotations
@@ -20,7 +20,11 @@ import numpy as np
 from posecast.data.formats._common import read_table
 from posecast.data.motion import Motion
 
-__all__ = ["CMU_FPS", "CMU_COLUMNS", "CMU_NUM_JOINTS", "read_cmu_rows", "read_cmu"]
+__all__ = ["CMU_FPS", "CMU_COLUMNS", "CMU_NUM_JOINTS", "CMU_ACTIONS", "read_cmu_rows", "read_cmu"]
+
+#: the 8 benchmark actions of Li et al.'s split (SPEC §9), one test file ``{action}_1`` each.
+CMU_ACTIONS = ("basketball", "basketball_signal", "directing_traffic", "jumping", "running", "soccer", "walking",
+               "washwindow")  # fmt: skip
 
 CMU_FPS = 120.0
 CMU_COLUMNS = 117

@@ -1,0 +1,7 @@
+# RNN on CMU-Mocap: cmu/rnn-spl with the plain output layer and MSE.
+base: cmu/rnn-spl
+model:
+  head: dense
+  head_hidden: 960
+train:
+  loss: mse

@@ -1,0 +1,190 @@
+"""What ``posecast view`` shows: models' predictions on a protocol's windows, or files, as a :class:`ViewSet`.
+
+This sits in the evaluation layer because checkpoints predict on protocol windows here; the page
+itself (positions → HTML) is :mod:`posecast.viz.view`, and predictions or motion files are read
+by :func:`posecast.viz.view.files_view_set` through :mod:`posecast.viz.inputs`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from posecast.errors import InputError
+from posecast.evaluation.protocols import get_protocol
+from posecast.evaluation.runner import baseline_forecaster, predict_samples
+from posecast.evaluation.samples import ProtocolSamples, protocol_samples
+from posecast.forecaster import Forecaster
+from posecast.rotations import expmap_to_rotmat, project_to_rotation
+from posecast.viz.view import MPJPE_METRIC, ViewSet, ViewWindow, files_view_set, positions_of, serve_view, view_url, write_view
+
+__all__ = ["view", "collect_view", "checkpoint_view_set", "forecasters_view_set", "pick_windows", "is_checkpoint", "DEFAULT_WINDOWS"]
+
+#: at most this many windows of a protocol go into one page (h36m-256 has 3840): 256 H3.6M windows
+#: with three models make a page of about 10 MB
+DEFAULT_WINDOWS = 256
+_DEFAULT_PROTOCOL = {"smpl": "amass-spl", "h36m": "h36m-srnn"}
+
+
+def is_checkpoint(path: str | Path) -> bool:
+    """A run folder or a ``.pt`` checkpoint (what :meth:`Forecaster.load` reads)."""
+    path = Path(path)
+    return path.is_dir() or path.suffix == ".pt"
+
+
+def pick_windows(count: int, limit: int | None) -> np.ndarray:
+    """Indices of at most ``limit`` of ``count`` windows, spread evenly so every action keeps some."""
+    if limit is not None and limit < 1:
+        raise InputError(f"--windows must be at least 1, got {limit}")
+    if limit is None or limit >= count:
+        return np.arange(count)
+    return np.unique(np.linspace(0, count - 1, limit).round().astype(int))
+
+
+def forecasters_view_set(forecasters: Mapping[str, Forecaster], samples: ProtocolSamples, *, data: str = "",
+                         windows: int | None = DEFAULT_WINDOWS) -> ViewSet:  # fmt: skip
+    """Each forecaster's prediction of the windows of ``samples`` (at most ``windows`` of them).
+
+    Rotation protocols: positions by forward kinematics in thigh units, the joints the models do
+    not predict (SMPL: the root) at rest in all tracks. MPJPE protocols: positions in mm as they
+    are scored, the joints a model does not predict taken from the ground truth (scored as exact).
+    """
+    skel = samples.scoring_skeleton()
+    count = len(samples.seed)
+    pick = pick_windows(count, windows)
+    actions = samples.actions[pick] if samples.actions is not None else None
+    sub = dataclasses.replace(samples, seed=samples.seed[pick], target=samples.target[pick], actions=actions)
+    mpjpe = samples.protocol.metric == "mpjpe"
+    seed_pos, truth_pos = (_truth_mm if mpjpe else _truth_modelled)(sub, skel)
+    preds = {}
+    for label, forecaster in forecasters.items():
+        pred = predict_samples(forecaster, sub)  # rotations (N, T, K, 3, 3), or mm (N, T, P, 3)
+        if mpjpe:
+            full = truth_pos.copy()
+            full[..., list(skel.position_joints) if pred.shape[-2] != skel.num_joints else slice(None), :] = pred.numpy()
+            preds[label] = full
+        else:
+            # projected as the metrics project it (SPEC §4): raw matrices need not be rotations
+            preds[label] = positions_of(skel.full_from_major(project_to_rotation(pred)), skel)
+    view_windows = [ViewWindow(str(actions[n]) if actions is not None else samples.split, _index_in_action(samples, int(pick[n])),
+                               seed_pos[n], truth_pos[n], {label: p[n] for label, p in preds.items()})
+                    for n in range(len(pick))]  # fmt: skip
+    note = f"{len(pick)} of the {count} windows" if len(pick) < count else ""
+    extra = {"units": "mm", "metric": MPJPE_METRIC, "error_joints": tuple(skel.position_joints)} if mpjpe else {}
+    return ViewSet(skel, samples.protocol.fps, view_windows, tuple(forecasters), protocol=samples.protocol.name, data=data,
+                   note=note, **extra)  # fmt: skip
+
+
+def _truth_modelled(samples: ProtocolSamples, skel) -> tuple[np.ndarray, np.ndarray]:
+    """Seed and target positions of the joints the models predict; the others (SMPL: the root) at rest."""
+    major = list(skel.major_joints)
+
+    def positions(expmap: np.ndarray) -> np.ndarray:
+        return positions_of(skel.full_from_major(expmap_to_rotmat(torch.as_tensor(expmap[..., major, :], dtype=torch.float64))), skel)
+
+    return positions(samples.seed), positions(samples.target)
+
+
+def _truth_mm(samples: ProtocolSamples, skel) -> tuple[np.ndarray, np.ndarray]:
+    """Seed and target positions in mm as the MPJPE protocols score them (SPEC §7)."""
+
+    def positions(expmap: np.ndarray) -> np.ndarray:
+        return skel.positions_mm(expmap_to_rotmat(torch.as_tensor(expmap, dtype=torch.float64))).numpy()
+
+    return positions(samples.seed), positions(samples.target)
+
+
+def _index_in_action(samples: ProtocolSamples, n: int) -> int:
+    """Window ``n``'s index among the windows of its action (its index in the protocol where there are no actions)."""
+    if samples.actions is None:
+        return n
+    return int((samples.actions[:n] == samples.actions[n]).sum())
+
+
+def checkpoint_view_set(checkpoints: Sequence[str | Path], *, data: str | Path, protocol: str | None = None,
+                        windows: int | None = DEFAULT_WINDOWS, baselines: Sequence[str] = ()) -> ViewSet:  # fmt: skip
+    """Predictions of each checkpoint (or run folder), and of the named baselines, on the windows of
+    ``protocol`` from ``data``."""
+    forecasters = {label: Forecaster.load(path) for label, path in zip(_labels(checkpoints), checkpoints)}
+    if protocol is None:
+        if not forecasters:
+            raise InputError(f"{data}: name the --protocol whose windows the baselines predict")
+        protocol = _DEFAULT_PROTOCOL.get(next(iter(forecasters.values())).skeleton.name, "bvh-spl")
+    proto = get_protocol(protocol)
+    for label, forecaster in forecasters.items():
+        if not proto.accepts_skeleton(forecaster.skeleton.name):
+            raise InputError(f"{label}: model skeleton {forecaster.skeleton.name!r} does not match protocol "
+                             f"{proto.name} ({proto.skeleton})")  # fmt: skip
+    samples = protocol_samples(data, proto)
+    for name in baselines:
+        label = name if name not in forecasters else f"{name} (baseline)"
+        forecasters[label] = baseline_forecaster(name, skeleton=samples.scoring_skeleton(), protocol=proto)
+    return forecasters_view_set(forecasters, samples, data=str(data), windows=windows)
+
+
+def _labels(paths: Sequence[str | Path]) -> list[str]:
+    """A label per checkpoint: the run folder's name (``RUN/checkpoints/best.pt`` → ``RUN``), made unique."""
+    labels = []
+    for path in paths:
+        path = Path(path)
+        in_run = path.suffix == ".pt" and path.parent.name == "checkpoints"
+        base = path.parent.parent.name if in_run else path.stem if path.suffix else path.name
+        label, k = base or str(path), 2
+        while label in labels:
+            label, k = f"{base}-{k}", k + 1
+        labels.append(label)
+    return labels
+
+
+def collect_view(sources: Sequence[str | Path], *, data: str | Path | None = None, protocol: str | None = None,
+                 skeleton: str | None = None, rep: str = "rotmat", fps: float | None = None,
+                 windows: int | None = DEFAULT_WINDOWS, up: str = "auto", baselines: Sequence[str] = ()) -> ViewSet:  # fmt: skip
+    """The :class:`ViewSet` of ``sources``: checkpoints and ``baselines`` (with ``data``), predictions files or motion files."""
+    if not sources and not baselines:
+        raise InputError("view: give at least one SOURCE (a run folder or checkpoint, a predictions .npz or a motion file)")
+    for source in sources:
+        if not Path(source).exists():
+            raise InputError(f"{source}: no such file or folder")
+    kinds = {is_checkpoint(s) for s in sources}
+    if len(kinds) > 1:
+        raise InputError(f"{sources[0]}: give checkpoints or files, not both in one view")
+    if kinds != {False}:
+        if data is None:
+            raise InputError(f"{(list(sources) or ['--baseline'])[0]}: models predict on a protocol's windows; give --data STORE "
+                             f"(and --protocol)")  # fmt: skip
+        return checkpoint_view_set(sources, data=data, protocol=protocol, windows=windows, baselines=baselines)
+    if baselines:
+        raise InputError(f"{sources[0]}: --baseline predicts on a protocol's windows; it goes with checkpoints and --data, not files")
+    if protocol is not None:
+        proto = get_protocol(protocol)
+        skeleton = skeleton or proto.skeleton
+        fps = fps or proto.fps
+    view_set = files_view_set(list(sources), skeleton=skeleton, rep=rep, fps=fps, protocol=protocol, up=up)
+    pick = pick_windows(len(view_set.windows), windows)
+    if len(pick) < len(view_set.windows):
+        view_set.note = f"{len(pick)} of the {len(view_set.windows)} windows"
+        view_set.windows = [view_set.windows[i] for i in pick]
+    return view_set
+
+
+def view(sources: Sequence[str | Path], *, out: str | Path = "view.html", serve: bool = False, title: str | None = None,
+         echo: Callable[[str], None] = print, **options) -> Path:  # fmt: skip
+    """Write the page of ``sources`` to ``out`` (options as :func:`collect_view`); ``serve``: serve it on localhost until interrupted."""
+    out = Path(out)
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise InputError(f"{out}: the view is an HTML page; give --out a .html name")  # before any prediction runs
+    path = write_view(out, collect_view(sources, **options), title=title)
+    echo(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+    if serve:
+        server = serve_view(path)
+        echo(f"serving {view_url(server, path)} (Ctrl-C stops)")
+        try:
+            threading.Event().wait()  # the server runs in its own thread; this one waits for Ctrl-C
+        finally:
+            server.shutdown()
+    return path

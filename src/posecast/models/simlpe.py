@@ -1,0 +1,211 @@
+"""siMLPe (Guo et al., *Back to MLP: A Simple Baseline for Human Motion Prediction*, WACV 2023; SPEC §8).
+
+One roll-out maps the last S = 50 frames of the flat pose vector (H3.6M: the 22 position joints in
+metres, 66 values) to the next 10:
+
+    seed (B, S, C) ─DCT─► coefficients (B, S, C) ─fc_in─► ─48 × [h ← h + LN(FC_t(h))]─► ─fc_out─► ─IDCT, first 10 rows─► offsets (B, 10, C) ─+ last seed frame─► (B, 10, C)
+
+- DCT: the orthonormal DCT-II over time, ``D[k, i] = w_k cos(π (i + ½) k / S)`` (``w_0 = √(1/S)``,
+  else ``√(2/S)``); the inverse is ``Dᵀ``.
+- ``fc_in``, ``fc_out``: ``Linear(C, C)`` on each coefficient row (over the channels).
+- A block: ``FC_t`` = ``Linear(S, S)`` along the coefficient axis, then a layer norm over the C
+  channels of each coefficient row (ε 1e-5, learned scale and shift of shape C), added to its input.
+- No residual around the whole stack: an early ``model.py`` of siMLPe added the stack's input to
+  its output once more (``h₀ + blocks(h₀)``); the released code (``motion_mlp``) does not, nor SPEC §8,
+  and only without it do the released weights give siMLPe's published errors (80 ms walking: 10.0
+  mm instead of 14.5; benchmarks/RESULTS.md).
+- Initialisation: ``FC_t`` and ``fc_out`` Xavier-uniform with gain 1e-8, zero bias, so the network
+  starts as "repeat the last seed frame"; ``fc_in`` keeps PyTorch's default. 137,580 parameters on H3.6M.
+- More than 10 frames: roll-outs of 10, each appending its frames to the window and dropping the
+  oldest (25 frames = 3 roll-outs, the last cut to 5). ``forward`` runs the roll-outs the target
+  needs on the model's own outputs (training on 10 target frames is siMLPe's single roll-out).
+
+The network works on any flat vector (any skeleton, joint count and representation); its sizes
+follow ``feature_size``.
+
+**The SPL variant** (``head: spl``, with ``simlpe_head_on: frames`` in ``h36m3d/simlpe-spl``). The
+output layer ``fc_out`` is replaced by the structured prediction layer of Aksan et al. (one
+``Linear(H)-ReLU-Linear(3)`` a joint, reading the context and its parent's prediction, joints in
+kinematic-chain order; the tree of the position joints is ``Skeleton.modelled_parents("xyz")``: a
+joint's parent is its nearest predicted ancestor). It runs on the *decoded frames*: the stack's
+output is first taken back to time by the IDCT (``(B, 10, C)``, one context vector a future frame),
+then the SPL predicts each joint's offset from the last seed frame, frame by frame. Why there: the
+SPL's idea is that a joint's pose depends on its parent's *pose*, which exists per frame; a DCT
+coefficient row is one frequency of the whole window, and a per-joint ReLU on it has no kinematic
+meaning. Moving ``fc_out`` behind the IDCT changes nothing else: a linear layer commutes with the
+IDCT (up to how its bias is spread over the frames), so ``simlpe`` and ``simlpe-spl`` differ in the
+structure of the output layer only. The SPL's output weights start 1e-8 times their default (zero
+bias), so siMLPe-SPL also starts as the identity. ``simlpe_head_on: coefficients`` puts any head
+(the SPL included) where ``fc_out`` is, on the coefficient rows.
+
+``released_state_dict`` maps the authors' released ``state_dict`` (either key naming) onto this
+module's keys.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import torch
+from torch import nn
+
+from posecast.errors import InputError
+from posecast.models.base import ModelOutput, MotionModel
+from posecast.models.config import ModelConfig
+from posecast.models.heads import SPLHead, build_head
+from posecast.models.registry import register_model
+from posecast.skeleton import Skeleton
+
+__all__ = ["SiMLPe", "dct_matrix", "released_state_dict", "load_released"]
+
+_INIT_GAIN = 1e-8  # siMLPe's Xavier gain for the temporal FCs and fc_out: the network starts as the identity
+
+
+def dct_matrix(n: int) -> torch.Tensor:
+    """The orthonormal DCT-II matrix ``(n, n)`` float64: coefficients = ``D @ frames``, frames = ``Dᵀ @ coefficients``."""
+    k = torch.arange(n, dtype=torch.float64)[:, None]
+    i = torch.arange(n, dtype=torch.float64)[None, :]
+    weight = torch.full((n, 1), math.sqrt(2.0 / n), dtype=torch.float64)
+    weight[0] = math.sqrt(1.0 / n)
+    return weight * torch.cos(math.pi * (i + 0.5) * k / n)
+
+
+class Block(nn.Module):
+    """``h ← h + LN(FC_t(h))`` on ``(S, B, C)``: the FC mixes the S coefficients, the norm the C channels.
+
+    Coefficient-major layout: ``FC_t`` is one GEMM ``(S, S) @ (S, B·C)`` and the norm runs over the
+    contiguous last axis, so neither needs a transposed copy (about twice as fast on a CPU as
+    siMLPe's ``(B, C, S)``; the same numbers).
+    """
+
+    def __init__(self, frames: int, channels: int):
+        super().__init__()
+        self.fc = nn.Linear(frames, frames)
+        self.norm = nn.LayerNorm(channels, eps=1e-5)
+        nn.init.xavier_uniform_(self.fc.weight, gain=_INIT_GAIN)
+        nn.init.zeros_(self.fc.bias)
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        s, b, c = h.shape
+        y = torch.addmm(self.fc.bias.unsqueeze(1), self.fc.weight, h.reshape(s, b * c)).view(s, b, c)  # (S, B, C)
+        return h + self.norm(y)  # the norm over the C channels of each coefficient row
+
+
+@register_model("simlpe")
+class SiMLPe(MotionModel):
+    def __init__(self, cfg: ModelConfig, *, skeleton: Skeleton, rep: str):
+        super().__init__(skeleton=skeleton, rep=rep)
+        frames, channels = cfg.simlpe_frames, self.feature_size
+        self.frames, self.out_frames, self.head_on = frames, cfg.simlpe_out, cfg.simlpe_head_on
+        if rep == "xyz":
+            self.default_loss = "position_velocity"  # siMLPe's objective (SPEC §8)
+        else:
+            self.default_loss = "joint_wise" if cfg.head == "spl" else "mse"
+        dct = dct_matrix(frames)
+        self.register_buffer("dct", dct.float(), persistent=False)  # (S, S)
+        self.register_buffer("idct", dct.T[: cfg.simlpe_out].contiguous().float(), persistent=False)  # (O, S)
+        self.fc_in = nn.Linear(channels, channels)
+        self.blocks = nn.ModuleList(Block(frames, channels) for _ in range(cfg.simlpe_blocks))
+        self.head = build_head(cfg, context_size=channels, skeleton=skeleton, rep=rep)
+        self._start_as_identity()
+
+    def _start_as_identity(self) -> None:
+        with torch.no_grad():
+            if isinstance(self.head, SPLHead):
+                self.head.output_weight.mul_(_INIT_GAIN)
+                self.head.output_bias.zero_()
+            else:  # LinearHead / DenseHead: the last Linear is ``out`` (siMLPe's fc_out)
+                nn.init.xavier_uniform_(self.head.out.weight, gain=_INIT_GAIN)
+                nn.init.zeros_(self.head.out.bias)
+
+    def _rollout(self, window: torch.Tensor) -> torch.Tensor:
+        """The last S frames ``(B, S, C)`` → the next ``out_frames`` frames ``(B, O, C)``."""
+        batch, frames, channels = window.shape
+        x = torch.mm(self.dct, window.transpose(0, 1).reshape(frames, -1))  # (S, B·C): DCT over time
+        x = self.fc_in(x.view(frames, batch, channels))  # (S, B, C): fc_in on each coefficient row
+        h = x
+        for block in self.blocks:
+            h = block(h)
+        if self.head_on == "frames":
+            context = torch.mm(self.idct, h.view(frames, -1)).view(-1, batch, channels)  # (O, B, C) decoded
+            offsets = self.head(context.transpose(0, 1))  # (B, O, C): one context a future frame
+        else:
+            out = self.head(h)  # (S, B, C): fc_out on each coefficient row
+            offsets = torch.mm(self.idct, out.reshape(frames, -1)).view(-1, batch, out.shape[-1]).transpose(0, 1)
+        return window[:, -1:] + offsets  # (B, O, C): residual on the last input frame
+
+    def _rollouts(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
+        if seed.shape[1] < self.frames:
+            raise InputError(f"siMLPe reads the last {self.frames} seed frames, got a seed of {seed.shape[1]}")
+        window, outs, done = seed[:, -self.frames :], [], 0
+        while done < num_frames:
+            out = self._rollout(window)  # (B, O, C)
+            outs.append(out)
+            done += out.shape[1]
+            window = torch.cat([window[:, out.shape[1] :], out], dim=1)  # append, drop the oldest
+        return torch.cat(outs, dim=1)[:, :num_frames]
+
+    def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:
+        self._check(seed, target)
+        return ModelOutput(self._rollouts(seed, target.shape[1]), target, seed.new_zeros(()))
+
+    def predict(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
+        self._check(seed)
+        return self._rollouts(seed, num_frames)
+
+
+# --- the released weights ----------------------------------------------------------------------
+
+# (released key pattern, our key); a block's index is group 1. Both namings of the authors' code:
+# ``motion_transformer.transformer.N`` (the released h36m_model_40000.pth) and ``motion_mlp.mlps.N``.
+_RELEASED_KEYS = (
+    (r"motion_fc_in\.(weight|bias)", "fc_in.{0}"),
+    (r"motion_fc_out\.(weight|bias)", "head.out.{0}"),
+    (r"motion_(?:transformer\.transformer|mlp\.mlps)\.(\d+)\.fc0\.fc\.(weight|bias)", "blocks.{0}.fc.{1}"),
+    (r"motion_(?:transformer\.transformer|mlp\.mlps)\.(\d+)\.norm0\.alpha", "blocks.{0}.norm.weight"),
+    (r"motion_(?:transformer\.transformer|mlp\.mlps)\.(\d+)\.norm0\.beta", "blocks.{0}.norm.bias"),
+)
+
+
+def released_state_dict(state: dict, *, source: str = "state dict") -> dict[str, torch.Tensor]:
+    """The authors' siMLPe ``state_dict`` → this module's (the plain ``head: linear`` model).
+
+    The norms' ``alpha``/``beta`` of shape ``(1, C, 1)`` become ``(C,)``. An unknown key, or a key
+    the model needs that is missing, is an :class:`InputError` naming ``source``; shapes are
+    checked by ``load_state_dict``.
+    """
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        raise InputError(f"{source}: not a siMLPe state dict (a mapping of parameter names to tensors)")
+    out: dict[str, torch.Tensor] = {}
+    unknown = []
+    for key, value in state.items():
+        key = key.removeprefix("module.")  # saved from a DataParallel wrapper
+        for pattern, template in _RELEASED_KEYS:
+            match = re.fullmatch(pattern, key)
+            if match:
+                name = template.format(*match.groups())
+                out[name] = value.reshape(-1) if name.endswith(("norm.weight", "norm.bias")) else value
+                break
+        else:
+            unknown.append(key)
+    if unknown:
+        raise InputError(f"{source}: not a siMLPe state dict (unknown keys {unknown[:3]}{' …' if len(unknown) > 3 else ''})")
+    return out
+
+
+def load_released(model: SiMLPe, state: dict, *, source: str = "state dict") -> None:
+    """Load the authors' weights into ``model`` (built with the released sizes); any mismatch is an InputError."""
+    mapped = released_state_dict(state, source=source)
+    missing = sorted(set(model.state_dict()) - set(mapped))
+    if missing:
+        raise InputError(f"{source}: incomplete siMLPe state dict ({len(missing)} tensors missing, e.g. {missing[0]!r})")
+    extra = sorted(set(mapped) - set(model.state_dict()))
+    if extra:
+        raise InputError(f"{source}: the state dict has {len(extra)} more tensors than a siMLPe of "
+                         f"{len(model.blocks)} blocks (e.g. {extra[0]!r})")  # fmt: skip
+    for name, tensor in model.state_dict().items():
+        if mapped[name].shape != tensor.shape:
+            raise InputError(f"{source}: {name} has shape {tuple(mapped[name].shape)}, a siMLPe for "
+                             f"{model.feature_size} values and {model.frames} frames needs {tuple(tensor.shape)}")  # fmt: skip
+    model.load_state_dict(mapped)

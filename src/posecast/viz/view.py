@@ -1,0 +1,362 @@
+"""The page of ``posecast view``: one self-contained HTML file with an interactive 3D skeleton viewer.
+
+A :class:`ViewSet` holds joint *positions* of a set of windows — seed, ground truth and one or more
+predictions — with the names the page shows (protocol, data, metric). :func:`build_page` turns it
+into HTML that works offline from ``file://``: three.js (MIT, bundled in ``assets/``) is inlined
+through an import map of ``data:`` URLs, and the positions travel as one gzip'd, base64'd buffer
+of int16 values, delta-coded along time (motion is smooth, so the deltas compress well). The page
+decodes it with the browser's ``DecompressionStream``.
+
+Buffer layout: window after window, each ``[seed (Ts), truth (T), pred_1 (T), ...]`` blocks of
+``(frames, J, 3)`` int16 in units of ``step``, every block delta-coded along its frames with
+16-bit wrap-around (the page sums them back in an ``Int16Array``, which wraps the same way).
+"""
+
+from __future__ import annotations
+
+import base64
+import functools
+import gzip
+import http.server
+import json
+import os
+import threading
+import webbrowser
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from posecast.errors import InputError
+from posecast.fileio import atomic_write_text, load_npz
+from posecast.skeleton import Skeleton
+
+__all__ = [
+    "ViewWindow",
+    "ViewSet",
+    "joint_sides",
+    "up_rotation",
+    "positions_of",
+    "window_errors",
+    "files_view_set",
+    "page_data",
+    "build_page",
+    "write_view",
+    "serve_view",
+    "view_url",
+    "POSITIONAL_METRIC",
+    "MPJPE_METRIC",
+]
+
+#: what the window errors and joint colours measure (the ``positional`` metric of SPEC §4, per frame)
+POSITIONAL_METRIC = "positional error (SPEC §4): joint distance after forward kinematics, root at the origin"
+#: the same for the 3D protocols, in mm
+MPJPE_METRIC = "MPJPE (SPEC §7): joint distance in mm, root position and rotation removed"
+#: int16 range used by the quantization; the top value is left free so clipping is visible in tests
+_QMAX = 32000
+#: the colour scale of the per-joint errors ends at this quantile of all of them, so that one
+#: outlier does not wash out every other window
+_ERROR_SCALE_QUANTILE = 0.99
+_ASSETS = ("three.module.min.js", "OrbitControls.js", "view.js", "view.html")
+
+
+@dataclass
+class ViewWindow:
+    """One window: ``seed`` (Ts, J, 3) (Ts may be 0), ``truth`` (T, J, 3), ``predictions`` ``{label: (T, J, 3)}``."""
+
+    action: str
+    index: int
+    seed: np.ndarray
+    truth: np.ndarray
+    predictions: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+@dataclass
+class ViewSet:
+    """Everything the page shows: windows of positions (y up) on ``skeleton`` at ``fps``, and their names.
+
+    ``error_joints``: the joints a window's error averages over (default: the major joints, as the
+    positional metric of SPEC §4; the position joints for MPJPE).
+    """
+
+    skeleton: Skeleton
+    fps: float
+    windows: list[ViewWindow]
+    models: tuple[str, ...]
+    protocol: str | None = None
+    data: str = ""
+    units: str = "thigh units"
+    note: str = ""
+    metric: str = POSITIONAL_METRIC
+    error_joints: tuple[int, ...] | None = None
+
+
+# --------------------------------------------------------------------------------------- positions
+
+
+def joint_sides(skeleton: Skeleton) -> list[int]:
+    """+1 for a left joint, −1 for a right one, 0 for the centre, from the names (``l_``/``r_``, ``Left``/``Right``)."""
+    sides = []
+    for name in skeleton.joint_names:
+        base = name.lower().rsplit(":", 1)[-1]  # BVH exports prefix a namespace ("mixamorig:LeftArm")
+        sides.append(1 if base.startswith(("l_", "left")) else -1 if base.startswith(("r_", "right")) else 0)
+    return sides
+
+
+def up_rotation(up: str) -> np.ndarray:
+    """(3, 3) rotation taking the signed data axis ``up`` to +y (three.js's up), keeping a y-up body's front at +z."""
+    rows = {
+        "+y": ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+        "-y": ((1, 0, 0), (0, -1, 0), (0, 0, -1)),
+        "+z": ((1, 0, 0), (0, 0, 1), (0, -1, 0)),
+        "-z": ((1, 0, 0), (0, 0, -1), (0, 1, 0)),
+        "+x": ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
+        "-x": ((0, 1, 0), (-1, 0, 0), (0, 0, 1)),
+    }
+    if up not in rows:
+        raise InputError(f"up axis must be one of {sorted(rows)}, got {up!r}")
+    return np.asarray(rows[up], dtype=np.float64)
+
+
+def positions_of(local: torch.Tensor, skeleton: Skeleton, *, up: str = "+y") -> np.ndarray:
+    """Local rotations (..., J, 3, 3) of every joint → positions (..., J, 3), turned so that ``up`` is +y."""
+    positions = skeleton.forward_kinematics(torch.as_tensor(local, dtype=torch.float64)).numpy()
+    return positions @ up_rotation(up).T
+
+
+def window_errors(window: ViewWindow, joints: list[int]) -> dict[str, float]:
+    """``{model: error}``: the mean joint distance over ``joints`` and the predicted frames."""
+    return {label: float(np.linalg.norm(pred[:, joints] - window.truth[:, joints], axis=-1).mean())
+            for label, pred in window.predictions.items()}  # fmt: skip
+
+
+def _joint_distances(view: ViewSet) -> np.ndarray:
+    parts = [np.linalg.norm(p - w.truth, axis=-1).ravel() for w in view.windows for p in w.predictions.values()]
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
+# --------------------------------------------------------------------------------------- sources
+
+
+def files_view_set(paths: list[str | Path], *, skeleton: str | None = None, rep: str = "rotmat", fps: float | None = None,
+                   protocol: str | None = None, up: str = "auto") -> ViewSet:  # fmt: skip
+    """Predictions files of ``posecast score`` (one model each, same targets) or motion files (one window each)."""
+    from posecast.viz.inputs import is_predictions_file
+
+    if not paths:
+        raise InputError("view: give at least one SOURCE")
+    kinds = {is_predictions_file(p) for p in paths}
+    if len(kinds) > 1:
+        raise InputError(f"{paths[0]}: give predictions files or motion files, not both in one view")
+    if kinds == {True}:
+        return _predictions_view_set(paths, skeleton=skeleton, rep=rep, fps=fps, protocol=protocol, up=up)
+    return _motions_view_set(paths, up=up)
+
+
+def _detect_up(root: torch.Tensor, skeleton: Skeleton) -> str:
+    from posecast.viz.render import detect_up  # matplotlib is imported there
+
+    return detect_up(root.numpy(), composition=skeleton.composition)
+
+
+def _predictions_view_set(paths, *, skeleton, rep, fps, protocol, up) -> ViewSet:
+    from posecast.viz.inputs import prediction_clip
+
+    if skeleton is None:
+        raise InputError(f"{paths[0]}: a predictions file needs --skeleton (smpl or h36m)")
+    labels = _unique_labels(paths)
+    first = load_npz(paths[0])
+    if "target" not in first:
+        raise InputError(f"{paths[0]}: no 'target' array: the view compares predictions with the ground truth")
+    count, actions = first["pred"].shape[0], first.get("actions")
+    windows, skel, rate, seen = [], None, None, {}
+    for sample in range(count):
+        tracks = {}
+        for path, label in zip(paths, labels):
+            clip = prediction_clip(path, skeleton=skeleton, rep=rep, sample=sample, fps=fps)
+            if sample == 0 and up == "auto":
+                up = _detect_up((clip.seed if clip.seed is not None else clip.tracks["ground truth"])[:, 0], clip.skeleton)
+            skel, rate = clip.skeleton, clip.fps
+            tracks[label] = clip
+        windows.append(_clip_window(tracks, paths, sample=sample, actions=actions, seen=seen, skeleton=skel, up=up))
+    return ViewSet(skel, rate, windows, tuple(labels), protocol=protocol, data=", ".join(str(p) for p in paths))
+
+
+def _clip_window(clips: dict, paths, *, sample: int, actions, seen: dict, skeleton: Skeleton, up: str) -> ViewWindow:
+    """One window of several predictions files; their targets (and seeds) must agree."""
+    clip0 = next(iter(clips.values()))
+    truth = clip0.tracks.get("ground truth")
+    for (label, clip), path in zip(clips.items(), paths):
+        other = clip.tracks.get("ground truth")
+        if other is None or other.shape != truth.shape or not torch.allclose(other, truth, atol=1e-4):
+            raise InputError(f"{path}: sample {sample} has another target than {paths[0]}; a view compares predictions of the same windows")
+    action = str(actions[sample]) if actions is not None and sample < len(actions) else "window"
+    index = seen[action] = seen.get(action, -1) + 1
+    seed = clip0.seed if clip0.seed is not None else truth[:0]
+    return ViewWindow(action, index, positions_of(seed, skeleton, up=up), positions_of(truth, skeleton, up=up),
+                      {label: positions_of(c.tracks["prediction"], skeleton, up=up) for label, c in clips.items()})  # fmt: skip
+
+
+def _motions_view_set(paths, *, up) -> ViewSet:
+    from posecast.viz.inputs import motion_clip
+
+    windows, skel, fps = [], None, None
+    for path in paths:
+        clip = motion_clip(path)
+        if skel is not None and not clip.skeleton.same_joints(skel):
+            raise InputError(f"{path}: its skeleton has other joints than {paths[0]}'s")
+        if fps is not None and abs(clip.fps - fps) > 1e-6:
+            raise InputError(f"{path}: {clip.fps:g} fps, {paths[0]} has {fps:g} fps")
+        skel, fps = clip.skeleton, clip.fps
+        local = clip.tracks["sequence"]
+        axis = _detect_up(local[:, 0], skel) if up == "auto" else up
+        positions = positions_of(local, skel, up=axis)
+        windows.append(ViewWindow(Path(path).stem, 0, positions[:0], positions))
+    return ViewSet(skel, fps, windows, (), data=", ".join(str(p) for p in paths))
+
+
+def _unique_labels(paths) -> list[str]:
+    labels = []
+    for path in paths:
+        stem, label, k = Path(path).stem, Path(path).stem, 2
+        while label in labels:
+            label, k = f"{stem}-{k}", k + 1
+        labels.append(label)
+    return labels
+
+
+# --------------------------------------------------------------------------------------- the page
+
+
+def _check(view: ViewSet) -> None:
+    if not view.windows:
+        raise InputError(f"{view.data or 'view'}: no windows to show")
+    j = view.skeleton.num_joints
+    for w in view.windows:
+        arrays = {"seed": w.seed, "ground truth": w.truth, **w.predictions}
+        for name, arr in arrays.items():
+            if arr.ndim != 3 or arr.shape[1:] != (j, 3):
+                raise InputError(f"{view.data}: {name} of window {w.action} {w.index} has shape {arr.shape}, expected (T, {j}, 3)")
+            if not np.isfinite(arr).all():
+                raise InputError(f"{view.data}: {name} of window {w.action} {w.index} holds NaN or Inf")
+        if set(w.predictions) != set(view.models) or any(p.shape != w.truth.shape for p in w.predictions.values()):
+            raise InputError(f"{view.data}: window {w.action} {w.index} lacks a prediction of {list(view.models)} of its length")
+        if len(w.truth) == 0:
+            raise InputError(f"{view.data}: window {w.action} {w.index} has no frames")
+
+
+def _encode(view: ViewSet) -> tuple[str, float]:
+    """All positions → (base64 of the gzip'd delta-coded int16 buffer, step)."""
+    reach = max(float(np.abs(a).max(initial=0.0)) for w in view.windows for a in (w.seed, w.truth))
+    # predictions may fly off (an untrained model): they are clipped at 4× the data's reach
+    step = max(4.0 * reach, 1e-6) / _QMAX
+    blocks = []
+    for w in view.windows:
+        for arr in (w.seed, w.truth, *(w.predictions[m] for m in view.models)):
+            q = np.clip(np.rint(arr / step), -_QMAX, _QMAX).astype("<i2")  # (T, J, 3)
+            if len(q):
+                q[1:] = np.diff(q, axis=0)  # int16 arithmetic wraps, as the page's Int16Array does
+            blocks.append(q.tobytes())
+    packed = gzip.compress(b"".join(blocks), compresslevel=9, mtime=0)
+    return base64.b64encode(packed).decode("ascii"), step
+
+
+def page_data(view: ViewSet, *, title: str | None = None) -> dict:
+    """The JSON the page reads: names, skeleton, windows (with their errors) and the encoded positions."""
+    _check(view)
+    skel = view.skeleton
+    payload, step = _encode(view)
+    distances = _joint_distances(view)
+    scale = float(np.quantile(distances, _ERROR_SCALE_QUANTILE)) if distances.size else 0.0
+    joints = list(view.error_joints if view.error_joints is not None else skel.major_joints)
+    windows = [{"action": w.action, "index": w.index, "seed_frames": len(w.seed), "frames": len(w.truth),
+                "errors": window_errors(w, joints)} for w in view.windows]  # fmt: skip
+    return {
+        "format": 1,
+        "title": title or f"posecast view · {view.protocol or view.data}",
+        "protocol": view.protocol,
+        "data": view.data,
+        "metric": view.metric,
+        "units": view.units,
+        "note": view.note,
+        "fps": view.fps,
+        "skeleton": {"name": skel.name, "joints": list(skel.joint_names), "parents": list(skel.parents), "sides": joint_sides(skel),
+                     "error_joints": joints},
+        "models": list(view.models),
+        "windows": windows,
+        "error_scale": scale,
+        "step": step,
+        "positions": payload,
+    }
+
+
+@functools.cache
+def _asset(name: str) -> str:
+    return resources.files("posecast.viz").joinpath("assets", name).read_text(encoding="utf-8")
+
+
+def _data_url(source: str) -> str:
+    return "data:text/javascript;base64," + base64.b64encode(source.encode()).decode("ascii")
+
+
+def _script_json(obj) -> str:
+    # "<" escaped so that no string (a file name) can close the <script> element
+    return json.dumps(obj, separators=(",", ":")).replace("<", "\\u003c")
+
+
+def build_page(view: ViewSet, *, title: str | None = None) -> str:
+    """The whole HTML page for ``view``, with three.js, the viewer script and the data inlined."""
+    data = page_data(view, title=title)
+    imports = {"three": _data_url(_asset("three.module.min.js")),
+               "three/addons/controls/OrbitControls.js": _data_url(_asset("OrbitControls.js"))}  # fmt: skip
+    html = _asset("view.html")
+    for key, value in (("/*IMPORTMAP*/", _script_json({"imports": imports})), ("/*DATA*/", _script_json(data)),
+                       ("/*VIEWJS*/", _asset("view.js")), ("<!--TITLE-->", _escape(data["title"]))):  # fmt: skip
+        html = html.replace(key, value, 1)
+    return html
+
+
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def write_view(path: str | Path, view: ViewSet, *, title: str | None = None) -> Path:
+    """Write the page of ``view`` to ``path`` (.html) atomically: an existing file stays whole if anything fails."""
+    path = Path(path)
+    if path.suffix.lower() not in (".html", ".htm"):
+        raise InputError(f"{path}: the view is an HTML page; give --out a .html name")
+    if path.is_dir():
+        raise InputError(f"{path}: is a folder; give --out a .html file name")
+    html = build_page(view, title=title)
+    try:
+        atomic_write_text(path, html)
+    except OSError as err:
+        raise InputError(f"{path}: cannot write the view ({err.strerror or err})") from None
+    return path
+
+
+def serve_view(path: str | Path, *, port: int = 0, open_browser: bool = True) -> http.server.ThreadingHTTPServer:
+    """Serve ``path``'s folder on 127.0.0.1 (``port`` 0: any free one) in a background thread; open the page.
+
+    Returns the server; call ``shutdown()`` to stop it. Only localhost can reach it.
+    """
+    path = Path(path).resolve()
+    if not path.is_file():
+        raise InputError(f"{path}: no such view file")
+    handler = functools.partial(_QuietHandler, directory=str(path.parent))
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", port), handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    if open_browser and os.environ.get("POSECAST_NO_BROWSER") is None:
+        webbrowser.open(view_url(server, path))
+    return server
+
+
+def view_url(server: http.server.HTTPServer, path: Path) -> str:
+    return f"http://127.0.0.1:{server.server_address[1]}/{Path(path).name}"
+
+
+class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, format, *args):  # the base class's signature
+        pass

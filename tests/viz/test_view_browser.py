@@ -1,0 +1,153 @@
+"""``posecast view`` in a real browser: headless Chromium (Debian's ``chromium``) driven by playwright.
+
+Skipped, with the reason, where chromium or the playwright package is missing (``.ci/run`` installs both).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+import tempfile
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                  "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update",
+                  "--disable-sync"]  # fmt: skip
+
+
+def _chromium() -> str | None:
+    return os.environ.get("POSECAST_CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    path = _chromium()
+    if path is None:
+        pytest.skip("no chromium on PATH (apt-get install chromium, or set POSECAST_CHROMIUM): the viewer's browser tests need one")
+    sync_api = pytest.importorskip("playwright.sync_api", reason="the playwright package is not installed (pip install -e '.[test]')")
+    profile = tempfile.mkdtemp(prefix="posecast-chromium-")
+    with sync_api.sync_playwright() as p:
+        context = p.chromium.launch_persistent_context(profile, executable_path=path, headless=True, args=CHROMIUM_FLAGS,
+                                                       viewport={"width": 900, "height": 560})  # fmt: skip
+        yield context
+        context.close()
+    shutil.rmtree(profile, ignore_errors=True)
+
+
+@pytest.fixture()
+def page(browser, view_inputs):
+    """The page of two checkpoints on 4 amass-spl windows, opened from disk; collects console errors."""
+    tab = browser.new_page()
+    errors = []
+    tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    tab.on("pageerror", lambda e: errors.append(str(e)))
+    tab.goto(view_inputs["page"].resolve().as_uri())
+    tab.wait_for_function("window.posecastView && (window.posecastView.ready || window.posecastView.error)", timeout=60_000)
+    assert tab.evaluate("window.posecastView.error") is None
+    tab.errors = errors
+    yield tab
+    tab.close()
+
+
+def canvas_pixels(tab) -> np.ndarray:
+    tab.wait_for_timeout(150)  # a few animation frames
+    png = tab.locator("#scene").screenshot()
+    return (imread(io.BytesIO(png))[..., :3] * 255).round().astype(int)
+
+
+def count_colour(pixels: np.ndarray, hex_colour: str, tol: int = 8) -> int:
+    rgb = np.array([int(hex_colour[i : i + 2], 16) for i in (1, 3, 5)])
+    return int((np.abs(pixels - rgb).max(axis=-1) <= tol).sum())
+
+
+def test_scene_draws_each_track_with_left_and_right_colours(page):
+    tracks = {t["name"]: t["colors"] for t in page.evaluate("window.posecastView.tracks")}
+    assert list(tracks) == ["seed", "ground truth", "zero-velocity", "rnn"]
+    page.locator("#frame").focus()
+    page.keyboard.press("End")  # the last predicted frame: every track in its own colours
+    pixels = canvas_pixels(page)
+    assert pixels.std() > 10  # not blank
+    for name, (left, right, _centre) in tracks.items():
+        assert count_colour(pixels, left) > 20, f"{name}: no left-limb pixels of {left}"
+        assert count_colour(pixels, right) > 20, f"{name}: no right-limb pixels of {right}"
+    assert page.errors == []
+
+
+def test_scrubber_changes_the_frame_and_the_picture(page):
+    assert page.evaluate("window.posecastView.frame") == 0
+    assert page.locator("#time").inner_text() == "seed · -1983 ms"  # 119 frames before the last seed frame at 60 fps
+    before = canvas_pixels(page)
+    slider = page.locator("#frame")
+    slider.focus()
+    page.keyboard.press("End")
+    assert page.evaluate("window.posecastView.frame") == 179 and slider.input_value() == "179"
+    assert page.locator("#time").inner_text() == "prediction · +1000 ms"
+    after = canvas_pixels(page)
+    assert np.abs(after - before).max(axis=-1).astype(bool).sum() > 500  # the skeletons moved
+    page.keyboard.press("ArrowLeft")
+    assert page.evaluate("window.posecastView.frame") == 178
+    assert page.errors == []
+
+
+def test_window_picker_and_track_toggle(page):
+    rows = page.locator("#windows tbody tr")
+    assert rows.count() == 4
+    page.locator("#frame").focus()
+    page.keyboard.press("End")
+    first = canvas_pixels(page)
+    rows.nth(2).click()
+    assert page.evaluate("window.posecastView.window") == 2
+    assert "selected" in rows.nth(2).get_attribute("class")
+    assert np.abs(canvas_pixels(page) - first).max(axis=-1).astype(bool).sum() > 500
+    rnn_right = page.evaluate("window.posecastView.tracks")[3]["colors"][1]
+    assert count_colour(canvas_pixels(page), rnn_right) > 20
+    page.locator("input[data-track='rnn']").uncheck()
+    assert count_colour(canvas_pixels(page), rnn_right) == 0
+    page.locator("input[name=layout][value=overlay]").check()
+    assert canvas_pixels(page).std() > 10
+    assert page.errors == []
+
+
+def test_page_names_protocol_data_and_metric(page, view_inputs):
+    names = page.locator("#names").inner_text()
+    assert "protocol: amass-spl" in names and str(view_inputs["store"].path) in names and "positional error" in names
+    assert "per-joint error" in page.locator("#legend").inner_text()
+    assert page.errors == []
+
+
+def test_play_advances_and_pause_stops(page):
+    page.locator("#play").click()
+    page.wait_for_function("window.posecastView.frame > 5", timeout=20_000)
+    page.locator("#play").click()
+    assert page.locator("#play").inner_text() == "play"
+    frame = page.evaluate("window.posecastView.frame")
+    page.wait_for_timeout(300)
+    assert page.evaluate("window.posecastView.frame") == frame
+    assert page.errors == []
+
+
+def test_motion_file_page_draws_without_errors(browser, tmp_path):
+    """A dataset file: one ground-truth window, no seed, no model, no error legend."""
+    from posecast.data.formats.bvh import write_bvh
+    from posecast.evaluation.viewer import view
+    from posecast.skeleton import get_skeleton
+
+    skel = get_skeleton("h36m")
+    expmap = np.random.default_rng(2).normal(scale=0.2, size=(30, skel.num_joints, 3))
+    out = view([write_bvh(tmp_path / "walk.bvh", expmap, skeleton=skel, fps=25)], out=tmp_path / "v.html", echo=lambda _: None)
+    tab = browser.new_page()
+    errors = []
+    tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    tab.on("pageerror", lambda e: errors.append(str(e)))
+    tab.goto(out.resolve().as_uri())
+    tab.wait_for_function("window.posecastView.ready || window.posecastView.error", timeout=60_000)
+    pixels = canvas_pixels(tab)
+    truth_left, truth_right, _ = tab.evaluate("window.posecastView.tracks")[1]["colors"]
+    assert count_colour(pixels, truth_left) > 20 and count_colour(pixels, truth_right) > 20
+    assert tab.locator("#time").inner_text() == "frame 0 · 0 ms" and not tab.locator("#legend").is_visible()
+    assert errors == []
+    tab.close()
