@@ -43,7 +43,11 @@ def baseline(name: str, *, protocol: str, data, target_frames: int | None = None
 
 
 def train(preset: str | Path, overrides: tuple[str, ...] | list[str] = (), *, data: str | Path, out: str | Path):
-    """Train a preset (or YAML file) with dotted overrides on a prepared store; ``posecast train``."""
+    """Train a preset (or YAML file) with dotted overrides on a prepared store; ``posecast train``.
+
+    Returns a ``FitResult``: ``step`` (steps trained), ``best_score`` and ``best_step`` (the best
+    validation, whose weights ``RUN/checkpoints/best.pt`` holds and the test scored), ``stopped_early``.
+    """
     cfg = load_config(preset, [*overrides, f"data.store={Path(data).resolve()}"])
     return train_experiment(cfg, run_dir=out)
 

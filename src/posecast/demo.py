@@ -268,7 +268,7 @@ def _render_window(path: Path, models: list[DemoModel], samples: ProtocolSamples
     # each model in its colour of the report's curves (matplotlib's cycle, in the same order)
     colors = {m.label: f"C{i}" for i, m in enumerate(models)}
     return render(path, tracks, parents=skeleton.parents, fps=samples.protocol.fps / GIF_EVERY, seed=seed_positions,
-                  layout="side", up="+y", colors=colors, panel_px=200)  # fmt: skip
+                  layout="side", up="+y", colors=colors, panel_px=300, joint_names=skeleton.joint_names)  # fmt: skip
 
 
 def _write_view(path: Path, models: list[DemoModel], samples: ProtocolSamples) -> Path:

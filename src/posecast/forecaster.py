@@ -19,11 +19,12 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from posecast.data.features import features_to_positions, from_features, to_features
+from posecast.data.features import expmap_rows_to_joints, features_to_positions, from_features, to_features
 from posecast.data.normalization import Normalizer
 from posecast.errors import InputError
 from posecast.fileio import atomic_write_bytes, load_torch_file
 from posecast.models import MotionModel, ModelConfig, build_model
+from posecast.rotations import project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, Skeleton, resolve_skeleton
 
 __all__ = ["Forecaster", "FORECASTER_FORMAT"]
@@ -52,9 +53,11 @@ class Forecaster(nn.Module):
     def predict_features(self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256) -> torch.Tensor:
         """Seed exp-maps (N, Ts, J, 3) of every joint → (N, num_frames, K·D) raw features in ``rep``, un-normalized.
 
-        The network runs on its own device in batches of ``batch_size``; the result is on the seed's device.
+        The seed may also be the dataset's flat rows: (N, Ts, J·3) exp-maps, or for H3.6M Martinez's
+        (N, Ts, 99) (the root position, columns 0–2, is dropped). The network runs on its own device
+        in batches of ``batch_size``; the result is on the seed's device.
         """
-        seed_expmap = torch.as_tensor(seed_expmap)
+        seed_expmap = self._seed_joints(torch.as_tensor(seed_expmap))
         if seed_expmap.dim() != 4 or seed_expmap.shape[-2:] != (self.skeleton.num_joints, 3):
             raise InputError(f"seed must be (N, T, {self.skeleton.num_joints}, 3) exp-maps of skeleton "
                              f"{self.skeleton.name!r}, got {tuple(seed_expmap.shape)}")  # fmt: skip
@@ -74,21 +77,33 @@ class Forecaster(nn.Module):
             return seed_expmap.new_zeros(0, num_frames, self.model.feature_size, dtype=torch.float32)
         return torch.cat(parts).to(seed_expmap.device)  # the result follows the input's device
 
-    def predict(self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256) -> torch.Tensor:
-        """Seed exp-maps (N, Ts, J, 3) → local rotation matrices (N, num_frames, K, 3, 3) of the major joints.
+    def predict(self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256, project: bool = False) -> torch.Tensor:
+        """Seed exp-maps (N, Ts, J, 3) (or rows, see :meth:`predict_features`) → local rotation matrices
+        (N, num_frames, K, 3, 3) of the major joints (``skeleton.major_joints``), un-normalized.
 
-        Quaternions are normalized, rotation matrices returned as predicted (metrics project them).
+        Quaternions are normalized; rotation matrices are returned as predicted (the metrics project
+        them), or with ``project=True`` projected to the nearest rotations, as the metrics see them.
         """
         if self.rep == "xyz":
             raise InputError("this model predicts positions (representation xyz): use predict_positions")
         features = self.predict_features(seed_expmap, num_frames, batch_size=batch_size)
-        return from_features(features, self.skeleton, self.rep)
+        rotations = from_features(features, self.skeleton, self.rep)
+        return project_to_rotation(rotations) if project else rotations
 
     def predict_positions(self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256) -> torch.Tensor:
         """Seed exp-maps (N, Ts, J, 3) → positions in mm (N, num_frames, P, 3) of ``skeleton.position_joints``,
         root at the origin: a positions model's output, or forward kinematics of a rotation model's (SPEC §7)."""
         features = self.predict_features(seed_expmap, num_frames, batch_size=batch_size)
         return features_to_positions(features, self.skeleton, self.rep)
+
+    def _seed_joints(self, seed: torch.Tensor) -> torch.Tensor:
+        """(N, Ts, J·3) or H3.6M's (N, Ts, 99) rows → (N, Ts, J, 3); anything else as it is (checked later)."""
+        j = self.skeleton.num_joints
+        if seed.dim() == 3 and seed.shape[-1] == 3 * j:
+            return seed.unflatten(-1, (j, 3))
+        if seed.dim() == 3 and self.skeleton.name == "h36m" and seed.shape[-1] == 3 + 3 * j:
+            return expmap_rows_to_joints(seed)
+        return seed
 
     @property
     def device(self) -> torch.device:

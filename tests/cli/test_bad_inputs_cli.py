@@ -380,6 +380,14 @@ def _cases() -> list[Case]:
     for name, (argv, setup) in same.items():
         add(Case(f"{name}-output-is-its-input", argv, "names an input of this command", setup=setup))
 
+    def imported_run(w, d):  # a run folder with weights but nothing to resume (e.g. made by `posecast import`)
+        _folder(d / "run" / "checkpoints")
+        shutil.copy(w.ckpt, d / "run" / "checkpoints" / "best.pt")
+        _write(d / "run" / "log.jsonl", '{"step": 1}\n')
+
+    add(Case("train-into-a-folder-with-weights", lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "--data", w.store, "--out", d / "run"),
+             "no last.pt to resume", setup=imported_run))  # fmt: skip
+
     # ---- A2. damaged checkpoints: evaluate, render, export, train --resume
     ckpt_commands = {
         "evaluate": lambda w, d, c: _s("evaluate", c, "--protocol", "amass-spl", "--data", w.store, "--json", _existing(d, "out.json")),
@@ -523,7 +531,8 @@ def _cases() -> list[Case]:
         "model.norm_penalty=nan": "norm_penalty", "data.batch_size=0": "data.batch_size", "train.device=tpu": "train.device",
         "eval.validation_frames=-3": "eval.validation_frames", "train.lr=fast": "train.lr", "model=5": "'model'",
         "train.lrr=1": "train.lrr", "train.seed=-1": "train.seed", "model.spl_tree_seed=-4": "spl_tree_seed",
-        "train.max_steps=-1": "train.max_steps", "data.windows=sometimes": "data.windows", "train.loss=l7": "train.loss",
+        "train.max_steps=-1": "train.max_steps",
+        "eval.validation_frames=5000": "eval.validation_frames", "data.windows=sometimes": "data.windows", "train.loss=l7": "train.loss",
         "model.backbone=transformer": "transformer", "model.head=mlp": "head", "data.representation=euler": "representation", "data.seed_frames=5000": "store", "eval.protocol=h36m-srnn": "protocol",
     }  # fmt: skip
     for item, expected in overrides.items():
@@ -568,6 +577,25 @@ def _cases() -> list[Case]:
                "number": ("3", "not a posecast result"), "not-json": ("{nope", "invalid JSON"),
                "wrong-types": ('{"protocol": 1, "per_frame": {}, "until": {}}', "'protocol'"),
                "missing-keys": ('{"protocol": "amass-spl"}', "not a posecast result")}  # fmt: skip
+
+    def damaged_result(change):
+        def setup(w, d):
+            result = json.loads(w.result.read_text())
+            change(result)
+            _write(d / "r.json", json.dumps(result))
+
+        return setup
+
+    damaged = {
+        "until-string": (lambda r: r["until"][next(iter(r["until"]))].update(joint_angle="x"), "until."),
+        "pck-string": (lambda r: r["per_frame"].update(pck="x"), "per_frame.pck"),
+        "series-strings": (lambda r: r["per_frame"].update(joint_angle=["a", "b"]), "per_frame.joint_angle"),
+        "n-samples-string": (lambda r: r.update(n_samples="many"), "n_samples"),
+        "until-keys": (lambda r: r.update(until={"x": {}}), "no value until"),
+    }  # fmt: skip
+    for kind, (change, expected) in damaged.items():
+        add(Case(f"report-result-{kind}", lambda w, d: _s("report", d / "r.json", w.result, "--out", d / "rep"), expected,
+                 setup=damaged_result(change)))  # fmt: skip
     for kind, (text, expected) in reports.items():
         add(Case(f"report-{kind}", lambda w, d: _s("report", d / "r.json", "--out", d / "rep"), expected,
                  setup=lambda w, d, t=text: _write(d / "r.json", t)))  # fmt: skip

@@ -183,3 +183,39 @@ def test_train_evaluate_and_predict_on_a_bvh_store(bvh_dir, tmp_path, capsys):
     exported = read_bvh(tmp_path / "p.bvh", match_preset=False)
     assert exported.joint_names == NAMES and exported.num_frames == 120 + 60 and exported.fps == pytest.approx(60)
     np.testing.assert_allclose(exported.offsets[1:], np.array(OFFSETS[1:]), atol=1e-4)  # back in file units
+
+
+def _folders(tmp_path, layout: dict[str, list[str]]):
+    raw = tmp_path / "folders"
+    for k, (split, names) in enumerate((s, n) for s, names in layout.items() for n in names):
+        expmap, trans = motion(k, frames=200)
+        write_bvh(raw / split / f"{names}.bvh", expmap, skeleton=cmu_like(), fps=SOURCE_FPS, trans=trans)
+    return raw
+
+
+def test_a_validation_folder_gives_the_validation_split(tmp_path):
+    """Issue #9 C3: train/, validation/ and test/ folders; validation/ was ignored."""
+    raw = _folders(tmp_path, {"train": ["a", "b"], "validation": ["c"], "test": ["d"]})
+    prepare("bvh", raw=raw, out=tmp_path / "store")
+    store = MotionStore.open(tmp_path / "store")
+    assert [r.name for r in store.sequences("validation")] == ["validation/c"]
+    assert {r.name for r in store.sequences("train")} == {"train/a", "train/b"}
+
+
+def test_train_and_test_folders_always_leave_a_validation_file(tmp_path):
+    raw = _folders(tmp_path, {"train": ["a", "b", "c"], "test": ["d"]})
+    report = prepare("bvh", raw=raw, out=tmp_path / "store")
+    store = MotionStore.open(tmp_path / "store")
+    assert len(store.sequences("validation")) == 1 and len(store.sequences("train")) == 2
+    assert any(note.startswith("validation: train/") for note in report.notes)
+    single = _folders(tmp_path / "one", {"train": ["a"], "test": ["d"]})
+    with pytest.raises(InputError, match="add a validation/ folder"):
+        prepare("bvh", raw=single, out=tmp_path / "store1")
+
+
+def test_split_lists_without_validation_are_refused_before_training(bvh_dir, tmp_path):
+    raw, lists = bvh_dir
+    (lists / "validation_fnames.txt").write_text("")
+    (lists / "training_fnames.txt").write_text("01/01_01.bvh\n01/01_02.bvh\n02/02_01.bvh\n")
+    with pytest.raises(InputError, match="no validation file"):
+        prepare("bvh", raw=raw, out=tmp_path / "store", splits=lists)

@@ -86,5 +86,33 @@ def test_h36m_table_keeps_only_actions_every_run_scored(tmp_path):
     for name, result in (("a.json", both), ("b.json", walk)):
         (tmp_path / name).write_text(json.dumps(result))
     header, rows = comparison_table(group_runs([load_run(tmp_path / "a.json"), load_run(tmp_path / "b.json")]), layout="h36m")
-    assert header[1:] == ["walking 80", "walking 160", "walking 320", "walking 400"]
-    assert rows[0][1] == f"{both['srnn_euler']['walking'][1]:.3f}"
+    # one row per model and action (Table 6 has 44 columns in one row otherwise), the horizons as columns
+    assert header == ["model", "action", "80", "160", "320", "400"]
+    assert [row[1] for row in rows] == ["walking", "walking"]
+    assert rows[0][2] == f"{both['srnn_euler']['walking'][1]:.3f}"
+
+
+def test_csv_has_mean_and_std_columns_and_paths_print_clean(tmp_path, capsys):
+    """Issue #9 C8: CSV cells are numbers (no "x ± y" strings); `--out DIR/` prints DIR/report.md."""
+    a, b = _result(0.1, 0), _result(0.1, 1)
+    runs = [_write_run(tmp_path / "a", "amass/rnn-spl", 0, a), _write_run(tmp_path / "b", "amass/rnn-spl", 1, b)]
+    single = _write_run(tmp_path / "c", "amass/rnn", 0, _result(0.3, 2))
+    out = tmp_path / "report"
+    assert main(["report", *map(str, runs), str(single), "--out", f"{out}/"]) == 0
+    assert f"wrote {out}/report.md" in capsys.readouterr().out and "//" not in str(out)
+    lines = (out / "report-long.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    assert header[:3] == ["model", "Euler 600 mean", "Euler 600 std"] and "±" not in "".join(lines)
+    spl, rnn = (dict(zip(header, line.split(","))) for line in lines[1:])
+    ja = [a["until"]["60"]["joint_angle"], b["until"]["60"]["joint_angle"]]
+    assert float(spl["Joint angle 1000 mean"]) == pytest.approx(np.mean(ja))
+    assert float(spl["Joint angle 1000 std"]) == pytest.approx(np.std(ja))
+    assert rnn["Joint angle 1000 std"] == ""  # one run: no std
+    md = (out / "report.md").read_text()
+    assert "**sum**" in md and "radians" in md and "lower is better" in md and "thigh units" in md
+
+
+def test_report_help_names_the_files_it_writes(capsys):
+    assert main(["report", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "report-<layout>.csv" in text and "report.csv" not in text.replace("report-<layout>.csv", "")

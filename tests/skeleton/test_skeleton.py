@@ -97,3 +97,40 @@ def test_full_from_major_and_major_parents():
 def test_unknown_skeleton():
     with pytest.raises(InputError, match="unknown skeleton"):
         get_skeleton("cmu-31")
+
+
+def test_cmu_preset_and_positions_in_mm():
+    import json
+    from importlib import resources
+
+    import numpy as np
+    import torch
+
+    from posecast.skeleton import get_skeleton
+
+    cmu = get_skeleton("cmu")
+    presets = json.loads((resources.files("posecast.skeleton") / "skeletons.json").read_text())
+    spec = presets["cmu"]
+    assert cmu.num_joints == 38 and len(cmu.position_joints) == 25 and 0 not in cmu.major_joints
+    assert cmu.coinciding == ((16, 15), (20, 15), (24, 23), (27, 23), (29, 15), (33, 32), (36, 32))
+    # at rest a joint sits at the sum of the offsets down its chain, in LTD units
+    offsets, rest = np.asarray(spec["bone_offsets_ltd"]), np.zeros((38, 3))
+    for j, p in enumerate(cmu.parents):
+        rest[j] = rest[p] + offsets[j] if p >= 0 else 0
+    positions = cmu.positions_mm(torch.eye(3, dtype=torch.float64).expand(38, 3, 3))
+    np.testing.assert_allclose(positions.numpy(), rest, atol=1e-9)
+    # the root's own rotation is never applied (SPEC §9): turning it moves nothing
+    turned = torch.eye(3, dtype=torch.float64).repeat(38, 1, 1)
+    turned[0] = torch.tensor([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]], dtype=torch.float64)
+    np.testing.assert_allclose(cmu.positions_mm(turned).numpy(), rest, atol=1e-9)
+    h36m = get_skeleton("h36m")
+    assert len(h36m.position_joints) == 22
+    assert h36m.mm_per_unit == pytest.approx(442.894413) == np.linalg.norm(presets["h36m"]["bone_offsets_mm"][7])
+
+
+def test_skeleton_dict_round_trip_keeps_the_position_fields():
+    from posecast.skeleton import get_skeleton, skeleton_from_dict
+
+    for name in ("smpl", "h36m", "cmu"):
+        skel = get_skeleton(name)
+        assert skeleton_from_dict(skel.to_dict()) == skel

@@ -139,3 +139,18 @@ def test_dict_and_yaml_round_trip(tmp_path):
     assert load_config(path) == cfg
     assert apply_overrides(cfg, ["train.max_steps=7"]).train.max_steps == 7
     assert preset_path("amass/rnn").name == "rnn.yaml"
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["train.lr_milestones=[]", "train.lr_values=[]"], "needs train.lr_milestones"),
+    (["train.lr_milestones=[10, 5]", "train.lr_values=[1e-4, 1e-5]"], "increasing order"),
+    (["train.lr_milestones=[10]", "train.lr_values=[]"], "same length"),
+    (["train.lr_milestones=[10]", "train.lr_values=[-1.0]"], "positive learning rates"),
+    (["train.weight_decay=-1e-4"], "weight_decay"),
+    (["data.time_reversal=1.5"], "time_reversal"),
+    (["data.windows=every"], "data.windows"),
+    (["model.simlpe_frames=0"], "simlpe_frames"),
+])  # fmt: skip
+def test_simlpe_recipe_fields_are_validated(overrides, message):
+    with pytest.raises(InputError, match=message):
+        load_config("h36m3d/simlpe", overrides)

@@ -7,6 +7,7 @@ import dataclasses
 import gzip
 import json
 import re
+import urllib.error
 import urllib.request
 
 import numpy as np
@@ -178,6 +179,7 @@ BAD = [
     ("baseline with files", lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--baseline", "zero-velocity")(t),
      "--baseline"),
     ("baseline without protocol", lambda t, v, m: _view("--baseline", "zero-velocity", "--data", str(v["store"].path))(t), "--protocol"),
+    ("negative fps", lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--fps", "-5")(t), "--fps"),
     ("nothing to view", lambda t, v, m: _view()(t), "at least one SOURCE"),
     ("predictions without target", lambda t, v, m: _view(str(_no_target(t)), "--skeleton", "smpl")(t), "target"),
 ]
@@ -219,6 +221,9 @@ def test_serve_gives_the_page_on_localhost(tmp_path):
         url = f"http://127.0.0.1:{server.server_address[1]}/v.html"
         with urllib.request.urlopen(url, timeout=10) as response:
             assert response.read() == page.read_bytes()
+        (tmp_path / "secret.txt").write_text("not for the browser")
+        with pytest.raises(urllib.error.HTTPError, match="404"):
+            urllib.request.urlopen(url.replace("v.html", "secret.txt"), timeout=10)
     finally:
         server.shutdown()
         server.server_close()

@@ -149,5 +149,6 @@ def test_motion_file_page_draws_without_errors(browser, tmp_path):
     truth_left, truth_right, _ = tab.evaluate("window.posecastView.tracks")[1]["colors"]
     assert count_colour(pixels, truth_left) > 20 and count_colour(pixels, truth_right) > 20
     assert tab.locator("#time").inner_text() == "frame 0 · 0 ms" and not tab.locator("#legend").is_visible()
+    assert not tab.locator("#error-colours").is_visible()  # no prediction, no error colours
     assert errors == []
     tab.close()

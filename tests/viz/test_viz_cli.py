@@ -37,7 +37,7 @@ def one_line_error(capsys) -> str:
 def test_render_prediction_png(tmp_path, predictions):
     out = tmp_path / "p.png"
     assert main(["render", str(predictions), "--skeleton", "smpl", "--sample", "1", "--every", "3", "--out", str(out)]) == 0
-    assert imread(out).shape[:2] == (2 * 200, 3 * 200)  # seed + frames 2, 5; rows prediction, ground truth
+    assert imread(out).shape[:2] == (2 * 300, 3 * 300)  # seed + frames 2, 5; rows prediction, ground truth
 
 
 def test_export_prediction_bvh(tmp_path, predictions):
@@ -81,7 +81,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, predictions, capsys, argv, me
 def test_render_real_h36m_file(tmp_path, h36m_dir):
     out = tmp_path / "walk.png"
     assert main(["render", str(h36m_dir / "S5" / "walking_1.npz"), "--start", "100", "--frames", "20", "--every", "10", "--out", str(out)]) == 0
-    assert imread(out).shape[:2] == (200, 3 * 200)  # frames 0, 10 and the last (19)
+    assert imread(out).shape[:2] == (300, 3 * 300)  # frames 0, 10 and the last (19)
 
 
 def test_render_checkpoint_prediction_on_frames_of_a_file(tmp_path):
@@ -100,7 +100,7 @@ def test_render_checkpoint_prediction_on_frames_of_a_file(tmp_path):
     out = tmp_path / "ck.png"
     argv = ["render", str(bvh), "--checkpoint", str(ckpt), "--start", "2", "--every", "25", "--out", str(out)]
     assert main(argv) == 0
-    assert imread(out).shape[:2] == (2 * 200, 2 * 200)  # seed + the 25th (last) target frame
+    assert imread(out).shape[:2] == (2 * 300, 2 * 300)  # seed + the 25th (last) target frame
 
 
 def test_render_checkpoint_draws_prediction_and_truth_in_one_frame(tmp_path):

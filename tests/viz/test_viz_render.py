@@ -94,3 +94,50 @@ def test_real_h36m_walking_stands_up_along_y(h36m_dir):
     pos = positions_from_rotations(local, skel)
     head, foot = skel.joint_names.index("head"), skel.joint_names.index("r_foot")
     assert (pos[:, head, 1] - pos[:, foot, 1]).min() > 2.5  # head ~3 thigh lengths above the foot
+
+
+def test_joint_sides_from_names():
+    from posecast.viz.render import joint_sides
+
+    assert joint_sides(["pelvis", "l_hip", "r_knee", "LeftUpLeg", "RightArm", "LHand", "RFoot", "Spine", "Head"]) == (
+        "centre", "left", "right", "left", "right", "left", "right", "centre", "centre")  # fmt: skip
+
+
+def test_camera_looks_across_the_motion():
+    from posecast.viz.render import motion_azimuth
+
+    t = np.linspace(0, 2 * np.pi, 40)[:, None]
+    base = np.zeros((40, 3, 3))
+    # +y up data: x is the body's left, z its front (plot y is −z). A swing along the front axis
+    # (z) is seen from the side (azimuth near 0° or 180°, turned at most 25° towards the front).
+    swing = base.copy()
+    swing[:, 2, 2] = np.sin(t[:, 0])
+    azim = motion_azimuth({"a": swing})
+    assert min(abs(((azim - a + 180) % 360) - 180) for a in (0.0, -180.0)) <= 25.0 + 1e-9
+    sideways = base.copy()
+    sideways[:, 2, 0] = np.sin(t[:, 0])  # along the body's left–right axis: seen from the front (−90°), turned to −70°
+    assert abs(motion_azimuth({"a": sideways}) - (-70.0)) < 1e-6
+    assert abs(motion_azimuth({"a": swing}) - (-25.0)) < 1e-6  # from the side (0°), turned 25° towards the front
+    assert motion_azimuth({"a": base}) == -70.0  # no motion: the default view
+
+
+def test_right_limbs_are_a_light_tint_and_the_legend_says_so(tmp_path):
+    from matplotlib.image import imread
+
+    from posecast.skeleton import get_skeleton
+    from posecast.viz.render import SIDE_LEGEND, _Scene, _tint, render_strip
+
+    smpl = get_skeleton("smpl")
+    rng = np.random.default_rng(0)
+    pose = np.asarray(smpl.offsets)  # any (T, J, 3) positions will do for the colours
+    tracks = {"prediction": np.cumsum(pose[None] + 0.01 * rng.normal(size=(4, 24, 3)), axis=1)}
+    scene = _Scene(tracks, parents=smpl.parents, seed=None, layout="side", up="+y", colors=None, joint_names=smpl.joint_names)
+    right = [smpl.joint_names[j] for j, p in enumerate(smpl.parents) if p >= 0 and scene.bone_sides[len([q for q in smpl.parents[:j] if q >= 0])] == "right"]
+    assert right and all(name.startswith("r_") for name in right)
+    assert _tint("tab:orange", "right") != _tint("tab:orange", "left") and min(_tint("tab:orange", "right")) > min(_tint("tab:orange", "left"))
+    out = render_strip(tmp_path / "s.png", tracks, parents=smpl.parents, every=2, joint_names=smpl.joint_names)
+    image = imread(out)[..., :3]
+    for side in ("left", "right"):
+        colour = np.array(_tint("tab:orange", side))
+        assert (np.abs(image - colour).max(axis=-1) < 0.02).any(), side  # both shades are drawn
+    assert SIDE_LEGEND.startswith("left limbs")

@@ -192,7 +192,13 @@ def _run(args: argparse.Namespace) -> int:
     except RecursionError:  # nesting from the input (e.g. a hierarchy thousands of levels deep)
         return _fail(args.command, "an input is nested too deeply to read")
     except MemoryError:
-        return _fail(args.command, "out of memory (an input is too large for this machine)")
+        return _fail(args.command, "out of memory (an input or a config is too large for this machine)")
+    except RuntimeError as err:  # torch reports a failed allocation as a RuntimeError; anything else is a bug
+        text = str(err)
+        if "can't allocate memory" not in text and "out of memory" not in text.lower():
+            raise
+        detail = text[text.find("you tried"):] if "you tried" in text else text.splitlines()[0]
+        return _fail(args.command, f"out of memory (an input or a config is too large for this machine): {detail[:160]}")
     except KeyboardInterrupt:
         print(f"posecast {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -9,7 +9,12 @@ from posecast.cli._output import add_protocol_options, show_result
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("baseline", help="score a baseline (zero-velocity, constant-velocity) on a dataset with any protocol")
+    p = sub.add_parser(
+        "baseline",
+        help="score a baseline (zero-velocity, constant-velocity) on a dataset with any protocol",
+        description="Score a parameter-free baseline (zero-velocity repeats the last seed pose; constant-velocity "
+        "continues its last step) on the protocol's test windows of --data, and print the protocol's table.",
+    )
     p.add_argument("name", choices=sorted(BASELINES))
     add_protocol_options(p, data_help="a prepared store, a raw H3.6M (S1 … S11) or CMU (train/, test/) folder, or 'synthetic'")
     p.set_defaults(func=run)

@@ -12,7 +12,12 @@ __all__ = ["register", "run"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("evaluate", help="score a trained checkpoint (or run folder) with a protocol")
+    p = sub.add_parser(
+        "evaluate",
+        help="score a trained checkpoint (or run folder) with a protocol",
+        description="Load a checkpoint (or a run folder's best.pt), predict the protocol's test windows of --data "
+        "from their seeds, and print the protocol's table; --json writes the `posecast score --json` shape.",
+    )
     p.add_argument("checkpoint", metavar="CKPT", help="a checkpoint file, or a run folder (its best.pt)")
     add_protocol_options(p, data_help="a prepared store, or a raw H3.6M (S1 … S11) or CMU (train/, test/) folder")
     p.set_defaults(func=run)

@@ -59,7 +59,8 @@ def _first_comment(path) -> str:
 
 
 def _models() -> str:
-    """Each registered backbone with the parameter counts of its AMASS presets (SMPL, 15 joints).
+    """Each registered backbone with the parameter counts of its AMASS presets (SMPL, 15 joints), or
+    of its presets on other datasets where it has no AMASS one (siMLPe: H3.6M's 22 position joints).
 
     "TF count" leaves out the second bias torch's LSTM/GRU cells carry: the authors' TensorFlow
     cells have one, so that column is the number SPEC §6 gives (RNN-SPL 6,295,303).
@@ -71,15 +72,17 @@ def _models() -> str:
 
     rows = []
     for backbone in list_models():
-        presets = [p for p in list_presets() if p.startswith("amass/") and load_config(p).model.backbone == backbone]
+        own = [p for p in list_presets() if load_config(p).model.backbone == backbone]
+        presets = [p for p in own if p.startswith("amass/")] or own
         if not presets:
             rows.append((backbone, "-", "-", "-"))
         for name in presets:
             cfg = load_config(name)
+            skeleton = cfg.data.dataset if cfg.data.dataset in ("h36m", "cmu") else "smpl"
             with torch.device("meta"):  # shapes only: counting needs no memory and no initialisation
-                model = build_model(cfg.model, skeleton="smpl", rep=cfg.data.representation)
+                model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
             rows.append((backbone, name, f"{parameter_count(model):,}", f"{parameter_count(model, one_rnn_bias=True):,}"))
-    header = ("model", "AMASS preset", "parameters", "TF count (one RNN bias)")
+    header = ("model", "preset (AMASS where there is one)", "parameters", "TF count (one RNN bias)")
     widths = [max(len(r[i]) for r in rows + [header]) for i in range(len(header))]
     lines = [f"{a:<{widths[0]}}  {b:<{widths[1]}}  {c:>{widths[2]}}  {d:>{widths[3]}}" for a, b, c, d in [header, *rows]]
     note = (

@@ -134,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
     if args.every < 1:
         raise InputError(f"--every must be at least 1, got {args.every}")
     with atomic_output(out) as tmp:  # an old file stays whole until the new one is complete
-        render(tmp, tracks, parents=skel.parents, fps=clip.fps, seed=seed, **options)
+        render(tmp, tracks, parents=skel.parents, fps=clip.fps, seed=seed, joint_names=skel.joint_names, **options)
     path = out
     print(f"wrote {path}")
     return 0

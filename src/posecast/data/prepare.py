@@ -7,8 +7,9 @@ Per dataset (SPEC §1):
 - ``amass``: any ``*.npz`` (official ``*_poses.npz`` or body66 copies) or 66-column ``*.txt``
   below the raw folder, at 60 fps; sequences shorter than 180 frames at 60 fps are dropped.
   Split: the user's lists (``splits`` folder, see :mod:`posecast.data.splits`); otherwise top
-  folders ``train/`` and ``test/`` where present (test → test, a deterministic validation part
-  carved out of train); otherwise a deterministic hash split (90 / 5 / 5).
+  folders ``train/``, ``validation/`` (or ``val/``) and ``test/`` where present (without a
+  validation folder, a deterministic validation part is carved out of train); otherwise a
+  deterministic hash split (90 / 5 / 5).
 - ``cmu``: ``{train,test}/{action}/{action}_{n}.{txt,npz}``, every 2nd frame (60 fps); the
   folders give the split and, as for H3.6M, validation reuses test. Files outside those two
   folders get the hash split.
@@ -18,7 +19,8 @@ Per dataset (SPEC §1):
   that skeleton (``skeleton_spec``: offsets in thigh units, see
   :func:`~posecast.data.formats.bvh.dataset_skeleton`) and root positions in the same units.
   Frames are resampled to ``fps`` (default 60: CMU's 120 Hz keeps every 2nd frame). Split as for
-  AMASS: the user's lists, else ``train/``/``test/`` top folders, else the hash split.
+  AMASS: the user's lists, else ``train/``/``validation/``/``test/`` top folders, else the hash
+  split; where that leaves no validation file, the train file of highest hash validates.
 
 Where a ``.txt`` and its ``.npz`` copy both exist, the original ``.txt`` is read.
 """
@@ -38,7 +40,7 @@ from posecast.data.formats import read_amass, read_cmu, read_h36m
 from posecast.data.formats.bvh import BvhMotion, dataset_skeleton, hierarchy_difference, read_bvh
 from posecast.data.formats.h36m import H36M_TEST_SUBJECTS, H36M_TRAIN_SUBJECTS
 from posecast.data.resampling import resample_motion
-from posecast.data.splits import SplitLists, carve_validation, hash_split
+from posecast.data.splits import SplitLists, carve_validation, hash_fraction, hash_split
 from posecast.data.store import StoreWriter
 from posecast.errors import InputError
 
@@ -196,12 +198,14 @@ def _read_fixed_split(dataset: str, path: Path, rel: str, *, seed: int):
 
 
 def _listed_split(rel: str, *, raw: Path, lists: SplitLists | None, seed: int) -> str | None:
-    """AMASS and BVH: the user's lists, else ``train/``/``test/`` top folders, else the hash split."""
+    """AMASS and BVH: the user's lists, else ``train/``/``validation/``/``test/`` top folders, else the hash split."""
     if lists is not None:
         return lists.lookup(rel, raw_name=raw.resolve().name)
     top = PurePosixPath(rel).parts[0]
     if top == "test":
         return "test"
+    if top in ("validation", "val"):
+        return "validation"
     if top == "train":
         return carve_validation(rel, seed=seed)
     return hash_split(rel, seed=seed)
@@ -230,10 +234,15 @@ def prepare_bvh(raw: str | Path, *, out: str | Path, fps: float = BVH_DEFAULT_FP
     report = PrepareReport(out=Path(out), dataset="bvh", files=len(files))
     info = {**unit, "unit_source": files[0].relative_to(raw).as_posix(), "source_fps": [], "resampling": []}
     unmatched = None
+    split_of = {path: _listed_split(path.relative_to(raw).as_posix(), raw=raw, lists=lists, seed=seed) for path in files}
+    if lists is not None and not any(split_of.values()):
+        raise InputError(f"{raw}: no sequence left to write: none of the {len(files)} files matches the split lists; "
+                         f"{lists.describe_mismatch(files[0].relative_to(raw).as_posix())}")  # fmt: skip
+    report.notes += _ensure_validation(split_of, raw=raw, lists=lists, seed=seed)
     with StoreWriter(out, dataset="bvh", skeleton=skeleton, fps=fps) as writer:
         for path in tqdm(files, desc="prepare bvh", unit="file", disable=None if progress else True):
             rel = path.relative_to(raw).as_posix()
-            split = _listed_split(rel, raw=raw, lists=lists, seed=seed)
+            split = split_of[path]
             if split is None:
                 report.unmatched += 1
                 unmatched = unmatched or rel
@@ -253,6 +262,26 @@ def prepare_bvh(raw: str | Path, *, out: str | Path, fps: float = BVH_DEFAULT_FP
     report.notes += _bvh_notes(skeleton, info, fps=fps)
     report.seconds = time.perf_counter() - started
     return report
+
+
+def _ensure_validation(split_of: dict[Path, str | None], *, raw: Path, lists: SplitLists | None, seed: int) -> list[str]:
+    """At least one validation file, which training needs: else the train file of highest hash moves there.
+
+    A few files in ``train/`` and ``test/`` folders can leave the hash carve-out empty. Lists or a
+    single train file that give no validation file are an error here rather than in ``train``.
+    """
+    if "validation" in split_of.values():
+        return []
+    train = sorted((p for p, split in split_of.items() if split == "train"),
+                   key=lambda p: hash_fraction(p.relative_to(raw).as_posix(), seed=seed), reverse=True)  # fmt: skip
+    if lists is not None:
+        raise InputError(f"{lists.source}: the split lists give no validation file (training needs one); "
+                         "list some in validation_fnames.txt")  # fmt: skip
+    if len(train) < 2:
+        raise InputError(f"{raw}: no validation file and too few train files to take one from; add a validation/ "
+                         "folder beside train/ and test/ (or --splits lists)")  # fmt: skip
+    split_of[train[0]] = "validation"
+    return [f"validation: {train[0].relative_to(raw).as_posix()} (no validation/ folder, and the hash split gave none)"]
 
 
 def _read_plain_bvh(path: Path) -> BvhMotion:

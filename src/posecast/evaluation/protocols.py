@@ -10,7 +10,7 @@ training, tables, plots, renders and the CLI's choices all read it; a new protoc
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from posecast.errors import InputError
 
@@ -68,7 +68,6 @@ class Protocol:
     short_term_frames: int | None = None
     validation_frames: int = 0
     validation_rounds: int = 0
-    extra: Mapping[str, object] = field(default_factory=dict)
 
     def __post_init__(self):
         for name, allowed in (("sampler", SAMPLERS), ("metric", METRICS), ("euler", _EULER),

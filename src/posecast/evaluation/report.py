@@ -18,7 +18,7 @@ from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.tables import render_table
 from posecast.fileio import atomic_write_text
 
-__all__ = ["RunResult", "load_run", "group_runs", "comparison_table", "write_report", "LAYOUTS"]
+__all__ = ["RunResult", "load_run", "group_runs", "comparison_table", "write_report", "metric_legend", "LAYOUTS"]
 
 METRICS = (("euler", "Euler"), ("joint_angle", "Joint angle"), ("positional", "Positional"), ("auc", "PCK (AUC)"))
 
@@ -70,9 +70,31 @@ def load_run(path: str | Path, *, protocol: str | None = None) -> RunResult:
             raise InputError(f"{files[0]}: not a posecast result (no {key!r})")
         if not isinstance(result[key], kind):
             raise InputError(f"{files[0]}: not a posecast result ({key!r} is a {type(result[key]).__name__})")
+    _check_numbers(result, where=files[0])
     result.setdefault("fps", get_protocol(result["protocol"]).fps)  # results written before they carried it
     label = result.get("preset") or result.get("run") or (path.stem if path.is_file() else path.name)
     return RunResult(label=str(label), seed=result.get("seed"), result=result, path=path)
+
+
+def _check_numbers(result: dict, *, where: Path) -> None:
+    """The numbers of a result file are numbers: a damaged file fails here, not as a nonsense table or a traceback."""
+
+    def number(v) -> bool:
+        return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+
+    def series(v) -> bool:
+        return isinstance(v, list) and all(number(x) for x in v)
+
+    for metric, values in result["per_frame"].items():
+        ok = all(series(v) for v in values.values()) if isinstance(values, dict) else series(values)
+        if not ok:
+            raise InputError(f"{where}: per_frame.{metric} must be lists of numbers; the result file is damaged")
+    for frames, values in result.get("until", {}).items():
+        if not isinstance(values, dict) or not all(number(v) for v in values.values()):
+            raise InputError(f"{where}: until.{frames} must map metrics to numbers; the result file is damaged")
+    for key in ("n_samples", "seed"):
+        if key in result and not number(result[key]):
+            raise InputError(f"{where}: {key!r} must be a number, got {result[key]!r:.40}")
 
 
 def group_runs(runs: list[RunResult]) -> dict[str, list[RunResult]]:
@@ -86,8 +108,11 @@ def group_runs(runs: list[RunResult]) -> dict[str, list[RunResult]]:
     return groups
 
 
-def _cell(values: list[float], digits: int) -> str:
+def _cell(values: list[float], digits: int, numbers: bool = False):
+    """``"mean ± std"`` over seeds (the mean alone for one run); with ``numbers``, ``(mean, std or None)``."""
     mean = float(np.mean(values))
+    if numbers:
+        return mean, (float(np.std(values)) if len(values) > 1 else None)
     if len(values) == 1:
         return f"{mean:.{digits}f}"
     return f"{mean:.{digits}f} ± {float(np.std(values)):.{digits}f}"
@@ -100,8 +125,10 @@ def _until_value(result: dict, frames: int, metric: str) -> float:
     return float(row[metric])
 
 
-def comparison_table(groups: dict[str, list[RunResult]], *, layout: str) -> tuple[list[str], list[list[str]]]:
-    """(header, rows): one row per group; columns metric × horizon (AMASS) or action × horizon (H3.6M)."""
+def comparison_table(groups: dict[str, list[RunResult]], *, layout: str, numbers: bool = False) -> tuple[list[str], list[list]]:
+    """(header, rows): AMASS: one row per group, columns metric × horizon; H3.6M/CMU and 3D: one row
+    per group and action, columns the horizons. Cells are ``"mean ± std"`` strings over seeds, or
+    with ``numbers`` ``(mean, std or None)`` pairs (the label columns stay strings)."""
     if layout not in LAYOUTS:
         raise InputError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
     first = next(iter(groups.values()))[0].result
@@ -110,7 +137,7 @@ def comparison_table(groups: dict[str, list[RunResult]], *, layout: str) -> tupl
         raise InputError(f"layout {layout!r} does not fit protocol {protocol.name}; use {' or '.join(DEFAULT_LAYOUTS[protocol.layout])}")
     ms = LAYOUTS[layout]
     if protocol.layout == "mpjpe":
-        return _mpjpe_table(groups, ms, protocol)
+        return _mpjpe_table(groups, ms, protocol, numbers)
     frames = [round(m * protocol.fps / 1000) for m in ms]
     if protocol.layout == "per_action":
         # protocol: SPEC §9 — CMU prints H3.6M's labels at 60 Hz frames: take the protocol's own frame of each label
@@ -118,12 +145,12 @@ def comparison_table(groups: dict[str, list[RunResult]], *, layout: str) -> tupl
         frames = [labels[m] + 1 if m in labels else f for m, f in zip(ms, frames)]
         # only actions every run scored: a run that skipped an action (missing files) has no value for it
         actions = [a for a in first["srnn_euler"] if all(a in r.result["srnn_euler"] for runs in groups.values() for r in runs)]
-        header = ["model", *(f"{a} {m}" for a in actions for m in ms)]
+        header = ["model", "action", *(str(m) for m in ms)]
         rows = []
         for label, runs in groups.items():
-            # protocol: SPEC §5 — H3.6M numbers are per frame: target frame f is index f − 1.
-            cells = [_cell([r.result["srnn_euler"][a][f - 1] for r in runs], 3) for a in actions for f in frames]
-            rows.append([label, *cells])
+            for a in actions:
+                # protocol: SPEC §5 — H3.6M numbers are per frame: target frame f is index f − 1.
+                rows.append([label, a, *(_cell([r.result["srnn_euler"][a][f - 1] for r in runs], 3, numbers) for f in frames)])
         return header, rows
     header = ["model", *(f"{name} {m}" for _, name in METRICS for m in ms)]
     rows = []
@@ -131,12 +158,12 @@ def comparison_table(groups: dict[str, list[RunResult]], *, layout: str) -> tupl
         cells = []
         for metric, _ in METRICS:
             digits = 2 if metric in ("euler", "auc") else 3
-            cells += [_cell([_until_value(r.result, f, metric) for r in runs], digits) for f in frames]
+            cells += [_cell([_until_value(r.result, f, metric) for r in runs], digits, numbers) for f in frames]
         rows.append([label, *cells])
     return header, rows
 
 
-def _mpjpe_table(groups: dict[str, list[RunResult]], ms: tuple[int, ...], protocol) -> tuple[list[str], list[list[str]]]:
+def _mpjpe_table(groups: dict[str, list[RunResult]], ms: tuple[int, ...], protocol, numbers: bool = False) -> tuple[list[str], list[list]]:
     """Rows (model, action) and (model, average) × the horizons: MPJPE in mm, mean ± std over seeds."""
     first = next(iter(groups.values()))[0].result
     actions = [a for a in first["actions"] if all(a in r.result["actions"] for runs in groups.values() for r in runs)]
@@ -146,17 +173,19 @@ def _mpjpe_table(groups: dict[str, list[RunResult]], ms: tuple[int, ...], protoc
     rows = []
     for label, runs in groups.items():
         for action in actions:
-            rows.append([label, action, *(_cell([r.result["actions"][action]["mpjpe"][f] for r in runs], 1) for f in frames)])
+            rows.append([label, action, *(_cell([r.result["actions"][action]["mpjpe"][f] for r in runs], 1, numbers) for f in frames)])
         # protocol: SPEC §7 — the average row is the mean over actions (of those every run scored).
         average = [[float(np.mean([r.result["actions"][a]["mpjpe"][f] for a in actions])) for f in frames] for r in runs]
-        rows.append([label, "average", *(_cell([v[i] for v in average], 1) for i in range(len(frames)))])
+        rows.append([label, "average", *(_cell([v[i] for v in average], 1, numbers) for i in range(len(frames)))])
     return header, rows
 
 
 def write_report(out: Path, groups: dict[str, list[RunResult]], tables: dict[str, tuple[list[str], list[list[str]]]], *,
                  protocol: str, title: str | None = None, intro: Sequence[str] = (),
                  appendix: Sequence[str] = ()) -> Path:  # fmt: skip
-    """Write ``report.md`` (the tables and curves), ``report-<layout>.csv`` / ``.tex``, ``pck.png`` and ``errors.png``.
+    """Write ``report.md`` (the tables and curves), ``report-<layout>.csv`` / ``.tex``, ``pck.png`` (rotation
+    protocols) and ``errors.png``. The CSV files hold numbers: a ``mean`` and a ``std`` column (over
+    seeds; empty for a single run) for each value of the tables.
 
     ``tables``: ``{layout: comparison_table(...)}``. ``intro`` and ``appendix`` are Markdown lines put
     under the title and after the figures (``posecast demo`` says there what it trained).
@@ -167,10 +196,11 @@ def write_report(out: Path, groups: dict[str, list[RunResult]], tables: dict[str
     markdown = [title or f"# posecast report · {protocol}", ""]
     if intro:
         markdown += [*intro, ""]
+    markdown += [*metric_legend(get_protocol(protocol).layout), ""]
     for layout, (header, rows) in tables.items():
         heading = f"## {layout} term" if layout in ("short", "long") else "## per action"
         markdown += [heading, "", render_table(header, rows, style="markdown")]
-        atomic_write_text(out / f"report-{layout}.csv", render_table(header, rows, style="csv"))
+        atomic_write_text(out / f"report-{layout}.csv", _csv(*comparison_table(groups, layout=layout, numbers=True)))
         atomic_write_text(out / f"report-{layout}.tex", render_table(header, rows, style="latex"))
     results = {label: runs[0].result for label, runs in groups.items()}  # curves: the first seed of each
     if get_protocol(protocol).metric == "rotation":
@@ -183,3 +213,44 @@ def write_report(out: Path, groups: dict[str, list[RunResult]], tables: dict[str
         markdown += [*appendix, ""]
     atomic_write_text(out / "report.md", "\n".join(markdown))
     return out / "report.md"
+
+
+def _csv(header: list[str], rows: list[list]) -> str:
+    """CSV of a ``numbers=True`` table: each (mean, std) cell becomes a ``mean`` and a ``std`` column."""
+    values = [i for i, cell in enumerate(rows[0]) if isinstance(cell, tuple)] if rows else []
+    names = [part for i, name in enumerate(header) for part in ((f"{name} mean", f"{name} std") if i in values else (name,))]
+    lines = [",".join(names)]
+    for row in rows:
+        cells = []
+        for cell in row:
+            if isinstance(cell, tuple):
+                cells += [repr(cell[0]), "" if cell[1] is None else repr(cell[1])]
+            else:
+                cells.append(str(cell))
+        lines.append(",".join(cells))
+    return "\n".join(lines) + "\n"
+
+
+def metric_legend(layout: str) -> list[str]:
+    """Markdown lines that say what the tables' values are: metric, unit, sum or per frame, which way is better."""
+    if layout == "until":
+        return [
+            "How to read the tables (SPEC §4): every value is a **sum** of per-frame errors over the predicted frames "
+            "until t ms (not a mean), so it grows with t; **lower is better**, except PCK.",
+            "",
+            "- **Euler**: Martinez et al.'s Euler-angle error, radians: the L2 norm over every Euler angle of the "
+            "local joint rotations whose ground truth varies.",
+            "- **Joint angle**: the angle of the rotation between predicted and true global joint rotations, radians, "
+            "mean over the major joints.",
+            "- **Positional**: the distance between predicted and true joint positions after forward kinematics, in "
+            "thigh units (one thigh bone long), mean over the major joints.",
+            "- **PCK (AUC)**: the share of joints closer than ρ to the truth, as the area under that curve over "
+            "ρ = 0.001–0.3 thigh units, between 0 and 1; the mean (not a sum) over the frames; **higher is better**.",
+        ]
+    if layout == "per_action":
+        return [
+            "How to read the tables (SPEC §5): Martinez et al.'s Euler-angle error in radians (the L2 norm over every "
+            "Euler angle of the local joint rotations whose ground truth varies) **at** each horizon (one frame, not "
+            "a sum), mean over the windows of an action; **lower is better**.",
+        ]
+    return []

@@ -7,7 +7,6 @@ One function, :func:`protocol_samples`, serves test and validation alike: the pr
 from __future__ import annotations
 
 import tempfile
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,7 +25,7 @@ from posecast.data.windows import (
     cmu_windows,
     srnn_windows,
 )
-from posecast.errors import InputError
+from posecast.errors import InputError, warn
 from posecast.evaluation.protocols import Protocol, get_protocol
 from posecast.skeleton import Skeleton, get_skeleton
 
@@ -192,7 +191,7 @@ def _srnn_samples(data, proto: Protocol, split: str, target_frames: int) -> Prot
         sequences, missing = _h36m_pair(data, subject, action)
         if missing:
             # Never report an action from a partial set of windows.
-            warnings.warn(f"skipping {action}: missing {', '.join(missing)}", stacklevel=3)
+            warn(f"skipping {action}: missing {', '.join(missing)}")
             skipped.append(action)
             continue
         for sub, frames_of_sub in sequences.items():
@@ -225,7 +224,7 @@ def _cmu_samples(data, proto: Protocol, split: str, target_frames: int) -> Proto
     for action in CMU_ACTIONS:
         sequence, where = _cmu_test_file(data, action, split)
         if sequence is None:
-            warnings.warn(f"skipping {action}: missing {where}", stacklevel=3)
+            warn(f"skipping {action}: missing {where}")
             skipped.append(action)
             continue
         starts = cmu_windows(len(sequence), draws=proto.rounds, name=where)

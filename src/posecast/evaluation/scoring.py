@@ -14,6 +14,7 @@ from posecast.evaluation.protocols import Protocol, get_protocol
 from posecast.metrics import PCK_THRESHOLDS, euler_error_per_sample, mpjpe, per_frame_metrics, until
 from posecast.metrics.per_frame import all_finite
 from posecast.rotations import REPRESENTATION_SIZES, convert, project_to_rotation
+from posecast.rotations.protocol import rotation_defects
 from posecast.skeleton import Skeleton, get_skeleton
 
 __all__ = ["score", "infer_rep", "to_local_rotations", "to_positions", "score_rotations", "score_positions"]
@@ -82,16 +83,13 @@ def to_local_rotations(x, *, skeleton: Skeleton, rep: str | None, name: str = "a
 
 def _check_rotations(rot: torch.Tensor, name: str, *, chunk: int = 256) -> None:
     # In the input's dtype and by chunks of samples: a 1e-3 tolerance needs no float64 copy.
-    eye = torch.eye(3, dtype=rot.dtype)
     error, positive = 0.0, True
     for begin in range(0, rot.shape[0], chunk):
-        r = rot[begin : begin + chunk]
-        error = max(error, float((r @ r.transpose(-1, -2) - eye).abs().amax()))
-        # det = r0 · (r1 × r2); with RRᵀ ≈ I it is ±1, so its sign tells a reflection
-        det = (r[..., 0, :] * torch.linalg.cross(r[..., 1, :], r[..., 2, :])).sum(-1)
-        positive = positive and bool((det > 0).all())
+        orthogonality, det = rotation_defects(rot[begin : begin + chunk])
+        error = max(error, float(orthogonality.amax()))
+        positive = positive and bool((det > 0).all())  # with RᵀR ≈ I, det is ±1: its sign tells a reflection
     if error > _ROTATION_TOLERANCE or not positive:
-        raise InputError(f"{name} is not made of rotation matrices (largest |RRᵀ − I| = {error:.3g})")
+        raise InputError(f"{name} is not made of rotation matrices (largest |RᵀR − I| = {error:.3g})")
 
 
 def score_rotations(

@@ -69,9 +69,10 @@ def render_table(header: list[str], rows: list[list[str]], *, style: str = "text
 def format_result(result: dict, *, style: str = "text", title: str | None = None) -> str:
     """A titled table for one result."""
     protocol = get_protocol(result["protocol"])
-    what = {"per_action": "per-frame Euler error (rad) per action",
-            "mpjpe": f"MPJPE (mm, all {get_skeleton(protocol.skeleton).num_joints} joints) per action",
-            "until": "values until t (sums; PCK as AUC)"}[protocol.layout]  # fmt: skip
+    if protocol.layout == "mpjpe":
+        what = f"MPJPE (mm, all {get_skeleton(protocol.skeleton).num_joints} joints) per action"
+    else:
+        what = "per-frame Euler error (rad) per action" if protocol.layout == "per_action" else "values until t (sums; PCK as AUC)"
     heading = title or f"{protocol.name} · {result['n_samples']} samples · {what}"
     table = render_table(*result_table(result), style=style)
     return f"{heading}\n{table}" if style == "text" else table

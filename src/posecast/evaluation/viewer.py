@@ -16,19 +16,27 @@ import numpy as np
 import torch
 
 from posecast.errors import InputError
-from posecast.evaluation.protocols import get_protocol
+from posecast.evaluation.protocols import default_protocol, get_protocol
 from posecast.evaluation.runner import baseline_forecaster, predict_samples
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
 from posecast.forecaster import Forecaster
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
-from posecast.viz.view import MPJPE_METRIC, ViewSet, ViewWindow, files_view_set, positions_of, serve_view, view_url, write_view
+from posecast.viz.view import (
+    MPJPE_METRIC,
+    ViewSet,
+    ViewWindow,
+    files_view_set,
+    positions_of,
+    serve_view,
+    view_url,
+    write_view,
+)
 
 __all__ = ["view", "collect_view", "checkpoint_view_set", "forecasters_view_set", "pick_windows", "is_checkpoint", "DEFAULT_WINDOWS"]
 
 #: at most this many windows of a protocol go into one page (h36m-256 has 3840): 256 H3.6M windows
 #: with three models make a page of about 10 MB
 DEFAULT_WINDOWS = 256
-_DEFAULT_PROTOCOL = {"smpl": "amass-spl", "h36m": "h36m-srnn"}
 
 
 def is_checkpoint(path: str | Path) -> bool:
@@ -114,7 +122,7 @@ def checkpoint_view_set(checkpoints: Sequence[str | Path], *, data: str | Path, 
     if protocol is None:
         if not forecasters:
             raise InputError(f"{data}: name the --protocol whose windows the baselines predict")
-        protocol = _DEFAULT_PROTOCOL.get(next(iter(forecasters.values())).skeleton.name, "bvh-spl")
+        protocol = default_protocol(next(iter(forecasters.values())).skeleton.name)
     proto = get_protocol(protocol)
     for label, forecaster in forecasters.items():
         if not proto.accepts_skeleton(forecaster.skeleton.name):
@@ -176,6 +184,8 @@ def view(sources: Sequence[str | Path], *, out: str | Path = "view.html", serve:
          echo: Callable[[str], None] = print, **options) -> Path:  # fmt: skip
     """Write the page of ``sources`` to ``out`` (options as :func:`collect_view`); ``serve``: serve it on localhost until interrupted."""
     out = Path(out)
+    if options.get("fps") is not None and not options["fps"] > 0:
+        raise InputError(f"--fps must be positive, got {options['fps']}")
     if out.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"{out}: the view is an HTML page; give --out a .html name")  # before any prediction runs
     path = write_view(out, collect_view(sources, **options), title=title)

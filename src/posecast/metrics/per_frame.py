@@ -191,28 +191,36 @@ class _MajorTree:
         return rot
 
     def globals(self, local: torch.Tensor) -> torch.Tensor:
-        """(..., K, 3, 3) local → global rotations of the major joints, one product per depth."""
-        out = local.clone()
+        """(..., K, 3, 3) local → global rotations of the major joints.
+
+        One product a joint on views of its slice: about twice as fast as gathering each depth
+        level through advanced indexing, with the same values.
+        """
+        joints = local.unbind(-3)
         right = self.skeleton.composition == "right"
-        for level in self.rot_levels[1:]:
-            parent = out[..., [self.rot_parents[k] for k in level], :, :]
-            own = local[..., level, :, :]
-            out[..., level, :, :] = parent @ own if right else own @ parent
-        return out
+        out: list[torch.Tensor | None] = [None] * len(joints)
+        for level in self.rot_levels:
+            for k in level:
+                p = self.rot_parents[k]
+                out[k] = joints[k] if p < 0 else (out[p] @ joints[k] if right else joints[k] @ out[p])
+        return torch.stack(out, dim=-3)
 
     def positions(self, glob: torch.Tensor) -> torch.Tensor:
         """(..., K, 3, 3) global rotations of the major joints → (..., K, 3) their positions, root at the origin."""
-        offsets = self.skeleton.offsets_tensor(glob)[self.pos_joints]  # (P, 3)
-        eye = torch.eye(3, dtype=glob.dtype, device=glob.device).expand(*glob.shape[:-3], 1, 3, 3)
-        rotations = torch.cat([glob, eye], dim=-3)[..., self.bone_source, :, :]  # -1 → the identity
-        if self.skeleton.composition == "right":
-            bones = (rotations @ offsets.unsqueeze(-1)).squeeze(-1)  # (..., P, 3)
-        else:
-            bones = (offsets.unsqueeze(-2) @ rotations).squeeze(-2)
-        positions = torch.zeros_like(bones)
-        start = len(self.pos_levels[0])  # the roots stay at the origin
-        for level in self.pos_levels[1:]:
-            rows = list(range(start, start + len(level)))
-            positions[..., rows, :] = positions[..., [self.pos_parent[i] for i in rows], :] + bones[..., rows, :]
-            start += len(level)
-        return positions[..., self.major_in_pos, :]
+        rotations = glob.unbind(-3)
+        offsets = self.skeleton.offsets_tensor(glob)  # (J, 3)
+        right = self.skeleton.composition == "right"
+        positions: list[torch.Tensor | None] = []  # by position joint; None: the origin
+        for i, j in enumerate(self.pos_joints):
+            parent, source = self.pos_parent[i], self.bone_source[i]
+            if parent < 0:
+                positions.append(None)  # a root stays at the origin
+                continue
+            if source < 0:  # below joints whose rotations are all identities
+                bone = offsets[j]
+            else:
+                bone = rotations[source] @ offsets[j] if right else offsets[j] @ rotations[source]
+            positions.append(bone if positions[parent] is None else positions[parent] + bone)
+        shape = (*glob.shape[:-3], 3)
+        return torch.stack([glob.new_zeros(shape) if positions[i] is None else positions[i].expand(shape)
+                            for i in self.major_in_pos], dim=-2)  # fmt: skip

@@ -13,23 +13,12 @@ from posecast.rotations.conversions import _roma
 
 __all__ = [
     "project_to_rotation",
+    "rotation_defects",
     "rotmat_to_euler_martinez",
     "geodesic_angle",
     "quat_to_euler_zyx",
     "wrap_angle",
 ]
-
-
-def _cofactors(m: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """(..., 3, 3) → cofactor matrix (..., 3, 3) and determinant (...)."""
-    cof = torch.linalg.cross(m.roll(-1, -2), m.roll(-2, -2), dim=-1)  # row i: row i+1 × row i+2
-    return cof, (m[..., 0, :] * cof[..., 0, :]).sum(-1)
-
-
-def _inverse_transpose(m: torch.Tensor) -> torch.Tensor:
-    """(..., 3, 3) → ``M⁻ᵀ`` from cofactors (much faster than a batched LU for 3×3 blocks)."""
-    cof, det = _cofactors(m)
-    return cof / det[..., None, None]
 
 
 def project_to_rotation(matrix: torch.Tensor, *, max_iterations: int = 30) -> torch.Tensor:
@@ -41,22 +30,54 @@ def project_to_rotation(matrix: torch.Tensor, *, max_iterations: int = 30) -> to
     """
     # protocol: SPEC §4 — predictions (never targets) are projected before any metric.
     tol = 1e-12 if matrix.dtype == torch.float64 else 1e-6
-    r, det_matrix = matrix, None
+    shape = matrix.shape
+    if matrix.numel() == 0:
+        return matrix.clone()
+    # Component-major layout (9, M): each entry of the 3×3 blocks is one contiguous vector, so the
+    # cofactors and products below are plain vector operations (several times faster than on
+    # (..., 3, 3) views).
+    m = matrix.reshape(-1, 9).T.contiguous()
+    r, det_matrix = m, None
     for _ in range(max_iterations):
-        cof, det = _cofactors(r)
+        cof, det = _cofactors_by_component(r)
         det_matrix = det if det_matrix is None else det_matrix
-        nxt = 0.5 * (r + cof / det[..., None, None])
+        nxt = 0.5 * (r + cof / det)
         # a singular matrix turns NaN; it goes through the SVD below and must not stop the others
-        step = (nxt - r).abs().nan_to_num(0.0).amax() if nxt.numel() else torch.zeros(())
+        step = (nxt - r).abs().nan_to_num(0.0).amax()
         r = nxt
         if not bool(step > tol):
             break
-    eye = torch.eye(3, dtype=matrix.dtype, device=matrix.device)
-    det_matrix = torch.linalg.det(matrix) if det_matrix is None else det_matrix
-    converged = (det_matrix > 0) & ((r.transpose(-1, -2) @ r - eye).abs().amax((-1, -2)) < 100 * tol)
+    converged = (det_matrix > 0) & (_orthogonality_error(r) < 100 * tol)
+    r = r.T.reshape(shape)
     if bool(converged.all()):
         return r
+    converged = converged.reshape(shape[:-2])
     return _replace(r, ~converged, _roma().special_procrustes(matrix[~converged]))
+
+
+def _cofactors_by_component(m: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(9, M) row-major 3×3 blocks → their cofactor matrices (9, M) and determinants (M,)."""
+    a0, a1, a2, b0, b1, b2, c0, c1, c2 = m
+    cof = torch.stack([
+        b1 * c2 - b2 * c1, b2 * c0 - b0 * c2, b0 * c1 - b1 * c0,  # row a: b × c
+        c1 * a2 - c2 * a1, c2 * a0 - c0 * a2, c0 * a1 - c1 * a0,  # row b: c × a
+        a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0,  # row c: a × b
+    ])  # fmt: skip
+    return cof, a0 * cof[0] + a1 * cof[1] + a2 * cof[2]
+
+
+def rotation_defects(matrix: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(..., 3, 3) → (largest |RᵀR − I| entry, determinant), each (...): how far from rotations they are."""
+    m = matrix.reshape(-1, 9).T.contiguous()
+    return _orthogonality_error(m).reshape(matrix.shape[:-2]), _cofactors_by_component(m)[1].reshape(matrix.shape[:-2])
+
+
+def _orthogonality_error(m: torch.Tensor) -> torch.Tensor:
+    """(9, M) row-major 3×3 blocks → (M,) largest |RᵀR − I| entry."""
+    cols = m.reshape(3, 3, -1)  # [row, column, M]
+    gram = (cols[:, :, None] * cols[:, None, :]).sum(0)  # [i, j, M] = Σ_k R_ki R_kj
+    gram = gram - torch.eye(3, dtype=m.dtype, device=m.device)[..., None]
+    return gram.abs().reshape(9, -1).amax(0)
 
 
 def _replace(values: torch.Tensor, where: torch.Tensor, replacement: torch.Tensor) -> torch.Tensor:

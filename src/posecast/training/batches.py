@@ -28,14 +28,23 @@ class TrainBatches:
     ``record_ids``: the store records the sampler's sequence indices refer to. ``rows``: the part
     of every global batch this process trains on (DDP shards; all rows by default).
     ``prefetch``: batches prepared ahead in a thread (0 = on demand).
+    ``cache``: compute the normalized features of every training sequence once and cut windows from
+    them, instead of converting every batch (default: for ``xyz``, whose forward kinematics cost as
+    much as a siMLPe step; its features are per frame, so a window of the cache is the window's
+    features — quaternions, made sign-continuous per window, are never cached).
     """
 
     def __init__(self, store, *, record_ids: Sequence[int], sampler: WindowSampler, skeleton: Skeleton, rep: str,
                  normalizer: Normalizer, seed_frames: int, target_frames: int, rows: slice = slice(None),
-                 prefetch: int = 0):  # fmt: skip
+                 prefetch: int = 0, cache: bool | None = None):  # fmt: skip
         self.store, self.record_ids = store, np.asarray(record_ids, dtype=np.int64)
         self.sampler, self.skeleton, self.rep, self.normalizer = sampler, skeleton, rep, normalizer
         self.seed_frames, self.target_frames, self.rows, self.prefetch = seed_frames, target_frames, rows, prefetch
+        if cache is None:
+            cache = rep == "xyz"
+        if cache and rep == "quat":
+            raise ValueError("quaternion features are made sign-continuous per window and cannot be cached")
+        self._cache = self._features_of_every_sequence() if cache else None
         self._state = sampler.state_dict()
         self._queue: queue.Queue | None = None
         self._stop = threading.Event()
@@ -83,12 +92,29 @@ class TrainBatches:
         state = self.sampler.state_dict()
         seq, starts, reverse = seq[self.rows], starts[self.rows], reverse[self.rows]
         window = self.seed_frames + self.target_frames
-        poses = torch.from_numpy(self.store.gather(self.record_ids[seq], starts, window))  # (B, T, J, 3)
-        if reverse.any():
-            flip = torch.from_numpy(np.flatnonzero(reverse))
-            poses[flip] = poses[flip].flip(1)  # the whole window, seed and target, backwards in time
-        x = self.normalizer.normalize(to_features(poses, self.skeleton, self.rep)).float()  # (B, T, N)
+        flip = torch.from_numpy(np.flatnonzero(reverse))
+        if self._cache is not None:
+            features, first = self._cache
+            rows = first[seq][:, None] + starts[:, None] + np.arange(window)  # (B, T) rows of the cache
+            x = torch.from_numpy(features[rows])  # (B, T, N)
+            if len(flip):
+                x[flip] = x[flip].flip(1)  # per-frame features: reversing them is reversing the poses
+        else:
+            poses = torch.from_numpy(self.store.gather(self.record_ids[seq], starts, window))  # (B, T, J, 3)
+            if len(flip):
+                poses[flip] = poses[flip].flip(1)  # the whole window, seed and target, backwards in time
+            x = self.normalizer.normalize(to_features(poses, self.skeleton, self.rep)).float()  # (B, T, N)
         return (x[:, : self.seed_frames].contiguous(), x[:, self.seed_frames :].contiguous()), state
+
+    def _features_of_every_sequence(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(features (F, N) float32, first row of each record_ids entry (S,))``: normalized, one sequence after another."""
+        parts, first, at = [], [], 0
+        for record in self.record_ids:
+            poses = torch.from_numpy(np.array(self.store.poses(int(record))))  # (T, J, 3), out of the read-only map
+            parts.append(self.normalizer.normalize(to_features(poses[None], self.skeleton, self.rep))[0].float().numpy())
+            first.append(at)
+            at += len(poses)
+        return np.concatenate(parts), np.asarray(first, dtype=np.int64)
 
     def _start(self) -> None:
         self._stop.clear()

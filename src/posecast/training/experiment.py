@@ -101,9 +101,11 @@ def _prepare_run_dir(run_dir: Path, *, resume: bool) -> None:
     if not resume:
         if last.is_file():  # another process may have finished a run here since the CLI looked
             raise InputError(f"{run_dir}: holds a run already; continue it with --resume {run_dir} or choose another --out")
-        # What a run killed before its first checkpoint left: its log and best weights are no part of this run.
-        for stale in (run_dir / "log.jsonl", run_dir / "checkpoints" / "best.pt"):
-            stale.unlink(missing_ok=True)
+        best = run_dir / "checkpoints" / "best.pt"
+        if best.is_file():  # weights of their own (an imported model, a run killed before its first last.pt)
+            raise InputError(f"{run_dir}: holds {best} but no last.pt to resume; choose another --out (or remove it)")
+        # What a run killed before its first checkpoint left: its log is no part of this run.
+        (run_dir / "log.jsonl").unlink(missing_ok=True)
 
 
 def build_trainer(cfg: ExperimentConfig, *, run_dir: str | Path, dist: DistInfo = DistInfo(),
@@ -181,7 +183,10 @@ def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer,
 
 
 def _validate_fn(cfg: ExperimentConfig, store: MotionStore, forecaster: Forecaster):
-    validator = make_validator(store, protocol=cfg.eval.protocol, frames=cfg.eval.validation_frames or None)
+    try:
+        validator = make_validator(store, protocol=cfg.eval.protocol, frames=cfg.eval.validation_frames or None)
+    except InputError as err:  # name the config key, not the CLI option the message may speak of
+        raise InputError(f"eval.validation_frames={cfg.eval.validation_frames}: {err}") from None
     return lambda model: validator(forecaster)
 
 

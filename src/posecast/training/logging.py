@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -15,8 +16,10 @@ __all__ = ["RunLogger"]
 class RunLogger:
     """One JSON object a line in ``log.jsonl`` (steps, validations, events); only rank 0 writes.
 
-    The progress bar shows loss, learning rate and the last validation score. TensorBoard
-    scalars go to ``RUN/tensorboard`` when ``torch.utils.tensorboard`` can be imported.
+    The progress bar shows loss, learning rate and the last validation score. Where stderr is not
+    a terminal (a batch job, a log file) there is no bar: one line every ``every`` steps (loss,
+    learning rate, steps/s, ETA) and one per validation instead. TensorBoard scalars go to
+    ``RUN/tensorboard`` when ``torch.utils.tensorboard`` can be imported.
     """
 
     def __init__(self, run_dir: Path, *, enabled: bool, progress: bool, total: int):
@@ -25,6 +28,8 @@ class RunLogger:
         self._bar = self._tb = self._file = None
         self._postfix: dict[str, str] = {}
         self._t0 = time.perf_counter()
+        self._lines = False  # progress as text lines (stderr is not a terminal)
+        self._first_step = 0
 
     def open(self, step: int) -> None:
         if not self.enabled:
@@ -34,11 +39,12 @@ class RunLogger:
             self._file = open(self.path, "a")
         except OSError as err:
             raise InputError(f"{self.path}: cannot write the run log ({os_reason(err)})") from None
-        if self.progress:
+        if self.progress and _is_terminal(sys.stderr):
             from tqdm.auto import tqdm
 
-            # disable=None: no bar where stderr is not a terminal (batch jobs, log files)
-            self._bar = tqdm(total=self.total, initial=step, desc="train", unit="step", dynamic_ncols=True, disable=None)
+            self._bar = tqdm(total=self.total, initial=step, desc="train", unit="step", dynamic_ncols=True)
+        elif self.progress:
+            self._lines, self._first_step, self._t_first = True, step, time.perf_counter()
         self._tb = _tensorboard_writer(self.path.parent / "tensorboard")
 
     def step(self, step: int, *, loss: float, lr: float, grad_norm: float, epoch: int, every: int) -> None:
@@ -50,6 +56,8 @@ class RunLogger:
             return
         self._postfix.update(loss=f"{loss:.4g}", lr=f"{lr:.3g}")
         self._refresh()
+        if self._lines:
+            print(self._progress_line(step, loss=loss, lr=lr), file=sys.stderr, flush=True)
         self.event({"step": step, "epoch": epoch, "loss": loss, "lr": lr, "grad_norm": grad_norm})
         self._scalars(step, {"train/loss": loss, "train/lr": lr, "train/grad_norm": grad_norm})
 
@@ -58,6 +66,8 @@ class RunLogger:
             return
         self._postfix["val"] = f"{score:.4g}"
         self._refresh()
+        if self._lines:
+            print(f"train: step {step}: validation {score:.4g} (best {best:.4g})", file=sys.stderr, flush=True)
         self.event({"step": step, "validation": score, "best": best, "bad_rounds": bad_rounds})
         self._scalars(step, {"val/score": score})
 
@@ -102,6 +112,14 @@ class RunLogger:
                 handle.close()
         self._bar = self._tb = self._file = None
 
+    def _progress_line(self, step: int, *, loss: float, lr: float) -> str:
+        """``train: step 200/5000 (4%) · loss 0.0123 · lr 0.001 · 3.1 steps/s · ETA 25:48``."""
+        elapsed = time.perf_counter() - self._t_first
+        rate = (step - self._first_step) / elapsed if elapsed > 0 else 0.0
+        eta = _clock((self.total - step) / rate) if rate > 0 else "?"
+        return (f"train: step {step}/{self.total} ({100 * step / max(self.total, 1):.0f}%) · loss {loss:.4g} · "
+                f"lr {lr:.3g} · {rate:.2f} steps/s · ETA {eta}")
+
     def _refresh(self) -> None:
         if self._bar is not None:
             self._bar.set_postfix(self._postfix, refresh=False)
@@ -110,6 +128,20 @@ class RunLogger:
         if self._tb is not None:
             for key, value in values.items():
                 self._tb.add_scalar(key, value, step)
+
+
+def _is_terminal(stream) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):  # no isatty, or a closed stream
+        return False
+
+
+def _clock(seconds: float) -> str:
+    """``1:02:03`` or ``02:03``."""
+    minutes, secs = divmod(int(round(seconds)), 60)
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes:02d}:{secs:02d}"
 
 
 def _tensorboard_writer(folder: Path):

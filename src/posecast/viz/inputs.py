@@ -22,7 +22,7 @@ import torch
 from posecast.data.formats import read_amass, read_cmu, read_h36m, read_h36m_rows
 from posecast.data.formats.bvh import BvhMotion, read_bvh
 from posecast.data.motion import Motion
-from posecast.errors import InputError
+from posecast.errors import InputError, require_file
 from posecast.rotations import REPRESENTATION_SIZES, convert, expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
 
@@ -79,8 +79,7 @@ def _text_columns(path: Path) -> int:
 def read_motion_file(path: str | Path) -> Motion:
     """Read any supported motion file → :class:`Motion` (a :class:`BvhMotion` for ``.bvh``)."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: file not found")
+    require_file(path)
     suffix = path.suffix.lower()
     if suffix == ".bvh":
         return read_bvh(path)
@@ -182,8 +181,7 @@ def _to_rotations(x: np.ndarray, *, skeleton: Skeleton, rep: str, name: str, whe
 def prediction_clip(path: str | Path, *, skeleton: str, rep: str, sample: int = 0, fps: float | None = None) -> Clip:
     """Sample ``sample`` of a predictions file → clip with tracks ``prediction`` and ``ground truth`` (and the seed)."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: file not found")
+    require_file(path)
     if skeleton not in SKELETON_NAMES:
         raise InputError(f"{path}: unknown skeleton {skeleton!r}; expected one of {list(SKELETON_NAMES)}")
     if rep not in REPRESENTATION_SIZES:

@@ -21,7 +21,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from posecast.errors import InputError
+from posecast.errors import InputError, require_file
 from posecast.metrics import auc_threshold_count
 
 __all__ = [
@@ -53,8 +53,7 @@ def load_result(source: str | Path | Mapping) -> dict:
     else:
         path = Path(source)
         where = str(path)
-        if not path.is_file():
-            raise InputError(f"{path}: file not found")
+        require_file(path)
         try:
             result = json.loads(path.read_text())
         except json.JSONDecodeError as err:

@@ -4,7 +4,11 @@ Every function here draws joint *positions* ``(T, J, 3)`` (from :func:`positions
 with the skeleton's ``parents``. A figure shows *tracks* — ``{label: positions}``, e.g.
 ``{"prediction": ..., "ground truth": ...}`` — either one row each (``layout="side"``) or all in
 one row in their colours (``layout="overlay"``); prediction orange, ground truth green, the seed
-black. The first column of a strip (the first frames of an animation) is the seed.
+black. The first column of a strip (the first frames of an animation) is the seed. Given the
+``joint_names``, left limbs are drawn in the track's full colour and right limbs in a light tint
+of it (the figure's legend says so). A grey grid marks the ground (the lowest point of the motion),
+and unless ``azim`` is given the camera looks across the main direction of motion
+(:func:`motion_azimuth`), so a stride or an arm swing is seen from the side.
 
 Axes: ``up`` names the data axis that points up, with its sign (``"+y"`` for SMPL, H3.6M and BVH
 rest poses, whose bodies face +z). :func:`detect_up` finds it from the root's rotation, so data
@@ -14,6 +18,8 @@ the whole sequence and equal on the three axes. Figures use the Agg canvas, neve
 
 from __future__ import annotations
 
+import math
+import re
 import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -22,6 +28,7 @@ import matplotlib
 import numpy as np
 import torch
 from matplotlib import animation
+from matplotlib.colors import to_rgb
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -35,6 +42,8 @@ __all__ = [
     "detect_up",
     "view_rotation",
     "prediction_tracks",
+    "joint_sides",
+    "motion_azimuth",
     "render_strip",
     "render_animation",
     "render",
@@ -44,6 +53,8 @@ __all__ = [
 #: colours of the usual tracks; any other label is drawn in blue.
 TRACK_COLORS = {"prediction": "tab:orange", "ground truth": "tab:green", "sequence": "tab:blue"}
 SEED_COLOR = "black"
+SIDE_LEGEND = "left limbs: full colour · right limbs: light"
+_DEFAULT_AZIM = -70.0  # matplotlib degrees: the body's front, a little from its left
 
 # Rotations taking a signed data axis to the plot's z (up), keeping the body's front (+z for a y-up
 # rest pose) towards matplotlib's default camera (which looks from −y). Rows are the plot axes.
@@ -99,6 +110,46 @@ def view_rotation(up: str) -> np.ndarray:
     return np.asarray(_VIEWS[up], dtype=np.float64)
 
 
+def joint_sides(names: Sequence[str]) -> tuple[str, ...]:
+    """``"left"``, ``"right"`` or ``"centre"`` per joint from its name (``l_hip``, ``LeftUpLeg``, ``RArm``, ``r.knee``)."""
+    sides = []
+    for name in names:
+        low = name.lower()
+        if low.startswith(("l_", "l.", "left")) or re.match(r"L[A-Z]", name):
+            sides.append("left")
+        elif low.startswith(("r_", "r.", "right")) or re.match(r"R[A-Z]", name):
+            sides.append("right")
+        else:
+            sides.append("centre")
+    return tuple(sides)
+
+
+def motion_azimuth(tracks: Mapping[str, np.ndarray], *, up: str = "+y", default: float = _DEFAULT_AZIM) -> float:
+    """Camera azimuth (matplotlib degrees) that looks across the main horizontal direction of motion.
+
+    The direction is the first principal axis of every joint's ground-plane displacement from its
+    mean; of the two views across it, the one nearer the front view (``default``) is taken, then
+    turned up to 25° towards it, so the body keeps some depth. Motion too small to tell: ``default``.
+    """
+    rot = view_rotation(up)
+    moves = [(np.asarray(v, np.float64) @ rot.T)[..., :2] for v in tracks.values()]
+    moves = np.concatenate([m - m.mean(axis=0, keepdims=True) for m in moves]).reshape(-1, 2)
+    if not len(moves) or float(np.abs(moves).max()) < 1e-6:
+        return default
+    values, vectors = np.linalg.eigh(moves.T @ moves)
+    theta = math.degrees(math.atan2(vectors[1, -1], vectors[0, -1]))
+    candidates = [theta + 90.0, theta - 90.0]
+    nearest = min(candidates, key=lambda a: abs((a - default + 180.0) % 360.0 - 180.0))
+    gap = (default - nearest + 180.0) % 360.0 - 180.0
+    return nearest + max(-25.0, min(25.0, gap))
+
+
+def _tint(color, side: str) -> tuple[float, float, float]:
+    """The track colour for a left or centre bone, a light tint of it for a right one."""
+    rgb = np.array(to_rgb(color))
+    return tuple(rgb + (1.0 - rgb) * 0.55) if side == "right" else tuple(rgb)
+
+
 def prediction_tracks(pred: np.ndarray, target: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """``{"prediction": pred, "ground truth": target}`` (positions (T, J, 3)); target may be None."""
     tracks = {"prediction": pred}
@@ -113,7 +164,7 @@ def prediction_tracks(pred: np.ndarray, target: np.ndarray | None = None) -> dic
 class _Scene:
     """Tracks in plot coordinates, the panel layout, fixed limits, and one set of lines per panel."""
 
-    def __init__(self, tracks, *, parents, seed, layout, up, colors):
+    def __init__(self, tracks, *, parents, seed, layout, up, colors, joint_names=None):
         if not tracks:
             raise InputError("nothing to render: no tracks")
         if layout not in ("side", "overlay"):
@@ -132,6 +183,13 @@ class _Scene:
         lo, hi = every.min(axis=0), every.max(axis=0)
         self.center = (lo + hi) / 2
         self.half = max(float((hi - lo).max()) / 2 * 1.05, 1e-3)
+        self.floor = float(lo[2])  # the ground: the lowest point of the motion
+        if joint_names is not None and len(joint_names) != len(self.parents):
+            raise InputError(f"joint_names has {len(joint_names)} names for {len(self.parents)} joints")
+        sides = joint_sides(joint_names) if joint_names is not None else ("centre",) * len(self.parents)
+        self.bone_sides = [sides[j] for j, p in enumerate(self.parents) if p >= 0]  # a bone: its child's side
+        self.has_sides = "right" in self.bone_sides
+        self.azim = motion_azimuth(tracks, up=up)
 
     def _check(self, positions, label):
         arr = np.asarray(positions, dtype=np.float64)
@@ -147,13 +205,18 @@ class _Scene:
         ax.set_ylim(c[1] - h, c[1] + h)
         ax.set_zlim(c[2] - h, c[2] + h)
         ax.set_box_aspect((1, 1, 1), zoom=1.35)
-        ax.view_init(elev=elev, azim=azim)
+        ax.view_init(elev=elev, azim=self.azim if azim is None else azim)
         ax.set_axis_off()
+        for k in np.linspace(-h, h, 7):  # the ground: a grey grid under the lowest point
+            ax.plot([c[0] - h, c[0] + h], [c[1] + k, c[1] + k], [self.floor] * 2, color="0.82", linewidth=0.6)
+            ax.plot([c[0] + k, c[0] + k], [c[1] - h, c[1] + h], [self.floor] * 2, color="0.82", linewidth=0.6)
 
     def bones(self, ax, color, linewidth):
         """One Line3D per bone, to be updated with :meth:`draw`."""
-        return [ax.plot([0, 0], [0, 0], [0, 0], color=color, linewidth=linewidth, solid_capstyle="round")[0]
-                for j, p in enumerate(self.parents) if p >= 0]  # fmt: skip
+        lines = [ax.plot([0, 0], [0, 0], [0, 0], linewidth=linewidth, solid_capstyle="round")[0]
+                 for j, p in enumerate(self.parents) if p >= 0]  # fmt: skip
+        self.set_color(lines, color)
+        return lines
 
     def draw(self, lines, pose):
         """Put the bone lines of ``pose`` (J, 3) into ``lines``."""
@@ -166,8 +229,12 @@ class _Scene:
             k += 1
 
     def set_color(self, lines, color):
-        for line in lines:
-            line.set_color(color)
+        for line, side in zip(lines, self.bone_sides):
+            line.set_color(_tint(color, side))
+
+    def legend(self, fig) -> None:
+        if self.has_sides:
+            fig.text(0.995, 0.995, SIDE_LEGEND, ha="right", va="top", fontsize=7, color="0.3")
 
 
 def _figure(num_rows: int, num_cols: int, *, panel_px: int, dpi: int) -> Figure:
@@ -186,23 +253,25 @@ def render_strip(
     every: int = 5,
     layout: str = "side",
     up: str = "+y",
-    panel_px: int = 200,
+    panel_px: int = 300,
     dpi: int = 100,
     elev: float = 15.0,
-    azim: float = -70.0,
+    azim: float | None = None,
     linewidth: float = 2.0,
     colors: Mapping[str, str] | None = None,
     fps: float | None = None,
+    joint_names: Sequence[str] | None = None,
 ) -> Path:
     """A PNG strip: the last seed pose (if ``seed`` (Ts, J, 3) is given), then every ``every``-th frame.
 
     ``tracks``: ``{label: positions (T, J, 3)}``. The frames shown are ``every-1, 2·every-1, ...``
     (1-based multiples of ``every``) after a seed, ``0, every, ...`` without one, plus the last frame. The image is exactly
     ``(columns · panel_px) × (rows · panel_px)`` pixels; rows = tracks for ``layout="side"``, 1 for
-    ``"overlay"``. ``fps`` labels the columns in ms instead of frame numbers.
+    ``"overlay"``. ``fps`` labels the columns in ms instead of frame numbers. ``joint_names`` colours
+    right limbs lighter than left ones; ``azim=None`` turns the camera across the motion.
     """
     path = Path(path)
-    scene = _Scene(tracks, parents=parents, seed=seed, layout=layout, up=up, colors=colors)
+    scene = _Scene(tracks, parents=parents, seed=seed, layout=layout, up=up, colors=colors, joint_names=joint_names)
     if every < 1:
         raise InputError(f"every must be at least 1, got {every}")
     first = every - 1 if scene.seed is not None else 0  # after a seed, frame 0 is already one step ahead
@@ -226,6 +295,7 @@ def render_strip(
             ax.text2D(0.5, 0.02, caption, transform=ax.transAxes, ha="center", fontsize=8)
             if c == 0:
                 ax.text2D(0.02, 0.95, " / ".join(labels), transform=ax.transAxes, fontsize=8, va="top")
+    scene.legend(fig)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
     return path
@@ -256,12 +326,13 @@ def render_animation(
     seed: np.ndarray | None = None,
     layout: str = "side",
     up: str = "+y",
-    panel_px: int = 240,
+    panel_px: int = 320,
     dpi: int = 100,
     elev: float = 15.0,
-    azim: float = -70.0,
+    azim: float | None = None,
     linewidth: float = 2.0,
     colors: Mapping[str, str] | None = None,
+    joint_names: Sequence[str] | None = None,
 ) -> Path:
     """A GIF (``.gif``, Pillow) or MP4 (``.mp4``, needs ffmpeg) of the seed frames then the tracks.
 
@@ -276,7 +347,7 @@ def render_animation(
     exe = ffmpeg_path() if suffix == ".mp4" else None
     if suffix == ".mp4" and exe is None:
         raise InputError(f"{path}: MP4 needs an ffmpeg encoder; install ffmpeg or `pip install imageio-ffmpeg`, or write a .gif")
-    scene = _Scene(tracks, parents=parents, seed=seed, layout=layout, up=up, colors=colors)
+    scene = _Scene(tracks, parents=parents, seed=seed, layout=layout, up=up, colors=colors, joint_names=joint_names)
     num_seed = 0 if scene.seed is None else scene.seed.shape[0]
     fig = _figure(1, len(scene.rows), panel_px=panel_px, dpi=dpi)
     panels = []
@@ -300,6 +371,7 @@ def render_animation(
             caption.set_text(f"seed {i + 1}/{num_seed}" if i < num_seed else f"+{t * 1000 / fps:.0f} ms")
         return []
 
+    scene.legend(fig)
     anim = animation.FuncAnimation(fig, update, frames=num_seed + scene.num_frames, blit=False)
     path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".gif":

@@ -20,6 +20,7 @@ import gzip
 import http.server
 import json
 import os
+import sys
 import threading
 import webbrowser
 from dataclasses import dataclass, field
@@ -54,12 +55,11 @@ __all__ = [
 POSITIONAL_METRIC = "positional error (SPEC §4): joint distance after forward kinematics, root at the origin"
 #: the same for the 3D protocols, in mm
 MPJPE_METRIC = "MPJPE (SPEC §7): joint distance in mm, root position and rotation removed"
-#: int16 range used by the quantization; the top value is left free so clipping is visible in tests
+#: largest int16 value of the quantization (positions beyond it are clipped)
 _QMAX = 32000
 #: the colour scale of the per-joint errors ends at this quantile of all of them, so that one
 #: outlier does not wash out every other window
 _ERROR_SCALE_QUANTILE = 0.99
-_ASSETS = ("three.module.min.js", "OrbitControls.js", "view.js", "view.html")
 
 
 @dataclass
@@ -162,41 +162,47 @@ def _detect_up(root: torch.Tensor, skeleton: Skeleton) -> str:
 
 
 def _predictions_view_set(paths, *, skeleton, rep, fps, protocol, up) -> ViewSet:
-    from posecast.viz.inputs import prediction_clip
-
     if skeleton is None:
         raise InputError(f"{paths[0]}: a predictions file needs --skeleton (smpl or h36m)")
     labels = _unique_labels(paths)
-    first = load_npz(paths[0])
-    if "target" not in first:
-        raise InputError(f"{paths[0]}: no 'target' array: the view compares predictions with the ground truth")
-    count, actions = first["pred"].shape[0], first.get("actions")
-    windows, skel, rate, seen = [], None, None, {}
-    for sample in range(count):
-        tracks = {}
-        for path, label in zip(paths, labels):
-            clip = prediction_clip(path, skeleton=skeleton, rep=rep, sample=sample, fps=fps)
-            if sample == 0 and up == "auto":
-                up = _detect_up((clip.seed if clip.seed is not None else clip.tracks["ground truth"])[:, 0], clip.skeleton)
-            skel, rate = clip.skeleton, clip.fps
-            tracks[label] = clip
-        windows.append(_clip_window(tracks, paths, sample=sample, actions=actions, seen=seen, skeleton=skel, up=up))
-    return ViewSet(skel, rate, windows, tuple(labels), protocol=protocol, data=", ".join(str(p) for p in paths))
+    files = [_read_predictions(path, skeleton=skeleton, rep=rep, fps=fps) for path in paths]
+    clip, first = files[0]
+    skel = clip.skeleton
+    for path, (_, arrays) in zip(paths, files):
+        if "target" not in arrays:
+            raise InputError(f"{path}: no 'target' array: the view compares predictions with the ground truth")
+        other = arrays["target"]
+        if other.shape != first["target"].shape or not torch.allclose(other, first["target"], atol=1e-4):
+            raise InputError(f"{path}: another target than {paths[0]}'s; a view compares predictions of the same windows")
+    if up == "auto":
+        up = _detect_up((clip.seed if clip.seed is not None else clip.tracks["ground truth"])[:, 0], skel)
+    truth = positions_of(first["target"], skel, up=up)  # (N, T, J, 3)
+    seed = positions_of(first["seed"], skel, up=up) if "seed" in first else truth[:, :0]
+    preds = {label: positions_of(arrays["pred"], skel, up=up) for label, (_, arrays) in zip(labels, files)}
+    actions = load_npz(paths[0]).get("actions")
+    windows, seen = [], {}
+    for n in range(len(truth)):
+        action = str(actions[n]) if actions is not None and n < len(actions) else "window"
+        seen[action] = seen.get(action, -1) + 1
+        windows.append(ViewWindow(action, seen[action], seed[n], truth[n], {label: p[n] for label, p in preds.items()}))
+    return ViewSet(skel, clip.fps, windows, tuple(labels), protocol=protocol, data=", ".join(str(p) for p in paths))
 
 
-def _clip_window(clips: dict, paths, *, sample: int, actions, seen: dict, skeleton: Skeleton, up: str) -> ViewWindow:
-    """One window of several predictions files; their targets (and seeds) must agree."""
-    clip0 = next(iter(clips.values()))
-    truth = clip0.tracks.get("ground truth")
-    for (label, clip), path in zip(clips.items(), paths):
-        other = clip.tracks.get("ground truth")
-        if other is None or other.shape != truth.shape or not torch.allclose(other, truth, atol=1e-4):
-            raise InputError(f"{path}: sample {sample} has another target than {paths[0]}; a view compares predictions of the same windows")
-    action = str(actions[sample]) if actions is not None and sample < len(actions) else "window"
-    index = seen[action] = seen.get(action, -1) + 1
-    seed = clip0.seed if clip0.seed is not None else truth[:0]
-    return ViewWindow(action, index, positions_of(seed, skeleton, up=up), positions_of(truth, skeleton, up=up),
-                      {label: positions_of(c.tracks["prediction"], skeleton, up=up) for label, c in clips.items()})  # fmt: skip
+def _read_predictions(path, *, skeleton: str, rep: str, fps: float | None):
+    """A predictions file → (its first sample's clip, ``{pred, target, seed}``: (N, T, J, 3, 3) local rotations).
+
+    The first sample goes through ``prediction_clip``, which checks the file as ``render`` does;
+    all samples are then converted in one batch (a clip per sample would read the file N times).
+    """
+    from posecast.viz.inputs import _to_rotations, prediction_clip  # one conversion for render, export and view
+
+    clip = prediction_clip(path, skeleton=skeleton, rep=rep, sample=0, fps=fps)
+    arrays = {}
+    for key, value in load_npz(path).items():
+        if key in ("pred", "target", "seed"):
+            flat = _to_rotations(value.reshape(-1, value.shape[-1]), skeleton=clip.skeleton, rep=rep, name=key, where=str(path))
+            arrays[key] = flat.reshape(*value.shape[:2], *flat.shape[1:])
+    return clip, arrays
 
 
 def _motions_view_set(paths, *, up) -> ViewSet:
@@ -338,15 +344,15 @@ def write_view(path: str | Path, view: ViewSet, *, title: str | None = None) -> 
 
 
 def serve_view(path: str | Path, *, port: int = 0, open_browser: bool = True) -> http.server.ThreadingHTTPServer:
-    """Serve ``path``'s folder on 127.0.0.1 (``port`` 0: any free one) in a background thread; open the page.
+    """Serve the page ``path`` on 127.0.0.1 (``port`` 0: any free one) in a background thread; open it.
 
-    Returns the server; call ``shutdown()`` to stop it. Only localhost can reach it.
+    Returns the server; call ``shutdown()`` to stop it. Only localhost can reach it, and only the
+    page itself is served (nothing else of its folder).
     """
     path = Path(path).resolve()
     if not path.is_file():
         raise InputError(f"{path}: no such view file")
-    handler = functools.partial(_QuietHandler, directory=str(path.parent))
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", port), handler)
+    server = _QuietServer(("127.0.0.1", port), functools.partial(_PageHandler, page=path))
     threading.Thread(target=server.serve_forever, daemon=True).start()
     if open_browser and os.environ.get("POSECAST_NO_BROWSER") is None:
         webbrowser.open(view_url(server, path))
@@ -357,6 +363,32 @@ def view_url(server: http.server.HTTPServer, path: Path) -> str:
     return f"http://127.0.0.1:{server.server_address[1]}/{Path(path).name}"
 
 
-class _QuietHandler(http.server.SimpleHTTPRequestHandler):
-    def log_message(self, format, *args):  # the base class's signature
+class _QuietServer(http.server.ThreadingHTTPServer):
+    daemon_threads = True
+
+    def handle_error(self, request, client_address):
+        # a browser that closes a tab mid-download is no error worth a traceback
+        if not isinstance(sys.exc_info()[1], (ConnectionError, TimeoutError)):
+            super().handle_error(request, client_address)
+
+
+class _PageHandler(http.server.BaseHTTPRequestHandler):
+    """GET ``/`` or ``/NAME`` of the page: its bytes; anything else: 404."""
+
+    def __init__(self, *args, page: Path, **kwargs):
+        self.page = page
+        super().__init__(*args, **kwargs)
+
+    def do_GET(self):
+        if self.path.split("?", 1)[0] not in ("/", f"/{self.page.name}"):
+            self.send_error(404)
+            return
+        body = self.page.read_bytes()  # read per request: a rewritten page is served fresh
+        self.send_response(200)
+        self.send_header("Content-Type", "text/html; charset=utf-8")
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        self.wfile.write(body)
+
+    def log_message(self, format, *args):  # the base class's signature; no log lines on the terminal
         pass

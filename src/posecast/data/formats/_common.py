@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from posecast.errors import InputError
+from posecast.errors import InputError, require_file
 
 __all__ = ["read_table", "check_finite", "TEXT_SUFFIXES", "NPZ_SUFFIXES"]
 
@@ -24,8 +24,7 @@ def read_table(path: str | Path, *, columns: int | tuple[int, ...], key: str) ->
     """
     path = Path(path)
     allowed = (columns,) if isinstance(columns, int) else tuple(columns)
-    if not path.is_file():
-        raise InputError(f"{path}: file not found")
+    require_file(path)
     suffix = path.suffix.lower()
     if suffix in TEXT_SUFFIXES:
         table = _read_text(path)

@@ -25,7 +25,7 @@ import numpy as np
 from posecast.data.formats._common import NPZ_SUFFIXES, check_finite, read_table
 from posecast.data.motion import Motion
 from posecast.data.resampling import resample_motion
-from posecast.errors import InputError
+from posecast.errors import InputError, require_file
 
 __all__ = ["AMASS_FPS", "AMASS_DEFAULT_SOURCE_FPS", "SMPL_NUM_JOINTS", "BODY_JOINTS", "read_amass"]
 
@@ -105,8 +105,7 @@ def read_amass(path: str | Path, *, fps: float | None = None, target_fps: float 
     ``target_fps=None`` keeps the source rate. ``meta``: source, source_fps, gender, betas.
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: file not found")
+    require_file(path)
     if path.suffix.lower() in NPZ_SUFFIXES:
         poses, fields = _read_official(path)
     else:

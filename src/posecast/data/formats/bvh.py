@@ -45,7 +45,7 @@ import numpy as np
 import torch
 
 from posecast.data.motion import Motion
-from posecast.errors import InputError
+from posecast.errors import InputError, require_file
 from posecast.fileio import atomic_write_text
 from posecast.rotations import expmap_to_rotmat, rotmat_to_expmap
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
@@ -233,8 +233,7 @@ def read_bvh(path: str | Path, *, match_preset: bool = True) -> BvhMotion:
     back in that preset's joint order and composition, ``skeleton`` named after it.
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: file not found")
+    require_file(path)
     try:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as err:

@@ -210,11 +210,13 @@ function drawFrame() {
 
 function placeLabels() {
   const stage = document.getElementById("stage");
+  let k = 0; // overlaid figures share one anchor: their labels stack upwards
   for (const t of tracks) {
     if (t.label.style.display === "none" || !t.anchor) continue;
     _p.copy(t.anchor).project(camera);
+    const lift = state.layout === "overlay" ? 20 * k++ : 0;
     t.label.style.left = `${((_p.x + 1) / 2) * stage.clientWidth}px`;
-    t.label.style.top = `${((1 - _p.y) / 2) * stage.clientHeight}px`;
+    t.label.style.top = `${((1 - _p.y) / 2) * stage.clientHeight - lift}px`;
   }
 }
 
@@ -346,7 +348,10 @@ function buildPanel() {
     ends.append(Object.assign(document.createElement("span"), { textContent: "0" }),
       Object.assign(document.createElement("span"), { textContent: `≥ ${fmt(data.error_scale)}` }));
     legend.append(ends);
-  } else legend.style.display = "none";
+  } else {
+    legend.style.display = "none";
+    document.getElementById("error-colours").parentElement.style.display = "none";
+  }
 }
 
 // clicking a column header sorts the windows by it
@@ -374,7 +379,7 @@ function bindControls() {
   };
   play.addEventListener("click", () => setPlaying(!state.playing));
   document.addEventListener("keydown", (e) => {
-    if (e.target === slider) return; // the slider handles its own arrow keys
+    if (e.target.closest("input, button, select")) return; // controls handle their own keys (the slider its arrows)
     if (e.code === "Space") { e.preventDefault(); setPlaying(!state.playing); }
     if (e.code === "ArrowRight") setFrame(state.frame + 1);
     if (e.code === "ArrowLeft") setFrame(state.frame - 1);

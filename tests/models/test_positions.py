@@ -1,0 +1,49 @@
+"""Every backbone that takes positions (``xyz``), with every head, and the SPL's tree over the position joints."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from posecast.errors import InputError
+from posecast.models import ModelConfig, build_model, list_models
+from posecast.models.config import HEADS
+from posecast.models.heads import spl_inputs
+from posecast.skeleton import get_skeleton
+
+POSITION_BACKBONES = [name for name in list_models() if name != "quaternet"]  # QuaterNet is quaternions only
+
+
+@pytest.mark.parametrize("skeleton", ["h36m", "cmu"])
+@pytest.mark.parametrize("name", POSITION_BACKBONES)
+@pytest.mark.parametrize("head", HEADS)
+def test_positions_models_predict_the_position_joints(name, head, skeleton):
+    skel = get_skeleton(skeleton)
+    cfg = ModelConfig(backbone=name, head=head, hidden=8, embed=6, head_hidden=10, spl_hidden=4,
+                      simlpe_frames=4, simlpe_blocks=2, simlpe_out=2)  # fmt: skip
+    torch.manual_seed(0)
+    model = build_model(cfg, skeleton=skel, rep="xyz")
+    assert model.num_joints == len(skel.position_joints) and model.feature_size == 3 * len(skel.position_joints)
+    seed, target = torch.randn(2, 4, model.feature_size), torch.randn(2, 3, model.feature_size)
+    out = model(seed, target)
+    assert out.pred.shape == out.target.shape and torch.isfinite(out.pred).all()
+    assert model.predict(seed, 5).shape == (2, 5, model.feature_size)
+
+
+def test_quaternet_refuses_positions():
+    with pytest.raises(InputError, match="quaternions"):
+        build_model(ModelConfig(backbone="quaternet", cell="gru", num_layers=2), skeleton="h36m", rep="xyz")
+
+
+def test_the_spl_over_positions_reads_each_joints_nearest_predicted_ancestor():
+    skel = get_skeleton("h36m")
+    joints = skel.position_joints
+    inputs = spl_inputs(skel.position_parents, variant="sparse")
+    for k, reads in enumerate(inputs):
+        ancestor = skel.parents[joints[k]]
+        while ancestor >= 0 and ancestor not in joints:
+            ancestor = skel.parents[ancestor]
+        assert reads == ((joints.index(ancestor),) if ancestor >= 0 else ())
+    # H3.6M: the knee (3) reads the hip (2), the neck (13) the upper spine (12); the hips and the spine root the tree
+    assert inputs[joints.index(3)] == (joints.index(2),) and inputs[joints.index(13)] == (joints.index(12),)
+    assert inputs[joints.index(2)] == () and inputs[joints.index(12)] == ()
