@@ -65,7 +65,7 @@ def test_gif_shows_the_seed_second_then_the_predicted_second(tiny_demo):
     out, _ = tiny_demo
     with Image.open(out / "report" / "prediction.gif") as gif:
         assert gif.n_frames == (GIF_SEED_FRAMES + PROTOCOL.target_frames) // GIF_EVERY
-        assert gif.size == (3 * 200, 200)  # RNN-SPL, RNN, ground truth side by side
+        assert gif.size == (3 * 300, 300)  # RNN-SPL, RNN, ground truth side by side, 300 px panels
 
 
 def test_a_non_empty_folder_is_refused_without_force(tiny_demo, capsys):

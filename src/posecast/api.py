@@ -94,7 +94,8 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     model.eval()
     normalizer = Normalizer.identity(model.feature_size)  # siMLPe reads raw metres
     sha = hashlib.sha256(checkpoint.read_bytes()).hexdigest()
-    meta = {"dataset": cfg.data.dataset, "fps": 25.0, "preset": cfg.name, "seed": cfg.train.seed,
+    # "preset" labels the run in reports: not cfg.name, or the released model would be averaged with trained seeds
+    meta = {"dataset": cfg.data.dataset, "fps": 25.0, "preset": f"{kind}-released", "seed": None,
             "imported_from": {"kind": kind, "file": checkpoint.name, "sha256": sha}}  # fmt: skip
     forecaster = Forecaster(model, model_config=cfg.model, skeleton=skeleton, rep=cfg.data.representation,
                             normalizer=normalizer, meta=meta)  # fmt: skip

@@ -13,7 +13,7 @@ import os
 import shutil
 import tempfile
 import threading
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 import numpy as np
@@ -155,9 +155,9 @@ def check_writable(path: str | Path, *, folder: bool = False, what: str = "outpu
     if not probe.is_dir():
         raise InputError(f"{path}: cannot write the {what}: {probe} is a file, not a folder")
     try:
-        fd, tmp = tempfile.mkstemp(dir=probe, prefix=".posecast-write-check.", suffix=TEMP_SUFFIX)
+        fd, tmp = tempfile.mkstemp(dir=probe, prefix=".posecast-write-check.")  # no .tmp: no cleaner takes it
         os.close(fd)
-        os.unlink(tmp)
+        Path(tmp).unlink(missing_ok=True)
     except OSError as err:
         raise InputError(f"{path}: cannot write the {what} in {probe} ({os_reason(err)})") from None
     return path
@@ -228,10 +228,8 @@ def exclusive_lock(lock_file: str | Path, *, what: str):
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         yield lock_file
     finally:
-        try:
+        with suppress(OSError):
             lock_file.unlink(missing_ok=True)
-        except OSError:
-            pass
         os.close(fd)  # releases the lock
 
 

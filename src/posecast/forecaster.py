@@ -144,6 +144,8 @@ class Forecaster(nn.Module):
         try:  # a damaged file: missing or mistyped entries, weights of other shapes than its config builds
             model_config = ModelConfig(**info["model_config"])
             skeleton = resolve_skeleton(info.get("skeleton_spec") or info["skeleton"])
+            if len(set(skeleton.joint_names)) != len(skeleton.joint_names) or not torch.isfinite(torch.as_tensor(skeleton.offsets)).all():
+                raise InputError("its skeleton repeats a joint name or has non-finite offsets")
             model = build_model(model_config, skeleton=skeleton, rep=info["representation"])
             model.load_state_dict(ckpt["model"])
             normalizer = Normalizer.from_state_dict(info["normalizer"])
@@ -151,7 +153,7 @@ class Forecaster(nn.Module):
                 raise InputError(f"normalizer of {normalizer.num_channels} channels, the model has {model.feature_size}")
         except InputError as err:
             raise InputError(f"{source}: {err}") from None
-        except (KeyError, TypeError, ValueError, RuntimeError, AttributeError) as err:
+        except (KeyError, TypeError, ValueError, RuntimeError, AttributeError, IndexError) as err:
             detail = " ".join(str(err).split())[:300]
             raise InputError(f"{source}: damaged checkpoint ({type(err).__name__}: {detail})") from None
         model.eval()

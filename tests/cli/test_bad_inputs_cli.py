@@ -61,10 +61,16 @@ def w(tmp_path_factory):
         (amass / split / "A").mkdir(parents=True, exist_ok=True)
         np.savez(amass / split / "A" / f"a_{k}_poses.npz", poses=rng.normal(scale=0.2, size=(400, 156)),
                  trans=np.zeros((400, 3)), mocap_framerate=np.array(120.0), betas=np.zeros(16), gender="female")  # fmt: skip
+    bvh_raw = root / "bvh_raw"
+    for i, split in enumerate(["train", "train", "validation", "test"]):
+        (bvh_raw / split).mkdir(parents=True, exist_ok=True)
+        write_bvh(bvh_raw / split / f"m{i}.bvh", generate(1, seed=i, length=300)[0].expmap, skeleton="smpl", fps=60)
+    bvh_store = root / "bvh_store"
+    assert main(["prepare", "bvh", "--raw", str(bvh_raw), "--out", str(bvh_store), "--no-progress"]) == 0
     result = root / "result.json"
     assert main(["baseline", "zero-velocity", "--protocol", "amass-spl", "--data", str(store), "--json", str(result)]) == 0
     return SimpleNamespace(root=root, store=store, run=run, ckpt=run / "checkpoints" / "best.pt", last=run / "checkpoints" / "last.pt",
-                           preds=preds, bvh=bvh, amass=amass, result=result)  # fmt: skip
+                           preds=preds, bvh=bvh, amass=amass, result=result, bvh_store=bvh_store)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- bad-input makers
@@ -385,6 +391,17 @@ def _cases() -> list[Case]:
         shutil.copy(w.ckpt, d / "run" / "checkpoints" / "best.pt")
         _write(d / "run" / "log.jsonl", '{"step": 1}\n')
 
+    for blocked, expected in (("checkpoints", "must be a folder"), ("eval", "must be a folder"), ("log.jsonl", "must be a file"),
+                              ("config.yaml", "must be a file")):  # fmt: skip
+        def block(w, d, b=blocked):
+            _folder(d / "run")
+            if b.endswith((".jsonl", ".yaml")):
+                _folder(d / "run" / b)
+            else:
+                _write(d / "run" / b, "a file\n")
+
+        add(Case(f"train-run-folder-{blocked}-blocked", lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "--data", w.store, "--out", d / "run",
+                                                                          "--no-progress"), expected, setup=block))  # fmt: skip
     add(Case("train-into-a-folder-with-weights", lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "--data", w.store, "--out", d / "run"),
              "no last.pt to resume", setup=imported_run))  # fmt: skip
 
@@ -496,6 +513,33 @@ def _cases() -> list[Case]:
     for command, argv in store_commands.items():
         for kind, expected in STORE_DAMAGE.items():
             add(Case(f"{command}-store-{kind}", argv, expected, setup=_damaged_store(kind)))
+
+    def damaged_spec(change):
+        def setup(w, d):
+            shutil.copytree(w.bvh_store, d / "store")
+            index = json.loads((d / "store" / "index.json").read_text())
+            change(index["skeleton_spec"], index)
+            (d / "store" / "index.json").write_text(json.dumps(index))
+
+        return setup
+
+    specs = {
+        "not-a-mapping": (lambda spec, index: index.update(skeleton_spec="x"), "skeleton definition"),
+        "parent-cycle": (lambda spec, index: spec.update(parents=[1, 0, *spec["parents"][2:]]), "parent"),
+        "parent-out-of-range": (lambda spec, index: spec["parents"].__setitem__(3, 999), "parent"),
+        "offsets-short": (lambda spec, index: spec.update(offsets=spec["offsets"][:3]), "offsets"),
+        "offsets-strings": (lambda spec, index: spec.update(offsets="abc"), "skeleton definition"),
+        "offsets-nan": (lambda spec, index: spec["offsets"][1].__setitem__(0, float("nan")), "NaN"),
+        "names-repeated": (lambda spec, index: spec["joint_names"].__setitem__(2, spec["joint_names"][1]), "more than once"),
+        "major-unknown": (lambda spec, index: spec.update(major_joints=["nope"]), "skeleton definition"),
+        "no-names": (lambda spec, index: spec.pop("joint_names"), "joint_names"),
+    }  # fmt: skip
+    for kind, (change, expected) in specs.items():
+        add(Case(f"baseline-bvh-store-spec-{kind}", lambda w, d: _s("baseline", "zero-velocity", "--protocol", "bvh-spl", "--data", d / "store"),
+                 expected, setup=damaged_spec(change)))  # fmt: skip
+        add(Case(f"train-bvh-store-spec-{kind}", lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "data.dataset=bvh", "eval.protocol=bvh-spl",
+                                                                  "--data", d / "store", "--out", d / "run", "--no-progress"),
+                 expected, setup=damaged_spec(change)))  # fmt: skip
 
     # ---- A5. nonsense numbers
     numbers = [
@@ -617,11 +661,21 @@ def _cases() -> list[Case]:
         "train-nothing": (["train"], "PRESET_OR_YAML"), "train-resume-nothing": (["train", "--resume", "MISSING"], "nothing to resume"),
         "train-run-exists": (["train", "synthetic/rnn-spl", "--data", "STORE", "--out", "RUN"], "holds a run already"),
         "render-nothing": (["render", "--out", "OUT.png"], "INPUT"),
+        "train-out-empty": (["train", "synthetic/rnn-spl", "--data", "STORE", "--out="], "--out is empty"),
+        "train-resume-empty": (["train", "--resume="], "--resume is empty"),
+        "prepare-raw-empty-string": (["prepare", "amass", "--raw=", "--out", "OUT.png"], "--raw is empty"),
+        "score-json-empty": (["score", "--protocol", "amass-spl", "--pred", "PREDS", "--json="], "--json is empty"),
+        "report-empty": (["report", ""], "is empty"),
+        "baseline-data-a-file": (["baseline", "zero-velocity", "--protocol", "amass-spl", "--data", "PREDS"], "preds.npz"),
+        "evaluate-data-a-file": (["evaluate", "CKPT", "--protocol", "amass-spl", "--data", "PREDS"], "preds.npz"),
+        "train-data-a-file": (["train", "synthetic/rnn-spl", "--data", "PREDS", "--out", "NEWRUN"], "preds.npz"),
+        "prepare-raw-a-file": (["prepare", "amass", "--raw", "PREDS", "--out", "NEWRUN"], "preds.npz"),
+        "evaluate-checkpoint-is-a-store": (["evaluate", "STORE", "--protocol", "amass-spl", "--data", "STORE"], "no checkpoints"),
     }  # fmt: skip
 
     def expand(args, w, d):
         table = {"PREDS": w.preds, "CKPT": w.ckpt, "STORE": w.store, "RUN": w.run, "MISSING": d / "missing.npz", "OUT.jpg": d / "o.jpg",
-                 "OUT.fbx": d / "o.fbx", "OUT.png": d / "o.png"}  # fmt: skip
+                 "OUT.fbx": d / "o.fbx", "OUT.png": d / "o.png", "NEWRUN": d / "newrun"}  # fmt: skip
         return [str(table.get(a, a)) for a in args]
 
     for kind, (args, expected) in usage.items():

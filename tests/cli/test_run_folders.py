@@ -79,7 +79,8 @@ def test_two_trains_on_one_run_folder(store, tmp_path, capsys):
         _wait_for(run / ".lock", first)
         second = _posecast(*_train_args(run, store, "train.max_steps=4"))
         _, err = second.communicate(timeout=120)
-        assert second.returncode == 2
+        assert first.poll() is None, f"the first process ended: {first.communicate()}"
+        assert second.returncode == 2, err
         assert "in use by another posecast process" in _one_error_line(err) and str(first.pid) in err
         time.sleep(1.0)  # let it log some steps
     finally:
@@ -105,7 +106,7 @@ def test_two_resumes_at_once_do_not_duplicate_log_lines(store, tmp_path):
         _wait_for(run / ".lock", first)
         second = _posecast("train", "--resume", str(run), "train.max_steps=6", "--no-progress", "--no-eval")
         _, err = second.communicate(timeout=120)
-        assert second.returncode == 2 and "in use" in _one_error_line(err)
+        assert second.returncode == 2 and "in use" in _one_error_line(err), err
     finally:
         first.send_signal(signal.SIGKILL)
         first.wait()

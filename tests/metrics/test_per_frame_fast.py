@@ -9,7 +9,7 @@ from torch.testing import assert_close
 
 from posecast.metrics import euler_error_batched, per_frame_metrics
 from posecast.metrics.kinematic import joint_angle_error, joint_distances, pck, positional_error
-from posecast.metrics.per_frame import _idle_cores_threads, all_finite, full_rotations
+from posecast.metrics.per_frame import all_finite, full_rotations, idle_core_threads
 from posecast.rotations import project_to_rotation
 from posecast.skeleton import get_skeleton
 
@@ -75,9 +75,9 @@ def test_all_finite():
 def test_threads_follow_idle_cores_and_are_restored(monkeypatch):
     before = torch.get_num_threads()
     monkeypatch.setattr(os, "getloadavg", lambda: (float(os.cpu_count()), 0.0, 0.0))
-    with _idle_cores_threads():
+    with idle_core_threads():
         assert torch.get_num_threads() == 1  # every core busy: one thread
     assert torch.get_num_threads() == before
     monkeypatch.setattr(os, "getloadavg", lambda: (0.0, 0.0, 0.0))
-    with _idle_cores_threads():
+    with idle_core_threads():
         assert torch.get_num_threads() == before  # never more than torch's own setting

@@ -235,7 +235,7 @@ def test_import_writes_a_run_that_forecaster_load_reads(tmp_path):
     best = import_model("simlpe", src, out=tmp_path / "run")
     assert best == tmp_path / "run" / "checkpoints" / "best.pt" and (tmp_path / "run" / "config.yaml").is_file()
     forecaster = Forecaster.load(tmp_path / "run")
-    assert forecaster.rep == "xyz" and forecaster.meta["preset"] == "h36m3d/simlpe"
+    assert forecaster.rep == "xyz" and forecaster.meta["preset"] == "simlpe-released"  # its label in reports
     assert forecaster.normalizer.mode == "none"
     assert load_config(tmp_path / "run" / "config.yaml").model.backbone == "simlpe"
     state = torch.load(src, weights_only=True)
@@ -323,3 +323,33 @@ def test_the_released_checkpoint_imports_and_matches_the_reference(tmp_path):
     expected = reference_predict(state, seed, 25)
     np.testing.assert_allclose(pred, expected, rtol=0, atol=1e-5)  # 1e-5 m = 0.01 mm
     assert np.abs(pred - seed[:, -1:]).max() > 1e-3  # the trained weights move the pose
+
+
+@pytest.mark.skipif(not RELEASED.is_file(), reason="../shared/checkpoints/simlpe/h36m_model_40000.pth is not here")
+def test_the_imported_model_gives_simlpes_own_numbers_on_walking(h36m_dir, tmp_path):
+    """posecast evaluate of the imported weights = siMLPe's test (benchmarks/simlpe_reference_eval.py,
+    written without posecast's code) to 0.05 mm at every target frame; walking of subject 5."""
+    import importlib.util
+    import warnings
+
+    from posecast.api import evaluate, import_model
+
+    spec = importlib.util.spec_from_file_location("simlpe_ref", Path(__file__).resolve().parents[2] / "benchmarks" / "simlpe_reference_eval.py")
+    ref = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ref)
+    raw = tmp_path / "raw" / "S5"
+    raw.mkdir(parents=True)
+    for sub in (1, 2):
+        for suffix in (".npz", ".txt"):
+            if (h36m_dir / "S5" / f"walking_{sub}{suffix}").is_file():
+                (raw / f"walking_{sub}{suffix}").symlink_to(h36m_dir / "S5" / f"walking_{sub}{suffix}")
+    import_model("simlpe", RELEASED, out=tmp_path / "run")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the other 14 actions are missing on purpose
+        ours = evaluate(tmp_path / "run", protocol="h36m-3d-256", data=raw.parent)
+    theirs = ref.evaluate(raw.parent, RELEASED)["walking"]
+    got = ours["actions"]["walking"]["mpjpe"]
+    for ms, frame in ref.HORIZONS.items():
+        assert abs(got[frame] - theirs[ms]) < 0.05, (ms, got[frame], theirs[ms])
+    # and the published order of magnitude (siMLPe's paper, walking: 9.9 mm at 80 ms)
+    assert 9.0 < got[1] < 10.5 and 50.0 < got[24] < 62.0

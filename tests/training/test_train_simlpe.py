@@ -34,7 +34,7 @@ def test_the_recipe_is_spec_8():
     assert (t.weight_decay, t.max_steps, t.patience, t.clip) == (1e-4, 40000, 0, 0)
     spl = load_config("h36m3d/simlpe-spl")
     assert (spl.model.head, spl.model.simlpe_head_on) == ("spl", "frames")
-    assert {k: v for k, v in vars(spl.data).items()} == {k: v for k, v in vars(d).items()}  # only the head differs
+    assert spl.data == d and spl.train == cfg.train  # only the model differs
     for name in ("h36m3d/simlpe-cpu", "h36m3d/simlpe-spl-cpu"):
         cpu = load_config(name)
         assert cpu.train.max_steps < t.max_steps and cpu.train.lr_milestones[0] < cpu.train.max_steps
@@ -56,6 +56,9 @@ def test_each_preset_trains_a_few_steps_and_scores_in_mm(preset, small_h36m_stor
     assert lrs[:3] == [pytest.approx(3e-4)] * 3 and lrs[3:] == [pytest.approx(load_config(preset).train.lr_values[0])] * 3
     result = json.loads((run / "eval" / "h36m-3d-256.json").read_text())
     assert result["unit"] == "mm" and all(v > 0 for v in result["average"]["mpjpe"])
+    png = tmp_path / "pred.png"  # render draws a positions model's own joints
+    assert main(["render", "--checkpoint", str(run), "--protocol", "h36m-3d-256", "--data", str(small_h36m_store),
+                 "--out", str(png)]) == 0 and png.stat().st_size > 0  # fmt: skip
 
 
 def _small(store, *extra):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
 import sys
@@ -85,8 +86,12 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
     return f"posecast: warning: {message}\n"
 
 
-# --out values with these suffixes are files (render, export, ...); any other --out is a folder (a run, a store, a report)
-_FILE_SUFFIXES = (".json", ".png", ".gif", ".mp4", ".bvh", ".npz", ".npy", ".html", ".csv", ".txt", ".md", ".pt", ".yaml")
+# commands whose --out is a folder (a store, a run, a report); every other --out is a file. A new
+# command can say so itself with set_defaults(out_is_folder=True).
+_FOLDER_OUTPUTS = ("prepare", "train", "report", "demo", "import")
+
+
+_PATH_ARGUMENTS = ("out", "json", "data", "raw", "pred", "splits", "checkpoint", "input", "resume", "runs", "spec")
 
 
 def _check_outputs(args: argparse.Namespace) -> list[Path]:
@@ -97,14 +102,19 @@ def _check_outputs(args: argparse.Namespace) -> list[Path]:
     """
     from posecast.fileio import check_writable
 
+    for name in _PATH_ARGUMENTS:  # "" would silently mean the current folder
+        value = getattr(args, name, None)
+        if value == "" or (isinstance(value, list) and "" in value):
+            raise InputError(f"argument {'--' if name in ('out', 'json', 'data', 'raw', 'pred', 'splits', 'checkpoint', 'resume') else ''}"
+                             f"{name} is empty; give a file or folder")  # fmt: skip
     outputs = []
     if isinstance(getattr(args, "json", None), str):
         outputs.append(check_writable(args.json, what="--json file").parent)
     out = getattr(args, "out", None)
     if isinstance(out, str) and out:
-        is_file = Path(out).suffix.lower() in _FILE_SUFFIXES
-        path = check_writable(out, folder=not is_file, what=f"--out {'file' if is_file else 'folder'}")
-        outputs.append(path.parent if is_file else path)
+        folder = bool(getattr(args, "out_is_folder", args.command in _FOLDER_OUTPUTS))
+        path = check_writable(out, folder=folder, what=f"--out {'folder' if folder else 'file'}")
+        outputs.append(path if folder else path.parent)
     _refuse_overwriting_inputs(args)
     new = []
     for path in outputs:
@@ -136,10 +146,8 @@ def _remove_empty_folders(folders: list[Path]) -> None:
         if not top.is_dir():
             continue
         for dirpath, _, _ in sorted(os.walk(top), key=lambda item: -len(item[0])):
-            try:
+            with contextlib.suppress(OSError):  # not empty: something was written there; keep it
                 os.rmdir(dirpath)
-            except OSError:
-                pass  # not empty: something was written there; keep it
 
 
 def _fail(command: str, message: str) -> int:

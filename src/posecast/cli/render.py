@@ -100,15 +100,25 @@ def _checkpoint_clip(args: argparse.Namespace):
     else:
         raise InputError("render --checkpoint: give --data (with --protocol) or an INPUT motion file")
     seed_t = torch.as_tensor(np.asarray(seed), dtype=torch.float32)[None]
-    pred = forecaster.predict(seed_t, target.shape[0])[0].to(torch.float64)  # (T, K, 3, 3)
     major = list(skel.major_joints)
 
     def as_modelled(expmap) -> torch.Tensor:
         # the joints the model predicts, the others (SMPL: the root) at rest, as in the prediction
         return skel.full_from_major(expmap_to_rotmat(torch.as_tensor(np.asarray(expmap)[:, major], dtype=torch.float64)))
 
-    tracks = {"prediction": skel.full_from_major(project_to_rotation(pred)), "ground truth": as_modelled(target)}
-    seed_rot = as_modelled(seed)
+    seed_rot, truth = as_modelled(seed), as_modelled(target)
+    if forecaster.rep == "xyz":  # a positions model (siMLPe): its joints where it puts them, the rest as SPEC §7
+        from posecast.viz.render import positions_from_rotations
+
+        pred_mm = forecaster.predict_positions(seed_t, target.shape[0])[0].to(torch.float64)  # (T, P, 3)
+        drawn = positions_from_rotations(truth, skel)  # (T, J, 3): the joints it does not predict
+        drawn[:, list(skel.position_joints)] = pred_mm.numpy() / skel.mm_per_unit
+        for joint, twin in skel.coinciding:
+            drawn[:, joint] = drawn[:, twin]
+        return Clip(skeleton=skel, fps=proto.fps, tracks={"ground truth": truth}, seed=seed_rot, source=source,
+                    positions={"prediction": drawn})  # fmt: skip
+    pred = forecaster.predict(seed_t, target.shape[0])[0].to(torch.float64)  # (T, K, 3, 3)
+    tracks = {"prediction": skel.full_from_major(project_to_rotation(pred)), "ground truth": truth}
     return Clip(skeleton=skel, fps=proto.fps, tracks=tracks, seed=seed_rot, source=source)
 
 
@@ -124,7 +134,8 @@ def run(args: argparse.Namespace) -> int:
     if up == "auto":
         first = clip.seed if clip.seed is not None else next(iter(clip.tracks.values()))
         up = detect_up(first[:, 0].numpy(), composition=skel.composition)
-    tracks = {k: positions_from_rotations(v, skel, trans=clip.trans.get(k)) for k, v in clip.tracks.items()}
+    tracks = {k: np.asarray(v) for k, v in clip.positions.items()}  # positions already (a positions model)
+    tracks.update({k: positions_from_rotations(v, skel, trans=clip.trans.get(k)) for k, v in clip.tracks.items()})
     seed = None if clip.seed is None else positions_from_rotations(clip.seed, skel)
     options = {"layout": args.layout, "up": up}
     if out.suffix.lower() == ".png":

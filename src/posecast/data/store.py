@@ -115,7 +115,16 @@ class MotionStore:
         if self._skeleton is None:
             spec = self.index.get("skeleton_spec")
             if spec is not None:
-                self._skeleton = skeleton_from_dict(spec, where=str(self.path / "index.json"))
+                where = self.path / "index.json"
+                skel = skeleton_from_dict(spec, where=str(where))
+                repeated = sorted({n for n in skel.joint_names if skel.joint_names.count(n) > 1})
+                if repeated:
+                    raise InputError(f"{where}: skeleton_spec names joint(s) {repeated} more than once; the store is damaged")
+                if not np.isfinite(np.asarray(skel.offsets, dtype=np.float64)).all():
+                    raise InputError(f"{where}: skeleton_spec offsets hold NaN or Inf; the store is damaged")
+                if len(skel.joint_names) != self.num_joints:
+                    raise InputError(f"{where}: skeleton_spec has {len(skel.joint_names)} joints, poses.npy {self.num_joints}")
+                self._skeleton = skel
             else:
                 try:
                     self._skeleton = resolve_skeleton(self.skeleton)

@@ -12,7 +12,7 @@ import torch
 from posecast.errors import InputError
 from posecast.evaluation.protocols import Protocol, get_protocol
 from posecast.metrics import PCK_THRESHOLDS, euler_error_per_sample, mpjpe, per_frame_metrics, until
-from posecast.metrics.per_frame import all_finite
+from posecast.metrics.per_frame import all_finite, idle_core_threads
 from posecast.rotations import REPRESENTATION_SIZES, convert, project_to_rotation
 from posecast.rotations.protocol import rotation_defects
 from posecast.skeleton import Skeleton, get_skeleton
@@ -81,7 +81,7 @@ def to_local_rotations(x, *, skeleton: Skeleton, rep: str | None, name: str = "a
     return convert(joints, rep, "rotmat").unflatten(-1, (3, 3))
 
 
-def _check_rotations(rot: torch.Tensor, name: str, *, chunk: int = 256) -> None:
+def _check_rotations(rot: torch.Tensor, name: str, *, chunk: int = 64) -> None:
     # In the input's dtype and by chunks of samples: a 1e-3 tolerance needs no float64 copy.
     error, positive = 0.0, True
     for begin in range(0, rot.shape[0], chunk):
@@ -242,6 +242,7 @@ def score(pred, target, *, protocol: str, skeleton: str | None = None, rep: str 
         if pred_pos.shape[:2] != target_pos.shape[:2]:
             raise InputError(f"pred {tuple(pred_pos.shape)} and target {tuple(target_pos.shape)} differ in windows or frames")
         return score_positions(pred_pos, target_pos, protocol=proto, skeleton=skel, actions=actions)
-    pred_rot = to_local_rotations(pred, skeleton=skel, rep=rep, name="pred")
-    target_rot = to_local_rotations(target, skeleton=skel, rep=rep, name="target")
-    return score_rotations(pred_rot, target_rot, protocol=proto, skeleton=skel, actions=actions)
+    with idle_core_threads():  # every step, the checks included: two threads on busy cores crawl
+        pred_rot = to_local_rotations(pred, skeleton=skel, rep=rep, name="pred")
+        target_rot = to_local_rotations(target, skeleton=skel, rep=rep, name="target")
+        return score_rotations(pred_rot, target_rot, protocol=proto, skeleton=skel, actions=actions)

@@ -6,15 +6,18 @@ import torch
 
 from posecast.rotations import rotmat_to_euler_martinez
 
-__all__ = ["euler_error_batched", "euler_error_from_angles", "euler_error_per_sample", "STD_THRESHOLD"]
+__all__ = ["euler_error_batched", "euler_error_from_angles", "euler_error_from_difference", "euler_error_per_sample", "STD_THRESHOLD"]
 
 #: dimensions whose ground-truth std is at most this are not scored (SPEC §4, §5).
 STD_THRESHOLD = 1e-4
 
 
 def _masked_l2(pred_euler: torch.Tensor, target_euler: torch.Tensor, keep: torch.Tensor) -> torch.Tensor:
-    diff = (pred_euler - target_euler) * keep
-    return diff.square().sum(-1).sqrt()
+    return _masked_norm(pred_euler - target_euler, keep)
+
+
+def _masked_norm(diff: torch.Tensor, keep: torch.Tensor) -> torch.Tensor:
+    return (diff * keep).square().sum(-1).sqrt()
 
 
 def euler_error_batched(pred: torch.Tensor, target: torch.Tensor, *, batch_size: int | None = None) -> torch.Tensor:
@@ -36,7 +39,13 @@ def euler_error_from_angles(pred_e: torch.Tensor, target_e: torch.Tensor, *, bat
     Lets a caller convert once and score several horizons (the mask of a t-frame prediction is
     that of the first t frames).
     """
-    n, t = pred_e.shape[:2]
+    return euler_error_from_difference(pred_e - target_e, target_e, batch_size=batch_size)
+
+
+def euler_error_from_difference(diff: torch.Tensor, target_e: torch.Tensor, *, batch_size: int | None = None) -> torch.Tensor:
+    """:func:`euler_error_from_angles` from ``pred_e − target_e`` (N, T, J·3) and ``target_e``: a caller
+    that keeps only the difference holds one array fewer."""
+    n, t = diff.shape[:2]
     # protocol: SPEC §4 — the mask is per evaluation batch of `batch_size` samples (256 in SPL's
     # evaluation), std over all of that batch's frames, population std as numpy computes it.
     size = n if batch_size is None else batch_size
@@ -49,7 +58,7 @@ def euler_error_from_angles(pred_e: torch.Tensor, target_e: torch.Tensor, *, bat
     squares = torch.zeros_like(sums).index_add_(0, batch_of, (target_e - means[batch_of][:, None]).square().sum(1))
     std = (squares / counts[:, None]).sqrt()  # (NB, J·3)
     keep = (std > STD_THRESHOLD).to(target_e.dtype)[batch_of][:, None]  # (N, 1, J·3)
-    return _masked_l2(pred_e, target_e, keep)
+    return _masked_norm(diff, keep)
 
 
 def euler_error_per_sample(pred: torch.Tensor, target: torch.Tensor, *, ignore_root: bool = True,

@@ -8,12 +8,12 @@ import os
 import torch
 
 from posecast.errors import InputError
-from posecast.metrics.euler import euler_error_from_angles
+from posecast.metrics.euler import euler_error_from_difference
 from posecast.metrics.kinematic import PCK_THRESHOLDS, pck, positional_error
 from posecast.rotations import geodesic_angle, project_to_rotation, rotmat_to_euler_martinez
 from posecast.skeleton import Skeleton
 
-__all__ = ["per_frame_metrics", "full_rotations", "all_finite", "EULER_BATCH"]
+__all__ = ["per_frame_metrics", "full_rotations", "all_finite", "idle_core_threads", "EULER_BATCH"]
 
 #: SPL's evaluation scores consecutive batches of this many samples, each with its own Euler mask.
 EULER_BATCH = 256
@@ -69,18 +69,25 @@ def per_frame_metrics(
         raise InputError("pred or target holds NaN or Inf values")
     chunk = euler_batch or max(pred.shape[0], 1)
     names = ["euler", "joint_angle", "positional", "pck", *(f"euler@{t}" for t in euler_prefixes)]
-    parts: dict[str, list[torch.Tensor]] = {name: [] for name in names}
+    n, t = pred.shape[:2]
+    # Written in place, batch by batch: no list of small results between the large temporaries
+    # (that interleaving fragments the heap and grew the process by tens of MB).
+    where = {"device": pred.device}
+    out = {name: torch.empty(n, t, dtype=torch.float64, **where) for name in ("euler", "joint_angle", "positional")}
+    out["pck"] = torch.empty(n, t, len(thresholds), dtype=torch.float32, **where)
+    out.update({f"euler@{p}": torch.empty(n, min(p, t), dtype=torch.float64, **where) for p in euler_prefixes})
     plan = _MajorTree(skeleton)
     # Batches keep memory bounded and carry the protocol's per-batch Euler mask. Each batch is
     # cast to float64 on its own (exact from float32), so a float32 input is never copied whole.
-    with _idle_cores_threads():
+    with idle_core_threads():
         for begin in range(0, pred.shape[0], chunk):
-            _score_batch(plan, pred[begin : begin + chunk], target[begin : begin + chunk], parts, euler_prefixes, thresholds)
-    return {name: torch.cat(values) for name, values in parts.items()}
+            rows = slice(begin, begin + chunk)
+            _score_batch(plan, pred[rows], target[rows], {name: values[rows] for name, values in out.items()}, euler_prefixes, thresholds)
+    return {name: out[name] for name in names}
 
 
 @contextlib.contextmanager
-def _idle_cores_threads():
+def idle_core_threads():
     """Run with as many intra-op threads as there are idle cores (at least 1, at most torch's setting).
 
     On cores that other processes keep busy, a parallel region waits for its slowest thread to be
@@ -92,7 +99,8 @@ def _idle_cores_threads():
         busy = os.getloadavg()[0]
     except OSError:  # not available on this platform
         busy = 0.0
-    idle = int((os.cpu_count() or 1) - busy + 0.5)
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    idle = int(cores - busy + 0.5)
     torch.set_num_threads(max(1, min(before, idle)))
     try:
         yield
@@ -100,29 +108,31 @@ def _idle_cores_threads():
         torch.set_num_threads(before)
 
 
-def _score_batch(plan, pred, target, parts, euler_prefixes, thresholds, *, piece: int = 64) -> None:
-    """Metrics of one batch of samples (one Euler mask), appended to ``parts``.
+def _score_batch(plan, pred, target, parts, euler_prefixes, thresholds, *, piece: int = 16) -> None:
+    """Metrics of one batch of samples (one Euler mask), written into the ``parts`` views of the results.
 
     The rotations go ``piece`` samples at a time (a few MB a tensor), so the temporaries stay
     small whatever the batch; only the Euler angles of the whole batch are kept, for its mask.
     """
-    p_e, g_e = [], []
-    for begin in range(0, pred.shape[0], piece):
+    n, t = pred.shape[:2]
+    k = plan.skeleton.num_major
+    d_e = torch.empty(n, t, 3 * k, dtype=torch.float64, device=pred.device)  # pred − target, piece by piece
+    g_e = torch.empty_like(d_e)
+    for begin in range(0, n, piece):
         # protocol: SPEC §4 — predictions (not targets) are projected to the nearest rotation first.
         p = plan.major_locals(project_to_rotation(plan.take_major(pred[begin : begin + piece]).to(torch.float64)))
         g = plan.major_locals(plan.take_major(target[begin : begin + piece]).to(torch.float64))
         # Euler angles of the major joints: the others are identities, whose dimensions the mask drops.
-        p_e.append(rotmat_to_euler_martinez(p).flatten(2))  # (b, T, K·3)
-        g_e.append(rotmat_to_euler_martinez(g).flatten(2))
+        g_e[begin : begin + piece] = rotmat_to_euler_martinez(g).flatten(2)  # (b, T, K·3)
+        d_e[begin : begin + piece] = rotmat_to_euler_martinez(p).flatten(2) - g_e[begin : begin + piece]
         p_glob, g_glob = plan.globals(p), plan.globals(g)  # (b, T, K, 3, 3)
-        parts["joint_angle"].append(geodesic_angle(p_glob, g_glob).mean(-1))
+        parts["joint_angle"][begin : begin + piece] = geodesic_angle(p_glob, g_glob).mean(-1)
         dist = (plan.positions(p_glob) - plan.positions(g_glob)).norm(dim=-1)  # (b, T, K)
-        parts["positional"].append(positional_error(dist))
-        parts["pck"].append(pck(dist, thresholds))
-    p_e, g_e = torch.cat(p_e), torch.cat(g_e)
-    parts["euler"].append(euler_error_from_angles(p_e, g_e))
-    for t in euler_prefixes:
-        parts[f"euler@{t}"].append(euler_error_from_angles(p_e[:, :t], g_e[:, :t]))
+        parts["positional"][begin : begin + piece] = positional_error(dist)
+        parts["pck"][begin : begin + piece] = pck(dist, thresholds)
+    parts["euler"][:] = euler_error_from_difference(d_e, g_e)
+    for frames in euler_prefixes:
+        parts[f"euler@{frames}"][:] = euler_error_from_difference(d_e[:, :frames], g_e[:, :frames])
 
 
 class _MajorTree:

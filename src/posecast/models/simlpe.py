@@ -3,7 +3,8 @@
 One roll-out maps the last S = 50 frames of the flat pose vector (H3.6M: the 22 position joints in
 metres, 66 values) to the next 10:
 
-    seed (B, S, C) ─DCT─► coefficients (B, S, C) ─fc_in─► ─48 × [h ← h + LN(FC_t(h))]─► ─fc_out─► ─IDCT, first 10 rows─► offsets (B, 10, C) ─+ last seed frame─► (B, 10, C)
+    seed (B, S, C) ─DCT─► coefficients (B, S, C) ─fc_in─► ─48 × [h ← h + LN(FC_t(h))]─► ─fc_out─►
+        ─IDCT, first 10 rows─► offsets (B, 10, C) ─+ last seed frame─► (B, 10, C)
 
 - DCT: the orthonormal DCT-II over time, ``D[k, i] = w_k cos(π (i + ½) k / S)`` (``w_0 = √(1/S)``,
   else ``√(2/S)``); the inverse is ``Dᵀ``.
@@ -12,8 +13,8 @@ metres, 66 values) to the next 10:
   channels of each coefficient row (ε 1e-5, learned scale and shift of shape C), added to its input.
 - No residual around the whole stack: an early ``model.py`` of siMLPe added the stack's input to
   its output once more (``h₀ + blocks(h₀)``); the released code (``motion_mlp``) does not, nor SPEC §8,
-  and only without it do the released weights give siMLPe's published errors (80 ms walking: 10.0
-  mm instead of 14.5; benchmarks/RESULTS.md).
+  and only without it do the released weights give siMLPe's published errors (h36m-3d-256, 80 ms:
+  walking 9.7 mm, not 14.5; benchmarks/RESULTS.md).
 - Initialisation: ``FC_t`` and ``fc_out`` Xavier-uniform with gain 1e-8, zero bias, so the network
   starts as "repeat the last seed frame"; ``fc_in`` keeps PyTorch's default. 137,580 parameters on H3.6M.
 - More than 10 frames: roll-outs of 10, each appending its frames to the window and dropping the
@@ -75,8 +76,8 @@ class Block(nn.Module):
     """``h ← h + LN(FC_t(h))`` on ``(S, B, C)``: the FC mixes the S coefficients, the norm the C channels.
 
     Coefficient-major layout: ``FC_t`` is one GEMM ``(S, S) @ (S, B·C)`` and the norm runs over the
-    contiguous last axis, so neither needs a transposed copy (about twice as fast on a CPU as
-    siMLPe's ``(B, C, S)``; the same numbers).
+    contiguous last axis, so neither needs a transposed copy (faster on a CPU than siMLPe's
+    ``(B, C, S)``; the same numbers, tests/models/test_simlpe.py).
     """
 
     def __init__(self, frames: int, channels: int):

@@ -74,10 +74,13 @@ def rotation_defects(matrix: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 
 def _orthogonality_error(m: torch.Tensor) -> torch.Tensor:
     """(9, M) row-major 3×3 blocks → (M,) largest |RᵀR − I| entry."""
-    cols = m.reshape(3, 3, -1)  # [row, column, M]
-    gram = (cols[:, :, None] * cols[:, None, :]).sum(0)  # [i, j, M] = Σ_k R_ki R_kj
-    gram = gram - torch.eye(3, dtype=m.dtype, device=m.device)[..., None]
-    return gram.abs().reshape(9, -1).amax(0)
+    rows = m.reshape(3, 3, -1)  # [row k, column, M]
+    error = None
+    for i in range(3):
+        for j in range(i, 3):  # RᵀR is symmetric
+            entry = (rows[:, i] * rows[:, j]).sum(0) - (1.0 if i == j else 0.0)  # Σ_k R_ki R_kj − δ_ij
+            error = entry.abs() if error is None else torch.maximum(error, entry.abs())
+    return error
 
 
 def _replace(values: torch.Tensor, where: torch.Tensor, replacement: torch.Tensor) -> torch.Tensor:

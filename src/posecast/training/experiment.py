@@ -94,7 +94,10 @@ def run_lock(run_dir: str | Path):
 def _prepare_run_dir(run_dir: Path, *, resume: bool) -> None:
     """Under the run lock: remove temporary files of killed runs; a fresh run starts fresh files."""
     for folder in (run_dir, run_dir / "checkpoints", run_dir / "eval"):
+        check_writable(folder, folder=True, what="run folder")  # before the work, not at the first checkpoint
         clean_temp_files(folder)
+    for name in ("config.yaml", "log.jsonl"):
+        check_writable(run_dir / name, what="run file")
     last = run_dir / "checkpoints" / "last.pt"
     if resume and not last.is_file():
         raise InputError(f"{last}: nothing to resume (no checkpoint in {run_dir})")

@@ -39,6 +39,8 @@ class Clip:
     ``tracks``: ``{label: (T, J, 3, 3)}`` local rotations of every joint of ``skeleton`` (in its
     composition); ``seed``: (Ts, J, 3, 3) or None; ``trans``: ``{label: (T, 3)}`` root positions
     in the skeleton's units where known (BVH files); ``fps``; ``source`` for messages.
+    ``positions``: ``{label: (T, J, 3)}`` tracks that are positions already, in the skeleton's units
+    (a positions model's prediction), drawn before the rotation tracks.
     """
 
     skeleton: Skeleton
@@ -47,6 +49,7 @@ class Clip:
     seed: torch.Tensor | None = None
     trans: dict[str, np.ndarray] = field(default_factory=dict)
     source: str = ""
+    positions: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def is_predictions_file(path: str | Path) -> bool:

@@ -28,8 +28,8 @@ import matplotlib
 import numpy as np
 import torch
 from matplotlib import animation
-from matplotlib.colors import to_rgb
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 
 from posecast.errors import InputError
