@@ -43,7 +43,9 @@ def main() -> None:
     begin = time.perf_counter()
     result = score(pred, target, protocol="amass-spl", skeleton="smpl", rep="rotmat")
     elapsed = time.perf_counter() - begin
-    print(f"scored {result['n_samples']} windows × {args.frames} frames (Euler, joint angle, positional, PCK) in {elapsed:.2f} s with {args.threads} threads")
+    print(
+        f"scored {result['n_samples']} windows × {args.frames} frames (Euler, joint angle, positional, PCK) in {elapsed:.2f} s with {args.threads} threads"
+    )
 
 
 def _time_process(pred, target, args) -> None:
@@ -60,12 +62,26 @@ def _time_process(pred, target, args) -> None:
     busy = [multiprocessing.Process(target=_spin, daemon=True) for _ in range(args.busy)]
     for proc in busy:
         proc.start()
-    command = ["/usr/bin/time", "-f", "%e %M", sys.executable, "-m", "posecast", "score", "--protocol", "amass-spl", "--pred", args.npz]
+    command = [
+        "/usr/bin/time",
+        "-f",
+        "%e %M",
+        sys.executable,
+        "-m",
+        "posecast",
+        "score",
+        "--protocol",
+        "amass-spl",
+        "--pred",
+        args.npz,
+    ]
     try:
         for i in range(args.repeats):
             done = subprocess.run(command, capture_output=True, text=True, check=True)
             wall, rss_kb = re.findall(r"([0-9.]+) ([0-9]+)\s*$", done.stderr)[-1]
-            print(f"run {i + 1}: {float(wall):.2f} s wall, peak RSS {int(rss_kb) / 1024:.0f} MB, {args.busy} busy processes beside it")
+            print(
+                f"run {i + 1}: {float(wall):.2f} s wall, peak RSS {int(rss_kb) / 1024:.0f} MB, {args.busy} busy processes beside it"
+            )
     finally:
         for proc in busy:
             proc.terminate()

@@ -13,7 +13,6 @@ import argparse
 import time
 
 import torch
-import torch.nn.functional as F
 from torch import nn
 
 from posecast.models.heads import DenseHead, SPLHead, spl_inputs

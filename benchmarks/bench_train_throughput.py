@@ -119,10 +119,17 @@ def bench_preset(preset: str, *, batch: int, steps: int, device: torch.device, p
     _sync(device)
     seconds = (time.perf_counter() - t0) / steps
     gflops = flops / seconds / 1e9
-    return {"preset": preset, "batch": batch, "frames": cfg.data.seed_frames + cfg.data.target_frames,
-            "parameters": sum(p.numel() for p in model.parameters()), "step_s": seconds,
-            "samples_per_s": batch / seconds, "gflop_per_step": flops / 1e9, "gflop_per_s": gflops,
-            "fraction_of_matmul_peak": gflops / peak}  # fmt: skip
+    return {
+        "preset": preset,
+        "batch": batch,
+        "frames": cfg.data.seed_frames + cfg.data.target_frames,
+        "parameters": sum(p.numel() for p in model.parameters()),
+        "step_s": seconds,
+        "samples_per_s": batch / seconds,
+        "gflop_per_step": flops / 1e9,
+        "gflop_per_s": gflops,
+        "fraction_of_matmul_peak": gflops / peak,
+    }
 
 
 def main() -> None:
@@ -141,14 +148,22 @@ def main() -> None:
     peak = matmul_peak(device)
     rows = [bench_preset(p, batch=args.batch, steps=args.steps, device=device, peak=peak) for p in args.presets]
     print(f"device {device}, {torch.get_num_threads()} threads, float32 matmul peak {peak:.1f} GFLOP/s")
-    print(f"{'preset':<20} {'batch':>5} {'params':>10} {'step s':>8} {'samples/s':>10} {'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8}")
+    print(
+        f"{'preset':<20} {'batch':>5} {'params':>10} {'step s':>8} {'samples/s':>10} {'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8}"
+    )
     for r in rows:
-        print(f"{r['preset']:<20} {r['batch']:>5} {r['parameters']:>10,} {r['step_s']:>8.3f} {r['samples_per_s']:>10.1f} "
-              f"{r['gflop_per_step']:>11.2f} {r['gflop_per_s']:>8.1f} {r['fraction_of_matmul_peak']:>8.1%}")  # fmt: skip
+        print(
+            f"{r['preset']:<20} {r['batch']:>5} {r['parameters']:>10,} {r['step_s']:>8.3f} {r['samples_per_s']:>10.1f} "
+            f"{r['gflop_per_step']:>11.2f} {r['gflop_per_s']:>8.1f} {r['fraction_of_matmul_peak']:>8.1%}"
+        )
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"device": str(device), "threads": torch.get_num_threads(), "matmul_peak_gflop_s": peak,
-                               "results": rows}, indent=1))  # fmt: skip
+    out.write_text(
+        json.dumps(
+            {"device": str(device), "threads": torch.get_num_threads(), "matmul_peak_gflop_s": peak, "results": rows},
+            indent=1,
+        )
+    )
 
 
 if __name__ == "__main__":

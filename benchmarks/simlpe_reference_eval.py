@@ -24,15 +24,32 @@ from pathlib import Path
 import numpy as np
 import torch
 
-ACTIONS = ["walking", "eating", "smoking", "discussion", "directions", "greeting", "phoning", "posing", "purchases",
-           "sitting", "sittingdown", "takingphoto", "waiting", "walkingdog", "walkingtogether"]  # fmt: skip
+ACTIONS = [
+    "walking",
+    "eating",
+    "smoking",
+    "discussion",
+    "directions",
+    "greeting",
+    "phoning",
+    "posing",
+    "purchases",
+    "sitting",
+    "sittingdown",
+    "takingphoto",
+    "waiting",
+    "walkingdog",
+    "walkingtogether",
+]
 USED = [2, 3, 4, 5, 7, 8, 9, 10, 12, 13, 14, 15, 17, 18, 19, 21, 22, 25, 26, 27, 29, 30]  # SPEC §7
 TWINS = ([16, 20, 23, 24, 28, 31], [13, 19, 22, 13, 27, 30])
 HORIZONS = {80: 1, 160: 3, 320: 7, 400: 9, 560: 13, 720: 17, 880: 21, 1000: 24}  # ms → 0-based target frame
 
 
 def skeleton_mm():
-    spec = json.loads((Path(__file__).resolve().parents[1] / "src/posecast/skeleton/skeletons.json").read_text())["h36m"]
+    spec = json.loads((Path(__file__).resolve().parents[1] / "src/posecast/skeleton/skeletons.json").read_text())[
+        "h36m"
+    ]
     return spec["parents"], np.asarray(spec["bone_offsets_mm"], dtype=np.float32)
 
 
@@ -79,11 +96,22 @@ def windows_256(t1: int, t2: int) -> list[tuple[int, int]]:
 
 def reference_rollouts(state: dict, seed: torch.Tensor, num_frames: int, *, out: int = 10) -> torch.Tensor:
     """The released network on its own tensor names, float32, (B, 50, 66) metres → (B, num_frames, 66)."""
-    prefix = "motion_transformer.transformer" if any(k.startswith("motion_transformer") for k in state) else "motion_mlp.mlps"
+    prefix = (
+        "motion_transformer.transformer"
+        if any(k.startswith("motion_transformer") for k in state)
+        else "motion_mlp.mlps"
+    )
     blocks = len({k.split(".")[2] for k in state if k.startswith(prefix)})
     n = state[f"{prefix}.0.fc0.fc.weight"].shape[0]
-    dct = np.array([[(math.sqrt(1 / n) if k == 0 else math.sqrt(2 / n)) * math.cos(math.pi * (i + 0.5) * k / n)
-                     for i in range(n)] for k in range(n)])  # fmt: skip
+    dct = np.array(
+        [
+            [
+                (math.sqrt(1 / n) if k == 0 else math.sqrt(2 / n)) * math.cos(math.pi * (i + 0.5) * k / n)
+                for i in range(n)
+            ]
+            for k in range(n)
+        ]
+    )
     dct_t, idct_t = torch.tensor(dct).float(), torch.tensor(np.linalg.inv(dct)).float()
     window, outs = seed, []
     while sum(o.shape[1] for o in outs) < num_frames:

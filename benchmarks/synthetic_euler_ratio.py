@@ -31,7 +31,9 @@ def stats(expmap: np.ndarray) -> tuple[float, float]:
     target = rot[:frames].reshape(-1, 60, len(major), 3, 3)
     gen = torch.Generator().manual_seed(0)
     pred = target @ expmap_to_rotmat(0.05 * torch.randn(*target.shape[:-2], 3, generator=gen, dtype=torch.float64))
-    until = score(pred.flatten(-3).numpy(), target.flatten(-3).numpy(), protocol="amass-spl", skeleton="smpl")["until"]["60"]
+    until = score(pred.flatten(-3).numpy(), target.flatten(-3).numpy(), protocol="amass-spl", skeleton="smpl")["until"][
+        "60"
+    ]
     return near, until["euler"] / until["joint_angle"]
 
 
@@ -46,7 +48,9 @@ def main() -> None:
         rows.append((f"ACCAD ({len(files)} files)", np.concatenate([read_amass(f).expmap for f in files])))
     for name, expmap in rows:
         near, ratio = stats(expmap)
-        print(f"{name}: frames near the Euler singularity (worst joint) {100 * near:.1f}%, Euler / joint angle {ratio:.2f}")
+        print(
+            f"{name}: frames near the Euler singularity (worst joint) {100 * near:.1f}%, Euler / joint angle {ratio:.2f}"
+        )
 
 
 if __name__ == "__main__":

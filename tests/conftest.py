@@ -37,6 +37,7 @@ def h36m_dir(datasets_dir: Path) -> Path:
         pytest.skip(f"H3.6M exp-map copy not found at {path}")
     return path
 
+
 def _smooth(rng: np.random.Generator, frames: int, columns: int, scale: float = 0.4) -> np.ndarray:
     t = np.arange(frames)[:, None] / 50.0
     freq, phase = rng.uniform(0.2, 1.0, columns), rng.uniform(0, 2 * np.pi, columns)

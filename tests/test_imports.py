@@ -50,5 +50,9 @@ def test_imports_point_down(path):
     for imported in _imports(path):
         if imported == part:
             continue
-        assert imported in LAYERS, f"{path.name} imports posecast.{imported}, which has no layer in docs/architecture.md"
-        assert LAYERS[imported] < LAYERS[part], f"{path.relative_to(PACKAGE)} ({part}) imports posecast.{imported}, a layer above or beside it"
+        assert imported in LAYERS, (
+            f"{path.name} imports posecast.{imported}, which has no layer in docs/architecture.md"
+        )
+        assert LAYERS[imported] < LAYERS[part], (
+            f"{path.relative_to(PACKAGE)} ({part}) imports posecast.{imported}, a layer above or beside it"
+        )

@@ -28,7 +28,14 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
     if "actions" in arrays and arrays["actions"].dtype.kind not in "US":
         raise InputError(f"{path}: 'actions' holds {arrays['actions'].dtype} values, expected action names (strings)")
     try:
-        return score(arrays["pred"], arrays["target"], protocol=protocol, skeleton=skeleton, rep=rep, actions=arrays.get("actions"))
+        return score(
+            arrays["pred"],
+            arrays["target"],
+            protocol=protocol,
+            skeleton=skeleton,
+            rep=rep,
+            actions=arrays.get("actions"),
+        )
     except InputError as err:
         raise InputError(f"{path}: {err}") from None
 
@@ -95,10 +102,16 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     normalizer = Normalizer.identity(model.feature_size)  # siMLPe reads raw metres
     sha = hashlib.sha256(checkpoint.read_bytes()).hexdigest()
     # "preset" labels the run in reports: not cfg.name, or the released model would be averaged with trained seeds
-    meta = {"dataset": cfg.data.dataset, "fps": 25.0, "preset": f"{kind}-released", "seed": None,
-            "imported_from": {"kind": kind, "file": checkpoint.name, "sha256": sha}}  # fmt: skip
-    forecaster = Forecaster(model, model_config=cfg.model, skeleton=skeleton, rep=cfg.data.representation,
-                            normalizer=normalizer, meta=meta)  # fmt: skip
+    meta = {
+        "dataset": cfg.data.dataset,
+        "fps": 25.0,
+        "preset": f"{kind}-released",
+        "seed": None,
+        "imported_from": {"kind": kind, "file": checkpoint.name, "sha256": sha},
+    }
+    forecaster = Forecaster(
+        model, model_config=cfg.model, skeleton=skeleton, rep=cfg.data.representation, normalizer=normalizer, meta=meta
+    )
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "config.yaml", cfg.to_yaml())
     return forecaster.save(best, extra={"config": cfg.to_dict(), "step": 0, "score": float("nan")})

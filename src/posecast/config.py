@@ -44,7 +44,9 @@ def preset_path(name: str) -> Path:
     return path
 
 
-def load_config(preset: str | os.PathLike | None = None, overrides: list[str] | tuple[str, ...] = ()) -> ExperimentConfig:
+def load_config(
+    preset: str | os.PathLike | None = None, overrides: list[str] | tuple[str, ...] = ()
+) -> ExperimentConfig:
     """Compose defaults ← preset (a name or a YAML path) ← ``key=value`` overrides."""
     from posecast.training.config import ExperimentConfig
 
@@ -73,7 +75,9 @@ def config_from_dict(data: dict) -> ExperimentConfig:
     """An :class:`ExperimentConfig` from its ``to_dict()`` form (as stored in a checkpoint)."""
     from posecast.training.config import ExperimentConfig
 
-    return _to_object(_merge(OmegaConf.structured(ExperimentConfig), data, source="stored config"), source="stored config")
+    return _to_object(
+        _merge(OmegaConf.structured(ExperimentConfig), data, source="stored config"), source="stored config"
+    )
 
 
 def _preset_name(preset: str | os.PathLike) -> str:
@@ -129,8 +133,10 @@ def _check_sections(schema: DictConfig, update, *, source: str, prefix: str = ""
         if isinstance(node, DictConfig):
             value = update[key]
             if not isinstance(value, (dict, DictConfig)):
-                raise InputError(f"{source}: bad value for {prefix + str(key)!r}: a section of fields (key: value lines), "
-                                 f"got {value!r}")  # fmt: skip
+                raise InputError(
+                    f"{source}: bad value for {prefix + str(key)!r}: a section of fields (key: value lines), "
+                    f"got {value!r}"
+                )
             _check_sections(node, value, source=source, prefix=f"{prefix}{key}.")
 
 

@@ -40,8 +40,19 @@ from posecast.skeleton import get_skeleton
 from posecast.training.config import ExperimentConfig
 from posecast.training.experiment import train_experiment
 
-__all__ = ["run_demo", "DemoResult", "DemoModel", "DEMO_MODELS", "DEMO_PROTOCOL", "DEMO_SEQUENCES", "DEMO_ENTRIES",
-           "beats_baseline", "GIF_SEED_FRAMES", "GIF_EVERY", "DEMO_THREADS"]  # fmt: skip
+__all__ = [
+    "run_demo",
+    "DemoResult",
+    "DemoModel",
+    "DEMO_MODELS",
+    "DEMO_PROTOCOL",
+    "DEMO_SEQUENCES",
+    "DEMO_ENTRIES",
+    "beats_baseline",
+    "GIF_SEED_FRAMES",
+    "GIF_EVERY",
+    "DEMO_THREADS",
+]
 
 DEMO_PROTOCOL = "amass-spl"
 #: (run folder name, preset, label in the figures)
@@ -103,9 +114,16 @@ def beats_baseline(result: dict, baseline: dict) -> dict[int, tuple[float, float
     return out
 
 
-def run_demo(out: str | os.PathLike = "posecast-demo", *, steps: int | None = None, seed: int = 0, force: bool = False,
-             num_sequences: int = DEMO_SEQUENCES, progress: bool = False,
-             echo: Callable[[str], None] = print) -> DemoResult:  # fmt: skip
+def run_demo(
+    out: str | os.PathLike = "posecast-demo",
+    *,
+    steps: int | None = None,
+    seed: int = 0,
+    force: bool = False,
+    num_sequences: int = DEMO_SEQUENCES,
+    progress: bool = False,
+    echo: Callable[[str], None] = print,
+) -> DemoResult:
     """Run the whole demo into ``out``; ``steps`` replaces the presets' training steps (each model).
 
     An ``out`` that exists and is not empty is refused unless ``force``; then only its ``data``,
@@ -117,19 +135,27 @@ def run_demo(out: str | os.PathLike = "posecast-demo", *, steps: int | None = No
     clock: dict[str, float] = {}
     start = time.perf_counter()
     with _replacing_entries(out, force=force), _torch_threads(DEMO_THREADS):
-        echo(f"posecast demo into {out}: synthetic data, RNN-SPL and RNN training, {DEMO_PROTOCOL} scores, report "
-             f"(a few minutes on a CPU)")  # fmt: skip
+        echo(
+            f"posecast demo into {out}: synthetic data, RNN-SPL and RNN training, {DEMO_PROTOCOL} scores, report "
+            f"(a few minutes on a CPU)"
+        )
         with _timed(clock, "data"):
             store = write_synthetic_store(out / "data", num_sequences=num_sequences, seed=seed)
             samples = protocol_samples(store, DEMO_PROTOCOL)
-        echo(f"data: {num_sequences} synthetic SMPL sequences (seed {seed}) in {out / 'data'}; "
-             f"{len(samples.seed)} {DEMO_PROTOCOL} test windows ({clock['data']:.0f} s)")  # fmt: skip
+        echo(
+            f"data: {num_sequences} synthetic SMPL sequences (seed {seed}) in {out / 'data'}; "
+            f"{len(samples.seed)} {DEMO_PROTOCOL} test windows ({clock['data']:.0f} s)"
+        )
         models = []
         for name, preset, label in DEMO_MODELS:
             with _timed(clock, name):
-                models.append(_train(name, preset, label, store, samples, out=out, steps=steps, seed=seed, progress=progress))
-            echo(f"train {label}: {models[-1].steps} steps, best validation at step {models[-1].best_step} "
-                 f"({clock[name]:.0f} s) -> {models[-1].run_dir}")  # fmt: skip
+                models.append(
+                    _train(name, preset, label, store, samples, out=out, steps=steps, seed=seed, progress=progress)
+                )
+            echo(
+                f"train {label}: {models[-1].steps} steps, best validation at step {models[-1].best_step} "
+                f"({clock[name]:.0f} s) -> {models[-1].run_dir}"
+            )
         baseline = _evaluate_baseline(samples, out=out, seed=seed)
         groups = _groups(out, models)
         with _timed(clock, "report"):
@@ -144,16 +170,30 @@ def run_demo(out: str | os.PathLike = "posecast-demo", *, steps: int | None = No
 # --------------------------------------------------------------------------------------- phases
 
 
-def _train(name: str, preset: str, label: str, store: MotionStore, samples: ProtocolSamples, *, out: Path,
-           steps: int | None, seed: int, progress: bool) -> DemoModel:  # fmt: skip
+def _train(
+    name: str,
+    preset: str,
+    label: str,
+    store: MotionStore,
+    samples: ProtocolSamples,
+    *,
+    out: Path,
+    steps: int | None,
+    seed: int,
+    progress: bool,
+) -> DemoModel:
     overrides = [f"data.store={store.path.resolve()}", f"train.seed={seed}"]
     if steps is not None:
         overrides.append(f"train.max_steps={steps}")
     cfg = load_config(preset, overrides)
     run_dir = out / "runs" / name
     # The test windows are gathered once and shared by both models and the baseline.
-    fit = train_experiment(cfg, run_dir=run_dir, progress=progress,
-                           test_fn=lambda forecaster, _store, _protocol: evaluate_samples(forecaster, samples))  # fmt: skip
+    fit = train_experiment(
+        cfg,
+        run_dir=run_dir,
+        progress=progress,
+        test_fn=lambda forecaster, _store, _protocol: evaluate_samples(forecaster, samples),
+    )
     forecaster = Forecaster.load(run_dir)  # what a user gets back from the run folder
     result = load_run(run_dir, protocol=DEMO_PROTOCOL).result
     parameters = sum(p.numel() for p in forecaster.model.parameters())
@@ -162,7 +202,14 @@ def _train(name: str, preset: str, label: str, store: MotionStore, samples: Prot
 
 def _evaluate_baseline(samples: ProtocolSamples, *, out: Path, seed: int) -> dict:
     run_dir = out / "runs" / BASELINE
-    result = {**evaluate_samples(baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol=DEMO_PROTOCOL), samples), "run": str(run_dir), "preset": BASELINE, "seed": seed}
+    result = {
+        **evaluate_samples(
+            baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol=DEMO_PROTOCOL), samples
+        ),
+        "run": str(run_dir),
+        "preset": BASELINE,
+        "seed": seed,
+    }
     write_json(run_dir / "eval" / f"{DEMO_PROTOCOL}.json", result)
     return result
 
@@ -173,8 +220,17 @@ def _groups(out: Path, models: list[DemoModel]) -> dict:
     return group_runs([load_run(folder, protocol=DEMO_PROTOCOL) for folder in folders])
 
 
-def _write_demo_report(out: Path, groups: dict, models: list[DemoModel], baseline: dict, samples: ProtocolSamples, *,
-                       store: MotionStore, seed: int, clock: dict[str, float]) -> Path:  # fmt: skip
+def _write_demo_report(
+    out: Path,
+    groups: dict,
+    models: list[DemoModel],
+    baseline: dict,
+    samples: ProtocolSamples,
+    *,
+    store: MotionStore,
+    seed: int,
+    clock: dict[str, float],
+) -> Path:
     report_dir = out / "report"
     tables = {layout: comparison_table(groups, layout=layout) for layout in ("short", "long")}
     window = _most_moving_window(samples)
@@ -182,15 +238,27 @@ def _write_demo_report(out: Path, groups: dict, models: list[DemoModel], baselin
     page = _write_view(report_dir / "view.html", models, samples)
     intro = _description(models, baseline, samples, store=store, seed=seed, clock=clock)
     fps = samples.protocol.fps
-    appendix = ["## One test window", "",
-                f"![seed, predictions and ground truth of test window {window}]({gif.name})", "",
-                f"Test window {window}, the one that moves most: the last {GIF_SEED_FRAMES / fps:g} s of the seed "
-                f"in black, then each model's {samples.target.shape[1] / fps:g} s of prediction beside the ground "
-                f"truth, at {fps / GIF_EVERY:g} frames a second.", "",
-                f"[{page.name}]({page.name}): every test window, both models and zero-velocity in an interactive "
-                f"3D viewer (open it in a browser; it works offline)."]  # fmt: skip
-    return write_report(report_dir, groups, tables, protocol=DEMO_PROTOCOL, title="# posecast demo · amass-spl on synthetic data",
-                        intro=intro, appendix=appendix)  # fmt: skip
+    appendix = [
+        "## One test window",
+        "",
+        f"![seed, predictions and ground truth of test window {window}]({gif.name})",
+        "",
+        f"Test window {window}, the one that moves most: the last {GIF_SEED_FRAMES / fps:g} s of the seed "
+        f"in black, then each model's {samples.target.shape[1] / fps:g} s of prediction beside the ground "
+        f"truth, at {fps / GIF_EVERY:g} frames a second.",
+        "",
+        f"[{page.name}]({page.name}): every test window, both models and zero-velocity in an interactive "
+        f"3D viewer (open it in a browser; it works offline).",
+    ]
+    return write_report(
+        report_dir,
+        groups,
+        tables,
+        protocol=DEMO_PROTOCOL,
+        title="# posecast demo · amass-spl on synthetic data",
+        intro=intro,
+        appendix=appendix,
+    )
 
 
 def _description(models, baseline, samples, *, store: MotionStore, seed: int, clock) -> list[str]:
@@ -206,11 +274,13 @@ def _description(models, baseline, samples, *, store: MotionStore, seed: int, cl
     ]
     for m in models:
         cfg = m.config
-        lines.append(f"- **{m.label}** (`{cfg.name}`): {cfg.model.cell.upper()} {cfg.model.hidden}, "
-                     f"{_head_text(cfg.model)}, {m.parameters:,} parameters; {m.steps} steps of "
-                     f"{cfg.data.batch_size} windows ({cfg.data.seed_frames} + {cfg.data.target_frames} frames), "
-                     f"{cfg.train.loss} loss, Adam lr {cfg.train.lr:g}; the best validation (step {m.best_step}) "
-                     f"is tested. Trained and tested in {clock[m.name]:.0f} s on {_threads_text()}.")  # fmt: skip
+        lines.append(
+            f"- **{m.label}** (`{cfg.name}`): {cfg.model.cell.upper()} {cfg.model.hidden}, "
+            f"{_head_text(cfg.model)}, {m.parameters:,} parameters; {m.steps} steps of "
+            f"{cfg.data.batch_size} windows ({cfg.data.seed_frames} + {cfg.data.target_frames} frames), "
+            f"{cfg.train.loss} loss, Adam lr {cfg.train.lr:g}; the best validation (step {m.best_step}) "
+            f"is tested. Trained and tested in {clock[m.name]:.0f} s on {_threads_text()}."
+        )
     lines.append("- **zero-velocity**: the last seed pose, repeated.")
     for line in _verdict_lines(models, baseline):
         lines += ["", f"**{line}**"]
@@ -261,14 +331,26 @@ def _render_window(path: Path, models: list[DemoModel], samples: ProtocolSamples
         pred = m.forecaster.predict(torch.from_numpy(seed), samples.target.shape[1])[0]  # (T, K, 3, 3)
         # projected as the metrics project it: a raw network output need not be a rotation, and its
         # forward kinematics can fly off (an untrained model's does) and shrink every panel's skeleton
-        tracks[m.label] = positions_from_rotations(project_to_rotation(pred.double()), skeleton)[GIF_EVERY - 1 :: GIF_EVERY]
+        tracks[m.label] = positions_from_rotations(project_to_rotation(pred.double()), skeleton)[
+            GIF_EVERY - 1 :: GIF_EVERY
+        ]
     tracks["ground truth"] = positions(samples.target[window])[GIF_EVERY - 1 :: GIF_EVERY]
     # Taking the frames that end each step of GIF_EVERY keeps the last seed pose and the captions' ms exact.
     seed_positions = positions(seed[0, -GIF_SEED_FRAMES:])[GIF_EVERY - 1 :: GIF_EVERY]
     # each model in its colour of the report's curves (matplotlib's cycle, in the same order)
     colors = {m.label: f"C{i}" for i, m in enumerate(models)}
-    return render(path, tracks, parents=skeleton.parents, fps=samples.protocol.fps / GIF_EVERY, seed=seed_positions,
-                  layout="side", up="+y", colors=colors, panel_px=300, joint_names=skeleton.joint_names)  # fmt: skip
+    return render(
+        path,
+        tracks,
+        parents=skeleton.parents,
+        fps=samples.protocol.fps / GIF_EVERY,
+        seed=seed_positions,
+        layout="side",
+        up="+y",
+        colors=colors,
+        panel_px=300,
+        joint_names=skeleton.joint_names,
+    )
 
 
 def _write_view(path: Path, models: list[DemoModel], samples: ProtocolSamples) -> Path:
@@ -286,8 +368,10 @@ def _summary(result: DemoResult, groups: dict) -> list[str]:
     """What the command prints at the end: the joint-angle sums of both layouts, the verdicts, the times."""
     short, long = (comparison_table(groups, layout=layout) for layout in ("short", "long"))
     header = [short[0][0], *(h for h in short[0] + long[0] if h.startswith("Joint angle"))]
-    rows = [[a[0], *(c for h, c in zip(short[0] + long[0], a + b) if h.startswith("Joint angle"))]
-            for a, b in zip(short[1], long[1])]  # fmt: skip
+    rows = [
+        [a[0], *(c for h, c in zip(short[0] + long[0], a + b) if h.startswith("Joint angle"))]
+        for a, b in zip(short[1], long[1])
+    ]
     table = render_table(header, rows)
     lines = [f"{DEMO_PROTOCOL} on {result.num_test_windows} synthetic test windows (sums until t ms):", table.rstrip()]
     lines += _verdict_lines(result.models, result.baseline)
@@ -329,8 +413,10 @@ def _replacing_entries(out: Path, *, force: bool) -> Iterator[None]:
         raise InputError(f"{out}: exists and is not a folder")
     created = not out.exists()
     if not created and any(out.iterdir()) and not force:
-        raise InputError(f"{out}: the folder exists and is not empty; choose another --out, or pass --force "
-                         f"to replace its {', '.join(DEMO_ENTRIES)}")  # fmt: skip
+        raise InputError(
+            f"{out}: the folder exists and is not empty; choose another --out, or pass --force "
+            f"to replace its {', '.join(DEMO_ENTRIES)}"
+        )
     out.mkdir(parents=True, exist_ok=True)
     previous = Path(tempfile.mkdtemp(prefix=".previous-", dir=out))
     moved = [name for name in DEMO_ENTRIES if os.path.lexists(out / name)]

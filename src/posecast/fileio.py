@@ -163,7 +163,9 @@ def check_writable(path: str | Path, *, folder: bool = False, what: str = "outpu
     return path
 
 
-def clean_temp_files(folder: str | Path, *, patterns: tuple[str, ...] = (f".*{TEMP_SUFFIX}", f".*{TEMP_SUFFIX}.*")) -> list[Path]:
+def clean_temp_files(
+    folder: str | Path, *, patterns: tuple[str, ...] = (f".*{TEMP_SUFFIX}", f".*{TEMP_SUFFIX}.*")
+) -> list[Path]:
     """Remove leftovers of killed writers in ``folder`` (files or folders matching ``patterns``).
 
     Call it only while holding the folder's :func:`exclusive_lock`: then every match is an
@@ -212,8 +214,9 @@ def exclusive_lock(lock_file: str | Path, *, what: str):
             holder = os.pread(fd, 32, 0).decode(errors="replace").strip()
             os.close(fd)
             by = f" (pid {holder})" if holder.isdigit() else ""
-            raise LockedError(f"{what} is in use by another posecast process{by}; wait for it to finish "
-                              f"(lock file {lock_file})") from None  # fmt: skip
+            raise LockedError(
+                f"{what} is in use by another posecast process{by}; wait for it to finish (lock file {lock_file})"
+            ) from None
         try:
             current = os.stat(lock_file).st_ino
         except FileNotFoundError:
@@ -233,8 +236,9 @@ def exclusive_lock(lock_file: str | Path, *, what: str):
         os.close(fd)  # releases the lock
 
 
-def load_torch_file(path: str | Path, *, what: str = "checkpoint", format: str | None = None,
-                    map_location="cpu") -> dict:  # fmt: skip
+def load_torch_file(
+    path: str | Path, *, what: str = "checkpoint", format: str | None = None, map_location="cpu"
+) -> dict:
     """``torch.load(path, weights_only=True)`` of a posecast file, any failure an :class:`InputError` naming it.
 
     Nothing in the file can run code (``weights_only``); an empty, truncated or foreign file, or
@@ -254,11 +258,25 @@ def load_torch_file(path: str | Path, *, what: str = "checkpoint", format: str |
     try:
         obj = torch.load(path, map_location=map_location, weights_only=True)
     except pickle.UnpicklingError:  # garbage, or objects and code that weights_only refuses to build or run
-        raise InputError(f"{path}: not a posecast {what} (not a torch file of plain tensors and numbers; "
-                         "nothing in it was run)") from None  # fmt: skip
-    except (EOFError, RuntimeError, OSError, ValueError, TypeError, KeyError, AttributeError, ImportError,
-            UnicodeDecodeError, IndexError, MemoryError) as err:  # fmt: skip
-        raise InputError(f"{path}: damaged, truncated or not a posecast {what} ({type(err).__name__}: {_first_line(err)})") from None
+        raise InputError(
+            f"{path}: not a posecast {what} (not a torch file of plain tensors and numbers; nothing in it was run)"
+        ) from None
+    except (
+        EOFError,
+        RuntimeError,
+        OSError,
+        ValueError,
+        TypeError,
+        KeyError,
+        AttributeError,
+        ImportError,
+        UnicodeDecodeError,
+        IndexError,
+        MemoryError,
+    ) as err:
+        raise InputError(
+            f"{path}: damaged, truncated or not a posecast {what} ({type(err).__name__}: {_first_line(err)})"
+        ) from None
     if not isinstance(obj, dict):
         raise InputError(f"{path}: not a posecast {what} (holds a {type(obj).__name__}, not a dict)")
     if format is not None and obj.get("format") != format:

@@ -23,7 +23,7 @@ from posecast.data.features import expmap_rows_to_joints, features_to_positions,
 from posecast.data.normalization import Normalizer
 from posecast.errors import InputError
 from posecast.fileio import atomic_write_bytes, load_torch_file
-from posecast.models import MotionModel, ModelConfig, build_model
+from posecast.models import ModelConfig, MotionModel, build_model
 from posecast.rotations import project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, Skeleton, resolve_skeleton
 
@@ -38,8 +38,16 @@ class Forecaster(nn.Module):
     ``meta`` holds free-form facts about the model (dataset, fps, preset) for reports.
     """
 
-    def __init__(self, model: MotionModel, *, model_config: ModelConfig, skeleton: Skeleton | str, rep: str,
-                 normalizer: Normalizer, meta: dict | None = None):  # fmt: skip
+    def __init__(
+        self,
+        model: MotionModel,
+        *,
+        model_config: ModelConfig,
+        skeleton: Skeleton | str,
+        rep: str,
+        normalizer: Normalizer,
+        meta: dict | None = None,
+    ):
         super().__init__()
         self.model = model
         self.model_config = model_config
@@ -59,8 +67,10 @@ class Forecaster(nn.Module):
         """
         seed_expmap = self._seed_joints(torch.as_tensor(seed_expmap))
         if seed_expmap.dim() != 4 or seed_expmap.shape[-2:] != (self.skeleton.num_joints, 3):
-            raise InputError(f"seed must be (N, T, {self.skeleton.num_joints}, 3) exp-maps of skeleton "
-                             f"{self.skeleton.name!r}, got {tuple(seed_expmap.shape)}")  # fmt: skip
+            raise InputError(
+                f"seed must be (N, T, {self.skeleton.num_joints}, 3) exp-maps of skeleton "
+                f"{self.skeleton.name!r}, got {tuple(seed_expmap.shape)}"
+            )
         was_training = self.model.training
         self.model.eval()
         device = self.device
@@ -77,7 +87,9 @@ class Forecaster(nn.Module):
             return seed_expmap.new_zeros(0, num_frames, self.model.feature_size, dtype=torch.float32)
         return torch.cat(parts).to(seed_expmap.device)  # the result follows the input's device
 
-    def predict(self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256, project: bool = False) -> torch.Tensor:
+    def predict(
+        self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256, project: bool = False
+    ) -> torch.Tensor:
         """Seed exp-maps (N, Ts, J, 3) (or rows, see :meth:`predict_features`) → local rotation matrices
         (N, num_frames, K, 3, 3) of the major joints (``skeleton.major_joints``), un-normalized.
 
@@ -113,8 +125,13 @@ class Forecaster(nn.Module):
     # --- files -----------------------------------------------------------------------------
     def payload(self) -> dict:
         """The checkpoint section that rebuilds this forecaster (weights go under ``"model"``)."""
-        payload = {"model_config": asdict(self.model_config), "skeleton": self.skeleton.name, "representation": self.rep,
-                   "normalizer": self.normalizer.state_dict(), "meta": dict(self.meta)}  # fmt: skip
+        payload = {
+            "model_config": asdict(self.model_config),
+            "skeleton": self.skeleton.name,
+            "representation": self.rep,
+            "normalizer": self.normalizer.state_dict(),
+            "meta": dict(self.meta),
+        }
         if self.skeleton.name not in SKELETON_NAMES:
             payload["skeleton_spec"] = self.skeleton.to_dict()  # no preset to look it up by name
         return payload
@@ -122,13 +139,20 @@ class Forecaster(nn.Module):
     def save(self, path: str | os.PathLike, *, extra: dict | None = None) -> Path:
         """Write an atomic checkpoint that :meth:`load` reads; ``extra`` keys are stored beside it."""
         buffer = io.BytesIO()
-        torch.save({"format": FORECASTER_FORMAT, **(extra or {}), "forecaster": self.payload(),
-                    "model": self.model.state_dict()}, buffer)  # fmt: skip
+        torch.save(
+            {
+                "format": FORECASTER_FORMAT,
+                **(extra or {}),
+                "forecaster": self.payload(),
+                "model": self.model.state_dict(),
+            },
+            buffer,
+        )
         atomic_write_bytes(path, buffer.getvalue())
         return Path(path)
 
     @classmethod
-    def load(cls, path: str | os.PathLike, *, map_location: str | torch.device = "cpu") -> "Forecaster":
+    def load(cls, path: str | os.PathLike, *, map_location: str | torch.device = "cpu") -> Forecaster:
         """Rebuild a forecaster from a checkpoint file alone."""
         path = Path(path)
         if path.is_dir():
@@ -137,28 +161,39 @@ class Forecaster(nn.Module):
         return cls.from_checkpoint(ckpt, source=str(path))
 
     @classmethod
-    def from_checkpoint(cls, ckpt: dict, *, source: str = "checkpoint") -> "Forecaster":
+    def from_checkpoint(cls, ckpt: dict, *, source: str = "checkpoint") -> Forecaster:
         if not isinstance(ckpt, dict) or "forecaster" not in ckpt or "model" not in ckpt:
             raise InputError(f"{source}: not a posecast checkpoint (no 'forecaster' and 'model' entries)")
         info = ckpt["forecaster"]
         try:  # a damaged file: missing or mistyped entries, weights of other shapes than its config builds
             model_config = ModelConfig(**info["model_config"])
             skeleton = resolve_skeleton(info.get("skeleton_spec") or info["skeleton"])
-            if len(set(skeleton.joint_names)) != len(skeleton.joint_names) or not torch.isfinite(torch.as_tensor(skeleton.offsets)).all():
+            if (
+                len(set(skeleton.joint_names)) != len(skeleton.joint_names)
+                or not torch.isfinite(torch.as_tensor(skeleton.offsets)).all()
+            ):
                 raise InputError("its skeleton repeats a joint name or has non-finite offsets")
             model = build_model(model_config, skeleton=skeleton, rep=info["representation"])
             model.load_state_dict(ckpt["model"])
             normalizer = Normalizer.from_state_dict(info["normalizer"])
             if normalizer.num_channels not in (None, model.feature_size):
-                raise InputError(f"normalizer of {normalizer.num_channels} channels, the model has {model.feature_size}")
+                raise InputError(
+                    f"normalizer of {normalizer.num_channels} channels, the model has {model.feature_size}"
+                )
         except InputError as err:
             raise InputError(f"{source}: {err}") from None
         except (KeyError, TypeError, ValueError, RuntimeError, AttributeError, IndexError) as err:
             detail = " ".join(str(err).split())[:300]
             raise InputError(f"{source}: damaged checkpoint ({type(err).__name__}: {detail})") from None
         model.eval()
-        return cls(model, model_config=model_config, skeleton=skeleton, rep=info["representation"],
-                   normalizer=normalizer, meta=info.get("meta", {}))  # fmt: skip
+        return cls(
+            model,
+            model_config=model_config,
+            skeleton=skeleton,
+            rep=info["representation"],
+            normalizer=normalizer,
+            meta=info.get("meta", {}),
+        )
 
 
 def _checkpoint_in_run(run_dir: Path) -> Path:
@@ -168,4 +203,3 @@ def _checkpoint_in_run(run_dir: Path) -> Path:
         if candidate.is_file():
             return candidate
     raise InputError(f"{run_dir}: no checkpoints/best.pt or checkpoints/last.pt in this run folder")
-

@@ -28,8 +28,15 @@ from posecast.cli import main
 from posecast.data.formats.bvh import write_bvh
 from posecast.data.synthetic import generate, write_synthetic_store
 
-TINY = ["model.hidden=16", "model.embed=8", "model.spl_hidden=4", "train.max_steps=4", "train.validate_every=2",
-        "train.checkpoint_every=2", "train.device=cpu"]  # fmt: skip
+TINY = [
+    "model.hidden=16",
+    "model.embed=8",
+    "model.spl_hidden=4",
+    "train.max_steps=4",
+    "train.validate_every=2",
+    "train.checkpoint_every=2",
+    "train.device=cpu",
+]
 FAST = [*TINY[:-4], "train.max_steps=2", "train.validate_every=2", "train.checkpoint_every=2", "train.device=cpu"]
 
 
@@ -50,7 +57,12 @@ def w(tmp_path_factory):
     store = root / "store"
     write_synthetic_store(store, num_sequences=12, seed=0, length=200)
     run = root / "run"
-    assert main(["train", "synthetic/rnn-spl", *TINY, "--data", str(store), "--out", str(run), "--no-progress", "--no-eval"]) == 0
+    assert (
+        main(
+            ["train", "synthetic/rnn-spl", *TINY, "--data", str(store), "--out", str(run), "--no-progress", "--no-eval"]
+        )
+        == 0
+    )
     preds = root / "preds.npz"
     np.savez(preds, pred=_rotmats(2, 6), target=_rotmats(2, 6, seed=1), seed=_rotmats(2, 4, seed=2))
     motion = generate(1, seed=0, length=40)[0]
@@ -59,8 +71,14 @@ def w(tmp_path_factory):
     rng = np.random.default_rng(0)
     for split, k in (("train", 0), ("train", 1), ("test", 2)):
         (amass / split / "A").mkdir(parents=True, exist_ok=True)
-        np.savez(amass / split / "A" / f"a_{k}_poses.npz", poses=rng.normal(scale=0.2, size=(400, 156)),
-                 trans=np.zeros((400, 3)), mocap_framerate=np.array(120.0), betas=np.zeros(16), gender="female")  # fmt: skip
+        np.savez(
+            amass / split / "A" / f"a_{k}_poses.npz",
+            poses=rng.normal(scale=0.2, size=(400, 156)),
+            trans=np.zeros((400, 3)),
+            mocap_framerate=np.array(120.0),
+            betas=np.zeros(16),
+            gender="female",
+        )
     bvh_raw = root / "bvh_raw"
     for i, split in enumerate(["train", "train", "validation", "test"]):
         (bvh_raw / split).mkdir(parents=True, exist_ok=True)
@@ -68,9 +86,21 @@ def w(tmp_path_factory):
     bvh_store = root / "bvh_store"
     assert main(["prepare", "bvh", "--raw", str(bvh_raw), "--out", str(bvh_store), "--no-progress"]) == 0
     result = root / "result.json"
-    assert main(["baseline", "zero-velocity", "--protocol", "amass-spl", "--data", str(store), "--json", str(result)]) == 0
-    return SimpleNamespace(root=root, store=store, run=run, ckpt=run / "checkpoints" / "best.pt", last=run / "checkpoints" / "last.pt",
-                           preds=preds, bvh=bvh, amass=amass, result=result, bvh_store=bvh_store)  # fmt: skip
+    assert (
+        main(["baseline", "zero-velocity", "--protocol", "amass-spl", "--data", str(store), "--json", str(result)]) == 0
+    )
+    return SimpleNamespace(
+        root=root,
+        store=store,
+        run=run,
+        ckpt=run / "checkpoints" / "best.pt",
+        last=run / "checkpoints" / "last.pt",
+        preds=preds,
+        bvh=bvh,
+        amass=amass,
+        result=result,
+        bvh_store=bvh_store,
+    )
 
 
 # --------------------------------------------------------------------------- bad-input makers
@@ -148,10 +178,18 @@ def _bad_checkpoint(kind: str) -> Callable:
 
 
 CHECKPOINT_DAMAGE = {
-    "empty": "empty file", "truncated": "bad.pt", "garbage": "bad.pt", "text": "bad.pt", "tensor": "not a posecast checkpoint",
-    "no-format": "format None", "other-format": "someone-else-2", "wrong-shapes": "bad.pt: damaged checkpoint",
-    "code": "bad.pt", "missing-entries": "bad.pt: damaged checkpoint", "folder": "bad.pt",
-}  # fmt: skip
+    "empty": "empty file",
+    "truncated": "bad.pt",
+    "garbage": "bad.pt",
+    "text": "bad.pt",
+    "tensor": "not a posecast checkpoint",
+    "no-format": "format None",
+    "other-format": "someone-else-2",
+    "wrong-shapes": "bad.pt: damaged checkpoint",
+    "code": "bad.pt",
+    "missing-entries": "bad.pt: damaged checkpoint",
+    "folder": "bad.pt",
+}
 
 
 def _bad_predictions(kind: str) -> Callable:
@@ -191,9 +229,17 @@ def _bad_predictions(kind: str) -> Callable:
 
 
 PREDICTION_DAMAGE = {
-    "empty": "bad.npz", "truncated": "bad.npz", "not-zip": "bad.npz", "npy": "bad.npz", "object": "bad.npz",
-    "string": "bad.npz", "integer": "int64", "nan": "NaN", "shape": "values a frame", "folder": "bad.npz",
-}  # fmt: skip
+    "empty": "bad.npz",
+    "truncated": "bad.npz",
+    "not-zip": "bad.npz",
+    "npy": "bad.npz",
+    "object": "bad.npz",
+    "string": "bad.npz",
+    "integer": "int64",
+    "nan": "NaN",
+    "shape": "values a frame",
+    "folder": "bad.npz",
+}
 
 
 def _amass_file(d: Path, **fields) -> Path:
@@ -218,11 +264,17 @@ AMASS_DAMAGE = {
     "trans-string": ({"trans": np.full((400, 3), "a")}, "trans"),
     "trans-shape": ({"trans": np.zeros((3, 400))}, "trans"),
     "gender-number": ({"gender": np.array(3.0)}, "gender"),
-}  # fmt: skip
+}
 
 
 def _deep_bvh(path: Path, depth: int = 5000) -> Path:
-    lines = ["HIERARCHY", "ROOT j0", "{", "OFFSET 0 0 0", "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"]
+    lines = [
+        "HIERARCHY",
+        "ROOT j0",
+        "{",
+        "OFFSET 0 0 0",
+        "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+    ]
     for k in range(1, depth):
         lines += [f"JOINT j{k}", "{", "OFFSET 0 1 0", "CHANNELS 3 Zrotation Xrotation Yrotation"]
     lines += ["}"] * depth
@@ -254,7 +306,13 @@ def _bad_bvh(kind: str) -> Callable:
     return make
 
 
-BVH_DAMAGE = {"deep": "levels deep", "duplicate": "occurs twice", "binary": "bad.bvh", "empty": "bad.bvh", "truncated": "bad.bvh"}
+BVH_DAMAGE = {
+    "deep": "levels deep",
+    "duplicate": "occurs twice",
+    "binary": "bad.bvh",
+    "empty": "bad.bvh",
+    "truncated": "bad.bvh",
+}
 
 
 def _damaged_store(kind: str) -> Callable:
@@ -302,11 +360,21 @@ def _damaged_store(kind: str) -> Callable:
 
 
 STORE_DAMAGE = {
-    "index-list": "not a store index", "no-sequences": "'sequences'", "start-string": "start and length", "negative-start": "outside",
-    "beyond-end": "outside", "unknown-field": "colour", "fps-string": "'fps'", "records-not-objects": "sequence 0",
-    "bad-split": "holdout", "integer-poses": "int32", "nan-poses": "NaN", "truncated-poses": "poses.npy",
-    "binary-index": "index.json", "no-index": "store",
-}  # fmt: skip
+    "index-list": "not a store index",
+    "no-sequences": "'sequences'",
+    "start-string": "start and length",
+    "negative-start": "outside",
+    "beyond-end": "outside",
+    "unknown-field": "colour",
+    "fps-string": "'fps'",
+    "records-not-objects": "sequence 0",
+    "bad-split": "holdout",
+    "integer-poses": "int32",
+    "nan-poses": "NaN",
+    "truncated-poses": "poses.npy",
+    "binary-index": "index.json",
+    "no-index": "store",
+}
 
 
 # --------------------------------------------------------------------------- the table
@@ -337,52 +405,129 @@ def _cases() -> list[Case]:
     # ---- A1. outputs that cannot be written: every command with --out / --json
     file_outputs = {
         "score": lambda w, o: _s("score", "--protocol", "amass-spl", "--pred", w.preds, "--json", o),
-        "baseline": lambda w, o: _s("baseline", "zero-velocity", "--protocol", "amass-spl", "--data", w.store, "--json", o),
+        "baseline": lambda w, o: _s(
+            "baseline", "zero-velocity", "--protocol", "amass-spl", "--data", w.store, "--json", o
+        ),
         "evaluate": lambda w, o: _s("evaluate", w.ckpt, "--protocol", "amass-spl", "--data", w.store, "--json", o),
         "render": lambda w, o: _s("render", w.preds, "--skeleton", "smpl", "--out", o),
         "export": lambda w, o: _s("export", "bvh", w.bvh, "--out", o),
-        "export-ckpt": lambda w, o: _s("export", "bvh", "--checkpoint", w.run, "--protocol", "amass-spl", "--data", w.store, "--out", o),
-    }  # fmt: skip
-    suffix = {"score": ".json", "baseline": ".json", "evaluate": ".json", "render": ".png", "export": ".bvh", "export-ckpt": ".bvh"}
+        "export-ckpt": lambda w, o: _s(
+            "export", "bvh", "--checkpoint", w.run, "--protocol", "amass-spl", "--data", w.store, "--out", o
+        ),
+    }
+    suffix = {
+        "score": ".json",
+        "baseline": ".json",
+        "evaluate": ".json",
+        "render": ".png",
+        "export": ".bvh",
+        "export-ckpt": ".bvh",
+    }
     for name, argv in file_outputs.items():
         out = f"out{suffix[name]}"
-        add(Case(f"{name}-out-under-a-file", lambda w, d, a=argv, o=out: a(w, d / "blocker" / o), "is a file, not a folder",
-                 setup=lambda w, d: _blocker(d)))  # fmt: skip
-        add(Case(f"{name}-out-is-a-folder", lambda w, d, a=argv, o=out: a(w, d / o), "is a folder",
-                 setup=lambda w, d, o=out: _folder(d / o)))  # fmt: skip
+        add(
+            Case(
+                f"{name}-out-under-a-file",
+                lambda w, d, a=argv, o=out: a(w, d / "blocker" / o),
+                "is a file, not a folder",
+                setup=lambda w, d: _blocker(d),
+            )
+        )
+        add(
+            Case(
+                f"{name}-out-is-a-folder",
+                lambda w, d, a=argv, o=out: a(w, d / o),
+                "is a folder",
+                setup=lambda w, d, o=out: _folder(d / o),
+            )
+        )
         add(Case(f"{name}-out-read-only", lambda w, d, a=argv, o=out: a(w, Path("/sys") / o), "/sys"))
-        add(Case(f"{name}-disk-full", lambda w, d, a=argv, o=out: a(w, d / o), "No space left on device",
-                 setup=lambda w, d, o=out: _existing(d, o), disk_full=True))  # fmt: skip
+        add(
+            Case(
+                f"{name}-disk-full",
+                lambda w, d, a=argv, o=out: a(w, d / o),
+                "No space left on device",
+                setup=lambda w, d, o=out: _existing(d, o),
+                disk_full=True,
+            )
+        )
 
     folder_outputs = {
         "prepare": lambda w, o: _s("prepare", "amass", "--raw", w.amass, "--out", o, "--no-progress"),
-        "train": lambda w, o: _s("train", "synthetic/rnn-spl", *FAST, "--data", w.store, "--out", o, "--no-progress", "--no-eval"),
+        "train": lambda w, o: _s(
+            "train", "synthetic/rnn-spl", *FAST, "--data", w.store, "--out", o, "--no-progress", "--no-eval"
+        ),
         "report": lambda w, o: _s("report", w.result, "--out", o),
         "demo": lambda w, o: _s("demo", "--out", o, "--steps", "1", "--no-progress"),
-    }  # fmt: skip
+    }
     for name, argv in folder_outputs.items():
-        add(Case(f"{name}-out-under-a-file", lambda w, d, a=argv: a(w, d / "blocker" / "out"), "is a file, not a folder",
-                 setup=lambda w, d: _blocker(d)))  # fmt: skip
-        add(Case(f"{name}-out-is-a-file", lambda w, d, a=argv: a(w, d / "out"), "must be a folder",
-                 setup=lambda w, d: _existing(d, "out")))  # fmt: skip
+        add(
+            Case(
+                f"{name}-out-under-a-file",
+                lambda w, d, a=argv: a(w, d / "blocker" / "out"),
+                "is a file, not a folder",
+                setup=lambda w, d: _blocker(d),
+            )
+        )
+        add(
+            Case(
+                f"{name}-out-is-a-file",
+                lambda w, d, a=argv: a(w, d / "out"),
+                "must be a folder",
+                setup=lambda w, d: _existing(d, "out"),
+            )
+        )
         add(Case(f"{name}-out-read-only", lambda w, d, a=argv: a(w, Path("/sys/posecast-out")), "/sys"))
     for name in ("prepare", "train", "report"):
-        add(Case(f"{name}-disk-full", lambda w, d, a=folder_outputs[name]: a(w, d / "out"), "No space left on device", disk_full=True))
-    add(Case("prepare-disk-full-keeps-old-store", lambda w, d: _s("prepare", "amass", "--raw", w.amass, "--out", d / "store"),
-             "No space left on device", setup=lambda w, d: shutil.copytree(w.store, d / "store"), disk_full=True))  # fmt: skip
+        add(
+            Case(
+                f"{name}-disk-full",
+                lambda w, d, a=folder_outputs[name]: a(w, d / "out"),
+                "No space left on device",
+                disk_full=True,
+            )
+        )
+    add(
+        Case(
+            "prepare-disk-full-keeps-old-store",
+            lambda w, d: _s("prepare", "amass", "--raw", w.amass, "--out", d / "store"),
+            "No space left on device",
+            setup=lambda w, d: shutil.copytree(w.store, d / "store"),
+            disk_full=True,
+        )
+    )
 
     # ---- A1. an output that is one of the command's inputs
     def copy_of(attr, name):
-        return lambda w, d: shutil.copy(getattr(w, attr), d / name) if getattr(w, attr).is_file() else shutil.copytree(getattr(w, attr), d / name)
+        return lambda w, d: (
+            shutil.copy(getattr(w, attr), d / name)
+            if getattr(w, attr).is_file()
+            else shutil.copytree(getattr(w, attr), d / name)
+        )
 
     same = {
-        "score": (lambda w, d: _s("score", "--protocol", "amass-spl", "--pred", d / "p.npz", "--json", d / "p.npz"), copy_of("preds", "p.npz")),
+        "score": (
+            lambda w, d: _s("score", "--protocol", "amass-spl", "--pred", d / "p.npz", "--json", d / "p.npz"),
+            copy_of("preds", "p.npz"),
+        ),
         "export": (lambda w, d: _s("export", "bvh", d / "w.bvh", "--out", d / "w.bvh"), copy_of("bvh", "w.bvh")),
-        "render": (lambda w, d: _s("render", d / "p.npz", "--skeleton", "smpl", "--out", d / "p.npz"), copy_of("preds", "p.npz")),
-        "prepare": (lambda w, d: _s("prepare", "amass", "--raw", d / "raw", "--out", d / "raw"), copy_of("amass", "raw")),
-        "train": (lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "--data", d / "s", "--out", d / "s"), copy_of("store", "s")),
-        "evaluate": (lambda w, d: _s("evaluate", d / "c.pt", "--protocol", "amass-spl", "--data", w.store, "--json", d / "c.pt"), copy_of("ckpt", "c.pt")),
-    }  # fmt: skip
+        "render": (
+            lambda w, d: _s("render", d / "p.npz", "--skeleton", "smpl", "--out", d / "p.npz"),
+            copy_of("preds", "p.npz"),
+        ),
+        "prepare": (
+            lambda w, d: _s("prepare", "amass", "--raw", d / "raw", "--out", d / "raw"),
+            copy_of("amass", "raw"),
+        ),
+        "train": (
+            lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "--data", d / "s", "--out", d / "s"),
+            copy_of("store", "s"),
+        ),
+        "evaluate": (
+            lambda w, d: _s("evaluate", d / "c.pt", "--protocol", "amass-spl", "--data", w.store, "--json", d / "c.pt"),
+            copy_of("ckpt", "c.pt"),
+        ),
+    }
     for name, (argv, setup) in same.items():
         add(Case(f"{name}-output-is-its-input", argv, "names an input of this command", setup=setup))
 
@@ -391,8 +536,13 @@ def _cases() -> list[Case]:
         shutil.copy(w.ckpt, d / "run" / "checkpoints" / "best.pt")
         _write(d / "run" / "log.jsonl", '{"step": 1}\n')
 
-    for blocked, expected in (("checkpoints", "must be a folder"), ("eval", "must be a folder"), ("log.jsonl", "must be a file"),
-                              ("config.yaml", "must be a file")):  # fmt: skip
+    for blocked, expected in (
+        ("checkpoints", "must be a folder"),
+        ("eval", "must be a folder"),
+        ("log.jsonl", "must be a file"),
+        ("config.yaml", "must be a file"),
+    ):
+
         def block(w, d, b=blocked):
             _folder(d / "run")
             if b.endswith((".jsonl", ".yaml")):
@@ -400,21 +550,63 @@ def _cases() -> list[Case]:
             else:
                 _write(d / "run" / b, "a file\n")
 
-        add(Case(f"train-run-folder-{blocked}-blocked", lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "--data", w.store, "--out", d / "run",
-                                                                          "--no-progress"), expected, setup=block))  # fmt: skip
-    add(Case("train-into-a-folder-with-weights", lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "--data", w.store, "--out", d / "run"),
-             "no last.pt to resume", setup=imported_run))  # fmt: skip
+        add(
+            Case(
+                f"train-run-folder-{blocked}-blocked",
+                lambda w, d: _s(
+                    "train", "synthetic/rnn-spl", *FAST, "--data", w.store, "--out", d / "run", "--no-progress"
+                ),
+                expected,
+                setup=block,
+            )
+        )
+    add(
+        Case(
+            "train-into-a-folder-with-weights",
+            lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "--data", w.store, "--out", d / "run"),
+            "no last.pt to resume",
+            setup=imported_run,
+        )
+    )
 
     # ---- A2. damaged checkpoints: evaluate, render, export, train --resume
     ckpt_commands = {
-        "evaluate": lambda w, d, c: _s("evaluate", c, "--protocol", "amass-spl", "--data", w.store, "--json", _existing(d, "out.json")),
-        "render": lambda w, d, c: _s("render", "--checkpoint", c, "--protocol", "amass-spl", "--data", w.store, "--out", _existing(d, "out.png")),
-        "export": lambda w, d, c: _s("export", "bvh", "--checkpoint", c, "--protocol", "amass-spl", "--data", w.store, "--out", _existing(d, "out.bvh")),
-    }  # fmt: skip
+        "evaluate": lambda w, d, c: _s(
+            "evaluate", c, "--protocol", "amass-spl", "--data", w.store, "--json", _existing(d, "out.json")
+        ),
+        "render": lambda w, d, c: _s(
+            "render", "--checkpoint", c, "--protocol", "amass-spl", "--data", w.store, "--out", _existing(d, "out.png")
+        ),
+        "export": lambda w, d, c: _s(
+            "export",
+            "bvh",
+            "--checkpoint",
+            c,
+            "--protocol",
+            "amass-spl",
+            "--data",
+            w.store,
+            "--out",
+            _existing(d, "out.bvh"),
+        ),
+    }
     for command, argv in ckpt_commands.items():
         for kind, expected in CHECKPOINT_DAMAGE.items():
-            add(Case(f"{command}-checkpoint-{kind}", lambda w, d, a=argv: a(w, d, d / "bad.pt"), expected, setup=_bad_checkpoint(kind)))
-        add(Case(f"{command}-run-folder-without-checkpoints", lambda w, d, a=argv: a(w, d, _folder(d / "run")), "no checkpoints/best.pt"))
+            add(
+                Case(
+                    f"{command}-checkpoint-{kind}",
+                    lambda w, d, a=argv: a(w, d, d / "bad.pt"),
+                    expected,
+                    setup=_bad_checkpoint(kind),
+                )
+            )
+        add(
+            Case(
+                f"{command}-run-folder-without-checkpoints",
+                lambda w, d, a=argv: a(w, d, _folder(d / "run")),
+                "no checkpoints/best.pt",
+            )
+        )
 
     def resume_with(kind):
         def setup(w, d):
@@ -434,82 +626,208 @@ def _cases() -> list[Case]:
             expected = "nothing to resume"
         elif kind not in ("tensor", "no-format", "other-format", "empty"):
             expected = "last.pt"
-        add(Case(f"train-resume-checkpoint-{kind}", lambda w, d: _s("train", "--resume", d / "run", "--no-progress", "--no-eval"),
-                 expected, setup=resume_with(kind)))  # fmt: skip
+        add(
+            Case(
+                f"train-resume-checkpoint-{kind}",
+                lambda w, d: _s("train", "--resume", d / "run", "--no-progress", "--no-eval"),
+                expected,
+                setup=resume_with(kind),
+            )
+        )
 
     def best_as_last(w, d):  # a valid checkpoint without training state
         run = d / "run"
         shutil.copytree(w.run, run)
         shutil.copy(run / "checkpoints" / "best.pt", run / "checkpoints" / "last.pt")
 
-    add(Case("train-resume-best-as-last", lambda w, d: _s("train", "--resume", d / "run", "--no-progress", "--no-eval"),
-             "not a resumable training checkpoint", setup=best_as_last))  # fmt: skip
+    add(
+        Case(
+            "train-resume-best-as-last",
+            lambda w, d: _s("train", "--resume", d / "run", "--no-progress", "--no-eval"),
+            "not a resumable training checkpoint",
+            setup=best_as_last,
+        )
+    )
 
     # ---- A3. damaged prediction files: score, render, export
     pred_commands = {
-        "score": lambda w, d, p: _s("score", "--protocol", "amass-spl", "--pred", p, "--json", _existing(d, "out.json")),
+        "score": lambda w, d, p: _s(
+            "score", "--protocol", "amass-spl", "--pred", p, "--json", _existing(d, "out.json")
+        ),
         "render": lambda w, d, p: _s("render", p, "--skeleton", "smpl", "--out", _existing(d, "out.png")),
         "export": lambda w, d, p: _s("export", "bvh", p, "--skeleton", "smpl", "--out", _existing(d, "out.bvh")),
-    }  # fmt: skip
+    }
     for command, argv in pred_commands.items():
         for kind, expected in PREDICTION_DAMAGE.items():
             if command != "score" and kind in ("object", "npy", "not-zip", "empty", "truncated"):
                 expected = "bad.npz"
-            add(Case(f"{command}-predictions-{kind}", lambda w, d, a=argv: a(w, d, d / "bad.npz"), expected, setup=_bad_predictions(kind)))
-    add(Case("score-predictions-no-target", lambda w, d: pred_commands["score"](w, d, d / "bad.npz"), "missing array(s) target",
-             setup=_bad_predictions("no-target")))  # fmt: skip
-    add(Case("score-target-not-rotations", lambda w, d: pred_commands["score"](w, d, d / "bad.npz"), "not made of rotation",
-             setup=_bad_predictions("not-rotations")))  # fmt: skip
-    add(Case("export-target-not-rotations", lambda w, d: [*pred_commands["export"](w, d, d / "bad.npz"), "--track", "target"],
-             "not made of rotation", setup=_bad_predictions("not-rotations")))  # fmt: skip
-    add(Case("render-target-not-rotations", lambda w, d: pred_commands["render"](w, d, d / "bad.npz"), "not made of rotation",
-             setup=_bad_predictions("not-rotations")))  # fmt: skip
-    add(Case("score-actions-numbers", lambda w, d: pred_commands["score"](w, d, d / "bad.npz"), "actions",
-             setup=lambda w, d: np.savez(d / "bad.npz", pred=_rotmats(2, 6), target=_rotmats(2, 6), actions=np.array([1.5, 2.5]))))  # fmt: skip
+            add(
+                Case(
+                    f"{command}-predictions-{kind}",
+                    lambda w, d, a=argv: a(w, d, d / "bad.npz"),
+                    expected,
+                    setup=_bad_predictions(kind),
+                )
+            )
+    add(
+        Case(
+            "score-predictions-no-target",
+            lambda w, d: pred_commands["score"](w, d, d / "bad.npz"),
+            "missing array(s) target",
+            setup=_bad_predictions("no-target"),
+        )
+    )
+    add(
+        Case(
+            "score-target-not-rotations",
+            lambda w, d: pred_commands["score"](w, d, d / "bad.npz"),
+            "not made of rotation",
+            setup=_bad_predictions("not-rotations"),
+        )
+    )
+    add(
+        Case(
+            "export-target-not-rotations",
+            lambda w, d: [*pred_commands["export"](w, d, d / "bad.npz"), "--track", "target"],
+            "not made of rotation",
+            setup=_bad_predictions("not-rotations"),
+        )
+    )
+    add(
+        Case(
+            "render-target-not-rotations",
+            lambda w, d: pred_commands["render"](w, d, d / "bad.npz"),
+            "not made of rotation",
+            setup=_bad_predictions("not-rotations"),
+        )
+    )
+    add(
+        Case(
+            "score-actions-numbers",
+            lambda w, d: pred_commands["score"](w, d, d / "bad.npz"),
+            "actions",
+            setup=lambda w, d: np.savez(
+                d / "bad.npz", pred=_rotmats(2, 6), target=_rotmats(2, 6), actions=np.array([1.5, 2.5])
+            ),
+        )
+    )
 
     # ---- A3. damaged dataset files: prepare amass, render and export of a motion file
     for kind, (fields, expected) in AMASS_DAMAGE.items():
-        add(Case(f"prepare-amass-{kind}", lambda w, d: _s("prepare", "amass", "--raw", d / "raw", "--out", d / "store", "--no-progress"),
-                 expected, setup=lambda w, d, f=fields: _amass_file(d, **f)))  # fmt: skip
+        add(
+            Case(
+                f"prepare-amass-{kind}",
+                lambda w, d: _s("prepare", "amass", "--raw", d / "raw", "--out", d / "store", "--no-progress"),
+                expected,
+                setup=lambda w, d, f=fields: _amass_file(d, **f),
+            )
+        )
         for command in ("render", "export"):
             out = "out.png" if command == "render" else "out.bvh"
             head = ["render"] if command == "render" else ["export", "bvh"]
-            add(Case(f"{command}-amass-{kind}",
-                     lambda w, d, h=head, o=out: _s(*h, d / "raw" / "train" / "A" / "bad_poses.npz", "--out", _existing(d, o)),
-                     expected, setup=lambda w, d, f=fields: _amass_file(d, **f)))  # fmt: skip
+            add(
+                Case(
+                    f"{command}-amass-{kind}",
+                    lambda w, d, h=head, o=out: _s(
+                        *h, d / "raw" / "train" / "A" / "bad_poses.npz", "--out", _existing(d, o)
+                    ),
+                    expected,
+                    setup=lambda w, d, f=fields: _amass_file(d, **f),
+                )
+            )
     for kind in ("empty", "truncated", "not-zip"):
+
         def amass_npz(w, d, k=kind):
             path = _bad_predictions(k)(w, d)
             target = d / "raw" / "train" / "A" / "x_poses.npz"
             target.parent.mkdir(parents=True)
             shutil.move(path, target)
 
-        add(Case(f"prepare-amass-npz-{kind}", lambda w, d: _s("prepare", "amass", "--raw", d / "raw", "--out", d / "store"),
-                 "x_poses.npz", setup=amass_npz))  # fmt: skip
+        add(
+            Case(
+                f"prepare-amass-npz-{kind}",
+                lambda w, d: _s("prepare", "amass", "--raw", d / "raw", "--out", d / "store"),
+                "x_poses.npz",
+                setup=amass_npz,
+            )
+        )
     for kind, expected in BVH_DAMAGE.items():
-        add(Case(f"prepare-bvh-{kind}", lambda w, d: _s("prepare", "bvh", "--raw", d / "raw", "--out", d / "store", "--no-progress"),
-                 expected, setup=_bad_bvh(kind)))  # fmt: skip
-        add(Case(f"render-bvh-{kind}", lambda w, d: _s("render", d / "raw" / "bad.bvh", "--out", _existing(d, "out.gif")), expected,
-                 setup=_bad_bvh(kind)))  # fmt: skip
-        add(Case(f"export-bvh-{kind}", lambda w, d: _s("export", "bvh", d / "raw" / "bad.bvh", "--out", _existing(d, "out.bvh")),
-                 expected, setup=_bad_bvh(kind)))  # fmt: skip
+        add(
+            Case(
+                f"prepare-bvh-{kind}",
+                lambda w, d: _s("prepare", "bvh", "--raw", d / "raw", "--out", d / "store", "--no-progress"),
+                expected,
+                setup=_bad_bvh(kind),
+            )
+        )
+        add(
+            Case(
+                f"render-bvh-{kind}",
+                lambda w, d: _s("render", d / "raw" / "bad.bvh", "--out", _existing(d, "out.gif")),
+                expected,
+                setup=_bad_bvh(kind),
+            )
+        )
+        add(
+            Case(
+                f"export-bvh-{kind}",
+                lambda w, d: _s("export", "bvh", d / "raw" / "bad.bvh", "--out", _existing(d, "out.bvh")),
+                expected,
+                setup=_bad_bvh(kind),
+            )
+        )
     for dataset, columns in (("h36m", 99), ("cmu", 117)):
         folder = "S1/walking_1.txt" if dataset == "h36m" else "train/walking/walking_1.txt"
-        add(Case(f"prepare-{dataset}-binary-text", lambda w, d, ds=dataset: _s("prepare", ds, "--raw", d / "raw", "--out", d / "store"),
-                 "walking_1.txt", setup=lambda w, d, f=folder: _write(d / "raw" / f, os.urandom(300) + b"\xff")))  # fmt: skip
-        add(Case(f"prepare-{dataset}-ragged-text", lambda w, d, ds=dataset: _s("prepare", ds, "--raw", d / "raw", "--out", d / "store"),
-                 "walking_1.txt", setup=lambda w, d, f=folder, c=columns: _write(d / "raw" / f, "0," * c + "\n1,2\n")))  # fmt: skip
-        add(Case(f"render-{dataset}-binary-text", lambda w, d: _s("render", d / "raw" / "x.txt", "--out", d / "o.png"),
-                 "x.txt", setup=lambda w, d: _write(d / "raw" / "x.txt", os.urandom(300) + b"\xff")))  # fmt: skip
+        add(
+            Case(
+                f"prepare-{dataset}-binary-text",
+                lambda w, d, ds=dataset: _s("prepare", ds, "--raw", d / "raw", "--out", d / "store"),
+                "walking_1.txt",
+                setup=lambda w, d, f=folder: _write(d / "raw" / f, os.urandom(300) + b"\xff"),
+            )
+        )
+        add(
+            Case(
+                f"prepare-{dataset}-ragged-text",
+                lambda w, d, ds=dataset: _s("prepare", ds, "--raw", d / "raw", "--out", d / "store"),
+                "walking_1.txt",
+                setup=lambda w, d, f=folder, c=columns: _write(d / "raw" / f, "0," * c + "\n1,2\n"),
+            )
+        )
+        add(
+            Case(
+                f"render-{dataset}-binary-text",
+                lambda w, d: _s("render", d / "raw" / "x.txt", "--out", d / "o.png"),
+                "x.txt",
+                setup=lambda w, d: _write(d / "raw" / "x.txt", os.urandom(300) + b"\xff"),
+            )
+        )
 
     # ---- A4. damaged stores: train, evaluate, baseline, render, export
     store_commands = {
-        "train": lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "--data", d / "store", "--out", d / "newrun", "--no-progress"),
-        "evaluate": lambda w, d: _s("evaluate", w.ckpt, "--protocol", "amass-spl", "--data", d / "store", "--json", _existing(d, "out.json")),
+        "train": lambda w, d: _s(
+            "train", "synthetic/rnn-spl", *FAST, "--data", d / "store", "--out", d / "newrun", "--no-progress"
+        ),
+        "evaluate": lambda w, d: _s(
+            "evaluate", w.ckpt, "--protocol", "amass-spl", "--data", d / "store", "--json", _existing(d, "out.json")
+        ),
         "baseline": lambda w, d: _s("baseline", "zero-velocity", "--protocol", "amass-spl", "--data", d / "store"),
-        "render": lambda w, d: _s("render", "--checkpoint", w.run, "--protocol", "amass-spl", "--data", d / "store", "--out", d / "o.gif"),
-        "export": lambda w, d: _s("export", "bvh", "--checkpoint", w.run, "--protocol", "amass-spl", "--data", d / "store", "--out", d / "o.bvh"),
-    }  # fmt: skip
+        "render": lambda w, d: _s(
+            "render", "--checkpoint", w.run, "--protocol", "amass-spl", "--data", d / "store", "--out", d / "o.gif"
+        ),
+        "export": lambda w, d: _s(
+            "export",
+            "bvh",
+            "--checkpoint",
+            w.run,
+            "--protocol",
+            "amass-spl",
+            "--data",
+            d / "store",
+            "--out",
+            d / "o.bvh",
+        ),
+    }
     for command, argv in store_commands.items():
         for kind, expected in STORE_DAMAGE.items():
             add(Case(f"{command}-store-{kind}", argv, expected, setup=_damaged_store(kind)))
@@ -530,97 +848,302 @@ def _cases() -> list[Case]:
         "offsets-short": (lambda spec, index: spec.update(offsets=spec["offsets"][:3]), "offsets"),
         "offsets-strings": (lambda spec, index: spec.update(offsets="abc"), "skeleton definition"),
         "offsets-nan": (lambda spec, index: spec["offsets"][1].__setitem__(0, float("nan")), "NaN"),
-        "names-repeated": (lambda spec, index: spec["joint_names"].__setitem__(2, spec["joint_names"][1]), "more than once"),
+        "names-repeated": (
+            lambda spec, index: spec["joint_names"].__setitem__(2, spec["joint_names"][1]),
+            "more than once",
+        ),
         "major-unknown": (lambda spec, index: spec.update(major_joints=["nope"]), "skeleton definition"),
         "no-names": (lambda spec, index: spec.pop("joint_names"), "joint_names"),
-    }  # fmt: skip
+    }
     for kind, (change, expected) in specs.items():
-        add(Case(f"baseline-bvh-store-spec-{kind}", lambda w, d: _s("baseline", "zero-velocity", "--protocol", "bvh-spl", "--data", d / "store"),
-                 expected, setup=damaged_spec(change)))  # fmt: skip
-        add(Case(f"train-bvh-store-spec-{kind}", lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "data.dataset=bvh", "eval.protocol=bvh-spl",
-                                                                  "--data", d / "store", "--out", d / "run", "--no-progress"),
-                 expected, setup=damaged_spec(change)))  # fmt: skip
+        add(
+            Case(
+                f"baseline-bvh-store-spec-{kind}",
+                lambda w, d: _s("baseline", "zero-velocity", "--protocol", "bvh-spl", "--data", d / "store"),
+                expected,
+                setup=damaged_spec(change),
+            )
+        )
+        add(
+            Case(
+                f"train-bvh-store-spec-{kind}",
+                lambda w, d: _s(
+                    "train",
+                    "synthetic/rnn-spl",
+                    *FAST,
+                    "data.dataset=bvh",
+                    "eval.protocol=bvh-spl",
+                    "--data",
+                    d / "store",
+                    "--out",
+                    d / "run",
+                    "--no-progress",
+                ),
+                expected,
+                setup=damaged_spec(change),
+            )
+        )
 
     # ---- A5. nonsense numbers
     numbers = [
-        ("prepare-bvh-fps-zero", lambda w, d: _s("prepare", "bvh", "--raw", w.root, "--out", d / "s", "--fps", "0"), "--fps"),
-        ("prepare-bvh-fps-nan", lambda w, d: _s("prepare", "bvh", "--raw", w.root, "--out", d / "s", "--fps", "nan"), "--fps"),
-        ("prepare-bvh-fps-negative", lambda w, d: _s("prepare", "bvh", "--raw", w.root, "--out", d / "s", "--fps=-60"), "--fps"),
-        ("prepare-amass-source-fps-zero", lambda w, d: _s("prepare", "amass", "--raw", w.amass, "--out", d / "s", "--source-fps", "0"), "--source-fps"),
-        ("export-scale-nan", lambda w, d: _s("export", "bvh", w.bvh, "--out", d / "o.bvh", "--scale", "nan"), "--scale"),
+        (
+            "prepare-bvh-fps-zero",
+            lambda w, d: _s("prepare", "bvh", "--raw", w.root, "--out", d / "s", "--fps", "0"),
+            "--fps",
+        ),
+        (
+            "prepare-bvh-fps-nan",
+            lambda w, d: _s("prepare", "bvh", "--raw", w.root, "--out", d / "s", "--fps", "nan"),
+            "--fps",
+        ),
+        (
+            "prepare-bvh-fps-negative",
+            lambda w, d: _s("prepare", "bvh", "--raw", w.root, "--out", d / "s", "--fps=-60"),
+            "--fps",
+        ),
+        (
+            "prepare-amass-source-fps-zero",
+            lambda w, d: _s("prepare", "amass", "--raw", w.amass, "--out", d / "s", "--source-fps", "0"),
+            "--source-fps",
+        ),
+        (
+            "export-scale-nan",
+            lambda w, d: _s("export", "bvh", w.bvh, "--out", d / "o.bvh", "--scale", "nan"),
+            "--scale",
+        ),
         ("export-scale-zero", lambda w, d: _s("export", "bvh", w.bvh, "--out", d / "o.bvh", "--scale", "0"), "--scale"),
-        ("export-scale-inf", lambda w, d: _s("export", "bvh", w.bvh, "--out", d / "o.bvh", "--scale", "inf"), "--scale"),
-        ("export-fps-zero", lambda w, d: _s("export", "bvh", w.preds, "--skeleton", "smpl", "--out", d / "o.bvh", "--fps", "0"), "--fps"),
-        ("export-start-negative", lambda w, d: _s("export", "bvh", w.bvh, "--out", d / "o.bvh", "--start=-1"), "--start"),
-        ("export-frames-zero", lambda w, d: _s("export", "bvh", w.bvh, "--out", d / "o.bvh", "--frames", "0"), "--frames"),
-        ("export-sample-out-of-range", lambda w, d: _s("export", "bvh", w.preds, "--skeleton", "smpl", "--out", d / "o.bvh", "--sample", "9"), "--sample"),
+        (
+            "export-scale-inf",
+            lambda w, d: _s("export", "bvh", w.bvh, "--out", d / "o.bvh", "--scale", "inf"),
+            "--scale",
+        ),
+        (
+            "export-fps-zero",
+            lambda w, d: _s("export", "bvh", w.preds, "--skeleton", "smpl", "--out", d / "o.bvh", "--fps", "0"),
+            "--fps",
+        ),
+        (
+            "export-start-negative",
+            lambda w, d: _s("export", "bvh", w.bvh, "--out", d / "o.bvh", "--start=-1"),
+            "--start",
+        ),
+        (
+            "export-frames-zero",
+            lambda w, d: _s("export", "bvh", w.bvh, "--out", d / "o.bvh", "--frames", "0"),
+            "--frames",
+        ),
+        (
+            "export-sample-out-of-range",
+            lambda w, d: _s("export", "bvh", w.preds, "--skeleton", "smpl", "--out", d / "o.bvh", "--sample", "9"),
+            "--sample",
+        ),
         ("render-every-zero", lambda w, d: _s("render", w.bvh, "--out", d / "o.png", "--every", "0"), "--every"),
-        ("render-fps-nan", lambda w, d: _s("render", w.preds, "--skeleton", "smpl", "--out", d / "o.gif", "--fps", "nan"), "--fps"),
-        ("render-sample-negative", lambda w, d: _s("render", w.preds, "--skeleton", "smpl", "--out", d / "o.gif", "--sample=-1"), "--sample"),
-        ("render-seed-frames-negative", lambda w, d: _s("render", w.bvh, "--out", d / "o.gif", "--seed-frames=-2"), "--seed-frames"),
+        (
+            "render-fps-nan",
+            lambda w, d: _s("render", w.preds, "--skeleton", "smpl", "--out", d / "o.gif", "--fps", "nan"),
+            "--fps",
+        ),
+        (
+            "render-sample-negative",
+            lambda w, d: _s("render", w.preds, "--skeleton", "smpl", "--out", d / "o.gif", "--sample=-1"),
+            "--sample",
+        ),
+        (
+            "render-seed-frames-negative",
+            lambda w, d: _s("render", w.bvh, "--out", d / "o.gif", "--seed-frames=-2"),
+            "--seed-frames",
+        ),
         ("render-start-beyond", lambda w, d: _s("render", w.bvh, "--out", d / "o.gif", "--start", "100000"), "--start"),
-        ("evaluate-target-frames-zero", lambda w, d: _s("evaluate", w.ckpt, "--protocol", "amass-spl", "--data", w.store, "--target-frames", "0"), "--target-frames"),
-        ("baseline-target-frames-huge", lambda w, d: _s("baseline", "zero-velocity", "--protocol", "amass-spl", "--data", w.store, "--target-frames", "9999"), "target-frames"),
+        (
+            "evaluate-target-frames-zero",
+            lambda w, d: _s("evaluate", w.ckpt, "--protocol", "amass-spl", "--data", w.store, "--target-frames", "0"),
+            "--target-frames",
+        ),
+        (
+            "baseline-target-frames-huge",
+            lambda w, d: _s(
+                "baseline", "zero-velocity", "--protocol", "amass-spl", "--data", w.store, "--target-frames", "9999"
+            ),
+            "target-frames",
+        ),
         ("demo-steps-zero", lambda w, d: _s("demo", "--out", d / "demo", "--steps", "0"), "--steps"),
         ("demo-steps-text", lambda w, d: _s("demo", "--out", d / "demo", "--steps", "many"), "--steps"),
         ("demo-seed-negative", lambda w, d: _s("demo", "--out", d / "demo", "--seed=-1"), "--seed"),
-    ]  # fmt: skip
+    ]
     for id_, argv, expected in numbers:
         add(Case(id_, argv, expected))
     overrides = {
-        "train.decay_rate=-0.5": "train.decay_rate", "train.decay_rate=1.5": "train.decay_rate", "train.clip=-1": "train.clip",
-        "train.max_steps=0": "train.max_steps", "train.lr=nan": "train.lr", "train.lr=0": "train.lr", "train.lr=inf": "train.lr",
-        "train.min_improvement=-1": "train.min_improvement", "train.patience=-1": "train.patience", "model.hidden=0": "hidden",
-        "model.input_dropout=1.5": "input_dropout", "model.teacher_forcing_decay=0": "teacher_forcing_decay",
-        "model.norm_penalty=nan": "norm_penalty", "data.batch_size=0": "data.batch_size", "train.device=tpu": "train.device",
-        "eval.validation_frames=-3": "eval.validation_frames", "train.lr=fast": "train.lr", "model=5": "'model'",
-        "train.lrr=1": "train.lrr", "train.seed=-1": "train.seed", "model.spl_tree_seed=-4": "spl_tree_seed",
+        "train.decay_rate=-0.5": "train.decay_rate",
+        "train.decay_rate=1.5": "train.decay_rate",
+        "train.clip=-1": "train.clip",
+        "train.max_steps=0": "train.max_steps",
+        "train.lr=nan": "train.lr",
+        "train.lr=0": "train.lr",
+        "train.lr=inf": "train.lr",
+        "train.min_improvement=-1": "train.min_improvement",
+        "train.patience=-1": "train.patience",
+        "model.hidden=0": "hidden",
+        "model.input_dropout=1.5": "input_dropout",
+        "model.teacher_forcing_decay=0": "teacher_forcing_decay",
+        "model.norm_penalty=nan": "norm_penalty",
+        "data.batch_size=0": "data.batch_size",
+        "train.device=tpu": "train.device",
+        "eval.validation_frames=-3": "eval.validation_frames",
+        "train.lr=fast": "train.lr",
+        "model=5": "'model'",
+        "train.lrr=1": "train.lrr",
+        "train.seed=-1": "train.seed",
+        "model.spl_tree_seed=-4": "spl_tree_seed",
         "train.max_steps=-1": "train.max_steps",
-        "eval.validation_frames=5000": "eval.validation_frames", "data.windows=sometimes": "data.windows", "train.loss=l7": "train.loss",
-        "model.backbone=transformer": "transformer", "model.head=mlp": "head", "data.representation=euler": "representation", "data.seed_frames=5000": "store", "eval.protocol=h36m-srnn": "protocol",
-    }  # fmt: skip
+        "eval.validation_frames=5000": "eval.validation_frames",
+        "data.windows=sometimes": "data.windows",
+        "train.loss=l7": "train.loss",
+        "model.backbone=transformer": "transformer",
+        "model.head=mlp": "head",
+        "data.representation=euler": "representation",
+        "data.seed_frames=5000": "store",
+        "eval.protocol=h36m-srnn": "protocol",
+    }
     for item, expected in overrides.items():
-        add(Case(f"train-override-{item}", lambda w, d, o=item: _s("train", "synthetic/rnn-spl", *FAST, o, "--data", w.store,
-                                                                     "--out", d / "run", "--no-progress"), expected))  # fmt: skip
+        add(
+            Case(
+                f"train-override-{item}",
+                lambda w, d, o=item: _s(
+                    "train", "synthetic/rnn-spl", *FAST, o, "--data", w.store, "--out", d / "run", "--no-progress"
+                ),
+                expected,
+            )
+        )
     if not torch.cuda.is_available():
-        add(Case("train-device-cuda-on-cpu-build", lambda w, d: _s("train", "synthetic/rnn-spl", *FAST, "train.device=cuda", "--data", w.store,
-                                                                   "--out", d / "run", "--no-progress"), "train.device=cuda"))  # fmt: skip
-    add(Case("train-resume-with-bad-override", lambda w, d: _s("train", "--resume", d / "run", "train.clip=-2", "--no-progress"),
-             "train.clip", setup=lambda w, d: shutil.copytree(w.run, d / "run")))  # fmt: skip
+        add(
+            Case(
+                "train-device-cuda-on-cpu-build",
+                lambda w, d: _s(
+                    "train",
+                    "synthetic/rnn-spl",
+                    *FAST,
+                    "train.device=cuda",
+                    "--data",
+                    w.store,
+                    "--out",
+                    d / "run",
+                    "--no-progress",
+                ),
+                "train.device=cuda",
+            )
+        )
+    add(
+        Case(
+            "train-resume-with-bad-override",
+            lambda w, d: _s("train", "--resume", d / "run", "train.clip=-2", "--no-progress"),
+            "train.clip",
+            setup=lambda w, d: shutil.copytree(w.run, d / "run"),
+        )
+    )
 
     # ---- A6. YAML configs, split lists, reports, usage
-    yamls = {"model-number": ("model: 5\n", "'model'"), "train-list": ("train: [1, 2]\n", "'train'"), "not-a-mapping": ("- a\n", "mapping"),
-             "bad-yaml": ("train: {lr: [\n", "not a YAML config"), "base-number": ("base: 7\n", "'base'"),
-             "binary": (b"\xff\xfe\x00garbage", "cfg.yaml"), "unknown-base": ("base: nope/nothing\n", "unknown preset")}  # fmt: skip
+    yamls = {
+        "model-number": ("model: 5\n", "'model'"),
+        "train-list": ("train: [1, 2]\n", "'train'"),
+        "not-a-mapping": ("- a\n", "mapping"),
+        "bad-yaml": ("train: {lr: [\n", "not a YAML config"),
+        "base-number": ("base: 7\n", "'base'"),
+        "binary": (b"\xff\xfe\x00garbage", "cfg.yaml"),
+        "unknown-base": ("base: nope/nothing\n", "unknown preset"),
+    }
     for kind, (text, expected) in yamls.items():
-        add(Case(f"train-yaml-{kind}", lambda w, d: _s("train", d / "cfg.yaml", "--data", w.store, "--out", d / "run", "--no-progress"),
-                 expected, setup=lambda w, d, t=text: _write(d / "cfg.yaml", t)))  # fmt: skip
-    add(Case("train-yaml-missing", lambda w, d: _s("train", d / "none.yaml", "--data", w.store, "--out", d / "run"), "none.yaml"))
-    add(Case("train-unknown-preset", lambda w, d: _s("train", "amass/nothing", "--data", w.store, "--out", d / "run"), "unknown preset"))
+        add(
+            Case(
+                f"train-yaml-{kind}",
+                lambda w, d: _s("train", d / "cfg.yaml", "--data", w.store, "--out", d / "run", "--no-progress"),
+                expected,
+                setup=lambda w, d, t=text: _write(d / "cfg.yaml", t),
+            )
+        )
+    add(
+        Case(
+            "train-yaml-missing",
+            lambda w, d: _s("train", d / "none.yaml", "--data", w.store, "--out", d / "run"),
+            "none.yaml",
+        )
+    )
+    add(
+        Case(
+            "train-unknown-preset",
+            lambda w, d: _s("train", "amass/nothing", "--data", w.store, "--out", d / "run"),
+            "unknown preset",
+        )
+    )
 
     split_cases = {
-        "binary": (lambda d: _write(d / "splits" / "training_fnames.txt", os.urandom(100) + b"\xff"), "training_fnames.txt"),
+        "binary": (
+            lambda d: _write(d / "splits" / "training_fnames.txt", os.urandom(100) + b"\xff"),
+            "training_fnames.txt",
+        ),
         "empty": (lambda d: _write(d / "splits" / "training_fnames.txt", "\n# nothing\n"), "name no files"),
         "none": (lambda d: _folder(d / "splits"), "no split lists"),
-        "unmatched": (lambda d: _write(d / "splits" / "training_fnames.txt", "CMU/other/x_poses.npz\n"), "matches no entry"),
-    }  # fmt: skip
+        "unmatched": (
+            lambda d: _write(d / "splits" / "training_fnames.txt", "CMU/other/x_poses.npz\n"),
+            "matches no entry",
+        ),
+    }
     for kind, (make, expected) in split_cases.items():
         for dataset, raw in (("amass", "amass"), ("bvh", "root")):
-            add(Case(f"prepare-{dataset}-splits-{kind}",
-                     lambda w, d, r=raw, ds=dataset: _s("prepare", ds, "--raw", getattr(w, r), "--out", d / "store", "--splits", d / "splits"),
-                     expected, setup=lambda w, d, m=make: m(d)))  # fmt: skip
-    add(Case("prepare-amass-splits-missing", lambda w, d: _s("prepare", "amass", "--raw", w.amass, "--out", d / "s", "--splits", d / "nope"),
-             "nope"))  # fmt: skip
-    add(Case("prepare-raw-missing", lambda w, d: _s("prepare", "h36m", "--raw", d / "nothing", "--out", d / "s"), "nothing"))
-    add(Case("prepare-raw-empty", lambda w, d: _s("prepare", "cmu", "--raw", _folder(d / "raw"), "--out", d / "s"), "no motion files"))
-    add(Case("prepare-unknown-dataset", lambda w, d: _s("prepare", "mocapx", "--raw", w.amass, "--out", d / "s"), "mocapx"))
-    add(Case("prepare-over-a-foreign-folder", lambda w, d: _s("prepare", "amass", "--raw", w.amass, "--out", d / "mine"), "not a posecast store",
-             setup=lambda w, d: _existing(d / "mine", "notes.txt")))  # fmt: skip
+            add(
+                Case(
+                    f"prepare-{dataset}-splits-{kind}",
+                    lambda w, d, r=raw, ds=dataset: _s(
+                        "prepare", ds, "--raw", getattr(w, r), "--out", d / "store", "--splits", d / "splits"
+                    ),
+                    expected,
+                    setup=lambda w, d, m=make: m(d),
+                )
+            )
+    add(
+        Case(
+            "prepare-amass-splits-missing",
+            lambda w, d: _s("prepare", "amass", "--raw", w.amass, "--out", d / "s", "--splits", d / "nope"),
+            "nope",
+        )
+    )
+    add(
+        Case(
+            "prepare-raw-missing",
+            lambda w, d: _s("prepare", "h36m", "--raw", d / "nothing", "--out", d / "s"),
+            "nothing",
+        )
+    )
+    add(
+        Case(
+            "prepare-raw-empty",
+            lambda w, d: _s("prepare", "cmu", "--raw", _folder(d / "raw"), "--out", d / "s"),
+            "no motion files",
+        )
+    )
+    add(
+        Case(
+            "prepare-unknown-dataset",
+            lambda w, d: _s("prepare", "mocapx", "--raw", w.amass, "--out", d / "s"),
+            "mocapx",
+        )
+    )
+    add(
+        Case(
+            "prepare-over-a-foreign-folder",
+            lambda w, d: _s("prepare", "amass", "--raw", w.amass, "--out", d / "mine"),
+            "not a posecast store",
+            setup=lambda w, d: _existing(d / "mine", "notes.txt"),
+        )
+    )
 
-    reports = {"binary": (os.urandom(64) + b"\xff", "r.json"), "list": ("[1, 2]", "not a posecast result"),
-               "number": ("3", "not a posecast result"), "not-json": ("{nope", "invalid JSON"),
-               "wrong-types": ('{"protocol": 1, "per_frame": {}, "until": {}}', "'protocol'"),
-               "missing-keys": ('{"protocol": "amass-spl"}', "not a posecast result")}  # fmt: skip
+    reports = {
+        "binary": (os.urandom(64) + b"\xff", "r.json"),
+        "list": ("[1, 2]", "not a posecast result"),
+        "number": ("3", "not a posecast result"),
+        "not-json": ("{nope", "invalid JSON"),
+        "wrong-types": ('{"protocol": 1, "per_frame": {}, "until": {}}', "'protocol'"),
+        "missing-keys": ('{"protocol": "amass-spl"}', "not a posecast result"),
+    }
 
     def damaged_result(change):
         def setup(w, d):
@@ -636,21 +1159,36 @@ def _cases() -> list[Case]:
         "series-strings": (lambda r: r["per_frame"].update(joint_angle=["a", "b"]), "per_frame.joint_angle"),
         "n-samples-string": (lambda r: r.update(n_samples="many"), "n_samples"),
         "until-keys": (lambda r: r.update(until={"x": {}}), "no value until"),
-    }  # fmt: skip
+    }
     for kind, (change, expected) in damaged.items():
-        add(Case(f"report-result-{kind}", lambda w, d: _s("report", d / "r.json", w.result, "--out", d / "rep"), expected,
-                 setup=damaged_result(change)))  # fmt: skip
+        add(
+            Case(
+                f"report-result-{kind}",
+                lambda w, d: _s("report", d / "r.json", w.result, "--out", d / "rep"),
+                expected,
+                setup=damaged_result(change),
+            )
+        )
     for kind, (text, expected) in reports.items():
-        add(Case(f"report-{kind}", lambda w, d: _s("report", d / "r.json", "--out", d / "rep"), expected,
-                 setup=lambda w, d, t=text: _write(d / "r.json", t)))  # fmt: skip
+        add(
+            Case(
+                f"report-{kind}",
+                lambda w, d: _s("report", d / "r.json", "--out", d / "rep"),
+                expected,
+                setup=lambda w, d, t=text: _write(d / "r.json", t),
+            )
+        )
     add(Case("report-run-without-results", lambda w, d: _s("report", _folder(d / "run")), "no evaluation result"))
     add(Case("report-missing", lambda w, d: _s("report", d / "nothing.json"), "nothing.json"))
 
     usage = {
-        "unknown-command": (["frobnicate"], "frobnicate"), "score-no-pred": (["score", "--protocol", "amass-spl"], "--pred"),
-        "list-what": (["list", "everything"], "everything"), "export-format": (["export", "fbx", "x", "--out", "y"], "fbx"),
+        "unknown-command": (["frobnicate"], "frobnicate"),
+        "score-no-pred": (["score", "--protocol", "amass-spl"], "--pred"),
+        "list-what": (["list", "everything"], "everything"),
+        "export-format": (["export", "fbx", "x", "--out", "y"], "fbx"),
         "render-skeleton": (["render", "x.npz", "--out", "y.png", "--skeleton", "robot"], "robot"),
-        "score-protocol": (["score", "--protocol", "nope", "--pred", "PREDS"], "nope"), "score-rep": (["score", "--protocol", "amass-spl", "--pred", "PREDS", "--rep", "euler"], "euler"),
+        "score-protocol": (["score", "--protocol", "nope", "--pred", "PREDS"], "nope"),
+        "score-rep": (["score", "--protocol", "amass-spl", "--pred", "PREDS", "--rep", "euler"], "euler"),
         "score-skeleton": (["score", "--protocol", "amass-spl", "--pred", "PREDS", "--skeleton", "robot"], "robot"),
         "score-missing-file": (["score", "--protocol", "amass-spl", "--pred", "MISSING"], "missing.npz"),
         "render-suffix": (["render", "PREDS", "--skeleton", "smpl", "--out", "OUT.jpg"], ".jpg"),
@@ -658,7 +1196,8 @@ def _cases() -> list[Case]:
         "evaluate-protocol": (["evaluate", "CKPT", "--protocol", "nope", "--data", "STORE"], "nope"),
         "evaluate-data-missing": (["evaluate", "CKPT", "--protocol", "amass-spl", "--data", "MISSING"], "missing"),
         "baseline-name": (["baseline", "oracle", "--protocol", "amass-spl", "--data", "STORE"], "oracle"),
-        "train-nothing": (["train"], "PRESET_OR_YAML"), "train-resume-nothing": (["train", "--resume", "MISSING"], "nothing to resume"),
+        "train-nothing": (["train"], "PRESET_OR_YAML"),
+        "train-resume-nothing": (["train", "--resume", "MISSING"], "nothing to resume"),
         "train-run-exists": (["train", "synthetic/rnn-spl", "--data", "STORE", "--out", "RUN"], "holds a run already"),
         "render-nothing": (["render", "--out", "OUT.png"], "INPUT"),
         "train-out-empty": (["train", "synthetic/rnn-spl", "--data", "STORE", "--out="], "--out is empty"),
@@ -666,16 +1205,31 @@ def _cases() -> list[Case]:
         "prepare-raw-empty-string": (["prepare", "amass", "--raw=", "--out", "OUT.png"], "--raw is empty"),
         "score-json-empty": (["score", "--protocol", "amass-spl", "--pred", "PREDS", "--json="], "--json is empty"),
         "report-empty": (["report", ""], "is empty"),
-        "baseline-data-a-file": (["baseline", "zero-velocity", "--protocol", "amass-spl", "--data", "PREDS"], "preds.npz"),
+        "baseline-data-a-file": (
+            ["baseline", "zero-velocity", "--protocol", "amass-spl", "--data", "PREDS"],
+            "preds.npz",
+        ),
         "evaluate-data-a-file": (["evaluate", "CKPT", "--protocol", "amass-spl", "--data", "PREDS"], "preds.npz"),
         "train-data-a-file": (["train", "synthetic/rnn-spl", "--data", "PREDS", "--out", "NEWRUN"], "preds.npz"),
         "prepare-raw-a-file": (["prepare", "amass", "--raw", "PREDS", "--out", "NEWRUN"], "preds.npz"),
-        "evaluate-checkpoint-is-a-store": (["evaluate", "STORE", "--protocol", "amass-spl", "--data", "STORE"], "no checkpoints"),
-    }  # fmt: skip
+        "evaluate-checkpoint-is-a-store": (
+            ["evaluate", "STORE", "--protocol", "amass-spl", "--data", "STORE"],
+            "no checkpoints",
+        ),
+    }
 
     def expand(args, w, d):
-        table = {"PREDS": w.preds, "CKPT": w.ckpt, "STORE": w.store, "RUN": w.run, "MISSING": d / "missing.npz", "OUT.jpg": d / "o.jpg",
-                 "OUT.fbx": d / "o.fbx", "OUT.png": d / "o.png", "NEWRUN": d / "newrun"}  # fmt: skip
+        table = {
+            "PREDS": w.preds,
+            "CKPT": w.ckpt,
+            "STORE": w.store,
+            "RUN": w.run,
+            "MISSING": d / "missing.npz",
+            "OUT.jpg": d / "o.jpg",
+            "OUT.fbx": d / "o.fbx",
+            "OUT.png": d / "o.png",
+            "NEWRUN": d / "newrun",
+        }
         return [str(table.get(a, a)) for a in args]
 
     for kind, (args, expected) in usage.items():
@@ -772,7 +1326,13 @@ def test_the_table_covers_every_command():
 # --------------------------------------------------------------------------- a few as real processes
 
 
-SUBPROCESS = ["evaluate-checkpoint-truncated", "render-bvh-deep", "score-out-read-only", "train-store-nan-poses", "report-binary"]
+SUBPROCESS = [
+    "evaluate-checkpoint-truncated",
+    "render-bvh-deep",
+    "score-out-read-only",
+    "train-store-nan-poses",
+    "report-binary",
+]
 
 
 @pytest.mark.parametrize("case", [c for c in CASES if c.id in SUBPROCESS], ids=lambda c: c.id)
@@ -789,7 +1349,9 @@ def test_bad_input_in_a_real_process(case: Case, w, tmp_path):
         case.setup(w, d)
     argv = case.argv(w, d)
     before = _snapshot(d, w.root)
-    proc = subprocess.run([sys.executable, "-m", "posecast", *argv], check=False, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "posecast", *argv], check=False, capture_output=True, text=True, timeout=300
+    )
     assert proc.returncode == 2, proc.stderr
     assert len(proc.stderr.splitlines()) == 1 and "Traceback" not in proc.stderr, proc.stderr
     assert case.expected.lower() in proc.stderr.lower()

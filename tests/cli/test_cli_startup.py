@@ -91,7 +91,11 @@ def test_progress_lines_where_stderr_is_not_a_terminal(tmp_path, capsys):
     log.validation(20, score=0.25, best=0.25, bad_rounds=0)
     log.close()
     err = capsys.readouterr().err.splitlines()
-    assert [line.split(" · ")[0] for line in err[:3]] == ["train: step 1/20 (5%)", "train: step 10/20 (50%)", "train: step 20/20 (100%)"]
+    assert [line.split(" · ")[0] for line in err[:3]] == [
+        "train: step 1/20 (5%)",
+        "train: step 10/20 (50%)",
+        "train: step 20/20 (100%)",
+    ]
     assert all("steps/s" in line and "ETA" in line and "lr 0.001" in line for line in err[:3])
     assert err[3] == "train: step 20: validation 0.25 (best 0.25)"
 
@@ -118,7 +122,9 @@ def test_api_baseline_warnings_point_at_user_code(h36m_dir):
     assert all(w.filename == __file__ for w in skipped)
 
 
-@pytest.mark.parametrize("argv", [["render", "{d}", "--out", "{d}/../x.png"], ["export", "bvh", "{d}", "--out", "{d}/../x.bvh"]])
+@pytest.mark.parametrize(
+    "argv", [["render", "{d}", "--out", "{d}/../x.png"], ["export", "bvh", "{d}", "--out", "{d}/../x.bvh"]]
+)
 def test_a_folder_is_not_reported_as_a_missing_file(tmp_path, capsys, argv):
     folder = tmp_path / "folder"
     folder.mkdir()

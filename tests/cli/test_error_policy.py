@@ -19,15 +19,25 @@ def _failing(monkeypatch, exc: BaseException) -> None:
     monkeypatch.setattr(list_cmd, "run", run)
 
 
-@pytest.mark.parametrize("exc, expected", [
-    (OSError(errno.ENOSPC, "No space left on device", "/data/out.bin"), "posecast list: error: /data/out.bin: No space left on device"),
-    (PermissionError(errno.EACCES, "Permission denied", "/etc/x"), "/etc/x: Permission denied"),
-    (UnicodeDecodeError("utf-8", b"\xff", 0, 1, "invalid start byte"), "not UTF-8 text"),
-    (RecursionError("maximum recursion depth exceeded"), "nested too deeply"),
-    (MemoryError(), "out of memory"),
-    (RuntimeError("[enforce fail at alloc_cpu.cpp:127] DefaultCPUAllocator: can't allocate memory: you tried to allocate 4 bytes"),
-     "out of memory (an input or a config is too large for this machine): you tried to allocate 4 bytes"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "exc, expected",
+    [
+        (
+            OSError(errno.ENOSPC, "No space left on device", "/data/out.bin"),
+            "posecast list: error: /data/out.bin: No space left on device",
+        ),
+        (PermissionError(errno.EACCES, "Permission denied", "/etc/x"), "/etc/x: Permission denied"),
+        (UnicodeDecodeError("utf-8", b"\xff", 0, 1, "invalid start byte"), "not UTF-8 text"),
+        (RecursionError("maximum recursion depth exceeded"), "nested too deeply"),
+        (MemoryError(), "out of memory"),
+        (
+            RuntimeError(
+                "[enforce fail at alloc_cpu.cpp:127] DefaultCPUAllocator: can't allocate memory: you tried to allocate 4 bytes"
+            ),
+            "out of memory (an input or a config is too large for this machine): you tried to allocate 4 bytes",
+        ),
+    ],
+)
 def test_environment_failures_are_one_line(monkeypatch, capsys, exc, expected):
     _failing(monkeypatch, exc)
     assert cli.main(["list", "models"]) == 2

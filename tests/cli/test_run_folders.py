@@ -31,13 +31,30 @@ TINY = ["model.hidden=16", "model.embed=8", "model.spl_hidden=4", "train.device=
 
 
 def _train_args(run: Path, store: Path, *extra: str) -> list[str]:
-    return ["train", "synthetic/rnn-spl", *TINY, *extra, "--data", str(store), "--out", str(run), "--no-progress", "--no-eval"]
+    return [
+        "train",
+        "synthetic/rnn-spl",
+        *TINY,
+        *extra,
+        "--data",
+        str(store),
+        "--out",
+        str(run),
+        "--no-progress",
+        "--no-eval",
+    ]
 
 
 def _posecast(*args: str, **kwargs) -> subprocess.Popen:
     env = {**os.environ, "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1"}
-    return subprocess.Popen([sys.executable, "-m", "posecast", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=env, **kwargs)  # fmt: skip
+    return subprocess.Popen(
+        [sys.executable, "-m", "posecast", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        **kwargs,
+    )
 
 
 def _wait_for(path: Path, proc: subprocess.Popen, *, timeout: float = 120.0) -> None:
@@ -74,7 +91,9 @@ def store(tmp_path_factory):
 def test_two_trains_on_one_run_folder(store, tmp_path, capsys):
     run = tmp_path / "run"
     # the first process trains "forever" and never checkpoints; it is killed below
-    first = _posecast(*_train_args(run, store, "train.max_steps=1000000", "train.validate_every=0", "train.checkpoint_every=0"))
+    first = _posecast(
+        *_train_args(run, store, "train.max_steps=1000000", "train.validate_every=0", "train.checkpoint_every=0")
+    )
     try:
         _wait_for(run / ".lock", first)
         second = _posecast(*_train_args(run, store, "train.max_steps=4"))
@@ -125,7 +144,9 @@ def test_two_prepares_into_one_store(store, tmp_path):
         other = _posecast("prepare", "h36m", "--raw", str(raw), "--out", str(out), "--no-progress")
         _, err = other.communicate(timeout=120)
         assert other.returncode == 2 and "in use by another posecast process" in _one_error_line(err)
-        with pytest.raises(LockedError):  # the lock is per open file: a second writer in this process waits its turn too
+        with pytest.raises(
+            LockedError
+        ):  # the lock is per open file: a second writer in this process waits its turn too
             StoreWriter(out, dataset="synthetic", skeleton="smpl", fps=60)
     assert [r.name for r in MotionStore.open(out).records] == ["a"]  # the first writer's store, whole
     assert sorted(p.name for p in tmp_path.iterdir()) == ["raw", "store"]  # no lock file, no temporary folder
@@ -136,7 +157,10 @@ def test_a_stale_lock_file_is_no_obstacle(tmp_path):
     lock.write_text("999999\n")  # a dead process's pid
     with exclusive_lock(lock, what="the thing") as held:
         assert held == lock
-        with pytest.raises(LockedError, match="the thing is in use by another posecast process .pid"), exclusive_lock(lock, what="the thing"):
+        with (
+            pytest.raises(LockedError, match="the thing is in use by another posecast process .pid"),
+            exclusive_lock(lock, what="the thing"),
+        ):
             pass
     assert not lock.exists()
 
@@ -230,14 +254,24 @@ def test_run_folder_files_follow_the_umask(store, tmp_path):
     old = os.umask(0o022)
     try:
         run = tmp_path / "run"
-        assert main(_train_args(run, store, "train.max_steps=2", "train.validate_every=2", "train.checkpoint_every=2")) == 0
+        assert (
+            main(_train_args(run, store, "train.max_steps=2", "train.validate_every=2", "train.checkpoint_every=2"))
+            == 0
+        )
     finally:
         os.umask(old)
-    for path in (run / "config.yaml", run / "log.jsonl", run / "checkpoints" / "last.pt", run / "checkpoints" / "best.pt"):
+    for path in (
+        run / "config.yaml",
+        run / "log.jsonl",
+        run / "checkpoints" / "last.pt",
+        run / "checkpoints" / "best.pt",
+    ):
         assert path.stat().st_mode & 0o777 == 0o644, path
 
 
-def test_full_disk_while_training_names_the_checkpoint_and_keeps_the_last_good_one(store, tmp_path, capsys, monkeypatch):
+def test_full_disk_while_training_names_the_checkpoint_and_keeps_the_last_good_one(
+    store, tmp_path, capsys, monkeypatch
+):
     run = tmp_path / "run"
     assert main(_train_args(run, store, "train.max_steps=4", "train.validate_every=2", "train.checkpoint_every=2")) == 0
     good = (run / "checkpoints" / "last.pt").read_bytes()
@@ -273,7 +307,7 @@ def test_full_disk_while_logging_names_the_log(store, tmp_path, capsys, monkeypa
 def test_non_finite_validation_score_stops_with_a_message(store, tmp_path, capsys, monkeypatch):
     from posecast.training import experiment
 
-    monkeypatch.setattr(experiment, "_validate_fn", lambda cfg, store, forecaster: (lambda model: float("nan")))
+    monkeypatch.setattr(experiment, "_validate_fn", lambda cfg, store, forecaster: lambda model: float("nan"))
     run = tmp_path / "run"
     assert main(_train_args(run, store, "train.max_steps=4", "train.validate_every=2", "train.checkpoint_every=2")) == 1
     line = _one_error_line(capsys.readouterr().err)

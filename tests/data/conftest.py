@@ -79,5 +79,7 @@ def tiny_amass(tmp_path: Path, rng) -> Path:
                 write_txt(path.with_suffix(".txt"), table)
             else:
                 write_npz(path.with_suffix(".npz"), poses=table)
-    write_npz(raw / "train" / "Short" / "Short_0.npz", poses=smooth_table(rng, 300, 66))  # 150 frames at 60 fps: dropped
+    write_npz(
+        raw / "train" / "Short" / "Short_0.npz", poses=smooth_table(rng, 300, 66)
+    )  # 150 frames at 60 fps: dropped
     return raw

@@ -40,8 +40,10 @@ def test_round_trip_positions_and_rotations(tmp_path, name, order):
     torch.testing.assert_close(fk(motion.expmap, skel), fk(expmap, skel), atol=1e-5, rtol=0)
     torch.testing.assert_close(
         expmap_to_rotmat(torch.as_tensor(motion.expmap, dtype=torch.float64)),
-        expmap_to_rotmat(torch.as_tensor(expmap)), atol=1e-5, rtol=0,
-    )  # fmt: skip
+        expmap_to_rotmat(torch.as_tensor(expmap)),
+        atol=1e-5,
+        rtol=0,
+    )
     np.testing.assert_allclose(motion.trans, trans, atol=1e-5)
 
 
@@ -107,8 +109,9 @@ def positions(motion: BvhMotion) -> np.ndarray:
 def test_tiny_zxy(tmp_path):
     # Root at (1, 2, 3), root R = Rz(90); a: R = Rz(90) Rx(90) ("Zrotation Xrotation Yrotation" = 90 90 0).
     # a = (1,2,3) + Rz90 (0,1,0) = (0, 2, 3); b = a + Rz90 Rz90 Rx90 (0,1,0) = a + Rz180 (0,0,1) = (0, 2, 4).
-    text = TINY.format(root="Zrotation Xrotation Yrotation", joint="Zrotation Xrotation Yrotation",
-                       frame="1 2 3 90 0 0 90 90 0 0 0 0")  # fmt: skip
+    text = TINY.format(
+        root="Zrotation Xrotation Yrotation", joint="Zrotation Xrotation Yrotation", frame="1 2 3 90 0 0 90 90 0 0 0 0"
+    )
     path = tmp_path / "zxy.bvh"
     path.write_text(text)
     motion = read_bvh(path)
@@ -121,8 +124,9 @@ def test_tiny_zxy(tmp_path):
 def test_tiny_xyz(tmp_path):
     # Root R = Rz(90) (X Y Z = 0 0 90); a: R = Rx(90) Ry(0) Rz(90).
     # a = Rz90 (0,1,0) = (-1, 0, 0); b = a + Rz90 Rx90 Rz90 (0,1,0) = a + Rz90 Rx90 (-1,0,0) = a + (0,-1,0).
-    text = TINY.format(root="Xrotation Yrotation Zrotation", joint="Xrotation Yrotation Zrotation",
-                       frame="0 0 0 0 0 90 90 0 90 0 0 0")  # fmt: skip
+    text = TINY.format(
+        root="Xrotation Yrotation Zrotation", joint="Xrotation Yrotation Zrotation", frame="0 0 0 0 0 90 90 0 90 0 0 0"
+    )
     path = tmp_path / "xyz.bvh"
     path.write_text(text)
     np.testing.assert_allclose(positions(read_bvh(path)), [[0, 0, 0], [-1, 0, 0], [-1, -1, 0]], atol=1e-6)

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 import torch
 
-from posecast.data.features import expmap_rows_to_joints, feature_size, from_features, joints_to_expmap_rows, to_features
+from posecast.data.features import (
+    expmap_rows_to_joints,
+    feature_size,
+    from_features,
+    joints_to_expmap_rows,
+    to_features,
+)
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import get_skeleton
 
@@ -36,7 +42,9 @@ def test_quaternions_sign_continuous_and_normalized():
     dots = (q[:, 1:] * q[:, :-1]).sum(-1)
     assert (dots > 0).all()
     scaled = to_features(x, "smpl", "quat") * 3.0  # unnormalized network output
-    torch.testing.assert_close(from_features(scaled, "smpl", "quat"), from_features(q.reshape(1, 40, 60), "smpl", "quat"))
+    torch.testing.assert_close(
+        from_features(scaled, "smpl", "quat"), from_features(q.reshape(1, 40, 60), "smpl", "quat")
+    )
 
 
 def test_rotmat_is_not_projected_and_errors():

@@ -26,7 +26,12 @@ def test_h36m_txt_and_npz_agree_and_downsample(tmp_path, rng, files):
 
 
 def test_h36m_names():
-    assert parse_h36m_name("x/S11/walkingtogether_2.txt") == {"subject": 11, "action": "walkingtogether", "subaction": 2, "name": "S11/walkingtogether_2"}
+    assert parse_h36m_name("x/S11/walkingtogether_2.txt") == {
+        "subject": 11,
+        "action": "walkingtogether",
+        "subaction": 2,
+        "name": "S11/walkingtogether_2",
+    }
     with pytest.raises(InputError, match="unknown H3.6M action 'dancing'"):
         parse_h36m_name("S1/dancing_1.txt")
     with pytest.raises(InputError, match="not an H3.6M file name"):
@@ -93,8 +98,14 @@ def test_cmu_txt_and_npz(tmp_path, rng, files):
 def test_amass_official(tmp_path, rng, gender, files):
     poses = files.smooth(rng, 240, 156).astype(np.float64)
     trans = files.smooth(rng, 240, 3)
-    path = files.npz(tmp_path / "s_poses.npz", poses=poses, trans=trans, betas=np.zeros(16), gender=gender,
-                     mocap_framerate=np.array(120.0))  # fmt: skip
+    path = files.npz(
+        tmp_path / "s_poses.npz",
+        poses=poses,
+        trans=trans,
+        betas=np.zeros(16),
+        gender=gender,
+        mocap_framerate=np.array(120.0),
+    )
     m = read_amass(path)
     assert m.expmap.shape == (120, 24, 3) and m.fps == 60.0 and m.skeleton == "smpl"
     np.testing.assert_allclose(m.expmap[:, :22].reshape(120, 66), poses[::2, :66], atol=1e-6)

@@ -45,8 +45,13 @@ def test_prepare_cmu_and_amass(tiny_cmu, tiny_amass, tmp_path):
 def test_prepare_amass_with_split_lists(tmp_path, files, rng):
     raw = tmp_path / "AMASS"
     for name in ("Walk B10", "Run C3", "Jump A1"):
-        files.npz(raw / "ACCAD" / "Male1_c3d" / f"{name}_poses.npz", poses=files.smooth(rng, 400, 156),
-                  trans=files.smooth(rng, 400, 3), mocap_framerate=np.array(120.0), gender=np.array("male"))  # fmt: skip
+        files.npz(
+            raw / "ACCAD" / "Male1_c3d" / f"{name}_poses.npz",
+            poses=files.smooth(rng, 400, 156),
+            trans=files.smooth(rng, 400, 3),
+            mocap_framerate=np.array(120.0),
+            gender=np.array("male"),
+        )
     lists = tmp_path / "lists"
     lists.mkdir()
     (lists / "training_fnames.txt").write_text("ACCAD/Male1_c3dWalk_SB_B10_dynamics.pkl\n")
@@ -54,7 +59,9 @@ def test_prepare_amass_with_split_lists(tmp_path, files, rng):
     report = prepare("amass", raw=raw, out=tmp_path / "s", splits=lists, progress=False)
     store = MotionStore.open(report.out)
     assert report.unmatched == 1 and {r.name.split("/")[-1]: r.split for r in store.sequences()} == {
-        "Run C3_poses": "test", "Walk B10_poses": "train"}  # fmt: skip
+        "Run C3_poses": "test",
+        "Walk B10_poses": "train",
+    }
     assert store.trans(0) is not None
 
 

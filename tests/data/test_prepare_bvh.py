@@ -18,25 +18,56 @@ from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import Skeleton, resolve_skeleton
 
 # A tiny CMU-like hierarchy (names as in CMU's BVH conversion), offsets in "cm".
-NAMES = ("Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg", "RightFoot", "Spine", "Head", "LeftArm", "RightArm")
+NAMES = (
+    "Hips",
+    "LeftUpLeg",
+    "LeftLeg",
+    "LeftFoot",
+    "RightUpLeg",
+    "RightLeg",
+    "RightFoot",
+    "Spine",
+    "Head",
+    "LeftArm",
+    "RightArm",
+)
 PARENTS = (-1, 0, 1, 2, 0, 4, 5, 0, 7, 7, 7)
-OFFSETS = ((0, 0, 0), (9, -3, 0), (0, -40, 0), (0, -38, 4), (-9, -3, 0), (0, -40, 0), (0, -38, 4),
-           (0, 10, 0), (0, 30, 0), (15, 25, 0), (-15, 25, 0))  # fmt: skip
+OFFSETS = (
+    (0, 0, 0),
+    (9, -3, 0),
+    (0, -40, 0),
+    (0, -38, 4),
+    (-9, -3, 0),
+    (0, -40, 0),
+    (0, -38, 4),
+    (0, 10, 0),
+    (0, 30, 0),
+    (15, 25, 0),
+    (-15, 25, 0),
+)
 THIGH = 40.0  # |OFFSET of LeftLeg|: the first leg bone, hip → knee
 SOURCE_FPS = 120.0
 FRAMES = 400  # 200 at 60 fps: one 180-frame bvh-spl test window a sequence
 
 
 def cmu_like(offsets=OFFSETS, names=NAMES) -> Skeleton:
-    return Skeleton(name="cmu-like", joint_names=names, parents=PARENTS, offsets=offsets,
-                    major_joints=tuple(range(1, len(names))), composition="right")  # fmt: skip
+    return Skeleton(
+        name="cmu-like",
+        joint_names=names,
+        parents=PARENTS,
+        offsets=offsets,
+        major_joints=tuple(range(1, len(names))),
+        composition="right",
+    )
 
 
 def motion(seed: int, frames: int = FRAMES) -> tuple[np.ndarray, np.ndarray]:
     """Smooth local axis-angles (T, J, 3) and root positions (T, 3) in file units."""
     rng = np.random.default_rng(seed)
     t = np.arange(frames)[:, None, None] / SOURCE_FPS
-    expmap = 0.6 * np.sin(2 * np.pi * rng.uniform(0.3, 1.2, (1, len(NAMES), 3)) * t + rng.uniform(0, 6, (1, len(NAMES), 3)))
+    expmap = 0.6 * np.sin(
+        2 * np.pi * rng.uniform(0.3, 1.2, (1, len(NAMES), 3)) * t + rng.uniform(0, 6, (1, len(NAMES), 3))
+    )
     trans = np.cumsum(np.full((frames, 3), 0.1), axis=0) + np.array([0.0, 90.0, 0.0])
     return expmap, trans
 
@@ -48,7 +79,11 @@ def hand_written(path, expmap: np.ndarray, trans: np.ndarray) -> None:
     def block(j: int, pad: str) -> None:
         kind = "ROOT" if j == 0 else "JOINT"
         lines.extend([f"{pad}{kind} {NAMES[j]}", f"{pad}{{", f"{pad}  OFFSET {' '.join(map(str, OFFSETS[j]))}"])
-        channels = "6 Yrotation Xrotation Zrotation Xposition Yposition Zposition" if j == 0 else "3 Yrotation Xrotation Zrotation"
+        channels = (
+            "6 Yrotation Xrotation Zrotation Xposition Yposition Zposition"
+            if j == 0
+            else "3 Yrotation Xrotation Zrotation"
+        )
         lines.append(f"{pad}  CHANNELS {channels}")
         for c in children[j]:
             block(c, pad + "  ")
@@ -88,7 +123,22 @@ def rotmats(x) -> torch.Tensor:
 
 def test_store_records_frames_fps_and_skeleton(bvh_dir, tmp_path, capsys):
     raw, lists = bvh_dir
-    assert main(["prepare", "bvh", "--raw", str(raw), "--out", str(tmp_path / "store"), "--splits", str(lists), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "prepare",
+                "bvh",
+                "--raw",
+                str(raw),
+                "--out",
+                str(tmp_path / "store"),
+                "--splits",
+                str(lists),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert "unit = OFFSET of 'LeftLeg'" in printed and "120 fps -> 60 (stride 2)" in printed
     store = MotionStore.open(tmp_path / "store")
@@ -114,8 +164,15 @@ def test_store_records_frames_fps_and_skeleton(bvh_dir, tmp_path, capsys):
 
 def test_options_major_joints_fps_and_unit_joint(bvh_dir, tmp_path):
     raw, _ = bvh_dir
-    report = prepare("bvh", raw=raw, out=tmp_path / "store", fps=30, major_joints=["Head", "LeftLeg", "LeftUpLeg"],
-                     unit_joint="Spine", progress=False)  # fmt: skip
+    report = prepare(
+        "bvh",
+        raw=raw,
+        out=tmp_path / "store",
+        fps=30,
+        major_joints=["Head", "LeftLeg", "LeftUpLeg"],
+        unit_joint="Spine",
+        progress=False,
+    )
     store = MotionStore.open(tmp_path / "store")
     assert store.fps == 30.0 and all(r.length == FRAMES // 4 for r in store.records)
     skel = store.skeleton_object()
@@ -155,14 +212,16 @@ eval: {protocol: bvh-spl, validation_frames: 10}
 
 
 def test_train_evaluate_and_predict_on_a_bvh_store(bvh_dir, tmp_path, capsys):
-    from posecast.forecaster import Forecaster
     from posecast.evaluation.runner import evaluate_forecaster
+    from posecast.forecaster import Forecaster
 
     raw, lists = bvh_dir
     store_dir, run = tmp_path / "store", tmp_path / "run"
     prepare("bvh", raw=raw, out=store_dir, splits=lists, progress=False)
     (tmp_path / "tiny.yaml").write_text(TINY_YAML)
-    assert main(["train", str(tmp_path / "tiny.yaml"), "--data", str(store_dir), "--out", str(run), "--no-progress"]) == 0
+    assert (
+        main(["train", str(tmp_path / "tiny.yaml"), "--data", str(store_dir), "--out", str(run), "--no-progress"]) == 0
+    )
     scored = json.loads((run / "eval" / "bvh-spl.json").read_text())
     assert scored["n_samples"] == 1 and len(scored["per_frame"]["joint_angle"]) == 60
 
@@ -178,8 +237,23 @@ def test_train_evaluate_and_predict_on_a_bvh_store(bvh_dir, tmp_path, capsys):
     assert main(["evaluate", str(run), "--protocol", "bvh-spl", "--data", str(store_dir)]) == 0
     assert "bvh-spl" in capsys.readouterr().out
     assert main(["render", "--checkpoint", str(run), "--data", str(store_dir), "--out", str(tmp_path / "p.png")]) == 0
-    assert main(["export", "bvh", "--checkpoint", str(run), "--data", str(store_dir), "--out", str(tmp_path / "p.bvh"),
-                 "--scale", str(THIGH)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "export",
+                "bvh",
+                "--checkpoint",
+                str(run),
+                "--data",
+                str(store_dir),
+                "--out",
+                str(tmp_path / "p.bvh"),
+                "--scale",
+                str(THIGH),
+            ]
+        )
+        == 0
+    )
     exported = read_bvh(tmp_path / "p.bvh", match_preset=False)
     assert exported.joint_names == NAMES and exported.num_frames == 120 + 60 and exported.fps == pytest.approx(60)
     np.testing.assert_allclose(exported.offsets[1:], np.array(OFFSETS[1:]), atol=1e-4)  # back in file units
@@ -187,9 +261,9 @@ def test_train_evaluate_and_predict_on_a_bvh_store(bvh_dir, tmp_path, capsys):
 
 def _folders(tmp_path, layout: dict[str, list[str]]):
     raw = tmp_path / "folders"
-    for k, (split, names) in enumerate((s, n) for s, names in layout.items() for n in names):
+    for k, (split, name) in enumerate((s, n) for s, names in layout.items() for n in names):
         expmap, trans = motion(k, frames=200)
-        write_bvh(raw / split / f"{names}.bvh", expmap, skeleton=cmu_like(), fps=SOURCE_FPS, trans=trans)
+        write_bvh(raw / split / f"{name}.bvh", expmap, skeleton=cmu_like(), fps=SOURCE_FPS, trans=trans)
     return raw
 
 

@@ -17,7 +17,10 @@ def _motion(rng, frames: int, fps: float, joints: int = 4) -> Motion:
     return Motion(expmap=expmap, trans=np.cumsum(np.ones((frames, 3)), axis=0), fps=fps, skeleton="smpl")
 
 
-@pytest.mark.parametrize(("src", "dst", "stride"), [(120, 60, 2), (120.00005, 60, 2), (240, 60, 4), (60, 60, 1), (100, 60, None), (59.94, 60, None), (30, 60, None)])
+@pytest.mark.parametrize(
+    ("src", "dst", "stride"),
+    [(120, 60, 2), (120.00005, 60, 2), (240, 60, 4), (60, 60, 1), (100, 60, None), (59.94, 60, None), (30, 60, None)],
+)
 def test_integer_stride(src, dst, stride):
     assert integer_stride(src, dst) == stride
 

@@ -30,11 +30,15 @@ def test_split_key_dip_names():
     dip = split_key("ACCAD/Female1General_c3dA10_SB__SB2__SB_lie_SB_to_SB_crouch_dynamics.pkl")
     amass = split_key("ACCAD/Female1General_c3d/A10 - lie to crouch_poses.npz")
     assert dip == amass == ("ACCAD", "Female1General_c3dA10_SB__SB2__SB_lie_SB_to_SB_crouch")
-    assert split_key("HDM05/bd/HDM_bd_01-01_02_120_poses.npz") == split_key("HDM05/bdHDM_bd_01_SB2_01_02_120_dynamics.pkl")
+    assert split_key("HDM05/bd/HDM_bd_01-01_02_120_poses.npz") == split_key(
+        "HDM05/bdHDM_bd_01_SB2_01_02_120_dynamics.pkl"
+    )
 
 
 def test_split_lists(tmp_path):
-    (tmp_path / "training_fnames.txt").write_text("ACCAD/Male1Walking_c3dWalk_SB_B10_dynamics.pkl\nCMU/01_01_01.pkl\nSSM/x.pkl\n")
+    (tmp_path / "training_fnames.txt").write_text(
+        "ACCAD/Male1Walking_c3dWalk_SB_B10_dynamics.pkl\nCMU/01_01_01.pkl\nSSM/x.pkl\n"
+    )
     (tmp_path / "validation_fnames.txt").write_text("CMU/01_01_02.pkl\nSSM/x_dynamics.pkl\n")
     (tmp_path / "test_fnames.txt").write_text("CMU/02_02_05.pkl\n")
     lists = SplitLists.from_dir(tmp_path)

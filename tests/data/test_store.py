@@ -14,7 +14,12 @@ from posecast.errors import InputError
 
 def _motions(rng, lengths, joints=5, trans=True):
     return [
-        Motion(expmap=rng.normal(size=(n, joints, 3)), trans=rng.normal(size=(n, 3)) if trans else None, fps=25.0, skeleton="h36m")
+        Motion(
+            expmap=rng.normal(size=(n, joints, 3)),
+            trans=rng.normal(size=(n, 3)) if trans else None,
+            fps=25.0,
+            skeleton="h36m",
+        )
         for n in lengths
     ]
 
@@ -22,7 +27,13 @@ def _motions(rng, lengths, joints=5, trans=True):
 def _write(path, motions, splits=None):
     with StoreWriter(path, dataset="toy", skeleton="h36m", fps=25.0, split_aliases={"validation": "test"}) as w:
         for i, m in enumerate(motions):
-            w.add(m, name=f"seq{i}", split=(splits or ["train", "test"])[i % len(splits or ["train", "test"])], action="walk", subject=i)
+            w.add(
+                m,
+                name=f"seq{i}",
+                split=(splits or ["train", "test"])[i % len(splits or ["train", "test"])],
+                action="walk",
+                subject=i,
+            )
     return MotionStore.open(path)
 
 
@@ -68,10 +79,9 @@ def test_failed_write_keeps_old_store(tmp_path, rng):
     path = tmp_path / "store"
     old = _write(path, _motions(rng, [6, 6]))
     before = np.array(old.all_poses)
-    with pytest.raises(RuntimeError):
-        with StoreWriter(path, dataset="toy", skeleton="h36m", fps=25.0) as w:
-            w.add(_motions(rng, [9])[0], name="new", split="train")
-            raise RuntimeError("conversion failed half way")
+    with pytest.raises(RuntimeError), StoreWriter(path, dataset="toy", skeleton="h36m", fps=25.0) as w:
+        w.add(_motions(rng, [9])[0], name="new", split="train")
+        raise RuntimeError("conversion failed half way")
     again = MotionStore.open(path)
     np.testing.assert_array_equal(again.all_poses, before)
     assert [p.name for p in tmp_path.iterdir()] == ["store"]  # no temporary folder left

@@ -49,7 +49,9 @@ def test_linear_predictor_beats_zero_velocity():
     """Learnable structure: a least-squares AR(5) map fitted on 12 sequences, rolled out 0.5 s on 8 others, beats zero-velocity."""
     p, seed_end, horizon = 5, 200, 30
     body = [m.expmap[:, 1:22].reshape(-1, 63).astype(np.float64) for m in generate(12, seed=1, length=400)]
-    weights, *_ = np.linalg.lstsq(np.concatenate([_lagged(x, p) for x in body]), np.concatenate([x[p:] for x in body]), rcond=1e-6)
+    weights, *_ = np.linalg.lstsq(
+        np.concatenate([_lagged(x, p) for x in body]), np.concatenate([x[p:] for x in body]), rcond=1e-6
+    )
     err_model, err_zero = [], []
     for i in range(50, 58):
         x = generate_one(i, seed=1, length=400).expmap[:, 1:22].reshape(-1, 63).astype(np.float64)
@@ -87,7 +89,9 @@ def _noisy_euler_to_joint_angle(expmap: np.ndarray) -> float:
     target = expmap_to_rotmat(torch.from_numpy(expmap[:frames, major]).double()).reshape(-1, 60, len(major), 3, 3)
     gen = torch.Generator().manual_seed(0)
     pred = target @ expmap_to_rotmat(0.05 * torch.randn(*target.shape[:-2], 3, generator=gen, dtype=torch.float64))
-    until = score(pred.flatten(-3).numpy(), target.flatten(-3).numpy(), protocol="amass-spl", skeleton="smpl")["until"]["60"]
+    until = score(pred.flatten(-3).numpy(), target.flatten(-3).numpy(), protocol="amass-spl", skeleton="smpl")["until"][
+        "60"
+    ]
     return until["euler"] / until["joint_angle"]
 
 

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-import torch
 
 from posecast.cli import main
 from posecast.errors import InputError

@@ -35,7 +35,9 @@ def _fk(expmap: np.ndarray, offsets: np.ndarray, parents: list[int]) -> np.ndarr
 
 def _zero_velocity_mpjpe(positions: np.ndarray, starts) -> np.ndarray:
     """Per-frame MPJPE over all joints of repeating frame draw + 49 for the 25 frames after it."""
-    return np.mean([np.linalg.norm(positions[i + 50 : i + 75] - positions[i + 49], axis=-1).mean(-1) for i in starts], axis=0)
+    return np.mean(
+        [np.linalg.norm(positions[i + 50 : i + 75] - positions[i + 49], axis=-1).mean(-1) for i in starts], axis=0
+    )
 
 
 def test_h36m_3d_256_zero_velocity_walking_by_hand(h36m_dir):
@@ -44,12 +46,16 @@ def test_h36m_3d_256_zero_velocity_walking_by_hand(h36m_dir):
     rng = np.random.RandomState(1234567890)
     draws = [(sub, rng.randint(16, len(sequences[sub]) - 150)) for _ in range(128) for sub in (1, 2)]
     offsets, parents = np.asarray(SPEC["h36m"]["bone_offsets_mm"]), SPEC["h36m"]["parents"]
-    positions = {sub: _fk(sequence, offsets, parents) for sub, sequence in sequences.items()}  # FK then windows: the same
+    positions = {
+        sub: _fk(sequence, offsets, parents) for sub, sequence in sequences.items()
+    }  # FK then windows: the same
     expected = np.mean([_zero_velocity_mpjpe(positions[sub], [i]) for sub, i in draws], axis=0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         samples = protocol_samples(h36m_dir, "h36m-3d-256")
-    result = evaluate_samples(baseline_forecaster("zero-velocity", skeleton=get_skeleton("h36m"), protocol="h36m-3d-256"), samples)
+    result = evaluate_samples(
+        baseline_forecaster("zero-velocity", skeleton=get_skeleton("h36m"), protocol="h36m-3d-256"), samples
+    )
     np.testing.assert_allclose(result["actions"]["walking"]["mpjpe"], expected, rtol=1e-5)
     assert len(result["actions"]) == 11 and result["n_samples"] == 11 * 256
 
@@ -67,5 +73,7 @@ def test_cmu_3d_8_zero_velocity_by_hand(datasets_dir):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         samples = protocol_samples(root, "cmu-3d-8")
-    result = evaluate_samples(baseline_forecaster("zero-velocity", skeleton=get_skeleton("cmu"), protocol="cmu-3d-8"), samples)
+    result = evaluate_samples(
+        baseline_forecaster("zero-velocity", skeleton=get_skeleton("cmu"), protocol="cmu-3d-8"), samples
+    )
     np.testing.assert_allclose(result["actions"]["walking"]["mpjpe"], expected, rtol=1e-5)

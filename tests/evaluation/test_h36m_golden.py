@@ -24,7 +24,9 @@ MARTINEZ_ZERO_VELOCITY = {
 def srnn_result(h36m_dir):
     with pytest.warns(UserWarning, match="skipping"):  # the copy lacks some S5 files
         samples = protocol_samples(h36m_dir, "h36m-srnn")
-    return evaluate_samples(baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol="h36m-srnn"), samples)
+    return evaluate_samples(
+        baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol="h36m-srnn"), samples
+    )
 
 
 @pytest.mark.parametrize("action", sorted(MARTINEZ_ZERO_VELOCITY))
@@ -62,7 +64,9 @@ def test_h36m_256_sampler_extends_the_8_draws(h36m_dir):
 
 def test_baseline_cli_writes_json(h36m_dir, tmp_path, capsys):
     out = tmp_path / "zv.json"
-    assert main(["baseline", "zero-velocity", "--protocol", "h36m-srnn", "--data", str(h36m_dir), "--json", str(out)]) == 0
+    assert (
+        main(["baseline", "zero-velocity", "--protocol", "h36m-srnn", "--data", str(h36m_dir), "--json", str(out)]) == 0
+    )
     result = json.loads(out.read_text())
     assert set(result) >= {"protocol", "n_samples", "per_frame", "until", "srnn_euler"}
     assert len(result["per_frame"]["euler"]) == 25 and len(result["per_frame"]["pck"]) == 9

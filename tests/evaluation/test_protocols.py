@@ -39,7 +39,9 @@ def test_every_protocol_cuts_its_windows_and_scores_zero_velocity(request, name)
     proto = get_protocol(name)
     samples = _samples(request, name)
     assert samples.seed.shape[1] == proto.seed_frames and samples.target.shape[1] == proto.target_frames
-    result = evaluate_samples(baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol=name), samples)
+    result = evaluate_samples(
+        baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol=name), samples
+    )
     assert result["protocol"] == name and result["fps"] == proto.fps and result["n_samples"] == len(samples.seed)
     curve = result["per_frame"]["mpjpe" if proto.metric == "mpjpe" else "euler"]
     assert len(curve) == proto.target_frames and curve[-1] > curve[0] > 0  # errors grow with the horizon
@@ -54,8 +56,19 @@ def test_registry_refuses_a_duplicate_and_names_the_choices():
     with pytest.raises(InputError, match="h36m-3d-256"):
         get_protocol("h36m-3d")
     with pytest.raises(ValueError, match="metric"):
-        Protocol(name="x", description="", dataset="h36m", skeleton="h36m", fps=25.0, sampler="srnn", seed_frames=50,
-                 target_frames=25, metric="angles", layout="mpjpe", validation="mpjpe_mean")  # fmt: skip
+        Protocol(
+            name="x",
+            description="",
+            dataset="h36m",
+            skeleton="h36m",
+            fps=25.0,
+            sampler="srnn",
+            seed_frames=50,
+            target_frames=25,
+            metric="angles",
+            layout="mpjpe",
+            validation="mpjpe_mean",
+        )
 
 
 def test_a_new_protocol_is_one_entry(request):
@@ -69,7 +82,19 @@ def test_a_new_protocol_is_one_entry(request):
         reference = _samples(request, "h36m-3d-256")
         np.testing.assert_array_equal(samples.seed, reference.seed[:, -25:])
         np.testing.assert_array_equal(samples.target, reference.target)
-        assert main(["baseline", "zero-velocity", "--protocol", "h36m-3d-25in", "--data", str(request.getfixturevalue("small_h36m_store"))]) == 0
+        assert (
+            main(
+                [
+                    "baseline",
+                    "zero-velocity",
+                    "--protocol",
+                    "h36m-3d-25in",
+                    "--data",
+                    str(request.getfixturevalue("small_h36m_store")),
+                ]
+            )
+            == 0
+        )
     finally:
         del PROTOCOLS["h36m-3d-25in"]
 
@@ -138,7 +163,9 @@ def test_mpjpe_hand_solved():
 
 def _fk_mm_by_hand(expmap: np.ndarray) -> np.ndarray:
     """SPEC §7 written out joint by joint: root position and rotation zeroed, offsets in mm, row vectors."""
-    spec = json.loads((__import__("importlib.resources").resources.files("posecast.skeleton") / "skeletons.json").read_text())
+    spec = json.loads(
+        (__import__("importlib.resources").resources.files("posecast.skeleton") / "skeletons.json").read_text()
+    )
     offsets, parents = np.asarray(spec["h36m"]["bone_offsets_mm"]), spec["h36m"]["parents"]
     local = expmap_to_rotmat(torch.as_tensor(expmap, dtype=torch.float64)).numpy()  # (T, 32, 3, 3)
     glob, pos = np.zeros_like(local), np.zeros(local.shape[:-1])
@@ -153,15 +180,23 @@ def _fk_mm_by_hand(expmap: np.ndarray) -> np.ndarray:
 
 def test_zero_velocity_mpjpe_equals_a_hand_computation(request, small_h36m_store):
     samples = _samples(request, "h36m-3d-8")
-    result = evaluate_samples(baseline_forecaster("zero-velocity", skeleton=get_skeleton("h36m"), protocol="h36m-3d-8"), samples)
+    result = evaluate_samples(
+        baseline_forecaster("zero-velocity", skeleton=get_skeleton("h36m"), protocol="h36m-3d-8"), samples
+    )
     truth = np.stack([_fk_mm_by_hand(window) for window in samples.target])  # (N, 25, 32, 3)
     last = np.stack([_fk_mm_by_hand(window[-1:]) for window in samples.seed])  # (N, 1, 32, 3)
     error = np.linalg.norm(truth - last, axis=-1)  # coinciding joints of a repeated frame are exact copies already
     walking = samples.actions == "walking"
-    np.testing.assert_allclose(result["actions"]["walking"]["mpjpe"], error[walking].mean(-1).mean(0), rtol=1e-6)  # float32 features
+    np.testing.assert_allclose(
+        result["actions"]["walking"]["mpjpe"], error[walking].mean(-1).mean(0), rtol=1e-6
+    )  # float32 features
     keep = list(get_skeleton("h36m").position_joints)
-    np.testing.assert_allclose(result["actions"]["walking"]["mpjpe22"], error[walking][..., keep].mean(-1).mean(0), rtol=1e-6)
-    np.testing.assert_allclose(result["average"]["mpjpe"], np.mean([result["actions"][a]["mpjpe"] for a in ("walking", "eating")], 0))
+    np.testing.assert_allclose(
+        result["actions"]["walking"]["mpjpe22"], error[walking][..., keep].mean(-1).mean(0), rtol=1e-6
+    )
+    np.testing.assert_allclose(
+        result["average"]["mpjpe"], np.mean([result["actions"][a]["mpjpe"] for a in ("walking", "eating")], 0)
+    )
     assert result["horizons_ms"] == [80, 160, 320, 400, 560, 720, 880, 1000]
     assert result["at_ms"]["400"]["mpjpe"] == pytest.approx(result["average"]["mpjpe"][9])
 
@@ -172,16 +207,35 @@ def test_score_3d_json_shapes_units_and_bad_input(tmp_path, capsys):
     pred = target + rng.normal(0, 10, size=target.shape)
     actions = np.array(["walking", "walking", "eating", "eating"])
     keep = list(get_skeleton("h36m").position_joints)
-    results = [score(p, t, protocol="h36m-3d-256", actions=actions)
-               for p, t in ((pred, target), (pred[:, :, keep], target), (pred.reshape(4, 25, 96), target.reshape(4, 25, 96)),
-                            (pred[:, :, keep].reshape(4, 25, 66), target))]  # fmt: skip
+    results = [
+        score(p, t, protocol="h36m-3d-256", actions=actions)
+        for p, t in (
+            (pred, target),
+            (pred[:, :, keep], target),
+            (pred.reshape(4, 25, 96), target.reshape(4, 25, 96)),
+            (pred[:, :, keep].reshape(4, 25, 66), target),
+        )
+    ]
     for other in results[1:]:
         assert other["actions"] == results[0]["actions"]  # the unpredicted joints come from the truth either way
     result = results[0]
     assert {"per_frame", "actions", "average", "horizons_ms", "at_ms", "unit"} <= set(result)
     assert set(result["per_frame"]) == {"mpjpe", "mpjpe22"} and set(result["actions"]) == {"walking", "eating"}
     np.savez(tmp_path / "p.npz", pred=pred, target=target, actions=actions)
-    assert main(["score", "--protocol", "h36m-3d-256", "--pred", str(tmp_path / "p.npz"), "--json", str(tmp_path / "o.json")]) == 0
+    assert (
+        main(
+            [
+                "score",
+                "--protocol",
+                "h36m-3d-256",
+                "--pred",
+                str(tmp_path / "p.npz"),
+                "--json",
+                str(tmp_path / "o.json"),
+            ]
+        )
+        == 0
+    )
     assert "average" in capsys.readouterr().out and json.loads((tmp_path / "o.json").read_text())["unit"] == "mm"
     bad = {
         "metres": (pred / 1000, target / 1000, "looks like metres"),
@@ -213,7 +267,11 @@ def test_constant_velocity_continues_positions_and_rotations(request):
 
 
 def test_baseline_cli_for_every_protocol_family(small_h36m_store, small_cmu_store, tmp_path, capsys):
-    for protocol, data in (("h36m-3d-256", small_h36m_store), ("cmu-3d-8", small_cmu_store), ("cmu-euler-8", small_cmu_store)):
+    for protocol, data in (
+        ("h36m-3d-256", small_h36m_store),
+        ("cmu-3d-8", small_cmu_store),
+        ("cmu-euler-8", small_cmu_store),
+    ):
         for name in ("zero-velocity", "constant-velocity"):
             out = tmp_path / f"{protocol}-{name}.json"
             assert main(["baseline", name, "--protocol", protocol, "--data", str(data), "--json", str(out)]) == 0
@@ -232,7 +290,9 @@ def test_report_3d_layout_averages_seeds_per_action(tmp_path, capsys):
     actions = np.array(["walking", "walking", "eating", "eating"])
     paths = []
     for seed, noise in enumerate((5.0, 7.0)):
-        result = score(target + rng.normal(0, noise, size=target.shape), target, protocol="h36m-3d-256", actions=actions)
+        result = score(
+            target + rng.normal(0, noise, size=target.shape), target, protocol="h36m-3d-256", actions=actions
+        )
         path = tmp_path / f"seed{seed}.json"
         path.write_text(json.dumps({**result, "preset": "h36m3d/mine", "seed": seed}))
         paths.append((path, result))

@@ -81,11 +81,21 @@ def test_h36m_table_keeps_only_actions_every_run_scored(tmp_path):
     target = roma.random_rotmat((4, 25, 21), dtype=torch.float64)
     pred = target @ roma.rotvec_to_rotmat(0.1 * torch.randn(4, 25, 21, 3, generator=gen, dtype=torch.float64))
     flat = lambda x: x.flatten(-3).numpy()  # noqa: E731
-    both = score(flat(pred), flat(target), protocol="h36m-srnn", rep="rotmat", actions=np.array(["walking", "walking", "eating", "eating"]))
-    walk = score(flat(pred[:2]), flat(target[:2]), protocol="h36m-srnn", rep="rotmat", actions=np.array(["walking", "walking"]))
+    both = score(
+        flat(pred),
+        flat(target),
+        protocol="h36m-srnn",
+        rep="rotmat",
+        actions=np.array(["walking", "walking", "eating", "eating"]),
+    )
+    walk = score(
+        flat(pred[:2]), flat(target[:2]), protocol="h36m-srnn", rep="rotmat", actions=np.array(["walking", "walking"])
+    )
     for name, result in (("a.json", both), ("b.json", walk)):
         (tmp_path / name).write_text(json.dumps(result))
-    header, rows = comparison_table(group_runs([load_run(tmp_path / "a.json"), load_run(tmp_path / "b.json")]), layout="h36m")
+    header, rows = comparison_table(
+        group_runs([load_run(tmp_path / "a.json"), load_run(tmp_path / "b.json")]), layout="h36m"
+    )
     # one row per model and action (Table 6 has 44 columns in one row otherwise), the horizons as columns
     assert header == ["model", "action", "80", "160", "320", "400"]
     assert [row[1] for row in rows] == ["walking", "walking"]

@@ -44,4 +44,6 @@ def test_cli_scores_martinez_rows_without_rep(tmp_path, capsys):
     explicit = score(pred, target, protocol="h36m-srnn", rep="expmap")
     import json
 
-    assert json.loads((tmp_path / "r.json").read_text())["srnn_euler"]["all"] == pytest.approx(explicit["srnn_euler"]["all"])
+    assert json.loads((tmp_path / "r.json").read_text())["srnn_euler"]["all"] == pytest.approx(
+        explicit["srnn_euler"]["all"]
+    )

@@ -45,9 +45,11 @@ def test_representations_agree():
     pred, target = _rotmat_predictions(n=3, t=6)
     ref = score(pred, target, protocol="amass-spl", skeleton="smpl", rep="rotmat")
     for rep, fn in (("quat", roma.rotmat_to_unitquat), ("expmap", roma.rotmat_to_rotvec)):
-        conv = lambda x: fn(torch.from_numpy(x).unflatten(-1, (15, 3, 3))).flatten(-2).numpy()  # noqa: E731
-        if rep == "quat":
-            conv = lambda x: roma.quat_xyzw_to_wxyz(fn(torch.from_numpy(x).unflatten(-1, (15, 3, 3)))).flatten(-2).numpy()  # noqa: E731
+
+        def conv(x, fn=fn, rep=rep):
+            out = fn(torch.from_numpy(x).unflatten(-1, (15, 3, 3)))
+            return (roma.quat_xyzw_to_wxyz(out) if rep == "quat" else out).flatten(-2).numpy()
+
         other = score(conv(pred), conv(target), protocol="amass-spl", skeleton="smpl", rep=rep)
         assert other["until"]["6"] == pytest.approx(ref["until"]["6"], rel=1e-6)
 
@@ -103,7 +105,9 @@ def test_score_cli_and_errors(tmp_path, capsys):
 def test_existing_json_is_not_damaged_by_a_failed_run(tmp_path, capsys):
     out = tmp_path / "score.json"
     out.write_text('{"kept": true}')
-    code, _, _ = _run_cli(["score", "--protocol", "amass-spl", "--pred", str(tmp_path / "none.npz"), "--json", str(out)], capsys)
+    code, _, _ = _run_cli(
+        ["score", "--protocol", "amass-spl", "--pred", str(tmp_path / "none.npz"), "--json", str(out)], capsys
+    )
     assert code == 2 and json.loads(out.read_text()) == {"kept": True}
 
 
@@ -115,7 +119,9 @@ def test_zero_velocity_on_a_synthetic_store(tmp_path):
     # 420-frame test sequences give windows at 0, 120, 240 (stride 120, length 180)
     n_test = len(store.sequences("test"))
     assert samples.seed.shape == (3 * n_test, 120, 24, 3) and samples.target.shape[1] == 60
-    result = evaluate_samples(baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol="amass-spl"), samples)
+    result = evaluate_samples(
+        baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol="amass-spl"), samples
+    )
     per_frame = np.asarray(result["per_frame"]["joint_angle"])
     assert per_frame[0] > 0 and per_frame[-1] > per_frame[0]  # errors grow with the horizon
 
@@ -139,7 +145,12 @@ def test_api_train_then_evaluate(tmp_path):
     from posecast.data.synthetic import write_synthetic_store
 
     write_synthetic_store(tmp_path / "store", 6, seed=2, length=400)
-    fit = pc.train("synthetic/rnn-spl", ["train.max_steps=3", "train.validate_every=3"], data=tmp_path / "store", out=tmp_path / "run")
+    fit = pc.train(
+        "synthetic/rnn-spl",
+        ["train.max_steps=3", "train.validate_every=3"],
+        data=tmp_path / "store",
+        out=tmp_path / "run",
+    )
     assert fit.step == 3 and (tmp_path / "run" / "checkpoints" / "best.pt").is_file()
     result = pc.evaluate(tmp_path / "run", protocol="amass-spl", data=tmp_path / "store")
     assert result["protocol"] == "amass-spl" and np.isfinite(result["until"]["60"]["joint_angle"])

@@ -21,7 +21,9 @@ def _reference(pred, target, skeleton, euler_batch):
     p_glob, g_glob = skeleton.local_to_global(p), skeleton.local_to_global(g)
     dist = joint_distances(p_glob, g_glob, skeleton)
     return {
-        "euler": torch.cat([euler_error_batched(p[i : i + euler_batch], g[i : i + euler_batch]) for i in range(0, len(p), euler_batch)]),
+        "euler": torch.cat(
+            [euler_error_batched(p[i : i + euler_batch], g[i : i + euler_batch]) for i in range(0, len(p), euler_batch)]
+        ),
         "joint_angle": joint_angle_error(p_glob, g_glob, skeleton),
         "positional": positional_error(dist),
         "pck": pck(dist),

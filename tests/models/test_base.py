@@ -19,7 +19,9 @@ def toy_step(inputs: torch.Tensor, state):
     return pred, pred - inputs, state
 
 
-@pytest.mark.parametrize("teacher", [[True] * 5, [False] * 5, [True, False, True, True, False], [False, True, True, False, True]])
+@pytest.mark.parametrize(
+    "teacher", [[True] * 5, [False] * 5, [True, False, True, True, False], [False, True, True, False, True]]
+)
 def test_unroll_equals_one_step_at_a_time(teacher):
     torch.manual_seed(0)
     first, targets = torch.randn(2, 1, 3), torch.randn(2, 5, 3)

@@ -27,7 +27,9 @@ def naive_spl(head: SPLHead, context: torch.Tensor, *, given: torch.Tensor | Non
     while pending:
         for k in [k for k in pending if all(i in out for i in head.inputs[k])]:
             w1, b1, w2, b2 = head.joint_layers(k)
-            source = out if given is None else {j: given[..., j * head.joint_size : (j + 1) * head.joint_size] for j in out}
+            source = (
+                out if given is None else {j: given[..., j * head.joint_size : (j + 1) * head.joint_size] for j in out}
+            )
             x = torch.cat([context, *(source[i] for i in head.inputs[k])], dim=-1)
             out[k] = nn.functional.linear(torch.relu(nn.functional.linear(x, w1, b1)), w2, b2)
             pending.remove(k)

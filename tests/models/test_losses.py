@@ -59,8 +59,12 @@ def test_euler_loss_needs_quaternions():
 
 
 def test_losses_by_name():
-    assert LOSSES == {"joint_wise": joint_wise_loss, "mse": mse_loss, "euler": euler_loss,
-                      "position_velocity": position_velocity_loss}
+    assert {
+        "joint_wise": joint_wise_loss,
+        "mse": mse_loss,
+        "euler": euler_loss,
+        "position_velocity": position_velocity_loss,
+    } == LOSSES
 
 
 def test_position_velocity_loss_by_hand():

@@ -9,7 +9,7 @@ import torch
 from omegaconf import OmegaConf
 
 from posecast.errors import InputError
-from posecast.models import MotionModel, ModelConfig, ModelOutput, build_model, list_models, register_model
+from posecast.models import ModelConfig, ModelOutput, MotionModel, build_model, list_models, register_model
 from posecast.models.config import HEADS
 
 REPS = {"quaternet": "quat", "seq2seq": "expmap"}  # the representation each backbone is used with
@@ -18,8 +18,17 @@ CASES = [(name, head) for name in list_models() for head in HEADS]
 
 def tiny(backbone: str, head: str = "spl", **overrides) -> ModelConfig:
     layers = 2 if backbone == "quaternet" else 1
-    fields = dict(hidden=8, embed=6, head_hidden=10, spl_hidden=4, num_layers=layers, input_dropout=0.1,
-                  simlpe_frames=4, simlpe_blocks=2, simlpe_out=2)  # siMLPe: 4-frame window, roll-outs of 2
+    fields = dict(
+        hidden=8,
+        embed=6,
+        head_hidden=10,
+        spl_hidden=4,
+        num_layers=layers,
+        input_dropout=0.1,
+        simlpe_frames=4,
+        simlpe_blocks=2,
+        simlpe_out=2,
+    )  # siMLPe: 4-frame window, roll-outs of 2
     return ModelConfig(backbone=backbone, head=head, **{**fields, **overrides})
 
 

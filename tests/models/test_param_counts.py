@@ -9,7 +9,12 @@ from posecast.config import load_config
 from posecast.models import build_model, parameter_count
 
 # preset → the count SPEC §6 gives (TensorFlow cells: one bias vector)
-AUTHORS = {"amass/rnn-spl": 6_295_303, "amass/rnn": 6_395_527, "amass/seq2seq-spl": 5_376_557, "amass/seq2seq": 4_428_845}
+AUTHORS = {
+    "amass/rnn-spl": 6_295_303,
+    "amass/rnn": 6_395_527,
+    "amass/seq2seq-spl": 5_376_557,
+    "amass/seq2seq": 4_428_845,
+}
 
 
 @pytest.mark.parametrize(("preset", "expected"), AUTHORS.items())

@@ -19,8 +19,17 @@ POSITION_BACKBONES = [name for name in list_models() if name != "quaternet"]  # 
 @pytest.mark.parametrize("head", HEADS)
 def test_positions_models_predict_the_position_joints(name, head, skeleton):
     skel = get_skeleton(skeleton)
-    cfg = ModelConfig(backbone=name, head=head, hidden=8, embed=6, head_hidden=10, spl_hidden=4,
-                      simlpe_frames=4, simlpe_blocks=2, simlpe_out=2)  # fmt: skip
+    cfg = ModelConfig(
+        backbone=name,
+        head=head,
+        hidden=8,
+        embed=6,
+        head_hidden=10,
+        spl_hidden=4,
+        simlpe_frames=4,
+        simlpe_blocks=2,
+        simlpe_out=2,
+    )
     torch.manual_seed(0)
     model = build_model(cfg, skeleton=skel, rep="xyz")
     assert model.num_joints == len(skel.position_joints) and model.feature_size == 3 * len(skel.position_joints)

@@ -18,7 +18,9 @@ from posecast.models.simlpe import dct_matrix, load_released, released_state_dic
 
 def simlpe(*, head="linear", frames=50, blocks=48, out=10, skeleton="h36m", rep="xyz", **fields) -> SiMLPe:
     torch.manual_seed(0)
-    cfg = ModelConfig(backbone="simlpe", head=head, simlpe_frames=frames, simlpe_blocks=blocks, simlpe_out=out, **fields)
+    cfg = ModelConfig(
+        backbone="simlpe", head=head, simlpe_frames=frames, simlpe_blocks=blocks, simlpe_out=out, **fields
+    )
     return build_model(cfg, skeleton=skeleton, rep=rep)
 
 
@@ -137,8 +139,12 @@ def test_spl_variant_on_the_decoded_frames_follows_the_position_tree():
 def released_like(model: SiMLPe, naming: str = "motion_transformer.transformer") -> dict:
     """A state dict in siMLPe's own names and shapes (norm scales (1, C, 1)) holding ``model``'s weights."""
     ours = model.state_dict()
-    state = {"motion_fc_in.weight": ours["fc_in.weight"], "motion_fc_in.bias": ours["fc_in.bias"],
-             "motion_fc_out.weight": ours["head.out.weight"], "motion_fc_out.bias": ours["head.out.bias"]}  # fmt: skip
+    state = {
+        "motion_fc_in.weight": ours["fc_in.weight"],
+        "motion_fc_in.bias": ours["fc_in.bias"],
+        "motion_fc_out.weight": ours["head.out.weight"],
+        "motion_fc_out.bias": ours["head.out.bias"],
+    }
     for i in range(len(model.blocks)):
         state[f"{naming}.{i}.fc0.fc.weight"] = ours[f"blocks.{i}.fc.weight"]
         state[f"{naming}.{i}.fc0.fc.bias"] = ours[f"blocks.{i}.fc.bias"]
@@ -156,11 +162,21 @@ def reference_predict(state: dict, seed: np.ndarray, num_frames: int, *, out: in
     plus the last input frame.
     """
     t = {k: v.detach().double().numpy() for k, v in state.items()}
-    prefix = "motion_transformer.transformer" if any(k.startswith("motion_transformer") for k in t) else "motion_mlp.mlps"
+    prefix = (
+        "motion_transformer.transformer" if any(k.startswith("motion_transformer") for k in t) else "motion_mlp.mlps"
+    )
     blocks = len({k.split(".")[2] for k in t if k.startswith(prefix)})
     frames = t[f"{prefix}.0.fc0.fc.weight"].shape[0]
-    dct = np.array([[(math.sqrt(1 / frames) if k == 0 else math.sqrt(2 / frames)) * math.cos(math.pi * (i + 0.5) * k / frames)
-                     for i in range(frames)] for k in range(frames)])  # fmt: skip
+    dct = np.array(
+        [
+            [
+                (math.sqrt(1 / frames) if k == 0 else math.sqrt(2 / frames))
+                * math.cos(math.pi * (i + 0.5) * k / frames)
+                for i in range(frames)
+            ]
+            for k in range(frames)
+        ]
+    )
     idct = np.linalg.inv(dct)
     window, outs = seed[:, -frames:].astype(np.float64), []
     while sum(o.shape[1] for o in outs) < num_frames:
@@ -334,7 +350,9 @@ def test_the_imported_model_gives_simlpes_own_numbers_on_walking(h36m_dir, tmp_p
 
     from posecast.api import evaluate, import_model
 
-    spec = importlib.util.spec_from_file_location("simlpe_ref", Path(__file__).resolve().parents[2] / "benchmarks" / "simlpe_reference_eval.py")
+    spec = importlib.util.spec_from_file_location(
+        "simlpe_ref", Path(__file__).resolve().parents[2] / "benchmarks" / "simlpe_reference_eval.py"
+    )
     ref = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(ref)
     raw = tmp_path / "raw" / "S5"

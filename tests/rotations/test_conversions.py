@@ -47,7 +47,10 @@ def test_quaternion_is_w_first_and_rotation_about_z():
     q = expmap_to_quat(e)
     assert_close(q, torch.tensor([math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4)], dtype=torch.float64))
     # a quarter turn about z takes x to y (column-vector convention)
-    assert_close(expmap_to_rotmat(e) @ torch.tensor([1.0, 0, 0], dtype=torch.float64), torch.tensor([0.0, 1, 0], dtype=torch.float64))
+    assert_close(
+        expmap_to_rotmat(e) @ torch.tensor([1.0, 0, 0], dtype=torch.float64),
+        torch.tensor([0.0, 1, 0], dtype=torch.float64),
+    )
 
 
 def test_quat_multiply_matches_matrix_product():

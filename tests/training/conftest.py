@@ -21,9 +21,17 @@ def tiny_config(synthetic_store):
     """``make(*overrides)``: synthetic/rnn-spl shrunk to a few seconds of CPU, on the synthetic store."""
 
     def make(*overrides: str):
-        base = [f"data.store={synthetic_store}", "model.hidden=16", "model.embed=8", "model.spl_hidden=4",
-                "train.max_steps=8", "train.validate_every=4", "train.checkpoint_every=4", "train.log_every=2",
-                "train.device=cpu"]  # fmt: skip
+        base = [
+            f"data.store={synthetic_store}",
+            "model.hidden=16",
+            "model.embed=8",
+            "model.spl_hidden=4",
+            "train.max_steps=8",
+            "train.validate_every=4",
+            "train.checkpoint_every=4",
+            "train.log_every=2",
+            "train.device=cpu",
+        ]
         return load_config("synthetic/rnn-spl", [*base, *overrides])
 
     return make

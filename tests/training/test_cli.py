@@ -9,21 +9,44 @@ import pytest
 from posecast.cli import main
 from posecast.training.checkpoint import load_checkpoint
 
-TINY = ["model.hidden=16", "model.embed=8", "model.spl_hidden=4", "train.max_steps=6", "train.validate_every=3",
-        "train.checkpoint_every=3", "train.device=cpu"]  # fmt: skip
+TINY = [
+    "model.hidden=16",
+    "model.embed=8",
+    "model.spl_hidden=4",
+    "train.max_steps=6",
+    "train.validate_every=3",
+    "train.checkpoint_every=3",
+    "train.device=cpu",
+]
 
 
 def test_train_then_evaluate(synthetic_store, tmp_path, capsys):
     run = tmp_path / "run"
-    assert main(["train", "synthetic/rnn-spl", *TINY, "--data", str(synthetic_store), "--out", str(run), "--no-progress"]) == 0
+    assert (
+        main(["train", "synthetic/rnn-spl", *TINY, "--data", str(synthetic_store), "--out", str(run), "--no-progress"])
+        == 0
+    )
     assert "6 steps" in capsys.readouterr().out
     assert {"config.yaml", "log.jsonl", "checkpoints", "eval"} <= {p.name for p in run.iterdir()}
     trained = json.loads((run / "eval" / "amass-spl.json").read_text())
     assert trained["protocol"] == "amass-spl" and trained["preset"] == "synthetic/rnn-spl" and trained["seed"] == 1234
 
     out = tmp_path / "eval.json"
-    assert main(["evaluate", str(run / "checkpoints" / "best.pt"), "--protocol", "amass-spl", "--data", str(synthetic_store),
-                 "--json", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "evaluate",
+                str(run / "checkpoints" / "best.pt"),
+                "--protocol",
+                "amass-spl",
+                "--data",
+                str(synthetic_store),
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     again = json.loads(out.read_text())
     assert again["until"] == trained["until"] and again["per_frame"] == trained["per_frame"]
@@ -49,7 +72,9 @@ def test_resume_continues_with_overrides(synthetic_store, tmp_path, capsys):
 
 
 def test_bad_override_is_a_clean_error(synthetic_store, tmp_path, capsys):
-    code = main(["train", "synthetic/rnn-spl", "train.lrr=1", "--data", str(synthetic_store), "--out", str(tmp_path / "r")])
+    code = main(
+        ["train", "synthetic/rnn-spl", "train.lrr=1", "--data", str(synthetic_store), "--out", str(tmp_path / "r")]
+    )
     assert code == 2
     assert "unknown key 'train.lrr'" in capsys.readouterr().err
     assert main(["train", "--resume", str(tmp_path / "nothing")]) == 2
@@ -86,6 +111,8 @@ def test_h36m_validation_equals_the_srnn_protocol(h36m_dir, tmp_path):
 
 
 def test_a_store_of_another_dataset_is_refused_before_training(synthetic_store, tmp_path, capsys):
-    code = main(["train", "h36m/rnn-spl", "--data", str(synthetic_store), "--out", str(tmp_path / "r"), "--no-progress"])
+    code = main(
+        ["train", "h36m/rnn-spl", "--data", str(synthetic_store), "--out", str(tmp_path / "r"), "--no-progress"]
+    )
     assert code == 2
     assert "'synthetic' store" in capsys.readouterr().err

@@ -11,9 +11,24 @@ PRESETS = list_presets()
 
 
 def test_every_paper_row_has_a_preset_for_both_datasets():
-    rows = ["rnn", "rnn-spl", "rnn-mean", "rnn-per-joint", "rnn-spl-indep", "rnn-spl-random", "rnn-spl-reverse",
-            "seq2seq", "seq2seq-spl", "seq2seq-sampling", "seq2seq-sampling-spl", "seq2seq-dropout",
-            "seq2seq-dropout-spl", "quaternet", "quaternet-spl", "zero-velocity"]  # fmt: skip
+    rows = [
+        "rnn",
+        "rnn-spl",
+        "rnn-mean",
+        "rnn-per-joint",
+        "rnn-spl-indep",
+        "rnn-spl-random",
+        "rnn-spl-reverse",
+        "seq2seq",
+        "seq2seq-spl",
+        "seq2seq-sampling",
+        "seq2seq-sampling-spl",
+        "seq2seq-dropout",
+        "seq2seq-dropout-spl",
+        "quaternet",
+        "quaternet-spl",
+        "zero-velocity",
+    ]
     for dataset in ("amass", "h36m"):
         assert {f"{dataset}/{row}" for row in rows} <= set(PRESETS)
     assert {"synthetic/rnn-spl", "synthetic/rnn"} <= set(PRESETS)
@@ -26,33 +41,64 @@ def test_preset_loads_and_builds_its_model(name):
     skeleton = get_skeleton({"h36m": "h36m", "cmu": "cmu"}.get(cfg.data.dataset, "smpl"))
     with torch.device("meta"):  # the architecture only, no memory
         model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
-    assert model.feature_size == model.num_joints * {"rotmat": 9, "quat": 4, "expmap": 3, "xyz": 3}[cfg.data.representation]
+    assert (
+        model.feature_size
+        == model.num_joints * {"rotmat": 9, "quat": 4, "expmap": 3, "xyz": 3}[cfg.data.representation]
+    )
     assert model.num_joints == len(skeleton.modelled_joints(cfg.data.representation))
     assert get_protocol(cfg.eval.protocol).accepts_skeleton(skeleton.name) or cfg.data.dataset == "synthetic"
 
 
-@pytest.mark.parametrize("name, fields", [
-    ("h36m/rnn-spl", dict(cell="gru", head="spl", spl_variant="sparse", spl_hidden=64, rep="rotmat", loss="joint_wise", rate=0.98)),
-    ("amass/rnn-spl", dict(cell="lstm", head="spl", spl_variant="dense", spl_hidden=64, rep="rotmat", loss="joint_wise", rate=0.98)),
-    ("amass/seq2seq-sampling-spl", dict(cell="lstm", spl_variant="dense", rep="expmap", loss="joint_wise", rate=0.95)),
-    ("h36m/seq2seq-spl", dict(cell="gru", spl_variant="sparse", spl_hidden=64, rep="expmap", rate=0.95)),
-    ("amass/quaternet-spl", dict(cell="gru", spl_variant="sparse", spl_hidden=128, rep="quat", loss="euler")),
-    ("h36m/quaternet-spl", dict(cell="gru", spl_variant="sparse", spl_hidden=128, rep="quat", loss="euler")),
-    ("amass/rnn", dict(head="dense", loss="mse")),
-    ("amass/rnn-mean", dict(head="dense", loss="mse")),
-    ("amass/rnn-per-joint", dict(head="dense", loss="joint_wise")),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "name, fields",
+    [
+        (
+            "h36m/rnn-spl",
+            dict(
+                cell="gru", head="spl", spl_variant="sparse", spl_hidden=64, rep="rotmat", loss="joint_wise", rate=0.98
+            ),
+        ),
+        (
+            "amass/rnn-spl",
+            dict(
+                cell="lstm", head="spl", spl_variant="dense", spl_hidden=64, rep="rotmat", loss="joint_wise", rate=0.98
+            ),
+        ),
+        (
+            "amass/seq2seq-sampling-spl",
+            dict(cell="lstm", spl_variant="dense", rep="expmap", loss="joint_wise", rate=0.95),
+        ),
+        ("h36m/seq2seq-spl", dict(cell="gru", spl_variant="sparse", spl_hidden=64, rep="expmap", rate=0.95)),
+        ("amass/quaternet-spl", dict(cell="gru", spl_variant="sparse", spl_hidden=128, rep="quat", loss="euler")),
+        ("h36m/quaternet-spl", dict(cell="gru", spl_variant="sparse", spl_hidden=128, rep="quat", loss="euler")),
+        ("amass/rnn", dict(head="dense", loss="mse")),
+        ("amass/rnn-mean", dict(head="dense", loss="mse")),
+        ("amass/rnn-per-joint", dict(head="dense", loss="joint_wise")),
+    ],
+)
 def test_table4_and_spec6_settings(name, fields):
     cfg = load_config(name)
     m, d, t = cfg.model, cfg.data, cfg.train
-    got = dict(cell=m.cell, head=m.head, spl_variant=m.spl_variant, spl_hidden=m.spl_hidden, rep=d.representation,
-               loss=t.loss, rate=t.decay_rate)  # fmt: skip
+    got = dict(
+        cell=m.cell,
+        head=m.head,
+        spl_variant=m.spl_variant,
+        spl_hidden=m.spl_hidden,
+        rep=d.representation,
+        loss=t.loss,
+        rate=t.decay_rate,
+    )
     assert {k: got[k] for k in fields} == fields
 
 
 def test_quaternet_training_settings():
     cfg = load_config("amass/quaternet")
-    assert (cfg.data.normalization, cfg.train.decay, cfg.train.decay_rate, cfg.train.clip) == ("none", "epoch", 0.96, 0.1)
+    assert (cfg.data.normalization, cfg.train.decay, cfg.train.decay_rate, cfg.train.clip) == (
+        "none",
+        "epoch",
+        0.96,
+        0.1,
+    )
     assert cfg.model.teacher_forcing_decay == 0.98
 
 
@@ -69,8 +115,9 @@ def test_schedules_still_train_at_the_first_validation(name):
 
     cfg = load_config(name)
     t, window = cfg.train, cfg.data.seed_frames + cfg.data.target_frames
-    sampler = WindowSampler([window] * TRAIN_SEQUENCES[cfg.data.dataset], window=window,
-                            batch_size=cfg.data.batch_size, seed=0)  # fmt: skip
+    sampler = WindowSampler(
+        [window] * TRAIN_SEQUENCES[cfg.data.dataset], window=window, batch_size=cfg.data.batch_size, seed=0
+    )
     step = t.validate_every
     epoch = step // sampler.steps_per_epoch()
     lr = learning_rate(step, epoch, base=t.lr, mode=t.decay, rate=t.decay_rate, every=t.decay_every)
@@ -97,15 +144,18 @@ def test_override_changes_the_value():
     assert (cfg.train.lr, cfg.model.hidden, cfg.data.windows) == (5e-4, 512, "uniform")
 
 
-@pytest.mark.parametrize("override, message", [
-    ("train.lrr=1", "unknown key 'train.lrr'"),
-    ("nosection.x=1", "unknown key 'nosection'"),
-    ("train.lr=fast", "'train.lr'"),
-    ("model.hidden=1.5", "'model.hidden'"),
-    ("model.cell=rnn", "cell"),
-    ("data.representation=euler", "data.representation"),
-    ("train.lr", "expected key=value"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("train.lrr=1", "unknown key 'train.lrr'"),
+        ("nosection.x=1", "unknown key 'nosection'"),
+        ("train.lr=fast", "'train.lr'"),
+        ("model.hidden=1.5", "'model.hidden'"),
+        ("model.cell=rnn", "cell"),
+        ("data.representation=euler", "data.representation"),
+        ("train.lr", "expected key=value"),
+    ],
+)
 def test_bad_overrides_raise_input_error_naming_the_key(override, message):
     with pytest.raises(InputError, match=message.replace(".", r"\.").replace("(", r"\(")):
         load_config("amass/rnn-spl", [override])
@@ -141,16 +191,19 @@ def test_dict_and_yaml_round_trip(tmp_path):
     assert preset_path("amass/rnn").name == "rnn.yaml"
 
 
-@pytest.mark.parametrize("overrides, message", [
-    (["train.lr_milestones=[]", "train.lr_values=[]"], "needs train.lr_milestones"),
-    (["train.lr_milestones=[10, 5]", "train.lr_values=[1e-4, 1e-5]"], "increasing order"),
-    (["train.lr_milestones=[10]", "train.lr_values=[]"], "same length"),
-    (["train.lr_milestones=[10]", "train.lr_values=[-1.0]"], "positive learning rates"),
-    (["train.weight_decay=-1e-4"], "weight_decay"),
-    (["data.time_reversal=1.5"], "time_reversal"),
-    (["data.windows=every"], "data.windows"),
-    (["model.simlpe_frames=0"], "simlpe_frames"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        (["train.lr_milestones=[]", "train.lr_values=[]"], "needs train.lr_milestones"),
+        (["train.lr_milestones=[10, 5]", "train.lr_values=[1e-4, 1e-5]"], "increasing order"),
+        (["train.lr_milestones=[10]", "train.lr_values=[]"], "same length"),
+        (["train.lr_milestones=[10]", "train.lr_values=[-1.0]"], "positive learning rates"),
+        (["train.weight_decay=-1e-4"], "weight_decay"),
+        (["data.time_reversal=1.5"], "time_reversal"),
+        (["data.windows=every"], "data.windows"),
+        (["model.simlpe_frames=0"], "simlpe_frames"),
+    ],
+)
 def test_simlpe_recipe_fields_are_validated(overrides, message):
     with pytest.raises(InputError, match=message):
         load_config("h36m3d/simlpe", overrides)

@@ -21,7 +21,9 @@ def _free_port() -> int:
 
 
 def _worker(rank: int, world: int, port: int, cfg, run_dir: str) -> None:
-    os.environ.update(MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port), RANK=str(rank), WORLD_SIZE=str(world), LOCAL_RANK=str(rank))
+    os.environ.update(
+        MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port), RANK=str(rank), WORLD_SIZE=str(world), LOCAL_RANK=str(rank)
+    )
     torch.set_num_threads(1)
     from posecast.training.experiment import train_experiment
 
@@ -35,9 +37,12 @@ def test_shards_are_disjoint_and_cover_the_batch():
 
 def test_two_processes_match_one(tiny_config, tmp_path):
     # No dropout: each rank draws its own masks, so only deterministic models can match exactly.
-    cfg = tiny_config("model.input_dropout=0", "train.max_steps=6", "train.validate_every=3", "train.checkpoint_every=3")
-    context = mp.start_processes(_worker, args=(2, _free_port(), cfg, str(tmp_path / "ddp")), nprocs=2, join=False,
-                                 start_method="spawn")  # fmt: skip
+    cfg = tiny_config(
+        "model.input_dropout=0", "train.max_steps=6", "train.validate_every=3", "train.checkpoint_every=3"
+    )
+    context = mp.start_processes(
+        _worker, args=(2, _free_port(), cfg, str(tmp_path / "ddp")), nprocs=2, join=False, start_method="spawn"
+    )
     deadline = time.monotonic() + 300
     while not context.join(timeout=5):
         if time.monotonic() > deadline:

@@ -15,7 +15,14 @@ def forecaster(request, synthetic_store):
     torch.manual_seed(0)
     model = build_model(cfg, skeleton="smpl", rep=request.param)
     normalizer = fit_normalizer(store, rep=request.param, mode="std")
-    return Forecaster(model, model_config=cfg, skeleton="smpl", rep=request.param, normalizer=normalizer, meta={"dataset": "synthetic"})
+    return Forecaster(
+        model,
+        model_config=cfg,
+        skeleton="smpl",
+        rep=request.param,
+        normalizer=normalizer,
+        meta={"dataset": "synthetic"},
+    )
 
 
 def _seed(synthetic_store, n=3, frames=20):
@@ -51,7 +58,9 @@ def test_the_seed_must_match_the_skeleton(forecaster):
 def test_load_a_run_folder_and_reject_other_files(tiny_config, tmp_path):
     from posecast.training.experiment import build_trainer
 
-    trainer, forecaster, store = build_trainer(tiny_config("train.max_steps=4"), run_dir=tmp_path / "run", progress=False)
+    trainer, forecaster, store = build_trainer(
+        tiny_config("train.max_steps=4"), run_dir=tmp_path / "run", progress=False
+    )
     trainer.fit()
     seed = torch.from_numpy(store.gather([0], [0], 20))
     torch.testing.assert_close(Forecaster.load(tmp_path / "run").predict(seed, 4), forecaster.predict(seed, 4))

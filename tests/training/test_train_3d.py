@@ -14,9 +14,18 @@ from posecast.forecaster import Forecaster
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import get_skeleton
 
-TINY = ["model.hidden=16", "model.embed=8", "model.spl_hidden=4", "model.head_hidden=8", "train.max_steps=6",
-        "train.validate_every=3", "train.checkpoint_every=3", "train.log_every=3", "train.device=cpu",
-        "data.batch_size=4"]  # fmt: skip
+TINY = [
+    "model.hidden=16",
+    "model.embed=8",
+    "model.spl_hidden=4",
+    "model.head_hidden=8",
+    "train.max_steps=6",
+    "train.validate_every=3",
+    "train.checkpoint_every=3",
+    "train.log_every=3",
+    "train.device=cpu",
+    "data.batch_size=4",
+]
 
 
 def _train(preset: str, store, out, *extra: str) -> None:
@@ -28,7 +37,9 @@ def _train(preset: str, store, out, *extra: str) -> None:
 def test_xyz_features_are_the_position_joints_in_metres():
     skel = get_skeleton("h36m")
     expmap = torch.zeros(2, 3, 32, 3, dtype=torch.float64)
-    expmap[..., list(skel.major_joints), :] = torch.randn(2, 3, 21, 3, dtype=torch.float64) * 0.3  # the others are 0 in H3.6M
+    expmap[..., list(skel.major_joints), :] = (
+        torch.randn(2, 3, 21, 3, dtype=torch.float64) * 0.3
+    )  # the others are 0 in H3.6M
     features = to_features(expmap, skel, "xyz")  # (B, T, 66)
     assert features.shape == (2, 3, 66)
     mm = skel.positions_mm(expmap_to_rotmat(expmap))
@@ -59,7 +70,12 @@ def test_a_rotation_run_scores_on_the_3d_protocols(small_h36m_store, tmp_path, c
         out = tmp_path / f"{protocol}.json"
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            assert main(["evaluate", str(run), "--protocol", protocol, "--data", str(small_h36m_store), "--json", str(out)]) == 0
+            assert (
+                main(
+                    ["evaluate", str(run), "--protocol", protocol, "--data", str(small_h36m_store), "--json", str(out)]
+                )
+                == 0
+            )
         assert json.loads(out.read_text())["average"]["mpjpe"][0] > 0
     capsys.readouterr()
     xyz = tmp_path / "xyz"

@@ -17,8 +17,16 @@ from posecast.training.trainer import Trainer
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")  # the small store lacks most actions
 
 SIMLPE_PRESETS = [p for p in list_presets() if p.startswith("h36m3d/simlpe")]
-SMALL = ["model.simlpe_blocks=2", "model.spl_hidden=4", "data.batch_size=8", "train.max_steps=6",
-         "train.lr_milestones=[3]", "train.checkpoint_every=2", "train.log_every=1", "train.device=cpu"]  # fmt: skip
+SMALL = [
+    "model.simlpe_blocks=2",
+    "model.spl_hidden=4",
+    "data.batch_size=8",
+    "train.max_steps=6",
+    "train.lr_milestones=[3]",
+    "train.checkpoint_every=2",
+    "train.log_every=1",
+    "train.device=cpu",
+]
 
 
 def test_every_simlpe_preset_is_there():
@@ -28,9 +36,21 @@ def test_every_simlpe_preset_is_there():
 def test_the_recipe_is_spec_8():
     cfg = load_config("h36m3d/simlpe")
     d, t = cfg.data, cfg.train
-    assert (d.representation, d.normalization, d.seed_frames, d.target_frames, d.batch_size) == ("xyz", "none", 50, 10, 256)
+    assert (d.representation, d.normalization, d.seed_frames, d.target_frames, d.batch_size) == (
+        "xyz",
+        "none",
+        50,
+        10,
+        256,
+    )
     assert (d.windows, d.time_reversal) == ("all", 0.5)
-    assert (t.loss, t.lr, t.decay, t.lr_milestones, t.lr_values) == ("position_velocity", 3e-4, "piecewise", [30000], [1e-5])
+    assert (t.loss, t.lr, t.decay, t.lr_milestones, t.lr_values) == (
+        "position_velocity",
+        3e-4,
+        "piecewise",
+        [30000],
+        [1e-5],
+    )
     assert (t.weight_decay, t.max_steps, t.patience, t.clip) == (1e-4, 40000, 0, 0)
     spl = load_config("h36m3d/simlpe-spl")
     assert (spl.model.head, spl.model.simlpe_head_on) == ("spl", "frames")
@@ -53,12 +73,29 @@ def test_each_preset_trains_a_few_steps_and_scores_in_mm(preset, small_h36m_stor
     steps = [e for e in log if "loss" in e]
     assert [e["step"] for e in steps] == [1, 2, 3, 4, 5, 6]
     lrs = [e["lr"] for e in steps]
-    assert lrs[:3] == [pytest.approx(3e-4)] * 3 and lrs[3:] == [pytest.approx(load_config(preset).train.lr_values[0])] * 3
+    assert (
+        lrs[:3] == [pytest.approx(3e-4)] * 3 and lrs[3:] == [pytest.approx(load_config(preset).train.lr_values[0])] * 3
+    )
     result = json.loads((run / "eval" / "h36m-3d-256.json").read_text())
     assert result["unit"] == "mm" and all(v > 0 for v in result["average"]["mpjpe"])
     png = tmp_path / "pred.png"  # render draws a positions model's own joints
-    assert main(["render", "--checkpoint", str(run), "--protocol", "h36m-3d-256", "--data", str(small_h36m_store),
-                 "--out", str(png)]) == 0 and png.stat().st_size > 0  # fmt: skip
+    assert (
+        main(
+            [
+                "render",
+                "--checkpoint",
+                str(run),
+                "--protocol",
+                "h36m-3d-256",
+                "--data",
+                str(small_h36m_store),
+                "--out",
+                str(png),
+            ]
+        )
+        == 0
+        and png.stat().st_size > 0
+    )
 
 
 def _small(store, *extra):
@@ -113,7 +150,10 @@ def test_same_seed_same_numbers_and_resume_is_bit_identical(small_h36m_store, tm
     again, _, _ = build_trainer(cfg, run_dir=tmp_path / "cut", resume=True, progress=False)
     assert again.resume() == 4
     again.fit()
-    full_w, cut_w = _weights(tmp_path / "full" / "checkpoints" / "last.pt"), _weights(tmp_path / "cut" / "checkpoints" / "last.pt")
+    full_w, cut_w = (
+        _weights(tmp_path / "full" / "checkpoints" / "last.pt"),
+        _weights(tmp_path / "cut" / "checkpoints" / "last.pt"),
+    )
     for key, value in full_w.items():
         torch.testing.assert_close(cut_w[key], value, rtol=0, atol=0)
 
@@ -121,14 +161,29 @@ def test_same_seed_same_numbers_and_resume_is_bit_identical(small_h36m_store, tm
 def test_cached_xyz_windows_equal_the_converted_ones(small_h36m_store, tmp_path):
     from posecast.training.batches import TrainBatches
 
-    trainer, _, _ = build_trainer(_small(small_h36m_store, "data.time_reversal=0.5"), run_dir=tmp_path / "run",
-                                  progress=False)  # fmt: skip
+    trainer, _, _ = build_trainer(
+        _small(small_h36m_store, "data.time_reversal=0.5"), run_dir=tmp_path / "run", progress=False
+    )
     cached = trainer.batches
     assert cached._cache is not None  # xyz: cached by default
-    fresh = TrainBatches(cached.store, record_ids=cached.record_ids, sampler=type(cached.sampler)(
-        [cached.store.poses(int(r)).shape[0] for r in cached.record_ids], window=60, batch_size=8, seed=cached.sampler.seed,
-        mode="all", time_reversal=0.5), skeleton=cached.skeleton, rep="xyz", normalizer=cached.normalizer,
-        seed_frames=50, target_frames=10, cache=False)  # fmt: skip
+    fresh = TrainBatches(
+        cached.store,
+        record_ids=cached.record_ids,
+        sampler=type(cached.sampler)(
+            [cached.store.poses(int(r)).shape[0] for r in cached.record_ids],
+            window=60,
+            batch_size=8,
+            seed=cached.sampler.seed,
+            mode="all",
+            time_reversal=0.5,
+        ),
+        skeleton=cached.skeleton,
+        rep="xyz",
+        normalizer=cached.normalizer,
+        seed_frames=50,
+        target_frames=10,
+        cache=False,
+    )
     for _ in range(3):
         for a, b in zip(cached.next_batch(), fresh.next_batch()):
             torch.testing.assert_close(a, b, rtol=0, atol=1e-6)

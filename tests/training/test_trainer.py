@@ -54,11 +54,27 @@ def _mse(pred, target):
 
 
 def _trainer(tmp_path, model, **overrides):
-    cfg = TrainConfig(**{"lr": 0.05, "max_steps": 30, "validate_every": 10, "checkpoint_every": 5, "patience": 3,
-                         "log_every": 5, **overrides})  # fmt: skip
+    cfg = TrainConfig(
+        **{
+            "lr": 0.05,
+            "max_steps": 30,
+            "validate_every": 10,
+            "checkpoint_every": 5,
+            "patience": 3,
+            "log_every": 5,
+            **overrides,
+        }
+    )
     torch.manual_seed(0)
-    return Trainer(model, batches=Batches(), config=cfg, run_dir=tmp_path, loss_fn=_mse,
-                   validate_fn=lambda m: float(m.layer.weight.sub(2 * torch.eye(3)).abs().sum()), progress=False)
+    return Trainer(
+        model,
+        batches=Batches(),
+        config=cfg,
+        run_dir=tmp_path,
+        loss_fn=_mse,
+        validate_fn=lambda m: float(m.layer.weight.sub(2 * torch.eye(3)).abs().sum()),
+        progress=False,
+    )
 
 
 def test_stand_in_learns_and_logs(tmp_path):
@@ -69,7 +85,8 @@ def test_stand_in_learns_and_logs(tmp_path):
     losses = [line["loss"] for line in lines if "loss" in line and "validation" not in line]
     assert losses[-1] < 0.2 * losses[0]
     assert [line["validation"] for line in lines if "validation" in line] == sorted(
-        line["validation"] for line in lines if "validation" in line)[::-1]
+        line["validation"] for line in lines if "validation" in line
+    )[::-1]
     assert {"last.pt", "best.pt"} <= {p.name for p in (tmp_path / "checkpoints").iterdir()}
 
 
@@ -95,7 +112,9 @@ def test_early_stopping_restores_the_best_weights(tmp_path):
         seen[score] = {k: v.clone() for k, v in m.state_dict().items()}
         return score
 
-    trainer = Trainer(model, batches=Batches(), config=cfg, run_dir=tmp_path, loss_fn=_mse, validate_fn=validate, progress=False)
+    trainer = Trainer(
+        model, batches=Batches(), config=cfg, run_dir=tmp_path, loss_fn=_mse, validate_fn=validate, progress=False
+    )
     result = trainer.fit()
     assert result.stopped_early and result.step == 10 and result.best_step == 4 and result.best_score == 4.0
     for key, value in model.state_dict().items():
@@ -113,8 +132,14 @@ def test_an_epoch_is_the_batch_sources_pass_unless_configured(tmp_path):
         def on_epoch_end(self):
             self.epochs += 1
 
-    make = lambda **kw: Trainer(Decaying(), batches=Pass(), config=TrainConfig(max_steps=21, validate_every=0, **kw),  # noqa: E731
-                                run_dir=tmp_path, loss_fn=_mse, progress=False)  # fmt: skip
+    make = lambda **kw: Trainer(
+        Decaying(),
+        batches=Pass(),
+        config=TrainConfig(max_steps=21, validate_every=0, **kw),  # noqa: E731
+        run_dir=tmp_path,
+        loss_fn=_mse,
+        progress=False,
+    )
     trainer = make(decay="epoch", decay_rate=0.5)
     assert trainer.steps_per_epoch == 7  # not one step: per-epoch decays would run 7× too fast
     trainer.fit()
@@ -127,8 +152,15 @@ def test_model_without_parameters_is_only_validated(tmp_path):
         def forward(self, seed, target):
             return ModelOutput(target, target, target.new_zeros(()))
 
-    trainer = Trainer(Still(), batches=Batches(), config=TrainConfig(max_steps=10), run_dir=tmp_path, loss_fn=_mse,
-                      validate_fn=lambda m: 3.0, progress=False)  # fmt: skip
+    trainer = Trainer(
+        Still(),
+        batches=Batches(),
+        config=TrainConfig(max_steps=10),
+        run_dir=tmp_path,
+        loss_fn=_mse,
+        validate_fn=lambda m: 3.0,
+        progress=False,
+    )
     result = trainer.fit()
     assert (result.step, result.best_score) == (0, 3.0)
 
@@ -152,8 +184,9 @@ def test_short_training_lowers_the_loss_and_validation(tiny_config, tmp_path):
 
 @pytest.mark.parametrize("workers", [0, 1])
 def test_resume_after_a_kill_gives_the_same_weights(tiny_config, tmp_path, monkeypatch, workers):
-    cfg = tiny_config("train.max_steps=10", "train.validate_every=3", "train.checkpoint_every=3",
-                      f"train.num_workers={workers}")  # dropout stays on: its RNG state must resume too
+    cfg = tiny_config(
+        "train.max_steps=10", "train.validate_every=3", "train.checkpoint_every=3", f"train.num_workers={workers}"
+    )  # dropout stays on: its RNG state must resume too
     full, _, _ = build_trainer(cfg, run_dir=tmp_path / "full", progress=False)
     full.fit()
 
@@ -192,13 +225,30 @@ def test_loss_auto_uses_the_models_default(tiny_config, tmp_path):
     assert math.isfinite(trainer.fit().best_score)
 
 
-@pytest.mark.parametrize("overrides", [
-    ["model.backbone=seq2seq", "model.seq2seq_variant=sampling", "data.representation=expmap", "train.loss=joint_wise"],
-    ["model.backbone=quaternet", "model.num_layers=2", "model.spl_hidden=4", "data.representation=quat",
-     "data.normalization=none", "train.loss=euler", "train.decay=epoch", "train.decay_rate=0.96", "train.clip=0.1"],
-    ["model.backbone=rnn", "model.head=dense", "model.head_hidden=8", "train.loss=mse"],
-    ["model.backbone=zero_velocity"],
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        [
+            "model.backbone=seq2seq",
+            "model.seq2seq_variant=sampling",
+            "data.representation=expmap",
+            "train.loss=joint_wise",
+        ],
+        [
+            "model.backbone=quaternet",
+            "model.num_layers=2",
+            "model.spl_hidden=4",
+            "data.representation=quat",
+            "data.normalization=none",
+            "train.loss=euler",
+            "train.decay=epoch",
+            "train.decay_rate=0.96",
+            "train.clip=0.1",
+        ],
+        ["model.backbone=rnn", "model.head=dense", "model.head_hidden=8", "train.loss=mse"],
+        ["model.backbone=zero_velocity"],
+    ],
+)
 def test_every_backbone_trains_a_few_steps(tiny_config, tmp_path, overrides):
     cfg = tiny_config("train.max_steps=3", "train.validate_every=3", *overrides)
     trainer, forecaster, _ = build_trainer(cfg, run_dir=tmp_path, progress=False)

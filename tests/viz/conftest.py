@@ -26,8 +26,10 @@ def make_checkpoints(folder: Path) -> list[Path]:
     torch.manual_seed(0)
     skel = get_skeleton("smpl")
     paths = []
-    configs = {"zero-velocity": ModelConfig(backbone="zero_velocity"),
-               "rnn": ModelConfig(backbone="rnn", hidden=16, embed=16, head="dense", head_hidden=16)}  # fmt: skip
+    configs = {
+        "zero-velocity": ModelConfig(backbone="zero_velocity"),
+        "rnn": ModelConfig(backbone="rnn", hidden=16, embed=16, head="dense", head_hidden=16),
+    }
     for name, cfg in configs.items():
         model = build_model(cfg, skeleton="smpl", rep="rotmat")
         normalizer = Normalizer("none").fit(np.zeros((4, skel.num_major * 9), np.float32))
@@ -36,7 +38,9 @@ def make_checkpoints(folder: Path) -> list[Path]:
     return paths
 
 
-def make_predictions(path: Path, *, n: int = 3, seed_frames: int = 5, frames: int = 7, rng_seed: int = 0, target_seed: int = 0) -> Path:
+def make_predictions(
+    path: Path, *, n: int = 3, seed_frames: int = 5, frames: int = 7, rng_seed: int = 0, target_seed: int = 0
+) -> Path:
     """A predictions file of the 'posecast score' layout (SMPL rotmat of the major joints) with actions."""
     skel = get_skeleton("smpl")
 

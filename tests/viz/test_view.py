@@ -52,7 +52,9 @@ def test_positions_survive_the_encoding_within_half_a_step(view_inputs):
     blocks = decode_positions(data)
     assert len(blocks) == len(expected) == 4 * 4  # 4 windows × (seed, truth, 2 models)
     for got, want in zip(blocks, expected):
-        np.testing.assert_allclose(got, np.clip(want, -32000 * data["step"], 32000 * data["step"]), atol=0.51 * data["step"])
+        np.testing.assert_allclose(
+            got, np.clip(want, -32000 * data["step"], 32000 * data["step"]), atol=0.51 * data["step"]
+        )
     assert data["step"] < 1e-3  # sub-millimetre for a body of ~4 thigh units
 
 
@@ -68,8 +70,17 @@ def test_window_errors_are_the_protocols_positional_metric(view_inputs):
     positional = per_frame_metrics(pred, target, skel)["positional"].mean(axis=1)  # (N,)
     shown = [w["errors"]["rnn"] for w in data["windows"]]
     np.testing.assert_allclose(shown, positional, rtol=1e-6)
-    assert [w["action"] for w in data["windows"]] == ["test"] * 4 and [w["index"] for w in data["windows"]] == [0, 1, 2, 3]
-    assert data["protocol"] == "amass-spl" and data["models"] == ["zero-velocity", "rnn"] and data["units"] == "thigh units"
+    assert [w["action"] for w in data["windows"]] == ["test"] * 4 and [w["index"] for w in data["windows"]] == [
+        0,
+        1,
+        2,
+        3,
+    ]
+    assert (
+        data["protocol"] == "amass-spl"
+        and data["models"] == ["zero-velocity", "rnn"]
+        and data["units"] == "thigh units"
+    )
 
 
 def test_zero_velocity_starts_at_the_last_seed_pose(view_inputs):
@@ -95,9 +106,16 @@ def test_joint_sides_from_names():
     assert sides["l_knee"] == 1 and sides["r_knee"] == -1 and sides["spine1"] == 0
     h36m = get_skeleton("h36m")
     assert sum(s == 1 for s in joint_sides(h36m)) == sum(s == -1 for s in joint_sides(h36m)) > 5
-    bvh = skeleton_from_dict({"name": "b", "joint_names": ["Hips", "LeftUpLeg", "RightUpLeg", "mixamorig:LeftArm", "Spine"],
-                              "parents": [-1, 0, 0, 0, 0], "offsets": [[0, 0, 0], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, 1, 0]],
-                              "major_joints": [1, 2, 3, 4], "composition": "right"})  # fmt: skip
+    bvh = skeleton_from_dict(
+        {
+            "name": "b",
+            "joint_names": ["Hips", "LeftUpLeg", "RightUpLeg", "mixamorig:LeftArm", "Spine"],
+            "parents": [-1, 0, 0, 0, 0],
+            "offsets": [[0, 0, 0], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, 1, 0]],
+            "major_joints": [1, 2, 3, 4],
+            "composition": "right",
+        }
+    )
     assert joint_sides(bvh) == [0, 1, -1, 1, 0]
 
 
@@ -127,7 +145,16 @@ def test_windows_are_spread_over_the_set():
 
 def test_cli_writes_the_page(tmp_path, view_inputs, capsys):
     out = tmp_path / "v.html"
-    argv = ["view", *map(str, view_inputs["checkpoints"]), "--data", str(view_inputs["store"].path), "--windows", "2", "--out", str(out)]
+    argv = [
+        "view",
+        *map(str, view_inputs["checkpoints"]),
+        "--data",
+        str(view_inputs["store"].path),
+        "--windows",
+        "2",
+        "--out",
+        str(out),
+    ]
     assert main(argv) == 0
     data = page_json(out.read_text())
     assert len(data["windows"]) == 2 and data["note"] == "2 of the 4 windows" and data["protocol"] == "amass-spl"
@@ -137,14 +164,32 @@ def test_cli_writes_the_page(tmp_path, view_inputs, capsys):
 def test_cli_baselines_beside_checkpoints_or_alone(tmp_path, view_inputs):
     store = str(view_inputs["store"].path)
     out = tmp_path / "v.html"
-    assert main(["view", str(view_inputs["checkpoints"][1]), "--baseline", "zero-velocity", "--baseline", "constant-velocity",
-                 "--data", store, "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "view",
+                str(view_inputs["checkpoints"][1]),
+                "--baseline",
+                "zero-velocity",
+                "--baseline",
+                "constant-velocity",
+                "--data",
+                store,
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     data = page_json(out.read_text())
     assert data["models"] == ["rnn", "zero-velocity", "constant-velocity"]
     zero = [w["errors"]["zero-velocity"] for w in data["windows"]]
     ours = page_json(view_inputs["page"].read_text())  # the zero-velocity checkpoint: the same predictions
     np.testing.assert_allclose(zero, [w["errors"]["zero-velocity"] for w in ours["windows"]], rtol=1e-5)
-    assert main(["view", "--baseline", "zero-velocity", "--data", store, "--protocol", "amass-spl", "--out", str(out)]) == 0
+    assert (
+        main(["view", "--baseline", "zero-velocity", "--data", store, "--protocol", "amass-spl", "--out", str(out)])
+        == 0
+    )
     assert page_json(out.read_text())["models"] == ["zero-velocity"]
 
 
@@ -168,17 +213,37 @@ BAD = [
     ("NaN predictions", lambda t, v, m: _view(str(_nan_predictions(t, m)), "--skeleton", "smpl")(t), "NaN"),
     ("checkpoint without data", lambda t, v, m: _view(str(v["checkpoints"][0]))(t), "--data"),
     ("out not html", lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", out="v.png")(t), ".html"),
-    ("out under a file", lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", out="q.npz/v.html")(m(t / "q.npz").parent),
-     "cannot write"),
-    ("zero windows", lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--windows", "0")(t), "--windows"),
+    (
+        "out under a file",
+        lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", out="q.npz/v.html")(m(t / "q.npz").parent),
+        "cannot write",
+    ),
+    (
+        "zero windows",
+        lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--windows", "0")(t),
+        "--windows",
+    ),
     ("mixed sources", lambda t, v, m: _view(str(v["checkpoints"][0]), str(m(t / "p.npz")))(t), "not both"),
-    ("other targets", lambda t, v, m: _view(str(m(t / "a.npz")), str(m(t / "b.npz", target_seed=5)), "--skeleton", "smpl")(t),
-     "another target"),
-    ("unknown protocol", lambda t, v, m: _view(str(v["checkpoints"][0]), "--data", str(v["store"].path), "--protocol", "nope")(t),
-     "unknown protocol"),
-    ("baseline with files", lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--baseline", "zero-velocity")(t),
-     "--baseline"),
-    ("baseline without protocol", lambda t, v, m: _view("--baseline", "zero-velocity", "--data", str(v["store"].path))(t), "--protocol"),
+    (
+        "other targets",
+        lambda t, v, m: _view(str(m(t / "a.npz")), str(m(t / "b.npz", target_seed=5)), "--skeleton", "smpl")(t),
+        "another target",
+    ),
+    (
+        "unknown protocol",
+        lambda t, v, m: _view(str(v["checkpoints"][0]), "--data", str(v["store"].path), "--protocol", "nope")(t),
+        "unknown protocol",
+    ),
+    (
+        "baseline with files",
+        lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--baseline", "zero-velocity")(t),
+        "--baseline",
+    ),
+    (
+        "baseline without protocol",
+        lambda t, v, m: _view("--baseline", "zero-velocity", "--data", str(v["store"].path))(t),
+        "--protocol",
+    ),
     ("negative fps", lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--fps", "-5")(t), "--fps"),
     ("nothing to view", lambda t, v, m: _view()(t), "at least one SOURCE"),
     ("predictions without target", lambda t, v, m: _view(str(_no_target(t)), "--skeleton", "smpl")(t), "target"),
@@ -241,7 +306,10 @@ def test_h36m_page_of_256_windows_and_3_models_is_small(tmp_path, h36m_dir):
         warnings.simplefilter("ignore")  # actions whose files the shared copy lacks
         samples = protocol_samples(h36m_dir, "h36m-3d-256")
     skel = samples.scoring_skeleton()
-    models = {name: baseline_forecaster(name, skeleton=skel, protocol="h36m-3d-256") for name in ("zero-velocity", "constant-velocity")}
+    models = {
+        name: baseline_forecaster(name, skeleton=skel, protocol="h36m-3d-256")
+        for name in ("zero-velocity", "constant-velocity")
+    }
     models["zero-velocity-2"] = models["zero-velocity"]
     view_set = forecasters_view_set(models, samples, data=str(h36m_dir), windows=256)
     page = write_view(tmp_path / "h36m.html", view_set)
@@ -252,7 +320,9 @@ def test_h36m_page_of_256_windows_and_3_models_is_small(tmp_path, h36m_dir):
     assert data["units"] == "mm" and data["metric"].startswith("MPJPE")
     # the mean of the window errors is the protocol's MPJPE of the predicted joints on the same windows
     pick = pick_windows(len(samples.seed), 256)
-    shown_windows = dataclasses.replace(samples, seed=samples.seed[pick], target=samples.target[pick], actions=samples.actions[pick])
+    shown_windows = dataclasses.replace(
+        samples, seed=samples.seed[pick], target=samples.target[pick], actions=samples.actions[pick]
+    )
     result = evaluate_samples(models["zero-velocity"], shown_windows)
     shown = np.mean([w["errors"]["zero-velocity"] for w in data["windows"]])
     np.testing.assert_allclose(shown, np.mean(result["per_frame"][f"mpjpe{len(skel.position_joints)}"]), rtol=1e-6)

@@ -14,9 +14,17 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-                  "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update",
-                  "--disable-sync"]  # fmt: skip
+CHROMIUM_FLAGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 def _chromium() -> str | None:
@@ -27,12 +35,17 @@ def _chromium() -> str | None:
 def browser():
     path = _chromium()
     if path is None:
-        pytest.skip("no chromium on PATH (apt-get install chromium, or set POSECAST_CHROMIUM): the viewer's browser tests need one")
-    sync_api = pytest.importorskip("playwright.sync_api", reason="the playwright package is not installed (pip install -e '.[test]')")
+        pytest.skip(
+            "no chromium on PATH (apt-get install chromium, or set POSECAST_CHROMIUM): the viewer's browser tests need one"
+        )
+    sync_api = pytest.importorskip(
+        "playwright.sync_api", reason="the playwright package is not installed (pip install -e '.[test]')"
+    )
     profile = tempfile.mkdtemp(prefix="posecast-chromium-")
     with sync_api.sync_playwright() as p:
-        context = p.chromium.launch_persistent_context(profile, executable_path=path, headless=True, args=CHROMIUM_FLAGS,
-                                                       viewport={"width": 900, "height": 560})  # fmt: skip
+        context = p.chromium.launch_persistent_context(
+            profile, executable_path=path, headless=True, args=CHROMIUM_FLAGS, viewport={"width": 900, "height": 560}
+        )
         yield context
         context.close()
     shutil.rmtree(profile, ignore_errors=True)
@@ -46,7 +59,9 @@ def page(browser, view_inputs):
     tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     tab.on("pageerror", lambda e: errors.append(str(e)))
     tab.goto(view_inputs["page"].resolve().as_uri())
-    tab.wait_for_function("window.posecastView && (window.posecastView.ready || window.posecastView.error)", timeout=60_000)
+    tab.wait_for_function(
+        "window.posecastView && (window.posecastView.ready || window.posecastView.error)", timeout=60_000
+    )
     assert tab.evaluate("window.posecastView.error") is None
     tab.errors = errors
     yield tab
@@ -138,7 +153,9 @@ def test_motion_file_page_draws_without_errors(browser, tmp_path):
 
     skel = get_skeleton("h36m")
     expmap = np.random.default_rng(2).normal(scale=0.2, size=(30, skel.num_joints, 3))
-    out = view([write_bvh(tmp_path / "walk.bvh", expmap, skeleton=skel, fps=25)], out=tmp_path / "v.html", echo=lambda _: None)
+    out = view(
+        [write_bvh(tmp_path / "walk.bvh", expmap, skeleton=skel, fps=25)], out=tmp_path / "v.html", echo=lambda _: None
+    )
     tab = browser.new_page()
     errors = []
     tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)

@@ -36,7 +36,10 @@ def one_line_error(capsys) -> str:
 
 def test_render_prediction_png(tmp_path, predictions):
     out = tmp_path / "p.png"
-    assert main(["render", str(predictions), "--skeleton", "smpl", "--sample", "1", "--every", "3", "--out", str(out)]) == 0
+    assert (
+        main(["render", str(predictions), "--skeleton", "smpl", "--sample", "1", "--every", "3", "--out", str(out)])
+        == 0
+    )
     assert imread(out).shape[:2] == (2 * 300, 3 * 300)  # seed + frames 2, 5; rows prediction, ground truth
 
 
@@ -70,7 +73,15 @@ def test_render_bvh_sequence_gif(tmp_path):
         (["render", "{pred}", "--skeleton", "smpl", "--out", "{tmp}/x.jpg"], "must be .png, .gif or .mp4"),
         (["export", "bvh", "{pred}", "--skeleton", "smpl", "--out", "{tmp}/x.txt"], "must end in .bvh"),
     ],
-    ids=["render-missing", "export-missing", "no-skeleton", "sample", "wrong-skeleton", "render-suffix", "export-suffix"],
+    ids=[
+        "render-missing",
+        "export-missing",
+        "no-skeleton",
+        "sample",
+        "wrong-skeleton",
+        "render-suffix",
+        "export-suffix",
+    ],
 )
 def test_bad_input_exits_2_with_one_line(tmp_path, predictions, capsys, argv, message):
     argv = [a.format(tmp=tmp_path, pred=predictions) for a in argv]
@@ -80,7 +91,23 @@ def test_bad_input_exits_2_with_one_line(tmp_path, predictions, capsys, argv, me
 
 def test_render_real_h36m_file(tmp_path, h36m_dir):
     out = tmp_path / "walk.png"
-    assert main(["render", str(h36m_dir / "S5" / "walking_1.npz"), "--start", "100", "--frames", "20", "--every", "10", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(h36m_dir / "S5" / "walking_1.npz"),
+                "--start",
+                "100",
+                "--frames",
+                "20",
+                "--every",
+                "10",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert imread(out).shape[:2] == (300, 3 * 300)  # frames 0, 10 and the last (19)
 
 
@@ -94,7 +121,9 @@ def test_render_checkpoint_prediction_on_frames_of_a_file(tmp_path):
     config = ModelConfig(backbone="zero_velocity")
     normalizer = Normalizer("none").fit(np.zeros((4, skel.num_major * 3), np.float32))
     model = build_model(config, skeleton="h36m", rep="expmap")
-    ckpt = Forecaster(model, model_config=config, skeleton="h36m", rep="expmap", normalizer=normalizer).save(tmp_path / "zv.pt")
+    ckpt = Forecaster(model, model_config=config, skeleton="h36m", rep="expmap", normalizer=normalizer).save(
+        tmp_path / "zv.pt"
+    )
     expmap = np.random.default_rng(2).normal(scale=0.2, size=(80, skel.num_joints, 3))
     bvh = write_bvh(tmp_path / "s.bvh", expmap, skeleton=skel, fps=25)
     out = tmp_path / "ck.png"
@@ -123,8 +152,12 @@ def test_render_checkpoint_draws_prediction_and_truth_in_one_frame(tmp_path):
     config = ModelConfig(backbone="zero_velocity")
     normalizer = Normalizer("none").fit(np.zeros((4, skel.num_major * 9), np.float32))
     model = build_model(config, skeleton="smpl", rep="rotmat")
-    ckpt = Forecaster(model, model_config=config, skeleton="smpl", rep="rotmat", normalizer=normalizer).save(tmp_path / "zv.pt")
-    args = argparse.Namespace(checkpoint=str(ckpt), protocol="amass-spl", data=str(tmp_path / "store"), sample=0, input=None)
+    ckpt = Forecaster(model, model_config=config, skeleton="smpl", rep="rotmat", normalizer=normalizer).save(
+        tmp_path / "zv.pt"
+    )
+    args = argparse.Namespace(
+        checkpoint=str(ckpt), protocol="amass-spl", data=str(tmp_path / "store"), sample=0, input=None
+    )
     clip = load_clip(args)
     torch.testing.assert_close(clip.tracks["prediction"][0], clip.seed[-1])
     torch.testing.assert_close(clip.tracks["ground truth"][:, 0], torch.eye(3, dtype=torch.float64).expand(60, 3, 3))

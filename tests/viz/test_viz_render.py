@@ -12,7 +12,14 @@ from posecast.errors import InputError
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import get_skeleton
 from posecast.viz import render as render_module
-from posecast.viz.render import detect_up, positions_from_rotations, prediction_tracks, render, render_animation, render_strip
+from posecast.viz.render import (
+    detect_up,
+    positions_from_rotations,
+    prediction_tracks,
+    render,
+    render_animation,
+    render_strip,
+)
 
 
 def random_positions(skel, frames: int, seed: int) -> np.ndarray:
@@ -36,7 +43,9 @@ def test_png_strip_has_the_expected_pixel_size(tmp_path):
     # every=3 → frames 2, 5 and the last (6), after the seed column: 4 columns, 2 rows.
     path = render_strip(tmp_path / "strip.png", tracks, parents=skel.parents, seed=seed, every=3, panel_px=100, dpi=50)
     assert imread(path).shape[:2] == (2 * 100, 4 * 100)
-    path = render_strip(tmp_path / "overlay.png", tracks, parents=skel.parents, layout="overlay", every=3, panel_px=80, dpi=40)
+    path = render_strip(
+        tmp_path / "overlay.png", tracks, parents=skel.parents, layout="overlay", every=3, panel_px=80, dpi=40
+    )
     assert imread(path).shape[:2] == (80, 3 * 80)  # no seed: frames 0, 3, 6
 
 
@@ -61,7 +70,14 @@ def test_mp4_needs_an_encoder(tmp_path, monkeypatch):
 @pytest.mark.skipif(render_module.ffmpeg_path() is None, reason="no ffmpeg encoder (install ffmpeg or imageio-ffmpeg)")
 def test_mp4_written_when_an_encoder_exists(tmp_path):
     skel = get_skeleton("smpl")
-    path = render_animation(tmp_path / "a.mp4", {"sequence": random_positions(skel, 4, 8)}, parents=skel.parents, fps=30, panel_px=80, dpi=40)
+    path = render_animation(
+        tmp_path / "a.mp4",
+        {"sequence": random_positions(skel, 4, 8)},
+        parents=skel.parents,
+        fps=30,
+        panel_px=80,
+        dpi=40,
+    )
     assert path.stat().st_size > 0
 
 
@@ -100,7 +116,16 @@ def test_joint_sides_from_names():
     from posecast.viz.render import joint_sides
 
     assert joint_sides(["pelvis", "l_hip", "r_knee", "LeftUpLeg", "RightArm", "LHand", "RFoot", "Spine", "Head"]) == (
-        "centre", "left", "right", "left", "right", "left", "right", "centre", "centre")  # fmt: skip
+        "centre",
+        "left",
+        "right",
+        "left",
+        "right",
+        "left",
+        "right",
+        "centre",
+        "centre",
+    )
 
 
 def test_camera_looks_across_the_motion():
@@ -131,10 +156,18 @@ def test_right_limbs_are_a_light_tint_and_the_legend_says_so(tmp_path):
     rng = np.random.default_rng(0)
     pose = np.asarray(smpl.offsets)  # any (T, J, 3) positions will do for the colours
     tracks = {"prediction": np.cumsum(pose[None] + 0.01 * rng.normal(size=(4, 24, 3)), axis=1)}
-    scene = _Scene(tracks, parents=smpl.parents, seed=None, layout="side", up="+y", colors=None, joint_names=smpl.joint_names)
-    right = [smpl.joint_names[j] for j, p in enumerate(smpl.parents) if p >= 0 and scene.bone_sides[len([q for q in smpl.parents[:j] if q >= 0])] == "right"]
+    scene = _Scene(
+        tracks, parents=smpl.parents, seed=None, layout="side", up="+y", colors=None, joint_names=smpl.joint_names
+    )
+    right = [
+        smpl.joint_names[j]
+        for j, p in enumerate(smpl.parents)
+        if p >= 0 and scene.bone_sides[len([q for q in smpl.parents[:j] if q >= 0])] == "right"
+    ]
     assert right and all(name.startswith("r_") for name in right)
-    assert _tint("tab:orange", "right") != _tint("tab:orange", "left") and min(_tint("tab:orange", "right")) > min(_tint("tab:orange", "left"))
+    assert _tint("tab:orange", "right") != _tint("tab:orange", "left") and min(_tint("tab:orange", "right")) > min(
+        _tint("tab:orange", "left")
+    )
     out = render_strip(tmp_path / "s.png", tracks, parents=smpl.parents, every=2, joint_names=smpl.joint_names)
     image = imread(out)[..., :3]
     for side in ("left", "right"):

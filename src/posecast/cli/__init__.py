@@ -17,8 +17,20 @@ __all__ = ["main"]
 
 # One entry per sub-command module in this package; each defines register(subparsers), which adds
 # its parser and sets ``func(args) -> int``.
-COMMAND_MODULES = ("score", "baseline", "prepare", "render", "export", "train", "evaluate", "list_cmd", "report", "demo", "view",
-                   "import_cmd")
+COMMAND_MODULES = (
+    "score",
+    "baseline",
+    "prepare",
+    "render",
+    "export",
+    "train",
+    "evaluate",
+    "list_cmd",
+    "report",
+    "demo",
+    "view",
+    "import_cmd",
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -105,8 +117,10 @@ def _check_outputs(args: argparse.Namespace) -> list[Path]:
     for name in _PATH_ARGUMENTS:  # "" would silently mean the current folder
         value = getattr(args, name, None)
         if value == "" or (isinstance(value, list) and "" in value):
-            raise InputError(f"argument {'--' if name in ('out', 'json', 'data', 'raw', 'pred', 'splits', 'checkpoint', 'resume') else ''}"
-                             f"{name} is empty; give a file or folder")  # fmt: skip
+            raise InputError(
+                f"argument {'--' if name in ('out', 'json', 'data', 'raw', 'pred', 'splits', 'checkpoint', 'resume') else ''}"
+                f"{name} is empty; give a file or folder"
+            )
     outputs = []
     if isinstance(getattr(args, "json", None), str):
         outputs.append(check_writable(args.json, what="--json file").parent)
@@ -205,8 +219,10 @@ def _run(args: argparse.Namespace) -> int:
         text = str(err)
         if "can't allocate memory" not in text and "out of memory" not in text.lower():
             raise
-        detail = text[text.find("you tried"):] if "you tried" in text else text.splitlines()[0]
-        return _fail(args.command, f"out of memory (an input or a config is too large for this machine): {detail[:160]}")
+        detail = text[text.find("you tried") :] if "you tried" in text else text.splitlines()[0]
+        return _fail(
+            args.command, f"out of memory (an input or a config is too large for this machine): {detail[:160]}"
+        )
     except KeyboardInterrupt:
         print(f"posecast {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -21,5 +21,7 @@ def add_protocol_options(p: argparse.ArgumentParser, *, data_help: str) -> None:
     """--protocol, --data, --target-frames and --json, as baseline and evaluate take them."""
     p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")
     p.add_argument("--data", required=True, metavar="DIR", help=data_help)
-    p.add_argument("--target-frames", type=positive_int, default=None, help="frames to predict (default: the protocol's)")
+    p.add_argument(
+        "--target-frames", type=positive_int, default=None, help="frames to predict (default: the protocol's)"
+    )
     p.add_argument("--json", default=None, metavar="OUT", help="also write the result as JSON")

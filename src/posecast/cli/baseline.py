@@ -16,7 +16,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "continues its last step) on the protocol's test windows of --data, and print the protocol's table.",
     )
     p.add_argument("name", choices=sorted(BASELINES))
-    add_protocol_options(p, data_help="a prepared store, a raw H3.6M (S1 … S11) or CMU (train/, test/) folder, or 'synthetic'")
+    add_protocol_options(
+        p, data_help="a prepared store, a raw H3.6M (S1 … S11) or CMU (train/, test/) folder, or 'synthetic'"
+    )
     p.set_defaults(func=run)
 
 

@@ -21,10 +21,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         "About two minutes on two CPU cores; deterministic for a seed.",
     )
     p.add_argument("--out", default="posecast-demo", metavar="DIR", help="output folder (default: ./posecast-demo)")
-    p.add_argument("--steps", type=positive_int, default=None, metavar="N", help="training steps of each model (default: the presets' train.max_steps)")
-    p.add_argument("--seed", type=nonnegative_int, default=0, metavar="S", help="seed of the data and of training (default: 0)")
-    p.add_argument("--force", action="store_true",
-                   help="reuse a non-empty DIR: its data, runs and report are replaced once the new ones are complete")  # fmt: skip
+    p.add_argument(
+        "--steps",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="training steps of each model (default: the presets' train.max_steps)",
+    )
+    p.add_argument(
+        "--seed", type=nonnegative_int, default=0, metavar="S", help="seed of the data and of training (default: 0)"
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="reuse a non-empty DIR: its data, runs and report are replaced once the new ones are complete",
+    )
     p.add_argument("--no-progress", action="store_true", help="no training progress bars")
     p.set_defaults(func=run)
 

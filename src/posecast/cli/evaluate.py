@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 
 from posecast.cli._output import add_protocol_options, show_result
-from posecast.forecaster import Forecaster
 from posecast.evaluation.runner import evaluate_forecaster
+from posecast.forecaster import Forecaster
 
 __all__ = ["register", "run"]
 

@@ -28,19 +28,31 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("input", nargs="?", default=None, metavar="INPUT", help="motion file or predictions .npz")
     p.add_argument("--out", required=True, metavar="FILE.bvh")
     p.add_argument("--start", type=nonnegative_int, default=0, help="first frame of a motion file")
-    p.add_argument("--frames", type=positive_int, default=None, help="number of frames of a motion file (default: to the end)")
+    p.add_argument(
+        "--frames", type=positive_int, default=None, help="number of frames of a motion file (default: to the end)"
+    )
     p.add_argument("--sample", type=nonnegative_int, default=0, help="sample index in a predictions file (default 0)")
     p.add_argument("--skeleton", default=None, choices=SKELETON_NAMES, help="skeleton of a predictions file")
-    p.add_argument("--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of a predictions file")
-    p.add_argument("--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)")
-    p.add_argument("--track", default="prediction", choices=("prediction", "target"), help="which track of a predictions file")
+    p.add_argument(
+        "--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of a predictions file"
+    )
+    p.add_argument(
+        "--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)"
+    )
+    p.add_argument(
+        "--track", default="prediction", choices=("prediction", "target"), help="which track of a predictions file"
+    )
     p.add_argument("--no-seed", action="store_true", help="leave the seed frames out of a prediction")
-    p.add_argument("--scale", type=positive_float, default=1.0, help="multiply offsets and positions (thigh units → e.g. cm)")
+    p.add_argument(
+        "--scale", type=positive_float, default=1.0, help="multiply offsets and positions (thigh units → e.g. cm)"
+    )
     p.add_argument("--order", default="ZYX", help="rotation channel order, e.g. ZYX, ZXY, XYZ (default ZYX)")
     p.add_argument("--trans", action="store_true", help="keep the root translation (BVH inputs)")
     p.add_argument("--checkpoint", default=None, metavar="CKPT", help="a checkpoint or run folder to predict with")
     p.add_argument("--protocol", default=None, help="protocol of the sample to predict (with --checkpoint)")
-    p.add_argument("--data", default=None, metavar="DIR", help="prepared store or H3.6M folder (with --checkpoint --protocol)")
+    p.add_argument(
+        "--data", default=None, metavar="DIR", help="prepared store or H3.6M folder (with --checkpoint --protocol)"
+    )
     p.set_defaults(func=run)
 
 
@@ -59,7 +71,14 @@ def run(args: argparse.Namespace) -> int:
     trans = clip.trans.get(label)
     if clip.seed is not None and not args.no_seed:
         local = torch.cat([clip.seed, local], dim=0)
-    path = write_bvh(out, rotmat_to_expmap(local).numpy(), skeleton=clip.skeleton, fps=clip.fps, trans=trans,
-                     scale=args.scale, rotation_order=args.order)  # fmt: skip
+    path = write_bvh(
+        out,
+        rotmat_to_expmap(local).numpy(),
+        skeleton=clip.skeleton,
+        fps=clip.fps,
+        trans=trans,
+        scale=args.scale,
+        rotation_order=args.order,
+    )
     print(f"wrote {path} ({local.shape[0]} frames at {clip.fps:g} fps)")
     return 0

@@ -16,14 +16,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         '"TF count (one RNN bias)" leaves out the second bias vector that torch\'s LSTM/GRU cells carry and '
         "the authors' TensorFlow cells do not, so it is the number the paper gives.",
     )
-    p.add_argument("what", nargs="?", choices=("presets", "models", "protocols"), help="what to list (without it: what can be listed)")
+    p.add_argument(
+        "what",
+        nargs="?",
+        choices=("presets", "models", "protocols"),
+        help="what to list (without it: what can be listed)",
+    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     if args.what is None:
-        print("posecast list presets     the shipped experiment presets\nposecast list models      the registered models with "
-              "parameter counts\nposecast list protocols   the evaluation protocols")
+        print(
+            "posecast list presets     the shipped experiment presets\nposecast list models      the registered models with "
+            "parameter counts\nposecast list protocols   the evaluation protocols"
+        )
         return 0
     print({"presets": _presets, "models": _models, "protocols": _protocols}[args.what](), end="")
     return 0
@@ -40,8 +47,10 @@ def _presets() -> str:
 def _protocols() -> str:
     from posecast.evaluation.protocols import PROTOCOLS
 
-    rows = [(p.name, p.skeleton or "store's", f"{p.fps:g}", f"{p.seed_frames} + {p.target_frames}", p.metric, p.description)
-            for p in PROTOCOLS.values()]  # fmt: skip
+    rows = [
+        (p.name, p.skeleton or "store's", f"{p.fps:g}", f"{p.seed_frames} + {p.target_frames}", p.metric, p.description)
+        for p in PROTOCOLS.values()
+    ]
     header = ("protocol", "skeleton", "fps", "frames", "metric", "")
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header) - 1)]
     return "".join("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1] + "\n" for r in [header, *rows])
@@ -81,10 +90,14 @@ def _models() -> str:
             skeleton = cfg.data.dataset if cfg.data.dataset in ("h36m", "cmu") else "smpl"
             with torch.device("meta"):  # shapes only: counting needs no memory and no initialisation
                 model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
-            rows.append((backbone, name, f"{parameter_count(model):,}", f"{parameter_count(model, one_rnn_bias=True):,}"))
+            rows.append(
+                (backbone, name, f"{parameter_count(model):,}", f"{parameter_count(model, one_rnn_bias=True):,}")
+            )
     header = ("model", "preset (AMASS where there is one)", "parameters", "TF count (one RNN bias)")
     widths = [max(len(r[i]) for r in rows + [header]) for i in range(len(header))]
-    lines = [f"{a:<{widths[0]}}  {b:<{widths[1]}}  {c:>{widths[2]}}  {d:>{widths[3]}}" for a, b, c, d in [header, *rows]]
+    lines = [
+        f"{a:<{widths[0]}}  {b:<{widths[1]}}  {c:>{widths[2]}}  {d:>{widths[3]}}" for a, b, c, d in [header, *rows]
+    ]
     note = (
         "TF count: without the second bias vector of torch's LSTM/GRU cells (the authors' TensorFlow cells have one), "
         "the count the paper reports."

@@ -16,17 +16,41 @@ def register(subparsers) -> None:
         description="Convert every motion file of a raw dataset folder (original formats and .npz copies) into "
         "a prepared store: poses.npy (all frames), trans.npy, index.json. Written atomically.",
     )
-    parser.add_argument("dataset", metavar="DATASET", help="h36m | amass | cmu | bvh (a folder of BVH files sharing one skeleton)")
+    parser.add_argument(
+        "dataset", metavar="DATASET", help="h36m | amass | cmu | bvh (a folder of BVH files sharing one skeleton)"
+    )
     parser.add_argument("--raw", required=True, metavar="DIR", help="the raw dataset folder")
-    parser.add_argument("--out", required=True, metavar="DIR", help="the store folder to write (an existing store is replaced)")
-    parser.add_argument("--splits", metavar="DIR", help="AMASS, BVH: folder with training/validation/test_fnames.txt (SPL's lists)")
+    parser.add_argument(
+        "--out", required=True, metavar="DIR", help="the store folder to write (an existing store is replaced)"
+    )
+    parser.add_argument(
+        "--splits", metavar="DIR", help="AMASS, BVH: folder with training/validation/test_fnames.txt (SPL's lists)"
+    )
     parser.add_argument("--seed", type=int, default=0, help="salt of the deterministic hash split (default 0)")
-    parser.add_argument("--source-fps", type=positive_float, default=None, help="AMASS: source frame rate of files that store none (default 120)")
-    parser.add_argument("--fps", type=positive_float, default=None, help="BVH: frame rate of the store (default 60; 120 Hz keeps every 2nd frame)")
-    parser.add_argument("--major-joints", default=None, metavar="A,B,...",
-                        help="BVH: comma-separated joints the models predict (default every joint but the root)")
-    parser.add_argument("--unit-joint", default=None, metavar="NAME",
-                        help="BVH: the knee joint whose OFFSET (the thigh) is the length unit (default: found by name)")
+    parser.add_argument(
+        "--source-fps",
+        type=positive_float,
+        default=None,
+        help="AMASS: source frame rate of files that store none (default 120)",
+    )
+    parser.add_argument(
+        "--fps",
+        type=positive_float,
+        default=None,
+        help="BVH: frame rate of the store (default 60; 120 Hz keeps every 2nd frame)",
+    )
+    parser.add_argument(
+        "--major-joints",
+        default=None,
+        metavar="A,B,...",
+        help="BVH: comma-separated joints the models predict (default every joint but the root)",
+    )
+    parser.add_argument(
+        "--unit-joint",
+        default=None,
+        metavar="NAME",
+        help="BVH: the knee joint whose OFFSET (the thigh) is the length unit (default: found by name)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)
 
@@ -35,9 +59,18 @@ def run(args: argparse.Namespace) -> int:
     from posecast.data.prepare import prepare  # imported on use: `posecast --help` stays fast
 
     majors = None if args.major_joints is None else [n.strip() for n in args.major_joints.split(",") if n.strip()]
-    report = prepare(args.dataset, raw=args.raw, out=args.out, splits=args.splits, seed=args.seed,
-                     source_fps=args.source_fps, fps=args.fps, major_joints=majors, unit_joint=args.unit_joint,
-                     progress=not args.no_progress)  # fmt: skip
+    report = prepare(
+        args.dataset,
+        raw=args.raw,
+        out=args.out,
+        splits=args.splits,
+        seed=args.seed,
+        source_fps=args.source_fps,
+        fps=args.fps,
+        major_joints=majors,
+        unit_joint=args.unit_joint,
+        progress=not args.no_progress,
+    )
     for line in report.lines():
         print(line)
     return 0

@@ -33,20 +33,39 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("input", nargs="?", default=None, metavar="INPUT", help="motion file or predictions .npz")
     p.add_argument("--out", required=True, metavar="FILE", help="output .png, .gif or .mp4")
-    p.add_argument("--start", type=nonnegative_int, default=0, help="first frame of a motion file (at the reader's rate)")
-    p.add_argument("--frames", type=positive_int, default=None, help="number of frames of a motion file (default: to the end)")
-    p.add_argument("--sample", type=nonnegative_int, default=0, help="sample index in a predictions file or protocol (default 0)")
+    p.add_argument(
+        "--start", type=nonnegative_int, default=0, help="first frame of a motion file (at the reader's rate)"
+    )
+    p.add_argument(
+        "--frames", type=positive_int, default=None, help="number of frames of a motion file (default: to the end)"
+    )
+    p.add_argument(
+        "--sample", type=nonnegative_int, default=0, help="sample index in a predictions file or protocol (default 0)"
+    )
     p.add_argument("--skeleton", default=None, choices=SKELETON_NAMES, help="skeleton of a predictions file")
-    p.add_argument("--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of a predictions file")
-    p.add_argument("--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)")
+    p.add_argument(
+        "--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of a predictions file"
+    )
+    p.add_argument(
+        "--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)"
+    )
     p.add_argument("--checkpoint", default=None, metavar="CKPT", help="a checkpoint or run folder to predict with")
     p.add_argument("--protocol", default=None, help="protocol of the sample to predict (with --checkpoint)")
-    p.add_argument("--data", default=None, metavar="DIR", help="prepared store or H3.6M folder (with --checkpoint --protocol)")
+    p.add_argument(
+        "--data", default=None, metavar="DIR", help="prepared store or H3.6M folder (with --checkpoint --protocol)"
+    )
     p.add_argument("--every", type=positive_int, default=5, help="PNG strip: draw every k-th frame (default 5)")
     p.add_argument("--layout", default="side", choices=("side", "overlay"), help="tracks side by side or overlaid")
-    p.add_argument("--up", default="auto", choices=_UP_CHOICES, help="data axis that points up (default: from the root rotation)")
+    p.add_argument(
+        "--up", default="auto", choices=_UP_CHOICES, help="data axis that points up (default: from the root rotation)"
+    )
     p.add_argument("--trans", action="store_true", help="keep the root translation (BVH inputs)")
-    p.add_argument("--seed-frames", type=nonnegative_int, default=None, help="animation: how many seed frames to play first (default all)")
+    p.add_argument(
+        "--seed-frames",
+        type=nonnegative_int,
+        default=None,
+        help="animation: how many seed frames to play first (default all)",
+    )
     p.set_defaults(func=run)
 
 
@@ -75,7 +94,9 @@ def _checkpoint_clip(args: argparse.Namespace):
     skel = forecaster.skeleton
     proto = get_protocol(args.protocol) if args.protocol else default_protocol(skel.name)
     if not proto.accepts_skeleton(skel.name):
-        raise InputError(f"{args.checkpoint}: model skeleton {skel.name!r} does not match protocol {proto.name} ({proto.skeleton})")
+        raise InputError(
+            f"{args.checkpoint}: model skeleton {skel.name!r} does not match protocol {proto.name} ({proto.skeleton})"
+        )
     if args.data is not None:
         samples = protocol_samples(args.data, proto)
         if not samples.scoring_skeleton().same_joints(skel):
@@ -104,7 +125,9 @@ def _checkpoint_clip(args: argparse.Namespace):
 
     def as_modelled(expmap) -> torch.Tensor:
         # the joints the model predicts, the others (SMPL: the root) at rest, as in the prediction
-        return skel.full_from_major(expmap_to_rotmat(torch.as_tensor(np.asarray(expmap)[:, major], dtype=torch.float64)))
+        return skel.full_from_major(
+            expmap_to_rotmat(torch.as_tensor(np.asarray(expmap)[:, major], dtype=torch.float64))
+        )
 
     seed_rot, truth = as_modelled(seed), as_modelled(target)
     if forecaster.rep == "xyz":  # a positions model (siMLPe): its joints where it puts them, the rest as SPEC §7
@@ -115,8 +138,14 @@ def _checkpoint_clip(args: argparse.Namespace):
         drawn[:, list(skel.position_joints)] = pred_mm.numpy() / skel.mm_per_unit
         for joint, twin in skel.coinciding:
             drawn[:, joint] = drawn[:, twin]
-        return Clip(skeleton=skel, fps=proto.fps, tracks={"ground truth": truth}, seed=seed_rot, source=source,
-                    positions={"prediction": drawn})  # fmt: skip
+        return Clip(
+            skeleton=skel,
+            fps=proto.fps,
+            tracks={"ground truth": truth},
+            seed=seed_rot,
+            source=source,
+            positions={"prediction": drawn},
+        )
     pred = forecaster.predict(seed_t, target.shape[0])[0].to(torch.float64)  # (T, K, 3, 3)
     tracks = {"prediction": skel.full_from_major(project_to_rotation(pred)), "ground truth": truth}
     return Clip(skeleton=skel, fps=proto.fps, tracks=tracks, seed=seed_rot, source=source)

@@ -21,9 +21,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("runs", nargs="+", metavar="RUN")
     p.add_argument("--protocol", default=None, help="which eval/<protocol>.json to read when a run has several")
-    p.add_argument("--layout", choices=sorted(LAYOUTS), default=None, help="default: the protocol's (h36m for H3.6M/CMU Euler, 3d for MPJPE, else long and short)")
-    p.add_argument("--out", default=None, metavar="DIR", help="write report.md, report-<layout>.csv (mean and std columns) "
-                   "and report-<layout>.tex for each layout, pck.png (rotation protocols) and errors.png here")
+    p.add_argument(
+        "--layout",
+        choices=sorted(LAYOUTS),
+        default=None,
+        help="default: the protocol's (h36m for H3.6M/CMU Euler, 3d for MPJPE, else long and short)",
+    )
+    p.add_argument(
+        "--out",
+        default=None,
+        metavar="DIR",
+        help="write report.md, report-<layout>.csv (mean and std columns) "
+        "and report-<layout>.tex for each layout, pck.png (rotation protocols) and errors.png here",
+    )
     p.set_defaults(func=run)
 
 

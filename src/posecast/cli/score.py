@@ -20,7 +20,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")
     p.add_argument("--pred", required=True, metavar="FILE.npz")
     p.add_argument("--skeleton", default=None, help=f"one of {', '.join(SKELETON_NAMES)} (default: the protocol's)")
-    p.add_argument("--rep", default=None, help=f"one of {', '.join(REPRESENTATION_SIZES)} (default: inferred from the values a frame)")
+    p.add_argument(
+        "--rep",
+        default=None,
+        help=f"one of {', '.join(REPRESENTATION_SIZES)} (default: inferred from the values a frame)",
+    )
     p.add_argument("--json", default=None, metavar="OUT", help="also write the result as JSON")
     p.set_defaults(func=run)
 

@@ -24,12 +24,22 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Train PRESET_OR_YAML with dotted overrides (train.lr=5e-4 model.hidden=512). "
         "The run folder gets config.yaml, log.jsonl, checkpoints/{last,best}.pt and eval/<protocol>.json.",
     )
-    p.add_argument("spec", nargs="*", metavar="PRESET_OR_YAML [KEY=VALUE ...]",
-                   help="a preset name or a YAML file, then overrides; with --resume, overrides only")
+    p.add_argument(
+        "spec",
+        nargs="*",
+        metavar="PRESET_OR_YAML [KEY=VALUE ...]",
+        help="a preset name or a YAML file, then overrides; with --resume, overrides only",
+    )
     p.add_argument("--data", default=None, metavar="STORE", help="a store made by `posecast prepare` (sets data.store)")
     p.add_argument("--out", default=None, metavar="RUN", help="the run folder")
-    p.add_argument("--resume", nargs="?", const=True, default=None, metavar="RUN",
-                   help="continue the run in RUN (or --out) from its last checkpoint")
+    p.add_argument(
+        "--resume",
+        nargs="?",
+        const=True,
+        default=None,
+        metavar="RUN",
+        help="continue the run in RUN (or --out) from its last checkpoint",
+    )
     p.add_argument("--no-eval", action="store_true", help="skip the test evaluation after training")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run, overrides_into="spec")  # KEY=VALUE after the options joins spec
@@ -41,15 +51,18 @@ def run(args: argparse.Namespace) -> int:
 
     run_dir, cfg = _resolve(args)
     try:
-        result = train_experiment(cfg, run_dir=run_dir, resume=bool(args.resume), evaluate=not args.no_eval,
-                                  progress=not args.no_progress)
+        result = train_experiment(
+            cfg, run_dir=run_dir, resume=bool(args.resume), evaluate=not args.no_eval, progress=not args.no_progress
+        )
     except TrainingDiverged as err:
         print(f"posecast train: error: {err}", file=sys.stderr)
         return 1
     if os.environ.get("RANK", "0") != "0":  # under torchrun, rank 0 reports
         return 0
-    print(f"posecast train: {run_dir}: {result.step} steps, best validation {result.best_score:.6g} at step "
-          f"{result.best_step}{' (stopped early)' if result.stopped_early else ''}")
+    print(
+        f"posecast train: {run_dir}: {result.step} steps, best validation {result.best_score:.6g} at step "
+        f"{result.best_step}{' (stopped early)' if result.stopped_early else ''}"
+    )
     return 0
 
 
@@ -80,8 +93,10 @@ def _resolve(args: argparse.Namespace):
         cfg = load_config(preset, overrides)
         changed = _changed_keys(stored.to_dict(), cfg.to_dict()) - _MAY_CHANGE_ON_RESUME
         if changed:
-            raise InputError(f"{run_dir}: the run was trained with other values of {', '.join(sorted(changed))}; "
-                             "resume with the same preset and overrides (or with overrides only)")
+            raise InputError(
+                f"{run_dir}: the run was trained with other values of {', '.join(sorted(changed))}; "
+                "resume with the same preset and overrides (or with overrides only)"
+            )
         return run_dir, cfg
     if preset is None or args.out is None:
         raise InputError("train needs PRESET_OR_YAML and --out RUN (or --resume RUN)")
@@ -90,7 +105,6 @@ def _resolve(args: argparse.Namespace):
     if (run_dir / "checkpoints" / "last.pt").is_file():
         raise InputError(f"{run_dir}: holds a run already; continue it with --resume {run_dir} or choose another --out")
     return run_dir, load_config(preset, overrides)
-
 
 
 # keys a resumed run may change: where the data lies, how long to train, how to report

@@ -22,25 +22,53 @@ def register(sub: argparse._SubParsersAction) -> None:
         "protocol's windows), predictions .npz files of 'posecast score' (one model each, same targets), "
         "or motion files (one window each).",
     )
-    p.add_argument("sources", nargs="*", metavar="SOURCE", help="run folder / checkpoint, predictions .npz, or motion file")
-    p.add_argument("--baseline", action="append", default=[], choices=tuple(BASELINES), metavar="NAME",
-                   help=f"also show a baseline's prediction ({', '.join(BASELINES)}; with --data; repeatable)")
+    p.add_argument(
+        "sources", nargs="*", metavar="SOURCE", help="run folder / checkpoint, predictions .npz, or motion file"
+    )
+    p.add_argument(
+        "--baseline",
+        action="append",
+        default=[],
+        choices=tuple(BASELINES),
+        metavar="NAME",
+        help=f"also show a baseline's prediction ({', '.join(BASELINES)}; with --data; repeatable)",
+    )
     p.add_argument("--out", default="view.html", metavar="FILE", help="output .html (default view.html)")
     p.add_argument("--data", default=None, metavar="STORE", help="prepared store or H3.6M folder (with checkpoints)")
     p.add_argument("--protocol", default=None, help="protocol of the windows (default: the skeleton's usual one)")
-    p.add_argument("--windows", type=int, default=256, metavar="N", help="at most N windows, spread over the set (default 256)")
+    p.add_argument(
+        "--windows", type=int, default=256, metavar="N", help="at most N windows, spread over the set (default 256)"
+    )
     p.add_argument("--skeleton", default=None, choices=SKELETON_NAMES, help="skeleton of predictions files")
-    p.add_argument("--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of predictions files")
+    p.add_argument(
+        "--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of predictions files"
+    )
     p.add_argument("--fps", type=float, default=None, help="frame rate of predictions files (default: the protocol's)")
-    p.add_argument("--up", default="auto", choices=_UP_CHOICES, help="data axis that points up, for files (default: from the root)")
+    p.add_argument(
+        "--up", default="auto", choices=_UP_CHOICES, help="data axis that points up, for files (default: from the root)"
+    )
     p.add_argument("--title", default=None, help="page title")
-    p.add_argument("--serve", action="store_true", help="also serve the page on localhost and open a browser (Ctrl-C stops)")
+    p.add_argument(
+        "--serve", action="store_true", help="also serve the page on localhost and open a browser (Ctrl-C stops)"
+    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from posecast.evaluation.viewer import view
 
-    view(args.sources, out=args.out, serve=args.serve, title=args.title, data=args.data, protocol=args.protocol,
-         skeleton=args.skeleton, rep=args.rep, fps=args.fps, windows=args.windows, up=args.up, baselines=args.baseline)  # fmt: skip
+    view(
+        args.sources,
+        out=args.out,
+        serve=args.serve,
+        title=args.title,
+        data=args.data,
+        protocol=args.protocol,
+        skeleton=args.skeleton,
+        rep=args.rep,
+        fps=args.fps,
+        windows=args.windows,
+        up=args.up,
+        baselines=args.baseline,
+    )
     return 0

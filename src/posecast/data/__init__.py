@@ -1,6 +1,12 @@
 """Motion data: format readers, the prepared store, windows, features and normalization."""
 
-from posecast.data.features import expmap_rows_to_joints, feature_size, from_features, joints_to_expmap_rows, to_features
+from posecast.data.features import (
+    expmap_rows_to_joints,
+    feature_size,
+    from_features,
+    joints_to_expmap_rows,
+    to_features,
+)
 from posecast.data.formats import read_amass, read_cmu, read_h36m, read_h36m_rows, read_motion
 from posecast.data.motion import Motion
 from posecast.data.normalization import Normalizer, fit_normalizer

@@ -19,8 +19,15 @@ import torch
 from posecast.rotations import convert, expmap_to_rotmat, quat_continuous, quat_normalize, quat_to_rotmat
 from posecast.skeleton import REPRESENTATIONS, Skeleton, get_skeleton
 
-__all__ = ["REPRESENTATIONS", "feature_size", "to_features", "from_features", "features_to_positions",
-           "expmap_rows_to_joints", "joints_to_expmap_rows"]
+__all__ = [
+    "REPRESENTATIONS",
+    "feature_size",
+    "to_features",
+    "from_features",
+    "features_to_positions",
+    "expmap_rows_to_joints",
+    "joints_to_expmap_rows",
+]
 
 _MM_PER_METRE = 1000.0
 
@@ -47,10 +54,12 @@ def to_features(expmap: torch.Tensor, skeleton: Skeleton | str, rep: str) -> tor
     are made sign-continuous along T (SPEC §2), so a sequence must be given whole, not frame by frame.
     """
     skel = _skeleton(skeleton)
-    d = _rep_size(rep)
+    _rep_size(rep)  # an unknown representation fails here
     expmap = torch.as_tensor(expmap)
     if expmap.dim() < 3 or expmap.shape[-1] != 3 or expmap.shape[-2] != skel.num_joints:
-        raise ValueError(f"expected (..., T, {skel.num_joints}, 3) exp-maps for skeleton {skel.name!r}, got {tuple(expmap.shape)}")
+        raise ValueError(
+            f"expected (..., T, {skel.num_joints}, 3) exp-maps for skeleton {skel.name!r}, got {tuple(expmap.shape)}"
+        )
     if rep == "xyz":
         positions = skel.positions_mm(expmap_to_rotmat(expmap.to(torch.float64)))  # (..., T, J, 3) mm
         metres = positions[..., list(skel.position_joints), :] / _MM_PER_METRE

@@ -48,6 +48,6 @@ class Motion:
     def num_joints(self) -> int:
         return int(self.expmap.shape[1])
 
-    def with_frames(self, expmap: np.ndarray, trans: np.ndarray | None, fps: float) -> "Motion":
+    def with_frames(self, expmap: np.ndarray, trans: np.ndarray | None, fps: float) -> Motion:
         """A copy with new frames (after resampling or slicing); ``meta`` is copied."""
         return replace(self, expmap=expmap, trans=trans, fps=fps, meta=dict(self.meta))

@@ -68,12 +68,12 @@ class Normalizer:
         self._moments: _Moments | None = None
 
     @classmethod
-    def identity(cls, channels: int) -> "Normalizer":
+    def identity(cls, channels: int) -> Normalizer:
         """A fitted no-op normalizer of ``channels`` values (parameter-free baselines)."""
         return cls("none", mean=np.zeros(channels), scale=np.ones(channels))
 
     # --- fitting -------------------------------------------------------------------------
-    def fit(self, features, *, chunk_frames: int = 65536) -> "Normalizer":
+    def fit(self, features, *, chunk_frames: int = 65536) -> Normalizer:
         """Statistics over all frames of ``features`` (..., C): array, memmap or tensor. Returns self."""
         flat = features.reshape(-1, features.shape[-1])
         self.reset(flat.shape[-1])
@@ -91,7 +91,7 @@ class Normalizer:
             self.reset(features.shape[-1])
         self._moments.update(_as_numpy(features).reshape(-1, features.shape[-1]))
 
-    def finalize(self) -> "Normalizer":
+    def finalize(self) -> Normalizer:
         """Turn the accumulated moments into ``mean`` and ``scale``. Returns self."""
         if self._moments is None or self._moments.n == 0:
             raise ValueError("Normalizer.finalize: no frames were given")
@@ -115,8 +115,10 @@ class Normalizer:
             raise ValueError(f"Normalizer has {self.mean.shape[0]} channels, input has {like.shape[-1]}")
         if isinstance(like, torch.Tensor):
             dtype = like.dtype if like.is_floating_point() else torch.float32
-            return (torch.as_tensor(self.mean, dtype=dtype, device=like.device),
-                    torch.as_tensor(self.scale, dtype=dtype, device=like.device))  # fmt: skip
+            return (
+                torch.as_tensor(self.mean, dtype=dtype, device=like.device),
+                torch.as_tensor(self.scale, dtype=dtype, device=like.device),
+            )
         dtype = like.dtype if np.issubdtype(like.dtype, np.floating) else np.float32
         return self.mean.astype(dtype), self.scale.astype(dtype)
 
@@ -135,10 +137,14 @@ class Normalizer:
         """``{"mode", "mean", "scale"}`` with float64 tensors (saved with the model, SPEC §2)."""
         if self.mean is None:
             raise RuntimeError("Normalizer is not fitted")
-        return {"mode": self.mode, "mean": torch.from_numpy(self.mean.copy()), "scale": torch.from_numpy(self.scale.copy())}
+        return {
+            "mode": self.mode,
+            "mean": torch.from_numpy(self.mean.copy()),
+            "scale": torch.from_numpy(self.scale.copy()),
+        }
 
     @classmethod
-    def from_state_dict(cls, state: dict) -> "Normalizer":
+    def from_state_dict(cls, state: dict) -> Normalizer:
         return cls(state["mode"], mean=_as_numpy(state["mean"]), scale=_as_numpy(state["scale"]))
 
     @property
@@ -149,8 +155,9 @@ class Normalizer:
         return f"Normalizer(mode={self.mode!r}, channels={self.num_channels})"
 
 
-def fit_normalizer(store, *, rep: str, mode: str = "variance", split: str = "train", skeleton=None,
-                   records=None) -> Normalizer:  # fmt: skip
+def fit_normalizer(
+    store, *, rep: str, mode: str = "variance", split: str = "train", skeleton=None, records=None
+) -> Normalizer:
     """Fit a :class:`Normalizer` on the features of every ``split`` sequence of a ``MotionStore``
     (or of ``records``, the training sequences a protocol picks).
 

@@ -30,9 +30,9 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
-from typing import Sequence
 
 from tqdm import tqdm
 
@@ -44,8 +44,15 @@ from posecast.data.splits import SplitLists, carve_validation, hash_fraction, ha
 from posecast.data.store import StoreWriter
 from posecast.errors import InputError
 
-__all__ = ["DATASET_NAMES", "AMASS_MIN_FRAMES", "BVH_DEFAULT_FPS", "PrepareReport", "find_motion_files", "prepare",
-           "prepare_bvh"]
+__all__ = [
+    "DATASET_NAMES",
+    "AMASS_MIN_FRAMES",
+    "BVH_DEFAULT_FPS",
+    "PrepareReport",
+    "find_motion_files",
+    "prepare",
+    "prepare_bvh",
+]
 
 DATASET_NAMES = ("h36m", "amass", "cmu", "bvh")
 BVH_DEFAULT_FPS = 60.0
@@ -75,7 +82,9 @@ class PrepareReport:
 
     def lines(self) -> list[str]:
         splits = ", ".join(
-            f"{s} = {self.split_aliases[s]}" if s in self.split_aliases else f"{s} {self.sequences[s]} ({self.frames[s]} frames)"
+            f"{s} = {self.split_aliases[s]}"
+            if s in self.split_aliases
+            else f"{s} {self.sequences[s]} ({self.frames[s]} frames)"
             for s in ("train", "validation", "test")
         )
         out = [f"{self.dataset}: {self.files} files -> {sum(self.sequences.values())} sequences: {splits}"]
@@ -125,9 +134,19 @@ def _h36m_split(subject: int, path: Path) -> str:
     raise InputError(f"{path}: subject S{subject} is neither a train nor the test subject of SPEC §1")
 
 
-def prepare(dataset: str, *, raw: str | Path, out: str | Path, splits: str | Path | None = None, seed: int = 0,
-            source_fps: float | None = None, fps: float | None = None, major_joints: Sequence[str] | None = None,
-            unit_joint: str | None = None, progress: bool = True) -> PrepareReport:  # fmt: skip
+def prepare(
+    dataset: str,
+    *,
+    raw: str | Path,
+    out: str | Path,
+    splits: str | Path | None = None,
+    seed: int = 0,
+    source_fps: float | None = None,
+    fps: float | None = None,
+    major_joints: Sequence[str] | None = None,
+    unit_joint: str | None = None,
+    progress: bool = True,
+) -> PrepareReport:
     """Convert every motion file below ``raw`` and write the store ``out`` atomically.
 
     ``splits``: a folder of split lists (AMASS, BVH). ``seed`` salts the hash split.
@@ -141,12 +160,22 @@ def prepare(dataset: str, *, raw: str | Path, out: str | Path, splits: str | Pat
     if splits is not None and dataset not in ("amass", "bvh"):
         raise InputError(f"--splits is for amass and bvh only; {dataset} has fixed splits (SPEC §1)")
     if dataset != "bvh" and (fps is not None or major_joints is not None or unit_joint is not None):
-        raise InputError(f"--fps, --major-joints and --unit-joint are for bvh only; {dataset} has the protocol's (SPEC §1)")
+        raise InputError(
+            f"--fps, --major-joints and --unit-joint are for bvh only; {dataset} has the protocol's (SPEC §1)"
+        )
     if source_fps is not None and not (math.isfinite(source_fps) and source_fps > 0):
         raise InputError(f"--source-fps must be a positive number, got {source_fps}")
     if dataset == "bvh":
-        return prepare_bvh(raw, out=out, splits=splits, seed=seed, fps=BVH_DEFAULT_FPS if fps is None else fps,
-                           major_joints=major_joints, unit_joint=unit_joint, progress=progress)  # fmt: skip
+        return prepare_bvh(
+            raw,
+            out=out,
+            splits=splits,
+            seed=seed,
+            fps=BVH_DEFAULT_FPS if fps is None else fps,
+            major_joints=major_joints,
+            unit_joint=unit_joint,
+            progress=progress,
+        )
     started = time.perf_counter()
     raw = Path(raw)
     files = find_motion_files(raw)
@@ -154,7 +183,9 @@ def prepare(dataset: str, *, raw: str | Path, out: str | Path, splits: str | Pat
     aliases = {"validation": "test"} if dataset in ("h36m", "cmu") else {}
     report = PrepareReport(out=Path(out), dataset=dataset, files=len(files), split_aliases=aliases)
     unmatched = None
-    with StoreWriter(out, dataset=dataset, skeleton=_SKELETON[dataset], fps=_FPS[dataset], split_aliases=aliases) as writer:
+    with StoreWriter(
+        out, dataset=dataset, skeleton=_SKELETON[dataset], fps=_FPS[dataset], split_aliases=aliases
+    ) as writer:
         for path in tqdm(files, desc=f"prepare {dataset}", unit="file", disable=None if progress else True):
             rel = path.relative_to(raw).as_posix()
             if dataset == "amass":
@@ -175,7 +206,11 @@ def prepare(dataset: str, *, raw: str | Path, out: str | Path, splits: str | Pat
             report.sequences[split] += 1
             report.frames[split] += motion.num_frames
         if writer.num_sequences == 0:
-            why = [f"{report.dropped_short} of them shorter than {AMASS_MIN_FRAMES} frames at 60 fps"] if report.dropped_short else []
+            why = (
+                [f"{report.dropped_short} of them shorter than {AMASS_MIN_FRAMES} frames at 60 fps"]
+                if report.dropped_short
+                else []
+            )
             if unmatched is not None:
                 why.insert(0, f"{report.unmatched} match no split list entry: {lists.describe_mismatch(unmatched)}")
             raise InputError(f"{raw}: no sequence left to write from {len(files)} files ({'; '.join(why)})")
@@ -188,7 +223,12 @@ def _read_fixed_split(dataset: str, path: Path, rel: str, *, seed: int):
     if dataset == "h36m":
         motion = read_h36m(path)
         info = motion.meta
-        fields = {"name": info["name"], "action": info["action"], "subject": info["subject"], "subaction": info["subaction"]}
+        fields = {
+            "name": info["name"],
+            "action": info["action"],
+            "subject": info["subject"],
+            "subaction": info["subaction"],
+        }
         return motion, _h36m_split(info["subject"], path), fields
     motion = read_cmu(path)
     number = path.stem.rsplit("_", 1)[-1]
@@ -214,9 +254,17 @@ def _listed_split(rel: str, *, raw: Path, lists: SplitLists | None, seed: int) -
 # ------------------------------------------------------------------------------------------ BVH
 
 
-def prepare_bvh(raw: str | Path, *, out: str | Path, fps: float = BVH_DEFAULT_FPS, splits: str | Path | None = None,
-                seed: int = 0, major_joints: Sequence[str] | None = None, unit_joint: str | None = None,
-                progress: bool = True) -> PrepareReport:  # fmt: skip
+def prepare_bvh(
+    raw: str | Path,
+    *,
+    out: str | Path,
+    fps: float = BVH_DEFAULT_FPS,
+    splits: str | Path | None = None,
+    seed: int = 0,
+    major_joints: Sequence[str] | None = None,
+    unit_joint: str | None = None,
+    progress: bool = True,
+) -> PrepareReport:
     """Every ``*.bvh`` below ``raw`` → a store at ``fps`` that records the files' shared skeleton.
 
     The first file (sorted by path) sets the hierarchy; any file whose joints, parents or offsets
@@ -234,10 +282,14 @@ def prepare_bvh(raw: str | Path, *, out: str | Path, fps: float = BVH_DEFAULT_FP
     report = PrepareReport(out=Path(out), dataset="bvh", files=len(files))
     info = {**unit, "unit_source": files[0].relative_to(raw).as_posix(), "source_fps": [], "resampling": []}
     unmatched = None
-    split_of = {path: _listed_split(path.relative_to(raw).as_posix(), raw=raw, lists=lists, seed=seed) for path in files}
+    split_of = {
+        path: _listed_split(path.relative_to(raw).as_posix(), raw=raw, lists=lists, seed=seed) for path in files
+    }
     if lists is not None and not any(split_of.values()):
-        raise InputError(f"{raw}: no sequence left to write: none of the {len(files)} files matches the split lists; "
-                         f"{lists.describe_mismatch(files[0].relative_to(raw).as_posix())}")  # fmt: skip
+        raise InputError(
+            f"{raw}: no sequence left to write: none of the {len(files)} files matches the split lists; "
+            f"{lists.describe_mismatch(files[0].relative_to(raw).as_posix())}"
+        )
     report.notes += _ensure_validation(split_of, raw=raw, lists=lists, seed=seed)
     with StoreWriter(out, dataset="bvh", skeleton=skeleton, fps=fps) as writer:
         for path in tqdm(files, desc="prepare bvh", unit="file", disable=None if progress else True):
@@ -256,15 +308,19 @@ def prepare_bvh(raw: str | Path, *, out: str | Path, fps: float = BVH_DEFAULT_FP
             report.sequences[split] += 1
             report.frames[split] += motion.num_frames
         if writer.num_sequences == 0:
-            raise InputError(f"{raw}: no sequence left to write: none of the {len(files)} files matches the split lists; "
-                             f"{lists.describe_mismatch(unmatched)}")  # fmt: skip
+            raise InputError(
+                f"{raw}: no sequence left to write: none of the {len(files)} files matches the split lists; "
+                f"{lists.describe_mismatch(unmatched)}"
+            )
         writer.info.update(info)
     report.notes += _bvh_notes(skeleton, info, fps=fps)
     report.seconds = time.perf_counter() - started
     return report
 
 
-def _ensure_validation(split_of: dict[Path, str | None], *, raw: Path, lists: SplitLists | None, seed: int) -> list[str]:
+def _ensure_validation(
+    split_of: dict[Path, str | None], *, raw: Path, lists: SplitLists | None, seed: int
+) -> list[str]:
     """At least one validation file, which training needs: else the train file of highest hash moves there.
 
     A few files in ``train/`` and ``test/`` folders can leave the hash carve-out empty. Lists or a
@@ -272,14 +328,21 @@ def _ensure_validation(split_of: dict[Path, str | None], *, raw: Path, lists: Sp
     """
     if "validation" in split_of.values():
         return []
-    train = sorted((p for p, split in split_of.items() if split == "train"),
-                   key=lambda p: hash_fraction(p.relative_to(raw).as_posix(), seed=seed), reverse=True)  # fmt: skip
+    train = sorted(
+        (p for p, split in split_of.items() if split == "train"),
+        key=lambda p: hash_fraction(p.relative_to(raw).as_posix(), seed=seed),
+        reverse=True,
+    )
     if lists is not None:
-        raise InputError(f"{lists.source}: the split lists give no validation file (training needs one); "
-                         "list some in validation_fnames.txt")  # fmt: skip
+        raise InputError(
+            f"{lists.source}: the split lists give no validation file (training needs one); "
+            "list some in validation_fnames.txt"
+        )
     if len(train) < 2:
-        raise InputError(f"{raw}: no validation file and too few train files to take one from; add a validation/ "
-                         "folder beside train/ and test/ (or --splits lists)")  # fmt: skip
+        raise InputError(
+            f"{raw}: no validation file and too few train files to take one from; add a validation/ "
+            "folder beside train/ and test/ (or --splits lists)"
+        )
     split_of[train[0]] = "validation"
     return [f"validation: {train[0].relative_to(raw).as_posix()} (no validation/ folder, and the hash split gave none)"]
 
@@ -292,8 +355,10 @@ def _read_plain_bvh(path: Path) -> BvhMotion:
 def _check_hierarchy(motion: BvhMotion, first: BvhMotion, *, path: Path, reference: Path) -> None:
     difference = hierarchy_difference(motion, first)
     if difference is not None:
-        raise InputError(f"{path}: {difference} (reference {reference}); all BVH files of a dataset must share one "
-                         "hierarchy — prepare the other skeleton into its own store")  # fmt: skip
+        raise InputError(
+            f"{path}: {difference} (reference {reference}); all BVH files of a dataset must share one "
+            "hierarchy — prepare the other skeleton into its own store"
+        )
 
 
 def _bvh_to_store_units(motion: BvhMotion, *, unit: float, fps: float):

@@ -78,7 +78,9 @@ def resample_motion(motion: Motion, fps: float) -> Motion:
     if stride is not None:
         expmap = motion.expmap[::stride]
         trans = None if motion.trans is None else motion.trans[::stride]
-        out = motion.with_frames(np.ascontiguousarray(expmap), None if trans is None else np.ascontiguousarray(trans), fps)
+        out = motion.with_frames(
+            np.ascontiguousarray(expmap), None if trans is None else np.ascontiguousarray(trans), fps
+        )
         out.meta["resampling"] = f"stride {stride}"
         return out
     positions = resample_times(motion.num_frames, src_fps=motion.fps, dst_fps=fps)

@@ -63,7 +63,7 @@ def _strip_ext(path: str) -> PurePosixPath:
 
 def hash_fraction(rel_path: str, *, seed: int = 0) -> float:
     """A stable fraction in [0, 1) from ``seed`` and the path (without its extension)."""
-    key = f"{seed}:{_strip_ext(rel_path).as_posix()}".encode("utf-8")
+    key = f"{seed}:{_strip_ext(rel_path).as_posix()}".encode()
     return int.from_bytes(hashlib.sha1(key).digest()[:8], "big") / 2.0**64
 
 
@@ -117,7 +117,7 @@ class SplitLists:
         self.loose = {k: v[0] for k, v in loose.items() if len(v) == 1}
 
     @classmethod
-    def from_dir(cls, directory: str | Path) -> "SplitLists":
+    def from_dir(cls, directory: str | Path) -> SplitLists:
         """Read the list files of ``directory``; raises :class:`InputError` if the folder or every list is missing."""
         directory = Path(directory)
         if not directory.is_dir():
@@ -146,7 +146,9 @@ class SplitLists:
                         entries[key] = split
                 break
         if not found:
-            raise InputError(f"{directory}: no split lists (expected training_fnames.txt, validation_fnames.txt, test_fnames.txt)")
+            raise InputError(
+                f"{directory}: no split lists (expected training_fnames.txt, validation_fnames.txt, test_fnames.txt)"
+            )
         if not entries:
             raise InputError(f"{directory}: the split lists name no files (one relative path a line)")
         return cls(entries, directory)
@@ -154,9 +156,11 @@ class SplitLists:
     def describe_mismatch(self, rel_path: str) -> str:
         """Why nothing matched: a file that found no entry beside an entry of the lists, for the message."""
         dataset, stem = next(iter(self.exact))
-        return (f"e.g. {rel_path!r} matches no entry of the split lists in {self.source} "
-                f"({len(self.exact)} entries such as '{dataset}/{stem}'; entries are matched by their "
-                "first folder (the AMASS sub-dataset) and file name)")
+        return (
+            f"e.g. {rel_path!r} matches no entry of the split lists in {self.source} "
+            f"({len(self.exact)} entries such as '{dataset}/{stem}'; entries are matched by their "
+            "first folder (the AMASS sub-dataset) and file name)"
+        )
 
     def lookup(self, rel_path: str, *, raw_name: str | None = None) -> str | None:
         """The split of a raw file (relative path), or None where it matches no entry."""

@@ -30,9 +30,9 @@ import os
 import shutil
 import struct
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -75,7 +75,8 @@ class MotionStore:
         self.fps: float = float(index["fps"])
         self.split_aliases: dict[str, str] = dict(index.get("split_aliases", {}))
         self.records: tuple[SequenceRecord, ...] = tuple(
-            SequenceRecord(id=i, **{k: v for k, v in rec.items() if k != "id"}) for i, rec in enumerate(index["sequences"])
+            SequenceRecord(id=i, **{k: v for k, v in rec.items() if k != "id"})
+            for i, rec in enumerate(index["sequences"])
         )
         self.all_poses = poses  # (F, J, 3)
         self.all_trans = trans  # (F, 3) or None
@@ -84,7 +85,7 @@ class MotionStore:
         self._skeleton: Skeleton | None = None
 
     @classmethod
-    def open(cls, path: str | Path) -> "MotionStore":
+    def open(cls, path: str | Path) -> MotionStore:
         """Memory-map the store at ``path``; raises :class:`InputError` if it is missing or inconsistent."""
         path = Path(path)
         index_file = path / "index.json"
@@ -97,7 +98,9 @@ class MotionStore:
         if not isinstance(index, dict):
             raise InputError(f"{index_file}: not a store index (a JSON {type(index).__name__}, not an object)")
         if index.get("format_version") != FORMAT_VERSION:
-            raise InputError(f"{index_file}: store format {index.get('format_version')} is not {FORMAT_VERSION}; prepare it again")
+            raise InputError(
+                f"{index_file}: store format {index.get('format_version')} is not {FORMAT_VERSION}; prepare it again"
+            )
         _check_index(index, index_file)
         poses = _map_array(path / "poses.npy")
         trans = _map_array(path / "trans.npy") if (path / "trans.npy").is_file() else None
@@ -119,11 +122,15 @@ class MotionStore:
                 skel = skeleton_from_dict(spec, where=str(where))
                 repeated = sorted({n for n in skel.joint_names if skel.joint_names.count(n) > 1})
                 if repeated:
-                    raise InputError(f"{where}: skeleton_spec names joint(s) {repeated} more than once; the store is damaged")
+                    raise InputError(
+                        f"{where}: skeleton_spec names joint(s) {repeated} more than once; the store is damaged"
+                    )
                 if not np.isfinite(np.asarray(skel.offsets, dtype=np.float64)).all():
                     raise InputError(f"{where}: skeleton_spec offsets hold NaN or Inf; the store is damaged")
                 if len(skel.joint_names) != self.num_joints:
-                    raise InputError(f"{where}: skeleton_spec has {len(skel.joint_names)} joints, poses.npy {self.num_joints}")
+                    raise InputError(
+                        f"{where}: skeleton_spec has {len(skel.joint_names)} joints, poses.npy {self.num_joints}"
+                    )
                 self._skeleton = skel
             else:
                 try:
@@ -165,7 +172,9 @@ class MotionStore:
             return None
         return self.all_trans[r.start : r.start + r.length]
 
-    def gather(self, seq_ids: Sequence[int] | Sequence[SequenceRecord] | np.ndarray, starts: np.ndarray, length: int) -> np.ndarray:
+    def gather(
+        self, seq_ids: Sequence[int] | Sequence[SequenceRecord] | np.ndarray, starts: np.ndarray, length: int
+    ) -> np.ndarray:
         """Windows ``poses(seq_ids[n])[starts[n] : starts[n] + length]`` → (N, length, J, 3) float32.
 
         ``starts`` are relative to each sequence. One fancy-indexing read of the flat array
@@ -183,7 +192,9 @@ class MotionStore:
         bad = (starts < 0) | (starts + length > self._lengths[ids])
         if bad.any():
             n = int(np.argmax(bad))
-            raise ValueError(f"window {n} ({starts[n]}..{starts[n] + length}) leaves sequence {ids[n]} of length {self._lengths[ids[n]]}")
+            raise ValueError(
+                f"window {n} ({starts[n]}..{starts[n] + length}) leaves sequence {ids[n]} of length {self._lengths[ids[n]]}"
+            )
         rows = (self._starts[ids] + starts)[:, None] + np.arange(length, dtype=np.int64)  # (N, length)
         return np.asarray(self.all_poses[rows], dtype=np.float32)
 
@@ -199,7 +210,9 @@ def _map_array(file: Path) -> np.ndarray:
     try:
         return np.load(file, mmap_mode="r", allow_pickle=False)
     except (OSError, ValueError, EOFError) as err:  # missing, truncated (mmap longer than the file), not .npy
-        raise InputError(f"{file}: cannot map the store array ({err}); the store is damaged (prepare it again)") from None
+        raise InputError(
+            f"{file}: cannot map the store array ({err}); the store is damaged (prepare it again)"
+        ) from None
 
 
 _RECORD_KEYS = {f for f in SequenceRecord.__dataclass_fields__ if f != "id"}
@@ -212,27 +225,47 @@ def _check_index(index: dict, where: Path) -> None:
         if not ok:
             raise InputError(f"{where}: {message}; the store is damaged (prepare it again)")
 
-    for key, kind in (("dataset", str), ("skeleton", str), ("fps", (int, float)), ("num_frames", int), ("sequences", list)):
+    for key, kind in (
+        ("dataset", str),
+        ("skeleton", str),
+        ("fps", (int, float)),
+        ("num_frames", int),
+        ("sequences", list),
+    ):
         need(key in index, f"no {key!r} entry")
-        need(isinstance(index[key], kind) and not isinstance(index[key], bool), f"{key!r} has the wrong type ({index[key]!r:.60})")
+        need(
+            isinstance(index[key], kind) and not isinstance(index[key], bool),
+            f"{key!r} has the wrong type ({index[key]!r:.60})",
+        )
     need(np.isfinite(index["fps"]) and index["fps"] > 0, f"'fps' must be a positive number, got {index['fps']}")
     need(index["num_frames"] >= 0, f"'num_frames' must not be negative, got {index['num_frames']}")
     aliases = index.get("split_aliases", {})
-    need(isinstance(aliases, dict) and all(isinstance(k, str) and v in SPLITS for k, v in aliases.items()),
-         f"'split_aliases' must map split names to splits, got {aliases!r:.80}")  # fmt: skip
+    need(
+        isinstance(aliases, dict) and all(isinstance(k, str) and v in SPLITS for k, v in aliases.items()),
+        f"'split_aliases' must map split names to splits, got {aliases!r:.80}",
+    )
     frames = index["num_frames"]
     for i, rec in enumerate(index["sequences"]):
         need(isinstance(rec, dict), f"sequence {i} is not an object")
         unknown = set(rec) - _RECORD_KEYS - {"id"}
         need(not unknown, f"sequence {i} has unknown fields {sorted(unknown)}")
         need(isinstance(rec.get("name"), str), f"sequence {i} has no name")
-        need(rec.get("split") in SPLITS, f"sequence {i} ({rec['name']}): split {rec.get('split')!r} is none of {SPLITS}")
+        need(
+            rec.get("split") in SPLITS, f"sequence {i} ({rec['name']}): split {rec.get('split')!r} is none of {SPLITS}"
+        )
         start, length = rec.get("start"), rec.get("length")
-        need(all(isinstance(v, int) and not isinstance(v, bool) for v in (start, length)),
-             f"sequence {i} ({rec['name']}): start and length must be integers, got {start!r} and {length!r}")  # fmt: skip
-        need(start >= 0 and length >= 1 and start + length <= frames,
-             f"sequence {i} ({rec['name']}): frames {start}..{start + length} lie outside the {frames} frames of poses.npy")  # fmt: skip
-        need(isinstance(rec.get("has_trans", False), bool), f"sequence {i} ({rec['name']}): has_trans must be true or false")
+        need(
+            all(isinstance(v, int) and not isinstance(v, bool) for v in (start, length)),
+            f"sequence {i} ({rec['name']}): start and length must be integers, got {start!r} and {length!r}",
+        )
+        need(
+            start >= 0 and length >= 1 and start + length <= frames,
+            f"sequence {i} ({rec['name']}): frames {start}..{start + length} lie outside the {frames} frames of poses.npy",
+        )
+        need(
+            isinstance(rec.get("has_trans", False), bool),
+            f"sequence {i} ({rec['name']}): has_trans must be true or false",
+        )
 
 
 def _check_arrays(path: Path, index: dict, poses: np.ndarray, trans: np.ndarray | None) -> None:
@@ -245,7 +278,9 @@ def _check_arrays(path: Path, index: dict, poses: np.ndarray, trans: np.ndarray 
     if poses.dtype.kind != "f":
         raise InputError(f"{where}: {poses.dtype} values, a store holds floating-point poses; prepare it again")
     if trans is not None and (trans.shape != (poses.shape[0], 3) or trans.dtype.kind != "f"):
-        raise InputError(f"{path / 'trans.npy'}: shape {trans.shape} {trans.dtype}, expected ({poses.shape[0]}, 3) floats")
+        raise InputError(
+            f"{path / 'trans.npy'}: shape {trans.shape} {trans.dtype}, expected ({poses.shape[0]}, 3) floats"
+        )
     for name, array in (("poses.npy", poses), ("trans.npy", trans)):
         if array is None:
             continue
@@ -255,7 +290,9 @@ def _check_arrays(path: Path, index: dict, poses: np.ndarray, trans: np.ndarray 
             if not np.isfinite(chunk).all():
                 bad_rows = ~np.isfinite(chunk.reshape(len(chunk), -1)).all(axis=1)
                 frame = begin + int(np.argmax(bad_rows))
-                raise InputError(f"{path / name}: NaN or Inf values (first at frame {frame}); the store is damaged (prepare it again)")
+                raise InputError(
+                    f"{path / name}: NaN or Inf values (first at frame {frame}); the store is damaged (prepare it again)"
+                )
 
 
 def _is_record_list(values) -> bool:
@@ -281,13 +318,23 @@ class StoreWriter:
     name, or a :class:`Skeleton` recorded in full (``skeleton_spec``); ``info``: facts for ``index.json``.
     """
 
-    def __init__(self, out_dir: str | Path, *, dataset: str, skeleton: str | Skeleton, fps: float,
-                 split_aliases: dict[str, str] | None = None, info: dict | None = None):  # fmt: skip
+    def __init__(
+        self,
+        out_dir: str | Path,
+        *,
+        dataset: str,
+        skeleton: str | Skeleton,
+        fps: float,
+        split_aliases: dict[str, str] | None = None,
+        info: dict | None = None,
+    ):
         self.out_dir = Path(out_dir)
         if self.out_dir.exists() and not self.out_dir.is_dir():
             raise InputError(f"{self.out_dir}: exists and is not a folder")
         if self.out_dir.exists() and not (self.out_dir / "index.json").is_file() and any(self.out_dir.iterdir()):
-            raise InputError(f"{self.out_dir}: exists, is not empty and is not a posecast store; refusing to replace it")
+            raise InputError(
+                f"{self.out_dir}: exists, is not empty and is not a posecast store; refusing to replace it"
+            )
         check_writable(self.out_dir, folder=True, what="store")
         # One writer a store: .<name>.lock beside it (the store folder itself is renamed on commit).
         self._lock = exclusive_lock(self.out_dir.parent / f".{self.out_dir.name}.lock", what=f"store {self.out_dir}")
@@ -300,7 +347,12 @@ class StoreWriter:
         except OSError as err:
             self._release()
             raise InputError(f"{self.out_dir}: cannot write the store ({os_reason(err)})") from None
-        self._meta = {"dataset": dataset, "skeleton": skeleton, "fps": float(fps), "split_aliases": dict(split_aliases or {})}
+        self._meta = {
+            "dataset": dataset,
+            "skeleton": skeleton,
+            "fps": float(fps),
+            "split_aliases": dict(split_aliases or {}),
+        }
         self._skeleton = skeleton if isinstance(skeleton, Skeleton) else None
         if self._skeleton is not None:
             # A skeleton that is no preset travels with the store (index.json "skeleton_spec").
@@ -310,8 +362,9 @@ class StoreWriter:
         self._frames = 0
         self._joints: int | None = None
         with self._writing():
-            self._poses = open(self._tmp / "poses.npy", "wb")
-            self._trans = open(self._tmp / "trans.npy", "wb")
+            # open until commit or abort, which close them: no context manager can span that
+            self._poses = open(self._tmp / "poses.npy", "wb")  # noqa: SIM115
+            self._trans = open(self._tmp / "trans.npy", "wb")  # noqa: SIM115
             for f in (self._poses, self._trans):
                 f.write(b"\0" * _HEADER_BYTES)  # placeholder, the real header is written on commit
 
@@ -330,22 +383,35 @@ class StoreWriter:
             yield
         except OSError as err:
             self.abort()
-            raise InputError(f"{self.out_dir}: cannot write the store ({os_reason(err)}); any earlier store is kept") from None
+            raise InputError(
+                f"{self.out_dir}: cannot write the store ({os_reason(err)}); any earlier store is kept"
+            ) from None
 
     def _release(self) -> None:
         if self._lock is not None:
             self._lock.__exit__(None, None, None)
             self._lock = None
 
-    def add(self, motion: Motion, *, name: str, split: str, action: str | None = None, subject: str | int | None = None,
-            subaction: int | None = None, source: str | None = None) -> None:  # fmt: skip
+    def add(
+        self,
+        motion: Motion,
+        *,
+        name: str,
+        split: str,
+        action: str | None = None,
+        subject: str | int | None = None,
+        subaction: int | None = None,
+        source: str | None = None,
+    ) -> None:
         """Append one sequence (its fps must equal the store's)."""
         if split not in SPLITS:
             raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
         if abs(motion.fps - self._meta["fps"]) > 1e-6:
             raise ValueError(f"{name}: motion at {motion.fps:g} fps, store at {self._meta['fps']:g} fps")
         if self._skeleton is not None and motion.num_joints != self._skeleton.num_joints:
-            raise InputError(f"{source or name}: {motion.num_joints} joints, the store's skeleton has {self._skeleton.num_joints}")
+            raise InputError(
+                f"{source or name}: {motion.num_joints} joints, the store's skeleton has {self._skeleton.num_joints}"
+            )
         if self._joints is None:
             self._joints = motion.num_joints
         elif motion.num_joints != self._joints:
@@ -354,11 +420,19 @@ class StoreWriter:
             self._poses.write(np.ascontiguousarray(motion.expmap, dtype="<f4").tobytes())
             trans = motion.trans if motion.trans is not None else np.zeros((motion.num_frames, 3), np.float32)
             self._trans.write(np.ascontiguousarray(trans, dtype="<f4").tobytes())
-        self._records.append({
-            "name": name, "split": split, "start": self._frames, "length": motion.num_frames, "action": action,
-            "subject": subject, "subaction": subaction, "source": source,
-            "has_trans": motion.trans is not None,
-        })  # fmt: skip
+        self._records.append(
+            {
+                "name": name,
+                "split": split,
+                "start": self._frames,
+                "length": motion.num_frames,
+                "action": action,
+                "subject": subject,
+                "subaction": subaction,
+                "source": source,
+                "has_trans": motion.trans is not None,
+            }
+        )
         self._frames += motion.num_frames
 
     @property
@@ -383,8 +457,14 @@ class StoreWriter:
             if not any(r["has_trans"] for r in self._records):
                 (self._tmp / "trans.npy").unlink()
             info = {"info": self.info} if self.info else {}
-            index = {"format_version": FORMAT_VERSION, **self._meta, **info, "num_frames": self._frames,
-                     "num_joints": joints, "sequences": self._records}  # fmt: skip
+            index = {
+                "format_version": FORMAT_VERSION,
+                **self._meta,
+                **info,
+                "num_frames": self._frames,
+                "num_joints": joints,
+                "sequences": self._records,
+            }
             (self._tmp / "index.json").write_text(json.dumps(index, indent=1))
             self._replace()
         self._done = True
@@ -417,7 +497,7 @@ class StoreWriter:
         self._done = True
         self._release()
 
-    def __enter__(self) -> "StoreWriter":
+    def __enter__(self) -> StoreWriter:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
@@ -425,4 +505,3 @@ class StoreWriter:
             self.abort()
         elif not self._done:
             self.commit()
-

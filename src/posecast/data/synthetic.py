@@ -35,11 +35,28 @@ _BODY = 22  # joints 0–21 move; the hands 22, 23 stay identity as in AMASS
 
 # Per kind: stride frequency range (Hz) and the gait amplitudes (rad).
 _STYLES = {
-    "walk": dict(freq=(0.8, 1.1), hip=0.45, knee=0.9, ankle=0.25, arm=0.35, elbow0=0.25, elbow=0.2, twist=0.12, lean=0.05, yaw=0.0),
-    "run": dict(freq=(1.2, 1.6), hip=0.7, knee=1.5, ankle=0.35, arm=0.6, elbow0=0.7, elbow=0.35, twist=0.18, lean=0.2, yaw=0.0),
-    "arm_swing": dict(freq=(0.5, 0.9), hip=0.05, knee=0.1, ankle=0.03, arm=0.9, elbow0=0.3, elbow=0.5, twist=0.1, lean=0.02, yaw=0.0),
-    "turn": dict(freq=(0.6, 0.9), hip=0.25, knee=0.5, ankle=0.1, arm=0.15, elbow0=0.2, elbow=0.1, twist=0.05, lean=0.0, yaw=0.5),
-}  # fmt: skip
+    "walk": dict(
+        freq=(0.8, 1.1),
+        hip=0.45,
+        knee=0.9,
+        ankle=0.25,
+        arm=0.35,
+        elbow0=0.25,
+        elbow=0.2,
+        twist=0.12,
+        lean=0.05,
+        yaw=0.0,
+    ),
+    "run": dict(
+        freq=(1.2, 1.6), hip=0.7, knee=1.5, ankle=0.35, arm=0.6, elbow0=0.7, elbow=0.35, twist=0.18, lean=0.2, yaw=0.0
+    ),
+    "arm_swing": dict(
+        freq=(0.5, 0.9), hip=0.05, knee=0.1, ankle=0.03, arm=0.9, elbow0=0.3, elbow=0.5, twist=0.1, lean=0.02, yaw=0.0
+    ),
+    "turn": dict(
+        freq=(0.6, 0.9), hip=0.25, knee=0.5, ankle=0.1, arm=0.15, elbow0=0.2, elbow=0.1, twist=0.05, lean=0.0, yaw=0.5
+    ),
+}
 _ARM_DOWN = 1.25  # rad: lowers the T-pose arms to the sides
 # The elbow bends about its y axis, the middle angle of Martinez's Euler decomposition, which is
 # singular at ±π/2: there Euler errors wrap and stop agreeing with joint angles. Elbows stay below
@@ -73,7 +90,10 @@ def _angles(kind: str, t: np.ndarray, rng: np.random.Generator) -> tuple[np.ndar
 
     a = np.zeros((len(t), 24, 3))
     for side, (hip, knee, ankle, shoulder, elbow, sign) in enumerate(
-        [(_L_HIP, _L_KNEE, _L_ANKLE, _L_SHOULDER, _L_ELBOW, -1.0), (_R_HIP, _R_KNEE, _R_ANKLE, _R_SHOULDER, _R_ELBOW, 1.0)]
+        [
+            (_L_HIP, _L_KNEE, _L_ANKLE, _L_SHOULDER, _L_ELBOW, -1.0),
+            (_R_HIP, _R_KNEE, _R_ANKLE, _R_SHOULDER, _R_ELBOW, 1.0),
+        ]
     ):
         p = phi + np.pi * side  # the right leg half a cycle after the left
         a[:, hip, 0] = -0.1 - amp * style["hip"] * np.sin(p)
@@ -130,7 +150,9 @@ def generate_one(index: int, *, seed: int, length: int = 600, fps: float = 60.0,
     return Motion(expmap=expmap, trans=None, fps=fps, skeleton="smpl", meta=meta)
 
 
-def generate(num_sequences: int, *, seed: int = 0, length: int = 600, fps: float = 60.0, kinds: tuple[str, ...] | None = None) -> list[Motion]:
+def generate(
+    num_sequences: int, *, seed: int = 0, length: int = 600, fps: float = 60.0, kinds: tuple[str, ...] | None = None
+) -> list[Motion]:
     """``num_sequences`` synthetic motions; deterministic for ``seed``. ``kinds`` cycles a fixed list instead of random kinds."""
     return [
         generate_one(i, seed=seed, length=length, fps=fps, kind=None if kinds is None else kinds[i % len(kinds)])
@@ -138,7 +160,9 @@ def generate(num_sequences: int, *, seed: int = 0, length: int = 600, fps: float
     ]
 
 
-def write_synthetic_store(out_dir: str | Path, num_sequences: int = 40, seed: int = 0, length: int = 600, *, fps: float = 60.0) -> MotionStore:
+def write_synthetic_store(
+    out_dir: str | Path, num_sequences: int = 40, seed: int = 0, length: int = 600, *, fps: float = 60.0
+) -> MotionStore:
     """Write a prepared store of synthetic motions and open it.
 
     The last 10 % (at least one) of the sequences are ``test``, the 10 % before them ``validation``,
@@ -149,7 +173,9 @@ def write_synthetic_store(out_dir: str | Path, num_sequences: int = 40, seed: in
     n_hold = max(1, round(0.1 * num_sequences))
     with StoreWriter(out_dir, dataset="synthetic", skeleton="smpl", fps=fps) as writer:
         for i in range(num_sequences):
-            split = "test" if i >= num_sequences - n_hold else "validation" if i >= num_sequences - 2 * n_hold else "train"
+            split = (
+                "test" if i >= num_sequences - n_hold else "validation" if i >= num_sequences - 2 * n_hold else "train"
+            )
             motion = generate_one(i, seed=seed, length=length, fps=fps)
             writer.add(motion, name=motion.meta["name"], split=split, action=motion.meta["kind"], source="synthetic")
     return MotionStore.open(out_dir)

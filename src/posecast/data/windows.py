@@ -41,7 +41,9 @@ def _lengths(lengths) -> np.ndarray:
     return out
 
 
-def amass_test_windows(lengths, *, window: int = AMASS_WINDOW, stride: int = AMASS_STRIDE) -> tuple[np.ndarray, np.ndarray]:
+def amass_test_windows(
+    lengths, *, window: int = AMASS_WINDOW, stride: int = AMASS_STRIDE
+) -> tuple[np.ndarray, np.ndarray]:
     """All windows ``[s, s + window)`` with ``s = 0, stride, 2·stride, …`` inside each sequence.
 
     Returns ``(seq_ids, starts)`` (N,) int64, sequence-major. A sequence of length L gives
@@ -98,7 +100,9 @@ def srnn_windows(T1: int, T2: int, *, rounds: int = 4) -> tuple[np.ndarray, np.n
     # The draws are sequential by nature (one RNG stream), a loop over 2·rounds scalars.
     for sub, length in ((1, T1), (2, T2)):
         if length - _SRNN_MARGIN <= _SRNN_FIRST:
-            raise InputError(f"subaction {sub} has {length} frames at 25 fps; the SRNN windows need more than {_SRNN_FIRST + _SRNN_MARGIN}")
+            raise InputError(
+                f"subaction {sub} has {length} frames at 25 fps; the SRNN windows need more than {_SRNN_FIRST + _SRNN_MARGIN}"
+            )
     rng = np.random.RandomState(SRNN_SEED)
     starts = np.empty(2 * rounds, dtype=np.int64)
     for i in range(rounds):

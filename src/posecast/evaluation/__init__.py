@@ -3,5 +3,15 @@
 from posecast.evaluation.protocols import PROTOCOLS, Protocol, get_protocol, list_protocols, register_protocol
 from posecast.evaluation.scoring import score, score_positions, score_rotations, to_local_rotations, to_positions
 
-__all__ = ["PROTOCOLS", "Protocol", "get_protocol", "list_protocols", "register_protocol", "score", "score_positions",
-           "score_rotations", "to_local_rotations", "to_positions"]
+__all__ = [
+    "PROTOCOLS",
+    "Protocol",
+    "get_protocol",
+    "list_protocols",
+    "register_protocol",
+    "score",
+    "score_positions",
+    "score_rotations",
+    "to_local_rotations",
+    "to_positions",
+]

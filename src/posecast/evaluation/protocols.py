@@ -14,7 +14,16 @@ from dataclasses import dataclass
 
 from posecast.errors import InputError
 
-__all__ = ["Protocol", "PROTOCOLS", "get_protocol", "default_protocol", "list_protocols", "register_protocol", "SAMPLERS", "METRICS"]
+__all__ = [
+    "Protocol",
+    "PROTOCOLS",
+    "get_protocol",
+    "default_protocol",
+    "list_protocols",
+    "register_protocol",
+    "SAMPLERS",
+    "METRICS",
+]
 
 #: window samplers (``posecast.evaluation.samples``): SPL's AMASS windows, Martinez's SRNN draws
 #: per H3.6M action, Li et al.'s / LTD's draws per CMU test file.
@@ -70,8 +79,13 @@ class Protocol:
     validation_rounds: int = 0
 
     def __post_init__(self):
-        for name, allowed in (("sampler", SAMPLERS), ("metric", METRICS), ("euler", _EULER),
-                              ("layout", _LAYOUTS), ("validation", _VALIDATION)):  # fmt: skip
+        for name, allowed in (
+            ("sampler", SAMPLERS),
+            ("metric", METRICS),
+            ("euler", _EULER),
+            ("layout", _LAYOUTS),
+            ("validation", _VALIDATION),
+        ):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"protocol {self.name}: {name}={getattr(self, name)!r}; expected one of {allowed}")
         if self.report_labels_ms and len(self.report_labels_ms) != len(self.report_frames):
@@ -115,7 +129,9 @@ def list_protocols() -> list[str]:
 
 def default_protocol(skeleton: str) -> Protocol:
     """The first registered rotation protocol of a preset skeleton (``bvh-spl`` for a store's own)."""
-    return next((p for p in PROTOCOLS.values() if p.skeleton == skeleton and p.metric == "rotation"), PROTOCOLS["bvh-spl"])
+    return next(
+        (p for p in PROTOCOLS.values() if p.skeleton == skeleton and p.metric == "rotation"), PROTOCOLS["bvh-spl"]
+    )
 
 
 def get_protocol(name: str | Protocol) -> Protocol:
@@ -128,49 +144,133 @@ def get_protocol(name: str | Protocol) -> Protocol:
         raise InputError(f"unknown protocol {name!r}; expected one of {', '.join(PROTOCOLS)}") from None
 
 
-_AMASS = dict(fps=60.0, sampler="amass", seed_frames=120, target_frames=60, metric="rotation", layout="until",
-              euler="spl", euler_batch=256, horizons=(3, 6, 12, 18, 24, 36, 48, 60), short_term_frames=24,
-              validation="joint_angle_sum", validation_frames=24)  # fmt: skip
+_AMASS = dict(
+    fps=60.0,
+    sampler="amass",
+    seed_frames=120,
+    target_frames=60,
+    metric="rotation",
+    layout="until",
+    euler="spl",
+    euler_batch=256,
+    horizons=(3, 6, 12, 18, 24, 36, 48, 60),
+    short_term_frames=24,
+    validation="joint_angle_sum",
+    validation_frames=24,
+)
 # protocol: SPEC §5 — 120 seed frames at 60 fps; 24 target frames short term, 60 long term; the Euler
 # mask per batch of 256 windows; short-term values (t ≤ 24) use the mask of a 24-frame prediction.
-register_protocol(Protocol(name="amass-spl", description="SPL's AMASS protocol (Tables 5, 7)",
-                           dataset="amass", skeleton="smpl", **_AMASS))  # fmt: skip
+register_protocol(
+    Protocol(
+        name="amass-spl", description="SPL's AMASS protocol (Tables 5, 7)", dataset="amass", skeleton="smpl", **_AMASS
+    )
+)
 # amass-spl's windows and metrics on the store's own skeleton (`posecast prepare bvh`): comparable
 # between models on one BVH store, not with published AMASS tables.
-register_protocol(Protocol(name="bvh-spl", description="amass-spl's windows and metrics on a BVH store's own skeleton",
-                           dataset="bvh", skeleton=None, **_AMASS))  # fmt: skip
+register_protocol(
+    Protocol(
+        name="bvh-spl",
+        description="amass-spl's windows and metrics on a BVH store's own skeleton",
+        dataset="bvh",
+        skeleton=None,
+        **_AMASS,
+    )
+)
 
 _H36M_FRAMES = (1, 3, 7, 9, 13, 24)  # protocol: SPEC §5 — 80, 160, 320, 400, 560, 1000 ms
-_H36M_SRNN = dict(dataset="h36m", skeleton="h36m", fps=25.0, sampler="srnn", seed_frames=50, target_frames=25,
-                  metric="rotation", layout="per_action", euler="martinez", horizons=(2, 4, 8, 10, 14, 25),
-                  report_frames=_H36M_FRAMES, validation="euler_mean",
-                  subjects={"train": (1, 6, 7, 8, 9, 11), "validation": (5,), "test": (5,)})  # fmt: skip
+_H36M_SRNN = dict(
+    dataset="h36m",
+    skeleton="h36m",
+    fps=25.0,
+    sampler="srnn",
+    seed_frames=50,
+    target_frames=25,
+    metric="rotation",
+    layout="per_action",
+    euler="martinez",
+    horizons=(2, 4, 8, 10, 14, 25),
+    report_frames=_H36M_FRAMES,
+    validation="euler_mean",
+    subjects={"train": (1, 6, 7, 8, 9, 11), "validation": (5,), "test": (5,)},
+)
 # protocol: SPEC §5 — Martinez's 8 windows per action of subject 5 (validation: the same, SPEC §1).
-register_protocol(Protocol(name="h36m-srnn", description="Martinez's 8 SRNN windows per action (Table 6)",
-                           rounds=4, **_H36M_SRNN))  # fmt: skip
+register_protocol(
+    Protocol(name="h36m-srnn", description="Martinez's 8 SRNN windows per action (Table 6)", rounds=4, **_H36M_SRNN)
+)
 # protocol: SPEC §5 — the same draws continued for 128 rounds: 256 windows per action.
-register_protocol(Protocol(name="h36m-256", description="the SRNN draws continued: 256 windows per action",
-                           rounds=128, **_H36M_SRNN))  # fmt: skip
+register_protocol(
+    Protocol(name="h36m-256", description="the SRNN draws continued: 256 windows per action", rounds=128, **_H36M_SRNN)
+)
 
-_H36M_3D = dict(dataset="h36m", skeleton="h36m", fps=25.0, sampler="srnn", target_frames=25, metric="mpjpe",
-                layout="mpjpe", validation="mpjpe_mean", validation_rounds=4,
-                report_frames=(1, 3, 7, 9, 13, 17, 21, 24),  # 80, 160, 320, 400, 560, 720, 880, 1000 ms
-                # protocol: SPEC §7 — train on 1, 6, 7, 8, 9; validate on 11 (HisRepItself); test on 5.
-                subjects={"train": (1, 6, 7, 8, 9), "validation": (11,), "test": (5,)})  # fmt: skip
+_H36M_3D = dict(
+    dataset="h36m",
+    skeleton="h36m",
+    fps=25.0,
+    sampler="srnn",
+    target_frames=25,
+    metric="mpjpe",
+    layout="mpjpe",
+    validation="mpjpe_mean",
+    validation_rounds=4,
+    report_frames=(1, 3, 7, 9, 13, 17, 21, 24),  # 80, 160, 320, 400, 560, 720, 880, 1000 ms
+    # protocol: SPEC §7 — train on 1, 6, 7, 8, 9; validate on 11 (HisRepItself); test on 5.
+    subjects={"train": (1, 6, 7, 8, 9), "validation": (11,), "test": (5,)},
+)
 # protocol: SPEC §7 — the windows of h36m-256 with 50 input frames (HisRepItself, siMLPe).
-register_protocol(Protocol(name="h36m-3d-256", description="MPJPE (mm), 256 windows per action, 50 input frames",
-                           rounds=128, seed_frames=50, **_H36M_3D))  # fmt: skip
+register_protocol(
+    Protocol(
+        name="h36m-3d-256",
+        description="MPJPE (mm), 256 windows per action, 50 input frames",
+        rounds=128,
+        seed_frames=50,
+        **_H36M_3D,
+    )
+)
 # protocol: SPEC §7 — the target frames of h36m-srnn with 10 input frames (LTD).
-register_protocol(Protocol(name="h36m-3d-8", description="MPJPE (mm), the 8 SRNN windows per action, 10 input frames",
-                           rounds=4, seed_frames=10, **_H36M_3D))  # fmt: skip
+register_protocol(
+    Protocol(
+        name="h36m-3d-8",
+        description="MPJPE (mm), the 8 SRNN windows per action, 10 input frames",
+        rounds=4,
+        seed_frames=10,
+        **_H36M_3D,
+    )
+)
 
 # protocol: SPEC §9 — 60 Hz frames, but the published labels are H3.6M's 25 fps ones; kept as printed.
-_CMU = dict(dataset="cmu", skeleton="cmu", fps=60.0, sampler="cmu", rounds=8, target_frames=25,
-            report_frames=_H36M_FRAMES, report_labels_ms=(80, 160, 320, 400, 560, 1000))  # fmt: skip
+_CMU = dict(
+    dataset="cmu",
+    skeleton="cmu",
+    fps=60.0,
+    sampler="cmu",
+    rounds=8,
+    target_frames=25,
+    report_frames=_H36M_FRAMES,
+    report_labels_ms=(80, 160, 320, 400, 560, 1000),
+)
 # protocol: SPEC §9 — Li et al.'s Euler error, 8 windows per test file, 50 seed frames.
-register_protocol(Protocol(name="cmu-euler-8", description="CMU-Mocap Euler error (Li et al.), 8 windows per action",
-                           seed_frames=50, metric="rotation", layout="per_action", euler="li",
-                           horizons=(2, 4, 8, 10, 14, 25), validation="euler_mean", **_CMU))  # fmt: skip
+register_protocol(
+    Protocol(
+        name="cmu-euler-8",
+        description="CMU-Mocap Euler error (Li et al.), 8 windows per action",
+        seed_frames=50,
+        metric="rotation",
+        layout="per_action",
+        euler="li",
+        horizons=(2, 4, 8, 10, 14, 25),
+        validation="euler_mean",
+        **_CMU,
+    )
+)
 # protocol: SPEC §9 — LTD's MPJPE on the same windows, 10 input frames.
-register_protocol(Protocol(name="cmu-3d-8", description="CMU-Mocap MPJPE (LTD units), 8 windows per action, 10 input frames",
-                           seed_frames=10, metric="mpjpe", layout="mpjpe", validation="mpjpe_mean", **_CMU))  # fmt: skip
+register_protocol(
+    Protocol(
+        name="cmu-3d-8",
+        description="CMU-Mocap MPJPE (LTD units), 8 windows per action, 10 input frames",
+        seed_frames=10,
+        metric="mpjpe",
+        layout="mpjpe",
+        validation="mpjpe_mean",
+        **_CMU,
+    )
+)

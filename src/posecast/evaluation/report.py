@@ -55,9 +55,13 @@ def load_run(path: str | Path, *, protocol: str | None = None) -> RunResult:
         folder = path / "eval"
         files = sorted(folder.glob(f"{protocol}.json" if protocol else "*.json")) if folder.is_dir() else []
         if not files:
-            raise InputError(f"{path}: no evaluation result (expected {folder}/{protocol or '<protocol>'}.json; run `posecast evaluate` first)")
+            raise InputError(
+                f"{path}: no evaluation result (expected {folder}/{protocol or '<protocol>'}.json; run `posecast evaluate` first)"
+            )
         if len(files) > 1:
-            raise InputError(f"{path}: results for several protocols ({', '.join(f.stem for f in files)}); choose one with --protocol")
+            raise InputError(
+                f"{path}: results for several protocols ({', '.join(f.stem for f in files)}); choose one with --protocol"
+            )
     try:
         result = json.loads(files[0].read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
@@ -101,7 +105,9 @@ def group_runs(runs: list[RunResult]) -> dict[str, list[RunResult]]:
     """Runs grouped by label, in first-seen order; all must share one protocol."""
     protocols = {r.result["protocol"] for r in runs}
     if len(protocols) > 1:
-        raise InputError(f"runs use different protocols ({', '.join(sorted(protocols))}); compare one protocol at a time")
+        raise InputError(
+            f"runs use different protocols ({', '.join(sorted(protocols))}); compare one protocol at a time"
+        )
     groups: dict[str, list[RunResult]] = {}
     for run in runs:
         groups.setdefault(run.label, []).append(run)
@@ -125,7 +131,9 @@ def _until_value(result: dict, frames: int, metric: str) -> float:
     return float(row[metric])
 
 
-def comparison_table(groups: dict[str, list[RunResult]], *, layout: str, numbers: bool = False) -> tuple[list[str], list[list]]:
+def comparison_table(
+    groups: dict[str, list[RunResult]], *, layout: str, numbers: bool = False
+) -> tuple[list[str], list[list]]:
     """(header, rows): AMASS: one row per group, columns metric × horizon; H3.6M/CMU and 3D: one row
     per group and action, columns the horizons. Cells are ``"mean ± std"`` strings over seeds, or
     with ``numbers`` ``(mean, std or None)`` pairs (the label columns stay strings)."""
@@ -134,7 +142,9 @@ def comparison_table(groups: dict[str, list[RunResult]], *, layout: str, numbers
     first = next(iter(groups.values()))[0].result
     protocol = get_protocol(first["protocol"])
     if layout not in DEFAULT_LAYOUTS[protocol.layout]:
-        raise InputError(f"layout {layout!r} does not fit protocol {protocol.name}; use {' or '.join(DEFAULT_LAYOUTS[protocol.layout])}")
+        raise InputError(
+            f"layout {layout!r} does not fit protocol {protocol.name}; use {' or '.join(DEFAULT_LAYOUTS[protocol.layout])}"
+        )
     ms = LAYOUTS[layout]
     if protocol.layout == "mpjpe":
         return _mpjpe_table(groups, ms, protocol, numbers)
@@ -144,13 +154,17 @@ def comparison_table(groups: dict[str, list[RunResult]], *, layout: str, numbers
         labels = dict(zip(protocol.report_ms, protocol.report_frames))
         frames = [labels[m] + 1 if m in labels else f for m, f in zip(ms, frames)]
         # only actions every run scored: a run that skipped an action (missing files) has no value for it
-        actions = [a for a in first["srnn_euler"] if all(a in r.result["srnn_euler"] for runs in groups.values() for r in runs)]
+        actions = [
+            a for a in first["srnn_euler"] if all(a in r.result["srnn_euler"] for runs in groups.values() for r in runs)
+        ]
         header = ["model", "action", *(str(m) for m in ms)]
         rows = []
         for label, runs in groups.items():
             for a in actions:
                 # protocol: SPEC §5 — H3.6M numbers are per frame: target frame f is index f − 1.
-                rows.append([label, a, *(_cell([r.result["srnn_euler"][a][f - 1] for r in runs], 3, numbers) for f in frames)])
+                rows.append(
+                    [label, a, *(_cell([r.result["srnn_euler"][a][f - 1] for r in runs], 3, numbers) for f in frames)]
+                )
         return header, rows
     header = ["model", *(f"{name} {m}" for _, name in METRICS for m in ms)]
     rows = []
@@ -163,7 +177,9 @@ def comparison_table(groups: dict[str, list[RunResult]], *, layout: str, numbers
     return header, rows
 
 
-def _mpjpe_table(groups: dict[str, list[RunResult]], ms: tuple[int, ...], protocol, numbers: bool = False) -> tuple[list[str], list[list]]:
+def _mpjpe_table(
+    groups: dict[str, list[RunResult]], ms: tuple[int, ...], protocol, numbers: bool = False
+) -> tuple[list[str], list[list]]:
     """Rows (model, action) and (model, average) × the horizons: MPJPE in mm, mean ± std over seeds."""
     first = next(iter(groups.values()))[0].result
     actions = [a for a in first["actions"] if all(a in r.result["actions"] for runs in groups.values() for r in runs)]
@@ -173,16 +189,31 @@ def _mpjpe_table(groups: dict[str, list[RunResult]], ms: tuple[int, ...], protoc
     rows = []
     for label, runs in groups.items():
         for action in actions:
-            rows.append([label, action, *(_cell([r.result["actions"][action]["mpjpe"][f] for r in runs], 1, numbers) for f in frames)])
+            rows.append(
+                [
+                    label,
+                    action,
+                    *(_cell([r.result["actions"][action]["mpjpe"][f] for r in runs], 1, numbers) for f in frames),
+                ]
+            )
         # protocol: SPEC §7 — the average row is the mean over actions (of those every run scored).
-        average = [[float(np.mean([r.result["actions"][a]["mpjpe"][f] for a in actions])) for f in frames] for r in runs]
+        average = [
+            [float(np.mean([r.result["actions"][a]["mpjpe"][f] for a in actions])) for f in frames] for r in runs
+        ]
         rows.append([label, "average", *(_cell([v[i] for v in average], 1, numbers) for i in range(len(frames)))])
     return header, rows
 
 
-def write_report(out: Path, groups: dict[str, list[RunResult]], tables: dict[str, tuple[list[str], list[list[str]]]], *,
-                 protocol: str, title: str | None = None, intro: Sequence[str] = (),
-                 appendix: Sequence[str] = ()) -> Path:  # fmt: skip
+def write_report(
+    out: Path,
+    groups: dict[str, list[RunResult]],
+    tables: dict[str, tuple[list[str], list[list[str]]]],
+    *,
+    protocol: str,
+    title: str | None = None,
+    intro: Sequence[str] = (),
+    appendix: Sequence[str] = (),
+) -> Path:
     """Write ``report.md`` (the tables and curves), ``report-<layout>.csv`` / ``.tex``, ``pck.png`` (rotation
     protocols) and ``errors.png``. The CSV files hold numbers: a ``mean`` and a ``std`` column (over
     seeds; empty for a single run) for each value of the tables.
@@ -218,7 +249,9 @@ def write_report(out: Path, groups: dict[str, list[RunResult]], tables: dict[str
 def _csv(header: list[str], rows: list[list]) -> str:
     """CSV of a ``numbers=True`` table: each (mean, std) cell becomes a ``mean`` and a ``std`` column."""
     values = [i for i, cell in enumerate(rows[0]) if isinstance(cell, tuple)] if rows else []
-    names = [part for i, name in enumerate(header) for part in ((f"{name} mean", f"{name} std") if i in values else (name,))]
+    names = [
+        part for i, name in enumerate(header) for part in ((f"{name} mean", f"{name} std") if i in values else (name,))
+    ]
     lines = [",".join(names)]
     for row in rows:
         cells = []

@@ -20,7 +20,14 @@ from posecast.models import ModelConfig, build_model
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import Skeleton
 
-__all__ = ["evaluate_samples", "evaluate_forecaster", "predict_samples", "score_samples", "baseline_forecaster", "BASELINES"]
+__all__ = [
+    "evaluate_samples",
+    "evaluate_forecaster",
+    "predict_samples",
+    "score_samples",
+    "baseline_forecaster",
+    "BASELINES",
+]
 
 #: ``posecast baseline NAME`` → the registered parameter-free model it runs.
 BASELINES = {"zero-velocity": "zero_velocity", "constant-velocity": "constant_velocity"}
@@ -34,23 +41,33 @@ def baseline_forecaster(name: str, *, skeleton: Skeleton, protocol) -> Forecaste
     config = ModelConfig(backbone=BASELINES[name])
     model = build_model(config, skeleton=skeleton, rep=rep)
     # The baselines extrapolate real rotations or positions: no normalization.
-    return Forecaster(model, model_config=config, skeleton=skeleton, rep=rep,
-                      normalizer=Normalizer.identity(feature_size(skeleton, rep)), meta={"baseline": name})  # fmt: skip
+    return Forecaster(
+        model,
+        model_config=config,
+        skeleton=skeleton,
+        rep=rep,
+        normalizer=Normalizer.identity(feature_size(skeleton, rep)),
+        meta={"baseline": name},
+    )
 
 
 def predict_samples(forecaster: Forecaster, samples: ProtocolSamples) -> torch.Tensor:
     """The forecaster's predictions of every window: local rotations (N, T, K, 3, 3), or positions in
     mm (N, T, P, 3) for the MPJPE protocols."""
     if not samples.scoring_skeleton().same_joints(forecaster.skeleton):
-        raise InputError(f"the data's skeleton {samples.scoring_skeleton().name!r} has other joints than the model's "
-                         f"{forecaster.skeleton.name!r}")  # fmt: skip
+        raise InputError(
+            f"the data's skeleton {samples.scoring_skeleton().name!r} has other joints than the model's "
+            f"{forecaster.skeleton.name!r}"
+        )
     seed = torch.from_numpy(np.ascontiguousarray(samples.seed, dtype=np.float32))
     num_frames = samples.target.shape[1]
     if samples.protocol.metric == "mpjpe":
         return forecaster.predict_positions(seed, num_frames).to(torch.float64)
     if forecaster.rep == "xyz":
-        raise InputError(f"a positions (xyz) model cannot be scored with the rotation protocol {samples.protocol.name}; "
-                         "use a 3D protocol (h36m-3d-256, h36m-3d-8, cmu-3d-8)")  # fmt: skip
+        raise InputError(
+            f"a positions (xyz) model cannot be scored with the rotation protocol {samples.protocol.name}; "
+            "use a 3D protocol (h36m-3d-256, h36m-3d-8, cmu-3d-8)"
+        )
     return forecaster.predict(seed, num_frames).to(torch.float64)
 
 
@@ -65,22 +82,32 @@ def score_samples(pred: torch.Tensor, samples: ProtocolSamples) -> dict:
     target = expmap_to_rotmat(torch.from_numpy(samples.target).to(torch.float64))  # (N, T, J, 3, 3)
     if samples.protocol.metric == "mpjpe":
         # protocol: SPEC §7, §9 — ground truth by FK of every joint in mm, root position and rotation removed.
-        result = score_positions(pred, skeleton.positions_mm(target), protocol=samples.protocol, skeleton=skeleton,
-                                 actions=samples.actions)  # fmt: skip
+        result = score_positions(
+            pred, skeleton.positions_mm(target), protocol=samples.protocol, skeleton=skeleton, actions=samples.actions
+        )
     else:
         seed = expmap_to_rotmat(torch.from_numpy(samples.seed).to(torch.float64))
-        result = score_rotations(pred, target[..., list(skeleton.major_joints), :, :], protocol=samples.protocol,
-                                 skeleton=skeleton, actions=samples.actions, seed=seed)  # fmt: skip
+        result = score_rotations(
+            pred,
+            target[..., list(skeleton.major_joints), :, :],
+            protocol=samples.protocol,
+            skeleton=skeleton,
+            actions=samples.actions,
+            seed=seed,
+        )
     if samples.skipped:
         result["skipped_actions"] = list(samples.skipped)
     return result
 
 
-def evaluate_forecaster(forecaster: Forecaster, data, protocol, *, split: str = "test",
-                        target_frames: int | None = None) -> dict:  # fmt: skip
+def evaluate_forecaster(
+    forecaster: Forecaster, data, protocol, *, split: str = "test", target_frames: int | None = None
+) -> dict:
     """Score ``forecaster`` on the windows of ``protocol`` from ``data`` (a store, its folder, a raw H3.6M or CMU folder)."""
     proto = get_protocol(protocol)
     samples = protocol_samples(data, proto, split=split, target_frames=target_frames)  # checks the data's skeleton
     if not proto.accepts_skeleton(forecaster.skeleton.name):
-        raise InputError(f"the model's skeleton {forecaster.skeleton.name!r} does not match protocol {proto.name} ({proto.skeleton})")
+        raise InputError(
+            f"the model's skeleton {forecaster.skeleton.name!r} does not match protocol {proto.name} ({proto.skeleton})"
+        )
     return evaluate_samples(forecaster, samples)

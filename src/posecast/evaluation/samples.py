@@ -95,23 +95,31 @@ def protocol_records(store: MotionStore, protocol: str | Protocol, split: str) -
     return [r for r in store.records if _subject_number(r.subject) in subjects]
 
 
-def protocol_samples(data, protocol: str | Protocol, *, split: str = "test", target_frames: int | None = None) -> ProtocolSamples:
+def protocol_samples(
+    data, protocol: str | Protocol, *, split: str = "test", target_frames: int | None = None
+) -> ProtocolSamples:
     """All windows of ``protocol`` on ``split`` (``"test"`` or ``"validation"``) of ``data`` (a store,
     a store folder, a raw H3.6M or CMU folder, or ``"synthetic"``)."""
     proto = get_protocol(protocol)
     data = open_data(data) if isinstance(data, (str, Path)) else data
     if target_frames is None:
-        target_frames = proto.validation_frames if split == "validation" and proto.validation_frames else proto.target_frames
+        target_frames = (
+            proto.validation_frames if split == "validation" and proto.validation_frames else proto.target_frames
+        )
     target_frames = int(target_frames)
     # amass windows are 180 frames (120 seed + at most 60 target); Martinez's SRNN draws keep 150 frames
     # clear after the draw (50 seed + at most 100 target); a CMU draw leaves 75 frames (50 + 25).
-    most = {"amass": AMASS_WINDOW - proto.seed_frames, "srnn": _SRNN_MARGIN - _SRNN_SEED, "cmu": proto.target_frames}[proto.sampler]
+    most = {"amass": AMASS_WINDOW - proto.seed_frames, "srnn": _SRNN_MARGIN - _SRNN_SEED, "cmu": proto.target_frames}[
+        proto.sampler
+    ]
     if not 1 <= target_frames <= most:
         raise InputError(f"--target-frames must lie in 1..{most} for protocol {proto.name}, got {target_frames}")
     if isinstance(data, MotionStore):
         _check_store(data, proto)
     elif proto.sampler == "amass":
-        raise InputError(f"{data}: the {proto.name} protocol needs a prepared store (run `posecast prepare {proto.dataset}` first)")
+        raise InputError(
+            f"{data}: the {proto.name} protocol needs a prepared store (run `posecast prepare {proto.dataset}` first)"
+        )
     build = {"amass": _amass_samples, "srnn": _srnn_samples, "cmu": _cmu_samples}[proto.sampler]
     return build(data, proto, split, target_frames)
 
@@ -119,10 +127,14 @@ def protocol_samples(data, protocol: str | Protocol, *, split: str = "test", tar
 def _check_store(store: MotionStore, proto: Protocol) -> None:
     if not proto.accepts_skeleton(store.skeleton):
         hint = "; score a store with its own skeleton with --protocol bvh-spl" if "skeleton_spec" in store.index else ""
-        raise InputError(f"{store.path}: store skeleton {store.skeleton!r} does not match protocol {proto.name} ({proto.skeleton}){hint}")
+        raise InputError(
+            f"{store.path}: store skeleton {store.skeleton!r} does not match protocol {proto.name} ({proto.skeleton}){hint}"
+        )
     if abs(store.fps - proto.fps) > 1e-6:
-        raise InputError(f"{store.path}: the {proto.name} windows are {proto.fps:g} fps frames, the store is at {store.fps:g} fps"
-                         + (f" (prepare it with --fps {proto.fps:g})" if proto.uses_data_skeleton else ""))  # fmt: skip
+        raise InputError(
+            f"{store.path}: the {proto.name} windows are {proto.fps:g} fps frames, the store is at {store.fps:g} fps"
+            + (f" (prepare it with --fps {proto.fps:g})" if proto.uses_data_skeleton else "")
+        )
 
 
 def _amass_samples(store: MotionStore, proto: Protocol, split: str, target_frames: int) -> ProtocolSamples:
@@ -141,8 +153,14 @@ def _amass_samples(store: MotionStore, proto: Protocol, split: str, target_frame
             raise InputError(f"{store.path}: no {split} sequence has the {window} frames a validation window needs")
     ids = np.array([r.id for r in records])[local]
     frames = store.gather(ids, starts, window)
-    return ProtocolSamples(proto, frames[:, : proto.seed_frames], frames[:, proto.seed_frames :], None,
-                           skeleton=store.skeleton_object(), split=split)  # fmt: skip
+    return ProtocolSamples(
+        proto,
+        frames[:, : proto.seed_frames],
+        frames[:, proto.seed_frames :],
+        None,
+        skeleton=store.skeleton_object(),
+        split=split,
+    )
 
 
 def _h36m_pair(data, subject: int, action: str) -> tuple[dict[int, np.ndarray], list[str]]:
@@ -150,7 +168,11 @@ def _h36m_pair(data, subject: int, action: str) -> tuple[dict[int, np.ndarray], 
     found, missing = {}, []
     for sub in (1, 2):
         if isinstance(data, MotionStore):
-            recs = [r for r in data.records if _subject_number(r.subject) == subject and r.action == action and r.subaction == sub]
+            recs = [
+                r
+                for r in data.records
+                if _subject_number(r.subject) == subject and r.action == action and r.subaction == sub
+            ]
             if recs:
                 found[sub] = np.asarray(data.poses(recs[0]))
             else:
@@ -196,8 +218,10 @@ def _srnn_samples(data, proto: Protocol, split: str, target_frames: int) -> Prot
             continue
         for sub, frames_of_sub in sequences.items():
             if len(frames_of_sub) - _SRNN_MARGIN <= _SRNN_FIRST:  # randint(16, T − 150) needs T − 150 > 16
-                raise InputError(f"{getattr(data, 'path', data)}: S{subject}/{action}_{sub} has {len(frames_of_sub)} frames at "
-                                 f"25 fps; the {proto.name} windows need more than {_SRNN_FIRST + _SRNN_MARGIN}")  # fmt: skip
+                raise InputError(
+                    f"{getattr(data, 'path', data)}: S{subject}/{action}_{sub} has {len(frames_of_sub)} frames at "
+                    f"25 fps; the {proto.name} windows need more than {_SRNN_FIRST + _SRNN_MARGIN}"
+                )
         subs, starts = srnn_windows(len(sequences[1]), len(sequences[2]), rounds=rounds)
         windows.append(_cut([sequences[1], sequences[2]], subs - 1, starts, frames))
         actions += [action] * len(starts)

@@ -36,7 +36,9 @@ def infer_rep(features: int, *, skeleton: Skeleton, name: str = "array") -> str:
     if len(found) == 1:
         return found[0]
     if found:
-        raise InputError(f"{name} has {features} values a frame, which fits {' and '.join(found)}: give the representation (--rep)")
+        raise InputError(
+            f"{name} has {features} values a frame, which fits {' and '.join(found)}: give the representation (--rep)"
+        )
     accepted = ", ".join(f"{a} or {b} ({rep})" for rep, (a, b) in sizes.items())
     rows = " or 99 (Martinez rows)" if skeleton.name == "h36m" else ""
     raise InputError(f"{name} has {features} values a frame; {skeleton.name} takes {accepted}{rows}")
@@ -127,7 +129,9 @@ def score_rotations(
         mask_from = None
         if protocol.euler == "li":
             if seed is None:
-                raise InputError(f"protocol {protocol.name} masks Euler dimensions over the seed too: score it with `posecast evaluate` or `baseline`")
+                raise InputError(
+                    f"protocol {protocol.name} masks Euler dimensions over the seed too: score it with `posecast evaluate` or `baseline`"
+                )
             mask_from = torch.cat([_full(seed.to(torch.float64), skeleton), full_target], dim=1)
         srnn = euler_error_per_sample(_full(projected, skeleton), full_target, mask_from=mask_from)  # (N, T)
         per_frame["euler"] = srnn.mean(0).numpy()
@@ -179,16 +183,22 @@ def to_positions(x, *, skeleton: Skeleton, name: str = "array") -> torch.Tensor:
     if x.dim() == 3 and x.shape[-1] % 3 == 0 and x.shape[-1] // 3 in counts:
         x = x.unflatten(-1, (-1, 3))
     if x.dim() != 4 or x.shape[-1] != 3 or x.shape[-2] not in counts:
-        raise InputError(f"{name} must have shape (N, T, {counts[0]} or {counts[1]}, 3) or (N, T, {3 * counts[0]} or "
-                         f"{3 * counts[1]}) for the {skeleton.name} skeleton's positions, got {tuple(x.shape)}")  # fmt: skip
+        raise InputError(
+            f"{name} must have shape (N, T, {counts[0]} or {counts[1]}, 3) or (N, T, {3 * counts[0]} or "
+            f"{3 * counts[1]}) for the {skeleton.name} skeleton's positions, got {tuple(x.shape)}"
+        )
     if not torch.isfinite(x).all():
         raise InputError(f"{name} holds NaN or Inf values")
     if x.numel() and float(x.abs().max()) < _METRES_LIMIT:
-        raise InputError(f"{name} looks like metres (largest |x| = {float(x.abs().max()):.3g}); the 3D protocols take millimetres (× 1000)")
+        raise InputError(
+            f"{name} looks like metres (largest |x| = {float(x.abs().max()):.3g}); the 3D protocols take millimetres (× 1000)"
+        )
     return x
 
 
-def score_positions(pred: torch.Tensor, target: torch.Tensor, *, protocol: Protocol, skeleton: Skeleton, actions=None) -> dict:
+def score_positions(
+    pred: torch.Tensor, target: torch.Tensor, *, protocol: Protocol, skeleton: Skeleton, actions=None
+) -> dict:
     """Score joint positions in mm: ``pred`` (N, T, P or J, 3), ``target`` (N, T, J, 3) (or P joints,
     then the others count as exact); returns the ``posecast score --json`` dict of the 3D protocols."""
     n, t = pred.shape[:2]
@@ -213,16 +223,22 @@ def score_positions(pred: torch.Tensor, target: torch.Tensor, *, protocol: Proto
     frames = [f for f in protocol.report_frames if f < t]
     labels = dict(zip(protocol.report_frames, protocol.report_ms))
     return {
-        "protocol": protocol.name, "n_samples": int(n), "fps": protocol.fps, "unit": "mm",
-        "horizons_ms": [labels[f] for f in frames], "report_frames": frames,
+        "protocol": protocol.name,
+        "n_samples": int(n),
+        "fps": protocol.fps,
+        "unit": "mm",
+        "horizons_ms": [labels[f] for f in frames],
+        "report_frames": frames,
         "per_frame": {m: v.mean(0).tolist() for m, v in per_frame.items()},
         "actions": actions_out,
         "average": average,
         "at_ms": {str(labels[f]): {m: average[m][f] for m in average} for f in frames},
-    }  # fmt: skip
+    }
 
 
-def score(pred, target, *, protocol: str, skeleton: str | None = None, rep: str | None = "rotmat", actions=None) -> dict:
+def score(
+    pred, target, *, protocol: str, skeleton: str | None = None, rep: str | None = "rotmat", actions=None
+) -> dict:
     """Score flat predictions (N, T, F) against targets with a named protocol.
 
     Rotation protocols return ``{"protocol", "n_samples", "per_frame", "until", ["srnn_euler"]}``;
@@ -232,7 +248,9 @@ def score(pred, target, *, protocol: str, skeleton: str | None = None, rep: str 
     """
     proto = get_protocol(protocol)
     if skeleton is None and proto.uses_data_skeleton:
-        raise InputError(f"protocol {proto.name} scores a store's own skeleton: use `posecast evaluate` on that store, or score(..., skeleton=store.skeleton_object()) in Python")
+        raise InputError(
+            f"protocol {proto.name} scores a store's own skeleton: use `posecast evaluate` on that store, or score(..., skeleton=store.skeleton_object()) in Python"
+        )
     skel = get_skeleton(skeleton or proto.skeleton) if isinstance(skeleton, (str, type(None))) else skeleton
     if not proto.accepts_skeleton(skel.name):
         raise InputError(f"protocol {proto.name} scores the {proto.skeleton} skeleton, not {skel.name}")
@@ -240,7 +258,9 @@ def score(pred, target, *, protocol: str, skeleton: str | None = None, rep: str 
         pred_pos = to_positions(pred, skeleton=skel, name="pred")
         target_pos = to_positions(target, skeleton=skel, name="target")
         if pred_pos.shape[:2] != target_pos.shape[:2]:
-            raise InputError(f"pred {tuple(pred_pos.shape)} and target {tuple(target_pos.shape)} differ in windows or frames")
+            raise InputError(
+                f"pred {tuple(pred_pos.shape)} and target {tuple(target_pos.shape)} differ in windows or frames"
+            )
         return score_positions(pred_pos, target_pos, protocol=proto, skeleton=skel, actions=actions)
     with idle_core_threads():  # every step, the checks included: two threads on busy cores crawl
         pred_rot = to_local_rotations(pred, skeleton=skel, rep=rep, name="pred")

@@ -26,7 +26,9 @@ def result_table(result: dict) -> tuple[list[str], list[list[str]]]:
     if protocol.layout == "mpjpe":
         frames = result["report_frames"]
         header = ["milliseconds", *(str(ms) for ms in result["horizons_ms"])]
-        rows = [[action, *(f"{values['mpjpe'][f]:.1f}" for f in frames)] for action, values in result["actions"].items()]
+        rows = [
+            [action, *(f"{values['mpjpe'][f]:.1f}" for f in frames)] for action, values in result["actions"].items()
+        ]
         rows.append(["average", *(f"{result['average']['mpjpe'][f]:.1f}" for f in frames)])
         return header, rows
     if protocol.layout == "per_action":
@@ -53,6 +55,7 @@ def render_table(header: list[str], rows: list[list[str]], *, style: str = "text
         lines += ["| " + " | ".join(cells) + " |" for cells in rows]
         return "\n".join(lines) + "\n"
     if style == "latex":
+
         def tex(cells):
             return " & ".join(c.replace("_", r"\_").replace("±", r"$\pm$") for c in cells) + r" \\"
 
@@ -72,7 +75,11 @@ def format_result(result: dict, *, style: str = "text", title: str | None = None
     if protocol.layout == "mpjpe":
         what = f"MPJPE (mm, all {get_skeleton(protocol.skeleton).num_joints} joints) per action"
     else:
-        what = "per-frame Euler error (rad) per action" if protocol.layout == "per_action" else "values until t (sums; PCK as AUC)"
+        what = (
+            "per-frame Euler error (rad) per action"
+            if protocol.layout == "per_action"
+            else "values until t (sums; PCK as AUC)"
+        )
     heading = title or f"{protocol.name} · {result['n_samples']} samples · {what}"
     table = render_table(*result_table(result), style=style)
     return f"{heading}\n{table}" if style == "text" else table

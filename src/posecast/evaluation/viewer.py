@@ -32,7 +32,15 @@ from posecast.viz.view import (
     write_view,
 )
 
-__all__ = ["view", "collect_view", "checkpoint_view_set", "forecasters_view_set", "pick_windows", "is_checkpoint", "DEFAULT_WINDOWS"]
+__all__ = [
+    "view",
+    "collect_view",
+    "checkpoint_view_set",
+    "forecasters_view_set",
+    "pick_windows",
+    "is_checkpoint",
+    "DEFAULT_WINDOWS",
+]
 
 #: at most this many windows of a protocol go into one page (h36m-256 has 3840): 256 H3.6M windows
 #: with three models make a page of about 10 MB
@@ -54,8 +62,13 @@ def pick_windows(count: int, limit: int | None) -> np.ndarray:
     return np.unique(np.linspace(0, count - 1, limit).round().astype(int))
 
 
-def forecasters_view_set(forecasters: Mapping[str, Forecaster], samples: ProtocolSamples, *, data: str = "",
-                         windows: int | None = DEFAULT_WINDOWS) -> ViewSet:  # fmt: skip
+def forecasters_view_set(
+    forecasters: Mapping[str, Forecaster],
+    samples: ProtocolSamples,
+    *,
+    data: str = "",
+    windows: int | None = DEFAULT_WINDOWS,
+) -> ViewSet:
     """Each forecaster's prediction of the windows of ``samples`` (at most ``windows`` of them).
 
     Rotation protocols: positions by forward kinematics in thigh units, the joints the models do
@@ -74,18 +87,35 @@ def forecasters_view_set(forecasters: Mapping[str, Forecaster], samples: Protoco
         pred = predict_samples(forecaster, sub)  # rotations (N, T, K, 3, 3), or mm (N, T, P, 3)
         if mpjpe:
             full = truth_pos.copy()
-            full[..., list(skel.position_joints) if pred.shape[-2] != skel.num_joints else slice(None), :] = pred.numpy()
+            full[..., list(skel.position_joints) if pred.shape[-2] != skel.num_joints else slice(None), :] = (
+                pred.numpy()
+            )
             preds[label] = full
         else:
             # projected as the metrics project it (SPEC §4): raw matrices need not be rotations
             preds[label] = positions_of(skel.full_from_major(project_to_rotation(pred)), skel)
-    view_windows = [ViewWindow(str(actions[n]) if actions is not None else samples.split, _index_in_action(samples, int(pick[n])),
-                               seed_pos[n], truth_pos[n], {label: p[n] for label, p in preds.items()})
-                    for n in range(len(pick))]  # fmt: skip
+    view_windows = [
+        ViewWindow(
+            str(actions[n]) if actions is not None else samples.split,
+            _index_in_action(samples, int(pick[n])),
+            seed_pos[n],
+            truth_pos[n],
+            {label: p[n] for label, p in preds.items()},
+        )
+        for n in range(len(pick))
+    ]
     note = f"{len(pick)} of the {count} windows" if len(pick) < count else ""
     extra = {"units": "mm", "metric": MPJPE_METRIC, "error_joints": tuple(skel.position_joints)} if mpjpe else {}
-    return ViewSet(skel, samples.protocol.fps, view_windows, tuple(forecasters), protocol=samples.protocol.name, data=data,
-                   note=note, **extra)  # fmt: skip
+    return ViewSet(
+        skel,
+        samples.protocol.fps,
+        view_windows,
+        tuple(forecasters),
+        protocol=samples.protocol.name,
+        data=data,
+        note=note,
+        **extra,
+    )
 
 
 def _truth_modelled(samples: ProtocolSamples, skel) -> tuple[np.ndarray, np.ndarray]:
@@ -93,7 +123,9 @@ def _truth_modelled(samples: ProtocolSamples, skel) -> tuple[np.ndarray, np.ndar
     major = list(skel.major_joints)
 
     def positions(expmap: np.ndarray) -> np.ndarray:
-        return positions_of(skel.full_from_major(expmap_to_rotmat(torch.as_tensor(expmap[..., major, :], dtype=torch.float64))), skel)
+        return positions_of(
+            skel.full_from_major(expmap_to_rotmat(torch.as_tensor(expmap[..., major, :], dtype=torch.float64))), skel
+        )
 
     return positions(samples.seed), positions(samples.target)
 
@@ -114,8 +146,14 @@ def _index_in_action(samples: ProtocolSamples, n: int) -> int:
     return int((samples.actions[:n] == samples.actions[n]).sum())
 
 
-def checkpoint_view_set(checkpoints: Sequence[str | Path], *, data: str | Path, protocol: str | None = None,
-                        windows: int | None = DEFAULT_WINDOWS, baselines: Sequence[str] = ()) -> ViewSet:  # fmt: skip
+def checkpoint_view_set(
+    checkpoints: Sequence[str | Path],
+    *,
+    data: str | Path,
+    protocol: str | None = None,
+    windows: int | None = DEFAULT_WINDOWS,
+    baselines: Sequence[str] = (),
+) -> ViewSet:
     """Predictions of each checkpoint (or run folder), and of the named baselines, on the windows of
     ``protocol`` from ``data``."""
     forecasters = {label: Forecaster.load(path) for label, path in zip(_labels(checkpoints), checkpoints)}
@@ -126,8 +164,10 @@ def checkpoint_view_set(checkpoints: Sequence[str | Path], *, data: str | Path, 
     proto = get_protocol(protocol)
     for label, forecaster in forecasters.items():
         if not proto.accepts_skeleton(forecaster.skeleton.name):
-            raise InputError(f"{label}: model skeleton {forecaster.skeleton.name!r} does not match protocol "
-                             f"{proto.name} ({proto.skeleton})")  # fmt: skip
+            raise InputError(
+                f"{label}: model skeleton {forecaster.skeleton.name!r} does not match protocol "
+                f"{proto.name} ({proto.skeleton})"
+            )
     samples = protocol_samples(data, proto)
     for name in baselines:
         label = name if name not in forecasters else f"{name} (baseline)"
@@ -149,12 +189,23 @@ def _labels(paths: Sequence[str | Path]) -> list[str]:
     return labels
 
 
-def collect_view(sources: Sequence[str | Path], *, data: str | Path | None = None, protocol: str | None = None,
-                 skeleton: str | None = None, rep: str = "rotmat", fps: float | None = None,
-                 windows: int | None = DEFAULT_WINDOWS, up: str = "auto", baselines: Sequence[str] = ()) -> ViewSet:  # fmt: skip
+def collect_view(
+    sources: Sequence[str | Path],
+    *,
+    data: str | Path | None = None,
+    protocol: str | None = None,
+    skeleton: str | None = None,
+    rep: str = "rotmat",
+    fps: float | None = None,
+    windows: int | None = DEFAULT_WINDOWS,
+    up: str = "auto",
+    baselines: Sequence[str] = (),
+) -> ViewSet:
     """The :class:`ViewSet` of ``sources``: checkpoints and ``baselines`` (with ``data``), predictions files or motion files."""
     if not sources and not baselines:
-        raise InputError("view: give at least one SOURCE (a run folder or checkpoint, a predictions .npz or a motion file)")
+        raise InputError(
+            "view: give at least one SOURCE (a run folder or checkpoint, a predictions .npz or a motion file)"
+        )
     for source in sources:
         if not Path(source).exists():
             raise InputError(f"{source}: no such file or folder")
@@ -163,11 +214,15 @@ def collect_view(sources: Sequence[str | Path], *, data: str | Path | None = Non
         raise InputError(f"{sources[0]}: give checkpoints or files, not both in one view")
     if kinds != {False}:
         if data is None:
-            raise InputError(f"{(list(sources) or ['--baseline'])[0]}: models predict on a protocol's windows; give --data STORE "
-                             f"(and --protocol)")  # fmt: skip
+            raise InputError(
+                f"{(list(sources) or ['--baseline'])[0]}: models predict on a protocol's windows; give --data STORE "
+                f"(and --protocol)"
+            )
         return checkpoint_view_set(sources, data=data, protocol=protocol, windows=windows, baselines=baselines)
     if baselines:
-        raise InputError(f"{sources[0]}: --baseline predicts on a protocol's windows; it goes with checkpoints and --data, not files")
+        raise InputError(
+            f"{sources[0]}: --baseline predicts on a protocol's windows; it goes with checkpoints and --data, not files"
+        )
     if protocol is not None:
         proto = get_protocol(protocol)
         skeleton = skeleton or proto.skeleton
@@ -180,8 +235,15 @@ def collect_view(sources: Sequence[str | Path], *, data: str | Path | None = Non
     return view_set
 
 
-def view(sources: Sequence[str | Path], *, out: str | Path = "view.html", serve: bool = False, title: str | None = None,
-         echo: Callable[[str], None] = print, **options) -> Path:  # fmt: skip
+def view(
+    sources: Sequence[str | Path],
+    *,
+    out: str | Path = "view.html",
+    serve: bool = False,
+    title: str | None = None,
+    echo: Callable[[str], None] = print,
+    **options,
+) -> Path:
     """Write the page of ``sources`` to ``out`` (options as :func:`collect_view`); ``serve``: serve it on localhost until interrupted."""
     out = Path(out)
     if options.get("fps") is not None and not options["fps"] > 0:

@@ -38,7 +38,10 @@ def until(per_frame: dict, t: int, thresholds) -> dict:
     if t > len(per_frame["joint_angle"]):
         raise ValueError(f"horizon {t} is beyond the {len(per_frame['joint_angle'])} scored frames")
     # protocol: SPEC §4 — "until t" is a sum of per-frame values, not a mean.
-    row = {name: float(np.sum(np.asarray(per_frame[name][:t], dtype=np.float64))) for name in ("euler", "joint_angle", "positional")}
+    row = {
+        name: float(np.sum(np.asarray(per_frame[name][:t], dtype=np.float64)))
+        for name in ("euler", "joint_angle", "positional")
+    }
     pck_until = np.asarray(per_frame["pck"][:t], dtype=np.float64).mean(0)
     row["auc"] = auc(pck_until, thresholds, t)
     return row

@@ -6,7 +6,13 @@ import torch
 
 from posecast.rotations import rotmat_to_euler_martinez
 
-__all__ = ["euler_error_batched", "euler_error_from_angles", "euler_error_from_difference", "euler_error_per_sample", "STD_THRESHOLD"]
+__all__ = [
+    "euler_error_batched",
+    "euler_error_from_angles",
+    "euler_error_from_difference",
+    "euler_error_per_sample",
+    "STD_THRESHOLD",
+]
 
 #: dimensions whose ground-truth std is at most this are not scored (SPEC §4, §5).
 STD_THRESHOLD = 1e-4
@@ -33,7 +39,9 @@ def euler_error_batched(pred: torch.Tensor, target: torch.Tensor, *, batch_size:
     return euler_error_from_angles(pred_e, target_e, batch_size=batch_size)
 
 
-def euler_error_from_angles(pred_e: torch.Tensor, target_e: torch.Tensor, *, batch_size: int | None = None) -> torch.Tensor:
+def euler_error_from_angles(
+    pred_e: torch.Tensor, target_e: torch.Tensor, *, batch_size: int | None = None
+) -> torch.Tensor:
     """:func:`euler_error_batched` from Martinez Euler angles (N, T, J·3) already computed → (N, T).
 
     Lets a caller convert once and score several horizons (the mask of a t-frame prediction is
@@ -42,7 +50,9 @@ def euler_error_from_angles(pred_e: torch.Tensor, target_e: torch.Tensor, *, bat
     return euler_error_from_difference(pred_e - target_e, target_e, batch_size=batch_size)
 
 
-def euler_error_from_difference(diff: torch.Tensor, target_e: torch.Tensor, *, batch_size: int | None = None) -> torch.Tensor:
+def euler_error_from_difference(
+    diff: torch.Tensor, target_e: torch.Tensor, *, batch_size: int | None = None
+) -> torch.Tensor:
     """:func:`euler_error_from_angles` from ``pred_e − target_e`` (N, T, J·3) and ``target_e``: a caller
     that keeps only the difference holds one array fewer."""
     n, t = diff.shape[:2]
@@ -61,8 +71,9 @@ def euler_error_from_difference(diff: torch.Tensor, target_e: torch.Tensor, *, b
     return _masked_norm(diff, keep)
 
 
-def euler_error_per_sample(pred: torch.Tensor, target: torch.Tensor, *, ignore_root: bool = True,
-                           mask_from: torch.Tensor | None = None) -> torch.Tensor:  # fmt: skip
+def euler_error_per_sample(
+    pred: torch.Tensor, target: torch.Tensor, *, ignore_root: bool = True, mask_from: torch.Tensor | None = None
+) -> torch.Tensor:
     """H3.6M SRNN-protocol Euler error: (N, T, J, 3, 3) local rotations → (N, T).
 
     As Martinez's evaluation: the root's three angles are zeroed, and per sample the dimensions

@@ -22,7 +22,10 @@ def joint_angle_error(pred_global: torch.Tensor, target_global: torch.Tensor, sk
 def joint_distances(pred_global: torch.Tensor, target_global: torch.Tensor, skeleton: Skeleton) -> torch.Tensor:
     """(N, T, J, 3, 3) **global** rotations → (N, T, K) Euclidean distance of each major joint's position."""
     major = list(skeleton.major_joints)
-    diff = skeleton.positions_from_global(pred_global)[..., major, :] - skeleton.positions_from_global(target_global)[..., major, :]
+    diff = (
+        skeleton.positions_from_global(pred_global)[..., major, :]
+        - skeleton.positions_from_global(target_global)[..., major, :]
+    )
     return diff.norm(dim=-1)
 
 

@@ -82,7 +82,14 @@ def per_frame_metrics(
     with idle_core_threads():
         for begin in range(0, pred.shape[0], chunk):
             rows = slice(begin, begin + chunk)
-            _score_batch(plan, pred[rows], target[rows], {name: values[rows] for name, values in out.items()}, euler_prefixes, thresholds)
+            _score_batch(
+                plan,
+                pred[rows],
+                target[rows],
+                {name: values[rows] for name, values in out.items()},
+                euler_prefixes,
+                thresholds,
+            )
     return {name: out[name] for name in names}
 
 
@@ -232,5 +239,7 @@ class _MajorTree:
                 bone = rotations[source] @ offsets[j] if right else offsets[j] @ rotations[source]
             positions.append(bone if positions[parent] is None else positions[parent] + bone)
         shape = (*glob.shape[:-3], 3)
-        return torch.stack([glob.new_zeros(shape) if positions[i] is None else positions[i].expand(shape)
-                            for i in self.major_in_pos], dim=-2)  # fmt: skip
+        return torch.stack(
+            [glob.new_zeros(shape) if positions[i] is None else positions[i].expand(shape) for i in self.major_in_pos],
+            dim=-2,
+        )

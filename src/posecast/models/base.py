@@ -5,7 +5,8 @@ All tensors are flat normalized features ``(B, T, N)``, ``N = K·M`` (K major jo
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple, Sequence
+from collections.abc import Callable, Sequence
+from typing import NamedTuple
 
 import torch
 from torch import nn
@@ -72,7 +73,9 @@ class MotionModel(nn.Module):
         if seed.shape[1] < 1:
             raise InputError(f"{type(self).__name__}: the seed needs at least one frame, got {tuple(seed.shape)}")
         if target is not None and target.shape[0] != seed.shape[0]:
-            raise InputError(f"{type(self).__name__}: seed {tuple(seed.shape)} and target {tuple(target.shape)} differ in batch")
+            raise InputError(
+                f"{type(self).__name__}: seed {tuple(seed.shape)} and target {tuple(target.shape)} differ in batch"
+            )
 
 
 #: ``step(inputs (B, L, N), state) -> (pred (B, L, N), raw (B, L, N), state)``: runs L frames and

@@ -97,5 +97,7 @@ class ModelConfig:
         if self.simlpe_blocks < 0:
             raise InputError(f"model config: simlpe_blocks must not be negative, got {self.simlpe_blocks}")
         if self.simlpe_out > self.simlpe_frames:
-            raise InputError(f"model config: simlpe_out={self.simlpe_out} frames cannot exceed the "
-                             f"simlpe_frames={self.simlpe_frames} a roll-out decodes")  # fmt: skip
+            raise InputError(
+                f"model config: simlpe_out={self.simlpe_out} frames cannot exceed the "
+                f"simlpe_frames={self.simlpe_frames} a roll-out decodes"
+            )

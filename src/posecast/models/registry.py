@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import fields
-from typing import Callable, TypeVar
+from typing import TypeVar
 
 from posecast.errors import InputError
 from posecast.models.base import MotionModel
@@ -59,4 +59,4 @@ def _as_config(cfg: ModelConfig | Mapping) -> ModelConfig:
     unknown = sorted(set(cfg.keys()) - known)
     if unknown:
         raise InputError(f"model config: unknown keys {unknown}")
-    return ModelConfig(**{key: cfg[key] for key in cfg.keys()})
+    return ModelConfig(**{key: cfg[key] for key in cfg})

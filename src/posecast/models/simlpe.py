@@ -191,7 +191,9 @@ def released_state_dict(state: dict, *, source: str = "state dict") -> dict[str,
         else:
             unknown.append(key)
     if unknown:
-        raise InputError(f"{source}: not a siMLPe state dict (unknown keys {unknown[:3]}{' …' if len(unknown) > 3 else ''})")
+        raise InputError(
+            f"{source}: not a siMLPe state dict (unknown keys {unknown[:3]}{' …' if len(unknown) > 3 else ''})"
+        )
     return out
 
 
@@ -200,13 +202,19 @@ def load_released(model: SiMLPe, state: dict, *, source: str = "state dict") -> 
     mapped = released_state_dict(state, source=source)
     missing = sorted(set(model.state_dict()) - set(mapped))
     if missing:
-        raise InputError(f"{source}: incomplete siMLPe state dict ({len(missing)} tensors missing, e.g. {missing[0]!r})")
+        raise InputError(
+            f"{source}: incomplete siMLPe state dict ({len(missing)} tensors missing, e.g. {missing[0]!r})"
+        )
     extra = sorted(set(mapped) - set(model.state_dict()))
     if extra:
-        raise InputError(f"{source}: the state dict has {len(extra)} more tensors than a siMLPe of "
-                         f"{len(model.blocks)} blocks (e.g. {extra[0]!r})")  # fmt: skip
+        raise InputError(
+            f"{source}: the state dict has {len(extra)} more tensors than a siMLPe of "
+            f"{len(model.blocks)} blocks (e.g. {extra[0]!r})"
+        )
     for name, tensor in model.state_dict().items():
         if mapped[name].shape != tensor.shape:
-            raise InputError(f"{source}: {name} has shape {tuple(mapped[name].shape)}, a siMLPe for "
-                             f"{model.feature_size} values and {model.frames} frames needs {tuple(tensor.shape)}")  # fmt: skip
+            raise InputError(
+                f"{source}: {name} has shape {tuple(mapped[name].shape)}, a siMLPe for "
+                f"{model.feature_size} values and {model.frames} frames needs {tuple(tensor.shape)}"
+            )
     model.load_state_dict(mapped)

@@ -58,11 +58,19 @@ def project_to_rotation(matrix: torch.Tensor, *, max_iterations: int = 30) -> to
 def _cofactors_by_component(m: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """(9, M) row-major 3×3 blocks → their cofactor matrices (9, M) and determinants (M,)."""
     a0, a1, a2, b0, b1, b2, c0, c1, c2 = m
-    cof = torch.stack([
-        b1 * c2 - b2 * c1, b2 * c0 - b0 * c2, b0 * c1 - b1 * c0,  # row a: b × c
-        c1 * a2 - c2 * a1, c2 * a0 - c0 * a2, c0 * a1 - c1 * a0,  # row b: c × a
-        a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0,  # row c: a × b
-    ])  # fmt: skip
+    cof = torch.stack(
+        [
+            b1 * c2 - b2 * c1,
+            b2 * c0 - b0 * c2,
+            b0 * c1 - b1 * c0,  # row a: b × c
+            c1 * a2 - c2 * a1,
+            c2 * a0 - c0 * a2,
+            c0 * a1 - c1 * a0,  # row b: c × a
+            a1 * b2 - a2 * b1,
+            a2 * b0 - a0 * b2,
+            a0 * b1 - a1 * b0,  # row c: a × b
+        ]
+    )
     return cof, a0 * cof[0] + a1 * cof[1] + a2 * cof[2]
 
 

@@ -10,7 +10,16 @@ from posecast.skeleton.skeleton import (
     skeleton_from_dict,
 )
 
-__all__ = ["REPRESENTATIONS", "Skeleton", "get_skeleton", "resolve_skeleton", "skeleton_from_dict", "SKELETON_NAMES", "SMPL", "H36M"]
+__all__ = [
+    "REPRESENTATIONS",
+    "Skeleton",
+    "get_skeleton",
+    "resolve_skeleton",
+    "skeleton_from_dict",
+    "SKELETON_NAMES",
+    "SMPL",
+    "H36M",
+]
 
 
 def __getattr__(name: str):

@@ -15,8 +15,16 @@ import torch
 from posecast.errors import InputError
 from posecast.rotations import REPRESENTATION_SIZES
 
-__all__ = ["Skeleton", "SMPL", "H36M", "get_skeleton", "SKELETON_NAMES", "skeleton_from_dict", "resolve_skeleton",
-           "REPRESENTATIONS"]
+__all__ = [
+    "Skeleton",
+    "SMPL",  # noqa: F822 — SMPL and H36M are built on first access by the module __getattr__
+    "H36M",  # noqa: F822
+    "get_skeleton",
+    "SKELETON_NAMES",
+    "skeleton_from_dict",
+    "resolve_skeleton",
+    "REPRESENTATIONS",
+]
 
 #: values a joint of each representation of the network vector: the rotations, and ``xyz``
 #: (joint positions; the skeleton decides which joints, :meth:`Skeleton.modelled_joints`).
@@ -52,7 +60,9 @@ class Skeleton:
     def __post_init__(self):
         n = len(self.parents)
         if len(self.joint_names) != n or len(self.offsets) != n:
-            raise ValueError(f"skeleton {self.name!r}: {n} parents, {len(self.joint_names)} names, {len(self.offsets)} offsets")
+            raise ValueError(
+                f"skeleton {self.name!r}: {n} parents, {len(self.joint_names)} names, {len(self.offsets)} offsets"
+            )
         if self.composition not in ("left", "right"):
             raise ValueError(f"skeleton {self.name!r}: composition must be 'left' or 'right', got {self.composition!r}")
         if any(p >= j for j, p in enumerate(self.parents)):
@@ -72,9 +82,13 @@ class Skeleton:
     def num_joints(self) -> int:
         return len(self.parents)
 
-    def same_joints(self, other: "Skeleton") -> bool:
+    def same_joints(self, other: Skeleton) -> bool:
         """Same joint names, parents and major joints (offsets may differ): a model of one fits the other."""
-        return (self.joint_names, self.parents, self.major_joints) == (other.joint_names, other.parents, other.major_joints)
+        return (self.joint_names, self.parents, self.major_joints) == (
+            other.joint_names,
+            other.parents,
+            other.major_joints,
+        )
 
     def to_dict(self) -> dict:
         """The plain-JSON form :func:`skeleton_from_dict` reads (a store's ``index.json``, a checkpoint)."""
@@ -262,22 +276,82 @@ def _pairs(mapping: dict) -> tuple[tuple[int, int], ...]:
 
 # Joint order of Martinez's h3.6m exp-map release (32 joints; "site" joints are end effectors).
 H36M_JOINT_NAMES = (
-    "hips", "r_up_leg", "r_leg", "r_foot", "r_toe", "r_toe_site",
-    "l_up_leg", "l_leg", "l_foot", "l_toe", "l_toe_site",
-    "spine", "spine1", "neck", "head", "head_site",
-    "l_shoulder", "l_arm", "l_forearm", "l_hand", "l_thumb", "l_thumb_site", "l_wrist_end", "l_wrist_site",
-    "r_shoulder", "r_arm", "r_forearm", "r_hand", "r_thumb", "r_thumb_site", "r_wrist_end", "r_wrist_site",
-)  # fmt: skip
+    "hips",
+    "r_up_leg",
+    "r_leg",
+    "r_foot",
+    "r_toe",
+    "r_toe_site",
+    "l_up_leg",
+    "l_leg",
+    "l_foot",
+    "l_toe",
+    "l_toe_site",
+    "spine",
+    "spine1",
+    "neck",
+    "head",
+    "head_site",
+    "l_shoulder",
+    "l_arm",
+    "l_forearm",
+    "l_hand",
+    "l_thumb",
+    "l_thumb_site",
+    "l_wrist_end",
+    "l_wrist_site",
+    "r_shoulder",
+    "r_arm",
+    "r_forearm",
+    "r_hand",
+    "r_thumb",
+    "r_thumb_site",
+    "r_wrist_end",
+    "r_wrist_site",
+)
 
 # CMU's 38 joints in Li et al.'s exp-map column order, named after the ASF bone that ends there
 # (l_/r_ as in the ASF; "site" joints are end effectors).
 CMU_JOINT_NAMES = (
-    "root", "l_hipjoint", "l_femur", "l_tibia", "l_foot", "l_toes", "l_toes_site",
-    "r_hipjoint", "r_femur", "r_tibia", "r_foot", "r_toes", "r_toes_site",
-    "lowerback", "upperback", "thorax", "lowerneck", "upperneck", "head", "head_site",
-    "l_clavicle", "l_humerus", "l_radius", "l_wrist", "l_hand", "l_fingers", "l_fingers_site", "l_thumb", "l_thumb_site",
-    "r_clavicle", "r_humerus", "r_radius", "r_wrist", "r_hand", "r_fingers", "r_fingers_site", "r_thumb", "r_thumb_site",
-)  # fmt: skip
+    "root",
+    "l_hipjoint",
+    "l_femur",
+    "l_tibia",
+    "l_foot",
+    "l_toes",
+    "l_toes_site",
+    "r_hipjoint",
+    "r_femur",
+    "r_tibia",
+    "r_foot",
+    "r_toes",
+    "r_toes_site",
+    "lowerback",
+    "upperback",
+    "thorax",
+    "lowerneck",
+    "upperneck",
+    "head",
+    "head_site",
+    "l_clavicle",
+    "l_humerus",
+    "l_radius",
+    "l_wrist",
+    "l_hand",
+    "l_fingers",
+    "l_fingers_site",
+    "l_thumb",
+    "l_thumb_site",
+    "r_clavicle",
+    "r_humerus",
+    "r_radius",
+    "r_wrist",
+    "r_hand",
+    "r_fingers",
+    "r_fingers_site",
+    "r_thumb",
+    "r_thumb_site",
+)
 
 SKELETON_NAMES = ("smpl", "h36m", "cmu")
 
@@ -318,7 +392,7 @@ def skeleton_from_dict(spec: Mapping, *, where: str = "skeleton") -> Skeleton:
         raise InputError(f"{where}: bad skeleton definition: {err}") from None
 
 
-def resolve_skeleton(spec: "Skeleton | str | Mapping") -> Skeleton:
+def resolve_skeleton(spec: Skeleton | str | Mapping) -> Skeleton:
     """A skeleton from what a store, a checkpoint or a caller holds: a :class:`Skeleton` as it is,
     a preset name (:func:`get_skeleton`) or a definition dict (:func:`skeleton_from_dict`)."""
     if isinstance(spec, Skeleton):

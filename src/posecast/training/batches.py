@@ -34,9 +34,21 @@ class TrainBatches:
     features — quaternions, made sign-continuous per window, are never cached).
     """
 
-    def __init__(self, store, *, record_ids: Sequence[int], sampler: WindowSampler, skeleton: Skeleton, rep: str,
-                 normalizer: Normalizer, seed_frames: int, target_frames: int, rows: slice = slice(None),
-                 prefetch: int = 0, cache: bool | None = None):  # fmt: skip
+    def __init__(
+        self,
+        store,
+        *,
+        record_ids: Sequence[int],
+        sampler: WindowSampler,
+        skeleton: Skeleton,
+        rep: str,
+        normalizer: Normalizer,
+        seed_frames: int,
+        target_frames: int,
+        rows: slice = slice(None),
+        prefetch: int = 0,
+        cache: bool | None = None,
+    ):
         self.store, self.record_ids = store, np.asarray(record_ids, dtype=np.int64)
         self.sampler, self.skeleton, self.rep, self.normalizer = sampler, skeleton, rep, normalizer
         self.seed_frames, self.target_frames, self.rows, self.prefetch = seed_frames, target_frames, rows, prefetch
@@ -111,7 +123,9 @@ class TrainBatches:
         parts, first, at = [], [], 0
         for record in self.record_ids:
             poses = torch.from_numpy(np.array(self.store.poses(int(record))))  # (T, J, 3), out of the read-only map
-            parts.append(self.normalizer.normalize(to_features(poses[None], self.skeleton, self.rep))[0].float().numpy())
+            parts.append(
+                self.normalizer.normalize(to_features(poses[None], self.skeleton, self.rep))[0].float().numpy()
+            )
             first.append(at)
             at += len(poses)
         return np.concatenate(parts), np.asarray(first, dtype=np.int64)

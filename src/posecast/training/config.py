@@ -21,8 +21,16 @@ from posecast.training.losses import LOSSES
 from posecast.training.sampler import WINDOW_MODES
 from posecast.training.schedules import DECAY_MODES
 
-__all__ = ["DataConfig", "TrainConfig", "EvalConfig", "ExperimentConfig", "REPRESENTATIONS", "NORMALIZATIONS",
-           "PROTOCOLS", "LOSS_NAMES"]
+__all__ = [
+    "DataConfig",
+    "TrainConfig",
+    "EvalConfig",
+    "ExperimentConfig",
+    "REPRESENTATIONS",
+    "NORMALIZATIONS",
+    "PROTOCOLS",
+    "LOSS_NAMES",
+]
 
 # Derived from the code that implements them, so a new one needs no second list here.
 REPRESENTATIONS = tuple(_REPRESENTATION_SIZES)
@@ -133,26 +141,41 @@ class TrainConfig:
         if not (math.isfinite(self.weight_decay) and self.weight_decay >= 0):
             raise InputError(f"train.weight_decay must be a finite number ≥ 0, got {self.weight_decay}")
         if not 0 < self.decay_rate <= 1:
-            raise InputError(f"train.decay_rate must lie in (0, 1] (a factor the learning rate decays by), got {self.decay_rate}")
+            raise InputError(
+                f"train.decay_rate must lie in (0, 1] (a factor the learning rate decays by), got {self.decay_rate}"
+            )
         if self.clip < 0:
             raise InputError(f"train.clip must not be negative (0 = no clipping), got {self.clip}")
         if not 0 <= self.min_improvement < 1:
-            raise InputError(f"train.min_improvement must lie in [0, 1) (a relative improvement), got {self.min_improvement}")
+            raise InputError(
+                f"train.min_improvement must lie in [0, 1) (a relative improvement), got {self.min_improvement}"
+            )
         for name in ("decay_every", "log_every"):
             if getattr(self, name) < 1:
                 raise InputError(f"train.{name} must be positive, got {getattr(self, name)}")
-        for name in ("max_steps", "validate_every", "checkpoint_every", "patience", "steps_per_epoch", "num_workers", "seed"):
+        for name in (
+            "max_steps",
+            "validate_every",
+            "checkpoint_every",
+            "patience",
+            "steps_per_epoch",
+            "num_workers",
+            "seed",
+        ):
             if getattr(self, name) < 0:
                 raise InputError(f"train.{name} must not be negative, got {getattr(self, name)}")
-
 
     def _check_piecewise(self) -> None:
         milestones, values = list(self.lr_milestones), list(self.lr_values)
         if len(milestones) != len(values):
-            raise InputError(f"train.lr_milestones ({len(milestones)}) and train.lr_values ({len(values)}) "
-                             "must have the same length: one learning rate from each milestone on")  # fmt: skip
+            raise InputError(
+                f"train.lr_milestones ({len(milestones)}) and train.lr_values ({len(values)}) "
+                "must have the same length: one learning rate from each milestone on"
+            )
         if self.decay == "piecewise" and not milestones:
-            raise InputError("train.decay=piecewise needs train.lr_milestones and train.lr_values (e.g. [30000] and [1e-5])")
+            raise InputError(
+                "train.decay=piecewise needs train.lr_milestones and train.lr_values (e.g. [30000] and [1e-5])"
+            )
         if any(m < 1 for m in milestones) or any(b <= a for a, b in zip(milestones, milestones[1:])):
             raise InputError(f"train.lr_milestones must be positive steps in increasing order, got {milestones}")
         if any(not (math.isfinite(v) and v > 0) for v in values):
@@ -175,7 +198,9 @@ class EvalConfig:
     def __post_init__(self):
         _check("eval", "protocol", self.protocol, PROTOCOLS)
         if self.validation_frames < 0:
-            raise InputError(f"eval.validation_frames must not be negative (0 = the protocol's), got {self.validation_frames}")
+            raise InputError(
+                f"eval.validation_frames must not be negative (0 = the protocol's), got {self.validation_frames}"
+            )
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,9 @@ def resolve_device(name: str, *, local_rank: int = 0) -> torch.device:
         name = "cuda" if torch.cuda.is_available() else "cpu"
     if name == "cuda":
         if not torch.cuda.is_available():
-            raise InputError("train.device=cuda, but this torch build finds no CUDA device; use train.device=cpu or auto")
+            raise InputError(
+                "train.device=cuda, but this torch build finds no CUDA device; use train.device=cpu or auto"
+            )
         if local_rank >= torch.cuda.device_count():
             raise InputError(f"LOCAL_RANK {local_rank}: this machine has only {torch.cuda.device_count()} CUDA devices")
         return torch.device("cuda", local_rank)
@@ -82,4 +84,3 @@ def broadcast_float(value: float, info: DistInfo, *, device: torch.device) -> fl
     t = torch.tensor([value], dtype=torch.float64, device=device)
     dist.broadcast(t, src=0)
     return float(t.item())
-

@@ -43,8 +43,13 @@ class EarlyStopping:
         return self.patience > 0 and self.bad_rounds >= self.patience
 
     def state_dict(self) -> dict:
-        return {"patience": self.patience, "min_improvement": self.min_improvement, "best": self.best,
-                "best_step": self.best_step, "bad_rounds": self.bad_rounds}
+        return {
+            "patience": self.patience,
+            "min_improvement": self.min_improvement,
+            "best": self.best,
+            "best_step": self.best_step,
+            "bad_rounds": self.bad_rounds,
+        }
 
     def load_state_dict(self, state: dict) -> None:
         for key in ("best", "best_step", "bad_rounds"):

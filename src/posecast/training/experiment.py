@@ -49,8 +49,15 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def train_experiment(cfg: ExperimentConfig, *, run_dir: str | Path, resume: bool = False, evaluate: bool = True,
-                     test_fn: TestFn | None = None, progress: bool = True) -> FitResult:  # fmt: skip
+def train_experiment(
+    cfg: ExperimentConfig,
+    *,
+    run_dir: str | Path,
+    resume: bool = False,
+    evaluate: bool = True,
+    test_fn: TestFn | None = None,
+    progress: bool = True,
+) -> FitResult:
     """Train ``cfg`` into ``run_dir`` (``resume``: continue its ``last.pt``), then test the best weights."""
     test_fn = (test_fn or evaluate_forecaster) if evaluate else None
     info, device = setup_distributed(cfg.train.device)
@@ -60,8 +67,9 @@ def train_experiment(cfg: ExperimentConfig, *, run_dir: str | Path, resume: bool
         with run_lock(run_dir) if info.is_main else contextlib.nullcontext():
             if info.is_main:
                 _prepare_run_dir(Path(run_dir), resume=resume)
-            trainer, forecaster, store = build_trainer(cfg, run_dir=run_dir, dist=info, device=device, resume=resume,
-                                                       progress=progress)  # fmt: skip
+            trainer, forecaster, store = build_trainer(
+                cfg, run_dir=run_dir, dist=info, device=device, resume=resume, progress=progress
+            )
             if resume:
                 trainer.resume()
             result = trainer.fit()
@@ -78,10 +86,8 @@ def train_experiment(cfg: ExperimentConfig, *, run_dir: str | Path, resume: bool
 
 def _remove_empty_folders(run_dir: Path) -> None:
     for folder in (run_dir / "checkpoints", run_dir / "eval", run_dir):
-        try:
+        with contextlib.suppress(OSError):  # not empty (or not there): keep it
             folder.rmdir()
-        except OSError:
-            pass  # not empty (or not there): keep it
 
 
 def run_lock(run_dir: str | Path):
@@ -103,7 +109,9 @@ def _prepare_run_dir(run_dir: Path, *, resume: bool) -> None:
         raise InputError(f"{last}: nothing to resume (no checkpoint in {run_dir})")
     if not resume:
         if last.is_file():  # another process may have finished a run here since the CLI looked
-            raise InputError(f"{run_dir}: holds a run already; continue it with --resume {run_dir} or choose another --out")
+            raise InputError(
+                f"{run_dir}: holds a run already; continue it with --resume {run_dir} or choose another --out"
+            )
         best = run_dir / "checkpoints" / "best.pt"
         if best.is_file():  # weights of their own (an imported model, a run killed before its first last.pt)
             raise InputError(f"{run_dir}: holds {best} but no last.pt to resume; choose another --out (or remove it)")
@@ -111,9 +119,15 @@ def _prepare_run_dir(run_dir: Path, *, resume: bool) -> None:
         (run_dir / "log.jsonl").unlink(missing_ok=True)
 
 
-def build_trainer(cfg: ExperimentConfig, *, run_dir: str | Path, dist: DistInfo = DistInfo(),
-                  device: torch.device | str = "cpu", resume: bool = False,
-                  progress: bool = True) -> tuple[Trainer, Forecaster, MotionStore]:  # fmt: skip
+def build_trainer(
+    cfg: ExperimentConfig,
+    *,
+    run_dir: str | Path,
+    dist: DistInfo = DistInfo(),
+    device: torch.device | str = "cpu",
+    resume: bool = False,
+    progress: bool = True,
+) -> tuple[Trainer, Forecaster, MotionStore]:
     """Everything a run needs, built deterministically from ``cfg`` (the trainer not yet resumed)."""
     run_dir, device = Path(run_dir), torch.device(device)
     if not cfg.data.store:
@@ -125,10 +139,13 @@ def build_trainer(cfg: ExperimentConfig, *, run_dir: str | Path, dist: DistInfo 
     normalizer = _normalizer(cfg, store, run_dir=run_dir, resume=resume)
     model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation).to(device)
     if model.is_trainable and cfg.train.max_steps < 1:
-        raise InputError(f"train.max_steps={cfg.train.max_steps}: model {cfg.model.backbone!r} has weights to train; give at least 1 step")
+        raise InputError(
+            f"train.max_steps={cfg.train.max_steps}: model {cfg.model.backbone!r} has weights to train; give at least 1 step"
+        )
     meta = {"dataset": store.dataset, "fps": store.fps, "preset": cfg.name, "seed": cfg.train.seed}
-    forecaster = Forecaster(model, model_config=cfg.model, skeleton=skeleton, rep=cfg.data.representation,
-                            normalizer=normalizer, meta=meta)  # fmt: skip
+    forecaster = Forecaster(
+        model, model_config=cfg.model, skeleton=skeleton, rep=cfg.data.representation, normalizer=normalizer, meta=meta
+    )
     batches = _batches(cfg, store, skeleton=skeleton, normalizer=normalizer, dist=dist)
     validate_fn = _validate_fn(cfg, store, forecaster) if dist.is_main else (lambda model: float("nan"))
     loss_name = model.default_loss if cfg.train.loss == "auto" else cfg.train.loss
@@ -136,20 +153,33 @@ def build_trainer(cfg: ExperimentConfig, *, run_dir: str | Path, dist: DistInfo 
     payload = {"config": cfg.to_dict(), "forecaster": forecaster.payload()}
     if dist.is_main:
         _write_config(cfg, run_dir)
-    trainer = Trainer(model, batches=batches, config=cfg.train, run_dir=run_dir, loss_fn=loss_fn,
-                      validate_fn=validate_fn, payload=payload, dist=dist,
-                      device=device, progress=progress)  # fmt: skip
+    trainer = Trainer(
+        model,
+        batches=batches,
+        config=cfg.train,
+        run_dir=run_dir,
+        loss_fn=loss_fn,
+        validate_fn=validate_fn,
+        payload=payload,
+        dist=dist,
+        device=device,
+        progress=progress,
+    )
     return trainer, forecaster, store
 
 
 def _check_store(cfg: ExperimentConfig, store: MotionStore) -> None:
     """Fail before training, not after it, when the store does not fit the config."""
     if store.dataset != cfg.data.dataset:
-        raise InputError(f"{store.path}: a {store.dataset!r} store, but {cfg.name or 'the config'} is for "
-                         f"{cfg.data.dataset!r} (override data.dataset={store.dataset} if that is intended)")  # fmt: skip
+        raise InputError(
+            f"{store.path}: a {store.dataset!r} store, but {cfg.name or 'the config'} is for "
+            f"{cfg.data.dataset!r} (override data.dataset={store.dataset} if that is intended)"
+        )
     protocol = get_protocol(cfg.eval.protocol)
     if not protocol.accepts_skeleton(store.skeleton):
-        raise InputError(f"{store.path}: skeleton {store.skeleton!r}, but protocol {protocol.name} scores {protocol.skeleton!r}")
+        raise InputError(
+            f"{store.path}: skeleton {store.skeleton!r}, but protocol {protocol.name} scores {protocol.skeleton!r}"
+        )
 
 
 def _normalizer(cfg: ExperimentConfig, store: MotionStore, *, run_dir: Path, resume: bool) -> Normalizer:
@@ -171,17 +201,35 @@ def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer,
     records = protocol_records(store, cfg.eval.protocol, "train")
     if not records:
         subjects = get_protocol(cfg.eval.protocol).split_subjects("train")
-        raise InputError(f"{store.path}: the store has no training sequences" + (f" of subjects {list(subjects)}" if subjects else ""))
+        raise InputError(
+            f"{store.path}: the store has no training sequences"
+            + (f" of subjects {list(subjects)}" if subjects else "")
+        )
     window = d.seed_frames + d.target_frames
     try:
-        sampler = WindowSampler([r.length for r in records], window=window, batch_size=d.batch_size,
-                                seed=cfg.train.seed, mode=d.windows, time_reversal=d.time_reversal)  # fmt: skip
+        sampler = WindowSampler(
+            [r.length for r in records],
+            window=window,
+            batch_size=d.batch_size,
+            seed=cfg.train.seed,
+            mode=d.windows,
+            time_reversal=d.time_reversal,
+        )
         rows = shard(d.batch_size, dist)
     except ValueError as err:
         raise InputError(f"{store.path}: {err}") from None
-    batches = TrainBatches(store, record_ids=[r.id for r in records], sampler=sampler, skeleton=skeleton,
-                           rep=d.representation, normalizer=normalizer, seed_frames=d.seed_frames,
-                           target_frames=d.target_frames, rows=rows, prefetch=cfg.train.num_workers)  # fmt: skip
+    batches = TrainBatches(
+        store,
+        record_ids=[r.id for r in records],
+        sampler=sampler,
+        skeleton=skeleton,
+        rep=d.representation,
+        normalizer=normalizer,
+        seed_frames=d.seed_frames,
+        target_frames=d.target_frames,
+        rows=rows,
+        prefetch=cfg.train.num_workers,
+    )
     return batches
 
 

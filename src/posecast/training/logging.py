@@ -36,7 +36,7 @@ class RunLogger:
             return
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._file = open(self.path, "a")
+            self._file = open(self.path, "a")  # noqa: SIM115 — open for the run, closed by close()
         except OSError as err:
             raise InputError(f"{self.path}: cannot write the run log ({os_reason(err)})") from None
         if self.progress and _is_terminal(sys.stderr):
@@ -117,8 +117,10 @@ class RunLogger:
         elapsed = time.perf_counter() - self._t_first
         rate = (step - self._first_step) / elapsed if elapsed > 0 else 0.0
         eta = _clock((self.total - step) / rate) if rate > 0 else "?"
-        return (f"train: step {step}/{self.total} ({100 * step / max(self.total, 1):.0f}%) · loss {loss:.4g} · "
-                f"lr {lr:.3g} · {rate:.2f} steps/s · ETA {eta}")
+        return (
+            f"train: step {step}/{self.total} ({100 * step / max(self.total, 1):.0f}%) · loss {loss:.4g} · "
+            f"lr {lr:.3g} · {rate:.2f} steps/s · ETA {eta}"
+        )
 
     def _refresh(self) -> None:
         if self._bar is not None:

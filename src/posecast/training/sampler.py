@@ -26,8 +26,16 @@ class WindowSampler:
     ``time_reversal``: the probability :meth:`draw_reversed` marks a window to be reversed in time.
     """
 
-    def __init__(self, lengths: Sequence[int], *, window: int, batch_size: int, seed: int, mode: str = "per-sequence",
-                 time_reversal: float = 0.0):  # fmt: skip
+    def __init__(
+        self,
+        lengths: Sequence[int],
+        *,
+        window: int,
+        batch_size: int,
+        seed: int,
+        mode: str = "per-sequence",
+        time_reversal: float = 0.0,
+    ):
         if mode not in WINDOW_MODES:
             raise ValueError(f"unknown window mode {mode!r}; expected one of {list(WINDOW_MODES)}")
         lengths = np.asarray(lengths, dtype=np.int64)
@@ -113,8 +121,13 @@ class WindowSampler:
 
     def state_dict(self) -> dict:
         order = [] if self.mode == "all" else self._order.tolist()  # "all": rebuilt from (seed, pass)
-        return {"rng": self.rng.bit_generator.state, "order": order, "cursor": self._cursor, "pass": self._pass,
-                "order_seed": self.seed}  # fmt: skip
+        return {
+            "rng": self.rng.bit_generator.state,
+            "order": order,
+            "cursor": self._cursor,
+            "pass": self._pass,
+            "order_seed": self.seed,
+        }
 
     def load_state_dict(self, state: dict) -> None:
         self.rng.bit_generator.state = state["rng"]

@@ -37,8 +37,17 @@ def piecewise(step: int, *, base: float, milestones: Sequence[int], values: Sequ
     return base if piece == 0 else float(values[piece - 1])
 
 
-def learning_rate(step: int, epoch: int, *, base: float, mode: str, rate: float, every: int,
-                  milestones: Sequence[int] = (), values: Sequence[float] = ()) -> float:  # fmt: skip
+def learning_rate(
+    step: int,
+    epoch: int,
+    *,
+    base: float,
+    mode: str,
+    rate: float,
+    every: int,
+    milestones: Sequence[int] = (),
+    values: Sequence[float] = (),
+) -> float:
     """The learning rate at ``step`` (counted from 0) within ``epoch`` for a decay ``mode``."""
     if mode == "piecewise":
         return piecewise(step, base=base, milestones=milestones, values=values)

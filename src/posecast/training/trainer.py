@@ -63,11 +63,21 @@ class Trainer:
     sequence, Pavllo et al.'s epoch), else one step.
     """
 
-    def __init__(self, model: nn.Module, *, batches: BatchSource, config: TrainConfig, run_dir: str | Path,
-                 loss_fn: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
-                 validate_fn: Callable[[nn.Module], float] | None = None, steps_per_epoch: int | None = None,
-                 payload: dict | None = None, dist: DistInfo = DistInfo(), device: torch.device | str = "cpu",
-                 progress: bool = True):  # fmt: skip
+    def __init__(
+        self,
+        model: nn.Module,
+        *,
+        batches: BatchSource,
+        config: TrainConfig,
+        run_dir: str | Path,
+        loss_fn: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
+        validate_fn: Callable[[nn.Module], float] | None = None,
+        steps_per_epoch: int | None = None,
+        payload: dict | None = None,
+        dist: DistInfo = DistInfo(),
+        device: torch.device | str = "cpu",
+        progress: bool = True,
+    ):
         self.model, self.batches, self.cfg = model, batches, config
         self.run_dir, self.loss_fn, self.validate_fn = Path(run_dir), loss_fn, validate_fn
         # A batch source that knows its pass length gives the epoch; a default of one step would make
@@ -77,8 +87,11 @@ class Trainer:
         self.payload, self.dist, self.device = dict(payload or {}), dist, torch.device(device)
         self.trainable = any(p.requires_grad for p in model.parameters())
         # default betas; weight_decay is Adam's L2 term (torch.optim.Adam, as siMLPe uses it), not AdamW's
-        self.optimizer = (torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
-                          if self.trainable else None)  # fmt: skip
+        self.optimizer = (
+            torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+            if self.trainable
+            else None
+        )
         self.net = self._wrap(model)
         self.stopper = EarlyStopping(patience=config.patience, min_improvement=config.min_improvement)
         self.step, self.finished, self.last_score, self.last_validated = 0, False, math.nan, -1
@@ -168,8 +181,16 @@ class Trainer:
 
     def _lr(self) -> float:
         c = self.cfg
-        return learning_rate(self.step, self.epoch, base=c.lr, mode=c.decay, rate=c.decay_rate, every=c.decay_every,
-                             milestones=c.lr_milestones, values=c.lr_values)  # fmt: skip
+        return learning_rate(
+            self.step,
+            self.epoch,
+            base=c.lr,
+            mode=c.decay,
+            rate=c.decay_rate,
+            every=c.decay_every,
+            milestones=c.lr_milestones,
+            values=c.lr_values,
+        )
 
     def _mean_over_ranks(self, loss: torch.Tensor) -> float:
         if self.dist.enabled:
@@ -207,8 +228,9 @@ class Trainer:
         last = self.checkpoint_dir / "last.pt"
         kept = f"the last good checkpoint {last} is kept" if last.is_file() else "no checkpoint was written yet"
         self.log.event({"step": self.step, "validation": str(score), "diverged": True})
-        raise TrainingDiverged(f"validation score {score} at step {self.step}: the model's predictions are not finite "
-                               f"numbers; {kept}")  # fmt: skip
+        raise TrainingDiverged(
+            f"validation score {score} at step {self.step}: the model's predictions are not finite numbers; {kept}"
+        )
 
     def _save_last(self) -> None:
         self._save("last.pt", with_train_state=True)
@@ -217,15 +239,24 @@ class Trainer:
         rng = self._gather_rng() if with_train_state else None
         if not self.dist.is_main:
             return
-        ckpt = {"format": CHECKPOINT_FORMAT, **self.payload, "model": self.model.state_dict(),
-                "step": self.step, "score": self.last_score}  # fmt: skip
+        ckpt = {
+            "format": CHECKPOINT_FORMAT,
+            **self.payload,
+            "model": self.model.state_dict(),
+            "step": self.step,
+            "score": self.last_score,
+        }
         if with_train_state:
             ckpt["train"] = {
-                "step": self.step, "finished": self.finished, "last_score": self.last_score,
+                "step": self.step,
+                "finished": self.finished,
+                "last_score": self.last_score,
                 "last_validated": self.last_validated,
                 "optimizer": self.optimizer.state_dict() if self.optimizer is not None else {},
-                "batches": self.batches.state_dict(), "early_stopping": self.stopper.state_dict(), "rng": rng,
-            }  # fmt: skip
+                "batches": self.batches.state_dict(),
+                "early_stopping": self.stopper.state_dict(),
+                "rng": rng,
+            }
         save_atomic(ckpt, self.checkpoint_dir / name)
 
     def _gather_rng(self) -> list[dict]:

@@ -116,7 +116,13 @@ def _read_rows(path: Path, columns: int) -> Motion:
         if "not an H3.6M file name" not in str(err):
             raise
     rows = read_h36m_rows(path)  # a file outside the S{subject}/{action}_{sub} naming scheme
-    return Motion(expmap=rows[:, 3:].reshape(len(rows), 32, 3), trans=rows[:, :3], fps=25.0, skeleton="h36m", meta={"source": str(path)})
+    return Motion(
+        expmap=rows[:, 3:].reshape(len(rows), 32, 3),
+        trans=rows[:, :3],
+        fps=25.0,
+        skeleton="h36m",
+        meta={"source": str(path)},
+    )
 
 
 def _skeleton_of(motion: Motion, where: str) -> Skeleton:
@@ -162,8 +168,10 @@ def _to_rotations(x: np.ndarray, *, skeleton: Skeleton, rep: str, name: str, whe
     if skeleton.name == "h36m" and rep == "expmap" and f == 3 + 3 * skeleton.num_joints:
         x, f = x[..., 3:], f - 3  # Martinez rows: drop the root position
     if f not in (skeleton.num_major * d, skeleton.num_joints * d):
-        raise InputError(f"{where}: {name} has {f} values a frame; {skeleton.name} {rep} takes "
-                         f"{skeleton.num_major * d} (major joints) or {skeleton.num_joints * d} (all joints)")  # fmt: skip
+        raise InputError(
+            f"{where}: {name} has {f} values a frame; {skeleton.name} {rep} takes "
+            f"{skeleton.num_major * d} (major joints) or {skeleton.num_joints * d} (all joints)"
+        )
     joints = x.unflatten(-1, (-1, d))  # (T, K or J, D)
     if rep == "quat" and bool((joints.norm(dim=-1) < 1e-6).any()):
         raise InputError(f"{where}: {name} holds zero-norm quaternions")
@@ -174,8 +182,9 @@ def _to_rotations(x: np.ndarray, *, skeleton: Skeleton, rep: str, name: str, whe
         eye = torch.eye(3, dtype=rot.dtype)
         error = float((rot @ rot.transpose(-1, -2) - eye).abs().amax()) if rot.numel() else 0.0
         if error > 1e-3 or bool((torch.linalg.det(rot) <= 0).any()):
-            raise InputError(f"{where}: {name} is not made of rotation matrices (largest |RRᵀ − I| = {error:.3g}); "
-                             "check --rep")  # fmt: skip
+            raise InputError(
+                f"{where}: {name} is not made of rotation matrices (largest |RRᵀ − I| = {error:.3g}); check --rep"
+            )
     if rep == "rotmat":
         rot = project_to_rotation(rot)  # raw network matrices: draw the nearest rotation (as SPEC §4 scores it)
     return skeleton.full_from_major(rot) if rot.shape[-3] == skeleton.num_major else rot

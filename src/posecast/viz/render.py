@@ -179,7 +179,10 @@ class _Scene:
         self.seed = None if seed is None else self._check(seed, "seed") @ rot.T
         self.colors = {k: (colors or {}).get(k, TRACK_COLORS.get(k, "tab:blue")) for k in self.tracks}
         self.rows = [[k] for k in self.tracks] if layout == "side" else [list(self.tracks)]
-        every = np.concatenate([v.reshape(-1, 3) for v in self.tracks.values()] + ([self.seed.reshape(-1, 3)] if self.seed is not None else []))
+        every = np.concatenate(
+            [v.reshape(-1, 3) for v in self.tracks.values()]
+            + ([self.seed.reshape(-1, 3)] if self.seed is not None else [])
+        )
         lo, hi = every.min(axis=0), every.max(axis=0)
         self.center = (lo + hi) / 2
         self.half = max(float((hi - lo).max()) / 2 * 1.05, 1e-3)
@@ -213,8 +216,11 @@ class _Scene:
 
     def bones(self, ax, color, linewidth):
         """One Line3D per bone, to be updated with :meth:`draw`."""
-        lines = [ax.plot([0, 0], [0, 0], [0, 0], linewidth=linewidth, solid_capstyle="round")[0]
-                 for j, p in enumerate(self.parents) if p >= 0]  # fmt: skip
+        lines = [
+            ax.plot([0, 0], [0, 0], [0, 0], linewidth=linewidth, solid_capstyle="round")[0]
+            for j, p in enumerate(self.parents)
+            if p >= 0
+        ]
         self.set_color(lines, color)
         return lines
 
@@ -346,7 +352,9 @@ def render_animation(
         raise InputError(f"{path}: animations are written as .gif or .mp4, got {suffix!r}")
     exe = ffmpeg_path() if suffix == ".mp4" else None
     if suffix == ".mp4" and exe is None:
-        raise InputError(f"{path}: MP4 needs an ffmpeg encoder; install ffmpeg or `pip install imageio-ffmpeg`, or write a .gif")
+        raise InputError(
+            f"{path}: MP4 needs an ffmpeg encoder; install ffmpeg or `pip install imageio-ffmpeg`, or write a .gif"
+        )
     scene = _Scene(tracks, parents=parents, seed=seed, layout=layout, up=up, colors=colors, joint_names=joint_names)
     num_seed = 0 if scene.seed is None else scene.seed.shape[0]
     fig = _figure(1, len(scene.rows), panel_px=panel_px, dpi=dpi)
@@ -379,11 +387,17 @@ def render_animation(
         anim.save(path, writer=writer, dpi=dpi)
     else:
         with matplotlib.rc_context({"animation.ffmpeg_path": exe}):
-            anim.save(path, writer=animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"]), dpi=dpi)
+            anim.save(
+                path,
+                writer=animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"]),
+                dpi=dpi,
+            )
     return path
 
 
-def render(path: str | Path, tracks: Mapping[str, np.ndarray], *, parents: Sequence[int], fps: float, **options) -> Path:
+def render(
+    path: str | Path, tracks: Mapping[str, np.ndarray], *, parents: Sequence[int], fps: float, **options
+) -> Path:
     """Write a strip (``.png``) or an animation (``.gif``, ``.mp4``), chosen by the suffix of ``path``.
 
     ``options`` go to :func:`render_strip` or :func:`render_animation` (``seed``, ``layout``, ``up``, ...).

@@ -128,8 +128,10 @@ def positions_of(local: torch.Tensor, skeleton: Skeleton, *, up: str = "+y") -> 
 
 def window_errors(window: ViewWindow, joints: list[int]) -> dict[str, float]:
     """``{model: error}``: the mean joint distance over ``joints`` and the predicted frames."""
-    return {label: float(np.linalg.norm(pred[:, joints] - window.truth[:, joints], axis=-1).mean())
-            for label, pred in window.predictions.items()}  # fmt: skip
+    return {
+        label: float(np.linalg.norm(pred[:, joints] - window.truth[:, joints], axis=-1).mean())
+        for label, pred in window.predictions.items()
+    }
 
 
 def _joint_distances(view: ViewSet) -> np.ndarray:
@@ -140,8 +142,15 @@ def _joint_distances(view: ViewSet) -> np.ndarray:
 # --------------------------------------------------------------------------------------- sources
 
 
-def files_view_set(paths: list[str | Path], *, skeleton: str | None = None, rep: str = "rotmat", fps: float | None = None,
-                   protocol: str | None = None, up: str = "auto") -> ViewSet:  # fmt: skip
+def files_view_set(
+    paths: list[str | Path],
+    *,
+    skeleton: str | None = None,
+    rep: str = "rotmat",
+    fps: float | None = None,
+    protocol: str | None = None,
+    up: str = "auto",
+) -> ViewSet:
     """Predictions files of ``posecast score`` (one model each, same targets) or motion files (one window each)."""
     from posecast.viz.inputs import is_predictions_file
 
@@ -173,7 +182,9 @@ def _predictions_view_set(paths, *, skeleton, rep, fps, protocol, up) -> ViewSet
             raise InputError(f"{path}: no 'target' array: the view compares predictions with the ground truth")
         other = arrays["target"]
         if other.shape != first["target"].shape or not torch.allclose(other, first["target"], atol=1e-4):
-            raise InputError(f"{path}: another target than {paths[0]}'s; a view compares predictions of the same windows")
+            raise InputError(
+                f"{path}: another target than {paths[0]}'s; a view compares predictions of the same windows"
+            )
     if up == "auto":
         up = _detect_up((clip.seed if clip.seed is not None else clip.tracks["ground truth"])[:, 0], skel)
     truth = positions_of(first["target"], skel, up=up)  # (N, T, J, 3)
@@ -200,7 +211,9 @@ def _read_predictions(path, *, skeleton: str, rep: str, fps: float | None):
     arrays = {}
     for key, value in load_npz(path).items():
         if key in ("pred", "target", "seed"):
-            flat = _to_rotations(value.reshape(-1, value.shape[-1]), skeleton=clip.skeleton, rep=rep, name=key, where=str(path))
+            flat = _to_rotations(
+                value.reshape(-1, value.shape[-1]), skeleton=clip.skeleton, rep=rep, name=key, where=str(path)
+            )
             arrays[key] = flat.reshape(*value.shape[:2], *flat.shape[1:])
     return clip, arrays
 
@@ -244,11 +257,15 @@ def _check(view: ViewSet) -> None:
         arrays = {"seed": w.seed, "ground truth": w.truth, **w.predictions}
         for name, arr in arrays.items():
             if arr.ndim != 3 or arr.shape[1:] != (j, 3):
-                raise InputError(f"{view.data}: {name} of window {w.action} {w.index} has shape {arr.shape}, expected (T, {j}, 3)")
+                raise InputError(
+                    f"{view.data}: {name} of window {w.action} {w.index} has shape {arr.shape}, expected (T, {j}, 3)"
+                )
             if not np.isfinite(arr).all():
                 raise InputError(f"{view.data}: {name} of window {w.action} {w.index} holds NaN or Inf")
         if set(w.predictions) != set(view.models) or any(p.shape != w.truth.shape for p in w.predictions.values()):
-            raise InputError(f"{view.data}: window {w.action} {w.index} lacks a prediction of {list(view.models)} of its length")
+            raise InputError(
+                f"{view.data}: window {w.action} {w.index} lacks a prediction of {list(view.models)} of its length"
+            )
         if len(w.truth) == 0:
             raise InputError(f"{view.data}: window {w.action} {w.index} has no frames")
 
@@ -277,8 +294,16 @@ def page_data(view: ViewSet, *, title: str | None = None) -> dict:
     distances = _joint_distances(view)
     scale = float(np.quantile(distances, _ERROR_SCALE_QUANTILE)) if distances.size else 0.0
     joints = list(view.error_joints if view.error_joints is not None else skel.major_joints)
-    windows = [{"action": w.action, "index": w.index, "seed_frames": len(w.seed), "frames": len(w.truth),
-                "errors": window_errors(w, joints)} for w in view.windows]  # fmt: skip
+    windows = [
+        {
+            "action": w.action,
+            "index": w.index,
+            "seed_frames": len(w.seed),
+            "frames": len(w.truth),
+            "errors": window_errors(w, joints),
+        }
+        for w in view.windows
+    ]
     return {
         "format": 1,
         "title": title or f"posecast view · {view.protocol or view.data}",
@@ -288,8 +313,13 @@ def page_data(view: ViewSet, *, title: str | None = None) -> dict:
         "units": view.units,
         "note": view.note,
         "fps": view.fps,
-        "skeleton": {"name": skel.name, "joints": list(skel.joint_names), "parents": list(skel.parents), "sides": joint_sides(skel),
-                     "error_joints": joints},
+        "skeleton": {
+            "name": skel.name,
+            "joints": list(skel.joint_names),
+            "parents": list(skel.parents),
+            "sides": joint_sides(skel),
+            "error_joints": joints,
+        },
         "models": list(view.models),
         "windows": windows,
         "error_scale": scale,
@@ -315,11 +345,17 @@ def _script_json(obj) -> str:
 def build_page(view: ViewSet, *, title: str | None = None) -> str:
     """The whole HTML page for ``view``, with three.js, the viewer script and the data inlined."""
     data = page_data(view, title=title)
-    imports = {"three": _data_url(_asset("three.module.min.js")),
-               "three/addons/controls/OrbitControls.js": _data_url(_asset("OrbitControls.js"))}  # fmt: skip
+    imports = {
+        "three": _data_url(_asset("three.module.min.js")),
+        "three/addons/controls/OrbitControls.js": _data_url(_asset("OrbitControls.js")),
+    }
     html = _asset("view.html")
-    for key, value in (("/*IMPORTMAP*/", _script_json({"imports": imports})), ("/*DATA*/", _script_json(data)),
-                       ("/*VIEWJS*/", _asset("view.js")), ("<!--TITLE-->", _escape(data["title"]))):  # fmt: skip
+    for key, value in (
+        ("/*IMPORTMAP*/", _script_json({"imports": imports})),
+        ("/*DATA*/", _script_json(data)),
+        ("/*VIEWJS*/", _asset("view.js")),
+        ("<!--TITLE-->", _escape(data["title"])),
+    ):
         html = html.replace(key, value, 1)
     return html
 

@@ -50,8 +50,15 @@ from posecast.fileio import atomic_write_text
 from posecast.rotations import expmap_to_rotmat, rotmat_to_expmap
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
 
-__all__ = ["BvhMotion", "read_bvh", "write_bvh", "BVH_ROTATION_ORDERS", "thigh_unit", "dataset_skeleton",
-           "hierarchy_difference"]
+__all__ = [
+    "BvhMotion",
+    "read_bvh",
+    "write_bvh",
+    "BVH_ROTATION_ORDERS",
+    "thigh_unit",
+    "dataset_skeleton",
+    "hierarchy_difference",
+]
 
 _AXES = "XYZ"
 #: every allowed rotation channel order (the letters in the order the channels are listed).
@@ -120,7 +127,9 @@ def write_bvh(
         raise InputError(f"{path}: rotation order {rotation_order!r} is not one of {list(BVH_ROTATION_ORDERS)}")
     rot = torch.as_tensor(np.asarray(expmap), dtype=torch.float64)
     if rot.ndim != 3 or rot.shape[1:] != (skel.num_joints, 3):
-        raise InputError(f"{path}: expmap must have shape (T, {skel.num_joints}, 3) for skeleton {skel.name!r}, got {tuple(rot.shape)}")
+        raise InputError(
+            f"{path}: expmap must have shape (T, {skel.num_joints}, 3) for skeleton {skel.name!r}, got {tuple(rot.shape)}"
+        )
     if not torch.isfinite(rot).all():
         raise InputError(f"{path}: expmap holds NaN or Inf")
     num_frames = rot.shape[0]
@@ -170,7 +179,11 @@ def _write_joint(lines: list[str], skel: Skeleton, j: int, *, depth: int, order:
         lines += [f"{pad}ROOT {skel.joint_names[j]}", f"{pad}{{", f"{pad}  OFFSET 0.000000 0.000000 0.000000"]
         lines.append(f"{pad}  CHANNELS 6 {' '.join(_POSITION_CHANNELS + tuple(rotation))}")
     else:
-        lines += [f"{pad}JOINT {skel.joint_names[j]}", f"{pad}{{", f"{pad}  OFFSET {_fmt(np.asarray(skel.offsets[j]) * scale)}"]
+        lines += [
+            f"{pad}JOINT {skel.joint_names[j]}",
+            f"{pad}{{",
+            f"{pad}  OFFSET {_fmt(np.asarray(skel.offsets[j]) * scale)}",
+        ]
         lines.append(f"{pad}  CHANNELS 3 {' '.join(rotation)}")
     children = [c for c, p in enumerate(skel.parents) if p == j]
     for c in children:
@@ -465,8 +478,10 @@ def thigh_unit(motion: BvhMotion, *, knee: str | None = None) -> tuple[str, floa
     if knee is None:
         knee = _find_knee(names, motion.parents)
         if knee is None:
-            raise InputError(f"{where}: no joint named like *UpLeg, *Thigh or *Knee to measure the thigh with; "
-                             "name the knee joint (--unit-joint)")  # fmt: skip
+            raise InputError(
+                f"{where}: no joint named like *UpLeg, *Thigh or *Knee to measure the thigh with; "
+                "name the knee joint (--unit-joint)"
+            )
     if knee not in names:
         raise InputError(f"{where}: no joint {knee!r} to measure the thigh with (joints: {', '.join(names)})")
     length = float(np.linalg.norm(np.asarray(motion.offsets)[names.index(knee)]))
@@ -484,8 +499,13 @@ def _find_knee(names: list[str], parents: tuple[int, ...]) -> str | None:
     return next((n for n in names if any(k in n.lower() for k in _KNEE_NAMES)), None)
 
 
-def dataset_skeleton(motion: BvhMotion, *, major_joints: list[str] | tuple[str, ...] | None = None,
-                     knee: str | None = None, name: str = "bvh") -> tuple[Skeleton, dict]:  # fmt: skip
+def dataset_skeleton(
+    motion: BvhMotion,
+    *,
+    major_joints: list[str] | tuple[str, ...] | None = None,
+    knee: str | None = None,
+    name: str = "bvh",
+) -> tuple[Skeleton, dict]:
     """The skeleton a BVH store records for the hierarchy of ``motion``, and how it was measured.
 
     Returns ``(skeleton, {"unit_joint", "unit_length"})``: offsets divided by the thigh
@@ -509,11 +529,15 @@ def _major_indices(skel: Skeleton, names: list[str] | tuple[str, ...] | None, *,
         return tuple(range(1, skel.num_joints))
     unknown = [n for n in names if n not in skel.joint_names]
     if unknown:
-        raise InputError(f"{where}: major joints {', '.join(map(repr, unknown))} are not in the hierarchy "
-                         f"(joints: {', '.join(skel.joint_names)})")  # fmt: skip
+        raise InputError(
+            f"{where}: major joints {', '.join(map(repr, unknown))} are not in the hierarchy "
+            f"(joints: {', '.join(skel.joint_names)})"
+        )
     index = sorted({skel.joint_names.index(n) for n in names})
     if 0 in index:
-        raise InputError(f"{where}: the root {skel.joint_names[0]!r} cannot be a major joint (metrics set it to the identity, SPEC §3)")
+        raise InputError(
+            f"{where}: the root {skel.joint_names[0]!r} cannot be a major joint (metrics set it to the identity, SPEC §3)"
+        )
     if not index:
         raise InputError(f"{where}: no major joints given")
     return tuple(index)

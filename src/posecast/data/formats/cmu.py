@@ -23,8 +23,16 @@ from posecast.data.motion import Motion
 __all__ = ["CMU_FPS", "CMU_COLUMNS", "CMU_NUM_JOINTS", "CMU_ACTIONS", "read_cmu_rows", "read_cmu"]
 
 #: the 8 benchmark actions of Li et al.'s split (SPEC §9), one test file ``{action}_1`` each.
-CMU_ACTIONS = ("basketball", "basketball_signal", "directing_traffic", "jumping", "running", "soccer", "walking",
-               "washwindow")  # fmt: skip
+CMU_ACTIONS = (
+    "basketball",
+    "basketball_signal",
+    "directing_traffic",
+    "jumping",
+    "running",
+    "soccer",
+    "walking",
+    "washwindow",
+)
 
 CMU_FPS = 120.0
 CMU_COLUMNS = 117
@@ -55,4 +63,6 @@ def read_cmu(path: str | Path, *, downsample: bool = True) -> Motion:
         "source_fps": CMU_FPS,
     }
     expmap = rows[:, 3:].reshape(len(rows), CMU_NUM_JOINTS, 3)
-    return Motion(expmap=expmap, trans=rows[:, :3], fps=CMU_FPS / 2 if downsample else CMU_FPS, skeleton="cmu", meta=meta)
+    return Motion(
+        expmap=expmap, trans=rows[:, :3], fps=CMU_FPS / 2 if downsample else CMU_FPS, skeleton="cmu", meta=meta
+    )

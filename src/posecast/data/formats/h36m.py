@@ -38,9 +38,22 @@ __all__ = [
 
 #: the 15 actions (SPEC §1), in the order of Martinez's code.
 H36M_ACTIONS = (
-    "walking", "eating", "smoking", "discussion", "directions", "greeting", "phoning", "posing",
-    "purchases", "sitting", "sittingdown", "takingphoto", "waiting", "walkingdog", "walkingtogether",
-)  # fmt: skip
+    "walking",
+    "eating",
+    "smoking",
+    "discussion",
+    "directions",
+    "greeting",
+    "phoning",
+    "posing",
+    "purchases",
+    "sitting",
+    "sittingdown",
+    "takingphoto",
+    "waiting",
+    "walkingdog",
+    "walkingtogether",
+)
 H36M_FPS = 50.0
 H36M_COLUMNS = 99
 H36M_NUM_JOINTS = 32
@@ -86,4 +99,6 @@ def read_h36m(path: str | Path, *, downsample: bool = True) -> Motion:
     rows = read_h36m_rows(path, downsample=downsample)
     expmap = rows[:, 3:].reshape(len(rows), H36M_NUM_JOINTS, 3)
     meta = {**info, "source": str(path), "source_fps": H36M_FPS}
-    return Motion(expmap=expmap, trans=rows[:, :3], fps=H36M_FPS / 2 if downsample else H36M_FPS, skeleton="h36m", meta=meta)
+    return Motion(
+        expmap=expmap, trans=rows[:, :3], fps=H36M_FPS / 2 if downsample else H36M_FPS, skeleton="h36m", meta=meta
+    )

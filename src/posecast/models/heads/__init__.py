@@ -21,5 +21,7 @@ def build_head(cfg: ModelConfig, *, context_size: int, skeleton: Skeleton, rep: 
         return DenseHead(context_size, out_size, hidden=cfg.head_hidden)
     if cfg.head == "linear":
         return LinearHead(context_size, out_size)
-    inputs = spl_inputs(skeleton.modelled_parents(rep), variant=cfg.spl_variant, tree=cfg.spl_tree, seed=cfg.spl_tree_seed)
+    inputs = spl_inputs(
+        skeleton.modelled_parents(rep), variant=cfg.spl_variant, tree=cfg.spl_tree, seed=cfg.spl_tree_seed
+    )
     return SPLHead(context_size, inputs=inputs, joint_size=joint_size, hidden=cfg.spl_hidden)
