@@ -35,10 +35,12 @@ def main() -> None:
             frames = int(store.lengths.sum())
             times.append(elapsed)
             print(
-                f"run {run + 1}: {elapsed:.2f} s  ({report.files} files -> {len(store)} sequences, {frames} frames at 60 fps)"
+                f"run {run + 1}: {elapsed:.2f} s  ({report.files} files -> {len(store)} sequences, "
+                f"{frames} frames at 60 fps)"
             )
     print(
-        f"prepare amass (ACCAD subset): best {min(times):.2f} s, first {times[0]:.2f} s over {len(times)} runs (goal < 60 s)"
+        f"prepare amass (ACCAD subset): best {min(times):.2f} s, first {times[0]:.2f} s over {len(times)} runs "
+        "(goal < 60 s)"
     )
 
 

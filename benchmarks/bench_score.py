@@ -44,7 +44,8 @@ def main() -> None:
     result = score(pred, target, protocol="amass-spl", skeleton="smpl", rep="rotmat")
     elapsed = time.perf_counter() - begin
     print(
-        f"scored {result['n_samples']} windows × {args.frames} frames (Euler, joint angle, positional, PCK) in {elapsed:.2f} s with {args.threads} threads"
+        f"scored {result['n_samples']} windows × {args.frames} frames (Euler, joint angle, positional, PCK) "
+        f"in {elapsed:.2f} s with {args.threads} threads"
     )
 
 
@@ -80,7 +81,8 @@ def _time_process(pred, target, args) -> None:
             done = subprocess.run(command, capture_output=True, text=True, check=True)
             wall, rss_kb = re.findall(r"([0-9.]+) ([0-9]+)\s*$", done.stderr)[-1]
             print(
-                f"run {i + 1}: {float(wall):.2f} s wall, peak RSS {int(rss_kb) / 1024:.0f} MB, {args.busy} busy processes beside it"
+                f"run {i + 1}: {float(wall):.2f} s wall, peak RSS {int(rss_kb) / 1024:.0f} MB, "
+                f"{args.busy} busy processes beside it"
             )
     finally:
         for proc in busy:

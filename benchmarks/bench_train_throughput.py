@@ -149,7 +149,8 @@ def main() -> None:
     rows = [bench_preset(p, batch=args.batch, steps=args.steps, device=device, peak=peak) for p in args.presets]
     print(f"device {device}, {torch.get_num_threads()} threads, float32 matmul peak {peak:.1f} GFLOP/s")
     print(
-        f"{'preset':<20} {'batch':>5} {'params':>10} {'step s':>8} {'samples/s':>10} {'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8}"
+        f"{'preset':<20} {'batch':>5} {'params':>10} {'step s':>8} {'samples/s':>10} "
+        f"{'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8}"
     )
     for r in rows:
         print(

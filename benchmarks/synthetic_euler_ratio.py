@@ -49,7 +49,8 @@ def main() -> None:
     for name, expmap in rows:
         near, ratio = stats(expmap)
         print(
-            f"{name}: frames near the Euler singularity (worst joint) {100 * near:.1f}%, Euler / joint angle {ratio:.2f}"
+            f"{name}: frames near the Euler singularity (worst joint) {100 * near:.1f}%, "
+            f"Euler / joint angle {ratio:.2f}"
         )
 
 

@@ -85,3 +85,30 @@ def small_cmu_store(small_cmu, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("cmu-store") / "store"
     prepare("cmu", raw=small_cmu, out=out, progress=False)
     return out
+
+
+@pytest.fixture(scope="session")
+def fk_by_hand():
+    """``fk(expmap (T, J, 3), skeleton_name) -> (T, J, 3)``: SPEC §7 / §9 written out joint by joint — the
+    root's rotation and position removed, the dataset's own offsets (H3.6M mm, CMU LTD units), row vectors."""
+    import json
+    from importlib import resources
+
+    from posecast.rotations import expmap_to_rotmat
+
+    presets = json.loads((resources.files("posecast.skeleton") / "skeletons.json").read_text())
+
+    def fk(expmap: np.ndarray, skeleton: str) -> np.ndarray:
+        spec = presets[skeleton]
+        offsets = np.asarray(spec["bone_offsets_mm"] if skeleton == "h36m" else spec["bone_offsets_ltd"])
+        local = expmap_to_rotmat(torch.as_tensor(expmap, dtype=torch.float64)).numpy()
+        glob, pos = np.zeros_like(local), np.zeros(local.shape[:-1])
+        for j, p in enumerate(spec["parents"]):
+            if p < 0:
+                glob[:, j] = np.eye(3)
+                continue
+            glob[:, j] = local[:, j] @ glob[:, p]
+            pos[:, j] = offsets[j] @ glob[:, p] + pos[:, p]
+        return pos
+
+    return fk

@@ -71,7 +71,8 @@ def _new_file_mode(path: Path) -> int:
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and ``os.replace``: readers see the old or the new file, never half of one.
+    """Write ``data`` to ``path`` through a temporary file and ``os.replace``: readers see the old or the
+    new file, never half of one.
 
     The file keeps the mode of the file it replaces (a new one: the umask's). A failure (a full
     disk, a read-only folder) leaves ``path`` as it was, removes the temporary file and raises

@@ -32,7 +32,8 @@ def _failing(monkeypatch, exc: BaseException) -> None:
         (MemoryError(), "out of memory"),
         (
             RuntimeError(
-                "[enforce fail at alloc_cpu.cpp:127] DefaultCPUAllocator: can't allocate memory: you tried to allocate 4 bytes"
+                "[enforce fail at alloc_cpu.cpp:127] DefaultCPUAllocator: can't allocate memory: "
+                "you tried to allocate 4 bytes"
             ),
             "out of memory (an input or a config is too large for this machine): you tried to allocate 4 bytes",
         ),

@@ -31,7 +31,9 @@ def write_npz(path: Path, **arrays) -> Path:
 
 @pytest.fixture
 def files() -> SimpleNamespace:
-    """The helpers above, for tests: ``files.smooth(rng, T, C)``, ``files.txt(path, table)``, ``files.npz(path, **arrays)``."""
+    """The helpers above, for tests: ``files.smooth(rng, T, C)``, ``files.txt(path, table)``,
+    ``files.npz(path, **arrays)``.
+    """
     return SimpleNamespace(smooth=smooth_table, txt=write_txt, npz=write_npz)
 
 

@@ -46,7 +46,9 @@ def _lagged(x: np.ndarray, p: int) -> np.ndarray:
 
 
 def test_linear_predictor_beats_zero_velocity():
-    """Learnable structure: a least-squares AR(5) map fitted on 12 sequences, rolled out 0.5 s on 8 others, beats zero-velocity."""
+    """Learnable structure: a least-squares AR(5) map fitted on 12 sequences, rolled out 0.5 s on 8 others,
+    beats zero-velocity.
+    """
     p, seed_end, horizon = 5, 200, 30
     body = [m.expmap[:, 1:22].reshape(-1, 63).astype(np.float64) for m in generate(12, seed=1, length=400)]
     weights, *_ = np.linalg.lstsq(

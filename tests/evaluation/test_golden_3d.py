@@ -2,35 +2,16 @@
 
 from __future__ import annotations
 
-import json
 import warnings
-from importlib import resources
 
 import numpy as np
 import pytest
-import torch
 
 from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
-from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import get_skeleton
 
 pytestmark = pytest.mark.data
-
-SPEC = json.loads((resources.files("posecast.skeleton") / "skeletons.json").read_text())
-
-
-def _fk(expmap: np.ndarray, offsets: np.ndarray, parents: list[int]) -> np.ndarray:
-    """(T, J, 3) exp-maps → (T, J, 3) positions: root rotation and position zeroed, row vectors, joint by joint."""
-    local = expmap_to_rotmat(torch.as_tensor(expmap, dtype=torch.float64)).numpy()
-    glob, pos = np.zeros_like(local), np.zeros(local.shape[:-1])
-    for j, p in enumerate(parents):
-        if p < 0:
-            glob[:, j] = np.eye(3)
-            continue
-        glob[:, j] = local[:, j] @ glob[:, p]
-        pos[:, j] = offsets[j] @ glob[:, p] + pos[:, p]
-    return pos
 
 
 def _zero_velocity_mpjpe(positions: np.ndarray, starts) -> np.ndarray:
@@ -40,15 +21,12 @@ def _zero_velocity_mpjpe(positions: np.ndarray, starts) -> np.ndarray:
     )
 
 
-def test_h36m_3d_256_zero_velocity_walking_by_hand(h36m_dir):
+def test_h36m_3d_256_zero_velocity_walking_by_hand(h36m_dir, fk_by_hand):
     rows = {sub: np.load(h36m_dir / "S5" / f"walking_{sub}.npz")["expmap"][::2] for sub in (1, 2)}  # 25 fps
     sequences = {sub: r[:, 3:].reshape(len(r), 32, 3) for sub, r in rows.items()}
     rng = np.random.RandomState(1234567890)
     draws = [(sub, rng.randint(16, len(sequences[sub]) - 150)) for _ in range(128) for sub in (1, 2)]
-    offsets, parents = np.asarray(SPEC["h36m"]["bone_offsets_mm"]), SPEC["h36m"]["parents"]
-    positions = {
-        sub: _fk(sequence, offsets, parents) for sub, sequence in sequences.items()
-    }  # FK then windows: the same
+    positions = {sub: fk_by_hand(sequence, "h36m") for sub, sequence in sequences.items()}  # FK then windows: the same
     expected = np.mean([_zero_velocity_mpjpe(positions[sub], [i]) for sub, i in draws], axis=0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -60,7 +38,7 @@ def test_h36m_3d_256_zero_velocity_walking_by_hand(h36m_dir):
     assert len(result["actions"]) == 11 and result["n_samples"] == 11 * 256
 
 
-def test_cmu_3d_8_zero_velocity_by_hand(datasets_dir):
+def test_cmu_3d_8_zero_velocity_by_hand(datasets_dir, fk_by_hand):
     root = datasets_dir / "cmu_expmap"
     if not (root / "test").is_dir():
         pytest.skip(f"CMU exp-map copy not found at {root}")
@@ -68,8 +46,7 @@ def test_cmu_3d_8_zero_velocity_by_hand(datasets_dir):
     sequence = raw[:, 3:].reshape(len(raw), 38, 3)
     rng = np.random.RandomState(1234567890)
     starts = [rng.randint(0, len(sequence) - 75) for _ in range(8)]
-    cmu = SPEC["cmu"]
-    expected = _zero_velocity_mpjpe(_fk(sequence, np.asarray(cmu["bone_offsets_ltd"]), cmu["parents"]), starts)
+    expected = _zero_velocity_mpjpe(fk_by_hand(sequence, "cmu"), starts)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         samples = protocol_samples(root, "cmu-3d-8")

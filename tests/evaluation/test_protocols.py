@@ -161,30 +161,13 @@ def test_mpjpe_hand_solved():
     assert float(all_joints) == pytest.approx(32 * 12**0.5 / 38) and float(predicted) == pytest.approx(12**0.5)
 
 
-def _fk_mm_by_hand(expmap: np.ndarray) -> np.ndarray:
-    """SPEC §7 written out joint by joint: root position and rotation zeroed, offsets in mm, row vectors."""
-    spec = json.loads(
-        (__import__("importlib.resources").resources.files("posecast.skeleton") / "skeletons.json").read_text()
-    )
-    offsets, parents = np.asarray(spec["h36m"]["bone_offsets_mm"]), spec["h36m"]["parents"]
-    local = expmap_to_rotmat(torch.as_tensor(expmap, dtype=torch.float64)).numpy()  # (T, 32, 3, 3)
-    glob, pos = np.zeros_like(local), np.zeros(local.shape[:-1])
-    for j, p in enumerate(parents):
-        if p < 0:
-            glob[:, j] = np.eye(3)
-            continue
-        glob[:, j] = local[:, j] @ glob[:, p]
-        pos[:, j] = offsets[j] @ glob[:, p] + pos[:, p]
-    return pos
-
-
-def test_zero_velocity_mpjpe_equals_a_hand_computation(request, small_h36m_store):
+def test_zero_velocity_mpjpe_equals_a_hand_computation(request, small_h36m_store, fk_by_hand):
     samples = _samples(request, "h36m-3d-8")
     result = evaluate_samples(
         baseline_forecaster("zero-velocity", skeleton=get_skeleton("h36m"), protocol="h36m-3d-8"), samples
     )
-    truth = np.stack([_fk_mm_by_hand(window) for window in samples.target])  # (N, 25, 32, 3)
-    last = np.stack([_fk_mm_by_hand(window[-1:]) for window in samples.seed])  # (N, 1, 32, 3)
+    truth = np.stack([fk_by_hand(window, "h36m") for window in samples.target])  # (N, 25, 32, 3)
+    last = np.stack([fk_by_hand(window[-1:], "h36m") for window in samples.seed])  # (N, 1, 32, 3)
     error = np.linalg.norm(truth - last, axis=-1)  # coinciding joints of a repeated frame are exact copies already
     walking = samples.actions == "walking"
     np.testing.assert_allclose(

@@ -36,7 +36,8 @@ def browser():
     path = _chromium()
     if path is None:
         pytest.skip(
-            "no chromium on PATH (apt-get install chromium, or set POSECAST_CHROMIUM): the viewer's browser tests need one"
+            "no chromium on PATH (apt-get install chromium, or set POSECAST_CHROMIUM): "
+            "the viewer's browser tests need one"
         )
     sync_api = pytest.importorskip(
         "playwright.sync_api", reason="the playwright package is not installed (pip install -e '.[test]')"

@@ -118,7 +118,8 @@ def _check_outputs(args: argparse.Namespace) -> list[Path]:
         value = getattr(args, name, None)
         if value == "" or (isinstance(value, list) and "" in value):
             raise InputError(
-                f"argument {'--' if name in ('out', 'json', 'data', 'raw', 'pred', 'splits', 'checkpoint', 'resume') else ''}"
+                f"argument "
+                f"{'--' if name in ('out', 'json', 'data', 'raw', 'pred', 'splits', 'checkpoint', 'resume') else ''}"
                 f"{name} is empty; give a file or folder"
             )
     outputs = []

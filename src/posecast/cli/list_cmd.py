@@ -28,8 +28,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.what is None:
         print(
-            "posecast list presets     the shipped experiment presets\nposecast list models      the registered models with "
-            "parameter counts\nposecast list protocols   the evaluation protocols"
+            "posecast list presets     the shipped experiment presets\n"
+            "posecast list models      the registered models with parameter counts\n"
+            "posecast list protocols   the evaluation protocols"
         )
         return 0
     print({"presets": _presets, "models": _models, "protocols": _protocols}[args.what](), end="")

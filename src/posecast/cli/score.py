@@ -15,7 +15,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "score",
         help="score predictions (an .npz with pred and target) with a protocol",
         description="Score predictions. The .npz holds 'pred' and 'target' of shape (N, T, J·D) and, "
-        "optionally, 'actions' (N,) of action names. For H3.6M, Martinez rows (N, T, 99) are accepted as they are (the representation is inferred from the values a frame).",
+        "optionally, 'actions' (N,) of action names. For H3.6M, Martinez rows (N, T, 99) are accepted as they are "
+        "(the representation is inferred from the values a frame).",
     )
     p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")
     p.add_argument("--pred", required=True, metavar="FILE.npz")

@@ -193,7 +193,8 @@ class MotionStore:
         if bad.any():
             n = int(np.argmax(bad))
             raise ValueError(
-                f"window {n} ({starts[n]}..{starts[n] + length}) leaves sequence {ids[n]} of length {self._lengths[ids[n]]}"
+                f"window {n} ({starts[n]}..{starts[n] + length}) leaves sequence {ids[n]} "
+                f"of length {self._lengths[ids[n]]}"
             )
         rows = (self._starts[ids] + starts)[:, None] + np.arange(length, dtype=np.int64)  # (N, length)
         return np.asarray(self.all_poses[rows], dtype=np.float32)
@@ -203,7 +204,10 @@ class MotionStore:
 
     def __repr__(self) -> str:
         counts = {s: len(self.sequences(s)) for s in SPLITS}
-        return f"MotionStore({str(self.path)!r}, dataset={self.dataset!r}, skeleton={self.skeleton!r}, fps={self.fps:g}, sequences={counts})"
+        return (
+            f"MotionStore({str(self.path)!r}, dataset={self.dataset!r}, skeleton={self.skeleton!r}, "
+            f"fps={self.fps:g}, sequences={counts})"
+        )
 
 
 def _map_array(file: Path) -> np.ndarray:
@@ -260,7 +264,8 @@ def _check_index(index: dict, where: Path) -> None:
         )
         need(
             start >= 0 and length >= 1 and start + length <= frames,
-            f"sequence {i} ({rec['name']}): frames {start}..{start + length} lie outside the {frames} frames of poses.npy",
+            f"sequence {i} ({rec['name']}): frames {start}..{start + length} "
+            f"lie outside the {frames} frames of poses.npy",
         )
         need(
             isinstance(rec.get("has_trans", False), bool),
@@ -291,7 +296,8 @@ def _check_arrays(path: Path, index: dict, poses: np.ndarray, trans: np.ndarray 
                 bad_rows = ~np.isfinite(chunk.reshape(len(chunk), -1)).all(axis=1)
                 frame = begin + int(np.argmax(bad_rows))
                 raise InputError(
-                    f"{path / name}: NaN or Inf values (first at frame {frame}); the store is damaged (prepare it again)"
+                    f"{path / name}: NaN or Inf values (first at frame {frame}); "
+                    "the store is damaged (prepare it again)"
                 )
 
 

@@ -153,7 +153,10 @@ def generate_one(index: int, *, seed: int, length: int = 600, fps: float = 60.0,
 def generate(
     num_sequences: int, *, seed: int = 0, length: int = 600, fps: float = 60.0, kinds: tuple[str, ...] | None = None
 ) -> list[Motion]:
-    """``num_sequences`` synthetic motions; deterministic for ``seed``. ``kinds`` cycles a fixed list instead of random kinds."""
+    """``num_sequences`` synthetic motions; deterministic for ``seed``.
+
+    ``kinds`` cycles a fixed list instead of random kinds.
+    """
     return [
         generate_one(i, seed=seed, length=length, fps=fps, kind=None if kinds is None else kinds[i % len(kinds)])
         for i in range(num_sequences)

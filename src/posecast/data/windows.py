@@ -101,7 +101,8 @@ def srnn_windows(T1: int, T2: int, *, rounds: int = 4) -> tuple[np.ndarray, np.n
     for sub, length in ((1, T1), (2, T2)):
         if length - _SRNN_MARGIN <= _SRNN_FIRST:
             raise InputError(
-                f"subaction {sub} has {length} frames at 25 fps; the SRNN windows need more than {_SRNN_FIRST + _SRNN_MARGIN}"
+                f"subaction {sub} has {length} frames at 25 fps; "
+                f"the SRNN windows need more than {_SRNN_FIRST + _SRNN_MARGIN}"
             )
     rng = np.random.RandomState(SRNN_SEED)
     starts = np.empty(2 * rounds, dtype=np.int64)

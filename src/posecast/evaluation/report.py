@@ -56,11 +56,13 @@ def load_run(path: str | Path, *, protocol: str | None = None) -> RunResult:
         files = sorted(folder.glob(f"{protocol}.json" if protocol else "*.json")) if folder.is_dir() else []
         if not files:
             raise InputError(
-                f"{path}: no evaluation result (expected {folder}/{protocol or '<protocol>'}.json; run `posecast evaluate` first)"
+                f"{path}: no evaluation result (expected {folder}/{protocol or '<protocol>'}.json; "
+                "run `posecast evaluate` first)"
             )
         if len(files) > 1:
             raise InputError(
-                f"{path}: results for several protocols ({', '.join(f.stem for f in files)}); choose one with --protocol"
+                f"{path}: results for several protocols ({', '.join(f.stem for f in files)}); "
+                "choose one with --protocol"
             )
     try:
         result = json.loads(files[0].read_text())
@@ -143,7 +145,8 @@ def comparison_table(
     protocol = get_protocol(first["protocol"])
     if layout not in DEFAULT_LAYOUTS[protocol.layout]:
         raise InputError(
-            f"layout {layout!r} does not fit protocol {protocol.name}; use {' or '.join(DEFAULT_LAYOUTS[protocol.layout])}"
+            f"layout {layout!r} does not fit protocol {protocol.name}; "
+            f"use {' or '.join(DEFAULT_LAYOUTS[protocol.layout])}"
         )
     ms = LAYOUTS[layout]
     if protocol.layout == "mpjpe":

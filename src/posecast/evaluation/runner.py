@@ -103,7 +103,9 @@ def score_samples(pred: torch.Tensor, samples: ProtocolSamples) -> dict:
 def evaluate_forecaster(
     forecaster: Forecaster, data, protocol, *, split: str = "test", target_frames: int | None = None
 ) -> dict:
-    """Score ``forecaster`` on the windows of ``protocol`` from ``data`` (a store, its folder, a raw H3.6M or CMU folder)."""
+    """Score ``forecaster`` on the windows of ``protocol`` from ``data``
+    (a store, its folder, a raw H3.6M or CMU folder).
+    """
     proto = get_protocol(protocol)
     samples = protocol_samples(data, proto, split=split, target_frames=target_frames)  # checks the data's skeleton
     if not proto.accepts_skeleton(forecaster.skeleton.name):

@@ -128,7 +128,8 @@ def _check_store(store: MotionStore, proto: Protocol) -> None:
     if not proto.accepts_skeleton(store.skeleton):
         hint = "; score a store with its own skeleton with --protocol bvh-spl" if "skeleton_spec" in store.index else ""
         raise InputError(
-            f"{store.path}: store skeleton {store.skeleton!r} does not match protocol {proto.name} ({proto.skeleton}){hint}"
+            f"{store.path}: store skeleton {store.skeleton!r} does not match protocol {proto.name} "
+            f"({proto.skeleton}){hint}"
         )
     if abs(store.fps - proto.fps) > 1e-6:
         raise InputError(

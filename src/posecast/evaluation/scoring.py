@@ -130,7 +130,8 @@ def score_rotations(
         if protocol.euler == "li":
             if seed is None:
                 raise InputError(
-                    f"protocol {protocol.name} masks Euler dimensions over the seed too: score it with `posecast evaluate` or `baseline`"
+                    f"protocol {protocol.name} masks Euler dimensions over the seed too: "
+                    "score it with `posecast evaluate` or `baseline`"
                 )
             mask_from = torch.cat([_full(seed.to(torch.float64), skeleton), full_target], dim=1)
         srnn = euler_error_per_sample(_full(projected, skeleton), full_target, mask_from=mask_from)  # (N, T)
@@ -191,7 +192,8 @@ def to_positions(x, *, skeleton: Skeleton, name: str = "array") -> torch.Tensor:
         raise InputError(f"{name} holds NaN or Inf values")
     if x.numel() and float(x.abs().max()) < _METRES_LIMIT:
         raise InputError(
-            f"{name} looks like metres (largest |x| = {float(x.abs().max()):.3g}); the 3D protocols take millimetres (× 1000)"
+            f"{name} looks like metres (largest |x| = {float(x.abs().max()):.3g}); "
+            "the 3D protocols take millimetres (× 1000)"
         )
     return x
 
@@ -249,7 +251,8 @@ def score(
     proto = get_protocol(protocol)
     if skeleton is None and proto.uses_data_skeleton:
         raise InputError(
-            f"protocol {proto.name} scores a store's own skeleton: use `posecast evaluate` on that store, or score(..., skeleton=store.skeleton_object()) in Python"
+            f"protocol {proto.name} scores a store's own skeleton: use `posecast evaluate` on that store, "
+            "or score(..., skeleton=store.skeleton_object()) in Python"
         )
     skel = get_skeleton(skeleton or proto.skeleton) if isinstance(skeleton, (str, type(None))) else skeleton
     if not proto.accepts_skeleton(skel.name):

@@ -201,7 +201,9 @@ def collect_view(
     up: str = "auto",
     baselines: Sequence[str] = (),
 ) -> ViewSet:
-    """The :class:`ViewSet` of ``sources``: checkpoints and ``baselines`` (with ``data``), predictions files or motion files."""
+    """The :class:`ViewSet` of ``sources``: checkpoints and ``baselines`` (with ``data``),
+    predictions files or motion files.
+    """
     if not sources and not baselines:
         raise InputError(
             "view: give at least one SOURCE (a run folder or checkpoint, a predictions .npz or a motion file)"
@@ -244,7 +246,9 @@ def view(
     echo: Callable[[str], None] = print,
     **options,
 ) -> Path:
-    """Write the page of ``sources`` to ``out`` (options as :func:`collect_view`); ``serve``: serve it on localhost until interrupted."""
+    """Write the page of ``sources`` to ``out`` (options as :func:`collect_view`);
+    ``serve``: serve it on localhost until interrupted.
+    """
     out = Path(out)
     if options.get("fps") is not None and not options["fps"] > 0:
         raise InputError(f"--fps must be positive, got {options['fps']}")

@@ -34,7 +34,8 @@ def full_rotations(rot: torch.Tensor, skeleton: Skeleton) -> torch.Tensor:
         full = skeleton.full_from_major(rot[..., list(skeleton.major_joints), :, :])
     else:
         raise InputError(
-            f"skeleton {skeleton.name!r} has {skeleton.num_major} major of {skeleton.num_joints} joints, got {rot.shape[-3]} joints"
+            f"skeleton {skeleton.name!r} has {skeleton.num_major} major of {skeleton.num_joints} joints, "
+            f"got {rot.shape[-3]} joints"
         )
     # protocol: SPEC §3 — for every metric the root rotation is the identity.
     full[..., 0, :, :] = torch.eye(3, dtype=full.dtype, device=full.device)
@@ -196,7 +197,8 @@ class _MajorTree:
         if rot.shape[-3] == skeleton.num_joints:
             return rot[..., self.major, :, :]
         raise InputError(
-            f"skeleton {skeleton.name!r} has {skeleton.num_major} major of {skeleton.num_joints} joints, got {rot.shape[-3]} joints"
+            f"skeleton {skeleton.name!r} has {skeleton.num_major} major of {skeleton.num_joints} joints, "
+            f"got {rot.shape[-3]} joints"
         )
 
     def major_locals(self, rot: torch.Tensor) -> torch.Tensor:

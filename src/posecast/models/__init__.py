@@ -1,6 +1,7 @@
 """Motion models: one interface (``MotionModel``), a registry of backbones, and their output heads.
 
-Importing this package registers every backbone: ``zero_velocity``, ``constant_velocity``, ``rnn``, ``seq2seq``, ``quaternet``, ``simlpe``.
+Importing this package registers every backbone: ``zero_velocity``, ``constant_velocity``, ``rnn``, ``seq2seq``,
+``quaternet``, ``simlpe``.
 """
 
 from posecast.models import constant_velocity, quaternet, rnn, seq2seq, simlpe, zero_velocity  # noqa: F401  (registers the backbones)

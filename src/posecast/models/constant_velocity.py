@@ -10,31 +10,22 @@ from __future__ import annotations
 
 import torch
 
-from posecast.models.base import ModelOutput, MotionModel
-from posecast.models.config import ModelConfig
 from posecast.models.registry import register_model
+from posecast.models.zero_velocity import ZeroVelocity
 from posecast.rotations import convert
-from posecast.skeleton import Skeleton
 
 __all__ = ["ConstantVelocity"]
 
 
 @register_model("constant_velocity")
-class ConstantVelocity(MotionModel):
+class ConstantVelocity(ZeroVelocity):
     """No parameters; a one-frame seed has no velocity and gives zero-velocity."""
 
-    def __init__(self, cfg: ModelConfig, *, skeleton: Skeleton, rep: str):
-        super().__init__(skeleton=skeleton, rep=rep)
-
-    def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:
-        self._check(seed, target)
-        return ModelOutput(self.predict(seed, target.shape[1]), target, seed.new_zeros(()))
-
     def predict(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
+        if seed.shape[1] < 2:
+            return super().predict(seed, num_frames)
         self._check(seed)
         last = seed[:, -1:]  # (B, 1, N)
-        if seed.shape[1] < 2:
-            return last.expand(-1, num_frames, -1).clone()
         steps = torch.arange(1, num_frames + 1, dtype=seed.dtype, device=seed.device)[None, :, None]  # (1, T, 1)
         if self.rep == "xyz":
             return last + steps * (last - seed[:, -2:-1])

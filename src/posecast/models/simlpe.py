@@ -64,7 +64,9 @@ _INIT_GAIN = 1e-8  # siMLPe's Xavier gain for the temporal FCs and fc_out: the n
 
 
 def dct_matrix(n: int) -> torch.Tensor:
-    """The orthonormal DCT-II matrix ``(n, n)`` float64: coefficients = ``D @ frames``, frames = ``Dᵀ @ coefficients``."""
+    """The orthonormal DCT-II matrix ``(n, n)`` float64: coefficients = ``D @ frames``,
+    frames = ``Dᵀ @ coefficients``.
+    """
     k = torch.arange(n, dtype=torch.float64)[:, None]
     i = torch.arange(n, dtype=torch.float64)[None, :]
     weight = torch.full((n, 1), math.sqrt(2.0 / n), dtype=torch.float64)

@@ -118,7 +118,9 @@ class Skeleton:
 
     @cached_property
     def position_parents(self) -> tuple[int, ...]:
-        """For each position joint, the index (into ``position_joints``) of its nearest predicted ancestor, −1 if none."""
+        """For each position joint, the index (into ``position_joints``) of its nearest predicted ancestor,
+        −1 if none.
+        """
         return self._nearest_ancestors(self.position_joints)
 
     @property

@@ -119,7 +119,9 @@ class TrainBatches:
         return (x[:, : self.seed_frames].contiguous(), x[:, self.seed_frames :].contiguous()), state
 
     def _features_of_every_sequence(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(features (F, N) float32, first row of each record_ids entry (S,))``: normalized, one sequence after another."""
+        """``(features (F, N) float32, first row of each record_ids entry (S,))``: normalized,
+        one sequence after another.
+        """
         parts, first, at = [], [], 0
         for record in self.record_ids:
             poses = torch.from_numpy(np.array(self.store.poses(int(record))))  # (T, J, 3), out of the read-only map

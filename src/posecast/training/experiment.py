@@ -140,7 +140,8 @@ def build_trainer(
     model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation).to(device)
     if model.is_trainable and cfg.train.max_steps < 1:
         raise InputError(
-            f"train.max_steps={cfg.train.max_steps}: model {cfg.model.backbone!r} has weights to train; give at least 1 step"
+            f"train.max_steps={cfg.train.max_steps}: model {cfg.model.backbone!r} has weights to train; "
+            "give at least 1 step"
         )
     meta = {"dataset": store.dataset, "fps": store.fps, "preset": cfg.name, "seed": cfg.train.seed}
     forecaster = Forecaster(

@@ -23,7 +23,9 @@ __all__ = ["make_validator", "Validator"]
 
 
 class Validator:
-    """``validator(forecaster) -> float``: the score of a forecaster on fixed validation windows (NaN if it diverged)."""
+    """``validator(forecaster) -> float``: the score of a forecaster on fixed validation windows
+    (NaN if it diverged).
+    """
 
     def __init__(self, samples, *, criterion: str):
         self.samples, self.criterion = samples, criterion
@@ -40,7 +42,9 @@ class Validator:
 
 
 def make_validator(store, *, protocol: str, frames: int | None = None) -> Validator:
-    """The validator of ``protocol`` on the store's validation split; ``frames``: target frames (default: the protocol's)."""
+    """The validator of ``protocol`` on the store's validation split;
+    ``frames``: target frames (default: the protocol's).
+    """
     proto = get_protocol(protocol)
     samples = protocol_samples(store, proto, split="validation", target_frames=frames)
     return Validator(samples, criterion=proto.validation)

@@ -111,7 +111,9 @@ def view_rotation(up: str) -> np.ndarray:
 
 
 def joint_sides(names: Sequence[str]) -> tuple[str, ...]:
-    """``"left"``, ``"right"`` or ``"centre"`` per joint from its name (``l_hip``, ``LeftUpLeg``, ``RArm``, ``r.knee``)."""
+    """``"left"``, ``"right"`` or ``"centre"`` per joint from its name
+    (``l_hip``, ``LeftUpLeg``, ``RArm``, ``r.knee``).
+    """
     sides = []
     for name in names:
         low = name.lower()
@@ -271,10 +273,11 @@ def render_strip(
     """A PNG strip: the last seed pose (if ``seed`` (Ts, J, 3) is given), then every ``every``-th frame.
 
     ``tracks``: ``{label: positions (T, J, 3)}``. The frames shown are ``every-1, 2·every-1, ...``
-    (1-based multiples of ``every``) after a seed, ``0, every, ...`` without one, plus the last frame. The image is exactly
-    ``(columns · panel_px) × (rows · panel_px)`` pixels; rows = tracks for ``layout="side"``, 1 for
-    ``"overlay"``. ``fps`` labels the columns in ms instead of frame numbers. ``joint_names`` colours
-    right limbs lighter than left ones; ``azim=None`` turns the camera across the motion.
+    (1-based multiples of ``every``) after a seed, ``0, every, ...`` without one, plus the last frame.
+    The image is exactly ``(columns · panel_px) × (rows · panel_px)`` pixels; rows = tracks for
+    ``layout="side"``, 1 for ``"overlay"``. ``fps`` labels the columns in ms instead of frame numbers.
+    ``joint_names`` colours right limbs lighter than left ones; ``azim=None`` turns the camera across
+    the motion.
     """
     path = Path(path)
     scene = _Scene(tracks, parents=parents, seed=seed, layout=layout, up=up, colors=colors, joint_names=joint_names)

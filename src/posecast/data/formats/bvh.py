@@ -128,7 +128,8 @@ def write_bvh(
     rot = torch.as_tensor(np.asarray(expmap), dtype=torch.float64)
     if rot.ndim != 3 or rot.shape[1:] != (skel.num_joints, 3):
         raise InputError(
-            f"{path}: expmap must have shape (T, {skel.num_joints}, 3) for skeleton {skel.name!r}, got {tuple(rot.shape)}"
+            f"{path}: expmap must have shape (T, {skel.num_joints}, 3) for skeleton {skel.name!r}, "
+            f"got {tuple(rot.shape)}"
         )
     if not torch.isfinite(rot).all():
         raise InputError(f"{path}: expmap holds NaN or Inf")
@@ -536,7 +537,8 @@ def _major_indices(skel: Skeleton, names: list[str] | tuple[str, ...] | None, *,
     index = sorted({skel.joint_names.index(n) for n in names})
     if 0 in index:
         raise InputError(
-            f"{where}: the root {skel.joint_names[0]!r} cannot be a major joint (metrics set it to the identity, SPEC §3)"
+            f"{where}: the root {skel.joint_names[0]!r} cannot be a major joint "
+            "(metrics set it to the identity, SPEC §3)"
         )
     if not index:
         raise InputError(f"{where}: no major joints given")
