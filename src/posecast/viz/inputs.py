@@ -26,7 +26,15 @@ from posecast.errors import InputError, require_file
 from posecast.rotations import REPRESENTATION_SIZES, convert, expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
 
-__all__ = ["Clip", "is_predictions_file", "read_motion_file", "motion_clip", "prediction_clip", "DEFAULT_FPS"]
+__all__ = [
+    "Clip",
+    "is_predictions_file",
+    "read_motion_file",
+    "motion_clip",
+    "prediction_clip",
+    "flat_to_rotations",
+    "DEFAULT_FPS",
+]
 
 #: frame rate of a predictions file, which does not store one (the protocols' rates, SPEC §5).
 DEFAULT_FPS = {"smpl": 60.0, "h36m": 25.0, "cmu": 60.0}
@@ -156,7 +164,7 @@ def motion_clip(path: str | Path, *, start: int = 0, frames: int | None = None, 
     return clip
 
 
-def _to_rotations(x: np.ndarray, *, skeleton: Skeleton, rep: str, name: str, where: str) -> torch.Tensor:
+def flat_to_rotations(x: np.ndarray, *, skeleton: Skeleton, rep: str, name: str, where: str) -> torch.Tensor:
     """(T, F) flat poses of one sample → (T, J, 3, 3) local rotations of every joint."""
     d = REPRESENTATION_SIZES[rep]
     if x.dtype.kind != "f":
@@ -212,7 +220,7 @@ def prediction_clip(path: str | Path, *, skeleton: str, rep: str, sample: int = 
     n = arrays["pred"].shape[0]
     if not 0 <= sample < n:
         raise InputError(f"{path}: --sample {sample} is outside the {n} samples")
-    rot = {k: _to_rotations(v[sample], skeleton=skel, rep=rep, name=k, where=str(path)) for k, v in arrays.items()}
+    rot = {k: flat_to_rotations(v[sample], skeleton=skel, rep=rep, name=k, where=str(path)) for k, v in arrays.items()}
     tracks = {"prediction": rot["pred"]}
     if "target" in rot:
         tracks["ground truth"] = rot["target"]
