@@ -47,3 +47,11 @@ def test_cli_scores_martinez_rows_without_rep(tmp_path, capsys):
     assert json.loads((tmp_path / "r.json").read_text())["srnn_euler"]["all"] == pytest.approx(
         explicit["srnn_euler"]["all"]
     )
+
+
+def test_cmu_raw_rows_are_inferred_as_exp_maps():
+    from posecast.evaluation.scoring import infer_rep
+    from posecast.skeleton import get_skeleton
+
+    assert infer_rep(117, skeleton=get_skeleton("cmu")) == "expmap"
+    assert infer_rep(99, skeleton=get_skeleton("h36m")) == "expmap"

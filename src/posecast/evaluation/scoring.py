@@ -26,13 +26,14 @@ _METRES_LIMIT = 10.0  # a body's joints lie metres apart: in mm some |x| is far 
 def infer_rep(features: int, *, skeleton: Skeleton, name: str = "array") -> str:
     """The rotation representation that ``features`` values a frame must be on ``skeleton``.
 
-    K·D (major joints) or J·D (all joints) for D = 9, 4, 3, and Martinez's 99 exp-map columns
-    on H3.6M; for SMPL and H3.6M every count names one representation.
+    K·D (major joints) or J·D (all joints) for D = 9, 4, 3, and the dataset's raw exp-map rows
+    (3 + 3J: Martinez's 99 H3.6M columns, Li et al.'s 117 CMU ones); for the presets every count
+    names one representation.
     """
     sizes = {rep: (skeleton.num_major * d, skeleton.num_joints * d) for rep, d in REPRESENTATION_SIZES.items()}
     found = [rep for rep, counts in sizes.items() if features in counts]
-    if skeleton.name == "h36m" and features == 3 + 3 * skeleton.num_joints:
-        found.append("expmap")  # Martinez rows
+    if features == 3 + 3 * skeleton.num_joints:
+        found.append("expmap")  # raw rows: root position + every joint's exp-map
     if len(found) == 1:
         return found[0]
     if found:
@@ -40,16 +41,16 @@ def infer_rep(features: int, *, skeleton: Skeleton, name: str = "array") -> str:
             f"{name} has {features} values a frame, which fits {' and '.join(found)}: give the representation (--rep)"
         )
     accepted = ", ".join(f"{a} or {b} ({rep})" for rep, (a, b) in sizes.items())
-    rows = " or 99 (Martinez rows)" if skeleton.name == "h36m" else ""
+    rows = f" or {3 + 3 * skeleton.num_joints} (raw exp-map rows)"
     raise InputError(f"{name} has {features} values a frame; {skeleton.name} takes {accepted}{rows}")
 
 
 def to_local_rotations(x, *, skeleton: Skeleton, rep: str | None, name: str = "array") -> torch.Tensor:
     """(N, T, F) flat poses → (N, T, K or J, 3, 3) local rotations.
 
-    F is K·D (the major joints), J·D (every joint) or, for H3.6M exp-maps, Martinez's 99
-    columns (3 root position + 32 joints × 3) taken as they are. ``rep=None`` infers the
-    representation from F (:func:`infer_rep`). Rotation matrices keep a
+    F is K·D (the major joints), J·D (every joint) or, for exp-maps, the dataset's raw rows (3 root
+    position + J joints × 3: Martinez's 99 H3.6M columns, Li et al.'s 117 CMU ones) taken as they
+    are. ``rep=None`` infers the representation from F (:func:`infer_rep`). Rotation matrices keep a
     float32 input's dtype (the metrics cast each batch to float64, exactly, and a whole float64
     copy would double the memory); the other representations are converted in float64.
     """
