@@ -19,8 +19,9 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from posecast.data.features import expmap_rows_to_joints, features_to_positions, from_features, to_features
+from posecast.data.features import features_to_positions, from_features, to_features
 from posecast.data.normalization import Normalizer
+from posecast.data.rows import rows_to_expmap_joints
 from posecast.errors import InputError
 from posecast.fileio import atomic_write_bytes, load_torch_file
 from posecast.models import ModelConfig, MotionModel, build_model
@@ -61,11 +62,13 @@ class Forecaster(nn.Module):
     def predict_features(self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256) -> torch.Tensor:
         """Seed exp-maps (N, Ts, J, 3) of every joint → (N, num_frames, K·D) raw features in ``rep``, un-normalized.
 
-        The seed may also be the dataset's flat rows: (N, Ts, J·3) exp-maps, or for H3.6M Martinez's
-        (N, Ts, 99) (the root position, columns 0–2, is dropped). The network runs on its own device
-        in batches of ``batch_size``; the result is on the seed's device.
+        The seed may also be flat rows (N, Ts, J·3) of exp-maps, or the dataset's raw rows (N, Ts, 3 + 3J):
+        Martinez's 99 H3.6M columns, the CMU 117 (the root position, columns 0–2, is dropped). The network
+        runs on its own device in batches of ``batch_size``; the result is on the seed's device.
         """
-        seed_expmap = self._seed_joints(torch.as_tensor(seed_expmap))
+        seed_expmap = torch.as_tensor(seed_expmap)
+        if seed_expmap.dim() == 3:  # flat rows
+            seed_expmap = rows_to_expmap_joints(seed_expmap, skeleton=self.skeleton, name="seed")
         if seed_expmap.dim() != 4 or seed_expmap.shape[-2:] != (self.skeleton.num_joints, 3):
             raise InputError(
                 f"seed must be (N, T, {self.skeleton.num_joints}, 3) exp-maps of skeleton "
@@ -107,15 +110,6 @@ class Forecaster(nn.Module):
         root at the origin: a positions model's output, or forward kinematics of a rotation model's (SPEC §7)."""
         features = self.predict_features(seed_expmap, num_frames, batch_size=batch_size)
         return features_to_positions(features, self.skeleton, self.rep)
-
-    def _seed_joints(self, seed: torch.Tensor) -> torch.Tensor:
-        """(N, Ts, J·3) or H3.6M's (N, Ts, 99) rows → (N, Ts, J, 3); anything else as it is (checked later)."""
-        j = self.skeleton.num_joints
-        if seed.dim() == 3 and seed.shape[-1] == 3 * j:
-            return seed.unflatten(-1, (j, 3))
-        if seed.dim() == 3 and self.skeleton.name == "h36m" and seed.shape[-1] == 3 + 3 * j:
-            return expmap_rows_to_joints(seed)
-        return seed
 
     @property
     def device(self) -> torch.device:

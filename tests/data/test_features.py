@@ -1,4 +1,4 @@
-"""The flat network vector: round trips for each representation, continuity, Martinez rows."""
+"""The flat network vector: round trips for each representation, continuity."""
 
 from __future__ import annotations
 
@@ -6,13 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from posecast.data.features import (
-    expmap_rows_to_joints,
-    feature_size,
-    from_features,
-    joints_to_expmap_rows,
-    to_features,
-)
+from posecast.data.features import feature_size, from_features, to_features
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import get_skeleton
 
@@ -56,14 +50,3 @@ def test_rotmat_is_not_projected_and_errors():
         to_features(torch.zeros(1, 1, 24, 3), "smpl", "euler")
     with pytest.raises(ValueError, match=r"expected \(..., T, 32, 3\)"):
         to_features(torch.zeros(1, 1, 24, 3), "h36m", "expmap")
-
-
-def test_martinez_rows_round_trip():
-    rows = np.arange(2 * 5 * 99, dtype=np.float32).reshape(2, 5, 99)
-    joints = expmap_rows_to_joints(rows)
-    assert joints.shape == (2, 5, 32, 3)
-    np.testing.assert_array_equal(joints[1, 2, 7], rows[1, 2, 24:27])  # joint j at 3+3j
-    np.testing.assert_array_equal(joints_to_expmap_rows(joints, root_position=rows[..., :3]), rows)
-    back = joints_to_expmap_rows(torch.from_numpy(joints))
-    assert isinstance(back, torch.Tensor) and (back[..., :3] == 0).all()
-    torch.testing.assert_close(back[..., 3:], torch.from_numpy(rows[..., 3:]))

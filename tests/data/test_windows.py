@@ -83,16 +83,16 @@ def test_srnn_zero_velocity_walking_reproduces_spec(h36m_dir):
     """Reader, x[::2], SRNN draws and the x25[s : s+75] window together give SPEC §5's 0.39 0.68 0.99 1.15."""
     import torch
 
-    from posecast.data.features import expmap_rows_to_joints
     from posecast.data.formats import read_h36m_rows
+    from posecast.data.rows import rows_to_expmap_joints
     from posecast.rotations import expmap_to_rotmat, rotmat_to_euler_martinez
     from posecast.skeleton import get_skeleton
 
     rows = {s: read_h36m_rows(h36m_dir / "S5" / f"walking_{s}.npz") for s in (1, 2)}
     sub, starts = srnn_windows(len(rows[1]), len(rows[2]))
     windows = np.stack([rows[s][t : t + 75] for s, t in zip(sub, starts)])  # (8, 75, 99)
-    target = expmap_rows_to_joints(windows[:, 50:]).copy()  # (8, 25, 32, 3)
-    pred = np.repeat(expmap_rows_to_joints(windows[:, 49:50]), 25, axis=1).copy()
+    target = rows_to_expmap_joints(windows[:, 50:], skeleton=get_skeleton("h36m")).copy()  # (8, 25, 32, 3)
+    pred = np.repeat(rows_to_expmap_joints(windows[:, 49:50], skeleton=get_skeleton("h36m")), 25, axis=1).copy()
     pred[:, :, [j for j in range(32) if j not in get_skeleton("h36m").major_joints]] = 0
 
     def euler(x):

@@ -6,9 +6,9 @@ import roma
 import torch
 
 from posecast.cli import main
+from posecast.data.rows import infer_rep
 from posecast.errors import InputError
 from posecast.evaluation import score
-from posecast.evaluation.scoring import infer_rep
 from posecast.rotations import convert
 from posecast.skeleton import get_skeleton
 
@@ -50,7 +50,7 @@ def test_cli_scores_martinez_rows_without_rep(tmp_path, capsys):
 
 
 def test_cmu_raw_rows_are_inferred_as_exp_maps():
-    from posecast.evaluation.scoring import infer_rep
+    from posecast.data.rows import infer_rep
     from posecast.skeleton import get_skeleton
 
     assert infer_rep(117, skeleton=get_skeleton("cmu")) == "expmap"

@@ -3,8 +3,8 @@
 import pytest
 import torch
 
-from posecast.data.features import joints_to_expmap_rows
 from posecast.data.normalization import Normalizer
+from posecast.data.rows import expmap_joints_to_rows
 from posecast.data.store import MotionStore
 from posecast.forecaster import Forecaster
 from posecast.models import ModelConfig, build_model
@@ -28,7 +28,7 @@ def test_martinez_rows_on_h36m():
     forecaster = _forecaster("h36m")
     torch.manual_seed(1)
     joints = 0.3 * torch.randn(2, 10, 32, 3)
-    rows = joints_to_expmap_rows(joints, root_position=torch.full((2, 10, 3), 7.0))  # (2, 10, 99)
+    rows = expmap_joints_to_rows(joints, root_position=torch.full((2, 10, 3), 7.0))  # (2, 10, 99)
     torch.testing.assert_close(forecaster.predict(rows, 3), forecaster.predict(joints, 3), rtol=0, atol=0)
 
 

@@ -44,7 +44,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--skeleton", default=None, choices=SKELETON_NAMES, help="skeleton of a predictions file")
     p.add_argument(
-        "--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of a predictions file"
+        "--rep",
+        default=None,
+        choices=tuple(REPRESENTATION_SIZES),
+        help="representation of a predictions file (default: inferred from the values a frame, as score does)",
     )
     p.add_argument(
         "--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)"
@@ -131,13 +134,12 @@ def _checkpoint_clip(args: argparse.Namespace):
 
     seed_rot, truth = as_modelled(seed), as_modelled(target)
     if forecaster.rep == "xyz":  # a positions model (siMLPe): its joints where it puts them, the rest as SPEC §7
+        from posecast.metrics import complete_positions
         from posecast.viz.render import positions_from_rotations
 
         pred_mm = forecaster.predict_positions(seed_t, target.shape[0])[0].to(torch.float64)  # (T, P, 3)
-        drawn = positions_from_rotations(truth, skel)  # (T, J, 3): the joints it does not predict
-        drawn[:, list(skel.position_joints)] = pred_mm.numpy() / skel.mm_per_unit
-        for joint, twin in skel.coinciding:
-            drawn[:, joint] = drawn[:, twin]
+        truth_pos = torch.from_numpy(positions_from_rotations(truth, skel))  # (T, J, 3): the joints it does not predict
+        drawn = complete_positions(pred_mm / skel.mm_per_unit, truth_pos, skel).numpy()
         return Clip(
             skeleton=skel,
             fps=proto.fps,

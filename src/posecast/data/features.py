@@ -8,12 +8,11 @@ D is 9 (``rotmat``, row-major), 4 (``quat``, w first), 3 (``expmap``) or 3 (``xy
 papers use, SPEC §7–8). The modelled joints are the major joints for rotations, the position
 joints for ``xyz``. Any leading shape works in place of B; the time axis is the one before the joints.
 
-Also the H3.6M Martinez rows (99 values: root position + 32 joints × 3 exp-map) ↔ joints.
+The dataset's flat rows (Martinez's 99 H3.6M columns, the CMU 117) are read by :mod:`posecast.data.rows`.
 """
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 
 from posecast.rotations import convert, expmap_to_rotmat, quat_continuous, quat_normalize, quat_to_rotmat
@@ -25,8 +24,6 @@ __all__ = [
     "to_features",
     "from_features",
     "features_to_positions",
-    "expmap_rows_to_joints",
-    "joints_to_expmap_rows",
 ]
 
 _MM_PER_METRE = 1000.0
@@ -105,22 +102,3 @@ def features_to_positions(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -
         return x.unflatten(-1, (-1, 3)) * _MM_PER_METRE
     local = skel.full_from_major(from_features(x, skel, rep).to(torch.float64))  # (..., J, 3, 3)
     return skel.positions_mm(local)[..., list(skel.position_joints), :]
-
-
-def expmap_rows_to_joints(rows):
-    """Martinez rows (..., 99) → (..., 32, 3) exp-maps (joint j = columns 3+3j … 3+3j+2). numpy or torch."""
-    if rows.shape[-1] != 99:
-        raise ValueError(f"H3.6M rows have 99 values, got {rows.shape[-1]}")
-    return rows[..., 3:].reshape(*rows.shape[:-1], 32, 3)
-
-
-def joints_to_expmap_rows(joints, *, root_position=None):
-    """(..., 32, 3) exp-maps → Martinez rows (..., 99); columns 0–2 from ``root_position`` (..., 3) or zero."""
-    if tuple(joints.shape[-2:]) != (32, 3):
-        raise ValueError(f"expected (..., 32, 3) H3.6M exp-maps, got {tuple(joints.shape)}")
-    flat = joints.reshape(*joints.shape[:-2], 96)
-    if isinstance(joints, torch.Tensor):
-        root = torch.zeros_like(flat[..., :3]) if root_position is None else torch.as_tensor(root_position).to(flat)
-        return torch.cat([root, flat], dim=-1)
-    root = np.zeros_like(flat[..., :3]) if root_position is None else np.asarray(root_position, dtype=flat.dtype)
-    return np.concatenate([root, flat], axis=-1)

@@ -1,7 +1,7 @@
 """Evaluation: the protocol registry, windows, scoring (rotation metrics and MPJPE), tables and reports."""
 
 from posecast.evaluation.protocols import PROTOCOLS, Protocol, get_protocol, list_protocols, register_protocol
-from posecast.evaluation.scoring import score, score_positions, score_rotations, to_local_rotations, to_positions
+from posecast.evaluation.scoring import score, score_positions, score_rotations, to_positions
 
 __all__ = [
     "PROTOCOLS",
@@ -12,6 +12,5 @@ __all__ = [
     "score",
     "score_positions",
     "score_rotations",
-    "to_local_rotations",
     "to_positions",
 ]

@@ -9,90 +9,17 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from posecast.data.rows import check_rotations, rows_to_rotations
 from posecast.errors import InputError
 from posecast.evaluation.protocols import Protocol, get_protocol
 from posecast.metrics import PCK_THRESHOLDS, euler_error_per_sample, mpjpe, per_frame_metrics, until
-from posecast.metrics.per_frame import all_finite, idle_core_threads
-from posecast.rotations import REPRESENTATION_SIZES, convert, project_to_rotation
-from posecast.rotations.protocol import rotation_defects
+from posecast.metrics.per_frame import idle_core_threads
+from posecast.rotations import project_to_rotation
 from posecast.skeleton import Skeleton, get_skeleton
 
-__all__ = ["score", "infer_rep", "to_local_rotations", "to_positions", "score_rotations", "score_positions"]
+__all__ = ["score", "to_positions", "score_rotations", "score_positions"]
 
-_ROTATION_TOLERANCE = 1e-3
 _METRES_LIMIT = 10.0  # a body's joints lie metres apart: in mm some |x| is far above 10
-
-
-def infer_rep(features: int, *, skeleton: Skeleton, name: str = "array") -> str:
-    """The rotation representation that ``features`` values a frame must be on ``skeleton``.
-
-    K·D (major joints) or J·D (all joints) for D = 9, 4, 3, and the dataset's raw exp-map rows
-    (3 + 3J: Martinez's 99 H3.6M columns, Li et al.'s 117 CMU ones); for the presets every count
-    names one representation.
-    """
-    sizes = {rep: (skeleton.num_major * d, skeleton.num_joints * d) for rep, d in REPRESENTATION_SIZES.items()}
-    found = [rep for rep, counts in sizes.items() if features in counts]
-    if features == 3 + 3 * skeleton.num_joints:
-        found.append("expmap")  # raw rows: root position + every joint's exp-map
-    if len(found) == 1:
-        return found[0]
-    if found:
-        raise InputError(
-            f"{name} has {features} values a frame, which fits {' and '.join(found)}: give the representation (--rep)"
-        )
-    accepted = ", ".join(f"{a} or {b} ({rep})" for rep, (a, b) in sizes.items())
-    rows = f" or {3 + 3 * skeleton.num_joints} (raw exp-map rows)"
-    raise InputError(f"{name} has {features} values a frame; {skeleton.name} takes {accepted}{rows}")
-
-
-def to_local_rotations(x, *, skeleton: Skeleton, rep: str | None, name: str = "array") -> torch.Tensor:
-    """(N, T, F) flat poses → (N, T, K or J, 3, 3) local rotations.
-
-    F is K·D (the major joints), J·D (every joint) or, for exp-maps, the dataset's raw rows (3 root
-    position + J joints × 3: Martinez's 99 H3.6M columns, Li et al.'s 117 CMU ones) taken as they
-    are. ``rep=None`` infers the representation from F (:func:`infer_rep`). Rotation matrices keep a
-    float32 input's dtype (the metrics cast each batch to float64, exactly, and a whole float64
-    copy would double the memory); the other representations are converted in float64.
-    """
-    if rep is not None and rep not in REPRESENTATION_SIZES:
-        raise InputError(f"unknown representation {rep!r}; expected one of {', '.join(REPRESENTATION_SIZES)}")
-    x = torch.as_tensor(np.asarray(x))
-    if rep is None and x.dim() == 3:
-        rep = infer_rep(x.shape[-1], skeleton=skeleton, name=name)
-    if rep != "rotmat" or x.dtype not in (torch.float32, torch.float64):
-        x = x.to(torch.float64)
-    if x.dim() != 3:
-        raise InputError(f"{name} must have shape (N, T, J·D), got {tuple(x.shape)}")
-    if not all_finite(x):
-        raise InputError(f"{name} holds NaN or Inf values")
-    d = REPRESENTATION_SIZES[rep]
-    features = x.shape[-1]
-    if rep == "expmap" and features == 3 + 3 * skeleton.num_joints:
-        x = x[..., 3:]  # raw dataset rows: drop the root position
-    elif features not in (skeleton.num_major * d, skeleton.num_joints * d):
-        raise InputError(
-            f"{name} has {features} values a frame; {skeleton.name} {rep} takes {skeleton.num_major * d} "
-            f"(major joints) or {skeleton.num_joints * d} (all joints)"
-            + (f" or {3 + 3 * skeleton.num_joints} (raw rows)" if rep == "expmap" else "")
-        )
-    joints = x.unflatten(-1, (-1, d))
-    if rep == "quat":
-        norms = joints.norm(dim=-1)
-        if bool((norms < 1e-6).any()):
-            raise InputError(f"{name} holds zero-norm quaternions, which are not rotations")
-        joints = joints / norms[..., None]
-    return convert(joints, rep, "rotmat").unflatten(-1, (3, 3))
-
-
-def _check_rotations(rot: torch.Tensor, name: str, *, chunk: int = 64) -> None:
-    # In the input's dtype and by chunks of samples: a 1e-3 tolerance needs no float64 copy.
-    error, positive = 0.0, True
-    for begin in range(0, rot.shape[0], chunk):
-        orthogonality, det = rotation_defects(rot[begin : begin + chunk])
-        error = max(error, float(orthogonality.amax()))
-        positive = positive and bool((det > 0).all())  # with RᵀR ≈ I, det is ±1: its sign tells a reflection
-    if error > _ROTATION_TOLERANCE or not positive:
-        raise InputError(f"{name} is not made of rotation matrices (largest |RᵀR − I| = {error:.3g})")
 
 
 def score_rotations(
@@ -113,7 +40,7 @@ def score_rotations(
     n, t = pred.shape[:2]
     if n == 0 or t == 0:
         raise InputError(f"nothing to score: {n} samples of {t} frames")
-    _check_rotations(target, "target")
+    check_rotations(target, "target")
     horizons = tuple(h for h in protocol.horizons if h <= t)
     short = protocol.short_term_frames
     prefixes = (short,) if short is not None and t > short else ()
@@ -202,22 +129,16 @@ def to_positions(x, *, skeleton: Skeleton, name: str = "array") -> torch.Tensor:
 def score_positions(
     pred: torch.Tensor, target: torch.Tensor, *, protocol: Protocol, skeleton: Skeleton, actions=None
 ) -> dict:
-    """Score joint positions in mm: ``pred`` (N, T, P or J, 3), ``target`` (N, T, J, 3) (or P joints,
-    then the others count as exact); returns the ``posecast score --json`` dict of the 3D protocols."""
+    """Score joint positions in mm: ``pred`` and ``target`` (N, T, P or J, 3), completed from the truth
+    by :func:`~posecast.metrics.complete_positions`; returns the ``posecast score --json`` dict of the
+    3D protocols."""
     n, t = pred.shape[:2]
     if pred.shape[:2] != target.shape[:2]:
         raise InputError(f"pred {tuple(pred.shape)} and target {tuple(target.shape)} differ in windows or frames")
     if n == 0 or t == 0:
         raise InputError(f"nothing to score: {n} samples of {t} frames")
-    joints = list(skeleton.position_joints)
-    if target.shape[-2] == len(joints):  # only the predicted joints given: the others are exact
-        full = torch.zeros(n, t, skeleton.num_joints, 3, dtype=target.dtype)
-        full[..., joints, :] = target
-        target = full
-    if pred.shape[-2] == skeleton.num_joints:
-        pred = pred[..., joints, :]
     all_joints, predicted = mpjpe(pred.to(torch.float64), target.to(torch.float64), skeleton)  # (N, T) each
-    key = f"mpjpe{len(joints)}"
+    key = f"mpjpe{len(skeleton.position_joints)}"
     per_frame = {"mpjpe": all_joints, key: predicted}
     by_action = _per_action(torch.stack([all_joints, predicted], -1), actions, n)  # name → (T, 2) lists
     actions_out = {a: {"mpjpe": [v[0] for v in values], key: [v[1] for v in values]} for a, values in by_action.items()}
@@ -247,7 +168,7 @@ def score(
     Rotation protocols return ``{"protocol", "n_samples", "per_frame", "until", ["srnn_euler"]}``;
     the 3D protocols (``Protocol.metric == "mpjpe"``) take positions in mm (``rep`` is ignored) and
     return :func:`score_positions`' dict. ``rep=None`` infers the representation from the
-    number of values a frame (:func:`infer_rep`).
+    number of values a frame (:func:`~posecast.data.rows.infer_rep`).
     """
     proto = get_protocol(protocol)
     if skeleton is None and proto.uses_data_skeleton:
@@ -267,6 +188,14 @@ def score(
             )
         return score_positions(pred_pos, target_pos, protocol=proto, skeleton=skel, actions=actions)
     with idle_core_threads():  # every step, the checks included: two threads on busy cores crawl
-        pred_rot = to_local_rotations(pred, skeleton=skel, rep=rep, name="pred")
-        target_rot = to_local_rotations(target, skeleton=skel, rep=rep, name="target")
+        pred_rot = _rotations(pred, skeleton=skel, rep=rep, name="pred")
+        target_rot = _rotations(target, skeleton=skel, rep=rep, name="target")
         return score_rotations(pred_rot, target_rot, protocol=proto, skeleton=skel, actions=actions)
+
+
+def _rotations(x, *, skeleton: Skeleton, rep: str | None, name: str) -> torch.Tensor:
+    """``score``'s flat (N, T, F) rows → (N, T, K or J, 3, 3) local rotations (:func:`score_rotations`
+    checks that the target's are rotations)."""
+    if np.ndim(x) != 3:
+        raise InputError(f"{name} must have shape (N, T, J·D), got {tuple(np.shape(x))}")
+    return rows_to_rotations(x, skeleton=skeleton, rep=rep, name=name)

@@ -20,6 +20,7 @@ from posecast.evaluation.protocols import default_protocol, get_protocol
 from posecast.evaluation.runner import baseline_forecaster, predict_samples
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
 from posecast.forecaster import Forecaster
+from posecast.metrics import complete_positions
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.viz.view import (
     MPJPE_METRIC,
@@ -73,7 +74,7 @@ def forecasters_view_set(
 
     Rotation protocols: positions by forward kinematics in thigh units, the joints the models do
     not predict (SMPL: the root) at rest in all tracks. MPJPE protocols: positions in mm as they
-    are scored, the joints a model does not predict taken from the ground truth (scored as exact).
+    are scored, completed from the ground truth with the twin joints (:func:`complete_positions`).
     """
     skel = samples.scoring_skeleton()
     count = len(samples.seed)
@@ -86,11 +87,7 @@ def forecasters_view_set(
     for label, forecaster in forecasters.items():
         pred = predict_samples(forecaster, sub)  # rotations (N, T, K, 3, 3), or mm (N, T, P, 3)
         if mpjpe:
-            full = truth_pos.copy()
-            full[..., list(skel.position_joints) if pred.shape[-2] != skel.num_joints else slice(None), :] = (
-                pred.numpy()
-            )
-            preds[label] = full
+            preds[label] = complete_positions(pred, torch.from_numpy(truth_pos), skel).numpy()
         else:
             # projected as the metrics project it (SPEC §4): raw matrices need not be rotations
             preds[label] = positions_of(skel.full_from_major(project_to_rotation(pred)), skel)
@@ -195,7 +192,7 @@ def collect_view(
     data: str | Path | None = None,
     protocol: str | None = None,
     skeleton: str | None = None,
-    rep: str = "rotmat",
+    rep: str | None = None,
     fps: float | None = None,
     windows: int | None = DEFAULT_WINDOWS,
     up: str = "auto",

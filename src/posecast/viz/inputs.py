@@ -4,11 +4,11 @@ Both come out as a :class:`Clip`: local rotation matrices of every joint of a sk
 
 - Motion files (format detected from the suffix and the layout): ``.bvh`` (any hierarchy);
   H3.6M rows (``.txt``/``.csv``/``.npz`` key ``expmap``, 99 values a frame); AMASS (``.npz`` key
-  ``poses``, or ``.txt`` with 66 values a frame); CMU (117 values a frame; read, but posecast has
-  no CMU skeleton to draw it with). Readers are those of :mod:`posecast.data.formats`.
+  ``poses``, or ``.txt`` with 66 values a frame); CMU (117 values a frame). Readers are those of
+  :mod:`posecast.data.formats`.
 - Predictions files: the ``posecast score`` layout, an ``.npz`` with ``pred`` and ``target``
-  (N, T, F) and optionally ``seed`` (N, Ts, F), F = K·D (major joints), J·D (all joints) or, for
-  H3.6M exp-maps, Martinez's 99 columns; D from ``rep`` (rotmat 9, quat 4, expmap 3).
+  (N, T, F) and optionally ``seed`` (N, Ts, F), read as ``posecast score`` reads them
+  (:mod:`posecast.data.rows`: K·D, J·D, or the dataset's raw exp-map rows, e.g. H3.6M's 99, CMU's 117).
 """
 
 from __future__ import annotations
@@ -22,8 +22,9 @@ import torch
 from posecast.data.formats import read_amass, read_cmu, read_h36m, read_h36m_rows
 from posecast.data.formats.bvh import BvhMotion, read_bvh
 from posecast.data.motion import Motion
+from posecast.data.rows import rows_to_rotations
 from posecast.errors import InputError, require_file
-from posecast.rotations import REPRESENTATION_SIZES, convert, expmap_to_rotmat, project_to_rotation
+from posecast.rotations import REPRESENTATION_SIZES, expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
 
 __all__ = [
@@ -32,7 +33,7 @@ __all__ = [
     "read_motion_file",
     "motion_clip",
     "prediction_clip",
-    "flat_to_rotations",
+    "drawn_rotations",
     "DEFAULT_FPS",
 ]
 
@@ -164,47 +165,34 @@ def motion_clip(path: str | Path, *, start: int = 0, frames: int | None = None, 
     return clip
 
 
-def flat_to_rotations(x: np.ndarray, *, skeleton: Skeleton, rep: str, name: str, where: str) -> torch.Tensor:
-    """(T, F) flat poses of one sample → (T, J, 3, 3) local rotations of every joint."""
-    d = REPRESENTATION_SIZES[rep]
-    if x.dtype.kind != "f":
-        raise InputError(f"{where}: {name} holds {x.dtype} values, expected floating-point numbers")
-    x = torch.as_tensor(x, dtype=torch.float64)
-    if not torch.isfinite(x).all():
-        raise InputError(f"{where}: {name} holds NaN or Inf")
-    f = x.shape[-1]
-    if skeleton.name == "h36m" and rep == "expmap" and f == 3 + 3 * skeleton.num_joints:
-        x, f = x[..., 3:], f - 3  # Martinez rows: drop the root position
-    if f not in (skeleton.num_major * d, skeleton.num_joints * d):
-        raise InputError(
-            f"{where}: {name} has {f} values a frame; {skeleton.name} {rep} takes "
-            f"{skeleton.num_major * d} (major joints) or {skeleton.num_joints * d} (all joints)"
-        )
-    joints = x.unflatten(-1, (-1, d))  # (T, K or J, D)
-    if rep == "quat" and bool((joints.norm(dim=-1) < 1e-6).any()):
-        raise InputError(f"{where}: {name} holds zero-norm quaternions")
-    if rep == "quat":
-        joints = joints / joints.norm(dim=-1, keepdim=True)
-    rot = convert(joints, rep, "rotmat").unflatten(-1, (3, 3))
-    if rep == "rotmat" and name != "pred":  # ground truth must be rotations; a network's raw output need not be
-        eye = torch.eye(3, dtype=rot.dtype)
-        error = float((rot @ rot.transpose(-1, -2) - eye).abs().amax()) if rot.numel() else 0.0
-        if error > 1e-3 or bool((torch.linalg.det(rot) <= 0).any()):
-            raise InputError(
-                f"{where}: {name} is not made of rotation matrices (largest |RRᵀ − I| = {error:.3g}); check --rep"
-            )
-    if rep == "rotmat":
-        rot = project_to_rotation(rot)  # raw network matrices: draw the nearest rotation (as SPEC §4 scores it)
+def drawn_rotations(x, *, skeleton: Skeleton, rep: str | None, name: str, where: str) -> torch.Tensor:
+    """Rows (..., F) of a predictions file's ``name`` array → (..., J, 3, 3) local rotations of every
+    joint, as ``posecast score`` reads them (:func:`~posecast.data.rows.rows_to_rotations`).
+
+    The target and seed must be rotations; the prediction is drawn projected to the nearest
+    rotations, as the metrics see it (SPEC §4). ``rep=None`` infers the representation from F.
+    """
+    try:
+        rot = rows_to_rotations(x, skeleton=skeleton, rep=rep, name=name, truth=name != "pred").to(torch.float64)
+    except InputError as err:
+        raise InputError(f"{where}: {err}") from None
+    if name == "pred":
+        rot = project_to_rotation(rot)
     return skeleton.full_from_major(rot) if rot.shape[-3] == skeleton.num_major else rot
 
 
-def prediction_clip(path: str | Path, *, skeleton: str, rep: str, sample: int = 0, fps: float | None = None) -> Clip:
-    """Sample ``sample`` of a predictions file → clip with tracks ``prediction`` and ``ground truth`` (and the seed)."""
+def prediction_clip(
+    path: str | Path, *, skeleton: str, rep: str | None = None, sample: int = 0, fps: float | None = None
+) -> Clip:
+    """Sample ``sample`` of a predictions file → clip with tracks ``prediction`` and ``ground truth`` (and the seed).
+
+    ``rep=None`` infers the representation from the values a frame, as ``posecast score`` does.
+    """
     path = Path(path)
     require_file(path)
     if skeleton not in SKELETON_NAMES:
         raise InputError(f"{path}: unknown skeleton {skeleton!r}; expected one of {list(SKELETON_NAMES)}")
-    if rep not in REPRESENTATION_SIZES:
+    if rep is not None and rep not in REPRESENTATION_SIZES:
         raise InputError(f"{path}: unknown representation {rep!r}; expected one of {sorted(REPRESENTATION_SIZES)}")
     skel = get_skeleton(skeleton)
     try:
@@ -220,7 +208,7 @@ def prediction_clip(path: str | Path, *, skeleton: str, rep: str, sample: int = 
     n = arrays["pred"].shape[0]
     if not 0 <= sample < n:
         raise InputError(f"{path}: --sample {sample} is outside the {n} samples")
-    rot = {k: flat_to_rotations(v[sample], skeleton=skel, rep=rep, name=k, where=str(path)) for k, v in arrays.items()}
+    rot = {k: drawn_rotations(v[sample], skeleton=skel, rep=rep, name=k, where=str(path)) for k, v in arrays.items()}
     tracks = {"prediction": rot["pred"]}
     if "target" in rot:
         tracks["ground truth"] = rot["target"]

@@ -205,16 +205,13 @@ def _read_predictions(path, *, skeleton: str, rep: str, fps: float | None):
     The first sample goes through ``prediction_clip``, which checks the file as ``render`` does;
     all samples are then converted in one batch (a clip per sample would read the file N times).
     """
-    from posecast.viz.inputs import flat_to_rotations, prediction_clip  # one conversion for render, export and view
+    from posecast.viz.inputs import drawn_rotations, prediction_clip  # one conversion for render, export and view
 
     clip = prediction_clip(path, skeleton=skeleton, rep=rep, sample=0, fps=fps)
     arrays = {}
     for key, value in load_npz(path).items():
         if key in ("pred", "target", "seed"):
-            flat = flat_to_rotations(
-                value.reshape(-1, value.shape[-1]), skeleton=clip.skeleton, rep=rep, name=key, where=str(path)
-            )
-            arrays[key] = flat.reshape(*value.shape[:2], *flat.shape[1:])
+            arrays[key] = drawn_rotations(value, skeleton=clip.skeleton, rep=rep, name=key, where=str(path))
     return clip, arrays
 
 

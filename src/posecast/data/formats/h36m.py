@@ -11,7 +11,7 @@ File layout, field by field
 
 The h36m-srnn protocol scores Martinez's rows as they are, so :func:`read_h36m_rows` gives the raw
 (T, 99) table; :class:`~posecast.data.motion.Motion` keeps the same numbers split into ``trans``
-(columns 0–2) and ``expmap`` (columns 3–98), and ``features.joints_to_expmap_rows`` rebuilds the rows.
+(columns 0–2) and ``expmap`` (columns 3–98), and ``rows.expmap_joints_to_rows`` rebuilds the rows.
 """
 
 from __future__ import annotations
