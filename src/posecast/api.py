@@ -17,7 +17,7 @@ __all__ = ["score", "score_file", "baseline", "train", "evaluate", "import_model
 
 
 def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, rep: str = "rotmat") -> dict:
-    """Score an ``.npz`` with ``pred`` and ``target`` (N, T, J·D) and optional ``actions`` (N,)."""
+    """Score an ``.npz`` with ``pred``, ``target`` (N, T, J·D), optional ``actions`` (N,) and ``seed`` (N, Ts, J·D)."""
     arrays = load_npz(path)
     missing = [key for key in ("pred", "target") if key not in arrays]
     if missing:
@@ -35,6 +35,7 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
             skeleton=skeleton,
             rep=rep,
             actions=arrays.get("actions"),
+            seed=arrays.get("seed"),
         )
     except InputError as err:
         raise InputError(f"{path}: {err}") from None

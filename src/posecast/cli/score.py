@@ -15,8 +15,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "score",
         help="score predictions (an .npz with pred and target) with a protocol",
         description="Score predictions. The .npz holds 'pred' and 'target' of shape (N, T, J·D) and, "
-        "optionally, 'actions' (N,) of action names. For H3.6M, Martinez rows (N, T, 99) are accepted as they are "
-        "(the representation is inferred from the values a frame).",
+        "optionally, 'actions' (N,) of action names and 'seed' (N, Ts, J·D), the true seed frames (cmu-euler-8's "
+        "Euler mask spans them). The dataset's raw exp-map rows (H3.6M's 99 values a frame, CMU's 117) are "
+        "accepted as they are (the representation is inferred from the values a frame).",
     )
     p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")
     p.add_argument("--pred", required=True, metavar="FILE.npz")

@@ -33,7 +33,7 @@ def score_rotations(
 ) -> dict:
     """Score local rotations (N, T, K or J, 3, 3); returns the ``posecast score --json`` dict.
 
-    ``seed``: the true seed rotations (N, Ts, J, 3, 3), which CMU's Euler mask also spans (SPEC §9).
+    ``seed``: the true seed rotations (N, Ts, K or J, 3, 3), which CMU's Euler mask also spans (SPEC §9).
     """
     if pred.shape != target.shape:
         raise InputError(f"pred {tuple(pred.shape)} and target {tuple(target.shape)} differ in shape")
@@ -58,9 +58,12 @@ def score_rotations(
         if protocol.euler == "li":
             if seed is None:
                 raise InputError(
-                    f"protocol {protocol.name} masks Euler dimensions over the seed too: "
-                    "score it with `posecast evaluate` or `baseline`"
+                    f"protocol {protocol.name} masks Euler dimensions over the seed too: give the true seed "
+                    "(a 'seed' array (N, Ts, F) beside pred and target), or score with `posecast evaluate`"
                 )
+            if seed.shape[0] != n:
+                raise InputError(f"seed has {seed.shape[0]} samples, pred and target {n}")
+            check_rotations(seed, "seed")
             mask_from = torch.cat([_full(seed.to(torch.float64), skeleton), full_target], dim=1)
         srnn = euler_error_per_sample(_full(projected, skeleton), full_target, mask_from=mask_from)  # (N, T)
         per_frame["euler"] = srnn.mean(0).numpy()
@@ -161,14 +164,22 @@ def score_positions(
 
 
 def score(
-    pred, target, *, protocol: str, skeleton: str | None = None, rep: str | None = "rotmat", actions=None
+    pred,
+    target,
+    *,
+    protocol: str,
+    skeleton: str | Skeleton | None = None,
+    rep: str | None = "rotmat",
+    actions=None,
+    seed=None,
 ) -> dict:
     """Score flat predictions (N, T, F) against targets with a named protocol.
 
     Rotation protocols return ``{"protocol", "n_samples", "per_frame", "until", ["srnn_euler"]}``;
     the 3D protocols (``Protocol.metric == "mpjpe"``) take positions in mm (``rep`` is ignored) and
     return :func:`score_positions`' dict. ``rep=None`` infers the representation from the
-    number of values a frame (:func:`~posecast.data.rows.infer_rep`).
+    number of values a frame (:func:`~posecast.data.rows.infer_rep`). ``seed``: the true seed rows
+    (N, Ts, F) in the target's layout, which CMU's Euler mask spans (``cmu-euler-8``, SPEC §9).
     """
     proto = get_protocol(protocol)
     if skeleton is None and proto.uses_data_skeleton:
@@ -190,7 +201,8 @@ def score(
     with idle_core_threads():  # every step, the checks included: two threads on busy cores crawl
         pred_rot = _rotations(pred, skeleton=skel, rep=rep, name="pred")
         target_rot = _rotations(target, skeleton=skel, rep=rep, name="target")
-        return score_rotations(pred_rot, target_rot, protocol=proto, skeleton=skel, actions=actions)
+        seed_rot = None if seed is None else _rotations(seed, skeleton=skel, rep=rep, name="seed")
+        return score_rotations(pred_rot, target_rot, protocol=proto, skeleton=skel, actions=actions, seed=seed_rot)
 
 
 def _rotations(x, *, skeleton: Skeleton, rep: str | None, name: str) -> torch.Tensor:
