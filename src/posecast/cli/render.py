@@ -44,10 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--skeleton", default=None, choices=SKELETON_NAMES, help="skeleton of a predictions file")
     p.add_argument(
-        "--rep",
-        default=None,
-        choices=tuple(REPRESENTATION_SIZES),
-        help="representation of a predictions file (default: inferred from the values a frame, as score does)",
+        "--rep", default=None, choices=tuple(REPRESENTATION_SIZES), help="representation (default: inferred)"
     )
     p.add_argument(
         "--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)"

@@ -41,10 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--skeleton", default=None, choices=SKELETON_NAMES, help="skeleton of predictions files")
     p.add_argument(
-        "--rep",
-        default=None,
-        choices=tuple(REPRESENTATION_SIZES),
-        help="representation of predictions files (default: inferred from the values a frame, as score does)",
+        "--rep", default=None, choices=tuple(REPRESENTATION_SIZES), help="representation (default: inferred)"
     )
     p.add_argument("--fps", type=float, default=None, help="frame rate of predictions files (default: the protocol's)")
     p.add_argument(

@@ -18,13 +18,7 @@ import torch
 from posecast.rotations import convert, expmap_to_rotmat, quat_continuous, quat_normalize, quat_to_rotmat
 from posecast.skeleton import REPRESENTATIONS, Skeleton, get_skeleton
 
-__all__ = [
-    "REPRESENTATIONS",
-    "feature_size",
-    "to_features",
-    "from_features",
-    "features_to_positions",
-]
+__all__ = ["REPRESENTATIONS", "feature_size", "to_features", "from_features", "features_to_positions"]
 
 _MM_PER_METRE = 1000.0
 
