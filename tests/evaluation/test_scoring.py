@@ -8,8 +8,10 @@ import torch
 from posecast.cli import main
 from posecast.errors import InputError
 from posecast.evaluation import score
-from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
+from posecast.evaluation.protocols import get_protocol, list_protocols
+from posecast.evaluation.runner import baseline_forecaster, evaluate_samples, predict_samples
 from posecast.evaluation.samples import protocol_samples
+from posecast.rotations import expmap_to_rotmat
 
 
 def _rotmat_predictions(n=6, t=60, noise=0.1, seed=0):
@@ -154,3 +156,50 @@ def test_api_train_then_evaluate(tmp_path):
     assert fit.step == 3 and (tmp_path / "run" / "checkpoints" / "best.pt").is_file()
     result = pc.evaluate(tmp_path / "run", protocol="amass-spl", data=tmp_path / "store")
     assert result["protocol"] == "amass-spl" and np.isfinite(result["until"]["60"]["joint_angle"])
+
+
+@pytest.fixture(scope="module")
+def stores(request, tmp_path_factory):
+    """A small store per dataset a protocol reads, built on first use."""
+    from posecast.data.synthetic import write_synthetic_store
+
+    return {
+        "h36m": lambda: request.getfixturevalue("small_h36m_store"),
+        "cmu": lambda: request.getfixturevalue("small_cmu_store"),
+        "amass": lambda: write_synthetic_store(tmp_path_factory.mktemp("amass") / "store", 8, seed=1, length=420).path,
+    }
+
+
+@pytest.mark.parametrize("name", list_protocols())
+def test_a_predictions_file_scores_as_evaluate(name, stores):
+    """``score`` of a model's predictions as a file holds them (positions of the P predicted joints flat,
+    as siMLPe writes (N, T, 66); rotation matrices of the major joints) equals ``evaluate``."""
+    proto = get_protocol(name)
+    if proto.dataset not in stores:
+        pytest.skip(f"no small {proto.dataset} store here; the layouts of {name} are in test_score_layouts.py")
+    samples = protocol_samples(stores[proto.dataset](), proto)
+    skel = samples.scoring_skeleton()
+    forecaster = baseline_forecaster("constant-velocity", skeleton=skel, protocol=proto)
+    expected = evaluate_samples(forecaster, samples)
+    expected.pop("skipped_actions", None)
+    pred = predict_samples(forecaster, samples)
+    target = expmap_to_rotmat(torch.from_numpy(samples.target).double())  # (N, T, J, 3, 3)
+    if proto.metric == "mpjpe":
+        rows = (pred.flatten(-2), skel.positions_mm(target))
+        options = {}
+    else:
+        rows = (pred.flatten(-3), target[..., list(skel.major_joints), :, :].flatten(-3))
+        seed = expmap_to_rotmat(torch.from_numpy(samples.seed).double()).flatten(-3)  # all joints, as evaluate
+        options = {"rep": None, "seed": seed.numpy()}
+    got = score(*(x.numpy() for x in rows), protocol=name, skeleton=skel, actions=samples.actions, **options)
+    got, expected = _leaves(got), _leaves(expected)
+    assert got.keys() == expected.keys()
+    for where, value in got.items():
+        assert value == pytest.approx(expected[where], abs=1e-9), where
+
+
+def _leaves(result, path: str = "") -> dict:
+    """A nested result → ``{path: value}`` of its leaves (lists whole)."""
+    if isinstance(result, dict):
+        return {k: v for key, value in result.items() for k, v in _leaves(value, f"{path}/{key}").items()}
+    return {path: result}
