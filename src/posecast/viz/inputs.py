@@ -24,7 +24,7 @@ from posecast.data.formats.bvh import BvhMotion, read_bvh
 from posecast.data.motion import Motion
 from posecast.data.rows import rows_to_rotations
 from posecast.errors import InputError, require_file
-from posecast.rotations import REPRESENTATION_SIZES, expmap_to_rotmat, project_to_rotation
+from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
 
 __all__ = [
@@ -192,8 +192,6 @@ def prediction_clip(
     require_file(path)
     if skeleton not in SKELETON_NAMES:
         raise InputError(f"{path}: unknown skeleton {skeleton!r}; expected one of {list(SKELETON_NAMES)}")
-    if rep is not None and rep not in REPRESENTATION_SIZES:
-        raise InputError(f"{path}: unknown representation {rep!r}; expected one of {sorted(REPRESENTATION_SIZES)}")
     skel = get_skeleton(skeleton)
     try:
         with np.load(path, allow_pickle=False) as archive:
