@@ -170,3 +170,53 @@ def test_motion_file_page_draws_without_errors(browser, tmp_path):
     assert not tab.locator("#error-colours").is_visible()  # no prediction, no error colours
     assert errors == []
     tab.close()
+
+
+def _open(browser, path):
+    """A page opened from disk, once it says it is ready; console errors collected in ``tab.errors``."""
+    tab = browser.new_page()
+    tab.errors = []
+    tab.on("console", lambda m: tab.errors.append(m.text) if m.type == "error" else None)
+    tab.on("pageerror", lambda e: tab.errors.append(str(e)))
+    tab.goto(path.resolve().as_uri())
+    tab.wait_for_function("window.posecastView.ready || window.posecastView.error", timeout=60_000)
+    assert tab.evaluate("window.posecastView.error") is None
+    return tab
+
+
+def _protocol_page(folder, name: str):
+    """The page of the zero-velocity baseline on 2 small random windows of protocol ``name``, as
+    ``posecast view --baseline`` writes it: thigh units for a rotation protocol, mm for a 3D one."""
+    from posecast.evaluation import get_protocol
+    from posecast.evaluation.runner import baseline_forecaster
+    from posecast.evaluation.samples import ProtocolSamples
+    from posecast.evaluation.viewer import forecasters_view_set
+    from posecast.skeleton import get_skeleton
+    from posecast.viz.view import write_view
+
+    protocol = get_protocol(name)
+    skel = get_skeleton(protocol.skeleton or "h36m")  # bvh-spl: the store's own skeleton, here H3.6M's
+    motion = np.random.default_rng(3).normal(scale=0.15, size=(2, 12, skel.num_joints, 3)).astype(np.float32)
+    motion[..., 0, :] = 0.0  # the root upright: a rotation protocol turns the body with it
+    samples = ProtocolSamples(protocol, motion[:, :6], motion[:, 6:], np.array(["walking", "eating"]), skeleton=skel)
+    forecaster = baseline_forecaster("zero-velocity", skeleton=skel, protocol=protocol)
+    view_set = forecasters_view_set({"zero-velocity": forecaster}, samples, data="random windows")
+    return write_view(folder / f"{name}.html", view_set), view_set
+
+
+@pytest.mark.parametrize("name", sorted(__import__("posecast.evaluation", fromlist=["PROTOCOLS"]).PROTOCOLS))
+def test_every_protocol_page_draws_left_and_right_limbs(browser, tmp_path, name):
+    """Whatever the unit (thigh units, LTD units, mm: a body ~1800 high), the camera frames the figures:
+    the truth and the prediction each show their left- and right-limb colours, over the floor's grid."""
+    path, view_set = _protocol_page(tmp_path, name)
+    tab = _open(browser, path)
+    tab.locator("#frame").focus()
+    tab.keyboard.press("End")
+    pixels = canvas_pixels(tab)
+    for track in tab.evaluate("window.posecastView.tracks")[1:]:
+        left, right, _centre = track["colors"]
+        assert count_colour(pixels, left) > 20, f"{name} ({view_set.units}): no left-limb pixels of {track['name']}"
+        assert count_colour(pixels, right) > 20, f"{name} ({view_set.units}): no right-limb pixels of {track['name']}"
+    assert count_colour(pixels, "#e5e7eb", tol=3) > 200, f"{name}: no floor grid"
+    assert tab.errors == []
+    tab.close()

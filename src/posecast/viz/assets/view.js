@@ -98,14 +98,18 @@ function buildScene() {
   renderer.setPixelRatio(window.devicePixelRatio || 1);
   scene = new THREE.Scene();
   scene.background = new THREE.Color("#f3f4f6"); // the floor's colour: no horizon line
-  camera = new THREE.PerspectiveCamera(35, 1, 0.01, 1000);
-  controls = new OrbitControls(camera, canvas);
-  controls.addEventListener("change", invalidate);
-  const w0 = data.windows[0];
-  const { lo, hi } = extent(w0);
-  const height = Math.max(hi[1] - lo[1], 1e-6);
-  const width = Math.max(hi[0] - lo[0], hi[2] - lo[2], 0.3 * height);
+  const { lo, hi } = extent(data.windows[0]);
+  const across = Math.max(hi[0] - lo[0], hi[2] - lo[2]);
+  const height = Math.max(hi[1] - lo[1], 0.3 * across, 1e-9);
+  const width = Math.max(across, 0.3 * height);
   figure = { height, spacing: Math.max(1.3 * width, 0.7 * height) };
+  // Every length of the scene is a multiple of the figure's height, so that any unit (thigh units,
+  // metres, mm) draws alike: the clipping planes, the orbit's reach, the floor and the bone radius.
+  camera = new THREE.PerspectiveCamera(35, 1, 0.003 * height, 400 * height);
+  controls = new OrbitControls(camera, canvas);
+  controls.minDistance = 0.1 * height;
+  controls.maxDistance = 100 * height; // the floor (400 heights across) still reaches the horizon from there
+  controls.addEventListener("change", invalidate);
   floor = new THREE.Group();
   const plane = new THREE.Mesh(new THREE.PlaneGeometry(1, 1), new THREE.MeshBasicMaterial({ color: "#f3f4f6" }));
   plane.rotation.x = -Math.PI / 2;
@@ -227,6 +231,10 @@ function fitCamera() {
   const tan = Math.tan((camera.fov * Math.PI) / 360);
   // far enough that the row of figures fits the width and one figure the height, with a margin
   const dist = 0.55 * Math.max(span / (tan * camera.aspect), (1.3 * figure.height) / tan);
+  // many figures side by side: let the orbit and the far plane reach past the fitted distance
+  controls.maxDistance = Math.max(100 * figure.height, 4 * dist);
+  camera.far = controls.maxDistance + 300 * figure.height;
+  camera.updateProjectionMatrix();
   camera.position.set(0.12 * dist, mid + 0.22 * dist, dist);
   controls.target.set(0, mid, 0);
   controls.update();
