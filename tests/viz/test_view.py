@@ -22,8 +22,8 @@ from posecast.evaluation.viewer import collect_view, pick_windows
 from posecast.forecaster import Forecaster
 from posecast.metrics import per_frame_metrics
 from posecast.rotations import expmap_to_rotmat
-from posecast.skeleton import get_skeleton, skeleton_from_dict
-from posecast.viz.view import ViewSet, ViewWindow, build_page, joint_sides, page_data, serve_view, write_view
+from posecast.skeleton import get_skeleton
+from posecast.viz.view import ViewSet, ViewWindow, build_page, page_data, serve_view, write_view
 
 
 def page_json(html: str) -> dict:
@@ -99,24 +99,6 @@ def test_page_is_self_contained(view_inputs):
     three = base64.b64decode(imports["three"].split(",", 1)[1]).decode()
     assert "SPDX-License-Identifier: MIT" in three[:300]  # three.js travels with its licence header
     assert not re.search(r"""(?:src|href)=["']https?://""", html)
-
-
-def test_joint_sides_from_names():
-    sides = dict(zip(get_skeleton("smpl").joint_names, joint_sides(get_skeleton("smpl"))))
-    assert sides["l_knee"] == 1 and sides["r_knee"] == -1 and sides["spine1"] == 0
-    h36m = get_skeleton("h36m")
-    assert sum(s == 1 for s in joint_sides(h36m)) == sum(s == -1 for s in joint_sides(h36m)) > 5
-    bvh = skeleton_from_dict(
-        {
-            "name": "b",
-            "joint_names": ["Hips", "LeftUpLeg", "RightUpLeg", "mixamorig:LeftArm", "Spine"],
-            "parents": [-1, 0, 0, 0, 0],
-            "offsets": [[0, 0, 0], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, 1, 0]],
-            "major_joints": [1, 2, 3, 4],
-            "composition": "right",
-        }
-    )
-    assert joint_sides(bvh) == [0, 1, -1, 1, 0]
 
 
 def test_two_predictions_files_are_two_models_of_the_same_windows(tmp_path, predictions_maker):

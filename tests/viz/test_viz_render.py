@@ -112,22 +112,6 @@ def test_real_h36m_walking_stands_up_along_y(h36m_dir):
     assert (pos[:, head, 1] - pos[:, foot, 1]).min() > 2.5  # head ~3 thigh lengths above the foot
 
 
-def test_joint_sides_from_names():
-    from posecast.viz.render import joint_sides
-
-    assert joint_sides(["pelvis", "l_hip", "r_knee", "LeftUpLeg", "RightArm", "LHand", "RFoot", "Spine", "Head"]) == (
-        "centre",
-        "left",
-        "right",
-        "left",
-        "right",
-        "left",
-        "right",
-        "centre",
-        "centre",
-    )
-
-
 def test_camera_looks_across_the_motion():
     from posecast.viz.render import motion_azimuth
 
@@ -149,7 +133,7 @@ def test_camera_looks_across_the_motion():
 def test_right_limbs_are_a_light_tint_and_the_legend_says_so(tmp_path):
     from matplotlib.image import imread
 
-    from posecast.skeleton import get_skeleton
+    from posecast.skeleton import LEFT, RIGHT, get_skeleton
     from posecast.viz.render import SIDE_LEGEND, _Scene, _tint, render_strip
 
     smpl = get_skeleton("smpl")
@@ -162,15 +146,15 @@ def test_right_limbs_are_a_light_tint_and_the_legend_says_so(tmp_path):
     right = [
         smpl.joint_names[j]
         for j, p in enumerate(smpl.parents)
-        if p >= 0 and scene.bone_sides[len([q for q in smpl.parents[:j] if q >= 0])] == "right"
+        if p >= 0 and scene.bone_sides[len([q for q in smpl.parents[:j] if q >= 0])] == RIGHT
     ]
     assert right and all(name.startswith("r_") for name in right)
-    assert _tint("tab:orange", "right") != _tint("tab:orange", "left") and min(_tint("tab:orange", "right")) > min(
-        _tint("tab:orange", "left")
+    assert _tint("tab:orange", RIGHT) != _tint("tab:orange", LEFT) and min(_tint("tab:orange", RIGHT)) > min(
+        _tint("tab:orange", LEFT)
     )
     out = render_strip(tmp_path / "s.png", tracks, parents=smpl.parents, every=2, joint_names=smpl.joint_names)
     image = imread(out)[..., :3]
-    for side in ("left", "right"):
+    for side in (LEFT, RIGHT):
         colour = np.array(_tint("tab:orange", side))
         assert (np.abs(image - colour).max(axis=-1) < 0.02).any(), side  # both shades are drawn
     assert SIDE_LEGEND.startswith("left limbs")

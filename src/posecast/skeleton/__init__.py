@@ -1,6 +1,7 @@
 """Skeletons (SMPL, H3.6M, CMU) and vectorized forward kinematics."""
 
 from posecast.skeleton import skeleton as _skeleton
+from posecast.skeleton.sides import CENTRE, LEFT, RIGHT, joint_sides, mirror_joints
 from posecast.skeleton.skeleton import (
     REPRESENTATIONS,
     SKELETON_NAMES,
@@ -17,6 +18,11 @@ __all__ = [
     "resolve_skeleton",
     "skeleton_from_dict",
     "SKELETON_NAMES",
+    "joint_sides",
+    "mirror_joints",
+    "LEFT",
+    "RIGHT",
+    "CENTRE",
     "SMPL",
     "H36M",
 ]

@@ -14,6 +14,7 @@ import torch
 
 from posecast.errors import InputError
 from posecast.rotations import REPRESENTATION_SIZES
+from posecast.skeleton.sides import joint_sides, mirror_joints
 
 __all__ = [
     "Skeleton",
@@ -103,6 +104,16 @@ class Skeleton:
             "coinciding": [list(pair) for pair in self.coinciding],
             "mm_per_unit": self.mm_per_unit,
         }
+
+    @cached_property
+    def sides(self) -> tuple[int, ...]:
+        """+1 for a left joint, −1 for a right one, 0 for the centre, read from the names (:mod:`.sides`)."""
+        return joint_sides(self.joint_names)
+
+    @cached_property
+    def mirror_joints(self) -> tuple[int, ...]:
+        """Each joint's mirror image across the body's midplane (a centre joint is its own)."""
+        return mirror_joints(self.joint_names)
 
     @property
     def num_major(self) -> int:

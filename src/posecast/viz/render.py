@@ -5,8 +5,9 @@ with the skeleton's ``parents``. A figure shows *tracks* — ``{label: positions
 ``{"prediction": ..., "ground truth": ...}`` — either one row each (``layout="side"``) or all in
 one row in their colours (``layout="overlay"``); prediction orange, ground truth green, the seed
 black. The first column of a strip (the first frames of an animation) is the seed. Given the
-``joint_names``, left limbs are drawn in the track's full colour and right limbs in a light tint
-of it (the figure's legend says so). A grey grid marks the ground (the lowest point of the motion),
+``joint_names``, left limbs are drawn in the track's full colour, the centre and right limbs in
+lighter tints of it, the sides read by :func:`posecast.skeleton.joint_sides`, as the page reads
+them (the figure's legend says so). A grey grid marks the ground (the lowest point of the motion),
 and unless ``azim`` is given the camera looks across the main direction of motion
 (:func:`motion_azimuth`), so a stride or an arm swing is seen from the side.
 
@@ -19,7 +20,6 @@ the whole sequence and equal on the three axes. Figures use the Agg canvas, neve
 from __future__ import annotations
 
 import math
-import re
 import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -33,7 +33,7 @@ from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 
 from posecast.errors import InputError
-from posecast.skeleton import Skeleton
+from posecast.skeleton import CENTRE, LEFT, RIGHT, Skeleton, joint_sides
 
 __all__ = [
     "TRACK_COLORS",
@@ -42,7 +42,6 @@ __all__ = [
     "detect_up",
     "view_rotation",
     "prediction_tracks",
-    "joint_sides",
     "motion_azimuth",
     "render_strip",
     "render_animation",
@@ -53,7 +52,7 @@ __all__ = [
 #: colours of the usual tracks; any other label is drawn in blue.
 TRACK_COLORS = {"prediction": "tab:orange", "ground truth": "tab:green", "sequence": "tab:blue"}
 SEED_COLOR = "black"
-SIDE_LEGEND = "left limbs: full colour · right limbs: light"
+SIDE_LEGEND = "left limbs: full colour · centre: lighter · right limbs: light"
 _DEFAULT_AZIM = -70.0  # matplotlib degrees: the body's front, a little from its left
 
 # Rotations taking a signed data axis to the plot's z (up), keeping the body's front (+z for a y-up
@@ -110,22 +109,6 @@ def view_rotation(up: str) -> np.ndarray:
     return np.asarray(_VIEWS[up], dtype=np.float64)
 
 
-def joint_sides(names: Sequence[str]) -> tuple[str, ...]:
-    """``"left"``, ``"right"`` or ``"centre"`` per joint from its name
-    (``l_hip``, ``LeftUpLeg``, ``RArm``, ``r.knee``).
-    """
-    sides = []
-    for name in names:
-        low = name.lower()
-        if low.startswith(("l_", "l.", "left")) or re.match(r"L[A-Z]", name):
-            sides.append("left")
-        elif low.startswith(("r_", "r.", "right")) or re.match(r"R[A-Z]", name):
-            sides.append("right")
-        else:
-            sides.append("centre")
-    return tuple(sides)
-
-
 def motion_azimuth(tracks: Mapping[str, np.ndarray], *, up: str = "+y", default: float = _DEFAULT_AZIM) -> float:
     """Camera azimuth (matplotlib degrees) that looks across the main horizontal direction of motion.
 
@@ -146,10 +129,14 @@ def motion_azimuth(tracks: Mapping[str, np.ndarray], *, up: str = "+y", default:
     return nearest + max(-25.0, min(25.0, gap))
 
 
-def _tint(color, side: str) -> tuple[float, float, float]:
-    """The track colour for a left or centre bone, a light tint of it for a right one."""
+#: how far each side's bones are lightened towards white (as the page's dark, middle and light shades)
+_SIDE_TINT = {LEFT: 0.0, CENTRE: 0.3, RIGHT: 0.55}
+
+
+def _tint(color, side: int) -> tuple[float, float, float]:
+    """The track colour for a left bone, lighter tints of it for a centre and a right one."""
     rgb = np.array(to_rgb(color))
-    return tuple(rgb + (1.0 - rgb) * 0.55) if side == "right" else tuple(rgb)
+    return tuple(rgb + (1.0 - rgb) * _SIDE_TINT[side])
 
 
 def prediction_tracks(pred: np.ndarray, target: np.ndarray | None = None) -> dict[str, np.ndarray]:
@@ -191,9 +178,10 @@ class _Scene:
         self.floor = float(lo[2])  # the ground: the lowest point of the motion
         if joint_names is not None and len(joint_names) != len(self.parents):
             raise InputError(f"joint_names has {len(joint_names)} names for {len(self.parents)} joints")
-        sides = joint_sides(joint_names) if joint_names is not None else ("centre",) * len(self.parents)
+        # without names every bone is drawn untinted, as a left one
+        sides = joint_sides(joint_names) if joint_names is not None else (LEFT,) * len(self.parents)
         self.bone_sides = [sides[j] for j, p in enumerate(self.parents) if p >= 0]  # a bone: its child's side
-        self.has_sides = "right" in self.bone_sides
+        self.has_sides = RIGHT in self.bone_sides
         self.azim = motion_azimuth(tracks, up=up)
 
     def _check(self, positions, label):

@@ -37,7 +37,6 @@ from posecast.skeleton import Skeleton
 __all__ = [
     "ViewWindow",
     "ViewSet",
-    "joint_sides",
     "up_rotation",
     "positions_of",
     "window_errors",
@@ -94,15 +93,6 @@ class ViewSet:
 
 
 # --------------------------------------------------------------------------------------- positions
-
-
-def joint_sides(skeleton: Skeleton) -> list[int]:
-    """+1 for a left joint, −1 for a right one, 0 for the centre, from the names (``l_``/``r_``, ``Left``/``Right``)."""
-    sides = []
-    for name in skeleton.joint_names:
-        base = name.lower().rsplit(":", 1)[-1]  # BVH exports prefix a namespace ("mixamorig:LeftArm")
-        sides.append(1 if base.startswith(("l_", "left")) else -1 if base.startswith(("r_", "right")) else 0)
-    return sides
 
 
 def up_rotation(up: str) -> np.ndarray:
@@ -317,7 +307,7 @@ def page_data(view: ViewSet, *, title: str | None = None) -> dict:
             "name": skel.name,
             "joints": list(skel.joint_names),
             "parents": list(skel.parents),
-            "sides": joint_sides(skel),
+            "sides": list(skel.sides),
             "error_joints": joints,
         },
         "models": list(view.models),
