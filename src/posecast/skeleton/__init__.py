@@ -9,6 +9,7 @@ from posecast.skeleton.skeleton import (
     get_skeleton,
     resolve_skeleton,
     skeleton_from_dict,
+    skeletons_from_json,
 )
 
 __all__ = [
@@ -17,6 +18,7 @@ __all__ = [
     "get_skeleton",
     "resolve_skeleton",
     "skeleton_from_dict",
+    "skeletons_from_json",
     "SKELETON_NAMES",
     "joint_sides",
     "mirror_joints",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import functools
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
@@ -25,6 +25,7 @@ __all__ = [
     "skeleton_from_dict",
     "resolve_skeleton",
     "REPRESENTATIONS",
+    "skeletons_from_json",
 ]
 
 #: values a joint of each representation of the network vector: the rotations, and ``xyz``
@@ -229,57 +230,33 @@ class Skeleton:
             raise ValueError(f"skeleton {self.name!r} has {self.num_joints} joints, got {n}")
 
 
-def _load_presets() -> dict[str, Skeleton]:
-    data = json.loads(resources.files("posecast.skeleton").joinpath("skeletons.json").read_text())
-    smpl = data["smpl"]
-    rest = np.asarray(smpl["rest_joint_locations_m"], dtype=np.float64)
-    parents = smpl["parents"]
-    offsets = np.stack([rest[j] - rest[p] if p >= 0 else rest[j] for j, p in enumerate(parents)])
-    offsets = offsets / np.linalg.norm(rest[4] - rest[1])  # thigh units (skeletons.json "unit_length")
-    offsets[0] = 0.0  # the protocol places the root at the origin
-    h36m = data["h36m"]
-    h36m_offsets = np.asarray(h36m["bone_offsets_mm"], dtype=np.float64)
-    h36m_thigh = float(np.linalg.norm(h36m_offsets[7]))  # 442.894413 mm
-    h36m_offsets = h36m_offsets / h36m_thigh
-    cmu = data["cmu"]
-    cmu_offsets = np.asarray(cmu["bone_offsets_ltd"], dtype=np.float64)
-    cmu_thigh = float(np.linalg.norm(cmu_offsets[3]))  # the femur, in LTD units ("mm")
-    smpl_thigh_mm = 1000.0 * float(np.linalg.norm(rest[4] - rest[1]))
-    return {
-        "smpl": Skeleton(
-            name="smpl",
-            joint_names=tuple(smpl["joint_names"]),
+def skeletons_from_json(data: Mapping) -> dict[str, Skeleton]:
+    """``{name: Skeleton}`` of every preset in the form of ``skeletons.json`` (its ``about`` says the
+    fields); offsets are divided by the thigh bone (``units.thigh_joint``), the length unit."""
+    presets = {}
+    for name, spec in data.items():
+        if not isinstance(spec, Mapping):
+            continue  # "about"
+        parents, units = list(spec["parents"]), spec["units"]
+        if "joint_locations" in units:
+            rest = np.asarray(spec[units["joint_locations"]], dtype=np.float64)
+            offsets = rest - rest[[max(p, 0) for p in parents]]  # the root's is 0: the protocol puts it at the origin
+        else:
+            offsets = np.asarray(spec[units["offsets"]], dtype=np.float64)
+        thigh = float(np.linalg.norm(offsets[units["thigh_joint"]]))
+        presets[name] = Skeleton(
+            name=name,
+            joint_names=tuple(spec["joint_names"]),
             parents=tuple(parents),
-            offsets=tuple(map(tuple, offsets.tolist())),
-            major_joints=tuple(smpl["major_joints"]),
-            composition="right",
-            mm_per_unit=smpl_thigh_mm,
-        ),
-        "h36m": Skeleton(
-            name="h36m",
-            joint_names=H36M_JOINT_NAMES,
-            parents=tuple(h36m["parents"]),
-            offsets=tuple(map(tuple, h36m_offsets.tolist())),
-            major_joints=tuple(h36m["major_joints"]),
-            composition="left",
-            # protocol: SPEC §7 — 22 predicted joints; six end sites coincide with a twin.
-            position_joints=tuple(h36m["used_joints_3d"]),
-            coinciding=_pairs(h36m["coinciding_joints"]),
-            mm_per_unit=h36m_thigh,
-        ),
-        "cmu": Skeleton(
-            name="cmu",
-            joint_names=CMU_JOINT_NAMES,
-            parents=tuple(cmu["parents"]),
-            offsets=tuple(map(tuple, (cmu_offsets / cmu_thigh).tolist())),
-            major_joints=tuple(cmu["major_joints"]),
-            composition="left",
-            # protocol: SPEC §9 — LTD's 25 predicted joints and its coinciding joints.
-            position_joints=tuple(cmu["used_joints_3d"]),
-            coinciding=_pairs(cmu["coinciding_joints"]),
-            mm_per_unit=cmu_thigh,
-        ),
-    }
+            offsets=tuple(map(tuple, (offsets / thigh).tolist())),
+            major_joints=tuple(spec["major_joints"]),
+            composition=spec["composition"],
+            # protocol: SPEC §7, §9 — the joints a positions model predicts, and end sites that coincide with a twin
+            position_joints=tuple(spec.get("used_joints_3d", ())),
+            coinciding=_pairs(spec.get("coinciding_joints", {})),
+            mm_per_unit=thigh * float(units["mm_per_value"]),
+        )
+    return presets
 
 
 def _pairs(mapping: dict) -> tuple[tuple[int, int], ...]:
@@ -287,96 +264,36 @@ def _pairs(mapping: dict) -> tuple[tuple[int, int], ...]:
     return tuple(sorted((int(j), int(twin)) for j, twin in mapping.items()))
 
 
-# Joint order of Martinez's h3.6m exp-map release (32 joints; "site" joints are end effectors).
-H36M_JOINT_NAMES = (
-    "hips",
-    "r_up_leg",
-    "r_leg",
-    "r_foot",
-    "r_toe",
-    "r_toe_site",
-    "l_up_leg",
-    "l_leg",
-    "l_foot",
-    "l_toe",
-    "l_toe_site",
-    "spine",
-    "spine1",
-    "neck",
-    "head",
-    "head_site",
-    "l_shoulder",
-    "l_arm",
-    "l_forearm",
-    "l_hand",
-    "l_thumb",
-    "l_thumb_site",
-    "l_wrist_end",
-    "l_wrist_site",
-    "r_shoulder",
-    "r_arm",
-    "r_forearm",
-    "r_hand",
-    "r_thumb",
-    "r_thumb_site",
-    "r_wrist_end",
-    "r_wrist_site",
-)
-
-# CMU's 38 joints in Li et al.'s exp-map column order, named after the ASF bone that ends there
-# (l_/r_ as in the ASF; "site" joints are end effectors).
-CMU_JOINT_NAMES = (
-    "root",
-    "l_hipjoint",
-    "l_femur",
-    "l_tibia",
-    "l_foot",
-    "l_toes",
-    "l_toes_site",
-    "r_hipjoint",
-    "r_femur",
-    "r_tibia",
-    "r_foot",
-    "r_toes",
-    "r_toes_site",
-    "lowerback",
-    "upperback",
-    "thorax",
-    "lowerneck",
-    "upperneck",
-    "head",
-    "head_site",
-    "l_clavicle",
-    "l_humerus",
-    "l_radius",
-    "l_wrist",
-    "l_hand",
-    "l_fingers",
-    "l_fingers_site",
-    "l_thumb",
-    "l_thumb_site",
-    "r_clavicle",
-    "r_humerus",
-    "r_radius",
-    "r_wrist",
-    "r_hand",
-    "r_fingers",
-    "r_fingers_site",
-    "r_thumb",
-    "r_thumb_site",
-)
-
-SKELETON_NAMES = ("smpl", "h36m", "cmu")
-
-
 @functools.cache
 def _presets() -> dict[str, Skeleton]:
-    return _load_presets()
+    return skeletons_from_json(json.loads(resources.files("posecast.skeleton").joinpath("skeletons.json").read_text()))
+
+
+class _PresetNames(Sequence):
+    """The preset names in ``skeletons.json``'s order, a tuple read on first use (importing posecast reads no file)."""
+
+    def __getitem__(self, index):
+        return tuple(_presets())[index]
+
+    def __len__(self) -> int:
+        return len(_presets())
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Sequence) and tuple(self) == tuple(other)
+
+    __hash__ = None
+
+    def __repr__(self) -> str:
+        return repr(tuple(self))
+
+
+#: the preset skeletons (``smpl``, ``h36m``, ``cmu``, ...): every entry of ``skeletons.json``
+SKELETON_NAMES: Sequence[str] = _PresetNames()
 
 
 def get_skeleton(name: str) -> Skeleton:
-    """The preset skeleton ``"smpl"``, ``"h36m"`` or ``"cmu"`` (read from the package on first use)."""
-    if name not in SKELETON_NAMES:
+    """A preset skeleton of :data:`SKELETON_NAMES` (read from the package on first use)."""
+    if name not in _presets():
         raise InputError(f"unknown skeleton {name!r}; expected one of {list(SKELETON_NAMES)}")
     return _presets()[name]
 

@@ -5,7 +5,7 @@ File layout, field by field
 - Path ``S{subject}/{action}_{subaction}.txt``: comma separated text, one frame a line, 50 fps.
 - 99 values a frame: columns 0–2 the root position (Martinez stores the per-frame root
   translation there), then 32 joints × 3 exp-map values: joint j at columns ``3+3j .. 3+3j+2``.
-  Joint 0 is the root orientation; the joint order is ``posecast.skeleton.H36M_JOINT_NAMES``.
+  Joint 0 is the root orientation; the joint order is ``get_skeleton("h36m").joint_names`` (skeletons.json).
 - The development copy stores the same table as ``.npz`` (key ``expmap``, shape (T, 99), float32),
   same relative path with ``.npz``.
 
