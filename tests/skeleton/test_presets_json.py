@@ -73,7 +73,7 @@ def package_json_names() -> list[str]:
 
 def test_skeleton_names_are_the_json_entries_in_order():
     assert list(SKELETON_NAMES) == package_json_names() and len(SKELETON_NAMES) >= 3
-    assert SKELETON_NAMES == tuple(package_json_names()) and SKELETON_NAMES[0] == "smpl"
+    assert tuple(package_json_names()) == SKELETON_NAMES and SKELETON_NAMES[0] == "smpl"
 
 
 @pytest.mark.parametrize("name", SKELETON_NAMES)
