@@ -134,15 +134,13 @@ def test_right_limbs_are_a_light_tint_and_the_legend_says_so(tmp_path):
     from matplotlib.image import imread
 
     from posecast.skeleton import LEFT, RIGHT, get_skeleton
-    from posecast.viz.render import SIDE_LEGEND, _Scene, _tint, render_strip
+    from posecast.viz.render import SIDE_LEGEND, RenderStyle, _Scene, _tint, render_strip
 
     smpl = get_skeleton("smpl")
     rng = np.random.default_rng(0)
     pose = np.asarray(smpl.offsets)  # any (T, J, 3) positions will do for the colours
     tracks = {"prediction": np.cumsum(pose[None] + 0.01 * rng.normal(size=(4, 24, 3)), axis=1)}
-    scene = _Scene(
-        tracks, parents=smpl.parents, seed=None, layout="side", up="+y", colors=None, joint_names=smpl.joint_names
-    )
+    scene = _Scene(tracks, parents=smpl.parents, seed=None, style=RenderStyle(joint_names=smpl.joint_names))
     right = [
         smpl.joint_names[j]
         for j, p in enumerate(smpl.parents)

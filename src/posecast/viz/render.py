@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import shutil
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -37,6 +38,7 @@ from posecast.skeleton import CENTRE, LEFT, RIGHT, Skeleton, joint_sides
 
 __all__ = [
     "TRACK_COLORS",
+    "RenderStyle",
     "SEED_COLOR",
     "positions_from_rotations",
     "detect_up",
@@ -150,14 +152,46 @@ def prediction_tracks(pred: np.ndarray, target: np.ndarray | None = None) -> dic
 # --------------------------------------------------------------------------------------- drawing
 
 
+@dataclass(frozen=True)
+class RenderStyle:
+    """How a strip or an animation looks: the keyword options of :func:`render_strip` and :func:`render_animation`.
+
+    ``layout``: ``"side"`` (a row of panels, one a track) or ``"overlay"`` (all tracks in one panel);
+    ``up``: the signed data axis that points up; ``panel_px``: a square panel's pixels (None: 300 for
+    a strip, 320 for an animation); ``elev``, ``azim``: camera angles in degrees (``azim=None``: across
+    the motion); ``colors``: ``{label: colour}``; ``joint_names``: left limbs in the full colour,
+    centre and right ones lighter.
+    """
+
+    layout: str = "side"
+    up: str = "+y"
+    panel_px: int | None = None
+    dpi: int = 100
+    elev: float = 15.0
+    azim: float | None = None
+    linewidth: float = 2.0
+    colors: Mapping[str, str] | None = None
+    joint_names: Sequence[str] | None = None
+
+    def figure(self, num_rows: int, num_cols: int, *, panel_px: int) -> Figure:
+        """An Agg figure of ``num_rows × num_cols`` panels without margins (``panel_px`` unless the style sets it)."""
+        px = self.panel_px or panel_px
+        fig = Figure(figsize=(num_cols * px / self.dpi, num_rows * px / self.dpi), dpi=self.dpi)
+        FigureCanvasAgg(fig)
+        fig.subplots_adjust(left=0, right=1, bottom=0, top=1, wspace=0, hspace=0)
+        return fig
+
+
 class _Scene:
     """Tracks in plot coordinates, the panel layout, fixed limits, and one set of lines per panel."""
 
-    def __init__(self, tracks, *, parents, seed, layout, up, colors, joint_names=None):
+    def __init__(self, tracks, *, parents, seed, style: RenderStyle):
         if not tracks:
             raise InputError("nothing to render: no tracks")
-        if layout not in ("side", "overlay"):
-            raise InputError(f"layout must be 'side' or 'overlay', got {layout!r}")
+        if style.layout not in ("side", "overlay"):
+            raise InputError(f"layout must be 'side' or 'overlay', got {style.layout!r}")
+        self.style = style
+        joint_names, up = style.joint_names, style.up
         rot = view_rotation(up)
         self.parents = tuple(parents)
         self.tracks = {k: self._check(v, k) @ rot.T for k, v in tracks.items()}
@@ -166,8 +200,8 @@ class _Scene:
             raise InputError(f"tracks differ in length: { {k: v.shape[0] for k, v in self.tracks.items()} }")
         self.num_frames = lengths.pop()
         self.seed = None if seed is None else self._check(seed, "seed") @ rot.T
-        self.colors = {k: (colors or {}).get(k, TRACK_COLORS.get(k, "tab:blue")) for k in self.tracks}
-        self.rows = [[k] for k in self.tracks] if layout == "side" else [list(self.tracks)]
+        self.colors = {k: (style.colors or {}).get(k, TRACK_COLORS.get(k, "tab:blue")) for k in self.tracks}
+        self.rows = [[k] for k in self.tracks] if style.layout == "side" else [list(self.tracks)]
         every = np.concatenate(
             [v.reshape(-1, 3) for v in self.tracks.values()]
             + ([self.seed.reshape(-1, 3)] if self.seed is not None else [])
@@ -192,22 +226,22 @@ class _Scene:
             raise InputError(f"{label}: positions hold NaN or Inf")
         return arr
 
-    def setup_axes(self, ax, *, elev, azim):
+    def setup_axes(self, ax):
         c, h = self.center, self.half
         ax.set_xlim(c[0] - h, c[0] + h)
         ax.set_ylim(c[1] - h, c[1] + h)
         ax.set_zlim(c[2] - h, c[2] + h)
         ax.set_box_aspect((1, 1, 1), zoom=1.35)
-        ax.view_init(elev=elev, azim=self.azim if azim is None else azim)
+        ax.view_init(elev=self.style.elev, azim=self.azim if self.style.azim is None else self.style.azim)
         ax.set_axis_off()
         for k in np.linspace(-h, h, 7):  # the ground: a grey grid under the lowest point
             ax.plot([c[0] - h, c[0] + h], [c[1] + k, c[1] + k], [self.floor] * 2, color="0.82", linewidth=0.6)
             ax.plot([c[0] + k, c[0] + k], [c[1] - h, c[1] + h], [self.floor] * 2, color="0.82", linewidth=0.6)
 
-    def bones(self, ax, color, linewidth):
+    def bones(self, ax, color):
         """One Line3D per bone, to be updated with :meth:`draw`."""
         lines = [
-            ax.plot([0, 0], [0, 0], [0, 0], linewidth=linewidth, solid_capstyle="round")[0]
+            ax.plot([0, 0], [0, 0], [0, 0], linewidth=self.style.linewidth, solid_capstyle="round")[0]
             for j, p in enumerate(self.parents)
             if p >= 0
         ]
@@ -233,13 +267,6 @@ class _Scene:
             fig.text(0.995, 0.995, SIDE_LEGEND, ha="right", va="top", fontsize=7, color="0.3")
 
 
-def _figure(num_rows: int, num_cols: int, *, panel_px: int, dpi: int) -> Figure:
-    fig = Figure(figsize=(num_cols * panel_px / dpi, num_rows * panel_px / dpi), dpi=dpi)
-    FigureCanvasAgg(fig)
-    fig.subplots_adjust(left=0, right=1, bottom=0, top=1, wspace=0, hspace=0)
-    return fig
-
-
 def render_strip(
     path: str | Path,
     tracks: Mapping[str, np.ndarray],
@@ -247,16 +274,8 @@ def render_strip(
     parents: Sequence[int],
     seed: np.ndarray | None = None,
     every: int = 5,
-    layout: str = "side",
-    up: str = "+y",
-    panel_px: int = 300,
-    dpi: int = 100,
-    elev: float = 15.0,
-    azim: float | None = None,
-    linewidth: float = 2.0,
-    colors: Mapping[str, str] | None = None,
     fps: float | None = None,
-    joint_names: Sequence[str] | None = None,
+    **style,
 ) -> Path:
     """A PNG strip: the last seed pose (if ``seed`` (Ts, J, 3) is given), then every ``every``-th frame.
 
@@ -264,11 +283,10 @@ def render_strip(
     (1-based multiples of ``every``) after a seed, ``0, every, ...`` without one, plus the last frame.
     The image is exactly ``(columns · panel_px) × (rows · panel_px)`` pixels; rows = tracks for
     ``layout="side"``, 1 for ``"overlay"``. ``fps`` labels the columns in ms instead of frame numbers.
-    ``joint_names`` colours right limbs lighter than left ones; ``azim=None`` turns the camera across
-    the motion.
+    ``style``: the fields of :class:`RenderStyle` (``layout``, ``up``, ``colors``, ``joint_names``, ...).
     """
     path = Path(path)
-    scene = _Scene(tracks, parents=parents, seed=seed, layout=layout, up=up, colors=colors, joint_names=joint_names)
+    scene = _Scene(tracks, parents=parents, seed=seed, style=RenderStyle(**style))
     if every < 1:
         raise InputError(f"every must be at least 1, got {every}")
     first = every - 1 if scene.seed is not None else 0  # after a seed, frame 0 is already one step ahead
@@ -276,17 +294,17 @@ def render_strip(
     if not frames or frames[-1] != scene.num_frames - 1:
         frames.append(scene.num_frames - 1)
     columns = ([None] if scene.seed is not None else []) + frames  # None: the last seed pose
-    fig = _figure(len(scene.rows), len(columns), panel_px=panel_px, dpi=dpi)
+    fig = scene.style.figure(len(scene.rows), len(columns), panel_px=300)
     for r, labels in enumerate(scene.rows):
         for c, frame in enumerate(columns):
             ax = fig.add_subplot(len(scene.rows), len(columns), r * len(columns) + c + 1, projection="3d")
-            scene.setup_axes(ax, elev=elev, azim=azim)
+            scene.setup_axes(ax)
             if frame is None:
-                scene.draw(scene.bones(ax, SEED_COLOR, linewidth), scene.seed[-1])
+                scene.draw(scene.bones(ax, SEED_COLOR), scene.seed[-1])
                 caption = "seed"
             else:
                 for label in labels:
-                    scene.draw(scene.bones(ax, scene.colors[label], linewidth), scene.tracks[label][frame])
+                    scene.draw(scene.bones(ax, scene.colors[label]), scene.tracks[label][frame])
                 step = frame + (1 if scene.seed is not None else 0)  # time after the last seed frame, or since frame 0
                 caption = f"{step * 1000 / fps:.0f} ms" if fps else f"frame {step}"
             ax.text2D(0.5, 0.02, caption, transform=ax.transAxes, ha="center", fontsize=8)
@@ -294,7 +312,7 @@ def render_strip(
                 ax.text2D(0.02, 0.95, " / ".join(labels), transform=ax.transAxes, fontsize=8, va="top")
     scene.legend(fig)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=scene.style.dpi)
     return path
 
 
@@ -321,21 +339,13 @@ def render_animation(
     parents: Sequence[int],
     fps: float,
     seed: np.ndarray | None = None,
-    layout: str = "side",
-    up: str = "+y",
-    panel_px: int = 320,
-    dpi: int = 100,
-    elev: float = 15.0,
-    azim: float | None = None,
-    linewidth: float = 2.0,
-    colors: Mapping[str, str] | None = None,
-    joint_names: Sequence[str] | None = None,
+    **style,
 ) -> Path:
     """A GIF (``.gif``, Pillow) or MP4 (``.mp4``, needs ffmpeg) of the seed frames then the tracks.
 
     Panels are laid out side by side (one a track) or overlaid. The animation has ``Ts + T``
     frames, drawn at ``fps``: during the seed every panel shows the seed in black. Pillow merges
-    consecutive identical frames of a GIF into one longer frame.
+    consecutive identical frames of a GIF into one longer frame. ``style``: the fields of :class:`RenderStyle`.
     """
     path = Path(path)
     suffix = path.suffix.lower()
@@ -346,16 +356,16 @@ def render_animation(
         raise InputError(
             f"{path}: MP4 needs an ffmpeg encoder; install ffmpeg or `pip install imageio-ffmpeg`, or write a .gif"
         )
-    scene = _Scene(tracks, parents=parents, seed=seed, layout=layout, up=up, colors=colors, joint_names=joint_names)
+    scene = _Scene(tracks, parents=parents, seed=seed, style=RenderStyle(**style))
     num_seed = 0 if scene.seed is None else scene.seed.shape[0]
-    fig = _figure(1, len(scene.rows), panel_px=panel_px, dpi=dpi)
+    fig = scene.style.figure(1, len(scene.rows), panel_px=320)
     panels = []
     for c, labels in enumerate(scene.rows):
         ax = fig.add_subplot(1, len(scene.rows), c + 1, projection="3d")
-        scene.setup_axes(ax, elev=elev, azim=azim)
+        scene.setup_axes(ax)
         ax.text2D(0.02, 0.95, " / ".join(labels), transform=ax.transAxes, fontsize=8, va="top")
         caption = ax.text2D(0.5, 0.02, "", transform=ax.transAxes, ha="center", fontsize=8)
-        panels.append((labels, [scene.bones(ax, scene.colors[k], linewidth) for k in labels], caption))
+        panels.append((labels, [scene.bones(ax, scene.colors[k]) for k in labels], caption))
 
     def update(i):
         for labels, line_sets, caption in panels:
@@ -375,13 +385,13 @@ def render_animation(
     path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".gif":
         writer = animation.PillowWriter(fps=fps)
-        anim.save(path, writer=writer, dpi=dpi)
+        anim.save(path, writer=writer, dpi=scene.style.dpi)
     else:
         with matplotlib.rc_context({"animation.ffmpeg_path": exe}):
             anim.save(
                 path,
                 writer=animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"]),
-                dpi=dpi,
+                dpi=scene.style.dpi,
             )
     return path
 

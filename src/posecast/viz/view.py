@@ -2,7 +2,7 @@
 
 A :class:`ViewSet` holds joint *positions* of a set of windows — seed, ground truth and one or more
 predictions — with the names the page shows (protocol, data, metric). :func:`build_page` turns it
-into HTML that works offline from ``file://``: three.js (MIT, bundled in ``assets/``) is inlined
+into HTML that works offline from ``file://``: three.js (MIT, bundled in ``assets/vendor/``) is inlined
 through an import map of ``data:`` URLs, and the positions travel as one gzip'd, base64'd buffer
 of int16 values, delta-coded along time (motion is smooth, so the deltas compress well). The page
 decodes it with the browser's ``DecompressionStream``.
@@ -320,7 +320,8 @@ def page_data(view: ViewSet, *, title: str | None = None) -> dict:
 
 @functools.cache
 def _asset(name: str) -> str:
-    return resources.files("posecast.viz").joinpath("assets", name).read_text(encoding="utf-8")
+    """A file of ``viz/assets`` (``vendor/``: the third-party three.js files, unchanged)."""
+    return resources.files("posecast.viz").joinpath("assets", *name.split("/")).read_text(encoding="utf-8")
 
 
 def _data_url(source: str) -> str:
@@ -336,8 +337,8 @@ def build_page(view: ViewSet, *, title: str | None = None) -> str:
     """The whole HTML page for ``view``, with three.js, the viewer script and the data inlined."""
     data = page_data(view, title=title)
     imports = {
-        "three": _data_url(_asset("three.module.min.js")),
-        "three/addons/controls/OrbitControls.js": _data_url(_asset("OrbitControls.js")),
+        "three": _data_url(_asset("vendor/three.module.min.js")),
+        "three/addons/controls/OrbitControls.js": _data_url(_asset("vendor/OrbitControls.js")),
     }
     html = _asset("view.html")
     for key, value in (
