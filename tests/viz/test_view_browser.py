@@ -220,3 +220,26 @@ def test_every_protocol_page_draws_left_and_right_limbs(browser, tmp_path, name)
     assert count_colour(pixels, "#e5e7eb", tol=3) > 200, f"{name}: no floor grid"
     assert tab.errors == []
     tab.close()
+
+
+def test_the_picture_does_not_depend_on_the_unit(browser, tmp_path):
+    """The same windows in thigh units and ×1000 (as mm against thigh units) draw the same picture."""
+    import dataclasses
+
+    from posecast.viz.view import ViewWindow, write_view
+
+    _, view_set = _protocol_page(tmp_path, "h36m-256")
+    pictures = []
+    for scale in (1.0, 1000.0):
+        windows = [
+            ViewWindow(
+                w.action, w.index, w.seed * scale, w.truth * scale, {k: p * scale for k, p in w.predictions.items()}
+            )
+            for w in view_set.windows
+        ]
+        path = write_view(tmp_path / f"scaled-{scale:g}.html", dataclasses.replace(view_set, windows=windows))
+        tab = _open(browser, path)
+        pictures.append(canvas_pixels(tab))
+        tab.close()
+    changed = np.abs(pictures[0] - pictures[1]).max(axis=-1) > 24
+    assert pictures[0].std() > 10 and changed.mean() < 0.002, f"{changed.sum()} pixels differ"
