@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
+from posecast.evaluation import list_protocols
+
 CHROMIUM_FLAGS = [
     "--no-sandbox",
     "--disable-gpu",
@@ -52,19 +54,24 @@ def browser():
     shutil.rmtree(profile, ignore_errors=True)
 
 
-@pytest.fixture()
-def page(browser, view_inputs):
-    """The page of two checkpoints on 4 amass-spl windows, opened from disk; collects console errors."""
+def _open(browser, path):
+    """A page opened from disk, once it says it is ready; console errors collected in ``tab.errors``."""
     tab = browser.new_page()
-    errors = []
-    tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    tab.on("pageerror", lambda e: errors.append(str(e)))
-    tab.goto(view_inputs["page"].resolve().as_uri())
+    tab.errors = []
+    tab.on("console", lambda m: tab.errors.append(m.text) if m.type == "error" else None)
+    tab.on("pageerror", lambda e: tab.errors.append(str(e)))
+    tab.goto(path.resolve().as_uri())
     tab.wait_for_function(
         "window.posecastView && (window.posecastView.ready || window.posecastView.error)", timeout=60_000
     )
     assert tab.evaluate("window.posecastView.error") is None
-    tab.errors = errors
+    return tab
+
+
+@pytest.fixture()
+def page(browser, view_inputs):
+    """The page of two checkpoints on 4 amass-spl windows, opened from disk; collects console errors."""
+    tab = _open(browser, view_inputs["page"])
     yield tab
     tab.close()
 
@@ -157,31 +164,14 @@ def test_motion_file_page_draws_without_errors(browser, tmp_path):
     out = view(
         [write_bvh(tmp_path / "walk.bvh", expmap, skeleton=skel, fps=25)], out=tmp_path / "v.html", echo=lambda _: None
     )
-    tab = browser.new_page()
-    errors = []
-    tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    tab.on("pageerror", lambda e: errors.append(str(e)))
-    tab.goto(out.resolve().as_uri())
-    tab.wait_for_function("window.posecastView.ready || window.posecastView.error", timeout=60_000)
+    tab = _open(browser, out)
     pixels = canvas_pixels(tab)
     truth_left, truth_right, _ = tab.evaluate("window.posecastView.tracks")[1]["colors"]
     assert count_colour(pixels, truth_left) > 20 and count_colour(pixels, truth_right) > 20
     assert tab.locator("#time").inner_text() == "frame 0 · 0 ms" and not tab.locator("#legend").is_visible()
     assert not tab.locator("#error-colours").is_visible()  # no prediction, no error colours
-    assert errors == []
+    assert tab.errors == []
     tab.close()
-
-
-def _open(browser, path):
-    """A page opened from disk, once it says it is ready; console errors collected in ``tab.errors``."""
-    tab = browser.new_page()
-    tab.errors = []
-    tab.on("console", lambda m: tab.errors.append(m.text) if m.type == "error" else None)
-    tab.on("pageerror", lambda e: tab.errors.append(str(e)))
-    tab.goto(path.resolve().as_uri())
-    tab.wait_for_function("window.posecastView.ready || window.posecastView.error", timeout=60_000)
-    assert tab.evaluate("window.posecastView.error") is None
-    return tab
 
 
 def _protocol_page(folder, name: str):
@@ -204,7 +194,7 @@ def _protocol_page(folder, name: str):
     return write_view(folder / f"{name}.html", view_set), view_set
 
 
-@pytest.mark.parametrize("name", sorted(__import__("posecast.evaluation", fromlist=["PROTOCOLS"]).PROTOCOLS))
+@pytest.mark.parametrize("name", sorted(list_protocols()))
 def test_every_protocol_page_draws_left_and_right_limbs(browser, tmp_path, name):
     """Whatever the unit (thigh units, LTD units, mm: a body ~1800 high), the camera frames the figures:
     the truth and the prediction each show their left- and right-limb colours, over the floor's grid."""
