@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
+from posecast.evaluation import list_protocols
+
 CHROMIUM_FLAGS = [
     "--no-sandbox",
     "--disable-gpu",
@@ -52,19 +54,24 @@ def browser():
     shutil.rmtree(profile, ignore_errors=True)
 
 
-@pytest.fixture()
-def page(browser, view_inputs):
-    """The page of two checkpoints on 4 amass-spl windows, opened from disk; collects console errors."""
+def _open(browser, path):
+    """A page opened from disk, once it says it is ready; console errors collected in ``tab.errors``."""
     tab = browser.new_page()
-    errors = []
-    tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    tab.on("pageerror", lambda e: errors.append(str(e)))
-    tab.goto(view_inputs["page"].resolve().as_uri())
+    tab.errors = []
+    tab.on("console", lambda m: tab.errors.append(m.text) if m.type == "error" else None)
+    tab.on("pageerror", lambda e: tab.errors.append(str(e)))
+    tab.goto(path.resolve().as_uri())
     tab.wait_for_function(
         "window.posecastView && (window.posecastView.ready || window.posecastView.error)", timeout=60_000
     )
     assert tab.evaluate("window.posecastView.error") is None
-    tab.errors = errors
+    return tab
+
+
+@pytest.fixture()
+def page(browser, view_inputs):
+    """The page of two checkpoints on 4 amass-spl windows, opened from disk; collects console errors."""
+    tab = _open(browser, view_inputs["page"])
     yield tab
     tab.close()
 
@@ -157,16 +164,72 @@ def test_motion_file_page_draws_without_errors(browser, tmp_path):
     out = view(
         [write_bvh(tmp_path / "walk.bvh", expmap, skeleton=skel, fps=25)], out=tmp_path / "v.html", echo=lambda _: None
     )
-    tab = browser.new_page()
-    errors = []
-    tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    tab.on("pageerror", lambda e: errors.append(str(e)))
-    tab.goto(out.resolve().as_uri())
-    tab.wait_for_function("window.posecastView.ready || window.posecastView.error", timeout=60_000)
+    tab = _open(browser, out)
     pixels = canvas_pixels(tab)
     truth_left, truth_right, _ = tab.evaluate("window.posecastView.tracks")[1]["colors"]
     assert count_colour(pixels, truth_left) > 20 and count_colour(pixels, truth_right) > 20
     assert tab.locator("#time").inner_text() == "frame 0 · 0 ms" and not tab.locator("#legend").is_visible()
     assert not tab.locator("#error-colours").is_visible()  # no prediction, no error colours
-    assert errors == []
+    assert tab.errors == []
     tab.close()
+
+
+def _protocol_page(folder, name: str):
+    """The page of the zero-velocity baseline on 2 small random windows of protocol ``name``, as
+    ``posecast view --baseline`` writes it: thigh units for a rotation protocol, mm for a 3D one."""
+    from posecast.evaluation import get_protocol
+    from posecast.evaluation.runner import baseline_forecaster
+    from posecast.evaluation.samples import ProtocolSamples
+    from posecast.evaluation.viewer import forecasters_view_set
+    from posecast.skeleton import get_skeleton
+    from posecast.viz.view import write_view
+
+    protocol = get_protocol(name)
+    skel = get_skeleton(protocol.skeleton or "h36m")  # bvh-spl: the store's own skeleton, here H3.6M's
+    motion = np.random.default_rng(3).normal(scale=0.15, size=(2, 12, skel.num_joints, 3)).astype(np.float32)
+    motion[..., 0, :] = 0.0  # the root upright: a rotation protocol turns the body with it
+    samples = ProtocolSamples(protocol, motion[:, :6], motion[:, 6:], np.array(["walking", "eating"]), skeleton=skel)
+    forecaster = baseline_forecaster("zero-velocity", skeleton=skel, protocol=protocol)
+    view_set = forecasters_view_set({"zero-velocity": forecaster}, samples, data="random windows")
+    return write_view(folder / f"{name}.html", view_set), view_set
+
+
+@pytest.mark.parametrize("name", sorted(list_protocols()))
+def test_every_protocol_page_draws_left_and_right_limbs(browser, tmp_path, name):
+    """Whatever the unit (thigh units, LTD units, mm: a body ~1800 high), the camera frames the figures:
+    the truth and the prediction each show their left- and right-limb colours, over the floor's grid."""
+    path, view_set = _protocol_page(tmp_path, name)
+    tab = _open(browser, path)
+    tab.locator("#frame").focus()
+    tab.keyboard.press("End")
+    pixels = canvas_pixels(tab)
+    for track in tab.evaluate("window.posecastView.tracks")[1:]:
+        left, right, _centre = track["colors"]
+        assert count_colour(pixels, left) > 20, f"{name} ({view_set.units}): no left-limb pixels of {track['name']}"
+        assert count_colour(pixels, right) > 20, f"{name} ({view_set.units}): no right-limb pixels of {track['name']}"
+    assert count_colour(pixels, "#e5e7eb", tol=3) > 200, f"{name}: no floor grid"
+    assert tab.errors == []
+    tab.close()
+
+
+def test_the_picture_does_not_depend_on_the_unit(browser, tmp_path):
+    """The same windows in thigh units and ×1000 (as mm against thigh units) draw the same picture."""
+    import dataclasses
+
+    from posecast.viz.view import ViewWindow, write_view
+
+    _, view_set = _protocol_page(tmp_path, "h36m-256")
+    pictures = []
+    for scale in (1.0, 1000.0):
+        windows = [
+            ViewWindow(
+                w.action, w.index, w.seed * scale, w.truth * scale, {k: p * scale for k, p in w.predictions.items()}
+            )
+            for w in view_set.windows
+        ]
+        path = write_view(tmp_path / f"scaled-{scale:g}.html", dataclasses.replace(view_set, windows=windows))
+        tab = _open(browser, path)
+        pictures.append(canvas_pixels(tab))
+        tab.close()
+    changed = np.abs(pictures[0] - pictures[1]).max(axis=-1) > 24
+    assert pictures[0].std() > 10 and changed.mean() < 0.002, f"{changed.sum()} pixels differ"

@@ -1,6 +1,7 @@
 """Skeletons (SMPL, H3.6M, CMU) and vectorized forward kinematics."""
 
 from posecast.skeleton import skeleton as _skeleton
+from posecast.skeleton.sides import CENTRE, LEFT, RIGHT, joint_sides, mirror_joints
 from posecast.skeleton.skeleton import (
     REPRESENTATIONS,
     SKELETON_NAMES,
@@ -8,6 +9,7 @@ from posecast.skeleton.skeleton import (
     get_skeleton,
     resolve_skeleton,
     skeleton_from_dict,
+    skeletons_from_json,
 )
 
 __all__ = [
@@ -16,7 +18,13 @@ __all__ = [
     "get_skeleton",
     "resolve_skeleton",
     "skeleton_from_dict",
+    "skeletons_from_json",
     "SKELETON_NAMES",
+    "joint_sides",
+    "mirror_joints",
+    "LEFT",
+    "RIGHT",
+    "CENTRE",
     "SMPL",
     "H36M",
 ]

@@ -2,7 +2,7 @@
 
 A :class:`ViewSet` holds joint *positions* of a set of windows — seed, ground truth and one or more
 predictions — with the names the page shows (protocol, data, metric). :func:`build_page` turns it
-into HTML that works offline from ``file://``: three.js (MIT, bundled in ``assets/``) is inlined
+into HTML that works offline from ``file://``: three.js (MIT, bundled in ``assets/vendor/``) is inlined
 through an import map of ``data:`` URLs, and the positions travel as one gzip'd, base64'd buffer
 of int16 values, delta-coded along time (motion is smooth, so the deltas compress well). The page
 decodes it with the browser's ``DecompressionStream``.
@@ -37,7 +37,6 @@ from posecast.skeleton import Skeleton
 __all__ = [
     "ViewWindow",
     "ViewSet",
-    "joint_sides",
     "up_rotation",
     "positions_of",
     "window_errors",
@@ -94,15 +93,6 @@ class ViewSet:
 
 
 # --------------------------------------------------------------------------------------- positions
-
-
-def joint_sides(skeleton: Skeleton) -> list[int]:
-    """+1 for a left joint, −1 for a right one, 0 for the centre, from the names (``l_``/``r_``, ``Left``/``Right``)."""
-    sides = []
-    for name in skeleton.joint_names:
-        base = name.lower().rsplit(":", 1)[-1]  # BVH exports prefix a namespace ("mixamorig:LeftArm")
-        sides.append(1 if base.startswith(("l_", "left")) else -1 if base.startswith(("r_", "right")) else 0)
-    return sides
 
 
 def up_rotation(up: str) -> np.ndarray:
@@ -314,7 +304,7 @@ def page_data(view: ViewSet, *, title: str | None = None) -> dict:
             "name": skel.name,
             "joints": list(skel.joint_names),
             "parents": list(skel.parents),
-            "sides": joint_sides(skel),
+            "sides": list(skel.sides),
             "error_joints": joints,
         },
         "models": list(view.models),
@@ -327,7 +317,8 @@ def page_data(view: ViewSet, *, title: str | None = None) -> dict:
 
 @functools.cache
 def _asset(name: str) -> str:
-    return resources.files("posecast.viz").joinpath("assets", name).read_text(encoding="utf-8")
+    """A file of ``viz/assets`` (``vendor/``: the third-party three.js files, unchanged)."""
+    return resources.files("posecast.viz").joinpath("assets", *name.split("/")).read_text(encoding="utf-8")
 
 
 def _data_url(source: str) -> str:
@@ -343,8 +334,8 @@ def build_page(view: ViewSet, *, title: str | None = None) -> str:
     """The whole HTML page for ``view``, with three.js, the viewer script and the data inlined."""
     data = page_data(view, title=title)
     imports = {
-        "three": _data_url(_asset("three.module.min.js")),
-        "three/addons/controls/OrbitControls.js": _data_url(_asset("OrbitControls.js")),
+        "three": _data_url(_asset("vendor/three.module.min.js")),
+        "three/addons/controls/OrbitControls.js": _data_url(_asset("vendor/OrbitControls.js")),
     }
     html = _asset("view.html")
     for key, value in (
