@@ -1,0 +1,45 @@
+"""``posecast baseline``: bad outputs, damaged stores and skeleton definitions, bad numbers and arguments."""
+
+from __future__ import annotations
+
+import pytest
+
+from .kit import Case, file_output_cases, s, spec_cases, store_cases, usage
+
+CASES = [
+    *file_output_cases(
+        "baseline",
+        lambda w, o: s("baseline", "zero-velocity", "--protocol", "amass-spl", "--data", w.store, "--json", o),
+        ".json",
+    ),
+    *store_cases(
+        "baseline", lambda w, d: s("baseline", "zero-velocity", "--protocol", "amass-spl", "--data", d / "store")
+    ),
+    *spec_cases(
+        "baseline", lambda w, d: s("baseline", "zero-velocity", "--protocol", "bvh-spl", "--data", d / "store")
+    ),
+    Case(
+        "baseline-target-frames-huge",
+        lambda w, d: s(
+            "baseline", "zero-velocity", "--protocol", "amass-spl", "--data", w.store, "--target-frames", "9999"
+        ),
+        "target-frames",
+        "must lie in 1..60",
+    ),
+    *usage(
+        "baseline",
+        {
+            "name": (["baseline", "oracle", "--protocol", "amass-spl", "--data", "STORE"], "oracle", "invalid choice"),
+            "data-a-file": (
+                ["baseline", "zero-velocity", "--protocol", "amass-spl", "--data", "PREDS"],
+                "preds.npz",
+                "needs a prepared store",
+            ),
+        },
+    ),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: c.id)
+def test_bad_input(case, check_bad_input):
+    check_bad_input(case)

@@ -1,0 +1,75 @@
+"""``posecast evaluate``: bad outputs, damaged checkpoints and stores, bad numbers and arguments."""
+
+from __future__ import annotations
+
+import pytest
+
+from .kit import (
+    Case,
+    checkpoint_cases,
+    copy_of,
+    existing,
+    file_output_cases,
+    output_is_input_case,
+    s,
+    store_cases,
+    usage,
+)
+
+CASES = [
+    *file_output_cases(
+        "evaluate",
+        lambda w, o: s("evaluate", w.ckpt, "--protocol", "amass-spl", "--data", w.store, "--json", o),
+        ".json",
+    ),
+    output_is_input_case(
+        "evaluate",
+        lambda w, d: s("evaluate", d / "c.pt", "--protocol", "amass-spl", "--data", w.store, "--json", d / "c.pt"),
+        copy_of("ckpt", "c.pt"),
+        "c.pt",
+    ),
+    *checkpoint_cases(
+        "evaluate",
+        lambda w, d, c: s(
+            "evaluate", c, "--protocol", "amass-spl", "--data", w.store, "--json", existing(d, "out.json")
+        ),
+    ),
+    *store_cases(
+        "evaluate",
+        lambda w, d: s(
+            "evaluate", w.ckpt, "--protocol", "amass-spl", "--data", d / "store", "--json", existing(d, "out.json")
+        ),
+    ),
+    Case(
+        "evaluate-target-frames-zero",
+        lambda w, d: s("evaluate", w.ckpt, "--protocol", "amass-spl", "--data", w.store, "--target-frames", "0"),
+        "--target-frames",
+        "must be at least 1",
+    ),
+    *usage(
+        "evaluate",
+        {
+            "protocol": (["evaluate", "CKPT", "--protocol", "nope", "--data", "STORE"], "nope", "unknown protocol"),
+            "data-missing": (
+                ["evaluate", "CKPT", "--protocol", "amass-spl", "--data", "MISSING"],
+                "missing",
+                "no such data folder",
+            ),
+            "data-a-file": (
+                ["evaluate", "CKPT", "--protocol", "amass-spl", "--data", "PREDS"],
+                "preds.npz",
+                "needs a prepared store",
+            ),
+            "checkpoint-is-a-store": (
+                ["evaluate", "STORE", "--protocol", "amass-spl", "--data", "STORE"],
+                "store",
+                "no checkpoints",
+            ),
+        },
+    ),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: c.id)
+def test_bad_input(case, check_bad_input):
+    check_bad_input(case)

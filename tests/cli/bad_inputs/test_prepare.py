@@ -1,0 +1,198 @@
+"""``posecast prepare``: bad outputs, damaged AMASS, BVH and text files, split lists, bad numbers and arguments."""
+
+from __future__ import annotations
+
+import os
+import shutil
+
+import pytest
+
+from .kit import (
+    Case,
+    amass_cases,
+    bad_predictions,
+    binary_text,
+    bvh_cases,
+    copy_of,
+    existing,
+    folder,
+    folder_output_cases,
+    numbers,
+    output_is_input_case,
+    s,
+    usage,
+    write,
+)
+
+
+def _amass_npz(kind):
+    """An AMASS folder whose one file is an unreadable npz (empty, truncated, not a zip)."""
+
+    def setup(w, d):
+        path = bad_predictions(kind)(w, d)
+        target = d / "raw" / "train" / "A" / "x_poses.npz"
+        target.parent.mkdir(parents=True)
+        shutil.move(path, target)
+
+    return setup
+
+
+#: the text formats: (dataset, file in its raw layout, columns a frame)
+TEXT_FORMATS = (("h36m", "S1/walking_1.txt", 99), ("cmu", "train/walking/walking_1.txt", 117))
+
+#: kind → (make the split lists in d, what the line names, the problem)
+SPLIT_DAMAGE = {
+    "binary": (
+        lambda d: write(d / "splits" / "training_fnames.txt", os.urandom(100) + b"\xff"),
+        "training_fnames.txt",
+        "not a text file",
+    ),
+    "empty": (lambda d: write(d / "splits" / "training_fnames.txt", "\n# nothing\n"), "splits", "name no files"),
+    "none": (lambda d: folder(d / "splits"), "splits", "no split lists"),
+    "unmatched": (
+        lambda d: write(d / "splits" / "training_fnames.txt", "CMU/other/x_poses.npz\n"),
+        "splits",
+        "matches no entry",
+    ),
+}
+
+
+CASES = [
+    *folder_output_cases("prepare", lambda w, o: s("prepare", "amass", "--raw", w.amass, "--out", o, "--no-progress")),
+    Case(
+        "prepare-disk-full-keeps-old-store",
+        lambda w, d: s("prepare", "amass", "--raw", w.amass, "--out", d / "store"),
+        "store",
+        "No space left on device",
+        setup=lambda w, d: shutil.copytree(w.store, d / "store"),
+        disk_full=True,
+    ),
+    output_is_input_case(
+        "prepare",
+        lambda w, d: s("prepare", "amass", "--raw", d / "raw", "--out", d / "raw"),
+        copy_of("amass", "raw"),
+        "raw",
+    ),
+    *amass_cases(
+        "prepare", lambda w, d: s("prepare", "amass", "--raw", d / "raw", "--out", d / "store", "--no-progress")
+    ),
+    *(
+        Case(
+            f"prepare-amass-npz-{kind}",
+            lambda w, d: s("prepare", "amass", "--raw", d / "raw", "--out", d / "store"),
+            "x_poses.npz",
+            "cannot read npz archive",
+            setup=_amass_npz(kind),
+        )
+        for kind in ("empty", "truncated", "not-zip")
+    ),
+    *bvh_cases("prepare", lambda w, d: s("prepare", "bvh", "--raw", d / "raw", "--out", d / "store", "--no-progress")),
+    *(
+        case
+        for dataset, path, columns in TEXT_FORMATS
+        for case in (
+            Case(
+                f"prepare-{dataset}-binary-text",
+                lambda w, d, ds=dataset: s("prepare", ds, "--raw", d / "raw", "--out", d / "store"),
+                "walking_1.txt",
+                "malformed text table",
+                setup=binary_text(path),
+            ),
+            Case(
+                f"prepare-{dataset}-ragged-text",
+                lambda w, d, ds=dataset: s("prepare", ds, "--raw", d / "raw", "--out", d / "store"),
+                "walking_1.txt",
+                "malformed text table",
+                setup=lambda w, d, p=path, c=columns: write(d / "raw" / p, "0," * c + "\n1,2\n"),
+            ),
+        )
+    ),
+    *numbers(
+        [
+            (
+                "prepare-bvh-fps-zero",
+                lambda w, d: s("prepare", "bvh", "--raw", w.root, "--out", d / "s", "--fps", "0"),
+                "--fps",
+                "must be positive",
+            ),
+            (
+                "prepare-bvh-fps-nan",
+                lambda w, d: s("prepare", "bvh", "--raw", w.root, "--out", d / "s", "--fps", "nan"),
+                "--fps",
+                "expected a finite number",
+            ),
+            (
+                "prepare-bvh-fps-negative",
+                lambda w, d: s("prepare", "bvh", "--raw", w.root, "--out", d / "s", "--fps=-60"),
+                "--fps",
+                "must be positive",
+            ),
+            (
+                "prepare-amass-source-fps-zero",
+                lambda w, d: s("prepare", "amass", "--raw", w.amass, "--out", d / "s", "--source-fps", "0"),
+                "--source-fps",
+                "must be positive",
+            ),
+        ]
+    ),
+    *(
+        Case(
+            f"prepare-{dataset}-splits-{kind}",
+            lambda w, d, r=raw, ds=dataset: s(
+                "prepare", ds, "--raw", getattr(w, r), "--out", d / "store", "--splits", d / "splits"
+            ),
+            where,
+            reason,
+            setup=lambda w, d, m=make: m(d),
+        )
+        for kind, (make, where, reason) in SPLIT_DAMAGE.items()
+        for dataset, raw in (("amass", "amass"), ("bvh", "root"))
+    ),
+    *numbers(
+        [
+            (
+                "prepare-amass-splits-missing",
+                lambda w, d: s("prepare", "amass", "--raw", w.amass, "--out", d / "s", "--splits", d / "nope"),
+                "nope",
+                "split folder not found",
+            ),
+            (
+                "prepare-raw-missing",
+                lambda w, d: s("prepare", "h36m", "--raw", d / "nothing", "--out", d / "s"),
+                "nothing",
+                "raw data folder not found",
+            ),
+            (
+                "prepare-raw-empty",
+                lambda w, d: s("prepare", "cmu", "--raw", folder(d / "raw"), "--out", d / "s"),
+                "raw",
+                "no motion files",
+            ),
+            (
+                "prepare-unknown-dataset",
+                lambda w, d: s("prepare", "mocapx", "--raw", w.amass, "--out", d / "s"),
+                "mocapx",
+                "unknown dataset",
+            ),
+        ]
+    ),
+    Case(
+        "prepare-over-a-foreign-folder",
+        lambda w, d: s("prepare", "amass", "--raw", w.amass, "--out", d / "mine"),
+        "mine",
+        "not a posecast store",
+        setup=lambda w, d: existing(d / "mine", "notes.txt"),
+    ),
+    *usage(
+        "prepare",
+        {
+            "raw-empty-string": (["prepare", "amass", "--raw=", "--out", "OUT.png"], "--raw", "is empty"),
+            "raw-a-file": (["prepare", "amass", "--raw", "PREDS", "--out", "NEWRUN"], "preds.npz", "folder not found"),
+        },
+    ),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: c.id)
+def test_bad_input(case, check_bad_input):
+    check_bad_input(case)

@@ -1,0 +1,80 @@
+"""``posecast report``: bad outputs, damaged and foreign result files, runs without results."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from .kit import Case, folder, folder_output_cases, s, usage, write
+
+
+def _damaged_result(change):
+    """A copy of the good result JSON that ``change(result)`` spoils."""
+
+    def setup(w, d):
+        result = json.loads(w.result.read_text())
+        change(result)
+        write(d / "r.json", json.dumps(result))
+
+    return setup
+
+
+#: kind → (change, what the line names, the problem)
+DAMAGED = {
+    "until-string": (
+        lambda r: r["until"][next(iter(r["until"]))].update(joint_angle="x"),
+        "until.",
+        "must map metrics to numbers",
+    ),
+    "pck-string": (lambda r: r["per_frame"].update(pck="x"), "per_frame.pck", "must be lists of numbers"),
+    "series-strings": (
+        lambda r: r["per_frame"].update(joint_angle=["a", "b"]),
+        "per_frame.joint_angle",
+        "must be lists of numbers",
+    ),
+    "n-samples-string": (lambda r: r.update(n_samples="many"), "'n_samples'", "must be a number"),
+    "until-keys": (lambda r: r.update(until={"x": {}}), "result", "no value until"),
+}
+
+#: file text → (what the line names, the problem)
+FOREIGN = {
+    "binary": (b"\xff" + bytes(range(128, 191)) + b"\xff", "r.json", "invalid JSON"),
+    "list": ("[1, 2]", "r.json", "not a posecast result"),
+    "number": ("3", "r.json", "a JSON int, not an object"),
+    "not-json": ("{nope", "r.json", "invalid JSON"),
+    "wrong-types": ('{"protocol": 1, "per_frame": {}, "until": {}}', "'protocol'", "not a posecast result"),
+    "missing-keys": ('{"protocol": "amass-spl"}', "r.json", "no 'per_frame'"),
+}
+
+CASES = [
+    *folder_output_cases("report", lambda w, o: s("report", w.result, "--out", o)),
+    *(
+        Case(
+            f"report-result-{kind}",
+            lambda w, d: s("report", d / "r.json", w.result, "--out", d / "rep"),
+            where,
+            reason,
+            setup=_damaged_result(change),
+        )
+        for kind, (change, where, reason) in DAMAGED.items()
+    ),
+    *(
+        Case(
+            f"report-{kind}",
+            lambda w, d: s("report", d / "r.json", "--out", d / "rep"),
+            where,
+            reason,
+            setup=lambda w, d, t=text: write(d / "r.json", t),
+        )
+        for kind, (text, where, reason) in FOREIGN.items()
+    ),
+    Case("report-run-without-results", lambda w, d: s("report", folder(d / "run")), "run", "no evaluation result"),
+    Case("report-missing", lambda w, d: s("report", d / "nothing.json"), "nothing.json", "no such run folder"),
+    *usage("report", {"empty": (["report", ""], "runs", "is empty")}),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: c.id)
+def test_bad_input(case, check_bad_input):
+    check_bad_input(case)

@@ -1,0 +1,261 @@
+"""``posecast train``: bad outputs and run folders, damaged checkpoints to resume, damaged stores, overrides, YAML."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+import torch
+
+from .kit import (
+    CHECKPOINT_DAMAGE,
+    FAST,
+    Case,
+    bad_checkpoint,
+    copy_of,
+    folder,
+    folder_output_cases,
+    output_is_input_case,
+    s,
+    spec_cases,
+    store_cases,
+    usage,
+    write,
+)
+
+
+def _train(*args) -> list[str]:
+    """``posecast train`` of the tiny synthetic preset, then ``args`` (overrides, ``--data``, ``--out``, …)."""
+    return s("train", "synthetic/rnn-spl", *FAST, *args)
+
+
+def _imported_run(w, d):
+    """A run folder with weights but nothing to resume (e.g. made by ``posecast import``)."""
+    folder(d / "run" / "checkpoints")
+    shutil.copy(w.ckpt, d / "run" / "checkpoints" / "best.pt")
+    write(d / "run" / "log.jsonl", '{"step": 1}\n')
+
+
+def _blocked(name):
+    """A run folder where ``name`` has the wrong kind: a file for a folder, a folder for a file."""
+
+    def setup(w, d):
+        folder(d / "run")
+        if name.endswith((".jsonl", ".yaml")):
+            folder(d / "run" / name)
+        else:
+            write(d / "run" / name, "a file\n")
+
+    return setup
+
+
+def _resume_with(kind):
+    """A copy of the good run whose ``last.pt`` is a damaged checkpoint of ``kind``."""
+
+    def setup(w, d):
+        run = d / "run"
+        shutil.copytree(w.run, run)
+        bad = bad_checkpoint(kind)(w, d)
+        (run / "checkpoints" / "last.pt").unlink()
+        if bad.is_dir():
+            (run / "checkpoints" / "last.pt").mkdir()
+        else:
+            shutil.move(bad, run / "checkpoints" / "last.pt")
+
+    return setup
+
+
+def _best_as_last(w, d):
+    """A valid checkpoint without training state where ``last.pt`` must be."""
+    run = d / "run"
+    shutil.copytree(w.run, run)
+    shutil.copy(run / "checkpoints" / "best.pt", run / "checkpoints" / "last.pt")
+
+
+#: training needs the state beside the weights: what the damage says when it is a run's last.pt
+RESUME_DAMAGE = {
+    **CHECKPOINT_DAMAGE,
+    "wrong-shapes": "not a resumable training checkpoint",  # a changed best.pt holds no training state
+    "folder": "nothing to resume",
+}
+
+#: override → (the key the line names, the problem)
+OVERRIDES = {
+    "train.decay_rate=-0.5": ("train.decay_rate", "must lie in (0, 1]"),
+    "train.decay_rate=1.5": ("train.decay_rate", "must lie in (0, 1]"),
+    "train.clip=-1": ("train.clip", "must not be negative"),
+    "train.max_steps=0": ("train.max_steps", "give at least 1 step"),
+    "train.lr=nan": ("train.lr", "must be a finite number"),
+    "train.lr=0": ("train.lr", "must be positive"),
+    "train.lr=inf": ("train.lr", "must be a finite number"),
+    "train.min_improvement=-1": ("train.min_improvement", "must lie in [0, 1)"),
+    "train.patience=-1": ("train.patience", "must not be negative"),
+    "model.hidden=0": ("hidden", "must be positive"),
+    "model.input_dropout=1.5": ("input_dropout", "must be in [0, 1)"),
+    "model.teacher_forcing_decay=0": ("teacher_forcing_decay", "must be in (0, 1]"),
+    "model.norm_penalty=nan": ("norm_penalty", "must be a finite number"),
+    "data.batch_size=0": ("data.batch_size", "must be positive"),
+    "train.device=tpu": ("train.device", "expected one of"),
+    "eval.validation_frames=-3": ("eval.validation_frames", "must not be negative"),
+    "train.lr=fast": ("train.lr", "could not be converted"),
+    "model=5": ("'model'", "a section of fields"),
+    "train.lrr=1": ("train.lrr", "unknown key"),
+    "train.seed=-1": ("train.seed", "must not be negative"),
+    "model.spl_tree_seed=-4": ("spl_tree_seed", "must not be negative"),
+    "train.max_steps=-1": ("train.max_steps", "must not be negative"),
+    "eval.validation_frames=5000": ("eval.validation_frames", "must lie in 1..60"),
+    "data.windows=sometimes": ("data.windows", "expected one of"),
+    "train.loss=l7": ("train.loss", "expected one of"),
+    "model.backbone=transformer": ("transformer", "unknown model"),
+    "model.head=mlp": ("head", "expected one of"),
+    "data.representation=euler": ("representation", "expected one of"),
+    "data.seed_frames=5000": ("store", "no training sequence has the 5010 frames"),
+    "eval.protocol=h36m-srnn": ("protocol", "scores 'h36m'"),
+}
+
+#: config text → (what the line names, the problem)
+YAMLS = {
+    "model-number": ("model: 5\n", "'model'", "a section of fields"),
+    "train-list": ("train: [1, 2]\n", "'train'", "a section of fields"),
+    "not-a-mapping": ("- a\n", "cfg.yaml", "must be a YAML mapping"),
+    "bad-yaml": ("train: {lr: [\n", "cfg.yaml", "not a YAML config"),
+    "base-number": ("base: 7\n", "'base'", "a preset name or YAML file"),
+    "binary": (b"\xff\xfe\x00garbage", "cfg.yaml", "not a YAML config"),
+    "unknown-base": ("base: nope/nothing\n", "nope/nothing", "unknown preset"),
+}
+
+_RESUME = ("train", "--resume")
+
+
+CASES = [
+    *folder_output_cases("train", lambda w, o: _train("--data", w.store, "--out", o, "--no-progress", "--no-eval")),
+    output_is_input_case(
+        "train", lambda w, d: _train("--data", d / "s", "--out", d / "s"), copy_of("store", "s"), "--out"
+    ),
+    *(
+        Case(
+            f"train-run-folder-{name}-blocked",
+            lambda w, d: _train("--data", w.store, "--out", d / "run", "--no-progress"),
+            f"run/{name}",
+            reason,
+            setup=_blocked(name),
+        )
+        for name, reason in (
+            ("checkpoints", "must be a folder"),
+            ("eval", "must be a folder"),
+            ("log.jsonl", "must be a file"),
+            ("config.yaml", "must be a file"),
+        )
+    ),
+    Case(
+        "train-into-a-folder-with-weights",
+        lambda w, d: _train("--data", w.store, "--out", d / "run"),
+        "best.pt",
+        "no last.pt to resume",
+        setup=_imported_run,
+    ),
+    *(
+        Case(
+            f"train-resume-checkpoint-{kind}",
+            lambda w, d: s(*_RESUME, d / "run", "--no-progress", "--no-eval"),
+            "last.pt",
+            reason,
+            setup=_resume_with(kind),
+        )
+        for kind, reason in RESUME_DAMAGE.items()
+    ),
+    Case(
+        "train-resume-best-as-last",
+        lambda w, d: s(*_RESUME, d / "run", "--no-progress", "--no-eval"),
+        "last.pt",
+        "not a resumable training checkpoint",
+        setup=_best_as_last,
+    ),
+    *store_cases("train", lambda w, d: _train("--data", d / "store", "--out", d / "newrun", "--no-progress")),
+    *spec_cases(
+        "train",
+        lambda w, d: _train(
+            "data.dataset=bvh",
+            "eval.protocol=bvh-spl",
+            "--data",
+            d / "store",
+            "--out",
+            d / "run",
+            "--no-progress",
+        ),
+    ),
+    *(
+        Case(
+            f"train-override-{item}",
+            lambda w, d, o=item: _train(o, "--data", w.store, "--out", d / "run", "--no-progress"),
+            where,
+            reason,
+        )
+        for item, (where, reason) in OVERRIDES.items()
+    ),
+    *(
+        []
+        if torch.cuda.is_available()
+        else [
+            Case(
+                "train-device-cuda-on-cpu-build",
+                lambda w, d: _train("train.device=cuda", "--data", w.store, "--out", d / "run"),
+                "train.device=cuda",
+                "finds no CUDA device",
+            )
+        ]
+    ),
+    Case(
+        "train-resume-with-bad-override",
+        lambda w, d: s(*_RESUME, d / "run", "train.clip=-2", "--no-progress"),
+        "train.clip",
+        "must not be negative",
+        setup=copy_of("run", "run"),
+    ),
+    *(
+        Case(
+            f"train-yaml-{kind}",
+            lambda w, d: s("train", d / "cfg.yaml", "--data", w.store, "--out", d / "run", "--no-progress"),
+            where,
+            reason,
+            setup=lambda w, d, t=text: write(d / "cfg.yaml", t),
+        )
+        for kind, (text, where, reason) in YAMLS.items()
+    ),
+    Case(
+        "train-yaml-missing",
+        lambda w, d: s("train", d / "none.yaml", "--data", w.store, "--out", d / "run"),
+        "none.yaml",
+        "no such config file",
+    ),
+    Case(
+        "train-unknown-preset",
+        lambda w, d: s("train", "amass/nothing", "--data", w.store, "--out", d / "run"),
+        "amass/nothing",
+        "unknown preset",
+    ),
+    *usage(
+        "train",
+        {
+            "nothing": (["train"], "PRESET_OR_YAML", "train needs"),
+            "resume-nothing": (["train", "--resume", "MISSING"], "last.pt", "nothing to resume"),
+            "run-exists": (
+                ["train", "synthetic/rnn-spl", "--data", "STORE", "--out", "RUN"],
+                "run",
+                "holds a run already",
+            ),
+            "out-empty": (["train", "synthetic/rnn-spl", "--data", "STORE", "--out="], "--out", "is empty"),
+            "resume-empty": (["train", "--resume="], "--resume", "is empty"),
+            "data-a-file": (
+                ["train", "synthetic/rnn-spl", "--data", "PREDS", "--out", "NEWRUN"],
+                "preds.npz",
+                "not a prepared store",
+            ),
+        },
+    ),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: c.id)
+def test_bad_input(case, check_bad_input):
+    check_bad_input(case)
