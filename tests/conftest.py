@@ -89,8 +89,9 @@ def small_cmu_store(small_cmu, tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def fk_by_hand():
-    """``fk(expmap (T, J, 3), skeleton_name) -> (T, J, 3)``: SPEC §7 / §9 written out joint by joint — the
-    root's rotation and position removed, the dataset's own offsets (H3.6M mm, CMU LTD units), row vectors."""
+    """``fk(expmap (T, J, 3), skeleton_name) -> (T, J, 3)`` for every preset: SPEC §7 / §9 written out joint by
+    joint from skeletons.json — the root's rotation and position removed, the dataset's own offsets (H3.6M mm,
+    CMU LTD units, SMPL's rest joints in m as mm), composed as the preset's ``composition`` says."""
     import json
     from importlib import resources
 
@@ -98,17 +99,26 @@ def fk_by_hand():
 
     presets = json.loads((resources.files("posecast.skeleton") / "skeletons.json").read_text())
 
+    def offsets_mm(spec: dict) -> np.ndarray:
+        if "rest_joint_locations_m" in spec:  # SMPL: bones are the differences of the rest joints
+            rest = 1000.0 * np.asarray(spec["rest_joint_locations_m"])
+            return np.stack([rest[j] - rest[p] if p >= 0 else 0 * rest[j] for j, p in enumerate(spec["parents"])])
+        return np.asarray(spec["bone_offsets_mm"] if "bone_offsets_mm" in spec else spec["bone_offsets_ltd"])
+
     def fk(expmap: np.ndarray, skeleton: str) -> np.ndarray:
         spec = presets[skeleton]
-        offsets = np.asarray(spec["bone_offsets_mm"] if skeleton == "h36m" else spec["bone_offsets_ltd"])
+        offsets = offsets_mm(spec)
         local = expmap_to_rotmat(torch.as_tensor(expmap, dtype=torch.float64)).numpy()
         glob, pos = np.zeros_like(local), np.zeros(local.shape[:-1])
         for j, p in enumerate(spec["parents"]):
             if p < 0:
                 glob[:, j] = np.eye(3)
-                continue
-            glob[:, j] = local[:, j] @ glob[:, p]
-            pos[:, j] = offsets[j] @ glob[:, p] + pos[:, p]
+            elif spec["composition"].startswith("right"):  # column vectors: G_j = G_p R_j, p_j = p_p + G_p o_j
+                glob[:, j] = glob[:, p] @ local[:, j]
+                pos[:, j] = glob[:, p] @ offsets[j] + pos[:, p]
+            else:  # row vectors: G_j = R_j G_p, p_j = p_p + o_j G_p
+                glob[:, j] = local[:, j] @ glob[:, p]
+                pos[:, j] = offsets[j] @ glob[:, p] + pos[:, p]
         return pos
 
     return fk

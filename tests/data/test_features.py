@@ -9,12 +9,13 @@ import torch
 from posecast.data.features import (
     expmap_rows_to_joints,
     feature_size,
+    features_to_positions,
     from_features,
     joints_to_expmap_rows,
     to_features,
 )
 from posecast.rotations import expmap_to_rotmat
-from posecast.skeleton import get_skeleton
+from posecast.skeleton import REPRESENTATIONS, SKELETON_NAMES, get_skeleton
 
 
 def _expmap(seed: int, skeleton: str, b=2, t=6) -> torch.Tensor:
@@ -23,16 +24,22 @@ def _expmap(seed: int, skeleton: str, b=2, t=6) -> torch.Tensor:
     return (torch.rand(b, t, j, 3, generator=g, dtype=torch.float64) - 0.5) * 2.5  # angles up to ~2.2 rad
 
 
-@pytest.mark.parametrize("skeleton", ["smpl", "h36m"])
-@pytest.mark.parametrize(("rep", "d"), [("rotmat", 9), ("quat", 4), ("expmap", 3)])
-def test_round_trip(skeleton, rep, d):
+@pytest.mark.parametrize("skeleton", SKELETON_NAMES)
+@pytest.mark.parametrize("rep", list(REPRESENTATIONS))
+def test_round_trip(skeleton, rep):
+    """Rotations come back as the major joints' matrices; positions (``xyz``, metres) as FK's in mm."""
     skel = get_skeleton(skeleton)
     x = _expmap(1, skeleton)
     feats = to_features(x, skel, rep)
-    assert feats.shape == (2, 6, skel.num_major * d) == (2, 6, feature_size(skeleton, rep))
+    joints = skel.modelled_joints(rep)
+    assert feats.shape == (2, 6, len(joints) * REPRESENTATIONS[rep]) == (2, 6, feature_size(skeleton, rep))
+    if rep == "xyz":
+        mm = skel.positions_mm(expmap_to_rotmat(x))[:, :, list(joints)]
+        torch.testing.assert_close(features_to_positions(feats, skeleton, rep), mm)
+        return
     rot = from_features(feats, skeleton, rep)
-    assert rot.shape == (2, 6, skel.num_major, 3, 3)
-    torch.testing.assert_close(rot, expmap_to_rotmat(x[:, :, list(skel.major_joints)]))
+    assert rot.shape == (2, 6, len(joints), 3, 3)
+    torch.testing.assert_close(rot, expmap_to_rotmat(x[:, :, list(joints)]))
 
 
 def test_quaternions_sign_continuous_and_normalized():

@@ -9,14 +9,14 @@ from posecast.cli import main
 from posecast.errors import InputError
 from posecast.evaluation import score
 from posecast.evaluation.scoring import infer_rep
-from posecast.rotations import convert
-from posecast.skeleton import get_skeleton
+from posecast.rotations import REPRESENTATION_SIZES, convert
+from posecast.skeleton import SKELETON_NAMES, get_skeleton
 
 
-@pytest.mark.parametrize("name", ["smpl", "h36m"])
+@pytest.mark.parametrize("name", SKELETON_NAMES)
 def test_every_count_names_one_representation(name):
     skeleton = get_skeleton(name)
-    for rep, d in (("rotmat", 9), ("quat", 4), ("expmap", 3)):
+    for rep, d in REPRESENTATION_SIZES.items():
         assert infer_rep(skeleton.num_major * d, skeleton=skeleton) == rep
         assert infer_rep(skeleton.num_joints * d, skeleton=skeleton) == rep
     with pytest.raises(InputError, match="values a frame"):
@@ -49,9 +49,8 @@ def test_cli_scores_martinez_rows_without_rep(tmp_path, capsys):
     )
 
 
-def test_cmu_raw_rows_are_inferred_as_exp_maps():
-    from posecast.evaluation.scoring import infer_rep
-    from posecast.skeleton import get_skeleton
-
-    assert infer_rep(117, skeleton=get_skeleton("cmu")) == "expmap"
-    assert infer_rep(99, skeleton=get_skeleton("h36m")) == "expmap"
+@pytest.mark.parametrize("name", SKELETON_NAMES)
+def test_raw_rows_are_inferred_as_exp_maps(name):
+    """A dataset's raw rows (root position, then every joint's exp-map: H3.6M 99, CMU 117) are exp-maps."""
+    skeleton = get_skeleton(name)
+    assert infer_rep(3 + 3 * skeleton.num_joints, skeleton=skeleton) == "expmap"

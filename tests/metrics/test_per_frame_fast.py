@@ -11,7 +11,7 @@ from posecast.metrics import euler_error_batched, per_frame_metrics
 from posecast.metrics.kinematic import joint_angle_error, joint_distances, pck, positional_error
 from posecast.metrics.per_frame import all_finite, full_rotations, idle_core_threads
 from posecast.rotations import project_to_rotation
-from posecast.skeleton import get_skeleton
+from posecast.skeleton import SKELETON_NAMES, get_skeleton
 
 
 def _reference(pred, target, skeleton, euler_batch):
@@ -30,7 +30,7 @@ def _reference(pred, target, skeleton, euler_batch):
     }
 
 
-@pytest.mark.parametrize("name", ["smpl", "h36m"])
+@pytest.mark.parametrize("name", SKELETON_NAMES)
 @pytest.mark.parametrize("joints", ["major", "all"])
 def test_major_tree_equals_the_full_tree(name, joints):
     skeleton = get_skeleton(name)

@@ -7,7 +7,7 @@ import torch
 from torch import nn
 
 from posecast.models.heads import DenseHead, LinearHead, SPLHead, spl_inputs
-from posecast.skeleton import get_skeleton
+from posecast.skeleton import SKELETON_NAMES, get_skeleton
 
 VARIANTS = [("sparse", "kinematic"), ("dense", "kinematic"), ("indep", "kinematic")] + [
     (variant, tree) for variant in ("sparse", "dense") for tree in ("random", "reverse")
@@ -75,7 +75,7 @@ def test_spl_inputs_random_tree_is_a_seeded_relabelling():
 # --- the batched layer is the per-joint MLPs --------------------------------------------------
 
 
-@pytest.mark.parametrize("skeleton", ["smpl", "h36m"])
+@pytest.mark.parametrize("skeleton", SKELETON_NAMES)
 @pytest.mark.parametrize(("variant", "tree"), VARIANTS)
 def test_spl_equals_per_joint_reference(skeleton, variant, tree):
     torch.manual_seed(0)

@@ -10,7 +10,7 @@ from torch.testing import assert_close
 
 from posecast.errors import InputError
 from posecast.rotations import expmap_to_rotmat
-from posecast.skeleton import Skeleton, get_skeleton
+from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
 
 SPEC_SKELETONS = Path(__file__).resolve().parents[2].parent / "shared" / "spec" / "skeletons.json"
 
@@ -31,7 +31,7 @@ def _naive_fk(skel: Skeleton, local: torch.Tensor):
     return torch.stack(glob, -3), torch.stack(pos, -2)
 
 
-@pytest.mark.parametrize("name", ["smpl", "h36m"])
+@pytest.mark.parametrize("name", SKELETON_NAMES)
 def test_fk_matches_joint_by_joint_reference(name):
     skel = get_skeleton(name)
     torch.manual_seed(0)
@@ -39,6 +39,16 @@ def test_fk_matches_joint_by_joint_reference(name):
     glob, pos = _naive_fk(skel, local)
     assert_close(skel.local_to_global(local), glob)
     assert_close(skel.forward_kinematics(local), pos)
+
+
+@pytest.mark.parametrize("name", SKELETON_NAMES)
+def test_positions_mm_match_the_hand_written_fk_of_skeletons_json(name, fk_by_hand):
+    """The preset built from skeletons.json (units, offsets, composition) against the JSON read by hand."""
+    skel = get_skeleton(name)
+    rng = np.random.default_rng(4)
+    expmap = rng.normal(scale=0.6, size=(3, skel.num_joints, 3))
+    positions = skel.positions_mm(expmap_to_rotmat(torch.as_tensor(expmap)))
+    assert_close(positions, torch.as_tensor(fk_by_hand(expmap, name)), rtol=1e-9, atol=1e-6)
 
 
 def test_smpl_offsets_are_in_thigh_units():
@@ -128,9 +138,9 @@ def test_cmu_preset_and_positions_in_mm():
     assert h36m.mm_per_unit == pytest.approx(442.894413) == np.linalg.norm(presets["h36m"]["bone_offsets_mm"][7])
 
 
-def test_skeleton_dict_round_trip_keeps_the_position_fields():
-    from posecast.skeleton import get_skeleton, skeleton_from_dict
+@pytest.mark.parametrize("name", SKELETON_NAMES)
+def test_skeleton_dict_round_trip_keeps_the_position_fields(name):
+    from posecast.skeleton import skeleton_from_dict
 
-    for name in ("smpl", "h36m", "cmu"):
-        skel = get_skeleton(name)
-        assert skeleton_from_dict(skel.to_dict()) == skel
+    skel = get_skeleton(name)
+    assert skeleton_from_dict(skel.to_dict()) == skel
