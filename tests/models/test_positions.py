@@ -9,12 +9,12 @@ from posecast.errors import InputError
 from posecast.models import ModelConfig, build_model, list_models
 from posecast.models.config import HEADS
 from posecast.models.heads import spl_inputs
-from posecast.skeleton import get_skeleton
+from posecast.skeleton import SKELETON_NAMES, get_skeleton
 
 POSITION_BACKBONES = [name for name in list_models() if name != "quaternet"]  # QuaterNet is quaternions only
 
 
-@pytest.mark.parametrize("skeleton", ["h36m", "cmu"])
+@pytest.mark.parametrize("skeleton", SKELETON_NAMES)
 @pytest.mark.parametrize("name", POSITION_BACKBONES)
 @pytest.mark.parametrize("head", HEADS)
 def test_positions_models_predict_the_position_joints(name, head, skeleton):
