@@ -10,6 +10,7 @@ import torch
 
 from posecast.cli import main
 from posecast.data.features import features_to_positions, to_features
+from posecast.evaluation.protocols import get_protocol, list_protocols
 from posecast.forecaster import Forecaster
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import get_skeleton
@@ -63,10 +64,16 @@ def test_a_positions_model_trains_and_scores_in_mm(preset, small_h36m_store, tmp
     assert any("validation" in str(entry) for entry in log)  # validated on S11 (mpjpe_mean)
 
 
+def _scores_h36m_positions(protocol) -> bool:
+    return protocol.skeleton == "h36m" and protocol.metric == "mpjpe"
+
+
 def test_a_rotation_run_scores_on_the_3d_protocols(small_h36m_store, tmp_path, capsys):
     run = tmp_path / "rot"
     _train("h36m/rnn-spl", small_h36m_store, run)
-    for protocol in ("h36m-3d-256", "h36m-3d-8"):
+    positions = [name for name in list_protocols() if _scores_h36m_positions(get_protocol(name))]
+    assert len(positions) >= 2, positions  # h36m-3d-256 and h36m-3d-8 at least
+    for protocol in positions:
         out = tmp_path / f"{protocol}.json"
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
