@@ -4,17 +4,23 @@
 import contextlib
 import io
 import json
+import math
+import re
 
 import pytest
 from PIL import Image
 
 from posecast import demo as demo_module
 from posecast.cli import main
-from posecast.demo import DEMO_ENTRIES, GIF_EVERY, GIF_SEED_FRAMES, beats_baseline, run_demo
+from posecast.demo import DEMO_ENTRIES, DEMO_MODELS, GIF_EVERY, GIF_SEED_FRAMES, VERDICT_MS, beats_baseline, run_demo
 from posecast.evaluation.protocols import get_protocol
 
 PROTOCOL = get_protocol("amass-spl")
-RUNS = ("rnn-spl", "rnn", "zero-velocity")
+RUNS = (*(name for name, _, _ in DEMO_MODELS), "zero-velocity")
+#: "RNN-SPL beats zero-velocity (joint-angle sum, until 400 ms 1.234 vs 2.345, until 1000 ms …)"
+VERDICT = re.compile(
+    r"^\**(?P<label>\S+) (?P<word>beats|does NOT beat) zero-velocity \(joint-angle sum, (?P<sums>.*)\)\**$"
+)
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +47,52 @@ def test_report_files_exist_and_are_linked(tiny_demo):
         assert link in text
     assert "## short term" in text and "## long term" in text
     assert "2 steps of 16 windows (120 + 60 frames)" in text  # what was trained, on what, for how long
-    assert "beat zero-velocity" in printed and "report.md" in printed
+    assert "report.md" in printed
+
+
+def _verdicts(text: str) -> dict[str, tuple[str, list[float]]]:
+    """``{label: (word, [model, baseline, model, baseline, …])}`` of the verdict lines in ``text``."""
+    found = {}
+    for line in text.splitlines():
+        if match := VERDICT.match(line.strip()):
+            numbers = [float(x) for x in re.findall(r"(\d+\.\d+) vs (\d+\.\d+)", match["sums"]) for x in x]
+            found[match["label"]] = (match["word"], numbers)
+    return found
+
+
+def _assert_verdicts_match_the_results(text: str, out) -> None:
+    """Each model's printed verdict states the joint-angle sums of its result JSON, and the word follows them."""
+    verdicts = _verdicts(text)
+    assert set(verdicts) == {label for _, _, label in DEMO_MODELS}, text
+    baseline = _eval(out, "zero-velocity")
+    for name, _, label in DEMO_MODELS:
+        word, numbers = verdicts[label]
+        expected = beats_baseline(_eval(out, name), baseline)
+        assert list(expected) == list(VERDICT_MS)
+        sums = [x for a, b, _ in expected.values() for x in (a, b)]
+        assert all(math.isfinite(x) and x > 0 for x in sums), sums
+        assert numbers == pytest.approx(sums, abs=5e-4), (label, numbers, sums)
+        assert word == ("beats" if all(ok for _, _, ok in expected.values()) else "does NOT beat"), (label, expected)
+
+
+def test_the_printed_and_reported_verdicts_match_the_result_files(tiny_demo):
+    out, printed = tiny_demo
+    _assert_verdicts_match_the_results(printed, out)
+    _assert_verdicts_match_the_results((out / "report" / "report.md").read_text(), out)
+
+
+def _losses(run_dir) -> tuple[list[float], list[float]]:
+    """The logged training losses and validation values of a run, in step order."""
+    log = [json.loads(line) for line in (run_dir / "log.jsonl").read_text().splitlines()]
+    return [e["loss"] for e in log if "loss" in e], [e["validation"] for e in log if "validation" in e]
+
+
+def test_each_trained_run_logged_finite_losses(tiny_demo):
+    out, _ = tiny_demo
+    for name, _, _ in DEMO_MODELS:
+        losses, validation = _losses(out / "runs" / name)
+        assert losses and validation, name
+        assert all(math.isfinite(x) for x in losses + validation), (name, losses, validation)
 
 
 @pytest.mark.parametrize("run", RUNS)
@@ -122,8 +173,13 @@ def test_bad_steps_is_an_input_error(tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_full_demo_spl_beats_zero_velocity(tmp_path, seed):
-    result = run_demo(tmp_path / "demo", seed=seed, echo=lambda line: None)
+    printed = []
+    result = run_demo(tmp_path / "demo", seed=seed, echo=printed.append)
     spl = result.model("rnn-spl")
     verdict = beats_baseline(spl.result, result.baseline)
     assert all(ok for _, _, ok in verdict.values()), verdict
-    assert "RNN-SPL beats zero-velocity" in result.report.read_text()
+    _assert_verdicts_match_the_results("\n".join(printed), result.out)
+    assert _verdicts(result.report.read_text())["RNN-SPL"][0] == "beats"
+    for model in result.models:  # the models learned: training loss and validation error went down
+        losses, validation = _losses(model.run_dir)
+        assert losses[-1] < losses[0] and min(validation) < validation[0], (model.name, losses, validation)
