@@ -15,7 +15,7 @@ from posecast.data.formats.h36m import read_h36m
 from posecast.errors import InputError
 from posecast.evaluation import get_protocol, list_protocols, register_protocol, score
 from posecast.evaluation.protocols import PROTOCOLS, Protocol
-from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
+from posecast.evaluation.runner import BASELINES, baseline_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.metrics import mpjpe
 from posecast.rotations import expmap_to_rotmat
@@ -249,16 +249,22 @@ def test_constant_velocity_continues_positions_and_rotations(request):
     torch.testing.assert_close(delta, delta[:, :1].expand_as(delta), atol=1e-5, rtol=0)  # one relative rotation
 
 
-def test_baseline_cli_for_every_protocol_family(small_h36m_store, small_cmu_store, tmp_path, capsys):
-    for protocol, data in (
-        ("h36m-3d-256", small_h36m_store),
-        ("cmu-3d-8", small_cmu_store),
-        ("cmu-euler-8", small_cmu_store),
-    ):
-        for name in ("zero-velocity", "constant-velocity"):
-            out = tmp_path / f"{protocol}-{name}.json"
-            assert main(["baseline", name, "--protocol", protocol, "--data", str(data), "--json", str(out)]) == 0
-            assert json.loads(out.read_text())["protocol"] == protocol
+@pytest.mark.parametrize("protocol", [p for p in list_protocols() if get_protocol(p).dataset in DATA])
+def test_baseline_cli_for_every_protocol(protocol, request, tmp_path):
+    data = DATA[get_protocol(protocol).dataset]
+    data = data if data == "synthetic" else str(request.getfixturevalue(data))
+    for name in BASELINES:
+        out = tmp_path / f"{protocol}-{name}.json"
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the small folders hold 2 of 15 (8) actions
+            assert main(["baseline", name, "--protocol", protocol, "--data", data, "--json", str(out)]) == 0
+        result = json.loads(out.read_text())
+        assert result["protocol"] == protocol and result["n_samples"] > 0
+
+
+def test_baseline_cli_prints_each_metric_family_and_refuses_a_foreign_store(small_cmu_store, capsys):
+    for protocol in ("cmu-3d-8", "cmu-euler-8"):  # a positions and a rotation protocol of the same data
+        assert main(["baseline", "zero-velocity", "--protocol", protocol, "--data", str(small_cmu_store)]) == 0
     text = capsys.readouterr().out
     assert "MPJPE (mm, all 38 joints)" in text and "Euler error (rad)" in text
     assert main(["baseline", "zero-velocity", "--protocol", "h36m-3d-256", "--data", str(small_cmu_store)]) == 2
