@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import torch
 
+from posecast.cli import main
 from posecast.data.formats.bvh import BVH_ROTATION_ORDERS, BvhMotion, read_bvh, write_bvh
 from posecast.errors import InputError
-from posecast.rotations import expmap_to_rotmat
+from posecast.rotations import REPRESENTATION_SIZES, convert, expmap_to_rotmat
 from posecast.skeleton import SKELETON_NAMES, get_skeleton
 
 
@@ -185,3 +186,27 @@ def test_real_h36m_walking_round_trip(tmp_path, h36m_dir):
     skel = get_skeleton("h36m")
     back = read_bvh(write_bvh(tmp_path / "walk.bvh", clip, skeleton=skel, fps=motion.fps, scale=44.2894413))
     torch.testing.assert_close(fk(back.expmap, skel), fk(clip, skel), atol=1e-5, rtol=0)
+
+
+@pytest.mark.parametrize("name", SKELETON_NAMES)
+@pytest.mark.parametrize("rep", list(REPRESENTATION_SIZES))
+def test_exported_predictions_read_back_as_the_same_rotations(tmp_path, name, rep):
+    """``posecast export bvh`` of a predictions file (major joints), read back: the seed then the predicted
+    frames, the major joints' rotations as given, every other joint at rest, the same positions."""
+    skel = get_skeleton(name)
+    rng = np.random.default_rng(5)
+    rotations = {  # (N, T, K, 3, 3) of the major joints
+        track: expmap_to_rotmat(torch.as_tensor(rng.normal(scale=0.4, size=(2, frames, skel.num_major, 3))))
+        for track, frames in (("seed", 4), ("pred", 6), ("target", 6))
+    }
+    flat = {track: convert(r.flatten(-2), "rotmat", rep).flatten(-2).numpy() for track, r in rotations.items()}
+    np.savez(tmp_path / "p.npz", **flat)
+    out = tmp_path / "p.bvh"
+    argv = ["export", "bvh", str(tmp_path / "p.npz"), "--skeleton", name, "--rep", rep, "--sample", "1"]
+    assert main([*argv, "--out", str(out)]) == 0
+    motion = read_bvh(out)
+    assert motion.skeleton == name and motion.num_frames == 4 + 6
+    expected = skel.full_from_major(torch.cat([rotations["seed"][1], rotations["pred"][1]]))  # (T, J, 3, 3)
+    got = expmap_to_rotmat(torch.as_tensor(motion.expmap, dtype=torch.float64))
+    torch.testing.assert_close(got, expected, atol=1e-5, rtol=0)
+    torch.testing.assert_close(skel.forward_kinematics(got), skel.forward_kinematics(expected), atol=1e-5, rtol=0)
