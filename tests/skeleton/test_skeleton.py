@@ -100,7 +100,7 @@ def test_full_from_major_and_major_parents():
     assert_close(full[:, 0], torch.eye(3).expand(4, 3, 3))
     # SMPL-15: joints 1, 2, 3 hang from the (non-major) root; 4 (l_knee) from 1 (l_hip) = index 0
     assert smpl.major_parents[:4] == (-1, -1, -1, 0)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="has 15 major joints, got 14"):
         smpl.full_from_major(roma.random_rotmat((4, 14)))
 
 
