@@ -12,7 +12,7 @@ from posecast.cli import COMMAND_MODULES, command_name
 
 from .conftest import assert_one_error_line, snapshot, sys_writable
 
-#: commands with bad-input suites of their own (tests/viz, tests/training/test_import*)
+#: commands with bad-input tables of their own (tests/viz/test_view.py, tests/models/test_simlpe.py)
 OWN_SUITES = {"view", "import"}
 #: the table before it was split per command had 398 cases; none may be lost
 CASES_BEFORE_THE_SPLIT = 398
