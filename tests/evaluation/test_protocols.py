@@ -43,7 +43,7 @@ def test_every_protocol_cuts_its_windows_and_scores_zero_velocity(request, name)
         baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol=name), samples
     )
     assert result["protocol"] == name and result["fps"] == proto.fps and result["n_samples"] == len(samples.seed)
-    curve = result["per_frame"]["mpjpe" if proto.metric == "mpjpe" else "euler"]
+    curve = result["per_frame"][next(iter(proto.family.curves))]  # the family's headline error
     assert len(curve) == proto.target_frames and curve[-1] > curve[0] > 0  # errors grow with the horizon
     if proto.sampler != "amass":  # validation: the protocol's own windows of its validation split
         validation = _samples(request, name, split="validation")
@@ -55,19 +55,21 @@ def test_registry_refuses_a_duplicate_and_names_the_choices():
         register_protocol(PROTOCOLS["h36m-srnn"])
     with pytest.raises(InputError, match="h36m-3d-256"):
         get_protocol("h36m-3d")
-    with pytest.raises(ValueError, match="metric"):
-        Protocol(
-            name="x",
-            description="",
-            dataset="h36m",
-            skeleton="h36m",
-            fps=25.0,
-            sampler="srnn",
-            seed_frames=50,
-            target_frames=25,
-            metric="angles",
-            layout="mpjpe",
-            validation="mpjpe_mean",
+    with pytest.raises(ValueError, match="metric='angles'"):
+        register_protocol(
+            Protocol(
+                name="x",
+                description="",
+                dataset="h36m",
+                skeleton="h36m",
+                fps=25.0,
+                sampler="srnn",
+                seed_frames=50,
+                target_frames=25,
+                metric="angles",
+                layout="mpjpe",
+                validation="mpjpe_mean",
+            )
         )
 
 

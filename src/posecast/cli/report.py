@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from posecast.evaluation.protocols import get_protocol
-from posecast.evaluation.report import DEFAULT_LAYOUTS, LAYOUTS, comparison_table, group_runs, load_run, write_report
+from posecast.evaluation.report import LAYOUTS, comparison_table, group_runs, load_run, write_report
 from posecast.evaluation.tables import render_table
 
 
@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     groups = group_runs([load_run(path, protocol=args.protocol) for path in args.runs])
     protocol = next(iter(groups.values()))[0].result["protocol"]
-    layouts = [args.layout] if args.layout else list(DEFAULT_LAYOUTS[get_protocol(protocol).layout])
+    layouts = [args.layout] if args.layout else list(get_protocol(protocol).table.report_layouts)
     tables = {layout: comparison_table(groups, layout=layout) for layout in layouts}
     for layout, table in tables.items():
         print(f"{protocol} · {layout} term" if layout in ("short", "long") else protocol)

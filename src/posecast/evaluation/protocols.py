@@ -1,18 +1,23 @@
 """The protocol registry: every evaluation protocol is one :class:`Protocol` entry here.
 
 A protocol holds everything that differs between protocols — dataset and skeleton, frame rate, the
-window sampler of each split, seed and target lengths, the metric family, the printed horizons, the
-table layout and the validation criterion. Windows (``samples``), scoring, validation during
-training, tables, plots, renders and the CLI's choices all read it; a new protocol is one
-:func:`register_protocol` call below plus its tests.
+window sampler of each split, seed and target lengths, the metric family (what is predicted and how it
+is scored, :mod:`posecast.evaluation.families`), the printed horizons, the table layout and the
+validation criterion. Windows (``samples``), scoring, validation during training, tables, plots,
+renders and the CLI's choices all read it; a new protocol is one entry of :data:`_BUILT_IN` below (or a
+:func:`register_protocol` call) plus its tests.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from posecast.errors import InputError
+
+if TYPE_CHECKING:
+    from posecast.evaluation.families import MetricFamily, Table
 
 __all__ = [
     "Protocol",
@@ -22,17 +27,12 @@ __all__ = [
     "list_protocols",
     "register_protocol",
     "SAMPLERS",
-    "METRICS",
 ]
 
 #: window samplers (``posecast.evaluation.samples``): SPL's AMASS windows, Martinez's SRNN draws
 #: per H3.6M action, Li et al.'s / LTD's draws per CMU test file.
 SAMPLERS = ("amass", "srnn", "cmu")
-#: metric families: the rotation metrics of SPEC §4 (with the table of SPEC §5), or MPJPE in mm (SPEC §7, §9).
-METRICS = ("rotation", "mpjpe")
 _EULER = ("spl", "martinez", "li")
-_LAYOUTS = ("until", "per_action", "mpjpe")
-_VALIDATION = ("joint_angle_sum", "euler_mean", "mpjpe_mean")
 
 
 @dataclass(frozen=True)
@@ -44,16 +44,19 @@ class Protocol:
     sampler, rounds: the windows (:data:`SAMPLERS`); ``rounds``: SRNN rounds of two draws, or CMU
         draws per file. seed_frames, target_frames: the window is the seed then the target.
     subjects: H3.6M subjects of each split (``{"test": (5,), ...}``); None: the store's own splits.
-    metric: :data:`METRICS`. euler: the Euler error's mask — ``"spl"`` (per batch of
-        ``euler_batch`` windows), ``"martinez"`` (full skeleton, per window over its target frames),
-        ``"li"`` (full skeleton, per window over seed and target frames).
+    metric: the name of its metric family (:data:`posecast.evaluation.families.FAMILIES`: ``"rotation"``,
+        the metrics of SPEC §4; ``"mpjpe"``, MPJPE in mm of SPEC §7, §9).
+    euler: the Euler error's mask — ``"spl"`` (per batch of ``euler_batch`` windows), ``"martinez"``
+        (full skeleton, per window over its target frames), ``"li"`` (full skeleton, per window over seed
+        and target frames).
     horizons: frame counts of the "until t" table (rotation protocols of AMASS); report_frames:
         0-based target frames that per-frame tables print; report_ms: their labels (default: the
         frame's time at ``fps``).
-    layout: ``"until"`` (Tables 5 and 7), ``"per_action"`` (Table 6), ``"mpjpe"`` (actions × horizons).
-    validation: what early stopping watches on the validation split, lower is better —
-        ``"joint_angle_sum"`` over the first ``validation_frames`` frames, ``"euler_mean"`` or
-        ``"mpjpe_mean"`` over all target frames; validation_rounds: SRNN rounds at validation (0: as test).
+    layout: one of the family's tables — rotation: ``"until"`` (Tables 5 and 7), ``"per_action"``
+        (Table 6); mpjpe: ``"mpjpe"`` (actions × horizons).
+    validation: one of the family's criteria, what early stopping watches on the validation split, lower
+        is better — ``"joint_angle_sum"`` over the first ``validation_frames`` frames, ``"euler_mean"``
+        or ``"mpjpe_mean"`` over all target frames; validation_rounds: SRNN rounds at validation (0: as test).
     """
 
     name: str
@@ -79,17 +82,28 @@ class Protocol:
     validation_rounds: int = 0
 
     def __post_init__(self):
-        for name, allowed in (
-            ("sampler", SAMPLERS),
-            ("metric", METRICS),
-            ("euler", _EULER),
-            ("layout", _LAYOUTS),
-            ("validation", _VALIDATION),
-        ):
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"protocol {self.name}: {name}={getattr(self, name)!r}; expected one of {allowed}")
+        for name, allowed in (("sampler", SAMPLERS), ("euler", _EULER)):
+            _check_choice(self, name, allowed)
         if self.report_labels_ms and len(self.report_labels_ms) != len(self.report_frames):
             raise ValueError(f"protocol {self.name}: one label per report frame")
+
+    @property
+    def family(self) -> MetricFamily:
+        """The metric family of :attr:`metric`: what the protocol predicts, how it scores, prints and validates."""
+        # imported here: the families are built on the scoring and table code, which reads this registry
+        from posecast.evaluation.families import FAMILIES
+
+        return FAMILIES[_check_choice(self, "metric", FAMILIES)]
+
+    @property
+    def table(self) -> Table:
+        """The family's table of :attr:`layout`."""
+        return self.family.tables[_check_choice(self, "layout", self.family.tables)]
+
+    @property
+    def criterion(self) -> Callable[[Mapping], float]:
+        """The family's validation criterion :attr:`validation`: per-frame metrics → score, lower is better."""
+        return self.family.criteria[_check_choice(self, "validation", self.family.criteria)]
 
     @property
     def uses_data_skeleton(self) -> bool:
@@ -111,15 +125,28 @@ class Protocol:
         return None if self.subjects is None else tuple(self.subjects[split])
 
 
+def _check_choice(protocol: Protocol, name: str, allowed) -> str:
+    value = getattr(protocol, name)
+    if value not in allowed:
+        raise ValueError(f"protocol {protocol.name}: {name}={value!r}; expected one of {tuple(allowed)}")
+    return value
+
+
 PROTOCOLS: dict[str, Protocol] = {}
 
 
-def register_protocol(protocol: Protocol) -> Protocol:
-    """Add ``protocol`` to the registry; a second protocol of the same name is an error."""
+def _add(protocol: Protocol) -> Protocol:
     if protocol.name in PROTOCOLS:
         raise ValueError(f"protocol {protocol.name!r} is already registered")
     PROTOCOLS[protocol.name] = protocol
     return protocol
+
+
+def register_protocol(protocol: Protocol) -> Protocol:
+    """Add ``protocol`` to the registry; a second protocol of the same name, or a metric family, layout
+    or validation criterion that is not registered, is an error."""
+    protocol.table, protocol.criterion  # noqa: B018 — resolved now, not at the first evaluation
+    return _add(protocol)
 
 
 def list_protocols() -> list[str]:
@@ -128,9 +155,10 @@ def list_protocols() -> list[str]:
 
 
 def default_protocol(skeleton: str) -> Protocol:
-    """The first registered rotation protocol of a preset skeleton (``bvh-spl`` for a store's own)."""
+    """The first registered protocol of a preset skeleton that scores rotations (``bvh-spl`` for a store's own)."""
     return next(
-        (p for p in PROTOCOLS.values() if p.skeleton == skeleton and p.metric == "rotation"), PROTOCOLS["bvh-spl"]
+        (p for p in PROTOCOLS.values() if p.skeleton == skeleton and p.family.representation == "rotmat"),
+        PROTOCOLS["bvh-spl"],
     )
 
 
@@ -158,25 +186,6 @@ _AMASS = dict(
     validation="joint_angle_sum",
     validation_frames=24,
 )
-# protocol: SPEC §5 — 120 seed frames at 60 fps; 24 target frames short term, 60 long term; the Euler
-# mask per batch of 256 windows; short-term values (t ≤ 24) use the mask of a 24-frame prediction.
-register_protocol(
-    Protocol(
-        name="amass-spl", description="SPL's AMASS protocol (Tables 5, 7)", dataset="amass", skeleton="smpl", **_AMASS
-    )
-)
-# amass-spl's windows and metrics on the store's own skeleton (`posecast prepare bvh`): comparable
-# between models on one BVH store, not with published AMASS tables.
-register_protocol(
-    Protocol(
-        name="bvh-spl",
-        description="amass-spl's windows and metrics on a BVH store's own skeleton",
-        dataset="bvh",
-        skeleton=None,
-        **_AMASS,
-    )
-)
-
 _H36M_FRAMES = (1, 3, 7, 9, 13, 24)  # protocol: SPEC §5 — 80, 160, 320, 400, 560, 1000 ms
 _H36M_SRNN = dict(
     dataset="h36m",
@@ -193,15 +202,6 @@ _H36M_SRNN = dict(
     validation="euler_mean",
     subjects={"train": (1, 6, 7, 8, 9, 11), "validation": (5,), "test": (5,)},
 )
-# protocol: SPEC §5 — Martinez's 8 windows per action of subject 5 (validation: the same, SPEC §1).
-register_protocol(
-    Protocol(name="h36m-srnn", description="Martinez's 8 SRNN windows per action (Table 6)", rounds=4, **_H36M_SRNN)
-)
-# protocol: SPEC §5 — the same draws continued for 128 rounds: 256 windows per action.
-register_protocol(
-    Protocol(name="h36m-256", description="the SRNN draws continued: 256 windows per action", rounds=128, **_H36M_SRNN)
-)
-
 _H36M_3D = dict(
     dataset="h36m",
     skeleton="h36m",
@@ -216,27 +216,6 @@ _H36M_3D = dict(
     # protocol: SPEC §7 — train on 1, 6, 7, 8, 9; validate on 11 (HisRepItself); test on 5.
     subjects={"train": (1, 6, 7, 8, 9), "validation": (11,), "test": (5,)},
 )
-# protocol: SPEC §7 — the windows of h36m-256 with 50 input frames (HisRepItself, siMLPe).
-register_protocol(
-    Protocol(
-        name="h36m-3d-256",
-        description="MPJPE (mm), 256 windows per action, 50 input frames",
-        rounds=128,
-        seed_frames=50,
-        **_H36M_3D,
-    )
-)
-# protocol: SPEC §7 — the target frames of h36m-srnn with 10 input frames (LTD).
-register_protocol(
-    Protocol(
-        name="h36m-3d-8",
-        description="MPJPE (mm), the 8 SRNN windows per action, 10 input frames",
-        rounds=4,
-        seed_frames=10,
-        **_H36M_3D,
-    )
-)
-
 # protocol: SPEC §9 — 60 Hz frames, but the published labels are H3.6M's 25 fps ones; kept as printed.
 _CMU = dict(
     dataset="cmu",
@@ -248,8 +227,45 @@ _CMU = dict(
     report_frames=_H36M_FRAMES,
     report_labels_ms=(80, 160, 320, 400, 560, 1000),
 )
-# protocol: SPEC §9 — Li et al.'s Euler error, 8 windows per test file, 50 seed frames.
-register_protocol(
+
+#: the registered protocols, in the order `posecast list` shows them: each a name, a description and
+#: what sets it apart from the shared settings of its dataset above.
+_BUILT_IN = (
+    # protocol: SPEC §5 — 120 seed frames at 60 fps; 24 target frames short term, 60 long term; the Euler
+    # mask per batch of 256 windows; short-term values (t ≤ 24) use the mask of a 24-frame prediction.
+    Protocol(
+        name="amass-spl", description="SPL's AMASS protocol (Tables 5, 7)", dataset="amass", skeleton="smpl", **_AMASS
+    ),
+    # amass-spl's windows and metrics on the store's own skeleton (`posecast prepare bvh`): comparable
+    # between models on one BVH store, not with published AMASS tables.
+    Protocol(
+        name="bvh-spl",
+        description="amass-spl's windows and metrics on a BVH store's own skeleton",
+        dataset="bvh",
+        skeleton=None,
+        **_AMASS,
+    ),
+    # protocol: SPEC §5 — Martinez's 8 windows per action of subject 5 (validation: the same, SPEC §1).
+    Protocol(name="h36m-srnn", description="Martinez's 8 SRNN windows per action (Table 6)", rounds=4, **_H36M_SRNN),
+    # protocol: SPEC §5 — the same draws continued for 128 rounds: 256 windows per action.
+    Protocol(name="h36m-256", description="the SRNN draws continued: 256 windows per action", rounds=128, **_H36M_SRNN),
+    # protocol: SPEC §7 — the windows of h36m-256 with 50 input frames (HisRepItself, siMLPe).
+    Protocol(
+        name="h36m-3d-256",
+        description="MPJPE (mm), 256 windows per action, 50 input frames",
+        rounds=128,
+        seed_frames=50,
+        **_H36M_3D,
+    ),
+    # protocol: SPEC §7 — the target frames of h36m-srnn with 10 input frames (LTD).
+    Protocol(
+        name="h36m-3d-8",
+        description="MPJPE (mm), the 8 SRNN windows per action, 10 input frames",
+        rounds=4,
+        seed_frames=10,
+        **_H36M_3D,
+    ),
+    # protocol: SPEC §9 — Li et al.'s Euler error, 8 windows per test file, 50 seed frames.
     Protocol(
         name="cmu-euler-8",
         description="CMU-Mocap Euler error (Li et al.), 8 windows per action",
@@ -260,10 +276,8 @@ register_protocol(
         horizons=(2, 4, 8, 10, 14, 25),
         validation="euler_mean",
         **_CMU,
-    )
-)
-# protocol: SPEC §9 — LTD's MPJPE on the same windows, 10 input frames.
-register_protocol(
+    ),
+    # protocol: SPEC §9 — LTD's MPJPE on the same windows, 10 input frames.
     Protocol(
         name="cmu-3d-8",
         description="CMU-Mocap MPJPE (LTD units), 8 windows per action, 10 input frames",
@@ -272,5 +286,9 @@ register_protocol(
         layout="mpjpe",
         validation="mpjpe_mean",
         **_CMU,
-    )
+    ),
 )
+# added without resolving their metric families, which import this module (tests/evaluation/test_families.py
+# resolves every entry's)
+for _protocol in _BUILT_IN:
+    _add(_protocol)

@@ -18,7 +18,19 @@ from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.tables import render_table
 from posecast.fileio import atomic_write_text
 
-__all__ = ["RunResult", "load_run", "group_runs", "comparison_table", "write_report", "metric_legend", "LAYOUTS"]
+__all__ = [
+    "RunResult",
+    "load_run",
+    "group_runs",
+    "comparison_table",
+    "until_comparison",
+    "per_action_comparison",
+    "mpjpe_comparison",
+    "write_report",
+    "LAYOUTS",
+    "UNTIL_LEGEND",
+    "PER_ACTION_LEGEND",
+]
 
 METRICS = (("euler", "Euler"), ("joint_angle", "Joint angle"), ("positional", "Positional"), ("auc", "PCK (AUC)"))
 
@@ -29,9 +41,7 @@ LAYOUTS = {
     "h36m": (80, 160, 320, 400),  # Table 6
     "3d": (80, 160, 320, 400, 560, 720, 880, 1000),  # the 3D-joint papers (SPEC §7, §9): MPJPE per action
 }
-
-#: the layouts ``posecast report`` prints by default for each ``Protocol.layout``.
-DEFAULT_LAYOUTS = {"until": ("short", "long"), "per_action": ("h36m",), "mpjpe": ("3d",)}
+#: (a protocol's table says which of them it prints: ``Protocol.table.report_layouts``)
 
 
 @dataclass(frozen=True)
@@ -70,16 +80,24 @@ def load_run(path: str | Path, *, protocol: str | None = None) -> RunResult:
         raise InputError(f"{files[0]}: invalid JSON: {err}") from None
     if not isinstance(result, dict):
         raise InputError(f"{files[0]}: not a posecast result (a JSON {type(result).__name__}, not an object)")
-    needs = ("average" if result.get("unit") == "mm" else "until") if isinstance(result, dict) else "until"
-    for key, kind in (("protocol", str), ("per_frame", dict), (needs, dict)):
-        if key not in result:
-            raise InputError(f"{files[0]}: not a posecast result (no {key!r})")
-        if not isinstance(result[key], kind):
-            raise InputError(f"{files[0]}: not a posecast result ({key!r} is a {type(result[key]).__name__})")
+    _check_keys(result, (("protocol", str),), where=files[0])
+    try:
+        family = get_protocol(result["protocol"]).family
+    except InputError as err:
+        raise InputError(f"{files[0]}: {err}") from None
+    _check_keys(result, (("per_frame", dict), *((key, dict) for key in family.result_keys)), where=files[0])
     _check_numbers(result, where=files[0])
     result.setdefault("fps", get_protocol(result["protocol"]).fps)  # results written before they carried it
     label = result.get("preset") or result.get("run") or (path.stem if path.is_file() else path.name)
     return RunResult(label=str(label), seed=result.get("seed"), result=result, path=path)
+
+
+def _check_keys(result: dict, keys, *, where: Path) -> None:
+    for key, kind in keys:
+        if key not in result:
+            raise InputError(f"{where}: not a posecast result (no {key!r})")
+        if not isinstance(result[key], kind):
+            raise InputError(f"{where}: not a posecast result ({key!r} is a {type(result[key]).__name__})")
 
 
 def _check_numbers(result: dict, *, where: Path) -> None:
@@ -143,32 +161,43 @@ def comparison_table(
         raise InputError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
     first = next(iter(groups.values()))[0].result
     protocol = get_protocol(first["protocol"])
-    if layout not in DEFAULT_LAYOUTS[protocol.layout]:
+    table = protocol.table
+    if layout not in table.report_layouts:
         raise InputError(
-            f"layout {layout!r} does not fit protocol {protocol.name}; "
-            f"use {' or '.join(DEFAULT_LAYOUTS[protocol.layout])}"
+            f"layout {layout!r} does not fit protocol {protocol.name}; use {' or '.join(table.report_layouts)}"
         )
-    ms = LAYOUTS[layout]
-    if protocol.layout == "mpjpe":
-        return _mpjpe_table(groups, ms, protocol, numbers)
+    return table.compare(groups, LAYOUTS[layout], protocol, numbers)
+
+
+def per_action_comparison(
+    groups: dict[str, list[RunResult]], ms: tuple[int, ...], protocol, numbers: bool = False
+) -> tuple[list[str], list[list]]:
+    """Rows (model, action) × the horizons: the per-frame Euler error, mean ± std over seeds."""
+    first = next(iter(groups.values()))[0].result
     frames = [round(m * protocol.fps / 1000) for m in ms]
-    if protocol.layout == "per_action":
-        # protocol: SPEC §9 — CMU prints H3.6M's labels at 60 Hz frames: take the protocol's own frame of each label
-        labels = dict(zip(protocol.report_ms, protocol.report_frames))
-        frames = [labels[m] + 1 if m in labels else f for m, f in zip(ms, frames)]
-        # only actions every run scored: a run that skipped an action (missing files) has no value for it
-        actions = [
-            a for a in first["srnn_euler"] if all(a in r.result["srnn_euler"] for runs in groups.values() for r in runs)
-        ]
-        header = ["model", "action", *(str(m) for m in ms)]
-        rows = []
-        for label, runs in groups.items():
-            for a in actions:
-                # protocol: SPEC §5 — H3.6M numbers are per frame: target frame f is index f − 1.
-                rows.append(
-                    [label, a, *(_cell([r.result["srnn_euler"][a][f - 1] for r in runs], 3, numbers) for f in frames)]
-                )
-        return header, rows
+    # protocol: SPEC §9 — CMU prints H3.6M's labels at 60 Hz frames: take the protocol's own frame of each label
+    labels = dict(zip(protocol.report_ms, protocol.report_frames))
+    frames = [labels[m] + 1 if m in labels else f for m, f in zip(ms, frames)]
+    # only actions every run scored: a run that skipped an action (missing files) has no value for it
+    actions = [
+        a for a in first["srnn_euler"] if all(a in r.result["srnn_euler"] for runs in groups.values() for r in runs)
+    ]
+    header = ["model", "action", *(str(m) for m in ms)]
+    rows = []
+    for label, runs in groups.items():
+        for a in actions:
+            # protocol: SPEC §5 — H3.6M numbers are per frame: target frame f is index f − 1.
+            rows.append(
+                [label, a, *(_cell([r.result["srnn_euler"][a][f - 1] for r in runs], 3, numbers) for f in frames)]
+            )
+    return header, rows
+
+
+def until_comparison(
+    groups: dict[str, list[RunResult]], ms: tuple[int, ...], protocol, numbers: bool = False
+) -> tuple[list[str], list[list]]:
+    """One row per group, columns metric × horizon: the values until t, mean ± std over seeds."""
+    frames = [round(m * protocol.fps / 1000) for m in ms]
     header = ["model", *(f"{name} {m}" for _, name in METRICS for m in ms)]
     rows = []
     for label, runs in groups.items():
@@ -180,7 +209,7 @@ def comparison_table(
     return header, rows
 
 
-def _mpjpe_table(
+def mpjpe_comparison(
     groups: dict[str, list[RunResult]], ms: tuple[int, ...], protocol, numbers: bool = False
 ) -> tuple[list[str], list[list]]:
     """Rows (model, action) and (model, average) × the horizons: MPJPE in mm, mean ± std over seeds."""
@@ -230,18 +259,18 @@ def write_report(
     markdown = [title or f"# posecast report · {protocol}", ""]
     if intro:
         markdown += [*intro, ""]
-    markdown += [*metric_legend(get_protocol(protocol).layout), ""]
+    proto = get_protocol(protocol)
+    markdown += [*proto.table.legend, ""]
     for layout, (header, rows) in tables.items():
         heading = f"## {layout} term" if layout in ("short", "long") else "## per action"
         markdown += [heading, "", render_table(header, rows, style="markdown")]
         atomic_write_text(out / f"report-{layout}.csv", _csv(*comparison_table(groups, layout=layout, numbers=True)))
         atomic_write_text(out / f"report-{layout}.tex", render_table(header, rows, style="latex"))
     results = {label: runs[0].result for label, runs in groups.items()}  # curves: the first seed of each
-    if get_protocol(protocol).metric == "rotation":
+    if proto.family.pck:
         save_figure(plot_pck(results), out / "pck.png")
         markdown += ["![PCK curves](pck.png)", ""]
-    metrics = ("euler", "joint_angle", "positional") if get_protocol(protocol).metric == "rotation" else ("mpjpe",)
-    save_figure(plot_error_curves(results, metrics=metrics), out / "errors.png")
+    save_figure(plot_error_curves(results, metrics=proto.family.curves), out / "errors.png")
     markdown += ["![error versus horizon](errors.png)", ""]
     if appendix:
         markdown += [*appendix, ""]
@@ -267,26 +296,23 @@ def _csv(header: list[str], rows: list[list]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def metric_legend(layout: str) -> list[str]:
-    """Markdown lines that say what the tables' values are: metric, unit, sum or per frame, which way is better."""
-    if layout == "until":
-        return [
-            "How to read the tables (SPEC §4): every value is a **sum** of per-frame errors over the predicted frames "
-            "until t ms (not a mean), so it grows with t; **lower is better**, except PCK.",
-            "",
-            "- **Euler**: Martinez et al.'s Euler-angle error, radians: the L2 norm over every Euler angle of the "
-            "local joint rotations whose ground truth varies.",
-            "- **Joint angle**: the angle of the rotation between predicted and true global joint rotations, radians, "
-            "mean over the major joints.",
-            "- **Positional**: the distance between predicted and true joint positions after forward kinematics, in "
-            "thigh units (one thigh bone long), mean over the major joints.",
-            "- **PCK (AUC)**: the share of joints closer than ρ to the truth, as the area under that curve over "
-            "ρ = 0.001–0.3 thigh units, between 0 and 1; the mean (not a sum) over the frames; **higher is better**.",
-        ]
-    if layout == "per_action":
-        return [
-            "How to read the tables (SPEC §5): Martinez et al.'s Euler-angle error in radians (the L2 norm over every "
-            "Euler angle of the local joint rotations whose ground truth varies) **at** each horizon (one frame, not "
-            "a sum), mean over the windows of an action; **lower is better**.",
-        ]
-    return []
+#: how to read the tables of the "until" layout (AMASS)
+UNTIL_LEGEND = (
+    "How to read the tables (SPEC §4): every value is a **sum** of per-frame errors over the predicted frames "
+    "until t ms (not a mean), so it grows with t; **lower is better**, except PCK.",
+    "",
+    "- **Euler**: Martinez et al.'s Euler-angle error, radians: the L2 norm over every Euler angle of the "
+    "local joint rotations whose ground truth varies.",
+    "- **Joint angle**: the angle of the rotation between predicted and true global joint rotations, radians, "
+    "mean over the major joints.",
+    "- **Positional**: the distance between predicted and true joint positions after forward kinematics, in "
+    "thigh units (one thigh bone long), mean over the major joints.",
+    "- **PCK (AUC)**: the share of joints closer than ρ to the truth, as the area under that curve over "
+    "ρ = 0.001–0.3 thigh units, between 0 and 1; the mean (not a sum) over the frames; **higher is better**.",
+)
+#: how to read the tables of the "per_action" layout (H3.6M, CMU)
+PER_ACTION_LEGEND = (
+    "How to read the tables (SPEC §5): Martinez et al.'s Euler-angle error in radians (the L2 norm over every "
+    "Euler angle of the local joint rotations whose ground truth varies) **at** each horizon (one frame, not "
+    "a sum), mean over the windows of an action; **lower is better**.",
+)

@@ -1,4 +1,4 @@
-"""The one evaluation path: a forecaster predicts a protocol's windows, the protocol's metric scores them.
+"""The one evaluation path: a forecaster predicts a protocol's windows, the protocol's metric family scores them.
 
 Test (``posecast evaluate``, the end of ``posecast train``), validation during training and the
 parameter-free baselines all run :func:`evaluate_samples`.
@@ -6,7 +6,6 @@ parameter-free baselines all run :func:`evaluate_samples`.
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 
 from posecast.data.features import feature_size
@@ -14,10 +13,8 @@ from posecast.data.normalization import Normalizer
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
-from posecast.evaluation.scoring import score_positions, score_rotations
 from posecast.forecaster import Forecaster
 from posecast.models import ModelConfig, build_model
-from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import Skeleton
 
 __all__ = [
@@ -34,10 +31,10 @@ BASELINES = {"zero-velocity": "zero_velocity", "constant-velocity": "constant_ve
 
 
 def baseline_forecaster(name: str, *, skeleton: Skeleton, protocol) -> Forecaster:
-    """A parameter-free baseline as a forecaster in the protocol's representation (positions for MPJPE)."""
+    """A parameter-free baseline as a forecaster in the representation of the protocol's metric family."""
     if name not in BASELINES:
         raise InputError(f"unknown baseline {name!r}; expected one of {', '.join(BASELINES)}")
-    rep = "xyz" if get_protocol(protocol).metric == "mpjpe" else "rotmat"
+    rep = get_protocol(protocol).family.representation
     config = ModelConfig(backbone=BASELINES[name])
     model = build_model(config, skeleton=skeleton, rep=rep)
     # The baselines extrapolate real rotations or positions: no normalization.
@@ -52,23 +49,14 @@ def baseline_forecaster(name: str, *, skeleton: Skeleton, protocol) -> Forecaste
 
 
 def predict_samples(forecaster: Forecaster, samples: ProtocolSamples) -> torch.Tensor:
-    """The forecaster's predictions of every window: local rotations (N, T, K, 3, 3), or positions in
-    mm (N, T, P, 3) for the MPJPE protocols."""
+    """The forecaster's predictions of every window, as the protocol's metric family predicts them: local
+    rotations (N, T, K, 3, 3), or positions in mm (N, T, P, 3) for the MPJPE protocols."""
     if not samples.scoring_skeleton().same_joints(forecaster.skeleton):
         raise InputError(
             f"the data's skeleton {samples.scoring_skeleton().name!r} has other joints than the model's "
             f"{forecaster.skeleton.name!r}"
         )
-    seed = torch.from_numpy(np.ascontiguousarray(samples.seed, dtype=np.float32))
-    num_frames = samples.target.shape[1]
-    if samples.protocol.metric == "mpjpe":
-        return forecaster.predict_positions(seed, num_frames).to(torch.float64)
-    if forecaster.rep == "xyz":
-        raise InputError(
-            f"a positions (xyz) model cannot be scored with the rotation protocol {samples.protocol.name}; "
-            "use a 3D protocol (h36m-3d-256, h36m-3d-8, cmu-3d-8)"
-        )
-    return forecaster.predict(seed, num_frames).to(torch.float64)
+    return samples.protocol.family.predict(forecaster, samples)
 
 
 def evaluate_samples(forecaster: Forecaster, samples: ProtocolSamples) -> dict:
@@ -78,23 +66,7 @@ def evaluate_samples(forecaster: Forecaster, samples: ProtocolSamples) -> dict:
 
 def score_samples(pred: torch.Tensor, samples: ProtocolSamples) -> dict:
     """Score predictions of every window (:func:`predict_samples`' output) with the samples' protocol."""
-    skeleton = samples.scoring_skeleton()
-    target = expmap_to_rotmat(torch.from_numpy(samples.target).to(torch.float64))  # (N, T, J, 3, 3)
-    if samples.protocol.metric == "mpjpe":
-        # protocol: SPEC §7, §9 — ground truth by FK of every joint in mm, root position and rotation removed.
-        result = score_positions(
-            pred, skeleton.positions_mm(target), protocol=samples.protocol, skeleton=skeleton, actions=samples.actions
-        )
-    else:
-        seed = expmap_to_rotmat(torch.from_numpy(samples.seed).to(torch.float64))
-        result = score_rotations(
-            pred,
-            target[..., list(skeleton.major_joints), :, :],
-            protocol=samples.protocol,
-            skeleton=skeleton,
-            actions=samples.actions,
-            seed=seed,
-        )
+    result = samples.protocol.family.score_windows(pred, samples)
     if samples.skipped:
         result["skipped_actions"] = list(samples.skipped)
     return result

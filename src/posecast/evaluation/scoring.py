@@ -1,7 +1,8 @@
 """Score predictions of any model, from any codebase, with the exact protocols of SPEC §4–5, §7, §9.
 
-Two metric families (``Protocol.metric``): local rotations (:func:`score_rotations`) and joint
-positions in mm (:func:`score_positions`); :func:`score` takes flat arrays of either.
+Two metric families (``Protocol.family``, :mod:`posecast.evaluation.families`): local rotations
+(:func:`score_rotations`) and joint positions in mm (:func:`score_positions`); :func:`score` takes flat
+arrays of either and lets the protocol's family parse and score them.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import torch
 from posecast.errors import InputError
 from posecast.evaluation.protocols import Protocol, get_protocol
 from posecast.metrics import PCK_THRESHOLDS, euler_error_per_sample, mpjpe, per_frame_metrics, until
-from posecast.metrics.per_frame import all_finite, idle_core_threads
+from posecast.metrics.per_frame import all_finite
 from posecast.rotations import REPRESENTATION_SIZES, convert, project_to_rotation
 from posecast.rotations.protocol import rotation_defects
 from posecast.skeleton import Skeleton, get_skeleton
@@ -244,10 +245,10 @@ def score(
 ) -> dict:
     """Score flat predictions (N, T, F) against targets with a named protocol.
 
-    Rotation protocols return ``{"protocol", "n_samples", "per_frame", "until", ["srnn_euler"]}``;
-    the 3D protocols (``Protocol.metric == "mpjpe"``) take positions in mm (``rep`` is ignored) and
-    return :func:`score_positions`' dict. ``rep=None`` infers the representation from the
-    number of values a frame (:func:`infer_rep`).
+    The protocol's metric family parses both arrays and scores them: rotation protocols return
+    ``{"protocol", "n_samples", "per_frame", "until", ["srnn_euler"]}``; the 3D protocols (family
+    ``mpjpe``) take positions in mm (``rep`` is ignored) and return :func:`score_positions`' dict.
+    ``rep=None`` infers the representation from the number of values a frame (:func:`infer_rep`).
     """
     proto = get_protocol(protocol)
     if skeleton is None and proto.uses_data_skeleton:
@@ -258,15 +259,7 @@ def score(
     skel = get_skeleton(skeleton or proto.skeleton) if isinstance(skeleton, (str, type(None))) else skeleton
     if not proto.accepts_skeleton(skel.name):
         raise InputError(f"protocol {proto.name} scores the {proto.skeleton} skeleton, not {skel.name}")
-    if proto.metric == "mpjpe":
-        pred_pos = to_positions(pred, skeleton=skel, name="pred")
-        target_pos = to_positions(target, skeleton=skel, name="target")
-        if pred_pos.shape[:2] != target_pos.shape[:2]:
-            raise InputError(
-                f"pred {tuple(pred_pos.shape)} and target {tuple(target_pos.shape)} differ in windows or frames"
-            )
-        return score_positions(pred_pos, target_pos, protocol=proto, skeleton=skel, actions=actions)
-    with idle_core_threads():  # every step, the checks included: two threads on busy cores crawl
-        pred_rot = to_local_rotations(pred, skeleton=skel, rep=rep, name="pred")
-        target_rot = to_local_rotations(target, skeleton=skel, rep=rep, name="target")
-        return score_rotations(pred_rot, target_rot, protocol=proto, skeleton=skel, actions=actions)
+    family = proto.family
+    pred = family.parse(pred, skeleton=skel, rep=rep, name="pred")
+    target = family.parse(target, skeleton=skel, rep=rep, name="target")
+    return family.score(pred, target, protocol=proto, skeleton=skel, actions=actions)

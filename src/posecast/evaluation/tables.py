@@ -1,17 +1,17 @@
 """Result tables in the paper's layout, as plain text, Markdown, CSV or LaTeX.
 
-The protocol's ``layout`` decides: ``until`` (AMASS, Tables 5 and 7): one row per metric, one column
-per horizon in ms, values "until t"; ``per_action`` (H3.6M Table 6, CMU): one row per action, the
-per-frame Euler error at 80…1000 ms; ``mpjpe`` (3D protocols): one row per action and their
-average, MPJPE in mm at the protocol's horizons.
+The protocol's table (``Protocol.table``, its metric family's table of ``Protocol.layout``) decides;
+the rows of each are built here: ``until`` (AMASS, Tables 5 and 7): one row per metric, one column per
+horizon in ms, values "until t"; ``per_action`` (H3.6M Table 6, CMU): one row per action, the per-frame
+Euler error at 80…1000 ms; ``mpjpe`` (3D protocols): one row per action and their average, MPJPE in mm
+at the protocol's horizons.
 """
 
 from __future__ import annotations
 
-from posecast.evaluation.protocols import get_protocol
-from posecast.skeleton import get_skeleton
+from posecast.evaluation.protocols import Protocol, get_protocol
 
-__all__ = ["result_table", "render_table", "format_result"]
+__all__ = ["result_table", "render_table", "format_result", "until_rows", "per_action_rows", "mpjpe_rows"]
 
 METRIC_LABELS = {"euler": "Euler", "joint_angle": "Joint angle", "positional": "Positional", "auc": "PCK (AUC)"}
 
@@ -21,22 +21,32 @@ def _ms(frames: float, fps: float) -> str:
 
 
 def result_table(result: dict) -> tuple[list[str], list[list[str]]]:
-    """(header, rows) of strings for one scored result (the ``posecast score --json`` dict)."""
+    """(header, rows) of strings for one scored result (the ``posecast score --json`` dict), in the
+    table of its protocol (``Protocol.table``)."""
     protocol = get_protocol(result["protocol"])
-    if protocol.layout == "mpjpe":
-        frames = result["report_frames"]
-        header = ["milliseconds", *(str(ms) for ms in result["horizons_ms"])]
-        rows = [
-            [action, *(f"{values['mpjpe'][f]:.1f}" for f in frames)] for action, values in result["actions"].items()
-        ]
-        rows.append(["average", *(f"{result['average']['mpjpe'][f]:.1f}" for f in frames)])
-        return header, rows
-    if protocol.layout == "per_action":
-        labels = dict(zip(protocol.report_frames, protocol.report_ms))
-        frames = [f for f in protocol.report_frames if f < len(result["per_frame"]["euler"])]
-        header = ["milliseconds", *(str(labels[f]) for f in frames)]
-        rows = [[action, *(f"{values[f]:.3f}" for f in frames)] for action, values in result["srnn_euler"].items()]
-        return header, rows
+    return protocol.table.rows(result, protocol)
+
+
+def mpjpe_rows(result: dict, protocol: Protocol) -> tuple[list[str], list[list[str]]]:
+    """MPJPE per action and their average at the result's horizons."""
+    frames = result["report_frames"]
+    header = ["milliseconds", *(str(ms) for ms in result["horizons_ms"])]
+    rows = [[action, *(f"{values['mpjpe'][f]:.1f}" for f in frames)] for action, values in result["actions"].items()]
+    rows.append(["average", *(f"{result['average']['mpjpe'][f]:.1f}" for f in frames)])
+    return header, rows
+
+
+def per_action_rows(result: dict, protocol: Protocol) -> tuple[list[str], list[list[str]]]:
+    """The per-frame Euler error per action at the protocol's report frames."""
+    labels = dict(zip(protocol.report_frames, protocol.report_ms))
+    frames = [f for f in protocol.report_frames if f < len(result["per_frame"]["euler"])]
+    header = ["milliseconds", *(str(labels[f]) for f in frames)]
+    rows = [[action, *(f"{values[f]:.3f}" for f in frames)] for action, values in result["srnn_euler"].items()]
+    return header, rows
+
+
+def until_rows(result: dict, protocol: Protocol) -> tuple[list[str], list[list[str]]]:
+    """One row per metric, one column per horizon: the values until t."""
     horizons = [int(h) for h in result["until"]]
     header = ["milliseconds", *(_ms(h, protocol.fps) for h in horizons)]
     rows = []
@@ -72,14 +82,7 @@ def render_table(header: list[str], rows: list[list[str]], *, style: str = "text
 def format_result(result: dict, *, style: str = "text", title: str | None = None) -> str:
     """A titled table for one result."""
     protocol = get_protocol(result["protocol"])
-    if protocol.layout == "mpjpe":
-        what = f"MPJPE (mm, all {get_skeleton(protocol.skeleton).num_joints} joints) per action"
-    else:
-        what = (
-            "per-frame Euler error (rad) per action"
-            if protocol.layout == "per_action"
-            else "values until t (sums; PCK as AUC)"
-        )
+    what = protocol.table.title(protocol)
     heading = title or f"{protocol.name} · {result['n_samples']} samples · {what}"
     table = render_table(*result_table(result), style=style)
     return f"{heading}\n{table}" if style == "text" else table

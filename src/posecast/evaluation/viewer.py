@@ -13,20 +13,16 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from posecast.errors import InputError
 from posecast.evaluation.protocols import default_protocol, get_protocol
 from posecast.evaluation.runner import baseline_forecaster, predict_samples
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
 from posecast.forecaster import Forecaster
-from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.viz.view import (
-    MPJPE_METRIC,
     ViewSet,
     ViewWindow,
     files_view_set,
-    positions_of,
     serve_view,
     view_url,
     write_view,
@@ -71,29 +67,19 @@ def forecasters_view_set(
 ) -> ViewSet:
     """Each forecaster's prediction of the windows of ``samples`` (at most ``windows`` of them).
 
-    Rotation protocols: positions by forward kinematics in thigh units, the joints the models do
-    not predict (SMPL: the root) at rest in all tracks. MPJPE protocols: positions in mm as they
-    are scored, the joints a model does not predict taken from the ground truth (scored as exact).
+    As the protocol's metric family shows them (``Protocol.family.view``): rotation protocols:
+    positions by forward kinematics in thigh units, the joints the models do not predict (SMPL: the
+    root) at rest in all tracks; MPJPE protocols: positions in mm as they are scored, the joints a
+    model does not predict taken from the ground truth (scored as exact).
     """
     skel = samples.scoring_skeleton()
     count = len(samples.seed)
     pick = pick_windows(count, windows)
     actions = samples.actions[pick] if samples.actions is not None else None
     sub = dataclasses.replace(samples, seed=samples.seed[pick], target=samples.target[pick], actions=actions)
-    mpjpe = samples.protocol.metric == "mpjpe"
-    seed_pos, truth_pos = (_truth_mm if mpjpe else _truth_modelled)(sub, skel)
-    preds = {}
-    for label, forecaster in forecasters.items():
-        pred = predict_samples(forecaster, sub)  # rotations (N, T, K, 3, 3), or mm (N, T, P, 3)
-        if mpjpe:
-            full = truth_pos.copy()
-            full[..., list(skel.position_joints) if pred.shape[-2] != skel.num_joints else slice(None), :] = (
-                pred.numpy()
-            )
-            preds[label] = full
-        else:
-            # projected as the metrics project it (SPEC §4): raw matrices need not be rotations
-            preds[label] = positions_of(skel.full_from_major(project_to_rotation(pred)), skel)
+    view = samples.protocol.family.view
+    seed_pos, truth_pos = view.truth(sub.seed, skel), view.truth(sub.target, skel)
+    preds = {label: view.prediction(predict_samples(f, sub), truth_pos, skel) for label, f in forecasters.items()}
     view_windows = [
         ViewWindow(
             str(actions[n]) if actions is not None else samples.split,
@@ -105,7 +91,6 @@ def forecasters_view_set(
         for n in range(len(pick))
     ]
     note = f"{len(pick)} of the {count} windows" if len(pick) < count else ""
-    extra = {"units": "mm", "metric": MPJPE_METRIC, "error_joints": tuple(skel.position_joints)} if mpjpe else {}
     return ViewSet(
         skel,
         samples.protocol.fps,
@@ -114,29 +99,10 @@ def forecasters_view_set(
         protocol=samples.protocol.name,
         data=data,
         note=note,
-        **extra,
+        units=view.units,
+        metric=view.metric,
+        error_joints=view.error_joints(skel),
     )
-
-
-def _truth_modelled(samples: ProtocolSamples, skel) -> tuple[np.ndarray, np.ndarray]:
-    """Seed and target positions of the joints the models predict; the others (SMPL: the root) at rest."""
-    major = list(skel.major_joints)
-
-    def positions(expmap: np.ndarray) -> np.ndarray:
-        return positions_of(
-            skel.full_from_major(expmap_to_rotmat(torch.as_tensor(expmap[..., major, :], dtype=torch.float64))), skel
-        )
-
-    return positions(samples.seed), positions(samples.target)
-
-
-def _truth_mm(samples: ProtocolSamples, skel) -> tuple[np.ndarray, np.ndarray]:
-    """Seed and target positions in mm as the MPJPE protocols score them (SPEC §7)."""
-
-    def positions(expmap: np.ndarray) -> np.ndarray:
-        return skel.positions_mm(expmap_to_rotmat(torch.as_tensor(expmap, dtype=torch.float64))).numpy()
-
-    return positions(samples.seed), positions(samples.target)
 
 
 def _index_in_action(samples: ProtocolSamples, n: int) -> int:

@@ -1,5 +1,6 @@
 """The validation score early stopping watches: the protocol's own windows of the validation split,
-scored by the same code as the test (``posecast.evaluation``), reduced by the protocol's criterion.
+scored by the same code as the test (``posecast.evaluation``), reduced by the protocol's criterion
+(``Protocol.criterion``, one of its metric family's):
 
 - ``joint_angle_sum`` (AMASS): the sum over the first ``frames`` target frames of the mean
   joint-angle error, one centred window per validation sequence (SPEC §5, §6).
@@ -11,7 +12,8 @@ The windows are cut once; each call only predicts and scores. Lower is better.
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Callable, Mapping
+
 import torch
 
 from posecast.evaluation.protocols import get_protocol
@@ -27,18 +29,14 @@ class Validator:
     (NaN if it diverged).
     """
 
-    def __init__(self, samples, *, criterion: str):
+    def __init__(self, samples, *, criterion: Callable[[Mapping], float]):
         self.samples, self.criterion = samples, criterion
 
     def __call__(self, forecaster: Forecaster) -> float:
         pred = predict_samples(forecaster, self.samples)
         if not torch.isfinite(pred).all():
             return float("nan")
-        result = score_samples(pred, self.samples)
-        per_frame = result["per_frame"]
-        if self.criterion == "joint_angle_sum":
-            return float(np.sum(per_frame["joint_angle"]))  # protocol: SPEC §4 — "until t" sums per-frame means
-        return float(np.mean(per_frame["mpjpe" if self.criterion == "mpjpe_mean" else "euler"]))
+        return self.criterion(score_samples(pred, self.samples)["per_frame"])
 
 
 def make_validator(store, *, protocol: str, frames: int | None = None) -> Validator:
@@ -47,4 +45,4 @@ def make_validator(store, *, protocol: str, frames: int | None = None) -> Valida
     """
     proto = get_protocol(protocol)
     samples = protocol_samples(store, proto, split="validation", target_frames=frames)
-    return Validator(samples, criterion=proto.validation)
+    return Validator(samples, criterion=proto.criterion)

@@ -33,14 +33,6 @@ __all__ = [
 ]
 
 
-_METRIC_LABELS = {
-    "mpjpe": "MPJPE (mm)",
-    "euler": "Euler angle error (rad)",
-    "joint_angle": "joint angle error (rad)",
-    "positional": "positional error (thigh units)",
-}
-
-
 def load_result(source: str | Path | Mapping) -> dict:
     """An evaluation result from a JSON file or an already-loaded mapping; checks its shape.
 
@@ -130,7 +122,7 @@ def plot_pck(
 def plot_error_curves(
     results: Mapping[str, Mapping | str | Path],
     *,
-    metrics: Sequence[str] = ("euler", "joint_angle", "positional"),
+    metrics: Mapping[str, str] | Sequence[str] = ("euler", "joint_angle", "positional"),
     fps: float | None = None,
     cumulative: bool = False,
     panel_size: tuple[float, float] = (3.6, 3.0),
@@ -138,15 +130,19 @@ def plot_error_curves(
 ) -> Figure:
     """Error versus prediction horizon (ms), one panel per metric, one line per run.
 
+    ``metrics``: per-frame metric names, or ``{name: axis label}`` (a protocol's metric family has them:
+    ``Protocol.family.curves``); a bare name labels its own axis.
+
     ``cumulative``: plot the "until t" sums of SPEC §4 (the numbers of Tables 5 and 7) instead of
     the per-frame values. Frame i (1-based) of the target sits at ``i · 1000 / fps`` ms.
     """
     loaded = {label: load_result(r) for label, r in results.items()}
     if not loaded:
         raise InputError("plot_error_curves needs at least one result")
-    fig = _new_figure(len(metrics), panel_size=panel_size, dpi=dpi)
-    axes = fig.subplots(1, len(metrics), squeeze=False)[0]
-    for ax, metric in zip(axes, metrics):
+    labels = dict(metrics) if isinstance(metrics, Mapping) else {metric: metric for metric in metrics}
+    fig = _new_figure(len(labels), panel_size=panel_size, dpi=dpi)
+    axes = fig.subplots(1, len(labels), squeeze=False)[0]
+    for ax, (metric, axis_label) in zip(axes, labels.items()):
         for label, result in loaded.items():
             if metric not in result["per_frame"]:
                 raise InputError(f"result {label!r} has no per-frame {metric!r} values")
@@ -156,7 +152,7 @@ def plot_error_curves(
             ms = np.arange(1, len(values) + 1) * 1000.0 / _fps(result, fps)
             ax.plot(ms, values, label=label)
         ax.set_xlabel("horizon (ms)")
-        ax.set_ylabel(("sum of " if cumulative else "") + _METRIC_LABELS.get(metric, metric))
+        ax.set_ylabel(("sum of " if cumulative else "") + axis_label)
         ax.grid(True, alpha=0.3)
     axes[-1].legend(loc="upper left", fontsize="small")
     return fig

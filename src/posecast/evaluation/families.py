@@ -1,0 +1,279 @@
+"""Metric families: what a protocol predicts, how it scores and in which unit, its tables, its
+validation criterion and what the viewer shows — one :class:`MetricFamily` entry each.
+
+``Protocol.metric`` names a family and ``Protocol.family`` returns it; ``Protocol.layout`` picks one of
+the family's :class:`Table` shapes and ``Protocol.validation`` one of its criteria. The runner, the
+flat-array :func:`~posecast.evaluation.scoring.score`, the tables, reports, validation and the viewer
+read these fields instead of testing the family's name. A new family is one :func:`register_family`
+call (and its tests).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from posecast.errors import InputError
+from posecast.evaluation.protocols import PROTOCOLS, Protocol
+from posecast.evaluation.report import (
+    PER_ACTION_LEGEND,
+    UNTIL_LEGEND,
+    mpjpe_comparison,
+    per_action_comparison,
+    until_comparison,
+)
+from posecast.evaluation.samples import ProtocolSamples
+from posecast.evaluation.scoring import score_positions, score_rotations, to_local_rotations, to_positions
+from posecast.evaluation.tables import mpjpe_rows, per_action_rows, until_rows
+from posecast.forecaster import Forecaster
+from posecast.rotations import expmap_to_rotmat, project_to_rotation
+from posecast.skeleton import Skeleton, get_skeleton
+from posecast.viz.view import MPJPE_METRIC, POSITIONAL_METRIC, positions_of
+
+__all__ = ["MetricFamily", "Table", "FamilyView", "FAMILIES", "register_family", "get_family", "ROTATION", "MPJPE"]
+
+
+@dataclass(frozen=True)
+class Table:
+    """One table shape (``Protocol.layout``).
+
+    rows(result, protocol): ``posecast score``'s (header, rows) of strings for one result.
+    title(protocol): what the values are, for the heading of that table.
+    compare(groups, horizons_ms, protocol, numbers): ``posecast report``'s (header, rows) over runs.
+    report_layouts: the horizon sets (``posecast.evaluation.report.LAYOUTS``) a report prints by default.
+    legend: Markdown lines on how to read the report's tables.
+    """
+
+    rows: Callable[[dict, Protocol], tuple[list[str], list[list[str]]]]
+    title: Callable[[Protocol], str]
+    compare: Callable[[dict, tuple[int, ...], Protocol, bool], tuple[list[str], list[list]]]
+    report_layouts: tuple[str, ...]
+    legend: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class FamilyView:
+    """What ``posecast view`` shows for the family: every track as joint positions (N, T, J, 3).
+
+    truth(exp-maps (N, T, J, 3), skeleton): the data's seed or target as positions.
+    prediction(predicted, true positions, skeleton): the family's predictions (:attr:`MetricFamily.predict`)
+        as positions, the joints the model does not predict filled in.
+    units, metric: the page's legend of positions and window errors; error_joints(skeleton): the joints
+        a window's error averages over (None: the major joints).
+    """
+
+    truth: Callable[[np.ndarray, Skeleton], np.ndarray]
+    prediction: Callable[[torch.Tensor, np.ndarray, Skeleton], np.ndarray]
+    units: str
+    metric: str
+    error_joints: Callable[[Skeleton], tuple[int, ...] | None] = lambda skeleton: None
+
+
+@dataclass(frozen=True)
+class MetricFamily:
+    """One way of predicting and scoring a protocol's windows.
+
+    representation: what a baseline runs in (``"rotmat"``, ``"xyz"``); unit: of the headline error.
+    predict(forecaster, samples): the predictions of every window that ``score_windows`` takes.
+    score_windows(pred, samples): the result dict (``posecast score --json``) against the windows' truth.
+    parse(array, skeleton=, rep=, name=): one flat array of ``posecast score`` → what ``score`` takes.
+    score(pred, target, protocol=, skeleton=, actions=): the result dict from two parsed arrays.
+    tables: ``{Protocol.layout: Table}``; criteria: ``{Protocol.validation: per_frame → float}``, lower is better.
+    result_keys: the tables a result of the family holds besides ``per_frame`` (result files are checked for them).
+    curves: ``{per-frame metric: axis label}`` of the report's error curves; pck: whether it draws PCK curves.
+    """
+
+    name: str
+    description: str
+    representation: str
+    unit: str
+    predict: Callable[[Forecaster, ProtocolSamples], torch.Tensor]
+    score_windows: Callable[[torch.Tensor, ProtocolSamples], dict]
+    parse: Callable[..., torch.Tensor]
+    score: Callable[..., dict]
+    tables: Mapping[str, Table]
+    criteria: Mapping[str, Callable[[Mapping], float]]
+    result_keys: tuple[str, ...]
+    curves: Mapping[str, str]
+    view: FamilyView
+    pck: bool = False
+
+
+FAMILIES: dict[str, MetricFamily] = {}
+
+
+def register_family(family: MetricFamily) -> MetricFamily:
+    """Add ``family`` to the registry; a second family of the same name is an error."""
+    if family.name in FAMILIES:
+        raise ValueError(f"metric family {family.name!r} is already registered")
+    FAMILIES[family.name] = family
+    return family
+
+
+def get_family(name: str) -> MetricFamily:
+    """The registered family ``name``."""
+    try:
+        return FAMILIES[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown metric family {name!r}; expected one of {', '.join(FAMILIES)}") from None
+
+
+def _seed(samples: ProtocolSamples) -> torch.Tensor:
+    return torch.from_numpy(np.ascontiguousarray(samples.seed, dtype=np.float32))
+
+
+def _rotmat(expmap: np.ndarray) -> torch.Tensor:
+    return expmap_to_rotmat(torch.as_tensor(expmap, dtype=torch.float64))
+
+
+# ------------------------------------------------------------------------------------ rotations
+
+
+def _predict_rotations(forecaster: Forecaster, samples: ProtocolSamples) -> torch.Tensor:
+    if forecaster.rep == "xyz":
+        positions = [p for p in PROTOCOLS.values() if p.family.representation == "xyz"]
+        raise InputError(
+            f"a positions (xyz) model cannot be scored with the rotation protocol {samples.protocol.name}; "
+            f"use a positions protocol ({', '.join(p.name for p in positions)})"
+        )
+    return forecaster.predict(_seed(samples), samples.target.shape[1]).to(torch.float64)
+
+
+def _score_rotation_windows(pred: torch.Tensor, samples: ProtocolSamples) -> dict:
+    skeleton = samples.scoring_skeleton()
+    return score_rotations(
+        pred,
+        _rotmat(samples.target[..., list(skeleton.major_joints), :]),
+        protocol=samples.protocol,
+        skeleton=skeleton,
+        actions=samples.actions,
+        seed=_rotmat(samples.seed),
+    )
+
+
+def _parse_rotations(x, *, skeleton: Skeleton, rep: str | None, name: str) -> torch.Tensor:
+    return to_local_rotations(x, skeleton=skeleton, rep=rep, name=name)
+
+
+def _score_rotations(pred, target, *, protocol, skeleton, actions=None) -> dict:
+    return score_rotations(pred, target, protocol=protocol, skeleton=skeleton, actions=actions)
+
+
+def _modelled_positions(expmap: np.ndarray, skeleton: Skeleton) -> np.ndarray:
+    """Positions of the joints the models predict in thigh units; the others (SMPL: the root) at rest."""
+    return positions_of(skeleton.full_from_major(_rotmat(expmap[..., list(skeleton.major_joints), :])), skeleton)
+
+
+def _rotation_view(pred: torch.Tensor, truth: np.ndarray, skeleton: Skeleton) -> np.ndarray:
+    # projected as the metrics project it (SPEC §4): raw matrices need not be rotations
+    return positions_of(skeleton.full_from_major(project_to_rotation(pred)), skeleton)
+
+
+_UNTIL = Table(
+    rows=until_rows,
+    title=lambda protocol: "values until t (sums; PCK as AUC)",
+    compare=until_comparison,
+    report_layouts=("short", "long"),
+    legend=UNTIL_LEGEND,
+)
+_PER_ACTION = Table(
+    rows=per_action_rows,
+    title=lambda protocol: "per-frame Euler error (rad) per action",
+    compare=per_action_comparison,
+    report_layouts=("h36m",),
+    legend=PER_ACTION_LEGEND,
+)
+
+# protocol: SPEC §4 — the rotation metrics (with the tables of SPEC §5), scored on local rotations.
+ROTATION = register_family(
+    MetricFamily(
+        name="rotation",
+        description="Euler, joint-angle, positional error and PCK of local rotations (SPEC §4)",
+        representation="rotmat",
+        unit="rad",
+        predict=_predict_rotations,
+        score_windows=_score_rotation_windows,
+        parse=_parse_rotations,
+        score=_score_rotations,
+        tables={"until": _UNTIL, "per_action": _PER_ACTION},
+        criteria={
+            # protocol: SPEC §4 — "until t" sums per-frame means (AMASS: the first frames' joint angle, SPEC §6)
+            "joint_angle_sum": lambda per_frame: float(np.sum(per_frame["joint_angle"])),
+            "euler_mean": lambda per_frame: float(np.mean(per_frame["euler"])),
+        },
+        result_keys=("until",),
+        curves={
+            "euler": "Euler angle error (rad)",
+            "joint_angle": "joint angle error (rad)",
+            "positional": "positional error (thigh units)",
+        },
+        pck=True,
+        view=FamilyView(
+            truth=_modelled_positions, prediction=_rotation_view, units="thigh units", metric=POSITIONAL_METRIC
+        ),
+    )
+)
+
+
+# ------------------------------------------------------------------------------------ positions
+
+
+def _predict_positions(forecaster: Forecaster, samples: ProtocolSamples) -> torch.Tensor:
+    return forecaster.predict_positions(_seed(samples), samples.target.shape[1]).to(torch.float64)
+
+
+def _score_position_windows(pred: torch.Tensor, samples: ProtocolSamples) -> dict:
+    skeleton = samples.scoring_skeleton()
+    # protocol: SPEC §7, §9 — ground truth by FK of every joint in mm, root position and rotation removed.
+    target = skeleton.positions_mm(_rotmat(samples.target))
+    return score_positions(pred, target, protocol=samples.protocol, skeleton=skeleton, actions=samples.actions)
+
+
+def _parse_positions(x, *, skeleton: Skeleton, rep: str | None, name: str) -> torch.Tensor:
+    return to_positions(x, skeleton=skeleton, name=name)  # positions have no representation to choose
+
+
+def _positions_mm(expmap: np.ndarray, skeleton: Skeleton) -> np.ndarray:
+    """Positions in mm as the MPJPE protocols score them (SPEC §7)."""
+    return skeleton.positions_mm(_rotmat(expmap)).numpy()
+
+
+def _positions_view(pred: torch.Tensor, truth: np.ndarray, skeleton: Skeleton) -> np.ndarray:
+    # the joints a model does not predict are taken from the truth, as they are scored (exact)
+    full = truth.copy()
+    joints = list(skeleton.position_joints) if pred.shape[-2] != skeleton.num_joints else slice(None)
+    full[..., joints, :] = pred.numpy()
+    return full
+
+
+def _mpjpe_title(protocol: Protocol) -> str:
+    return f"MPJPE ({protocol.family.unit}, all {get_skeleton(protocol.skeleton).num_joints} joints) per action"
+
+
+# protocol: SPEC §7, §9 — MPJPE of joint positions in mm, one row per action and their average.
+MPJPE = register_family(
+    MetricFamily(
+        name="mpjpe",
+        description="MPJPE of joint positions in mm, root position and rotation removed (SPEC §7, §9)",
+        representation="xyz",
+        unit="mm",
+        predict=_predict_positions,
+        score_windows=_score_position_windows,
+        parse=_parse_positions,
+        score=score_positions,
+        tables={"mpjpe": Table(rows=mpjpe_rows, title=_mpjpe_title, compare=mpjpe_comparison, report_layouts=("3d",))},
+        criteria={"mpjpe_mean": lambda per_frame: float(np.mean(per_frame["mpjpe"]))},
+        result_keys=("average",),
+        curves={"mpjpe": "MPJPE (mm)"},
+        view=FamilyView(
+            truth=_positions_mm,
+            prediction=_positions_view,
+            units="mm",
+            metric=MPJPE_METRIC,
+            error_joints=lambda skeleton: tuple(skeleton.position_joints),
+        ),
+    )
+)
