@@ -33,7 +33,7 @@ from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import Skeleton, get_skeleton
 from posecast.viz.view import MPJPE_METRIC, POSITIONAL_METRIC, positions_of
 
-__all__ = ["MetricFamily", "Table", "FamilyView", "FAMILIES", "register_family", "get_family", "ROTATION", "MPJPE"]
+__all__ = ["MetricFamily", "Table", "FamilyView", "FAMILIES", "register_family", "ROTATION", "MPJPE"]
 
 
 @dataclass(frozen=True)
@@ -111,14 +111,6 @@ def register_family(family: MetricFamily) -> MetricFamily:
         raise ValueError(f"metric family {family.name!r} is already registered")
     FAMILIES[family.name] = family
     return family
-
-
-def get_family(name: str) -> MetricFamily:
-    """The registered family ``name``."""
-    try:
-        return FAMILIES[name]
-    except (KeyError, TypeError):
-        raise ValueError(f"unknown metric family {name!r}; expected one of {', '.join(FAMILIES)}") from None
 
 
 def _seed(samples: ProtocolSamples) -> torch.Tensor:

@@ -186,31 +186,24 @@ _AMASS = dict(
     validation="joint_angle_sum",
     validation_frames=24,
 )
+# the scoring that H3.6M's and CMU's protocols share: Euler error per action (Table 6), or MPJPE per action
+_PER_ACTION_EULER = dict(
+    metric="rotation", layout="per_action", validation="euler_mean", horizons=(2, 4, 8, 10, 14, 25)
+)
+_PER_ACTION_MPJPE = dict(metric="mpjpe", layout="mpjpe", validation="mpjpe_mean")
 _H36M_FRAMES = (1, 3, 7, 9, 13, 24)  # protocol: SPEC §5 — 80, 160, 320, 400, 560, 1000 ms
+_H36M = dict(dataset="h36m", skeleton="h36m", fps=25.0, sampler="srnn", target_frames=25)
 _H36M_SRNN = dict(
-    dataset="h36m",
-    skeleton="h36m",
-    fps=25.0,
-    sampler="srnn",
+    _H36M,
+    **_PER_ACTION_EULER,
     seed_frames=50,
-    target_frames=25,
-    metric="rotation",
-    layout="per_action",
     euler="martinez",
-    horizons=(2, 4, 8, 10, 14, 25),
     report_frames=_H36M_FRAMES,
-    validation="euler_mean",
     subjects={"train": (1, 6, 7, 8, 9, 11), "validation": (5,), "test": (5,)},
 )
 _H36M_3D = dict(
-    dataset="h36m",
-    skeleton="h36m",
-    fps=25.0,
-    sampler="srnn",
-    target_frames=25,
-    metric="mpjpe",
-    layout="mpjpe",
-    validation="mpjpe_mean",
+    _H36M,
+    **_PER_ACTION_MPJPE,
     validation_rounds=4,
     report_frames=(1, 3, 7, 9, 13, 17, 21, 24),  # 80, 160, 320, 400, 560, 720, 880, 1000 ms
     # protocol: SPEC §7 — train on 1, 6, 7, 8, 9; validate on 11 (HisRepItself); test on 5.
@@ -270,11 +263,8 @@ _BUILT_IN = (
         name="cmu-euler-8",
         description="CMU-Mocap Euler error (Li et al.), 8 windows per action",
         seed_frames=50,
-        metric="rotation",
-        layout="per_action",
         euler="li",
-        horizons=(2, 4, 8, 10, 14, 25),
-        validation="euler_mean",
+        **_PER_ACTION_EULER,
         **_CMU,
     ),
     # protocol: SPEC §9 — LTD's MPJPE on the same windows, 10 input frames.
@@ -282,9 +272,7 @@ _BUILT_IN = (
         name="cmu-3d-8",
         description="CMU-Mocap MPJPE (LTD units), 8 windows per action, 10 input frames",
         seed_frames=10,
-        metric="mpjpe",
-        layout="mpjpe",
-        validation="mpjpe_mean",
+        **_PER_ACTION_MPJPE,
         **_CMU,
     ),
 )
