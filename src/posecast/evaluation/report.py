@@ -15,7 +15,7 @@ import numpy as np
 
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
-from posecast.evaluation.tables import render_table
+from posecast.evaluation.tables import UNTIL_METRICS, render_table
 from posecast.fileio import atomic_write_text
 
 __all__ = [
@@ -32,7 +32,6 @@ __all__ = [
     "PER_ACTION_LEGEND",
 ]
 
-METRICS = (("euler", "Euler"), ("joint_angle", "Joint angle"), ("positional", "Positional"), ("auc", "PCK (AUC)"))
 
 #: horizons (ms) of each layout.
 LAYOUTS = {
@@ -198,12 +197,11 @@ def until_comparison(
 ) -> tuple[list[str], list[list]]:
     """One row per group, columns metric × horizon: the values until t, mean ± std over seeds."""
     frames = [round(m * protocol.fps / 1000) for m in ms]
-    header = ["model", *(f"{name} {m}" for _, name in METRICS for m in ms)]
+    header = ["model", *(f"{name} {m}" for name, _ in UNTIL_METRICS.values() for m in ms)]
     rows = []
     for label, runs in groups.items():
         cells = []
-        for metric, _ in METRICS:
-            digits = 2 if metric in ("euler", "auc") else 3
+        for metric, (_, digits) in UNTIL_METRICS.items():
             cells += [_cell([_until_value(r.result, f, metric) for r in runs], digits, numbers) for f in frames]
         rows.append([label, *cells])
     return header, rows

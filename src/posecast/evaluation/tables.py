@@ -11,9 +11,23 @@ from __future__ import annotations
 
 from posecast.evaluation.protocols import Protocol, get_protocol
 
-__all__ = ["result_table", "render_table", "format_result", "until_rows", "per_action_rows", "mpjpe_rows"]
+__all__ = [
+    "result_table",
+    "render_table",
+    "format_result",
+    "UNTIL_METRICS",
+    "until_rows",
+    "per_action_rows",
+    "mpjpe_rows",
+]
 
-METRIC_LABELS = {"euler": "Euler", "joint_angle": "Joint angle", "positional": "Positional", "auc": "PCK (AUC)"}
+#: the metrics of the "until" tables (SPEC §4): their row or column names and printed decimals
+UNTIL_METRICS = {
+    "euler": ("Euler", 2),
+    "joint_angle": ("Joint angle", 3),
+    "positional": ("Positional", 3),
+    "auc": ("PCK (AUC)", 2),
+}
 
 
 def _ms(frames: float, fps: float) -> str:
@@ -50,8 +64,7 @@ def until_rows(result: dict, protocol: Protocol) -> tuple[list[str], list[list[s
     horizons = [int(h) for h in result["until"]]
     header = ["milliseconds", *(_ms(h, protocol.fps) for h in horizons)]
     rows = []
-    for metric, label in METRIC_LABELS.items():
-        digits = 2 if metric in ("euler", "auc") else 3
+    for metric, (label, digits) in UNTIL_METRICS.items():
         rows.append([label, *(f"{result['until'][str(h)][metric]:.{digits}f}" for h in horizons)])
     return header, rows
 
