@@ -31,7 +31,7 @@ from posecast.evaluation.tables import mpjpe_rows, per_action_rows, until_rows
 from posecast.forecaster import Forecaster
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import Skeleton, get_skeleton
-from posecast.viz.view import MPJPE_METRIC, POSITIONAL_METRIC, positions_of
+from posecast.viz.view import POSITIONAL_METRIC, positions_of
 
 __all__ = ["MetricFamily", "Table", "FamilyView", "FAMILIES", "register_family", "ROTATION", "MPJPE"]
 
@@ -264,7 +264,7 @@ MPJPE = register_family(
             truth=_positions_mm,
             prediction=_positions_view,
             units="mm",
-            metric=MPJPE_METRIC,
+            metric="MPJPE (SPEC §7): joint distance in mm, root position and rotation removed",
             error_joints=lambda skeleton: tuple(skeleton.position_joints),
         ),
     )

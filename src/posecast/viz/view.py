@@ -48,13 +48,10 @@ __all__ = [
     "serve_view",
     "view_url",
     "POSITIONAL_METRIC",
-    "MPJPE_METRIC",
 ]
 
 #: what the window errors and joint colours measure (the ``positional`` metric of SPEC §4, per frame)
 POSITIONAL_METRIC = "positional error (SPEC §4): joint distance after forward kinematics, root at the origin"
-#: the same for the 3D protocols, in mm
-MPJPE_METRIC = "MPJPE (SPEC §7): joint distance in mm, root position and rotation removed"
 #: largest int16 value of the quantization (positions beyond it are clipped)
 _QMAX = 32000
 #: the colour scale of the per-joint errors ends at this quantile of all of them, so that one
