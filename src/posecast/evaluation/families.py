@@ -146,14 +146,6 @@ def _score_rotation_windows(pred: torch.Tensor, samples: ProtocolSamples) -> dic
     )
 
 
-def _parse_rotations(x, *, skeleton: Skeleton, rep: str | None, name: str) -> torch.Tensor:
-    return to_local_rotations(x, skeleton=skeleton, rep=rep, name=name)
-
-
-def _score_rotations(pred, target, *, protocol, skeleton, actions=None) -> dict:
-    return score_rotations(pred, target, protocol=protocol, skeleton=skeleton, actions=actions)
-
-
 def _modelled_positions(expmap: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     """Positions of the joints the models predict in thigh units; the others (SMPL: the root) at rest."""
     return positions_of(skeleton.full_from_major(_rotmat(expmap[..., list(skeleton.major_joints), :])), skeleton)
@@ -188,8 +180,8 @@ ROTATION = register_family(
         unit="rad",
         predict=_predict_rotations,
         score_windows=_score_rotation_windows,
-        parse=_parse_rotations,
-        score=_score_rotations,
+        parse=to_local_rotations,
+        score=score_rotations,
         tables={"until": _UNTIL, "per_action": _PER_ACTION},
         criteria={
             # protocol: SPEC §4 — "until t" sums per-frame means (AMASS: the first frames' joint angle, SPEC §6)
