@@ -14,11 +14,12 @@ import pytest
 import torch
 
 from posecast.cli import main
+from posecast.errors import InputError
 from posecast.evaluation import FAMILIES, get_protocol, list_protocols, register_family, register_protocol, score
 from posecast.evaluation.families import MPJPE
 from posecast.evaluation.protocols import PROTOCOLS
 from posecast.evaluation.report import LAYOUTS
-from posecast.evaluation.runner import baseline_forecaster
+from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.evaluation.viewer import forecasters_view_set
 from posecast.rotations import REPRESENTATION_SIZES
@@ -173,3 +174,15 @@ def test_a_new_family_is_one_entry(centimetres_protocol, small_h36m_store, tmp_p
         torch.tensor(shifted["per_frame"]["mpjpe22"], dtype=torch.float64),
         torch.full((4,), np.sqrt(300) / 10, dtype=torch.float64),
     )
+
+
+def test_a_positions_model_on_a_rotation_protocol_names_the_positions_protocols(small_h36m_store):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        samples = protocol_samples(small_h36m_store, "h36m-srnn")
+    xyz = baseline_forecaster("zero-velocity", skeleton=get_skeleton("h36m"), protocol="h36m-3d-8")
+    positions = [p for p in list_protocols() if get_protocol(p).family.representation == "xyz"]
+    with pytest.raises(
+        InputError, match=f"rotation protocol h36m-srnn; use a positions protocol \\({', '.join(positions)}\\)"
+    ):
+        evaluate_samples(xyz, samples)
