@@ -79,7 +79,8 @@ def test_error_curves_carry_the_family_labels(name):
 
 def test_no_module_branches_on_a_family_or_layout_name():
     """The family is asked, not named: no `metric == "..."` / `layout == "..."` tests outside the registries."""
-    branch = re.compile(r"\.(metric|layout|validation|criterion)\s*[!=]=\s*[\"']")
+    # a protocol's fields, reached as `protocol.`/`proto.`/`samples.protocol.` (a render style's layout is not one)
+    branch = re.compile(r"(proto\w*|\)|self)\.(metric|layout|validation|criterion)\s*[!=]=\s*[\"']")
     found = [
         f"{path.relative_to(SRC)}:{n}"
         for path in sorted(SRC.rglob("*.py"))

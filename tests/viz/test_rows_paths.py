@@ -3,12 +3,14 @@ exports and views as it scores — each path draws the rotations ``posecast scor
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
 
 import posecast.data.formats.bvh as bvh
-import posecast.evaluation.scoring as scoring
+import posecast.evaluation.families as families
 import posecast.evaluation.viewer as viewer
 import posecast.viz.render as render
 from posecast.cli import main
@@ -18,6 +20,18 @@ from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, get_skeleton
 
 _SAMPLE = 1
+
+
+def _spy_family_score(monkeypatch, name: str) -> list:
+    """Record the arguments of every call of metric family ``name``'s ``score`` (which still scores)."""
+    calls, real = [], families.FAMILIES[name]
+
+    def score(*args, **kwargs):
+        calls.append((args, kwargs))
+        return real.score(*args, **kwargs)
+
+    monkeypatch.setitem(families.FAMILIES, name, dataclasses.replace(real, score=score))
+    return calls
 
 
 def _spy(monkeypatch, module, name: str) -> list:
@@ -47,7 +61,7 @@ def test_raw_rows_render_export_and_view_as_they_score(tmp_path, monkeypatch, na
     np.savez(path, pred=pred, target=target, seed=rows(4))
     assert pred.shape[-1] == 3 + 3 * skel.num_joints
 
-    scored = _spy(monkeypatch, scoring, "score_rotations")
+    scored = _spy_family_score(monkeypatch, "rotation")  # what `posecast score` runs on these rows
     protocol = default_protocol(name).name
     assert main(["score", "--protocol", protocol, "--pred", str(path), "--json", str(tmp_path / "s.json")]) == 0
     (score_pred, score_target), options = scored[0]
