@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from posecast.data.formats import parse_h36m_name, read_amass, read_cmu, read_h36m, read_h36m_rows, read_motion
+from posecast.data.datasets import read_motion
+from posecast.data.formats import parse_h36m_name, read_amass, read_cmu, read_h36m, read_h36m_rows
 from posecast.errors import InputError
 
 

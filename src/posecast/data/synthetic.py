@@ -21,10 +21,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from posecast.data.datasets import Dataset, register_dataset
 from posecast.data.motion import Motion
 from posecast.data.store import MotionStore, StoreWriter
 
-__all__ = ["SYNTHETIC_KINDS", "generate", "generate_one", "write_synthetic_store"]
+__all__ = ["SYNTHETIC", "SYNTHETIC_KINDS", "generate", "generate_one", "write_synthetic_store"]
 
 SYNTHETIC_KINDS = ("walk", "run", "arm_swing", "turn")
 
@@ -163,6 +164,19 @@ def generate(
     ]
 
 
+#: generated, not read: no reader, no raw files (``--data synthetic`` or :func:`write_synthetic_store`).
+SYNTHETIC = register_dataset(
+    Dataset(
+        name="synthetic",
+        reader=None,
+        skeleton="smpl",
+        fps=60.0,
+        source_fps=60.0,
+        description="procedural SMPL motion (walk, run, arm swing, turn): posecast demo, --data synthetic",
+    )
+)
+
+
 def write_synthetic_store(
     out_dir: str | Path, num_sequences: int = 40, seed: int = 0, length: int = 600, *, fps: float = 60.0
 ) -> MotionStore:
@@ -174,7 +188,7 @@ def write_synthetic_store(
     if num_sequences < 3:
         raise ValueError(f"a synthetic store needs at least 3 sequences (train, validation, test), got {num_sequences}")
     n_hold = max(1, round(0.1 * num_sequences))
-    with StoreWriter(out_dir, dataset="synthetic", skeleton="smpl", fps=fps) as writer:
+    with StoreWriter(out_dir, dataset=SYNTHETIC.name, skeleton=SYNTHETIC.skeleton, fps=fps) as writer:
         for i in range(num_sequences):
             split = (
                 "test" if i >= num_sequences - n_hold else "validation" if i >= num_sequences - 2 * n_hold else "train"

@@ -2,10 +2,9 @@
 
 Both come out as a :class:`Clip`: local rotation matrices of every joint of a skeleton, per track.
 
-- Motion files (format detected from the suffix and the layout): ``.bvh`` (any hierarchy);
-  H3.6M rows (``.txt``/``.csv``/``.npz`` key ``expmap``, 99 values a frame); AMASS (``.npz`` key
-  ``poses``, or ``.txt`` with 66 values a frame); CMU (117 values a frame; read, but posecast has
-  no CMU skeleton to draw it with). Readers are those of :mod:`posecast.data.formats`.
+- Motion files of any registered dataset (``posecast list datasets``): the format is the
+  :class:`~posecast.data.datasets.Layout` that matches the file's suffix, ``.npz`` array and values
+  a frame, read by that dataset's reader (:mod:`posecast.data.datasets`).
 - Predictions files: the ``posecast score`` layout, an ``.npz`` with ``pred`` and ``target``
   (N, T, F) and optionally ``seed`` (N, Ts, F), F = K·D (major joints), J·D (all joints) or, for
   H3.6M exp-maps, Martinez's 99 columns; D from ``rep`` (rotmat 9, quat 4, expmap 3).
@@ -19,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from posecast.data.formats import read_amass, read_cmu, read_h36m, read_h36m_rows
-from posecast.data.formats.bvh import BvhMotion, read_bvh
+from posecast.data.datasets import TEXT_SUFFIXES, dataset_fps, layouts_line, matching_datasets
+from posecast.data.formats.bvh import BvhMotion
 from posecast.data.motion import Motion
 from posecast.errors import InputError, require_file
 from posecast.rotations import REPRESENTATION_SIZES, convert, expmap_to_rotmat, project_to_rotation
@@ -33,11 +32,7 @@ __all__ = [
     "motion_clip",
     "prediction_clip",
     "flat_to_rotations",
-    "DEFAULT_FPS",
 ]
-
-#: frame rate of a predictions file, which does not store one (the protocols' rates, SPEC §5).
-DEFAULT_FPS = {"smpl": 60.0, "h36m": 25.0, "cmu": 60.0}
 
 
 @dataclass
@@ -88,49 +83,43 @@ def _text_columns(path: Path) -> int:
 
 
 def read_motion_file(path: str | Path) -> Motion:
-    """Read any supported motion file → :class:`Motion` (a :class:`BvhMotion` for ``.bvh``)."""
+    """Read a motion file of any registered dataset layout → :class:`Motion` (a :class:`BvhMotion` for ``.bvh``).
+
+    Where a layout's ``.npz`` array is there but holds another shape, that dataset's reader says what is wrong.
+    """
     path = Path(path)
     require_file(path)
     suffix = path.suffix.lower()
-    if suffix == ".bvh":
-        return read_bvh(path)
     if suffix == ".npz":
-        keys = _npz_keys(path)
-        if "pred" in keys:
+        columns = _npz_columns(path)
+        if "pred" in columns:
             raise InputError(f"{path}: a predictions file; render one sample of it with --sample")
-        if "poses" in keys:
-            return read_amass(path)
-        if "expmap" in keys:
-            with np.load(path, allow_pickle=False) as archive:
-                shape = archive["expmap"].shape if "expmap" in archive.files else ()
-            if len(shape) != 2:
-                raise InputError(f"{path}: 'expmap' must be a (T, 99 or 117) table, got shape {shape}")
-            return _read_rows(path, shape[-1])
-        raise InputError(f"{path}: no 'poses', 'expmap' or 'pred' array (has {sorted(keys)})")
-    if suffix in (".txt", ".csv"):
+        found = [d for key, c in columns.items() for d in matching_datasets(suffix, key=key, columns=c)]
+        found = found or [d for key in columns for d in matching_datasets(suffix, key=key, columns=None)]
+        if not found:
+            raise InputError(
+                f"{path}: no array of a registered dataset layout (has {sorted(columns)}; {layouts_line()})"
+            )
+    elif suffix in TEXT_SUFFIXES:
         columns = _text_columns(path)
-        return read_amass(path) if columns == 66 else _read_rows(path, columns)
-    raise InputError(f"{path}: unsupported file type {suffix!r} (expected .bvh, .npz, .txt or .csv)")
+        found = matching_datasets(suffix, columns=columns)
+        if not found:
+            raise InputError(f"{path}: {columns} values a frame match no registered dataset ({layouts_line()})")
+    else:
+        found = matching_datasets(suffix)
+        if not found:
+            raise InputError(f"{path}: unsupported file type {suffix!r} (expected a layout of {layouts_line()})")
+    return found[0].reader(path)
 
 
-def _read_rows(path: Path, columns: int) -> Motion:
-    if columns == 117:
-        return read_cmu(path)
-    if columns != 99:
-        raise InputError(f"{path}: {columns} values a frame is neither H3.6M (99) nor CMU (117)")
+def _npz_columns(path: Path) -> dict[str, int | None]:
+    """``{array: values a frame}`` of an ``.npz`` (None for an array that is not a (T, C) table)."""
     try:
-        return read_h36m(path)
-    except InputError as err:
-        if "not an H3.6M file name" not in str(err):
-            raise
-    rows = read_h36m_rows(path)  # a file outside the S{subject}/{action}_{sub} naming scheme
-    return Motion(
-        expmap=rows[:, 3:].reshape(len(rows), 32, 3),
-        trans=rows[:, :3],
-        fps=25.0,
-        skeleton="h36m",
-        meta={"source": str(path)},
-    )
+        with np.load(path, allow_pickle=False) as archive:
+            shapes = {key: archive[key].shape for key in archive.files}
+    except Exception as err:  # BadZipFile, OSError, ValueError (pickled content)
+        raise InputError(f"{path}: cannot read npz archive: {err}") from None
+    return {key: shape[1] if len(shape) == 2 else None for key, shape in shapes.items()}
 
 
 def _skeleton_of(motion: Motion, where: str) -> Skeleton:
@@ -224,4 +213,4 @@ def prediction_clip(path: str | Path, *, skeleton: str, rep: str, sample: int = 
     tracks = {"prediction": rot["pred"]}
     if "target" in rot:
         tracks["ground truth"] = rot["target"]
-    return Clip(skeleton=skel, fps=fps or DEFAULT_FPS[skeleton], tracks=tracks, seed=rot.get("seed"), source=str(path))
+    return Clip(skeleton=skel, fps=fps or dataset_fps(skeleton), tracks=tracks, seed=rot.get("seed"), source=str(path))

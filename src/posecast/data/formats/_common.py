@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
+from posecast.data.datasets import TEXT_SUFFIXES
 from posecast.errors import InputError, require_file
 
 __all__ = ["read_table", "check_finite", "TEXT_SUFFIXES", "NPZ_SUFFIXES"]
 
-TEXT_SUFFIXES = (".txt", ".csv")
 NPZ_SUFFIXES = (".npz",)
 
 

@@ -22,15 +22,25 @@ from pathlib import Path
 
 import numpy as np
 
+from posecast.data.datasets import Dataset, Layout, register_dataset
 from posecast.data.formats._common import NPZ_SUFFIXES, check_finite, read_table
 from posecast.data.motion import Motion
 from posecast.data.resampling import resample_motion
 from posecast.errors import InputError, require_file
 
-__all__ = ["AMASS_FPS", "AMASS_DEFAULT_SOURCE_FPS", "SMPL_NUM_JOINTS", "BODY_JOINTS", "read_amass"]
+__all__ = [
+    "AMASS",
+    "AMASS_MIN_FRAMES",
+    "AMASS_FPS",
+    "AMASS_DEFAULT_SOURCE_FPS",
+    "SMPL_NUM_JOINTS",
+    "BODY_JOINTS",
+    "read_amass",
+]
 
 AMASS_FPS = 60.0  # SPEC §1: the protocol's frame rate
 AMASS_DEFAULT_SOURCE_FPS = 120.0  # ACCAD's capture rate, for files that do not store one
+AMASS_MIN_FRAMES = 180  # protocol: SPEC §1 — SPL drops AMASS sequences shorter than 180 frames at 60 fps
 SMPL_NUM_JOINTS = 24
 BODY_JOINTS = 22  # SMPL joints 0–21
 _POSE_WIDTHS = (66, 72, 156, 165)  # body only, SMPL, SMPL-H, SMPL-X
@@ -87,7 +97,8 @@ def _read_official(path: Path) -> tuple[np.ndarray, dict]:
     if poses.ndim != 2 or poses.shape[0] == 0:
         raise InputError(f"{path}: 'poses' must be a (T, C) table with T > 0, got shape {poses.shape}")
     if poses.shape[1] not in _POSE_WIDTHS:
-        raise InputError(f"{path}: expected 66, 72, 156 or 165 values a frame in 'poses', got {poses.shape[1]}")
+        want = ", ".join(map(str, _POSE_WIDTHS[:-1])) + f" or {_POSE_WIDTHS[-1]}"
+        raise InputError(f"{path}: expected {want} values a frame in 'poses', got {poses.shape[1]}")
     poses = np.ascontiguousarray(poses, dtype=np.float32)
     check_finite(poses, where=path)
     if "trans" in fields:
@@ -119,3 +130,27 @@ def read_amass(path: str | Path, *, fps: float | None = None, target_fps: float 
     meta.update({k: v for k, v in fields.items() if k in ("gender", "betas")})
     motion = Motion(expmap=expmap, trans=fields.get("trans"), fps=source_fps, skeleton="smpl", meta=meta)
     return motion if target_fps is None else resample_motion(motion, target_fps)
+
+
+def _read_for_store(path: str | Path, *, source_fps: float | None = None) -> Motion:
+    return read_amass(path, fps=source_fps)
+
+
+AMASS = register_dataset(
+    Dataset(
+        name="amass",
+        reader=_read_for_store,
+        skeleton="smpl",
+        fps=AMASS_FPS,
+        source_fps=None,  # each archive's mocap_framerate; AMASS_DEFAULT_SOURCE_FPS where it has none
+        layouts=(
+            Layout(BODY_JOINTS * 3, key="poses"),
+            *(Layout(width, key="poses", suffixes=NPZ_SUFFIXES) for width in _POSE_WIDTHS[1:]),
+        ),
+        record=lambda motion: {"subject": Path(motion.meta["source"]).parent.name},
+        min_frames=AMASS_MIN_FRAMES,
+        options=("splits", "source_fps"),
+        description="AMASS SMPL(-H/-X) axis-angle archives (npz key 'poses') or 66-column body copies; "
+        "resampled to 60 fps",
+    )
+)

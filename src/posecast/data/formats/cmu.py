@@ -17,10 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
+from posecast.data.datasets import Dataset, Layout, register_dataset
 from posecast.data.formats._common import read_table
 from posecast.data.motion import Motion
+from posecast.data.splits import hash_split
 
-__all__ = ["CMU_FPS", "CMU_COLUMNS", "CMU_NUM_JOINTS", "CMU_ACTIONS", "read_cmu_rows", "read_cmu"]
+__all__ = ["CMU", "CMU_FPS", "CMU_COLUMNS", "CMU_NUM_JOINTS", "CMU_ACTIONS", "read_cmu_rows", "read_cmu"]
 
 #: the 8 benchmark actions of Li et al.'s split (SPEC §9), one test file ``{action}_1`` each.
 CMU_ACTIONS = (
@@ -50,13 +52,15 @@ def read_cmu(path: str | Path, *, downsample: bool = True) -> Motion:
     """Read one CMU file (``.txt`` or ``.npz``) → :class:`Motion` (T, 38, 3), ``skeleton="cmu"``.
 
     ``meta``: action (the parent folder), split (``train``/``test`` when the grandparent folder
-    is one of them), name ``{action}/{stem}``, source, source_fps.
+    is one of them), name ``{action}/{stem}``, subaction (the stem's number, else None), source, source_fps.
     """
     path = Path(path)
     rows = read_cmu_rows(path, downsample=downsample)
     split = path.parent.parent.name if path.parent.parent.name in ("train", "test") else None
+    number = path.stem.rsplit("_", 1)[-1]
     meta = {
         "action": path.parent.name,
+        "subaction": int(number) if number.isdigit() else None,
         "split": split,
         "name": f"{path.parent.name}/{path.stem}",
         "source": str(path),
@@ -66,3 +70,24 @@ def read_cmu(path: str | Path, *, downsample: bool = True) -> Motion:
     return Motion(
         expmap=expmap, trans=rows[:, :3], fps=CMU_FPS / 2 if downsample else CMU_FPS, skeleton="cmu", meta=meta
     )
+
+
+def _split(motion: Motion, rel: str, seed: int) -> str:
+    # Outside train/test folders: a train/test hash split (validation reuses test, as for H3.6M).
+    return motion.meta["split"] or hash_split(rel, seed=seed, fractions=(0.9, 0.0, 0.1))
+
+
+CMU = register_dataset(
+    Dataset(
+        name="cmu",
+        reader=read_cmu,
+        skeleton="cmu",
+        fps=CMU_FPS / 2,
+        source_fps=CMU_FPS,
+        layouts=(Layout(CMU_COLUMNS, key="expmap"),),
+        split_aliases={"validation": "test"},  # protocol: SPEC §1 — validation reuses test, as for H3.6M
+        split=_split,
+        record=lambda motion: {key: motion.meta[key] for key in ("action", "subaction")},
+        description="CMU mocap exp-map rows of Li et al., {train,test}/{action}/{action}_{n}.txt",
+    )
+)

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from posecast.data.datasets import Dataset, Layout, register_dataset
 from posecast.data.formats._common import read_table
 from posecast.data.motion import Motion
 from posecast.errors import InputError
@@ -31,6 +32,7 @@ __all__ = [
     "H36M_COLUMNS",
     "H36M_TRAIN_SUBJECTS",
     "H36M_TEST_SUBJECTS",
+    "H36M",
     "parse_h36m_name",
     "read_h36m_rows",
     "read_h36m",
@@ -93,12 +95,48 @@ def read_h36m(path: str | Path, *, downsample: bool = True) -> Motion:
     """Read one H3.6M file (``.txt`` or ``.npz`` copy) → :class:`Motion` on the ``h36m`` skeleton.
 
     ``expmap`` (T, 32, 3) = columns 3–98, ``trans`` (T, 3) = columns 0–2, fps 25 (50 without
-    ``downsample``). ``meta``: subject, action, subaction, name, source, source_fps.
+    ``downsample``). ``meta``: source, source_fps, and for a file named ``S{subject}/{action}_{sub}``
+    subject, action, subaction, name (other names are read too: ``prepare`` needs the subject, not ``view``).
     """
-    info = parse_h36m_name(path)
+    try:
+        info = parse_h36m_name(path)
+    except InputError as err:
+        if "not an H3.6M file name" not in str(err):
+            raise
+        info = {}
     rows = read_h36m_rows(path, downsample=downsample)
     expmap = rows[:, 3:].reshape(len(rows), H36M_NUM_JOINTS, 3)
     meta = {**info, "source": str(path), "source_fps": H36M_FPS}
     return Motion(
         expmap=expmap, trans=rows[:, :3], fps=H36M_FPS / 2 if downsample else H36M_FPS, skeleton="h36m", meta=meta
     )
+
+
+def _split(motion: Motion, rel: str, seed: int) -> str:
+    subject = parse_h36m_name(motion.meta["source"])["subject"]  # a name outside the scheme fails here
+    if subject in H36M_TRAIN_SUBJECTS:
+        return "train"
+    if subject in H36M_TEST_SUBJECTS:
+        return "test"
+    raise InputError(f"{motion.meta['source']}: subject S{subject} is neither a train nor the test subject of SPEC §1")
+
+
+def _record(motion: Motion) -> dict:
+    return {key: motion.meta[key] for key in ("name", "action", "subject", "subaction")}
+
+
+H36M = register_dataset(
+    Dataset(
+        name="h36m",
+        reader=read_h36m,
+        skeleton="h36m",
+        fps=H36M_FPS / 2,
+        source_fps=H36M_FPS,
+        layouts=(Layout(H36M_COLUMNS, key="expmap"),),
+        split_aliases={"validation": "test"},  # protocol: SPEC §1 — subject 5 tests and validates
+        split=_split,
+        record=_record,
+        description="Human3.6M exp-map rows of Martinez et al., S{subject}/{action}_{sub}.txt; "
+        "train S1, S6-S9, S11, test S5",
+    )
+)

@@ -1,0 +1,174 @@
+"""The one place dataset names live: each format module registers one :class:`Dataset` entry.
+
+An entry says everything the rest of posecast needs about a dataset: its reader, its frame rates,
+its skeleton, how its files are laid out (so ``view``/``render`` detect a file's format), how
+``prepare`` splits it and which ``prepare`` options it takes. Adding a dataset is one
+``register_dataset(Dataset(...))`` beside its reader (``tests/data/test_datasets.py`` shows it).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+from posecast.data.motion import Motion
+from posecast.errors import InputError
+
+__all__ = [
+    "Dataset",
+    "Layout",
+    "PREPARE_OPTIONS",
+    "TEXT_SUFFIXES",
+    "register_dataset",
+    "unregister_dataset",
+    "get_dataset",
+    "list_datasets",
+    "dataset_fps",
+    "matching_datasets",
+    "layouts_line",
+    "read_motion",
+]
+
+TEXT_SUFFIXES = (".txt", ".csv")
+
+#: the options of ``posecast prepare`` a dataset may take beyond ``--raw/--out/--seed`` (``Dataset.options``).
+PREPARE_OPTIONS = ("splits", "source_fps", "fps", "major_joints", "unit_joint")
+
+
+@dataclass(frozen=True)
+class Layout:
+    """One way a dataset's raw frames sit in a file.
+
+    ``columns``: values a frame (None: the file itself says, as a BVH hierarchy does); ``key``: the
+    ``.npz`` array holding the (T, columns) table (None: no ``.npz`` form); ``suffixes``: the file
+    types of this layout.
+    """
+
+    columns: int | None
+    key: str | None = None
+    suffixes: tuple[str, ...] = (*TEXT_SUFFIXES, ".npz")
+
+
+@dataclass(frozen=True)
+class Dataset:
+    """A registered dataset.
+
+    ``reader(path, **options) -> Motion`` at the protocol rate ``fps`` (``options``: the names of
+    ``options`` other than ``splits``/``fps``); ``source_fps``: the rate of the files (None: each
+    file stores its own); ``fps`` None: chosen by ``prepare --fps``. ``skeleton``: a preset name,
+    or None for files that carry their own hierarchy. ``split(motion, rel, seed) -> split``: a fixed
+    split read from the file (None: the user's ``--splits`` lists, else ``train/ validation/ test/``
+    folders, else the hash split). ``split_aliases``: splits that reuse another
+    (``{"validation": "test"}``). ``record(motion) -> dict``: store record fields (``name``, ``action``,
+    ``subject``, ``subaction``). ``min_frames``: shorter sequences are dropped. ``prepare``: a pipeline
+    of its own for ``posecast prepare`` (``prepare(raw, *, out, seed, progress, **options)``), for
+    files whose skeleton the store must record. ``reader`` None: a generated dataset, no raw files.
+    """
+
+    name: str
+    reader: Callable[..., Motion] | None
+    skeleton: str | None
+    fps: float | None
+    source_fps: float | None = None
+    layouts: tuple[Layout, ...] = ()
+    split_aliases: Mapping[str, str] = field(default_factory=dict)
+    split: Callable[[Motion, str, int], str] | None = None
+    record: Callable[[Motion], dict] | None = None
+    min_frames: int = 0
+    options: tuple[str, ...] = ()
+    prepare: Callable | None = None
+    description: str = ""
+
+    def __post_init__(self):
+        unknown = sorted(set(self.options) - set(PREPARE_OPTIONS))
+        if unknown:
+            raise ValueError(f"dataset {self.name!r}: unknown prepare options {unknown}; known {list(PREPARE_OPTIONS)}")
+
+    def describe_layouts(self) -> str:
+        """``66, 72, 156 or 165 values a frame (npz key 'poses')``; ``the file's own skeleton (.bvh)``."""
+        counts = [str(layout.columns) for layout in self.layouts if layout.columns is not None]
+        values = (", ".join(counts[:-1]) + " or " if len(counts) > 1 else "") + counts[-1] if counts else ""
+        keys = sorted({layout.key for layout in self.layouts if layout.key})
+        suffixes = sorted({s for layout in self.layouts for s in layout.suffixes} - {".npz", *TEXT_SUFFIXES})
+        where = [f"npz key {k!r}" for k in keys] + list(suffixes)
+        head = f"{values} values a frame" if values else "the file's own skeleton"
+        return head + (f" ({', '.join(where)})" if where else "")
+
+    def rate(self) -> str:
+        """``"50 -> 25"`` (file rate -> protocol rate), ``"60"``, ``"file's -> 60"``, ``"--fps (default 60)"``."""
+        source = "file's" if self.source_fps is None else f"{self.source_fps:g}"
+        if self.fps is None:
+            return f"{source} -> --fps"
+        return f"{self.fps:g}" if self.source_fps == self.fps else f"{source} -> {self.fps:g}"
+
+
+_DATASETS: dict[str, Dataset] = {}
+
+
+def register_dataset(dataset: Dataset) -> Dataset:
+    """Add ``dataset`` under ``dataset.name``; a second entry of the same name is an error."""
+    if dataset.name in _DATASETS:
+        raise ValueError(f"dataset {dataset.name!r} is already registered")
+    _DATASETS[dataset.name] = dataset
+    return dataset
+
+
+def unregister_dataset(name: str) -> None:
+    """Remove a registered dataset (a test's toy format, after the test)."""
+    _DATASETS.pop(name, None)
+
+
+def _builtin() -> dict[str, Dataset]:
+    import posecast.data.formats  # noqa: F401  (its modules register the shipped datasets)
+    import posecast.data.synthetic  # noqa: F401
+
+    return _DATASETS
+
+
+def list_datasets() -> list[str]:
+    """The registered dataset names, sorted."""
+    return sorted(_builtin())
+
+
+def get_dataset(name: str) -> Dataset:
+    """The entry of ``name``; an unknown name is an :class:`InputError` listing the known ones."""
+    datasets = _builtin()
+    if name not in datasets:
+        raise InputError(f"unknown dataset {name!r}; expected one of {', '.join(datasets)}")
+    return datasets[name]
+
+
+def dataset_fps(skeleton: str) -> float | None:
+    """The protocol rate of the first registered dataset on preset ``skeleton`` (None if none is)."""
+    return next((d.fps for d in _builtin().values() if d.skeleton == skeleton and d.fps is not None), None)
+
+
+def matching_datasets(suffix: str, *, columns: int | None = None, key: str | None = None) -> list[Dataset]:
+    """The datasets with a layout for files of ``suffix`` whose table has ``columns`` values a frame
+    (``key``: the ``.npz`` array it sits in; ``columns`` None: match on the suffix and key alone)."""
+    return [
+        d
+        for d in _builtin().values()
+        if d.reader is not None
+        and any(
+            suffix in layout.suffixes
+            and (key is None or layout.key == key)
+            and (columns is None or layout.columns in (None, columns))
+            for layout in d.layouts
+        )
+    ]
+
+
+def layouts_line() -> str:
+    """``amass 66, 72, 156 or 165 values a frame (npz key 'poses'); bvh any (.bvh); ...``, for help and messages."""
+    return "; ".join(
+        f"{name} {get_dataset(name).describe_layouts()}" for name in list_datasets() if get_dataset(name).layouts
+    )
+
+
+def read_motion(path, *, dataset: str) -> Motion:
+    """Read ``path`` with the reader of the registered ``dataset``, at its protocol rate."""
+    entry = get_dataset(dataset)
+    if entry.reader is None:
+        raise InputError(f"{path}: {entry.name} is generated, it has no files to read")
+    return entry.reader(path)
