@@ -1,4 +1,5 @@
-"""``posecast list presets|models|protocols``: the shipped presets, the registered models, the protocol registry."""
+"""``posecast list presets|models|protocols|datasets``: the shipped presets, the registered models, protocols and
+datasets."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "what",
         nargs="?",
-        choices=("presets", "models", "protocols"),
+        choices=("presets", "models", "protocols", "datasets"),
         help="what to list (without it: what can be listed)",
     )
     p.set_defaults(func=run)
@@ -30,10 +31,12 @@ def run(args: argparse.Namespace) -> int:
         print(
             "posecast list presets     the shipped experiment presets\n"
             "posecast list models      the registered models with parameter counts\n"
-            "posecast list protocols   the evaluation protocols"
+            "posecast list protocols   the evaluation protocols\n"
+            "posecast list datasets    the registered datasets: skeleton, frame rates, file layouts"
         )
         return 0
-    print({"presets": _presets, "models": _models, "protocols": _protocols}[args.what](), end="")
+    listing = {"presets": _presets, "models": _models, "protocols": _protocols, "datasets": _datasets}
+    print(listing[args.what](), end="")
     return 0
 
 
@@ -52,7 +55,29 @@ def _protocols() -> str:
         (p.name, p.skeleton or "store's", f"{p.fps:g}", f"{p.seed_frames} + {p.target_frames}", p.metric, p.description)
         for p in PROTOCOLS.values()
     ]
-    header = ("protocol", "skeleton", "fps", "frames", "metric", "")
+    return _table(("protocol", "skeleton", "fps", "frames", "metric", ""), rows)
+
+
+def _datasets() -> str:
+    from posecast.data.datasets import get_dataset, list_datasets
+
+    entries = [get_dataset(name) for name in list_datasets()]
+    rows = [
+        (
+            d.name,
+            d.skeleton or "the files'",
+            d.rate(),
+            d.describe_layouts() if d.layouts else "generated",
+            ", ".join(f"{k} = {v}" for k, v in d.split_aliases.items()) or "-",
+            d.description,
+        )
+        for d in entries
+    ]
+    return _table(("dataset", "skeleton", "fps", "files", "split aliases", ""), rows)
+
+
+def _table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
+    """Columns padded to their widest cell; the last column (a description) is not padded."""
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header) - 1)]
     return "".join("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1] + "\n" for r in [header, *rows])
 

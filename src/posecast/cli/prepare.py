@@ -9,7 +9,19 @@ from posecast.cli._args import positive_float
 __all__ = ["register"]
 
 
+def _takers(option: str) -> str:
+    """``AMASS, BVH``: the registered datasets that take a ``prepare`` option (``Dataset.options``)."""
+    from posecast.data.datasets import get_dataset, list_datasets
+
+    return ", ".join(name.upper() for name in list_datasets() if option in get_dataset(name).options)
+
+
 def register(subparsers) -> None:
+    from posecast.data.datasets import get_dataset, list_datasets
+    from posecast.data.formats.amass import AMASS_DEFAULT_SOURCE_FPS
+    from posecast.data.formats.bvh_dataset import BVH_DEFAULT_FPS
+
+    readable = [name for name in list_datasets() if get_dataset(name).reader is not None]
     parser = subparsers.add_parser(
         "prepare",
         help="convert a raw dataset folder into a memory-mapped training store",
@@ -17,39 +29,47 @@ def register(subparsers) -> None:
         "a prepared store: poses.npy (all frames), trans.npy, index.json. Written atomically.",
     )
     parser.add_argument(
-        "dataset", metavar="DATASET", help="h36m | amass | cmu | bvh (a folder of BVH files sharing one skeleton)"
+        "dataset",
+        metavar="DATASET",
+        help=f"{' | '.join(readable)}: a registered dataset ('posecast list datasets' gives each one's skeleton, "
+        "frame rates and file layouts)",
     )
     parser.add_argument("--raw", required=True, metavar="DIR", help="the raw dataset folder")
     parser.add_argument(
         "--out", required=True, metavar="DIR", help="the store folder to write (an existing store is replaced)"
     )
     parser.add_argument(
-        "--splits", metavar="DIR", help="AMASS, BVH: folder with training/validation/test_fnames.txt (SPL's lists)"
+        "--splits",
+        metavar="DIR",
+        help=f"{_takers('splits')}: folder with training/validation/test_fnames.txt (SPL's lists)",
     )
     parser.add_argument("--seed", type=int, default=0, help="salt of the deterministic hash split (default 0)")
     parser.add_argument(
         "--source-fps",
         type=positive_float,
         default=None,
-        help="AMASS: source frame rate of files that store none (default 120)",
+        help=f"{_takers('source_fps')}: source frame rate of files that store none "
+        f"(default {AMASS_DEFAULT_SOURCE_FPS:g})",
     )
     parser.add_argument(
         "--fps",
         type=positive_float,
         default=None,
-        help="BVH: frame rate of the store (default 60; 120 Hz keeps every 2nd frame)",
+        help=f"{_takers('fps')}: frame rate of the store (default {BVH_DEFAULT_FPS:g}; "
+        "an integer fraction of the source rate keeps every n-th frame)",
     )
     parser.add_argument(
         "--major-joints",
         default=None,
         metavar="A,B,...",
-        help="BVH: comma-separated joints the models predict (default every joint but the root)",
+        help=f"{_takers('major_joints')}: comma-separated joints the models predict (default every joint but the root)",
     )
     parser.add_argument(
         "--unit-joint",
         default=None,
         metavar="NAME",
-        help="BVH: the knee joint whose OFFSET (the thigh) is the length unit (default: found by name)",
+        help=f"{_takers('unit_joint')}: the knee joint whose OFFSET (the thigh) is the length unit "
+        "(default: found by name)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass, field
 
 from omegaconf import OmegaConf
 
+from posecast.data.datasets import list_datasets
 from posecast.data.normalization import NORMALIZATION_MODES
 from posecast.errors import InputError
 from posecast.evaluation.protocols import list_protocols
@@ -50,7 +51,7 @@ class DataConfig:
     """What the model reads.
 
     store: a folder made by ``posecast prepare`` (the CLI's ``--data`` sets it).
-    dataset: ``"amass"`` | ``"h36m"`` | ``"cmu"`` | ``"bvh"`` | ``"synthetic"``, for the reader of the config (the store
+    dataset: a registered dataset (``posecast list datasets``), for the reader of the config (the store
         itself says its skeleton and frame rate).
     representation / normalization: SPEC §2 (``"xyz"``: joint positions in metres, SPEC §7);
         ``"variance"`` divides by the variance (SPL's quirk). The protocol (``eval.protocol``) picks
@@ -74,6 +75,7 @@ class DataConfig:
     time_reversal: float = 0.0
 
     def __post_init__(self):
+        _check("data", "dataset", self.dataset, list_datasets())  # asked now: a dataset registered later counts
         _check("data", "representation", self.representation, REPRESENTATIONS)
         _check("data", "normalization", self.normalization, NORMALIZATIONS)
         _check("data", "windows", self.windows, WINDOW_MODES)

@@ -150,7 +150,6 @@ AMASS = register_dataset(
         record=lambda motion: {"subject": Path(motion.meta["source"]).parent.name},
         min_frames=AMASS_MIN_FRAMES,
         options=("splits", "source_fps"),
-        description="AMASS SMPL(-H/-X) axis-angle archives (npz key 'poses') or 66-column body copies; "
-        "resampled to 60 fps",
+        description="AMASS SMPL(-H/-X) axis-angle archives or body-only copies",
     )
 )

@@ -174,6 +174,6 @@ BVH = register_dataset(
         layouts=(Layout(None, suffixes=(".bvh",)),),
         options=("splits", "fps", "major_joints", "unit_joint"),
         prepare=prepare_bvh,
-        description=f"BVH files sharing one hierarchy (any skeleton), resampled to --fps (default {BVH_DEFAULT_FPS:g})",
+        description="BVH files sharing one hierarchy (any skeleton)",
     )
 )

@@ -136,7 +136,6 @@ H36M = register_dataset(
         split_aliases={"validation": "test"},  # protocol: SPEC §1 — subject 5 tests and validates
         split=_split,
         record=_record,
-        description="Human3.6M exp-map rows of Martinez et al., S{subject}/{action}_{sub}.txt; "
-        "train S1, S6-S9, S11, test S5",
+        description="Human3.6M exp-map rows of Martinez et al., S{subject}/{action}_{sub}.txt",
     )
 )
