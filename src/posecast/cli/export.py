@@ -8,6 +8,7 @@ from pathlib import Path
 import torch
 
 from posecast.cli._args import nonnegative_int, positive_float, positive_int
+from posecast.cli._help import motion_file_help, predictions_fps_help
 from posecast.errors import InputError
 from posecast.rotations import REPRESENTATION_SIZES, rotmat_to_expmap
 from posecast.skeleton import SKELETON_NAMES
@@ -19,7 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "export",
         help="export a sequence or a prediction sample to BVH",
-        description="Export to BVH. INPUT is a motion file (.bvh; H3.6M .txt/.npz; AMASS .npz) or a predictions "
+        description=f"Export to BVH. INPUT is {motion_file_help()} or a predictions "
         ".npz (pred, target (N, T, J·D), optional seed) as 'posecast score' reads it; a prediction is "
         "written after its seed frames. With --checkpoint, the model's prediction of a protocol sample "
         "(--protocol, --data; e.g. a BVH store with --protocol bvh-spl) is written.",
@@ -36,9 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of a predictions file"
     )
-    p.add_argument(
-        "--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)"
-    )
+    p.add_argument("--fps", type=positive_float, default=None, help=predictions_fps_help())
     p.add_argument(
         "--track", default="prediction", choices=("prediction", "target"), help="which track of a predictions file"
     )

@@ -12,6 +12,7 @@ import numpy as np
 import torch
 
 from posecast.cli._args import nonnegative_int, positive_float, positive_int
+from posecast.cli._help import motion_file_help, predictions_fps_help
 from posecast.errors import InputError
 from posecast.fileio import atomic_output
 from posecast.rotations import REPRESENTATION_SIZES, expmap_to_rotmat, project_to_rotation
@@ -26,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "render",
         help="draw a sequence, a prediction sample or a checkpoint's prediction as PNG, GIF or MP4",
-        description="Render skeletons. INPUT is a motion file (.bvh; H3.6M .txt/.npz; AMASS .npz) or a "
+        description=f"Render skeletons. INPUT is {motion_file_help()} or a "
         "predictions .npz (pred, target (N, T, J·D), optional seed) as 'posecast score' reads it. "
         "With --checkpoint, the model predicts from a protocol sample (--protocol, --data) or from "
         "frames of INPUT.",
@@ -46,13 +47,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of a predictions file"
     )
-    p.add_argument(
-        "--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)"
-    )
+    p.add_argument("--fps", type=positive_float, default=None, help=predictions_fps_help())
     p.add_argument("--checkpoint", default=None, metavar="CKPT", help="a checkpoint or run folder to predict with")
     p.add_argument("--protocol", default=None, help="protocol of the sample to predict (with --checkpoint)")
     p.add_argument(
-        "--data", default=None, metavar="DIR", help="prepared store or H3.6M folder (with --checkpoint --protocol)"
+        "--data", default=None, metavar="DIR", help="prepared store or raw H3.6M folder (with --checkpoint --protocol)"
     )
     p.add_argument("--every", type=positive_int, default=5, help="PNG strip: draw every k-th frame (default 5)")
     p.add_argument("--layout", default="side", choices=("side", "overlay"), help="tracks side by side or overlaid")

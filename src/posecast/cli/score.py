@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from posecast.cli._help import raw_rows_help
 from posecast.cli._output import show_result
 from posecast.evaluation import PROTOCOLS
 from posecast.rotations import REPRESENTATION_SIZES
@@ -15,7 +16,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "score",
         help="score predictions (an .npz with pred and target) with a protocol",
         description="Score predictions. The .npz holds 'pred' and 'target' of shape (N, T, J·D) and, "
-        "optionally, 'actions' (N,) of action names. For H3.6M, Martinez rows (N, T, 99) are accepted as they are "
+        "optionally, 'actions' (N,) of action names. A dataset's raw exp-map rows (root position and every joint: "
+        f"{raw_rows_help()} values a frame) are accepted as they are "
         "(the representation is inferred from the values a frame).",
     )
     p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")

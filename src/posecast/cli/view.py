@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from posecast.cli._help import motion_file_help
 from posecast.evaluation.runner import BASELINES
 from posecast.rotations import REPRESENTATION_SIZES
 from posecast.skeleton import SKELETON_NAMES
@@ -20,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Write one self-contained HTML page (works offline, from disk) to turn, scrub and compare "
         "motion. SOURCE: run folders or checkpoints (with --data and --protocol: their predictions on the "
         "protocol's windows), predictions .npz files of 'posecast score' (one model each, same targets), "
-        "or motion files (one window each).",
+        f"or motion files (one window each; {motion_file_help()}).",
     )
     p.add_argument(
         "sources", nargs="*", metavar="SOURCE", help="run folder / checkpoint, predictions .npz, or motion file"
@@ -34,7 +35,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"also show a baseline's prediction ({', '.join(BASELINES)}; with --data; repeatable)",
     )
     p.add_argument("--out", default="view.html", metavar="FILE", help="output .html (default view.html)")
-    p.add_argument("--data", default=None, metavar="STORE", help="prepared store or H3.6M folder (with checkpoints)")
+    p.add_argument(
+        "--data", default=None, metavar="STORE", help="prepared store or raw H3.6M folder (with checkpoints)"
+    )
     p.add_argument("--protocol", default=None, help="protocol of the windows (default: the skeleton's usual one)")
     p.add_argument(
         "--windows", type=int, default=256, metavar="N", help="at most N windows, spread over the set (default 256)"
