@@ -134,7 +134,7 @@ def get_dataset(name: str) -> Dataset:
     """The entry of ``name``; an unknown name is an :class:`InputError` listing the known ones."""
     datasets = _builtin()
     if name not in datasets:
-        raise InputError(f"unknown dataset {name!r}; expected one of {', '.join(datasets)}")
+        raise InputError(f"unknown dataset {name!r}; expected one of {', '.join(sorted(datasets))}")
     return datasets[name]
 
 
