@@ -6,7 +6,10 @@ from __future__ import annotations
 import argparse
 import math
 
-__all__ = ["nonnegative_int", "positive_float", "positive_int"]
+__all__ = ["UP_CHOICES", "nonnegative_int", "positive_float", "positive_int"]
+
+#: ``--up`` of render and view: "auto" (from the root rotation) or the data axis that points up.
+UP_CHOICES = ("auto", "+y", "-y", "+z", "-z", "+x", "-x")
 
 
 def _number(text: str, kind: type):

@@ -20,13 +20,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "export",
         help="export a sequence or a prediction sample to BVH",
-        description=f"Export to BVH. INPUT is {motion_file_help()} or a predictions "
+        description="Export to BVH. INPUT is a motion file or a predictions "
         ".npz (pred, target (N, T, J·D), optional seed) as 'posecast score' reads it; a prediction is "
         "written after its seed frames. With --checkpoint, the model's prediction of a protocol sample "
         "(--protocol, --data; e.g. a BVH store with --protocol bvh-spl) is written.",
     )
     p.add_argument("format", choices=("bvh",), help="output format")
-    p.add_argument("input", nargs="?", default=None, metavar="INPUT", help="motion file or predictions .npz")
+    p.add_argument("input", nargs="?", default=None, metavar="INPUT", help=f"{motion_file_help()}, or predictions .npz")
     p.add_argument("--out", required=True, metavar="FILE.bvh")
     p.add_argument("--start", type=nonnegative_int, default=0, help="first frame of a motion file")
     p.add_argument(

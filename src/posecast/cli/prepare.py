@@ -76,21 +76,13 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from posecast.data.datasets import PREPARE_OPTIONS
     from posecast.data.prepare import prepare  # imported on use: `posecast --help` stays fast
 
-    majors = None if args.major_joints is None else [n.strip() for n in args.major_joints.split(",") if n.strip()]
-    report = prepare(
-        args.dataset,
-        raw=args.raw,
-        out=args.out,
-        splits=args.splits,
-        seed=args.seed,
-        source_fps=args.source_fps,
-        fps=args.fps,
-        major_joints=majors,
-        unit_joint=args.unit_joint,
-        progress=not args.no_progress,
-    )
+    options = {name: getattr(args, name) for name in PREPARE_OPTIONS}  # None: not given
+    if args.major_joints is not None:
+        options["major_joints"] = [n.strip() for n in args.major_joints.split(",") if n.strip()]
+    report = prepare(args.dataset, raw=args.raw, out=args.out, seed=args.seed, progress=not args.no_progress, **options)
     for line in report.lines():
         print(line)
     return 0

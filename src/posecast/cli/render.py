@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from posecast.cli._args import nonnegative_int, positive_float, positive_int
+from posecast.cli._args import UP_CHOICES, nonnegative_int, positive_float, positive_int
 from posecast.cli._help import motion_file_help, predictions_fps_help
 from posecast.errors import InputError
 from posecast.fileio import atomic_output
@@ -20,19 +20,17 @@ from posecast.skeleton import SKELETON_NAMES
 
 __all__ = ["register", "run", "load_clip"]
 
-_UP_CHOICES = ("auto", "+y", "-y", "+z", "-z", "+x", "-x")
-
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "render",
         help="draw a sequence, a prediction sample or a checkpoint's prediction as PNG, GIF or MP4",
-        description=f"Render skeletons. INPUT is {motion_file_help()} or a "
+        description="Render skeletons. INPUT is a motion file or a "
         "predictions .npz (pred, target (N, T, J·D), optional seed) as 'posecast score' reads it. "
         "With --checkpoint, the model predicts from a protocol sample (--protocol, --data) or from "
         "frames of INPUT.",
     )
-    p.add_argument("input", nargs="?", default=None, metavar="INPUT", help="motion file or predictions .npz")
+    p.add_argument("input", nargs="?", default=None, metavar="INPUT", help=f"{motion_file_help()}, or predictions .npz")
     p.add_argument("--out", required=True, metavar="FILE", help="output .png, .gif or .mp4")
     p.add_argument(
         "--start", type=nonnegative_int, default=0, help="first frame of a motion file (at the reader's rate)"
@@ -56,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--every", type=positive_int, default=5, help="PNG strip: draw every k-th frame (default 5)")
     p.add_argument("--layout", default="side", choices=("side", "overlay"), help="tracks side by side or overlaid")
     p.add_argument(
-        "--up", default="auto", choices=_UP_CHOICES, help="data axis that points up (default: from the root rotation)"
+        "--up", default="auto", choices=UP_CHOICES, help="data axis that points up (default: from the root rotation)"
     )
     p.add_argument("--trans", action="store_true", help="keep the root translation (BVH inputs)")
     p.add_argument(

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import argparse
 
+from posecast.cli._args import UP_CHOICES
 from posecast.cli._help import motion_file_help
 from posecast.evaluation.runner import BASELINES
 from posecast.rotations import REPRESENTATION_SIZES
 from posecast.skeleton import SKELETON_NAMES
 
 __all__ = ["register", "run"]
-
-_UP_CHOICES = ("auto", "+y", "-y", "+z", "-z", "+x", "-x")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -48,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--fps", type=float, default=None, help="frame rate of predictions files (default: the protocol's)")
     p.add_argument(
-        "--up", default="auto", choices=_UP_CHOICES, help="data axis that points up, for files (default: from the root)"
+        "--up", default="auto", choices=UP_CHOICES, help="data axis that points up, for files (default: from the root)"
     )
     p.add_argument("--title", default=None, help="page title")
     p.add_argument(

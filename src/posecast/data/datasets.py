@@ -107,9 +107,9 @@ _DATASETS: dict[str, Dataset] = {}
 
 def register_dataset(dataset: Dataset) -> Dataset:
     """Add ``dataset`` under ``dataset.name``; a second entry of the same name is an error."""
-    if dataset.name in _DATASETS:
+    first = _DATASETS.setdefault(dataset.name, dataset)
+    if first is not dataset:
         raise ValueError(f"dataset {dataset.name!r} is already registered")
-    _DATASETS[dataset.name] = dataset
     return dataset
 
 

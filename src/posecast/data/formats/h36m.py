@@ -128,14 +128,14 @@ def _record(motion: Motion) -> dict:
 H36M = register_dataset(
     Dataset(
         name="h36m",
-        reader=read_h36m,
-        skeleton="h36m",
-        fps=H36M_FPS / 2,
-        source_fps=H36M_FPS,
-        layouts=(Layout(H36M_COLUMNS, key="expmap"),),
-        split_aliases={"validation": "test"},  # protocol: SPEC §1 — subject 5 tests and validates
-        split=_split,
-        record=_record,
         description="Human3.6M exp-map rows of Martinez et al., S{subject}/{action}_{sub}.txt",
+        layouts=(Layout(H36M_COLUMNS, key="expmap"),),
+        reader=read_h36m,
+        source_fps=H36M_FPS,
+        fps=H36M_FPS / 2,  # protocol: SPEC §1 — the even frames
+        skeleton="h36m",
+        split=_split,
+        split_aliases={"validation": "test"},  # protocol: SPEC §1 — subject 5 tests and validates
+        record=_record,
     )
 )
