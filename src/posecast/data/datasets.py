@@ -107,9 +107,10 @@ _DATASETS: dict[str, Dataset] = {}
 
 def register_dataset(dataset: Dataset) -> Dataset:
     """Add ``dataset`` under ``dataset.name``; a second entry of the same name is an error."""
-    first = _DATASETS.setdefault(dataset.name, dataset)
-    if first is not dataset:
-        raise ValueError(f"dataset {dataset.name!r} is already registered")
+    known = _DATASETS.get(dataset.name)
+    if known is not None:
+        raise ValueError(f"dataset {dataset.name!r} is already registered ({known.description or known.reader})")
+    _DATASETS[dataset.name] = dataset
     return dataset
 
 
