@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from posecast.config import load_config
+from posecast.data.datasets import get_dataset, list_datasets
+from posecast.data.prepare import prepare
 from posecast.errors import InputError
 from posecast.evaluation.runner import BASELINES, baseline_forecaster, evaluate_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
@@ -13,7 +15,19 @@ from posecast.fileio import load_npz
 from posecast.forecaster import Forecaster
 from posecast.training.experiment import train_experiment
 
-__all__ = ["score", "score_file", "baseline", "train", "evaluate", "import_model", "BASELINES", "IMPORTS"]
+__all__ = [
+    "score",
+    "score_file",
+    "baseline",
+    "prepare",
+    "train",
+    "evaluate",
+    "import_model",
+    "get_dataset",
+    "list_datasets",
+    "BASELINES",
+    "IMPORTS",
+]
 
 
 def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, rep: str = "rotmat") -> dict:
@@ -94,7 +108,8 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
         raise InputError(f"{out}: already holds a run (checkpoints/best.pt); choose another --out")
     state = load_torch_file(checkpoint, what="siMLPe state dict")
     cfg = load_config(IMPORTS[kind])
-    skeleton = "h36m"
+    dataset = get_dataset(cfg.data.dataset)  # the preset's dataset: its skeleton and protocol rate
+    skeleton = dataset.skeleton
     with torch.random.fork_rng():  # the weights are overwritten: building must not move the caller's RNG
         model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
     load_released(model, state, source=str(checkpoint))
@@ -104,7 +119,7 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     # "preset" labels the run in reports: not cfg.name, or the released model would be averaged with trained seeds
     meta = {
         "dataset": cfg.data.dataset,
-        "fps": 25.0,
+        "fps": dataset.fps,
         "preset": f"{kind}-released",
         "seed": None,
         "imported_from": {"kind": kind, "file": checkpoint.name, "sha256": sha},
