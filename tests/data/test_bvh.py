@@ -11,7 +11,7 @@ import torch
 from posecast.data.formats.bvh import BVH_ROTATION_ORDERS, BvhMotion, read_bvh, write_bvh
 from posecast.errors import InputError
 from posecast.rotations import expmap_to_rotmat
-from posecast.skeleton import get_skeleton
+from posecast.skeleton import SKELETON_NAMES, get_skeleton
 
 
 def random_expmap(rng: np.random.Generator, frames: int, joints: int) -> np.ndarray:
@@ -25,7 +25,7 @@ def fk(expmap: np.ndarray, skeleton) -> torch.Tensor:
     return skeleton.forward_kinematics(expmap_to_rotmat(torch.as_tensor(expmap, dtype=torch.float64)))
 
 
-@pytest.mark.parametrize("name", ["smpl", "h36m"])
+@pytest.mark.parametrize("name", SKELETON_NAMES)
 @pytest.mark.parametrize("order", ["ZYX", "ZXY", "XYZ"])
 def test_round_trip_positions_and_rotations(tmp_path, name, order):
     skel = get_skeleton(name)
@@ -47,7 +47,7 @@ def test_round_trip_positions_and_rotations(tmp_path, name, order):
     np.testing.assert_allclose(motion.trans, trans, atol=1e-5)
 
 
-@pytest.mark.parametrize("name", ["smpl", "h36m"])
+@pytest.mark.parametrize("name", SKELETON_NAMES)
 def test_file_hierarchy_alone_gives_the_same_positions(tmp_path, name):
     """Read as a plain BVH (right composition, file joint order, scaled offsets): same positions."""
     skel = get_skeleton(name)

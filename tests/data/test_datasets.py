@@ -252,3 +252,13 @@ def main_help(command: str, capsys) -> str:
     capsys.readouterr()
     assert main([command, "--help"]) == 0
     return " ".join(capsys.readouterr().out.split())
+
+
+def test_h36m_rows_under_any_name_are_viewed_but_not_prepared(tmp_path, files, rng):
+    table = files.smooth(rng, 20, 99)
+    path = files.txt(tmp_path / "raw" / "S1" / "clip.txt", table)
+    motion = read_motion_file(path)  # the viewer needs only the frames
+    assert (motion.skeleton, motion.num_frames, motion.fps) == ("h36m", 10, 25.0) and "subject" not in motion.meta
+    np.testing.assert_array_equal(motion.expmap, table[::2, 3:].reshape(10, 32, 3))
+    with pytest.raises(InputError, match="clip.txt: not an H3.6M file name"):  # the split needs the subject
+        prepare("h36m", raw=tmp_path / "raw", out=tmp_path / "store", progress=False)

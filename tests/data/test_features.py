@@ -14,7 +14,7 @@ from posecast.data.features import (
     to_features,
 )
 from posecast.rotations import expmap_to_rotmat
-from posecast.skeleton import get_skeleton
+from posecast.skeleton import SKELETON_NAMES, get_skeleton
 
 
 def _expmap(seed: int, skeleton: str, b=2, t=6) -> torch.Tensor:
@@ -23,7 +23,7 @@ def _expmap(seed: int, skeleton: str, b=2, t=6) -> torch.Tensor:
     return (torch.rand(b, t, j, 3, generator=g, dtype=torch.float64) - 0.5) * 2.5  # angles up to ~2.2 rad
 
 
-@pytest.mark.parametrize("skeleton", ["smpl", "h36m"])
+@pytest.mark.parametrize("skeleton", SKELETON_NAMES)
 @pytest.mark.parametrize(("rep", "d"), [("rotmat", 9), ("quat", 4), ("expmap", 3)])
 def test_round_trip(skeleton, rep, d):
     skel = get_skeleton(skeleton)
