@@ -259,6 +259,6 @@ def test_h36m_rows_under_any_name_are_viewed_but_not_prepared(tmp_path, files, r
     path = files.txt(tmp_path / "raw" / "S1" / "clip.txt", table)
     motion = read_motion_file(path)  # the viewer needs only the frames
     assert (motion.skeleton, motion.num_frames, motion.fps) == ("h36m", 10, 25.0) and "subject" not in motion.meta
-    np.testing.assert_array_equal(motion.expmap, table[::2, 3:].reshape(10, 32, 3))
+    np.testing.assert_allclose(motion.expmap, table[::2, 3:].reshape(10, 32, 3), atol=1e-6)  # 7 decimals of text
     with pytest.raises(InputError, match="clip.txt: not an H3.6M file name"):  # the split needs the subject
         prepare("h36m", raw=tmp_path / "raw", out=tmp_path / "store", progress=False)
