@@ -53,16 +53,20 @@ class Layout:
 class Dataset:
     """A registered dataset.
 
-    ``reader(path, **options) -> Motion`` at the protocol rate ``fps`` (``options``: the names of
-    ``options`` other than ``splits``/``fps``); ``source_fps``: the rate of the files (None: each
-    file stores its own); ``fps`` None: chosen by ``prepare --fps``. ``skeleton``: a preset name,
-    or None for files that carry their own hierarchy. ``split(motion, rel, seed) -> split``: a fixed
-    split read from the file (None: the user's ``--splits`` lists, else ``train/ validation/ test/``
-    folders, else the hash split). ``split_aliases``: splits that reuse another
-    (``{"validation": "test"}``). ``record(motion) -> dict``: store record fields (``name``, ``action``,
-    ``subject``, ``subaction``). ``min_frames``: shorter sequences are dropped. ``prepare``: a pipeline
-    of its own for ``posecast prepare`` (``prepare(raw, *, out, seed, progress, **options)``), for
-    files whose skeleton the store must record. ``reader`` None: a generated dataset, no raw files.
+    - ``reader(path, **options) -> Motion`` at the protocol rate; ``options``: the ``prepare`` options
+      the user gave that the dataset takes, but ``splits``. None: a generated dataset, no raw files.
+    - ``skeleton``: a preset name, or None for files that carry their own hierarchy (BVH).
+    - ``fps``: the protocol rate of the store (None: ``prepare --fps``); ``source_fps``: the rate of
+      the files (None: each file stores its own).
+    - ``layouts``: how its files look, for ``view``/``render``/``export`` to detect the format.
+    - ``split(motion, rel, seed) -> split``: a fixed split read from the file (None: the user's
+      ``--splits`` lists, else ``train/ validation/ test/`` folders, else the hash split).
+    - ``split_aliases``: splits that reuse another (H3.6M, CMU: ``{"validation": "test"}``).
+    - ``record(motion) -> dict``: fields of the store record (``name``, ``action``, ``subject``,
+      ``subaction``); ``min_frames``: shorter sequences are dropped.
+    - ``options``: the ``posecast prepare`` options it takes (names from ``PREPARE_OPTIONS``).
+    - ``prepare(raw, *, out, splits, seed, progress, **options) -> PrepareReport``: a pipeline of its
+      own, for files whose skeleton the store must record (BVH); None: the generic one.
     """
 
     name: str
@@ -95,7 +99,7 @@ class Dataset:
         return head + (f" ({', '.join(where)})" if where else "")
 
     def rate(self) -> str:
-        """``"50 -> 25"`` (file rate -> protocol rate), ``"60"``, ``"file's -> 60"``, ``"--fps (default 60)"``."""
+        """``"50 -> 25"`` (file rate -> protocol rate), ``"60"``, ``"file's -> 60"``, ``"file's -> --fps"``."""
         source = "file's" if self.source_fps is None else f"{self.source_fps:g}"
         if self.fps is None:
             return f"{source} -> --fps"
@@ -146,7 +150,8 @@ def dataset_fps(skeleton: str) -> float | None:
 
 def matching_datasets(suffix: str, *, columns: int | None = None, key: str | None = None) -> list[Dataset]:
     """The datasets with a layout for files of ``suffix`` whose table has ``columns`` values a frame
-    (``key``: the ``.npz`` array it sits in; ``columns`` None: match on the suffix and key alone)."""
+    (``key``: the ``.npz`` array it sits in; ``columns`` None: match on the suffix and key alone), in
+    registration order: the shipped formats first, so a layout a later entry repeats keeps its meaning."""
     return [
         d
         for d in _builtin().values()
@@ -161,7 +166,7 @@ def matching_datasets(suffix: str, *, columns: int | None = None, key: str | Non
 
 
 def layouts_line() -> str:
-    """``amass 66, 72, 156 or 165 values a frame (npz key 'poses'); bvh any (.bvh); ...``, for help and messages."""
+    """``amass 66, 72, 156 or 165 values a frame (npz key 'poses'); bvh the file's own skeleton (.bvh); ...``."""
     return "; ".join(
         f"{name} {get_dataset(name).describe_layouts()}" for name in list_datasets() if get_dataset(name).layouts
     )
