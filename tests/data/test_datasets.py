@@ -262,3 +262,11 @@ def test_h36m_rows_under_any_name_are_viewed_but_not_prepared(tmp_path, files, r
     np.testing.assert_allclose(motion.expmap, table[::2, 3:].reshape(10, 32, 3), atol=1e-6)  # 7 decimals of text
     with pytest.raises(InputError, match="clip.txt: not an H3.6M file name"):  # the split needs the subject
         prepare("h36m", raw=tmp_path / "raw", out=tmp_path / "store", progress=False)
+
+
+@pytest.mark.parametrize("name", [n for n in FILE_DATASETS if any(layout.key for layout in get_dataset(n).layouts)])
+def test_an_npz_array_of_another_width_is_refused_by_its_reader(name, tmp_path, files, rng):
+    layout = next(layout for layout in get_dataset(name).layouts if layout.key)
+    path = files.npz(tmp_path / "S1" / "walking_1.npz", **{layout.key: files.smooth(rng, 8, layout.columns + 1)})
+    with pytest.raises(InputError, match=rf"walking_1.npz: expected .*values a frame.*got {layout.columns + 1}"):
+        read_motion_file(path)

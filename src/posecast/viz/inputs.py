@@ -94,8 +94,10 @@ def read_motion_file(path: str | Path) -> Motion:
         columns = _npz_columns(path)
         if "pred" in columns:
             raise InputError(f"{path}: a predictions file; render one sample of it with --sample")
-        found = [d for key, c in columns.items() for d in matching_datasets(suffix, key=key, columns=c)]
-        found = found or [d for key in columns for d in matching_datasets(suffix, key=key, columns=None)]
+        found = [
+            d for key, c in columns.items() if c is not None for d in matching_datasets(suffix, key=key, columns=c)
+        ]
+        found = found or [d for key in columns for d in matching_datasets(suffix, key=key)]  # its reader says why not
         if not found:
             raise InputError(
                 f"{path}: no array of a registered dataset layout (has {sorted(columns)}; {layouts_line()})"
