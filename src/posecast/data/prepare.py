@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
@@ -130,7 +131,7 @@ def prepare(
     seed: int = 0,
     source_fps: float | None = None,
     fps: float | None = None,
-    major_joints=None,
+    major_joints: Sequence[str] | None = None,
     unit_joint: str | None = None,
     progress: bool = True,
 ) -> PrepareReport:
