@@ -25,6 +25,7 @@ from posecast.data.datasets import (
     register_dataset,
     unregister_dataset,
 )
+from posecast.data.formats._common import read_table
 from posecast.data.formats.bvh import write_bvh
 from posecast.data.formats.bvh_dataset import BVH_DEFAULT_FPS
 from posecast.data.motion import Motion
@@ -45,8 +46,6 @@ TOY_FPS = 30.0
 
 def read_toy(path) -> Motion:
     """``.txt`` rows ``time, x, y, z, 24 × exp-map``; the time column is dropped."""
-    from posecast.data.formats._common import read_table
-
     rows = read_table(path, columns=TOY_COLUMNS, key="frames")
     return Motion(
         expmap=rows[:, 4:].reshape(len(rows), 24, 3),
@@ -95,7 +94,7 @@ def test_a_registered_toy_dataset_prepares_scores_and_views(toy, tmp_path, rng, 
         split: write_toy(raw / split / f"take_{i}.txt", toy_rows(rng, 40 + 5 * i))
         for i, split in enumerate(("train", "validation", "test"))
     }
-    assert "toy" in list_datasets() and "toy" in matching_datasets(".txt", columns=TOY_COLUMNS)[0].name
+    assert "toy" in list_datasets() and matching_datasets(".txt", columns=TOY_COLUMNS) == [toy]
 
     # prepare: the entry's reader, skeleton and rate; the folders give the split
     store_dir = tmp_path / "store"

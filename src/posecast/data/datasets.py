@@ -49,7 +49,7 @@ class Layout:
     suffixes: tuple[str, ...] = (*TEXT_SUFFIXES, ".npz")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # one entry a name: identity is equality (and hashing ignores the aliases dict)
 class Dataset:
     """A registered dataset.
 
