@@ -8,6 +8,7 @@ from pathlib import Path
 import torch
 
 from posecast.cli._args import nonnegative_int, positive_float, positive_int
+from posecast.cli._help import motion_file_help, predictions_fps_help
 from posecast.errors import InputError
 from posecast.rotations import REPRESENTATION_SIZES, rotmat_to_expmap
 from posecast.skeleton import SKELETON_NAMES
@@ -19,13 +20,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "export",
         help="export a sequence or a prediction sample to BVH",
-        description="Export to BVH. INPUT is a motion file (.bvh; H3.6M .txt/.npz; AMASS .npz) or a predictions "
+        description="Export to BVH. INPUT is a motion file or a predictions "
         ".npz (pred, target (N, T, J·D), optional seed) as 'posecast score' reads it; a prediction is "
         "written after its seed frames. With --checkpoint, the model's prediction of a protocol sample "
         "(--protocol, --data; e.g. a BVH store with --protocol bvh-spl) is written.",
     )
     p.add_argument("format", choices=("bvh",), help="output format")
-    p.add_argument("input", nargs="?", default=None, metavar="INPUT", help="motion file or predictions .npz")
+    p.add_argument("input", nargs="?", default=None, metavar="INPUT", help=f"{motion_file_help()}, or predictions .npz")
     p.add_argument("--out", required=True, metavar="FILE.bvh")
     p.add_argument("--start", type=nonnegative_int, default=0, help="first frame of a motion file")
     p.add_argument(
@@ -36,9 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--rep", default=None, choices=tuple(REPRESENTATION_SIZES), help="representation (default: inferred)"
     )
-    p.add_argument(
-        "--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)"
-    )
+    p.add_argument("--fps", type=positive_float, default=None, help=predictions_fps_help())
     p.add_argument(
         "--track", default="prediction", choices=("prediction", "target"), help="which track of a predictions file"
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from posecast.cli._help import raw_rows_help
 from posecast.cli._output import show_result
 from posecast.evaluation import PROTOCOLS
 from posecast.rotations import REPRESENTATION_SIZES
@@ -16,8 +17,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="score predictions (an .npz with pred and target) with a protocol",
         description="Score predictions. The .npz holds 'pred' and 'target' of shape (N, T, J·D) and, "
         "optionally, 'actions' (N,) of action names and 'seed' (N, Ts, J·D), the true seed frames (cmu-euler-8's "
-        "Euler mask spans them). The dataset's raw exp-map rows (H3.6M's 99 values a frame, CMU's 117) are "
-        "accepted as they are (the representation is inferred from the values a frame).",
+        "Euler mask spans them). A dataset's raw exp-map rows (root position and every joint: "
+        f"{raw_rows_help()} values a frame) are accepted as they are "
+        "(the representation is inferred from the values a frame).",
     )
     p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")
     p.add_argument("--pred", required=True, metavar="FILE.npz")
