@@ -4,14 +4,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from posecast.config import load_config
+from posecast.config import apply_overrides, config_from_dict, load_config
 from posecast.errors import InputError
 from posecast.evaluation.runner import BASELINES, baseline_forecaster, evaluate_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.evaluation.scoring import score
 from posecast.fileio import load_npz
 from posecast.forecaster import Forecaster
+from posecast.runs import RunFolder
 from posecast.training.experiment import train_experiment
+from posecast.training.resume import check_resume, stored_config
 
 __all__ = ["score", "score_file", "baseline", "train", "evaluate", "import_model", "BASELINES", "IMPORTS"]
 
@@ -49,14 +51,38 @@ def baseline(name: str, *, protocol: str, data, target_frames: int | None = None
     return evaluate_samples(baseline_forecaster(name, skeleton=samples.scoring_skeleton(), protocol=protocol), samples)
 
 
-def train(preset: str | Path, overrides: tuple[str, ...] | list[str] = (), *, data: str | Path, out: str | Path):
-    """Train a preset (or YAML file) with dotted overrides on a prepared store; ``posecast train``.
+def train(
+    preset: str | Path | None = None,
+    overrides: tuple[str, ...] | list[str] = (),
+    *,
+    data: str | Path | None = None,
+    out: str | Path,
+    resume: bool = False,
+    evaluate: bool = True,
+    progress: bool = True,
+):
+    """Train a preset (or YAML file) with dotted overrides on a prepared store into ``out``; ``posecast train``.
 
+    ``resume``: continue the run in ``out`` from its last checkpoint, with the config it was trained
+    with (``preset``, if given, must be that one) and ``overrides`` of the keys a resume may change
+    (``posecast.training.resume.MAY_CHANGE_ON_RESUME``, e.g. ``train.max_steps=…``).
     Returns a ``FitResult``: ``step`` (steps trained), ``best_score`` and ``best_step`` (the best
-    validation, whose weights ``RUN/checkpoints/best.pt`` holds and the test scored), ``stopped_early``.
+    validation, whose weights the run's best checkpoint holds and the test scored), ``stopped_early``.
     """
-    cfg = load_config(preset, [*overrides, f"data.store={Path(data).resolve()}"])
-    return train_experiment(cfg, run_dir=out)
+    overrides = list(overrides) + ([f"data.store={Path(data).resolve()}"] if data is not None else [])
+    if resume:
+        stored = stored_config(out)
+        try:
+            stored = config_from_dict(stored)
+        except InputError as err:
+            raise InputError(f"{RunFolder(out).last}: {err}") from None
+        cfg = apply_overrides(stored, overrides) if preset is None else load_config(preset, overrides)
+        check_resume(out, stored, cfg)
+    elif preset is None:
+        raise InputError("train needs PRESET_OR_YAML and --out RUN (or --resume RUN)")
+    else:
+        cfg = load_config(preset, overrides)
+    return train_experiment(cfg, run_dir=out, resume=resume, evaluate=evaluate, progress=progress)
 
 
 def evaluate(checkpoint: str | Path, *, protocol: str, data, target_frames: int | None = None) -> dict:
@@ -89,9 +115,9 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     if kind not in IMPORTS:
         raise InputError(f"unknown import {kind!r}; expected one of {', '.join(IMPORTS)}")
     checkpoint, out = Path(checkpoint), Path(out)
-    best = out / "checkpoints" / "best.pt"
-    if best.exists():
-        raise InputError(f"{out}: already holds a run (checkpoints/best.pt); choose another --out")
+    run = RunFolder(out)
+    if run.best.exists():
+        raise InputError(f"{out}: already holds a run ({run.best.relative_to(out)}); choose another --out")
     state = load_torch_file(checkpoint, what="siMLPe state dict")
     cfg = load_config(IMPORTS[kind])
     skeleton = "h36m"
@@ -112,6 +138,5 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     forecaster = Forecaster(
         model, model_config=cfg.model, skeleton=skeleton, rep=cfg.data.representation, normalizer=normalizer, meta=meta
     )
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "config.yaml", cfg.to_yaml())
-    return forecaster.save(best, extra={"config": cfg.to_dict(), "step": 0, "score": float("nan")})
+    atomic_write_text(run.config, cfg.to_yaml())
+    return forecaster.save(run.best, extra={"config": cfg.to_dict(), "step": 0, "score": float("nan")})

@@ -36,6 +36,7 @@ from posecast.evaluation.tables import render_table
 from posecast.fileio import write_json
 from posecast.forecaster import Forecaster
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
+from posecast.runs import RunFolder
 from posecast.skeleton import get_skeleton
 from posecast.training.config import ExperimentConfig
 from posecast.training.experiment import train_experiment
@@ -210,7 +211,7 @@ def _evaluate_baseline(samples: ProtocolSamples, *, out: Path, seed: int) -> dic
         "preset": BASELINE,
         "seed": seed,
     }
-    write_json(run_dir / "eval" / f"{DEMO_PROTOCOL}.json", result)
+    write_json(RunFolder(run_dir).eval(DEMO_PROTOCOL), result)
     return result
 
 

@@ -34,6 +34,7 @@ __all__ = [
     "load_npz",
     "load_torch_file",
     "os_reason",
+    "save_torch_file",
     "write_json",
 ]
 
@@ -284,6 +285,19 @@ def load_torch_file(
         found = obj.get("format")
         raise InputError(f"{path}: not a posecast {what} (format {found!r}, expected {format!r})")
     return obj
+
+
+def save_torch_file(path: str | Path, obj: dict) -> Path:
+    """``torch.save`` ``obj`` to ``path`` atomically (see :func:`atomic_write_bytes`); :func:`load_torch_file`
+    reads it back. The bytes are built in memory first, so a reader never sees half a checkpoint."""
+    import io
+
+    import torch
+
+    buffer = io.BytesIO()
+    torch.save(obj, buffer)
+    atomic_write_bytes(path, buffer.getvalue())
+    return Path(path)
 
 
 def _first_line(err: BaseException) -> str:

@@ -11,7 +11,6 @@ BVH store's) and ``"model"`` = the network's state dict. Training checkpoints ca
 
 from __future__ import annotations
 
-import io
 import os
 from dataclasses import asdict
 from pathlib import Path
@@ -22,9 +21,10 @@ from torch import nn
 from posecast.data.features import expmap_rows_to_joints, features_to_positions, from_features, to_features
 from posecast.data.normalization import Normalizer
 from posecast.errors import InputError
-from posecast.fileio import atomic_write_bytes, load_torch_file
+from posecast.fileio import load_torch_file, save_torch_file
 from posecast.models import ModelConfig, MotionModel, build_model
 from posecast.rotations import project_to_rotation
+from posecast.runs import RunFolder
 from posecast.skeleton import SKELETON_NAMES, Skeleton, resolve_skeleton
 
 __all__ = ["Forecaster", "FORECASTER_FORMAT"]
@@ -138,25 +138,15 @@ class Forecaster(nn.Module):
 
     def save(self, path: str | os.PathLike, *, extra: dict | None = None) -> Path:
         """Write an atomic checkpoint that :meth:`load` reads; ``extra`` keys are stored beside it."""
-        buffer = io.BytesIO()
-        torch.save(
-            {
-                "format": FORECASTER_FORMAT,
-                **(extra or {}),
-                "forecaster": self.payload(),
-                "model": self.model.state_dict(),
-            },
-            buffer,
-        )
-        atomic_write_bytes(path, buffer.getvalue())
-        return Path(path)
+        ckpt = {"format": FORECASTER_FORMAT, **(extra or {}), "forecaster": self.payload()}
+        return save_torch_file(path, {**ckpt, "model": self.model.state_dict()})
 
     @classmethod
     def load(cls, path: str | os.PathLike, *, map_location: str | torch.device = "cpu") -> Forecaster:
         """Rebuild a forecaster from a checkpoint file alone."""
         path = Path(path)
         if path.is_dir():
-            path = _checkpoint_in_run(path)
+            path = RunFolder(path).best_or_last()
         ckpt = load_torch_file(path, what="checkpoint", format=FORECASTER_FORMAT, map_location=map_location)
         return cls.from_checkpoint(ckpt, source=str(path))
 
@@ -194,12 +184,3 @@ class Forecaster(nn.Module):
             normalizer=normalizer,
             meta=info.get("meta", {}),
         )
-
-
-def _checkpoint_in_run(run_dir: Path) -> Path:
-    """A run folder's best checkpoint, else its last one."""
-    for name in ("best.pt", "last.pt"):
-        candidate = run_dir / "checkpoints" / name
-        if candidate.is_file():
-            return candidate
-    raise InputError(f"{run_dir}: no checkpoints/best.pt or checkpoints/last.pt in this run folder")

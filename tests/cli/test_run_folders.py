@@ -24,8 +24,8 @@ from posecast.fileio import (
     atomic_output,
     atomic_write_bytes,
     exclusive_lock,
+    load_torch_file,
 )
-from posecast.training.checkpoint import load_checkpoint
 
 TINY = ["model.hidden=16", "model.embed=8", "model.spl_hidden=4", "train.device=cpu", "train.log_every=1"]
 
@@ -176,7 +176,7 @@ def test_torn_last_log_line_is_dropped_and_resume_is_bit_identical(store, tmp_pa
     with open(twice / "log.jsonl", "a") as f:
         f.write('{"step": 5, "epoch": 0, "lo')  # the disk filled up in the middle of a line
     assert main(["train", "--resume", str(twice), "train.max_steps=8", "--no-progress", "--no-eval"]) == 0
-    a, b = load_checkpoint(once / "checkpoints" / "last.pt"), load_checkpoint(twice / "checkpoints" / "last.pt")
+    a, b = load_torch_file(once / "checkpoints" / "last.pt"), load_torch_file(twice / "checkpoints" / "last.pt")
     for key in a["model"]:
         torch.testing.assert_close(a["model"][key], b["model"][key], rtol=0, atol=0)
     assert _log_steps(twice) == list(range(1, 9))

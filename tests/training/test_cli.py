@@ -7,7 +7,7 @@ import json
 import pytest
 
 from posecast.cli import main
-from posecast.training.checkpoint import load_checkpoint
+from posecast.fileio import load_torch_file
 
 TINY = [
     "model.hidden=16",
@@ -60,12 +60,12 @@ def test_resume_continues_with_overrides(synthetic_store, tmp_path, capsys):
     assert main(["train", "synthetic/rnn", *TINY, *args]) == 2  # the run exists: refuse to overwrite it
     assert "--resume" in capsys.readouterr().err
     assert main(["train", "--resume", str(run), "train.max_steps=9", "--no-progress", "--no-eval"]) == 0
-    last = load_checkpoint(run / "checkpoints" / "last.pt")
+    last = load_torch_file(run / "checkpoints" / "last.pt")
     assert last["train"]["step"] == 9 and last["config"]["train"]["max_steps"] == 9
     # the preset form: the same preset and overrides, a longer run
     longer = [item if not item.startswith("train.max_steps") else "train.max_steps=11" for item in TINY]
     assert main(["train", "synthetic/rnn", *longer, *args, "--resume"]) == 0
-    assert load_checkpoint(run / "checkpoints" / "last.pt")["train"]["step"] == 11
+    assert load_torch_file(run / "checkpoints" / "last.pt")["train"]["step"] == 11
     capsys.readouterr()
     assert main(["train", "synthetic/rnn", *longer, "train.lr=0.5", *args, "--resume"]) == 2
     assert "train.lr" in capsys.readouterr().err

@@ -10,7 +10,7 @@ import pytest
 import torch
 import torch.multiprocessing as mp
 
-from posecast.training.checkpoint import load_checkpoint
+from posecast.fileio import load_torch_file
 from posecast.training.distributed import DistInfo, shard
 
 
@@ -57,8 +57,8 @@ def test_two_processes_match_one(tiny_config, tmp_path):
     finally:
         os.environ.clear()
         os.environ.update(single)
-    a = load_checkpoint(tmp_path / "ddp" / "checkpoints" / "last.pt")
-    b = load_checkpoint(tmp_path / "one" / "checkpoints" / "last.pt")
+    a = load_torch_file(tmp_path / "ddp" / "checkpoints" / "last.pt")
+    b = load_torch_file(tmp_path / "one" / "checkpoints" / "last.pt")
     assert a["train"]["step"] == b["train"]["step"] == 6
     for key in b["model"]:
         torch.testing.assert_close(a["model"][key], b["model"][key], rtol=0, atol=1e-5, msg=key)

@@ -9,8 +9,8 @@ import pytest
 import torch
 from torch import nn
 
+from posecast.fileio import load_torch_file
 from posecast.models import ModelOutput
-from posecast.training.checkpoint import load_checkpoint
 from posecast.training.config import TrainConfig
 from posecast.training.experiment import build_trainer
 from posecast.training.trainer import Trainer, TrainingDiverged
@@ -95,7 +95,7 @@ def test_nan_loss_stops_and_keeps_the_last_good_checkpoint(tmp_path):
     trainer = _trainer(tmp_path, model)
     with pytest.raises(TrainingDiverged, match=r"step 8.*last\.pt"):
         trainer.fit()
-    last = load_checkpoint(tmp_path / "checkpoints" / "last.pt")
+    last = load_torch_file(tmp_path / "checkpoints" / "last.pt")
     assert last["train"]["step"] == 5 and all(torch.isfinite(v).all() for v in last["model"].values())
     assert all(torch.isfinite(p).all() for p in model.parameters())  # the NaN step never reached the weights
     assert json.loads((tmp_path / "log.jsonl").read_text().splitlines()[-1])["diverged"] is True
@@ -167,7 +167,7 @@ def test_model_without_parameters_is_only_validated(tmp_path):
 
 # --- the real pieces on the synthetic store ---------------------------------------------------
 def _weights(path):
-    return load_checkpoint(path)["model"]
+    return load_torch_file(path)["model"]
 
 
 def test_short_training_lowers_the_loss_and_validation(tiny_config, tmp_path):

@@ -12,7 +12,6 @@ import sys
 from pathlib import Path
 
 from posecast.errors import InputError
-from posecast.fileio import check_writable
 
 __all__ = ["register", "run"]
 
@@ -46,13 +45,26 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.training.experiment import train_experiment
+    from posecast.api import train
     from posecast.training.trainer import TrainingDiverged
 
-    run_dir, cfg = _resolve(args)
+    preset = next((item for item in args.spec if "=" not in item), None)
+    overrides = [item for item in args.spec if item is not preset]
+    if args.resume:
+        run_dir = Path(args.resume if isinstance(args.resume, str) else (args.out or ""))
+    elif preset is None or args.out is None:
+        raise InputError("train needs PRESET_OR_YAML and --out RUN (or --resume RUN)")
+    else:
+        run_dir = Path(args.out)
     try:
-        result = train_experiment(
-            cfg, run_dir=run_dir, resume=bool(args.resume), evaluate=not args.no_eval, progress=not args.no_progress
+        result = train(
+            preset,
+            overrides,
+            data=args.data,
+            out=run_dir,
+            resume=bool(args.resume),
+            evaluate=not args.no_eval,
+            progress=not args.no_progress,
         )
     except TrainingDiverged as err:
         print(f"posecast train: error: {err}", file=sys.stderr)
@@ -64,59 +76,3 @@ def run(args: argparse.Namespace) -> int:
         f"{result.best_step}{' (stopped early)' if result.stopped_early else ''}"
     )
     return 0
-
-
-def _resolve(args: argparse.Namespace):
-    """The run folder and the experiment config (a fresh one, or the stored one when resuming)."""
-    from posecast.config import apply_overrides, config_from_dict, load_config
-    from posecast.training.checkpoint import load_checkpoint
-    from posecast.training.trainer import CHECKPOINT_FORMAT
-
-    preset = next((item for item in args.spec if "=" not in item), None)
-    overrides = [item for item in args.spec if item is not preset]
-    if args.data is not None:
-        overrides.append(f"data.store={Path(args.data).resolve()}")
-    if args.resume:
-        run_dir = Path(args.resume if isinstance(args.resume, str) else (args.out or ""))
-        last = run_dir / "checkpoints" / "last.pt"
-        if not last.is_file():
-            raise InputError(f"{last}: nothing to resume (give the run folder: --resume RUN)")
-        ckpt = load_checkpoint(last, format=CHECKPOINT_FORMAT)
-        if not isinstance(ckpt.get("config"), dict):
-            raise InputError(f"{last}: not a training checkpoint (no stored config); nothing to resume")
-        try:
-            stored = config_from_dict(ckpt["config"])
-        except InputError as err:
-            raise InputError(f"{last}: {err}") from None
-        if preset is None:
-            return run_dir, apply_overrides(stored, overrides)
-        cfg = load_config(preset, overrides)
-        changed = _changed_keys(stored.to_dict(), cfg.to_dict()) - _MAY_CHANGE_ON_RESUME
-        if changed:
-            raise InputError(
-                f"{run_dir}: the run was trained with other values of {', '.join(sorted(changed))}; "
-                "resume with the same preset and overrides (or with overrides only)"
-            )
-        return run_dir, cfg
-    if preset is None or args.out is None:
-        raise InputError("train needs PRESET_OR_YAML and --out RUN (or --resume RUN)")
-    run_dir = Path(args.out)
-    check_writable(run_dir, folder=True, what="run folder")
-    if (run_dir / "checkpoints" / "last.pt").is_file():
-        raise InputError(f"{run_dir}: holds a run already; continue it with --resume {run_dir} or choose another --out")
-    return run_dir, load_config(preset, overrides)
-
-
-# keys a resumed run may change: where the data lies, how long to train, how to report
-_MAY_CHANGE_ON_RESUME = {"data.store", "train.max_steps", "train.log_every", "train.num_workers", "train.device"}
-
-
-def _changed_keys(old: dict, new: dict, prefix: str = "") -> set[str]:
-    keys = set()
-    for key in old.keys() | new.keys():
-        a, b = old.get(key), new.get(key)
-        if isinstance(a, dict) and isinstance(b, dict):
-            keys |= _changed_keys(a, b, f"{prefix}{key}.")
-        elif a != b:
-            keys.add(f"{prefix}{key}")
-    return keys

@@ -17,6 +17,7 @@ from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.tables import render_table
 from posecast.fileio import atomic_write_text
+from posecast.runs import RunFolder
 
 __all__ = ["RunResult", "load_run", "group_runs", "comparison_table", "write_report", "metric_legend", "LAYOUTS"]
 
@@ -52,7 +53,7 @@ def load_run(path: str | Path, *, protocol: str | None = None) -> RunResult:
     elif not path.exists():
         raise InputError(f"{path}: no such run folder or result file")
     else:
-        folder = path / "eval"
+        folder = RunFolder(path).evals
         files = sorted(folder.glob(f"{protocol}.json" if protocol else "*.json")) if folder.is_dir() else []
         if not files:
             raise InputError(

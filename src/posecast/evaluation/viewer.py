@@ -21,6 +21,7 @@ from posecast.evaluation.runner import baseline_forecaster, predict_samples
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
 from posecast.forecaster import Forecaster
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
+from posecast.runs import RunFolder
 from posecast.viz.view import (
     MPJPE_METRIC,
     ViewSet,
@@ -180,8 +181,8 @@ def _labels(paths: Sequence[str | Path]) -> list[str]:
     labels = []
     for path in paths:
         path = Path(path)
-        in_run = path.suffix == ".pt" and path.parent.name == "checkpoints"
-        base = path.parent.parent.name if in_run else path.stem if path.suffix else path.name
+        run = RunFolder.of_checkpoint(path)
+        base = run.path.name if run else path.stem if path.suffix else path.name
         label, k = base or str(path), 2
         while label in labels:
             label, k = f"{base}-{k}", k + 1

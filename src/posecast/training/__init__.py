@@ -1,6 +1,6 @@
 """Training: the trainer, losses, schedules, early stopping, checkpoints, DDP, and the experiment wiring."""
 
-from posecast.training.checkpoint import capture_rng_state, load_checkpoint, restore_rng_state, save_atomic
+from posecast.training.checkpoint import capture_rng_state, restore_rng_state
 from posecast.training.config import DataConfig, EvalConfig, ExperimentConfig, TrainConfig
 from posecast.training.early_stopping import EarlyStopping
 from posecast.training.experiment import build_trainer, seed_everything, train_experiment
@@ -20,8 +20,6 @@ __all__ = [
     "train_experiment",
     "build_trainer",
     "seed_everything",
-    "save_atomic",
-    "load_checkpoint",
     "capture_rng_state",
     "restore_rng_state",
     "learning_rate",

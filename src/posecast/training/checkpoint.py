@@ -1,46 +1,17 @@
-"""Atomic checkpoint files and the random-number states a bit-exact resume needs.
+"""The random-number states a bit-exact resume needs, as plain data for a checkpoint.
 
-A checkpoint is a plain dict of tensors, numbers, strings, lists and dicts, so it loads with
-``torch.load(weights_only=True)``: nothing in it can run code.
+A checkpoint is a plain dict of tensors, numbers, strings, lists and dicts, written by
+``posecast.fileio.save_torch_file`` and read by ``load_torch_file`` (``weights_only``): nothing in it can run code.
 """
 
 from __future__ import annotations
 
-import io
-import os
 import random
-from pathlib import Path
 
 import numpy as np
 import torch
 
-from posecast.fileio import atomic_write_bytes, load_torch_file
-
-__all__ = ["save_atomic", "load_checkpoint", "capture_rng_state", "restore_rng_state"]
-
-
-def save_atomic(obj: dict, path: str | os.PathLike) -> Path:
-    """``torch.save`` ``obj`` to ``path`` atomically: a reader sees the old file or the new one.
-
-    The bytes go to a temporary file in the same folder, are flushed to disk and replace ``path``
-    in one ``os.replace``; a failure on the way leaves ``path`` as it was.
-    """
-    buffer = io.BytesIO()
-    torch.save(obj, buffer)
-    atomic_write_bytes(path, buffer.getvalue())
-    return Path(path)
-
-
-def load_checkpoint(path: str | os.PathLike, *, format: str | None = None) -> dict:
-    """Read a checkpoint onto the CPU (tensors only: no pickled code runs).
-
-    A damaged or foreign file (or, given ``format``, one of another format) is an
-    :class:`~posecast.errors.InputError` naming it.
-    """
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: no such checkpoint")
-    return load_torch_file(path, what="checkpoint", format=format)
+__all__ = ["capture_rng_state", "restore_rng_state"]
 
 
 def capture_rng_state() -> dict:

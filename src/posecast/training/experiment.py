@@ -22,11 +22,18 @@ from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.runner import evaluate_forecaster
 from posecast.evaluation.samples import protocol_records
-from posecast.fileio import atomic_write_text, check_writable, clean_temp_files, exclusive_lock, write_json
+from posecast.fileio import (
+    atomic_write_text,
+    check_writable,
+    clean_temp_files,
+    exclusive_lock,
+    load_torch_file,
+    write_json,
+)
 from posecast.forecaster import Forecaster
 from posecast.models import build_model
+from posecast.runs import RunFolder
 from posecast.training.batches import TrainBatches
-from posecast.training.checkpoint import load_checkpoint
 from posecast.training.config import ExperimentConfig
 from posecast.training.distributed import DistInfo, setup_distributed, shard, teardown_distributed
 from posecast.training.losses import LOSSES
@@ -35,8 +42,6 @@ from posecast.training.trainer import CHECKPOINT_FORMAT, FitResult, Trainer
 from posecast.training.validation import make_validator
 
 __all__ = ["train_experiment", "build_trainer", "seed_everything", "TestFn"]
-
-_LOCK_NAME = ".lock"  # RUN/.lock: held (flock) by the process that trains into RUN
 
 #: ``test_fn(forecaster, store, protocol) -> dict`` in the ``posecast score --json`` shape.
 TestFn = Callable[[Forecaster, MotionStore, str], dict]
@@ -58,7 +63,7 @@ def train_experiment(
     test_fn: TestFn | None = None,
     progress: bool = True,
 ) -> FitResult:
-    """Train ``cfg`` into ``run_dir`` (``resume``: continue its ``last.pt``), then test the best weights."""
+    """Train ``cfg`` into ``run_dir`` (``resume``: continue its last checkpoint), then test the best weights."""
     test_fn = (test_fn or evaluate_forecaster) if evaluate else None
     info, device = setup_distributed(cfg.train.device)
     created = not Path(run_dir).exists()
@@ -85,26 +90,27 @@ def train_experiment(
 
 
 def _remove_empty_folders(run_dir: Path) -> None:
-    for folder in (run_dir / "checkpoints", run_dir / "eval", run_dir):
+    for folder in RunFolder(run_dir).folders:
         with contextlib.suppress(OSError):  # not empty (or not there): keep it
             folder.rmdir()
 
 
 def run_lock(run_dir: str | Path):
-    """An exclusive lock on a run folder (``RUN/.lock``) for as long as a process trains into it."""
-    run_dir = Path(run_dir)
-    check_writable(run_dir, folder=True, what="run folder")
-    return exclusive_lock(run_dir / _LOCK_NAME, what=f"run folder {run_dir}")
+    """An exclusive lock on a run folder (``RunFolder.lock``) for as long as a process trains into it."""
+    run = RunFolder(run_dir)
+    check_writable(run.path, folder=True, what="run folder")
+    return exclusive_lock(run.lock, what=f"run folder {run.path}")
 
 
 def _prepare_run_dir(run_dir: Path, *, resume: bool) -> None:
     """Under the run lock: remove temporary files of killed runs; a fresh run starts fresh files."""
-    for folder in (run_dir, run_dir / "checkpoints", run_dir / "eval"):
+    run = RunFolder(run_dir)
+    for folder in run.folders:
         check_writable(folder, folder=True, what="run folder")  # before the work, not at the first checkpoint
         clean_temp_files(folder)
-    for name in ("config.yaml", "log.jsonl"):
-        check_writable(run_dir / name, what="run file")
-    last = run_dir / "checkpoints" / "last.pt"
+    for path in (run.config, run.log):
+        check_writable(path, what="run file")
+    last = run.last
     if resume and not last.is_file():
         raise InputError(f"{last}: nothing to resume (no checkpoint in {run_dir})")
     if not resume:
@@ -112,11 +118,12 @@ def _prepare_run_dir(run_dir: Path, *, resume: bool) -> None:
             raise InputError(
                 f"{run_dir}: holds a run already; continue it with --resume {run_dir} or choose another --out"
             )
-        best = run_dir / "checkpoints" / "best.pt"
-        if best.is_file():  # weights of their own (an imported model, a run killed before its first last.pt)
-            raise InputError(f"{run_dir}: holds {best} but no last.pt to resume; choose another --out (or remove it)")
+        if run.best.is_file():  # weights of their own (an imported model, a run killed before its first last one)
+            raise InputError(
+                f"{run_dir}: holds {run.best} but no {last.name} to resume; choose another --out (or remove it)"
+            )
         # What a run killed before its first checkpoint left: its log is no part of this run.
-        (run_dir / "log.jsonl").unlink(missing_ok=True)
+        run.log.unlink(missing_ok=True)
 
 
 def build_trainer(
@@ -185,9 +192,9 @@ def _check_store(cfg: ExperimentConfig, store: MotionStore) -> None:
 
 def _normalizer(cfg: ExperimentConfig, store: MotionStore, *, run_dir: Path, resume: bool) -> Normalizer:
     """Fitted on the training frames, or read back from the run being resumed (the same numbers)."""
-    last = run_dir / "checkpoints" / "last.pt"
+    last = RunFolder(run_dir).last
     if resume and last.is_file():
-        ckpt = load_checkpoint(last, format=CHECKPOINT_FORMAT)
+        ckpt = load_torch_file(last, format=CHECKPOINT_FORMAT)
         try:
             return Normalizer.from_state_dict(ckpt["forecaster"]["normalizer"])
         except (KeyError, TypeError, ValueError) as err:
@@ -243,10 +250,10 @@ def _validate_fn(cfg: ExperimentConfig, store: MotionStore, forecaster: Forecast
 
 
 def _write_config(cfg: ExperimentConfig, run_dir: Path) -> None:
-    atomic_write_text(run_dir / "config.yaml", cfg.to_yaml())
+    atomic_write_text(RunFolder(run_dir).config, cfg.to_yaml())
 
 
 def _write_eval(result: dict, cfg: ExperimentConfig, *, run_dir: Path) -> Path:
-    path = run_dir / "eval" / f"{cfg.eval.protocol}.json"
+    path = RunFolder(run_dir).eval(cfg.eval.protocol)
     write_json(path, {**result, "run": str(run_dir), "preset": cfg.name, "seed": cfg.train.seed})
     return path

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from posecast.errors import InputError
 from posecast.fileio import atomic_write_text, os_reason
+from posecast.runs import RunFolder
 
 __all__ = ["RunLogger"]
 
@@ -23,7 +24,7 @@ class RunLogger:
     """
 
     def __init__(self, run_dir: Path, *, enabled: bool, progress: bool, total: int):
-        self.path = Path(run_dir) / "log.jsonl"
+        self.path = RunFolder(run_dir).log
         self.enabled, self.progress, self.total = enabled, progress, total
         self._bar = self._tb = self._file = None
         self._postfix: dict[str, str] = {}

@@ -4,7 +4,8 @@ The trainer knows nothing of datasets or model names. It reads batches from a *b
 (``next_batch() -> (seed, target)`` and ``state_dict``/``load_state_dict``), calls the model's
 ``forward(seed, target) -> ModelOutput`` and minimises ``loss_fn(pred, target) + extra_loss``.
 Everything a bit-exact resume needs (weights, optimiser, step, random states, sampler position,
-early-stopping state) goes into ``RUN/checkpoints/last.pt``; the best validation into ``best.pt``.
+early-stopping state) goes into the run's last checkpoint; the best validation into its best one
+(``posecast.runs.RunFolder``).
 """
 
 from __future__ import annotations
@@ -19,8 +20,10 @@ import torch
 from torch import nn
 
 from posecast.errors import InputError
+from posecast.fileio import load_torch_file, save_torch_file
 from posecast.forecaster import FORECASTER_FORMAT
-from posecast.training.checkpoint import capture_rng_state, load_checkpoint, restore_rng_state, save_atomic
+from posecast.runs import RunFolder
+from posecast.training.checkpoint import capture_rng_state, restore_rng_state
 from posecast.training.config import TrainConfig
 from posecast.training.distributed import DistInfo, broadcast_float
 from posecast.training.early_stopping import EarlyStopping
@@ -79,7 +82,7 @@ class Trainer:
         progress: bool = True,
     ):
         self.model, self.batches, self.cfg = model, batches, config
-        self.run_dir, self.loss_fn, self.validate_fn = Path(run_dir), loss_fn, validate_fn
+        self.run, self.loss_fn, self.validate_fn = RunFolder(run_dir), loss_fn, validate_fn
         # A batch source that knows its pass length gives the epoch; a default of one step would make
         # QuaterNet's per-epoch decays per-step ones (lr ×0.96 a step) without any warning.
         own = getattr(batches, "steps_per_epoch", None)
@@ -96,13 +99,9 @@ class Trainer:
         self.stopper = EarlyStopping(patience=config.patience, min_improvement=config.min_improvement)
         self.step, self.finished, self.last_score, self.last_validated = 0, False, math.nan, -1
         self.resumed_finished = False  # resumed a run that had already finished: nothing new to log
-        self.log = RunLogger(self.run_dir, enabled=dist.is_main, progress=progress, total=config.max_steps)
+        self.log = RunLogger(self.run.path, enabled=dist.is_main, progress=progress, total=config.max_steps)
 
     # --- public --------------------------------------------------------------------------
-    @property
-    def checkpoint_dir(self) -> Path:
-        return self.run_dir / "checkpoints"
-
     @property
     def epoch(self) -> int:
         return self.step // self.steps_per_epoch
@@ -135,8 +134,8 @@ class Trainer:
 
     def resume(self, path: str | Path | None = None) -> int:
         """Continue from ``last.pt`` (or ``path``): weights, optimiser, step, RNG and sampler states."""
-        path = Path(path or self.checkpoint_dir / "last.pt")
-        ckpt = load_checkpoint(path, format=CHECKPOINT_FORMAT)
+        path = Path(path or self.run.last)
+        ckpt = load_torch_file(path, format=CHECKPOINT_FORMAT)
         try:  # a damaged or foreign checkpoint: missing entries, weights of other shapes
             state = ckpt["train"]
             self.model.load_state_dict(ckpt["model"])
@@ -200,9 +199,7 @@ class Trainer:
         return float(loss)
 
     def _diverged(self, loss: float, norm: float) -> None:
-        last = self.checkpoint_dir / "last.pt"
-        kept = f"the last good checkpoint {last} is kept" if last.is_file() else "no checkpoint was written yet"
-        message = f"training diverged at step {self.step + 1}: loss {loss}, gradient norm {norm}; {kept}"
+        message = f"training diverged at step {self.step + 1}: loss {loss}, gradient norm {norm}; {self._kept()}"
         self.log.event({"step": self.step + 1, "diverged": True, "loss": loss, "grad_norm": norm})
         raise TrainingDiverged(message)
 
@@ -222,20 +219,23 @@ class Trainer:
         improved = self.stopper.update(score, step=self.step)
         self.log.validation(self.step, score=score, best=self.stopper.best, bad_rounds=self.stopper.bad_rounds)
         if improved:
-            self._save("best.pt", with_train_state=False)
+            self._save(self.run.best, with_train_state=False)
+
+    def _kept(self) -> str:
+        last = self.run.last
+        return f"the last good checkpoint {last} is kept" if last.is_file() else "no checkpoint was written yet"
 
     def _invalid_score(self, score: float) -> None:
-        last = self.checkpoint_dir / "last.pt"
-        kept = f"the last good checkpoint {last} is kept" if last.is_file() else "no checkpoint was written yet"
         self.log.event({"step": self.step, "validation": str(score), "diverged": True})
         raise TrainingDiverged(
-            f"validation score {score} at step {self.step}: the model's predictions are not finite numbers; {kept}"
+            f"validation score {score} at step {self.step}: the model's predictions are not finite numbers; "
+            f"{self._kept()}"
         )
 
     def _save_last(self) -> None:
-        self._save("last.pt", with_train_state=True)
+        self._save(self.run.last, with_train_state=True)
 
-    def _save(self, name: str, *, with_train_state: bool) -> None:
+    def _save(self, path: Path, *, with_train_state: bool) -> None:
         rng = self._gather_rng() if with_train_state else None
         if not self.dist.is_main:
             return
@@ -257,7 +257,7 @@ class Trainer:
                 "early_stopping": self.stopper.state_dict(),
                 "rng": rng,
             }
-        save_atomic(ckpt, self.checkpoint_dir / name)
+        save_torch_file(path, ckpt)
 
     def _gather_rng(self) -> list[dict]:
         """Every rank's random state (dropout masks differ per rank), collected on rank 0."""
@@ -271,9 +271,9 @@ class Trainer:
     def _restore_best(self) -> None:
         # Only rank 0 goes on to test the model, and only it can be sure to see the files it
         # wrote (the other ranks may run on other nodes).
-        best = self.checkpoint_dir / "best.pt"
+        best = self.run.best
         if self.dist.is_main and self.validate_fn is not None and best.is_file():
-            self.model.load_state_dict(load_checkpoint(best, format=CHECKPOINT_FORMAT)["model"])
+            self.model.load_state_dict(load_torch_file(best, format=CHECKPOINT_FORMAT)["model"])
             if self.resumed_finished:
                 return  # this run logged its restored_best line when it finished
             self.log.event({"step": self.step, "restored_best": self.stopper.best_step, "best": self.stopper.best})
