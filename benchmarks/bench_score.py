@@ -1,6 +1,6 @@
 """Time `posecast.evaluation.score` on an AMASS-sized test set: 3,304 windows × 60 frames, all metrics.
 
-    python benchmarks/bench_score.py [--windows 3304] [--threads 2]
+    python benchmarks/bench_score.py [--windows 3304] [--threads N]
     python benchmarks/bench_score.py --process [--repeats 3] [--busy 1]
 
 Goal (issue #2): under 10 s on the 2-core development machine. ``--process`` (issue #9 D) writes
@@ -17,6 +17,7 @@ import time
 import roma
 import torch
 
+from posecast.cli._threads import idle_cores
 from posecast.evaluation import score
 
 
@@ -24,13 +25,13 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--windows", type=int, default=3304)
     parser.add_argument("--frames", type=int, default=60)
-    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--threads", type=int, default=None, help="torch threads (default: the idle cores, as the CLI)")
     parser.add_argument("--process", action="store_true", help="time `python -m posecast score` as a whole process")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--busy", type=int, default=0, help="CPU-bound processes to run beside it")
     parser.add_argument("--npz", default="benchmarks/out/score_input.npz")
     args = parser.parse_args()
-    torch.set_num_threads(args.threads)
+    torch.set_num_threads(args.threads or min(torch.get_num_threads(), idle_cores()))
     torch.manual_seed(0)  # random_rotmat draws from the global generator
     gen = torch.Generator().manual_seed(0)
     target = roma.random_rotmat((args.windows, args.frames, 15), dtype=torch.float32)
@@ -45,7 +46,7 @@ def main() -> None:
     elapsed = time.perf_counter() - begin
     print(
         f"scored {result['n_samples']} windows × {args.frames} frames (Euler, joint angle, positional, PCK) "
-        f"in {elapsed:.2f} s with {args.threads} threads"
+        f"in {elapsed:.2f} s with {torch.get_num_threads()} threads"
     )
 
 

@@ -52,7 +52,6 @@ __all__ = [
     "beats_baseline",
     "GIF_SEED_FRAMES",
     "GIF_EVERY",
-    "DEMO_THREADS",
 ]
 
 DEMO_PROTOCOL = "amass-spl"
@@ -68,10 +67,6 @@ DEMO_ENTRIES = ("data", "runs", "report")
 GIF_SEED_FRAMES, GIF_EVERY = 60, 2
 #: the horizons (ms) of the verdict: the paper's short- and long-term ends
 VERDICT_MS = (400, 1000)
-#: torch threads while the demo runs: its models are so small that a second thread gains little, and
-#: on a busy machine OpenMP's waiting threads made training steps 2–4 times slower; one thread also
-#: gives the same numbers on machines with different core counts
-DEMO_THREADS = 1
 
 
 @dataclass(frozen=True)
@@ -135,7 +130,7 @@ def run_demo(
     out = Path(out)
     clock: dict[str, float] = {}
     start = time.perf_counter()
-    with _replacing_entries(out, force=force), _torch_threads(DEMO_THREADS):
+    with _replacing_entries(out, force=force):
         echo(
             f"posecast demo into {out}: synthetic data, RNN-SPL and RNN training, {DEMO_PROTOCOL} scores, report "
             f"(a few minutes on a CPU)"
@@ -391,16 +386,6 @@ def _timed(clock: dict[str, float], name: str) -> Iterator[None]:
         yield
     finally:
         clock[name] = time.perf_counter() - start
-
-
-@contextmanager
-def _torch_threads(num: int) -> Iterator[None]:
-    before = torch.get_num_threads()
-    torch.set_num_threads(num)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
 
 
 @contextmanager

@@ -1,7 +1,5 @@
 """per_frame_metrics computes on the major joints alone; it must equal the full-tree reference."""
 
-import os
-
 import pytest
 import roma
 import torch
@@ -9,7 +7,7 @@ from torch.testing import assert_close
 
 from posecast.metrics import euler_error_batched, per_frame_metrics
 from posecast.metrics.kinematic import joint_angle_error, joint_distances, pck, positional_error
-from posecast.metrics.per_frame import all_finite, full_rotations, idle_core_threads
+from posecast.metrics.per_frame import all_finite, full_rotations
 from posecast.rotations import project_to_rotation
 from posecast.skeleton import get_skeleton
 
@@ -72,14 +70,3 @@ def test_all_finite():
     assert all_finite(torch.full((3,), 1e308, dtype=torch.float64))  # the sum overflows, the values do not
     assert not all_finite(torch.tensor([1.0, float("nan")]))
     assert not all_finite(torch.tensor([float("inf"), float("-inf")]))
-
-
-def test_threads_follow_idle_cores_and_are_restored(monkeypatch):
-    before = torch.get_num_threads()
-    monkeypatch.setattr(os, "getloadavg", lambda: (float(os.cpu_count()), 0.0, 0.0))
-    with idle_core_threads():
-        assert torch.get_num_threads() == 1  # every core busy: one thread
-    assert torch.get_num_threads() == before
-    monkeypatch.setattr(os, "getloadavg", lambda: (0.0, 0.0, 0.0))
-    with idle_core_threads():
-        assert torch.get_num_threads() == before  # never more than torch's own setting

@@ -103,6 +103,11 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 _FOLDER_OUTPUTS = ("prepare", "train", "report", "demo", "import")
 
 
+# commands that start without torch (a listing); every other command computes with torch, with the
+# thread count main chooses (a command may fix its own with set_defaults(torch_threads=N))
+_WITHOUT_TORCH = ("list",)
+
+
 _PATH_ARGUMENTS = ("out", "json", "data", "raw", "pred", "splits", "checkpoint", "input", "resume", "runs", "spec")
 
 
@@ -192,13 +197,23 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as err:
         return _fail(args.command, str(err))
     try:
-        code = _run(args)
+        with _threads_for(args):
+            code = _run(args)
     except BaseException:
         _remove_empty_folders(created)
         raise
     if code != 0:
         _remove_empty_folders(created)
     return code
+
+
+def _threads_for(args: argparse.Namespace):
+    """torch's thread count for the command, chosen once here: the libraries leave it alone."""
+    if args.command in _WITHOUT_TORCH:
+        return contextlib.nullcontext()
+    from posecast.cli._threads import command_threads
+
+    return command_threads(getattr(args, "torch_threads", None))
 
 
 def _run(args: argparse.Namespace) -> int:

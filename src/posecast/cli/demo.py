@@ -37,7 +37,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="reuse a non-empty DIR: its data, runs and report are replaced once the new ones are complete",
     )
     p.add_argument("--no-progress", action="store_true", help="no training progress bars")
-    p.set_defaults(func=run)
+    # one torch thread: the demo's models are so small that a second thread gains little, on a busy
+    # machine OpenMP's waiting threads made training steps 2–4 times slower, and one thread gives the
+    # same numbers on machines with different core counts
+    p.set_defaults(func=run, torch_threads=1)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -12,7 +12,7 @@ import torch
 from posecast.errors import InputError
 from posecast.evaluation.protocols import Protocol, get_protocol
 from posecast.metrics import PCK_THRESHOLDS, euler_error_per_sample, mpjpe, per_frame_metrics, until
-from posecast.metrics.per_frame import all_finite, idle_core_threads
+from posecast.metrics.per_frame import all_finite
 from posecast.rotations import REPRESENTATION_SIZES, convert, project_to_rotation
 from posecast.rotations.protocol import rotation_defects
 from posecast.skeleton import Skeleton, get_skeleton
@@ -266,7 +266,6 @@ def score(
                 f"pred {tuple(pred_pos.shape)} and target {tuple(target_pos.shape)} differ in windows or frames"
             )
         return score_positions(pred_pos, target_pos, protocol=proto, skeleton=skel, actions=actions)
-    with idle_core_threads():  # every step, the checks included: two threads on busy cores crawl
-        pred_rot = to_local_rotations(pred, skeleton=skel, rep=rep, name="pred")
-        target_rot = to_local_rotations(target, skeleton=skel, rep=rep, name="target")
-        return score_rotations(pred_rot, target_rot, protocol=proto, skeleton=skel, actions=actions)
+    pred_rot = to_local_rotations(pred, skeleton=skel, rep=rep, name="pred")
+    target_rot = to_local_rotations(target, skeleton=skel, rep=rep, name="target")
+    return score_rotations(pred_rot, target_rot, protocol=proto, skeleton=skel, actions=actions)

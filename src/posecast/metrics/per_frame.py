@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import os
-
 import torch
 
 from posecast.errors import InputError
@@ -13,7 +10,7 @@ from posecast.metrics.kinematic import PCK_THRESHOLDS, pck, positional_error
 from posecast.rotations import geodesic_angle, project_to_rotation, rotmat_to_euler_martinez
 from posecast.skeleton import Skeleton
 
-__all__ = ["per_frame_metrics", "full_rotations", "all_finite", "idle_core_threads", "EULER_BATCH"]
+__all__ = ["per_frame_metrics", "full_rotations", "all_finite", "EULER_BATCH"]
 
 #: SPL's evaluation scores consecutive batches of this many samples, each with its own Euler mask.
 EULER_BATCH = 256
@@ -80,40 +77,17 @@ def per_frame_metrics(
     plan = _MajorTree(skeleton)
     # Batches keep memory bounded and carry the protocol's per-batch Euler mask. Each batch is
     # cast to float64 on its own (exact from float32), so a float32 input is never copied whole.
-    with idle_core_threads():
-        for begin in range(0, pred.shape[0], chunk):
-            rows = slice(begin, begin + chunk)
-            _score_batch(
-                plan,
-                pred[rows],
-                target[rows],
-                {name: values[rows] for name, values in out.items()},
-                euler_prefixes,
-                thresholds,
-            )
+    for begin in range(0, pred.shape[0], chunk):
+        rows = slice(begin, begin + chunk)
+        _score_batch(
+            plan,
+            pred[rows],
+            target[rows],
+            {name: values[rows] for name, values in out.items()},
+            euler_prefixes,
+            thresholds,
+        )
     return {name: out[name] for name in names}
-
-
-@contextlib.contextmanager
-def idle_core_threads():
-    """Run with as many intra-op threads as there are idle cores (at least 1, at most torch's setting).
-
-    On cores that other processes keep busy, a parallel region waits for its slowest thread to be
-    scheduled again: two threads on two shared cores ran the AMASS scoring 1.4–6× slower than
-    one (benchmarks/RESULTS.md). The 1-minute load average tells how busy the machine is.
-    """
-    before = torch.get_num_threads()
-    try:
-        busy = os.getloadavg()[0]
-    except OSError:  # not available on this platform
-        busy = 0.0
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    idle = int(cores - busy + 0.5)
-    torch.set_num_threads(max(1, min(before, idle)))
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
 
 
 def _score_batch(plan, pred, target, parts, euler_prefixes, thresholds, *, piece: int = 16) -> None:
