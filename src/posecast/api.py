@@ -6,6 +6,7 @@ from pathlib import Path
 
 from posecast.config import apply_overrides, config_from_dict, load_config
 from posecast.errors import InputError
+from posecast.evaluation.clips import load_clip
 from posecast.evaluation.runner import BASELINES, baseline_forecaster, evaluate_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.evaluation.scoring import score
@@ -15,7 +16,17 @@ from posecast.runs import RunFolder
 from posecast.training.experiment import train_experiment
 from posecast.training.resume import check_resume, stored_config
 
-__all__ = ["score", "score_file", "baseline", "train", "evaluate", "import_model", "BASELINES", "IMPORTS"]
+__all__ = [
+    "score",
+    "score_file",
+    "baseline",
+    "train",
+    "evaluate",
+    "load_clip",
+    "import_model",
+    "BASELINES",
+    "IMPORTS",
+]
 
 
 def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, rep: str = "rotmat") -> dict:

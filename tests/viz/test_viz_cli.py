@@ -135,12 +135,10 @@ def test_render_checkpoint_prediction_on_frames_of_a_file(tmp_path):
 def test_render_checkpoint_draws_prediction_and_truth_in_one_frame(tmp_path):
     """SMPL models do not predict the root: the ground truth and seed are drawn with the same
     (identity) root as the prediction, so a zero-velocity prediction starts at the last seed pose."""
-    import argparse
-
-    from posecast.cli.render import load_clip
     from posecast.data.normalization import Normalizer
     from posecast.data.store import StoreWriter
     from posecast.data.synthetic import generate
+    from posecast.evaluation.clips import checkpoint_clip
     from posecast.forecaster import Forecaster
     from posecast.models import ModelConfig, build_model
 
@@ -155,9 +153,6 @@ def test_render_checkpoint_draws_prediction_and_truth_in_one_frame(tmp_path):
     ckpt = Forecaster(model, model_config=config, skeleton="smpl", rep="rotmat", normalizer=normalizer).save(
         tmp_path / "zv.pt"
     )
-    args = argparse.Namespace(
-        checkpoint=str(ckpt), protocol="amass-spl", data=str(tmp_path / "store"), sample=0, input=None
-    )
-    clip = load_clip(args)
+    clip = checkpoint_clip(ckpt, protocol="amass-spl", data=tmp_path / "store", sample=0)
     torch.testing.assert_close(clip.tracks["prediction"][0], clip.seed[-1])
     torch.testing.assert_close(clip.tracks["ground truth"][:, 0], torch.eye(3, dtype=torch.float64).expand(60, 3, 3))

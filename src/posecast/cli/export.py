@@ -7,10 +7,9 @@ from pathlib import Path
 
 import torch
 
-from posecast.cli._args import nonnegative_int, positive_float, positive_int
+from posecast.cli._args import add_clip_options, clip_arguments, positive_float
 from posecast.errors import InputError
-from posecast.rotations import REPRESENTATION_SIZES, rotmat_to_expmap
-from posecast.skeleton import SKELETON_NAMES
+from posecast.rotations import rotmat_to_expmap
 
 __all__ = ["register", "run"]
 
@@ -25,20 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "(--protocol, --data; e.g. a BVH store with --protocol bvh-spl) is written.",
     )
     p.add_argument("format", choices=("bvh",), help="output format")
-    p.add_argument("input", nargs="?", default=None, metavar="INPUT", help="motion file or predictions .npz")
+    add_clip_options(p)
     p.add_argument("--out", required=True, metavar="FILE.bvh")
-    p.add_argument("--start", type=nonnegative_int, default=0, help="first frame of a motion file")
-    p.add_argument(
-        "--frames", type=positive_int, default=None, help="number of frames of a motion file (default: to the end)"
-    )
-    p.add_argument("--sample", type=nonnegative_int, default=0, help="sample index in a predictions file (default 0)")
-    p.add_argument("--skeleton", default=None, choices=SKELETON_NAMES, help="skeleton of a predictions file")
-    p.add_argument(
-        "--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of a predictions file"
-    )
-    p.add_argument(
-        "--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)"
-    )
     p.add_argument(
         "--track", default="prediction", choices=("prediction", "target"), help="which track of a predictions file"
     )
@@ -47,23 +34,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--scale", type=positive_float, default=1.0, help="multiply offsets and positions (thigh units → e.g. cm)"
     )
     p.add_argument("--order", default="ZYX", help="rotation channel order, e.g. ZYX, ZXY, XYZ (default ZYX)")
-    p.add_argument("--trans", action="store_true", help="keep the root translation (BVH inputs)")
-    p.add_argument("--checkpoint", default=None, metavar="CKPT", help="a checkpoint or run folder to predict with")
-    p.add_argument("--protocol", default=None, help="protocol of the sample to predict (with --checkpoint)")
-    p.add_argument(
-        "--data", default=None, metavar="DIR", help="prepared store or H3.6M folder (with --checkpoint --protocol)"
-    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.cli.render import load_clip
     from posecast.data.formats.bvh import write_bvh
+    from posecast.evaluation.clips import load_clip
 
     out = Path(args.out)
     if out.suffix.lower() != ".bvh":
         raise InputError(f"{out}: the output of 'export bvh' must end in .bvh")
-    clip = load_clip(args)
+    clip = load_clip(**clip_arguments(args))
     label = {"prediction": "prediction", "target": "ground truth"}[args.track]
     if label not in clip.tracks:
         label = next(iter(clip.tracks))  # a motion file has the one track "sequence"

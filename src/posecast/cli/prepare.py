@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.cli._args import positive_float
+from posecast.cli._args import options, positive_float
 
 __all__ = ["register"]
 
@@ -59,18 +59,8 @@ def run(args: argparse.Namespace) -> int:
     from posecast.data.prepare import prepare  # imported on use: `posecast --help` stays fast
 
     majors = None if args.major_joints is None else [n.strip() for n in args.major_joints.split(",") if n.strip()]
-    report = prepare(
-        args.dataset,
-        raw=args.raw,
-        out=args.out,
-        splits=args.splits,
-        seed=args.seed,
-        source_fps=args.source_fps,
-        fps=args.fps,
-        major_joints=majors,
-        unit_joint=args.unit_joint,
-        progress=not args.no_progress,
-    )
+    names = ("raw", "out", "splits", "seed", "source_fps", "fps", "unit_joint")
+    report = prepare(args.dataset, major_joints=majors, progress=not args.no_progress, **options(args, *names))
     for line in report.lines():
         print(line)
     return 0

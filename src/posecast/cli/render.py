@@ -9,17 +9,12 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-import torch
 
-from posecast.cli._args import nonnegative_int, positive_float, positive_int
+from posecast.cli._args import add_clip_options, add_up_option, clip_arguments, nonnegative_int, positive_int
 from posecast.errors import InputError
 from posecast.fileio import atomic_output
-from posecast.rotations import REPRESENTATION_SIZES, expmap_to_rotmat, project_to_rotation
-from posecast.skeleton import SKELETON_NAMES
 
-__all__ = ["register", "run", "load_clip"]
-
-_UP_CHOICES = ("auto", "+y", "-y", "+z", "-z", "+x", "-x")
+__all__ = ["register", "run"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -31,35 +26,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "With --checkpoint, the model predicts from a protocol sample (--protocol, --data) or from "
         "frames of INPUT.",
     )
-    p.add_argument("input", nargs="?", default=None, metavar="INPUT", help="motion file or predictions .npz")
+    add_clip_options(p)
     p.add_argument("--out", required=True, metavar="FILE", help="output .png, .gif or .mp4")
-    p.add_argument(
-        "--start", type=nonnegative_int, default=0, help="first frame of a motion file (at the reader's rate)"
-    )
-    p.add_argument(
-        "--frames", type=positive_int, default=None, help="number of frames of a motion file (default: to the end)"
-    )
-    p.add_argument(
-        "--sample", type=nonnegative_int, default=0, help="sample index in a predictions file or protocol (default 0)"
-    )
-    p.add_argument("--skeleton", default=None, choices=SKELETON_NAMES, help="skeleton of a predictions file")
-    p.add_argument(
-        "--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of a predictions file"
-    )
-    p.add_argument(
-        "--fps", type=positive_float, default=None, help="frame rate of a predictions file (default 60 smpl, 25 h36m)"
-    )
-    p.add_argument("--checkpoint", default=None, metavar="CKPT", help="a checkpoint or run folder to predict with")
-    p.add_argument("--protocol", default=None, help="protocol of the sample to predict (with --checkpoint)")
-    p.add_argument(
-        "--data", default=None, metavar="DIR", help="prepared store or H3.6M folder (with --checkpoint --protocol)"
-    )
     p.add_argument("--every", type=positive_int, default=5, help="PNG strip: draw every k-th frame (default 5)")
     p.add_argument("--layout", default="side", choices=("side", "overlay"), help="tracks side by side or overlaid")
-    p.add_argument(
-        "--up", default="auto", choices=_UP_CHOICES, help="data axis that points up (default: from the root rotation)"
-    )
-    p.add_argument("--trans", action="store_true", help="keep the root translation (BVH inputs)")
+    add_up_option(p, help="data axis that points up (default: from the root rotation)")
     p.add_argument(
         "--seed-frames",
         type=nonnegative_int,
@@ -69,95 +40,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def load_clip(args: argparse.Namespace):
-    """The :class:`~posecast.viz.inputs.Clip` that ``args`` name (shared with ``posecast export``)."""
-    from posecast.viz.inputs import is_predictions_file, motion_clip, prediction_clip
-
-    if args.checkpoint is not None:
-        return _checkpoint_clip(args)
-    if args.input is None:
-        raise InputError("render: give an INPUT file, or --checkpoint with --protocol and --data")
-    if is_predictions_file(args.input):
-        if args.skeleton is None:
-            raise InputError(f"{args.input}: a predictions file needs --skeleton ({' or '.join(SKELETON_NAMES)})")
-        return prediction_clip(args.input, skeleton=args.skeleton, rep=args.rep, sample=args.sample, fps=args.fps)
-    return motion_clip(args.input, start=args.start, frames=args.frames, trans=getattr(args, "trans", False))
-
-
-def _checkpoint_clip(args: argparse.Namespace):
-    from posecast.evaluation.protocols import default_protocol, get_protocol
-    from posecast.evaluation.samples import protocol_samples
-    from posecast.forecaster import Forecaster
-    from posecast.viz.inputs import Clip, read_motion_file
-
-    forecaster = Forecaster.load(args.checkpoint)
-    skel = forecaster.skeleton
-    proto = get_protocol(args.protocol) if args.protocol else default_protocol(skel.name)
-    if not proto.accepts_skeleton(skel.name):
-        raise InputError(
-            f"{args.checkpoint}: model skeleton {skel.name!r} does not match protocol {proto.name} ({proto.skeleton})"
-        )
-    if args.data is not None:
-        samples = protocol_samples(args.data, proto)
-        if not samples.scoring_skeleton().same_joints(skel):
-            raise InputError(f"{args.data}: the data's skeleton has other joints than the model's {skel.name!r}")
-        n = samples.seed.shape[0]
-        if not 0 <= args.sample < n:
-            raise InputError(f"{args.data}: --sample {args.sample} is outside the {n} samples of {proto.name}")
-        seed, target = samples.seed[args.sample], samples.target[args.sample]  # (Ts, J, 3), (T, J, 3)
-        source = f"{args.data} ({proto.name} sample {args.sample})"
-    elif args.input is not None:
-        motion = read_motion_file(args.input)
-        if motion.skeleton != skel.name:
-            raise InputError(f"{args.input}: skeleton {motion.skeleton!r} does not match the model's {skel.name!r}")
-        if abs(motion.fps - proto.fps) > 1e-6:
-            raise InputError(f"{args.input}: {motion.fps:g} fps, the model works at {proto.fps:g} fps")
-        stop = args.start + proto.seed_frames + proto.target_frames
-        if args.start < 0 or stop > motion.num_frames:
-            raise InputError(f"{args.input}: frames {args.start}..{stop} do not fit in the {motion.num_frames} frames")
-        window = motion.expmap[args.start : stop]
-        seed, target = window[: proto.seed_frames], window[proto.seed_frames :]
-        source = str(args.input)
-    else:
-        raise InputError("render --checkpoint: give --data (with --protocol) or an INPUT motion file")
-    seed_t = torch.as_tensor(np.asarray(seed), dtype=torch.float32)[None]
-    major = list(skel.major_joints)
-
-    def as_modelled(expmap) -> torch.Tensor:
-        # the joints the model predicts, the others (SMPL: the root) at rest, as in the prediction
-        return skel.full_from_major(
-            expmap_to_rotmat(torch.as_tensor(np.asarray(expmap)[:, major], dtype=torch.float64))
-        )
-
-    seed_rot, truth = as_modelled(seed), as_modelled(target)
-    if forecaster.rep == "xyz":  # a positions model (siMLPe): its joints where it puts them, the rest as SPEC §7
-        from posecast.viz.render import positions_from_rotations
-
-        pred_mm = forecaster.predict_positions(seed_t, target.shape[0])[0].to(torch.float64)  # (T, P, 3)
-        drawn = positions_from_rotations(truth, skel)  # (T, J, 3): the joints it does not predict
-        drawn[:, list(skel.position_joints)] = pred_mm.numpy() / skel.mm_per_unit
-        for joint, twin in skel.coinciding:
-            drawn[:, joint] = drawn[:, twin]
-        return Clip(
-            skeleton=skel,
-            fps=proto.fps,
-            tracks={"ground truth": truth},
-            seed=seed_rot,
-            source=source,
-            positions={"prediction": drawn},
-        )
-    pred = forecaster.predict(seed_t, target.shape[0])[0].to(torch.float64)  # (T, K, 3, 3)
-    tracks = {"prediction": skel.full_from_major(project_to_rotation(pred)), "ground truth": truth}
-    return Clip(skeleton=skel, fps=proto.fps, tracks=tracks, seed=seed_rot, source=source)
-
-
 def run(args: argparse.Namespace) -> int:
+    from posecast.evaluation.clips import load_clip
     from posecast.viz.render import detect_up, positions_from_rotations, render
 
     out = Path(args.out)
     if out.suffix.lower() not in (".png", ".gif", ".mp4"):
         raise InputError(f"{out}: output must be .png, .gif or .mp4")
-    clip = load_clip(args)
+    clip = load_clip(**clip_arguments(args))
     skel = clip.skeleton
     up = args.up
     if up == "auto":

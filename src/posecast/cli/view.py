@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import argparse
 
+from posecast.cli._args import add_up_option, options
 from posecast.evaluation.runner import BASELINES
 from posecast.rotations import REPRESENTATION_SIZES
 from posecast.skeleton import SKELETON_NAMES
 
 __all__ = ["register", "run"]
-
-_UP_CHOICES = ("auto", "+y", "-y", "+z", "-z", "+x", "-x")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -44,9 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--rep", default="rotmat", choices=tuple(REPRESENTATION_SIZES), help="representation of predictions files"
     )
     p.add_argument("--fps", type=float, default=None, help="frame rate of predictions files (default: the protocol's)")
-    p.add_argument(
-        "--up", default="auto", choices=_UP_CHOICES, help="data axis that points up, for files (default: from the root)"
-    )
+    add_up_option(p, help="data axis that points up, for files (default: from the root)")
     p.add_argument("--title", default=None, help="page title")
     p.add_argument(
         "--serve", action="store_true", help="also serve the page on localhost and open a browser (Ctrl-C stops)"
@@ -57,18 +54,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from posecast.evaluation.viewer import view
 
-    view(
-        args.sources,
-        out=args.out,
-        serve=args.serve,
-        title=args.title,
-        data=args.data,
-        protocol=args.protocol,
-        skeleton=args.skeleton,
-        rep=args.rep,
-        fps=args.fps,
-        windows=args.windows,
-        up=args.up,
-        baselines=args.baseline,
-    )
+    names = ("out", "serve", "title", "data", "protocol", "skeleton", "rep", "fps", "windows", "up")
+    view(args.sources, baselines=args.baseline, **options(args, *names))
     return 0
