@@ -6,7 +6,7 @@ from pathlib import Path
 
 from posecast.config import apply_overrides, config_from_dict, load_config
 from posecast.errors import InputError
-from posecast.evaluation.clips import load_clip
+from posecast.evaluation.clips import export_clip, load_clip, render_clip
 from posecast.evaluation.runner import BASELINES, baseline_forecaster, evaluate_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.evaluation.scoring import score
@@ -23,6 +23,8 @@ __all__ = [
     "train",
     "evaluate",
     "load_clip",
+    "render_clip",
+    "export_clip",
     "import_model",
     "BASELINES",
     "IMPORTS",

@@ -3,13 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-import torch
-
-from posecast.cli._args import add_clip_options, clip_arguments, positive_float
-from posecast.errors import InputError
-from posecast.rotations import rotmat_to_expmap
+from posecast.cli._args import add_clip_options, clip_arguments, options, positive_float
 
 __all__ = ["register", "run"]
 
@@ -38,28 +33,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.data.formats.bvh import write_bvh
-    from posecast.evaluation.clips import load_clip
+    from posecast.evaluation.clips import bvh_path, export_clip, load_clip
 
-    out = Path(args.out)
-    if out.suffix.lower() != ".bvh":
-        raise InputError(f"{out}: the output of 'export bvh' must end in .bvh")
+    bvh_path(args.out)  # before the work of the clip
     clip = load_clip(**clip_arguments(args))
-    label = {"prediction": "prediction", "target": "ground truth"}[args.track]
-    if label not in clip.tracks:
-        label = next(iter(clip.tracks))  # a motion file has the one track "sequence"
-    local = clip.tracks[label]  # (T, J, 3, 3)
-    trans = clip.trans.get(label)
-    if clip.seed is not None and not args.no_seed:
-        local = torch.cat([clip.seed, local], dim=0)
-    path = write_bvh(
-        out,
-        rotmat_to_expmap(local).numpy(),
-        skeleton=clip.skeleton,
-        fps=clip.fps,
-        trans=trans,
-        scale=args.scale,
-        rotation_order=args.order,
-    )
-    print(f"wrote {path} ({local.shape[0]} frames at {clip.fps:g} fps)")
+    path, frames = export_clip(clip, args.out, with_seed=not args.no_seed, **options(args, "track", "scale", "order"))
+    print(f"wrote {path} ({frames} frames at {clip.fps:g} fps)")
     return 0

@@ -6,13 +6,8 @@ Outputs by suffix: ``.png`` (a Fig. 7-style strip), ``.gif`` or ``.mp4`` (an ani
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-import numpy as np
-
-from posecast.cli._args import add_clip_options, add_up_option, clip_arguments, nonnegative_int, positive_int
-from posecast.errors import InputError
-from posecast.fileio import atomic_output
+from posecast.cli._args import add_clip_options, add_up_option, clip_arguments, nonnegative_int, options, positive_int
 
 __all__ = ["register", "run"]
 
@@ -41,30 +36,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.evaluation.clips import load_clip
-    from posecast.viz.render import detect_up, positions_from_rotations, render
+    from posecast.evaluation.clips import load_clip, render_clip, render_path
 
-    out = Path(args.out)
-    if out.suffix.lower() not in (".png", ".gif", ".mp4"):
-        raise InputError(f"{out}: output must be .png, .gif or .mp4")
+    render_path(args.out)  # before the work of the clip
     clip = load_clip(**clip_arguments(args))
-    skel = clip.skeleton
-    up = args.up
-    if up == "auto":
-        first = clip.seed if clip.seed is not None else next(iter(clip.tracks.values()))
-        up = detect_up(first[:, 0].numpy(), composition=skel.composition)
-    tracks = {k: np.asarray(v) for k, v in clip.positions.items()}  # positions already (a positions model)
-    tracks.update({k: positions_from_rotations(v, skel, trans=clip.trans.get(k)) for k, v in clip.tracks.items()})
-    seed = None if clip.seed is None else positions_from_rotations(clip.seed, skel)
-    options = {"layout": args.layout, "up": up}
-    if out.suffix.lower() == ".png":
-        options["every"] = args.every
-    elif seed is not None and args.seed_frames is not None:
-        seed = seed[-args.seed_frames :] if args.seed_frames > 0 else None
-    if args.every < 1:
-        raise InputError(f"--every must be at least 1, got {args.every}")
-    with atomic_output(out) as tmp:  # an old file stays whole until the new one is complete
-        render(tmp, tracks, parents=skel.parents, fps=clip.fps, seed=seed, joint_names=skel.joint_names, **options)
-    path = out
+    path = render_clip(clip, args.out, **options(args, "layout", "up", "every", "seed_frames"))
     print(f"wrote {path}")
     return 0

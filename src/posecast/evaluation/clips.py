@@ -1,5 +1,6 @@
 """What ``render`` and ``export`` draw or write: a :class:`~posecast.viz.inputs.Clip` of a motion file, of a
-sample of a predictions file, or of a checkpoint's prediction of a protocol sample (or of a motion file's frames).
+sample of a predictions file, or of a checkpoint's prediction of a protocol sample (or of a motion file's frames);
+:func:`render_clip` draws one (PNG, GIF, MP4), :func:`export_clip` writes one as BVH.
 
 It sits in the evaluation layer because a checkpoint predicts here, on the windows a protocol picks.
 """
@@ -14,12 +15,13 @@ import torch
 from posecast.errors import InputError
 from posecast.evaluation.protocols import default_protocol, get_protocol
 from posecast.evaluation.samples import protocol_samples
+from posecast.fileio import atomic_output
 from posecast.forecaster import Forecaster
-from posecast.rotations import expmap_to_rotmat, project_to_rotation
+from posecast.rotations import expmap_to_rotmat, project_to_rotation, rotmat_to_expmap
 from posecast.skeleton import SKELETON_NAMES
 from posecast.viz.inputs import Clip, is_predictions_file, motion_clip, prediction_clip, read_motion_file
 
-__all__ = ["load_clip", "checkpoint_clip"]
+__all__ = ["load_clip", "checkpoint_clip", "render_clip", "export_clip", "render_path", "bvh_path"]
 
 
 def load_clip(
@@ -120,3 +122,85 @@ def checkpoint_clip(
     pred = forecaster.predict(seed_t, target.shape[0])[0].to(torch.float64)  # (T, K, 3, 3)
     tracks = {"prediction": skel.full_from_major(project_to_rotation(pred)), "ground truth": truth}
     return Clip(skeleton=skel, fps=proto.fps, tracks=tracks, seed=seed_rot, source=source)
+
+
+def render_path(out: str | Path) -> Path:
+    """``out`` if :func:`render_clip` can write it (by its suffix), else an InputError (check before the work)."""
+    out = Path(out)
+    if out.suffix.lower() not in (".png", ".gif", ".mp4"):
+        raise InputError(f"{out}: output must be .png, .gif or .mp4")
+    return out
+
+
+def bvh_path(out: str | Path) -> Path:
+    """``out`` if it names a BVH file, else an InputError (check before the work)."""
+    out = Path(out)
+    if out.suffix.lower() != ".bvh":
+        raise InputError(f"{out}: the output of 'export bvh' must end in .bvh")
+    return out
+
+
+def render_clip(
+    clip: Clip,
+    out: str | Path,
+    *,
+    layout: str = "side",
+    up: str = "auto",
+    every: int = 5,
+    seed_frames: int | None = None,
+) -> Path:
+    """Draw ``clip`` into ``out`` by its suffix: ``.png`` (every ``every``-th frame), ``.gif`` or ``.mp4``
+    (the last ``seed_frames`` seed frames first; None: all). ``up``: the data axis that points up, or
+    ``"auto"`` (from the root rotation)."""
+    from posecast.viz.render import detect_up, positions_from_rotations, render
+
+    out = render_path(out)
+    if every < 1:
+        raise InputError(f"--every must be at least 1, got {every}")
+    skel = clip.skeleton
+    if up == "auto":
+        first = clip.seed if clip.seed is not None else next(iter(clip.tracks.values()))
+        up = detect_up(first[:, 0].numpy(), composition=skel.composition)
+    tracks = {k: np.asarray(v) for k, v in clip.positions.items()}  # positions already (a positions model)
+    tracks.update({k: positions_from_rotations(v, skel, trans=clip.trans.get(k)) for k, v in clip.tracks.items()})
+    seed = None if clip.seed is None else positions_from_rotations(clip.seed, skel)
+    options = {"layout": layout, "up": up}
+    if out.suffix.lower() == ".png":
+        options["every"] = every
+    elif seed is not None and seed_frames is not None:
+        seed = seed[-seed_frames:] if seed_frames > 0 else None
+    with atomic_output(out) as tmp:  # an old file stays whole until the new one is complete
+        render(tmp, tracks, parents=skel.parents, fps=clip.fps, seed=seed, joint_names=skel.joint_names, **options)
+    return out
+
+
+def export_clip(
+    clip: Clip,
+    out: str | Path,
+    *,
+    track: str = "prediction",
+    with_seed: bool = True,
+    scale: float = 1.0,
+    order: str = "ZYX",
+) -> tuple[Path, int]:
+    """Write ``clip``'s ``track`` (``"prediction"`` or ``"target"``; a motion file's one track) as BVH,
+    after its seed frames where ``with_seed``; returns the file and its number of frames."""
+    from posecast.data.formats.bvh import write_bvh
+
+    out = bvh_path(out)
+    label = {"prediction": "prediction", "target": "ground truth"}[track]
+    if label not in clip.tracks:
+        label = next(iter(clip.tracks))  # a motion file has the one track "sequence"
+    local = clip.tracks[label]  # (T, J, 3, 3)
+    if clip.seed is not None and with_seed:
+        local = torch.cat([clip.seed, local], dim=0)
+    path = write_bvh(
+        out,
+        rotmat_to_expmap(local).numpy(),
+        skeleton=clip.skeleton,
+        fps=clip.fps,
+        trans=clip.trans.get(label),
+        scale=scale,
+        rotation_order=order,
+    )
+    return path, local.shape[0]
