@@ -13,7 +13,7 @@ from posecast.runs import RunFolder
 
 PACKAGE = Path(posecast.__file__).resolve().parent
 #: the names of a run's files and folders, which only runs.py may spell in code
-RUN_NAMES = {"last.pt", "best.pt", "config.yaml", "log.jsonl", "checkpoints"}
+RUN_NAMES = {"last.pt", "best.pt", "config.yaml", "log.jsonl", "checkpoints", "tensorboard"}
 
 
 def test_paths_of_a_run(tmp_path):
@@ -22,7 +22,7 @@ def test_paths_of_a_run(tmp_path):
     assert run.config == tmp_path / "config.yaml" and run.log == tmp_path / "log.jsonl"
     assert run.last == tmp_path / "checkpoints" / "last.pt" and run.best == tmp_path / "checkpoints" / "best.pt"
     assert run.eval("h36m-3d-256") == tmp_path / "eval" / "h36m-3d-256.json"
-    assert run.lock == tmp_path / ".lock"
+    assert run.lock == tmp_path / ".lock" and run.tensorboard == tmp_path / "tensorboard"
     assert run.folders[-1] == tmp_path  # the run folder last: emptied folders go inside out
     assert RunFolder(tmp_path) == run and hash(RunFolder(tmp_path)) == hash(run)  # frozen, a value
     with pytest.raises(AttributeError):

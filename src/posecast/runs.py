@@ -2,8 +2,8 @@
 
 ``RUN/config.yaml`` (the resolved config), ``RUN/log.jsonl`` (steps, validations, events),
 ``RUN/checkpoints/last.pt`` (everything a resume needs), ``RUN/checkpoints/best.pt`` (the best
-validated weights), ``RUN/eval/<protocol>.json`` (test results) and ``RUN/.lock`` (held by the
-process that trains into it).
+validated weights), ``RUN/eval/<protocol>.json`` (test results), ``RUN/tensorboard`` (scalars, where
+TensorBoard is installed) and ``RUN/.lock`` (held by the process that trains into it).
 """
 
 from __future__ import annotations
@@ -62,6 +62,10 @@ class RunFolder:
     def eval_files(self) -> list[Path]:
         """The test results written so far, by protocol name."""
         return sorted(self.evals.glob("*.json")) if self.evals.is_dir() else []
+
+    @property
+    def tensorboard(self) -> Path:
+        return self.path / "tensorboard"
 
     @property
     def lock(self) -> Path:

@@ -32,9 +32,9 @@ def command_threads(fixed: int | None = None):
     setting); the setting before is restored after, for a caller that runs several commands."""
     import torch
 
-    before = torch.get_num_threads()
-    chosen = fixed if fixed is not None else min(before, idle_cores())
-    _log.debug("posecast: %d torch thread(s) (%d idle cores)", chosen, idle_cores())
+    before, idle = torch.get_num_threads(), idle_cores()
+    chosen = fixed if fixed is not None else min(before, idle)
+    _log.debug("posecast: %d torch thread(s) (%d idle cores)", chosen, idle)
     torch.set_num_threads(chosen)
     try:
         yield chosen

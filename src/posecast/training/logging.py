@@ -24,7 +24,8 @@ class RunLogger:
     """
 
     def __init__(self, run_dir: Path, *, enabled: bool, progress: bool, total: int):
-        self.path = RunFolder(run_dir).log
+        self.run = RunFolder(run_dir)
+        self.path = self.run.log
         self.enabled, self.progress, self.total = enabled, progress, total
         self._bar = self._tb = self._file = None
         self._postfix: dict[str, str] = {}
@@ -46,7 +47,7 @@ class RunLogger:
             self._bar = tqdm(total=self.total, initial=step, desc="train", unit="step", dynamic_ncols=True)
         elif self.progress:
             self._lines, self._first_step, self._t_first = True, step, time.perf_counter()
-        self._tb = _tensorboard_writer(self.path.parent / "tensorboard")
+        self._tb = _tensorboard_writer(self.run.tensorboard)
 
     def step(self, step: int, *, loss: float, lr: float, grad_norm: float, epoch: int, every: int) -> None:
         if not self.enabled:
