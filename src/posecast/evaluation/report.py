@@ -53,11 +53,11 @@ def load_run(path: str | Path, *, protocol: str | None = None) -> RunResult:
     elif not path.exists():
         raise InputError(f"{path}: no such run folder or result file")
     else:
-        folder = RunFolder(path).evals
-        files = sorted(folder.glob(f"{protocol}.json" if protocol else "*.json")) if folder.is_dir() else []
+        run = RunFolder(path)
+        files = [file for file in run.eval_files() if protocol is None or file == run.eval(protocol)]
         if not files:
             raise InputError(
-                f"{path}: no evaluation result (expected {folder}/{protocol or '<protocol>'}.json; "
+                f"{path}: no evaluation result (expected {run.eval(protocol or '<protocol>')}; "
                 "run `posecast evaluate` first)"
             )
         if len(files) > 1:
