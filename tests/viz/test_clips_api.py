@@ -9,15 +9,11 @@ from posecast import api
 from posecast.errors import InputError
 from posecast.evaluation.clips import bvh_path, render_path
 
-from .conftest import make_checkpoints, make_store
-
 
 @pytest.fixture(scope="module")
-def zero_velocity_clip(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("clips")
-    store = make_store(folder / "store")
-    checkpoint = make_checkpoints(folder)[0]  # zero-velocity
-    return api.load_clip(checkpoint=checkpoint, protocol="amass-spl", data=store.path, sample=1)
+def zero_velocity_clip(view_inputs):
+    checkpoint = view_inputs["checkpoints"][0]  # zero-velocity
+    return api.load_clip(checkpoint=checkpoint, protocol="amass-spl", data=view_inputs["store"].path, sample=1)
 
 
 def test_a_checkpoint_clip_holds_the_prediction_after_its_seed(zero_velocity_clip):
