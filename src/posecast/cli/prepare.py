@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.cli._args import positive_float
+from posecast.cli._args import options, positive_float
 
 __all__ = ["register"]
 
@@ -79,10 +79,10 @@ def run(args: argparse.Namespace) -> int:
     from posecast.data.datasets import PREPARE_OPTIONS
     from posecast.data.prepare import prepare  # imported on use: `posecast --help` stays fast
 
-    options = {name: getattr(args, name) for name in PREPARE_OPTIONS}  # None: not given
+    given = options(args, *PREPARE_OPTIONS)  # None: not given
     if args.major_joints is not None:
-        options["major_joints"] = [n.strip() for n in args.major_joints.split(",") if n.strip()]
-    report = prepare(args.dataset, raw=args.raw, out=args.out, seed=args.seed, progress=not args.no_progress, **options)
+        given["major_joints"] = [n.strip() for n in args.major_joints.split(",") if n.strip()]
+    report = prepare(args.dataset, **options(args, "raw", "out", "seed"), progress=not args.no_progress, **given)
     for line in report.lines():
         print(line)
     return 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.cli._args import UP_CHOICES
+from posecast.cli._args import add_up_option, options
 from posecast.cli._help import motion_file_help
 from posecast.evaluation.runner import BASELINES
 from posecast.rotations import REPRESENTATION_SIZES
@@ -46,9 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--rep", default=None, choices=tuple(REPRESENTATION_SIZES), help="representation (default: inferred)"
     )
     p.add_argument("--fps", type=float, default=None, help="frame rate of predictions files (default: the protocol's)")
-    p.add_argument(
-        "--up", default="auto", choices=UP_CHOICES, help="data axis that points up, for files (default: from the root)"
-    )
+    add_up_option(p, help="data axis that points up, for files (default: from the root)")
     p.add_argument("--title", default=None, help="page title")
     p.add_argument(
         "--serve", action="store_true", help="also serve the page on localhost and open a browser (Ctrl-C stops)"
@@ -59,18 +57,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from posecast.evaluation.viewer import view
 
-    view(
-        args.sources,
-        out=args.out,
-        serve=args.serve,
-        title=args.title,
-        data=args.data,
-        protocol=args.protocol,
-        skeleton=args.skeleton,
-        rep=args.rep,
-        fps=args.fps,
-        windows=args.windows,
-        up=args.up,
-        baselines=args.baseline,
-    )
+    names = ("out", "serve", "title", "data", "protocol", "skeleton", "rep", "fps", "windows", "up")
+    view(args.sources, baselines=args.baseline, **options(args, *names))
     return 0

@@ -17,6 +17,7 @@ from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.tables import UNTIL_METRICS, render_table
 from posecast.fileio import atomic_write_text
+from posecast.runs import RunFolder
 
 __all__ = [
     "RunResult",
@@ -61,11 +62,11 @@ def load_run(path: str | Path, *, protocol: str | None = None) -> RunResult:
     elif not path.exists():
         raise InputError(f"{path}: no such run folder or result file")
     else:
-        folder = path / "eval"
-        files = sorted(folder.glob(f"{protocol}.json" if protocol else "*.json")) if folder.is_dir() else []
+        run = RunFolder(path)
+        files = [file for file in run.eval_files() if protocol is None or file == run.eval(protocol)]
         if not files:
             raise InputError(
-                f"{path}: no evaluation result (expected {folder}/{protocol or '<protocol>'}.json; "
+                f"{path}: no evaluation result (expected {run.eval(protocol or '<protocol>')}; "
                 "run `posecast evaluate` first)"
             )
         if len(files) > 1:
