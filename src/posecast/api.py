@@ -6,14 +6,14 @@ from pathlib import Path
 
 from posecast.config import load_config
 from posecast.errors import InputError
-from posecast.evaluation.runner import BASELINES, baseline_forecaster, evaluate_forecaster, evaluate_samples
+from posecast.evaluation.runner import baseline_forecaster, evaluate_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.evaluation.scoring import score
 from posecast.fileio import load_npz
 from posecast.forecaster import Forecaster
 from posecast.training.experiment import train_experiment
 
-__all__ = ["score", "score_file", "baseline", "train", "evaluate", "import_model", "BASELINES", "IMPORTS"]
+__all__ = ["score", "score_file", "baseline", "train", "evaluate", "import_model", "IMPORTS"]
 
 
 def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, rep: str = "rotmat") -> dict:
@@ -41,10 +41,11 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
 
 
 def baseline(name: str, *, protocol: str, data, target_frames: int | None = None) -> dict:
-    """Score a parameter-free baseline (``BASELINES``: zero-velocity, constant-velocity) on ``data``
-    (a store, a raw H3.6M or CMU folder, or ``"synthetic"``) with any protocol."""
-    if name not in BASELINES:
-        raise InputError(f"unknown baseline {name!r}; expected one of {', '.join(BASELINES)}")
+    """Score a parameter-free baseline (``posecast.models.list_baselines()``: zero-velocity,
+    constant-velocity) on ``data`` (a store, a raw H3.6M or CMU folder, or ``"synthetic"``) with any protocol."""
+    from posecast.models import baseline_model
+
+    baseline_model(name)  # an unknown name fails before the data are read
     samples = protocol_samples(data, protocol, target_frames=target_frames)
     return evaluate_samples(baseline_forecaster(name, skeleton=samples.scoring_skeleton(), protocol=protocol), samples)
 

@@ -72,9 +72,14 @@ def _merge_overrides(merged: DictConfig, overrides) -> DictConfig:
 
 
 def config_from_dict(data: dict) -> ExperimentConfig:
-    """An :class:`ExperimentConfig` from its ``to_dict()`` form (as stored in a checkpoint)."""
+    """An :class:`ExperimentConfig` from its ``to_dict()`` form (as stored in a checkpoint); a model
+    section in the flat layout of earlier versions is read through ``posecast.models.from_flat``."""
+    from posecast.models.config import from_flat, is_flat
     from posecast.training.config import ExperimentConfig
 
+    model = data.get("model")
+    if isinstance(model, dict) and is_flat(model):
+        data = {**data, "model": from_flat(model)}
     return _to_object(
         _merge(OmegaConf.structured(ExperimentConfig), data, source="stored config"), source="stored config"
     )

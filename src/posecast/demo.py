@@ -275,7 +275,7 @@ def _description(models, baseline, samples, *, store: MotionStore, seed: int, cl
     for m in models:
         cfg = m.config
         lines.append(
-            f"- **{m.label}** (`{cfg.name}`): {cfg.model.cell.upper()} {cfg.model.hidden}, "
+            f"- **{m.label}** (`{cfg.name}`): {cfg.model.options.cell.upper()} {cfg.model.options.hidden}, "
             f"{_head_text(cfg.model)}, {m.parameters:,} parameters; {m.steps} steps of "
             f"{cfg.data.batch_size} windows ({cfg.data.seed_frames} + {cfg.data.target_frames} frames), "
             f"{cfg.train.loss} loss, Adam lr {cfg.train.lr:g}; the best validation (step {m.best_step}) "
@@ -293,9 +293,10 @@ def _threads_text() -> str:
 
 
 def _head_text(model_cfg) -> str:
+    head = model_cfg.head_options
     if model_cfg.head == "spl":
-        return f"{model_cfg.spl_variant} SPL head ({model_cfg.spl_hidden} units a joint)"
-    return f"{model_cfg.head} head ({model_cfg.head_hidden} units)"
+        return f"{head.variant} SPL head ({head.hidden} units a joint)"
+    return f"{model_cfg.head} head" + (f" ({head.hidden} units)" if head is not None else "")
 
 
 def _verdict_lines(models, baseline) -> list[str]:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import io
 import os
-from dataclasses import asdict
 from pathlib import Path
 
 import torch
@@ -24,6 +23,7 @@ from posecast.data.normalization import Normalizer
 from posecast.errors import InputError
 from posecast.fileio import atomic_write_bytes, load_torch_file
 from posecast.models import ModelConfig, MotionModel, build_model
+from posecast.models.config import model_config as read_model_config
 from posecast.rotations import project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, Skeleton, resolve_skeleton
 
@@ -126,7 +126,7 @@ class Forecaster(nn.Module):
     def payload(self) -> dict:
         """The checkpoint section that rebuilds this forecaster (weights go under ``"model"``)."""
         payload = {
-            "model_config": asdict(self.model_config),
+            "model_config": self.model_config.to_dict(),
             "skeleton": self.skeleton.name,
             "representation": self.rep,
             "normalizer": self.normalizer.state_dict(),
@@ -166,7 +166,7 @@ class Forecaster(nn.Module):
             raise InputError(f"{source}: not a posecast checkpoint (no 'forecaster' and 'model' entries)")
         info = ckpt["forecaster"]
         try:  # a damaged file: missing or mistyped entries, weights of other shapes than its config builds
-            model_config = ModelConfig(**info["model_config"])
+            model_config = read_model_config(info["model_config"])  # the flat layout of earlier versions too
             skeleton = resolve_skeleton(info.get("skeleton_spec") or info["skeleton"])
             if (
                 len(set(skeleton.joint_names)) != len(skeleton.joint_names)

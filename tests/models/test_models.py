@@ -9,32 +9,54 @@ import torch
 from omegaconf import OmegaConf
 
 from posecast.errors import InputError
-from posecast.models import ModelConfig, ModelOutput, MotionModel, build_model, list_models, register_model
-from posecast.models.config import HEADS
+from posecast.models import (
+    ModelConfig,
+    ModelOutput,
+    MotionModel,
+    build_model,
+    list_models,
+    model_config,
+    model_config_class,
+    model_entry,
+    register_model,
+)
+from posecast.models.config import from_flat
+from posecast.models.heads import DenseConfig, LinearHead, list_heads, register_head, unregister_head
+from posecast.models.heads.registry import out_size
+from posecast.models.quaternet import QuaterNetConfig
+from posecast.models.registry import baseline_model, list_baselines
+from posecast.models.rnn import RNNConfig
+from posecast.models.seq2seq import Seq2seqConfig
+from posecast.skeleton import REPRESENTATIONS
 
-REPS = {"quaternet": "quat", "seq2seq": "expmap"}  # the representation each backbone is used with
-CASES = [(name, head) for name in list_models() for head in HEADS]
+CASES = [(name, head) for name in list_models() for head in list_heads()]
+# Small sizes of the registered sections (an unlisted one keeps its defaults); siMLPe: 4-frame window, roll-outs of 2.
+TINY = {
+    "rnn": {"hidden": 8, "embed": 6, "input_dropout": 0.1},
+    "seq2seq": {"hidden": 8, "input_dropout": 0.1},
+    "quaternet": {"hidden": 8, "num_layers": 2},
+    "simlpe": {"frames": 4, "blocks": 2, "out": 2},
+    "dense": {"hidden": 10},
+    "spl": {"hidden": 4},
+}
 
 
-def tiny(backbone: str, head: str = "spl", **overrides) -> ModelConfig:
-    layers = 2 if backbone == "quaternet" else 1
-    fields = dict(
-        hidden=8,
-        embed=6,
-        head_hidden=10,
-        spl_hidden=4,
-        num_layers=layers,
-        input_dropout=0.1,
-        simlpe_frames=4,
-        simlpe_blocks=2,
-        simlpe_out=2,
-    )  # siMLPe: 4-frame window, roll-outs of 2
-    return ModelConfig(backbone=backbone, head=head, **{**fields, **overrides})
+def rep_of(backbone: str) -> str:
+    """The representation each backbone is tested with: seq2seq on exp-maps, else the first it supports."""
+    supported = model_entry(backbone).representations
+    return "expmap" if backbone == "seq2seq" else ("rotmat" if "rotmat" in supported else supported[0])
+
+
+def tiny(backbone: str, head: str = "spl", **sections: dict) -> ModelConfig:
+    """A small config: ``tiny("rnn", rnn={"cell": "gru"})`` changes fields of one section."""
+    return model_config(
+        backbone=backbone, head=head, **{n: {**TINY.get(n, {}), **sections.get(n, {})} for n in {*TINY, *sections}}
+    )
 
 
 def build(backbone: str, head: str = "spl", *, skeleton: str = "smpl", **overrides) -> MotionModel:
     torch.manual_seed(0)
-    return build_model(tiny(backbone, head, **overrides), skeleton=skeleton, rep=REPS.get(backbone, "rotmat"))
+    return build_model(tiny(backbone, head, **overrides), skeleton=skeleton, rep=rep_of(backbone))
 
 
 def inputs(model: MotionModel, *, seed_frames: int = 4, target_frames: int = 3, batch: int = 2):
@@ -112,7 +134,7 @@ def test_zero_velocity_repeats_the_last_seed_frame():
 
 
 def test_rnn_compares_every_next_frame():
-    model = build("rnn", cell="gru")
+    model = build("rnn", rnn={"cell": "gru"})
     seed, target = inputs(model)
     out = model(seed, target)
     torch.testing.assert_close(out.target, torch.cat([seed, target], 1)[:, 1:])
@@ -123,15 +145,15 @@ def test_seq2seq_variants_feed_truth_or_own_predictions():
     seed, target = inputs(build("seq2seq"))
     other = target + 1.0
     for variant, reads_truth in (("supervised", True), ("dropout", True), ("sampling", False)):
-        model = build("seq2seq", seq2seq_variant=variant).eval()
+        model = build("seq2seq", seq2seq={"variant": variant}).eval()
         with torch.no_grad():
             a, b = model(seed, target).pred, model(seed, other).pred
         torch.testing.assert_close(a[:, 0], b[:, 0])  # the first step reads the last seed frame
         assert (not torch.allclose(a[:, 1:], b[:, 1:])) == reads_truth, variant
         if not reads_truth:
             torch.testing.assert_close(a, model.predict(seed, target.shape[1]))
-    assert build("seq2seq", seq2seq_variant="dropout").input_dropout.p == 0.1
-    assert build("seq2seq", seq2seq_variant="supervised").input_dropout.p == 0.0
+    assert build("seq2seq", seq2seq={"variant": "dropout"}).input_dropout.p == 0.1
+    assert build("seq2seq", seq2seq={"variant": "supervised"}).input_dropout.p == 0.0
 
 
 def test_seq2seq_shares_one_cell():
@@ -141,7 +163,7 @@ def test_seq2seq_shares_one_cell():
 
 
 def test_quaternet_teacher_forcing_ratio_decays_and_is_saved():
-    model = build("quaternet", teacher_forcing_decay=0.5)
+    model = build("quaternet", quaternet={"teacher_forcing_decay": 0.5})
     assert model.teacher_forcing_ratio == 1.0
     model.on_epoch_end()
     model.on_epoch_end()
@@ -152,7 +174,7 @@ def test_quaternet_teacher_forcing_ratio_decays_and_is_saved():
 
 
 def test_quaternet_without_teacher_forcing_trains_on_its_own_predictions():
-    model = build("quaternet", teacher_forcing_ratio=0.0).train()
+    model = build("quaternet", quaternet={"teacher_forcing_ratio": 0.0}).train()
     seed, target = inputs(model)
     out = model(seed, target)
     torch.testing.assert_close(out.pred, model.predict(seed, target.shape[1]))
@@ -161,7 +183,7 @@ def test_quaternet_without_teacher_forcing_trains_on_its_own_predictions():
 
 
 def test_quaternet_penalty_is_on_the_raw_output():
-    model = build("quaternet", "linear", norm_penalty=0.01).eval()
+    model = build("quaternet", "linear", quaternet={"norm_penalty": 0.01}).eval()
     with torch.no_grad():
         model.head.out.weight.zero_()
         model.head.out.bias.fill_(1.0)  # every raw quaternion (1, 1, 1, 1): ‖out‖² = 4
@@ -171,13 +193,15 @@ def test_quaternet_penalty_is_on_the_raw_output():
 
 
 def test_quaternet_with_an_lstm_cell():
-    model = build("quaternet", cell="lstm")
+    model = build("quaternet", quaternet={"cell": "lstm"})
     seed, target = inputs(model)
     assert torch.isfinite(model(seed, target).pred).all()
 
 
 def test_quaternet_needs_quaternions():
-    with pytest.raises(InputError, match="quat"):
+    with pytest.raises(
+        InputError, match=r"model 'quaternet' supports the representations \['quat'\], not rep='rotmat'"
+    ):
         build_model(tiny("quaternet"), skeleton="smpl", rep="rotmat")
 
 
@@ -185,7 +209,7 @@ def test_quaternet_needs_quaternions():
 def test_h36m_skeleton_and_every_representation(name):
     for rep in ("rotmat", "quat", "expmap"):
         torch.manual_seed(0)
-        model = build_model(tiny(name, spl_variant="sparse", cell="gru"), skeleton="h36m", rep=rep)
+        model = build_model(tiny(name, spl={"variant": "sparse"}, **{name: {"cell": "gru"}}), skeleton="h36m", rep=rep)
         seed, target = inputs(model, seed_frames=2, target_frames=2, batch=1)
         assert model(seed, target).pred.shape[-1] == 21 * {"rotmat": 9, "quat": 4, "expmap": 3}[rep]
 
@@ -216,23 +240,136 @@ def test_register_model_refuses_a_duplicate():
 
 
 def test_unknown_model_and_unknown_key_are_input_errors():
-    with pytest.raises(InputError, match="unknown model 'lstm3'"):
-        build_model(ModelConfig(backbone="lstm3"), skeleton="smpl", rep="rotmat")
+    with pytest.raises(InputError, match="model.backbone='lstm3'; expected one of \\['constant_velocity'"):
+        build_model({"backbone": "lstm3"}, skeleton="smpl", rep="rotmat")
     with pytest.raises(InputError, match="unknown keys"):
         build_model({"backbone": "rnn", "units": 3}, skeleton="smpl", rep="rotmat")
+    with pytest.raises(InputError, match="model.rnn"):
+        model_config(rnn={"units": 3})
 
 
-def test_config_validates_its_choices():
-    with pytest.raises(InputError, match="spl_variant"):
-        ModelConfig(spl_variant="full")
-    with pytest.raises(InputError, match="cell"):
-        ModelConfig(cell="rnn")
+def test_config_validates_its_choices_and_ranges():
+    with pytest.raises(InputError, match=r"model.spl.variant='full'; expected one of \['sparse', 'dense', 'indep'\]"):
+        model_config(spl={"variant": "full"})
+    with pytest.raises(InputError, match=r"model.rnn.cell='rnn'; expected one of \['lstm', 'gru'\]"):
+        RNNConfig(cell="rnn")
+    with pytest.raises(InputError, match=r"model.rnn.hidden must lie in \(0, ∞\), got 0"):
+        RNNConfig(hidden=0)
+    with pytest.raises(InputError, match="model.quaternet.norm_penalty must be a finite number"):
+        QuaterNetConfig(norm_penalty=float("nan"))
     with pytest.raises(dataclasses.FrozenInstanceError):
-        ModelConfig().hidden = 3  # type: ignore[misc]
+        RNNConfig().hidden = 3  # type: ignore[misc]
+    assert (
+        RNNConfig(cell="gru").cell == "gru" and type(RNNConfig(cell="gru").cell) is str
+    )  # checkpoints pickle plain str
 
 
 def test_build_from_an_omegaconf_structured_config():
-    cfg = OmegaConf.merge(OmegaConf.structured(ModelConfig), OmegaConf.from_dotlist(["hidden=8", "spl_hidden=4"]))
+    schema = OmegaConf.structured(model_config_class())
+    cfg = OmegaConf.merge(schema, OmegaConf.from_dotlist(["rnn.hidden=8", "spl.hidden=4"]))
     model = build_model(cfg, skeleton="smpl", rep="rotmat")
-    assert model.cell.hidden_size == 8
+    assert model.cell.hidden_size == 8 and model.head.hidden == 4
     assert build_model(OmegaConf.to_object(cfg), skeleton="smpl", rep="rotmat").cell.hidden_size == 8
+
+
+def test_a_section_of_an_unselected_model_is_harmless():
+    cfg = model_config(backbone="zero_velocity", rnn={"hidden": 3}, spl={"hidden": 2})
+    assert cfg.options is None and not build_model(cfg, skeleton="smpl", rep="rotmat").is_trainable
+
+
+@pytest.mark.parametrize("name", list_models())
+def test_a_model_refuses_the_representations_it_does_not_support(name):
+    entry = model_entry(name)
+    for rep in REPRESENTATIONS:
+        if rep in entry.representations:
+            assert build_model(tiny(name), skeleton="h36m", rep=rep).rep == rep
+        else:
+            with pytest.raises(InputError, match=rf"model '{name}' supports .*{entry.representations[0]}.*rep='{rep}'"):
+                build_model(tiny(name), skeleton="h36m", rep=rep)
+
+
+@pytest.mark.parametrize("name", list_models())
+def test_baselines_are_the_parameter_free_registrations(name):
+    entry = model_entry(name)
+    trainable = build_model(tiny(name), skeleton="smpl", rep=rep_of(name)).is_trainable
+    assert entry.baseline == (not trainable)
+    assert (entry.baseline_name in list_baselines()) == entry.baseline
+    if entry.baseline:
+        assert baseline_model(entry.baseline_name) == name
+
+
+def test_baselines_include_the_command_line_names():
+    assert {"zero-velocity", "constant-velocity"} <= set(list_baselines())
+    with pytest.raises(InputError, match="unknown baseline 'rnn'"):
+        baseline_model("rnn")
+
+
+# The flat layout of posecast ≤ issue 12, as checkpoints and run configs stored it (hand-written).
+FLAT = {
+    "backbone": "seq2seq",
+    "cell": "gru",
+    "hidden": 12,
+    "num_layers": 1,
+    "embed": 256,
+    "input_dropout": 0.2,
+    "head": "dense",
+    "head_hidden": 7,
+    "spl_variant": "sparse",
+    "spl_tree": "random",
+    "spl_tree_seed": 3,
+    "spl_hidden": 5,
+    "seq2seq_variant": "dropout",
+    "teacher_forcing_ratio": 1.0,
+    "teacher_forcing_decay": 0.98,
+    "norm_penalty": 0.01,
+    "simlpe_frames": 50,
+    "simlpe_blocks": 48,
+    "simlpe_out": 10,
+    "simlpe_head_on": "coefficients",
+}
+
+
+def test_a_flat_config_of_earlier_versions_maps_onto_the_sections():
+    nested = from_flat(FLAT)
+    assert nested["seq2seq"] == {
+        "cell": "gru",
+        "hidden": 12,
+        "num_layers": 1,
+        "input_dropout": 0.2,
+        "variant": "dropout",
+    }
+    assert nested["dense"] == {"hidden": 7} and nested["spl"] == {
+        "variant": "sparse",
+        "tree": "random",
+        "tree_seed": 3,
+        "hidden": 5,
+    }
+    cfg = model_config(FLAT)
+    assert (cfg.backbone, cfg.head, cfg.options, cfg.head_options) == (
+        "seq2seq",
+        "dense",
+        Seq2seqConfig(cell="gru", hidden=12, variant="dropout", input_dropout=0.2),
+        DenseConfig(hidden=7),
+    )
+    with pytest.raises(InputError, match=r"unknown keys \['units'\]"):
+        from_flat({**FLAT, "units": 3})
+
+
+def test_a_registered_head_is_built_from_its_section():
+    @dataclasses.dataclass(frozen=True)
+    class ScaledConfig:
+        scale: float = 2.0
+
+    @register_head("scaled", options=ScaledConfig)
+    def scaled(options, *, context_size, skeleton, rep):
+        return LinearHead(context_size, out_size(skeleton, rep))
+
+    try:
+        cfg = model_config(backbone="rnn", head="scaled", rnn=TINY["rnn"], scaled={"scale": 3.0})
+        assert cfg.head_options == ScaledConfig(3.0)
+        assert isinstance(build_model(cfg, skeleton="smpl", rep="rotmat").head, LinearHead)
+        with pytest.raises(ValueError, match="already registered"):
+            register_head("scaled")(scaled)
+    finally:
+        unregister_head("scaled")
+    assert "scaled" not in list_heads()

@@ -25,7 +25,7 @@ def test_parameter_count_matches_the_authors(preset, expected):
     got = parameter_count(model, one_rnn_bias=True)
     assert got == expected, f"{preset}: {got:,} != {expected:,}"
     # torch's LSTM has two bias vectors (b_ih and b_hh): 4·1024 more
-    assert parameter_count(model) == expected + 4 * cfg.model.hidden
+    assert parameter_count(model) == expected + 4 * cfg.model.options.hidden
 
 
 def test_one_rnn_bias_drops_the_second_bias_of_every_layer():

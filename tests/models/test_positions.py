@@ -6,29 +6,26 @@ import pytest
 import torch
 
 from posecast.errors import InputError
-from posecast.models import ModelConfig, build_model, list_models
-from posecast.models.config import HEADS
+from posecast.models import build_model, list_heads, list_models, model_config, model_entry
 from posecast.models.heads import spl_inputs
 from posecast.skeleton import get_skeleton
 
-POSITION_BACKBONES = [name for name in list_models() if name != "quaternet"]  # QuaterNet is quaternions only
+POSITION_BACKBONES = [name for name in list_models() if "xyz" in model_entry(name).representations]
 
 
 @pytest.mark.parametrize("skeleton", ["h36m", "cmu"])
 @pytest.mark.parametrize("name", POSITION_BACKBONES)
-@pytest.mark.parametrize("head", HEADS)
+@pytest.mark.parametrize("head", list_heads())
 def test_positions_models_predict_the_position_joints(name, head, skeleton):
     skel = get_skeleton(skeleton)
-    cfg = ModelConfig(
+    cfg = model_config(
         backbone=name,
         head=head,
-        hidden=8,
-        embed=6,
-        head_hidden=10,
-        spl_hidden=4,
-        simlpe_frames=4,
-        simlpe_blocks=2,
-        simlpe_out=2,
+        rnn={"hidden": 8, "embed": 6},
+        seq2seq={"hidden": 8},
+        dense={"hidden": 10},
+        spl={"hidden": 4},
+        simlpe={"frames": 4, "blocks": 2, "out": 2},
     )
     torch.manual_seed(0)
     model = build_model(cfg, skeleton=skel, rep="xyz")
@@ -40,8 +37,8 @@ def test_positions_models_predict_the_position_joints(name, head, skeleton):
 
 
 def test_quaternet_refuses_positions():
-    with pytest.raises(InputError, match="quaternions"):
-        build_model(ModelConfig(backbone="quaternet", cell="gru", num_layers=2), skeleton="h36m", rep="xyz")
+    with pytest.raises(InputError, match=r"model 'quaternet' supports the representations \['quat'\], not rep='xyz'"):
+        build_model(model_config(backbone="quaternet"), skeleton="h36m", rep="xyz")
 
 
 def test_the_spl_over_positions_reads_each_joints_nearest_predicted_ancestor():

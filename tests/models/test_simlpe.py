@@ -12,15 +12,16 @@ import torch
 
 from posecast.config import load_config
 from posecast.errors import InputError
-from posecast.models import ModelConfig, SiMLPe, build_model, parameter_count
+from posecast.models import SiMLPe, SiMLPeConfig, build_model, model_config, parameter_count
 from posecast.models.simlpe import dct_matrix, load_released, released_state_dict
 
 
-def simlpe(*, head="linear", frames=50, blocks=48, out=10, skeleton="h36m", rep="xyz", **fields) -> SiMLPe:
+def simlpe(
+    *, head="linear", frames=50, blocks=48, out=10, head_on="coefficients", skeleton="h36m", rep="xyz", **sections
+) -> SiMLPe:
     torch.manual_seed(0)
-    cfg = ModelConfig(
-        backbone="simlpe", head=head, simlpe_frames=frames, simlpe_blocks=blocks, simlpe_out=out, **fields
-    )
+    options = {"frames": frames, "blocks": blocks, "out": out, "head_on": head_on}
+    cfg = model_config(backbone="simlpe", head=head, simlpe=options, **sections)
     return build_model(cfg, skeleton=skeleton, rep=rep)
 
 
@@ -101,17 +102,17 @@ def test_any_skeleton_and_joint_count():
 def test_short_seed_and_bad_config_are_input_errors():
     with pytest.raises(InputError, match="last 50 seed frames"):
         simlpe(blocks=1).predict(torch.zeros(1, 49, 66), 10)
-    with pytest.raises(InputError, match="simlpe_out"):
-        ModelConfig(backbone="simlpe", simlpe_frames=8, simlpe_out=9)
-    with pytest.raises(InputError, match="simlpe_head_on"):
-        ModelConfig(backbone="simlpe", simlpe_head_on="time")
+    with pytest.raises(InputError, match="model.simlpe.out=9 frames cannot exceed the model.simlpe.frames=8"):
+        SiMLPeConfig(frames=8, out=9)
+    with pytest.raises(InputError, match="model.simlpe.head_on='time'; expected one of"):
+        model_config(backbone="simlpe", simlpe={"head_on": "time"})
 
 
 # --- siMLPe-SPL ------------------------------------------------------------------------------------
 
 
 def test_spl_variant_on_the_decoded_frames_follows_the_position_tree():
-    model = simlpe(head="spl", spl_variant="sparse", spl_hidden=8, simlpe_head_on="frames", blocks=2).eval()
+    model = simlpe(head="spl", spl={"variant": "sparse", "hidden": 8}, head_on="frames", blocks=2).eval()
     seed = torch.randn(2, 50, 66)
     with torch.no_grad():
         torch.testing.assert_close(model.predict(seed, 10), seed[:, -1:].expand(-1, 10, -1), atol=1e-5, rtol=0)

@@ -1,3 +1,6 @@
+import dataclasses
+import re
+
 import pytest
 import torch
 
@@ -80,10 +83,10 @@ def test_table4_and_spec6_settings(name, fields):
     cfg = load_config(name)
     m, d, t = cfg.model, cfg.data, cfg.train
     got = dict(
-        cell=m.cell,
+        cell=getattr(m.options, "cell", None),
         head=m.head,
-        spl_variant=m.spl_variant,
-        spl_hidden=m.spl_hidden,
+        spl_variant=m.spl.variant,
+        spl_hidden=m.spl.hidden,
         rep=d.representation,
         loss=t.loss,
         rate=t.decay_rate,
@@ -99,7 +102,7 @@ def test_quaternet_training_settings():
         0.96,
         0.1,
     )
-    assert cfg.model.teacher_forcing_decay == 0.98
+    assert cfg.model.quaternet.teacher_forcing_decay == 0.98
 
 
 # Training sequences of each dataset's split (SPEC §1): SPL's AMASS list; H3.6M subjects 1, 6, 7, 8, 9, 11
@@ -123,7 +126,7 @@ def test_schedules_still_train_at_the_first_validation(name):
     lr = learning_rate(step, epoch, base=t.lr, mode=t.decay, rate=t.decay_rate, every=t.decay_every)
     assert lr >= 0.5 * t.lr, f"{name}: lr {lr:.3g} at step {step}"
     if cfg.model.backbone == "quaternet":
-        ratio = cfg.model.teacher_forcing_ratio * cfg.model.teacher_forcing_decay**epoch
+        ratio = cfg.model.quaternet.teacher_forcing_ratio * cfg.model.quaternet.teacher_forcing_decay**epoch
         assert ratio >= 0.1, f"{name}: teacher-forcing ratio {ratio:.3g} at step {step}"
 
 
@@ -134,14 +137,16 @@ def test_window_sizes_per_dataset():
 
 def test_ablations_change_only_the_spl_tree_or_variant():
     base = load_config("h36m/rnn-spl").model
-    assert load_config("h36m/rnn-spl-reverse").model == base.__class__(**{**base.__dict__, "spl_tree": "reverse"})
-    assert load_config("h36m/rnn-spl-indep").model.spl_variant == "indep"
-    assert load_config("h36m/rnn-spl-random").model.spl_tree == "random"
+    reverse = dataclasses.replace(base, spl=dataclasses.replace(base.spl, tree="reverse"))
+    assert load_config("h36m/rnn-spl-reverse").model == reverse
+    indep = dataclasses.replace(base, spl=dataclasses.replace(base.spl, variant="indep"))
+    assert load_config("h36m/rnn-spl-indep").model == indep
+    assert load_config("h36m/rnn-spl-random").model.spl.tree == "random"
 
 
 def test_override_changes_the_value():
-    cfg = load_config("amass/rnn-spl", ["train.lr=5e-4", "model.hidden=512", "data.windows=uniform"])
-    assert (cfg.train.lr, cfg.model.hidden, cfg.data.windows) == (5e-4, 512, "uniform")
+    cfg = load_config("amass/rnn-spl", ["train.lr=5e-4", "model.rnn.hidden=512", "data.windows=uniform"])
+    assert (cfg.train.lr, cfg.model.rnn.hidden, cfg.data.windows) == (5e-4, 512, "uniform")
 
 
 @pytest.mark.parametrize(
@@ -150,14 +155,24 @@ def test_override_changes_the_value():
         ("train.lrr=1", "unknown key 'train.lrr'"),
         ("nosection.x=1", "unknown key 'nosection'"),
         ("train.lr=fast", "'train.lr'"),
-        ("model.hidden=1.5", "'model.hidden'"),
-        ("model.cell=rnn", "cell"),
-        ("data.representation=euler", "data.representation"),
+        ("model.rnn.hidden=1.5", "'model.rnn.hidden'"),
+        ("model.hidden=512", "unknown key 'model.hidden'"),
+        ("model.rnn.cell=rnn", "bad value for 'model.rnn.cell': Invalid value 'rnn', expected one of [lstm, gru]"),
+        ("model.head=mlp", "bad value for 'model.head': Invalid value 'mlp', expected one of [dense, linear, spl]"),
+        ("data.representation=euler", "'data.representation': Invalid value 'euler', expected one of [rotmat,"),
+        ("data.windows=sometimes", "'data.windows': Invalid value 'sometimes', expected one of [per-sequence,"),
+        ("train.decay=cosine", "'train.decay': Invalid value 'cosine', expected one of ["),
+        ("train.loss=l7", "'train.loss': Invalid value 'l7', expected one of [auto,"),
+        ("train.device=tpu", "'train.device': Invalid value 'tpu', expected one of [auto, cpu, cuda]"),
+        ("data.normalization=minmax", "'data.normalization': Invalid value 'minmax', expected one of ["),
+        ("model.rnn.hidden=0", "model.rnn.hidden must lie in (0, ∞), got 0"),
+        ("train.lr=nan", "train.lr must be a finite number"),
+        ("eval.protocol=nope", "eval.protocol='nope'; expected one of ['amass-spl'"),
         ("train.lr", "expected key=value"),
     ],
 )
 def test_bad_overrides_raise_input_error_naming_the_key(override, message):
-    with pytest.raises(InputError, match=message.replace(".", r"\.").replace("(", r"\(")):
+    with pytest.raises(InputError, match=re.escape(message)):
         load_config("amass/rnn-spl", [override])
 
 
@@ -178,7 +193,7 @@ def test_yaml_file_with_a_base_preset(tmp_path):
     path = tmp_path / "mine.yaml"
     path.write_text("base: h36m/rnn-spl\ntrain:\n  lr: 2.0e-4\n")
     cfg = load_config(path)
-    assert cfg.name == "mine" and cfg.train.lr == 2e-4 and cfg.model.cell == "gru"
+    assert cfg.name == "mine" and cfg.train.lr == 2e-4 and cfg.model.rnn.cell == "gru"
 
 
 def test_dict_and_yaml_round_trip(tmp_path):

@@ -18,7 +18,7 @@ pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")  # the small stor
 
 SIMLPE_PRESETS = [p for p in list_presets() if p.startswith("h36m3d/simlpe")]
 SMALL = [
-    "model.simlpe_blocks=2",
+    "model.simlpe.blocks=2",
     "model.spl_hidden=4",
     "data.batch_size=8",
     "train.max_steps=6",
@@ -53,7 +53,7 @@ def test_the_recipe_is_spec_8():
     )
     assert (t.weight_decay, t.max_steps, t.patience, t.clip) == (1e-4, 40000, 0, 0)
     spl = load_config("h36m3d/simlpe-spl")
-    assert (spl.model.head, spl.model.simlpe_head_on) == ("spl", "frames")
+    assert (spl.model.head, spl.model.simlpe.head_on) == ("spl", "frames")
     assert spl.data == d and spl.train == cfg.train  # only the model differs
     for name in ("h36m3d/simlpe-cpu", "h36m3d/simlpe-spl-cpu"):
         cpu = load_config(name)

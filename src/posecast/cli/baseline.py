@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.api import BASELINES, baseline
+from posecast.api import baseline
 from posecast.cli._output import add_protocol_options, show_result
+from posecast.models import list_baselines
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -15,7 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Score a parameter-free baseline (zero-velocity repeats the last seed pose; constant-velocity "
         "continues its last step) on the protocol's test windows of --data, and print the protocol's table.",
     )
-    p.add_argument("name", choices=sorted(BASELINES))
+    p.add_argument("name", choices=list_baselines())
     add_protocol_options(
         p, data_help="a prepared store, a raw H3.6M (S1 … S11) or CMU (train/, test/) folder, or 'synthetic'"
     )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.evaluation.runner import BASELINES
+from posecast.models import list_baselines
 from posecast.rotations import REPRESENTATION_SIZES
 from posecast.skeleton import SKELETON_NAMES
 
@@ -29,9 +29,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--baseline",
         action="append",
         default=[],
-        choices=tuple(BASELINES),
+        choices=list_baselines(),
         metavar="NAME",
-        help=f"also show a baseline's prediction ({', '.join(BASELINES)}; with --data; repeatable)",
+        help=f"also show a baseline's prediction ({', '.join(list_baselines())}; with --data; repeatable)",
     )
     p.add_argument("--out", default="view.html", metavar="FILE", help="output .html (default view.html)")
     p.add_argument("--data", default=None, metavar="STORE", help="prepared store or H3.6M folder (with checkpoints)")

@@ -16,7 +16,7 @@ from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
 from posecast.evaluation.scoring import score_positions, score_rotations
 from posecast.forecaster import Forecaster
-from posecast.models import ModelConfig, build_model
+from posecast.models import baseline_model, build_model, model_config
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import Skeleton
 
@@ -26,19 +26,14 @@ __all__ = [
     "predict_samples",
     "score_samples",
     "baseline_forecaster",
-    "BASELINES",
 ]
-
-#: ``posecast baseline NAME`` → the registered parameter-free model it runs.
-BASELINES = {"zero-velocity": "zero_velocity", "constant-velocity": "constant_velocity"}
 
 
 def baseline_forecaster(name: str, *, skeleton: Skeleton, protocol) -> Forecaster:
     """A parameter-free baseline as a forecaster in the protocol's representation (positions for MPJPE)."""
-    if name not in BASELINES:
-        raise InputError(f"unknown baseline {name!r}; expected one of {', '.join(BASELINES)}")
+    backbone = baseline_model(name)  # a registered ``baseline=True`` model (posecast.models.list_baselines)
     rep = "xyz" if get_protocol(protocol).metric == "mpjpe" else "rotmat"
-    config = ModelConfig(backbone=BASELINES[name])
+    config = model_config(backbone=backbone)
     model = build_model(config, skeleton=skeleton, rep=rep)
     # The baselines extrapolate real rotations or positions: no normalization.
     return Forecaster(

@@ -6,6 +6,7 @@ All tensors are flat normalized features ``(B, T, N)``, ``N = K·M`` (K major jo
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from enum import StrEnum
 from typing import NamedTuple
 
 import torch
@@ -14,7 +15,7 @@ from torch import nn
 from posecast.errors import InputError
 from posecast.skeleton import REPRESENTATIONS, Skeleton
 
-__all__ = ["MotionModel", "ModelOutput", "unroll", "make_cell", "parameter_count"]
+__all__ = ["MotionModel", "ModelOutput", "Cell", "unroll", "make_cell", "parameter_count"]
 
 
 class ModelOutput(NamedTuple):
@@ -115,9 +116,16 @@ def unroll(
     return torch.cat(preds, dim=1), torch.cat(raws, dim=1)
 
 
-def make_cell(cell: str, input_size: int, hidden: int, *, num_layers: int = 1) -> nn.RNNBase:
+class Cell(StrEnum):
+    """The recurrent cell of the RNN backbones."""
+
+    lstm = "lstm"
+    gru = "gru"
+
+
+def make_cell(cell: Cell | str, input_size: int, hidden: int, *, num_layers: int = 1) -> nn.RNNBase:
     """A batch-first ``nn.LSTM`` or ``nn.GRU``."""
-    kind = {"lstm": nn.LSTM, "gru": nn.GRU}[cell]
+    kind = {Cell.lstm: nn.LSTM, Cell.gru: nn.GRU}[Cell(cell)]
     return kind(input_size, hidden, num_layers=num_layers, batch_first=True)
 
 

@@ -1,103 +1,144 @@
-"""The model configuration: one frozen dataclass of plain types, composable as an OmegaConf structured config."""
+"""The model section of an experiment config, composed from the registries.
+
+``model: {backbone: rnn, head: spl, rnn: {cell: gru, hidden: 1024}, spl: {variant: dense}}``: the two
+choices name a registered backbone and head; every registered model and head with an options
+dataclass adds its section ``model.<name>`` (its defaults), so an override such as
+``model.rnn.hidden=512`` is type-checked by OmegaConf and a section of an unselected model is
+harmless. The schema class is built from the registries when asked (``model_config_class``), so a
+model registered at any time has its section.
+"""
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+import dataclasses
+from collections.abc import Mapping
 
 from posecast.errors import InputError
+from posecast.models.heads.registry import head_entry, list_heads
+from posecast.models.options import check_fields, choices
+from posecast.models.registry import list_models, model_entry
 
-__all__ = ["ModelConfig", "CELLS", "HEADS", "SPL_VARIANTS", "SPL_TREES", "SEQ2SEQ_VARIANTS", "SIMLPE_HEAD_ON"]
+__all__ = ["ModelConfig", "model_config", "model_config_class", "from_flat", "is_flat"]
 
-CELLS = ("lstm", "gru")
-HEADS = ("dense", "linear", "spl")
-SPL_VARIANTS = ("sparse", "dense", "indep")
-SPL_TREES = ("kinematic", "random", "reverse")
-SEQ2SEQ_VARIANTS = ("supervised", "sampling", "dropout")
-SIMLPE_HEAD_ON = ("coefficients", "frames")
+_DEFAULT_BACKBONE, _DEFAULT_HEAD = "rnn", "spl"  # RNN-SPL on AMASS (SPEC §6, Table 4)
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class ModelConfig:
-    """Everything that decides a model's architecture (the defaults are RNN-SPL on AMASS, Table 4).
+    """The base of the schema: ``backbone`` and ``head`` name registered entries; ``model_config_class()``
+    adds one field per options section. Build instances with :func:`model_config`."""
 
-    backbone: a name from ``posecast.models.list_models()``.
-    cell, hidden, num_layers: the recurrent cell (``"lstm"`` | ``"gru"``), its units and depth
-        (QuaterNet: ``"gru"``, 1000, 2; the others use one layer).
-    embed: units of the RNN's input layer ``Linear(embed) + ReLU`` (RNN only).
-    input_dropout: dropout on the network inputs (RNN always; Seq2seq only for the ``"dropout"`` variant).
-    head: the output layer, ``"dense"`` = ``Linear(head_hidden)-ReLU-Linear(N)``, ``"linear"`` =
-        ``Linear(N)``, ``"spl"`` = the structured prediction layer.
-    head_hidden: hidden units of the dense head (960 on AMASS).
-    spl_variant: ``"sparse"`` (a joint reads its parent's prediction), ``"dense"`` (all its ancestors',
-        nearest first) or ``"indep"`` (none).
-    spl_tree: the tree the variant follows: ``"kinematic"``, ``"random"`` (the kinematic tree's shape
-        with the joints relabelled by a permutation drawn from ``spl_tree_seed``) or ``"reverse"`` (a
-        joint reads its children, or all its descendants). Ignored for ``"indep"``.
-    spl_hidden: hidden units of each joint's MLP (64 or 128).
-    seq2seq_variant: ``"supervised"`` (ground truth fed to the decoder), ``"sampling"`` (own
-        predictions fed back in training) or ``"dropout"`` (ground truth, dropout on the inputs).
-    teacher_forcing_ratio, teacher_forcing_decay: QuaterNet's initial probability of feeding the
-        ground truth at a target step, and its factor after every epoch.
-    norm_penalty: QuaterNet's weight on ``mean((‖out‖² − 1)²)``.
-    simlpe_frames, simlpe_blocks, simlpe_out: siMLPe's input frames (the DCT length), blocks and
-        frames a roll-out predicts (SPEC §8: 50, 48, 10).
-    simlpe_head_on: where siMLPe's output layer runs: ``"coefficients"`` (each DCT coefficient row,
-        siMLPe's ``fc_out``) or ``"frames"`` (each decoded future frame; siMLPe-SPL).
-    """
-
-    backbone: str = "rnn"
-    cell: str = "lstm"
-    hidden: int = 1024
-    num_layers: int = 1
-    embed: int = 256
-    input_dropout: float = 0.1
-    head: str = "spl"
-    head_hidden: int = 960
-    spl_variant: str = "dense"
-    spl_tree: str = "kinematic"
-    spl_tree_seed: int = 0
-    spl_hidden: int = 64
-    seq2seq_variant: str = "supervised"
-    teacher_forcing_ratio: float = 1.0
-    teacher_forcing_decay: float = 0.98
-    norm_penalty: float = 0.01
-    simlpe_frames: int = 50
-    simlpe_blocks: int = 48
-    simlpe_out: int = 10
-    simlpe_head_on: str = "coefficients"
+    backbone: str = _DEFAULT_BACKBONE
+    head: str = _DEFAULT_HEAD
 
     def __post_init__(self):
-        for name, allowed in (
-            ("cell", CELLS),
-            ("head", HEADS),
-            ("spl_variant", SPL_VARIANTS),
-            ("spl_tree", SPL_TREES),
-            ("seq2seq_variant", SEQ2SEQ_VARIANTS),
-            ("simlpe_head_on", SIMLPE_HEAD_ON),
-        ):
-            if getattr(self, name) not in allowed:
-                raise InputError(f"model config: {name}={getattr(self, name)!r}; expected one of {list(allowed)}")
-        for name in ("hidden", "num_layers", "embed", "head_hidden", "spl_hidden"):
-            if getattr(self, name) < 1:
-                raise InputError(f"model config: {name} must be positive, got {getattr(self, name)}")
-        if not 0.0 <= self.input_dropout < 1.0:
-            raise InputError(f"model config: input_dropout must be in [0, 1), got {self.input_dropout}")
-        if not 0.0 <= self.teacher_forcing_ratio <= 1.0:
-            raise InputError(f"model config: teacher_forcing_ratio must be in [0, 1], got {self.teacher_forcing_ratio}")
-        if self.spl_tree_seed < 0:
-            raise InputError(f"model config: spl_tree_seed must not be negative, got {self.spl_tree_seed}")
-        if not 0.0 < self.teacher_forcing_decay <= 1.0:
-            raise InputError(f"model config: teacher_forcing_decay must be in (0, 1], got {self.teacher_forcing_decay}")
-        if not (math.isfinite(self.norm_penalty) and self.norm_penalty >= 0):
-            raise InputError(f"model config: norm_penalty must be a finite number ≥ 0, got {self.norm_penalty}")
-        for name in ("simlpe_frames", "simlpe_out"):
-            if getattr(self, name) < 1:
-                raise InputError(f"model config: {name} must be positive, got {getattr(self, name)}")
-        if self.simlpe_blocks < 0:
-            raise InputError(f"model config: simlpe_blocks must not be negative, got {self.simlpe_blocks}")
-        if self.simlpe_out > self.simlpe_frames:
-            raise InputError(
-                f"model config: simlpe_out={self.simlpe_out} frames cannot exceed the "
-                f"simlpe_frames={self.simlpe_frames} a roll-out decodes"
-            )
+        check_fields(self, "model")  # the schema's Backbone/Head enums: a bad name lists the registered ones
+
+    @property
+    def options(self):
+        """The selected backbone's options (None for a model without any)."""
+        return getattr(self, str(self.backbone), None)
+
+    @property
+    def head_options(self):
+        """The selected head's options (None for a head without any)."""
+        return getattr(self, str(self.head), None)
+
+    def to_dict(self) -> dict:
+        """The nested plain form a checkpoint stores (``model_config`` reads it back)."""
+        return dataclasses.asdict(self)
+
+
+_SCHEMAS: dict[tuple, type[ModelConfig]] = {}
+
+
+def model_config_class() -> type[ModelConfig]:
+    """The ``ModelConfig`` schema of the models and heads registered now (one class per registry state)."""
+    sections = [(name, model_entry(name).options) for name in list_models()]
+    sections += [(name, head_entry(name).options) for name in list_heads()]
+    sections = [(name, options) for name, options in sections if options is not None]
+    key = (tuple(list_models()), tuple(list_heads()), tuple(sections))
+    if key not in _SCHEMAS:
+        backbone = choices("Backbone", list_models())
+        head = choices("Head", list_heads())
+        default_backbone = _DEFAULT_BACKBONE if _DEFAULT_BACKBONE in list_models() else list_models()[0]
+        default_head = _DEFAULT_HEAD if _DEFAULT_HEAD in list_heads() else list_heads()[0]
+        fields = [
+            ("backbone", backbone, dataclasses.field(default=backbone(default_backbone))),
+            ("head", head, dataclasses.field(default=head(default_head))),
+            *[(name, options, dataclasses.field(default_factory=options)) for name, options in sections],
+        ]
+        _SCHEMAS[key] = dataclasses.make_dataclass(
+            "ModelConfig", fields, bases=(ModelConfig,), frozen=True, namespace={"__module__": __name__}
+        )
+    return _SCHEMAS[key]
+
+
+def model_config(cfg: Mapping | None = None, /, **values) -> ModelConfig:
+    """A validated model config from its nested form (a mapping, or keywords), e.g.
+    ``model_config(backbone="rnn", head="dense", rnn={"hidden": 16}, dense={"hidden": 8})``.
+    The flat form of earlier versions (``hidden``, ``spl_variant``, ...) is read through :func:`from_flat`.
+    """
+    values = {**(dict(cfg) if cfg is not None else {}), **values}
+    if is_flat(values):
+        values = from_flat(values)
+    schema = model_config_class()
+    known = {f.name: f for f in dataclasses.fields(schema)}
+    unknown = sorted(set(values) - set(known))
+    if unknown:
+        raise InputError(f"model config: unknown keys {unknown}")
+    built = {}
+    for name, value in values.items():
+        section = known[name].type
+        if isinstance(section, type) and dataclasses.is_dataclass(section) and not isinstance(value, section):
+            if not isinstance(value, Mapping):
+                raise InputError(f"model.{name}: a section of fields (key: value), got {value!r}")
+            try:
+                value = section(**dict(value))
+            except TypeError as err:
+                raise InputError(f"model.{name}: {err}") from None
+        built[name] = value
+    return schema(**built)
+
+
+# The flat layout of earlier versions (checkpoints, run configs): old key → (section, key). A key
+# shared by several backbones (``hidden``) goes to each of them.
+_FLAT_KEYS = {
+    "cell": [("rnn", "cell"), ("seq2seq", "cell"), ("quaternet", "cell")],
+    "hidden": [("rnn", "hidden"), ("seq2seq", "hidden"), ("quaternet", "hidden")],
+    "num_layers": [("rnn", "num_layers"), ("seq2seq", "num_layers"), ("quaternet", "num_layers")],
+    "embed": [("rnn", "embed")],
+    "input_dropout": [("rnn", "input_dropout"), ("seq2seq", "input_dropout")],
+    "seq2seq_variant": [("seq2seq", "variant")],
+    "teacher_forcing_ratio": [("quaternet", "teacher_forcing_ratio")],
+    "teacher_forcing_decay": [("quaternet", "teacher_forcing_decay")],
+    "norm_penalty": [("quaternet", "norm_penalty")],
+    "simlpe_frames": [("simlpe", "frames")],
+    "simlpe_blocks": [("simlpe", "blocks")],
+    "simlpe_out": [("simlpe", "out")],
+    "simlpe_head_on": [("simlpe", "head_on")],
+    "head_hidden": [("dense", "hidden")],
+    "spl_variant": [("spl", "variant")],
+    "spl_tree": [("spl", "tree")],
+    "spl_tree_seed": [("spl", "tree_seed")],
+    "spl_hidden": [("spl", "hidden")],
+}
+
+
+def from_flat(flat: Mapping) -> dict:
+    """The nested form of a flat model config of earlier versions (``{"backbone", "cell", "hidden",
+    "spl_variant", ...}``); each old key lands in the sections that now hold it."""
+    nested: dict = {key: flat[key] for key in ("backbone", "head") if key in flat}
+    unknown = sorted(set(flat) - set(_FLAT_KEYS) - {"backbone", "head"})
+    if unknown:
+        raise InputError(f"model config: unknown keys {unknown}")
+    for old, targets in _FLAT_KEYS.items():
+        if old in flat:
+            for section, key in targets:
+                nested.setdefault(section, {})[key] = flat[old]
+    return nested
+
+
+def is_flat(values: Mapping) -> bool:
+    """Whether a model config is in the flat layout of earlier versions."""
+    return any(key in _FLAT_KEYS for key in values)

@@ -17,7 +17,7 @@ from posecast.rotations import convert
 __all__ = ["ConstantVelocity"]
 
 
-@register_model("constant_velocity")
+@register_model("constant_velocity", baseline=True)
 class ConstantVelocity(ZeroVelocity):
     """No parameters; a one-frame seed has no velocity and gives zero-velocity."""
 

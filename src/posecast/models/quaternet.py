@@ -13,34 +13,50 @@ draw a step for the whole batch), else the previous prediction; the ratio decays
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 from torch import nn
 
-from posecast.errors import InputError
-from posecast.models.base import ModelOutput, MotionModel, make_cell, unroll
-from posecast.models.config import ModelConfig
-from posecast.models.heads import build_head
+from posecast.models.base import Cell, ModelOutput, MotionModel, make_cell, unroll
+from posecast.models.heads import HeadSpec, build_head
+from posecast.models.options import check_fields, non_negative, positive, probability, ranged
 from posecast.models.registry import register_model
 from posecast.rotations import quat_multiply, quat_normalize
 from posecast.skeleton import Skeleton
 
-__all__ = ["QuaterNet"]
+__all__ = ["QuaterNet", "QuaterNetConfig"]
 
 
-@register_model("quaternet")
+@dataclass(frozen=True)
+class QuaterNetConfig:
+    """cell, hidden, num_layers: the stacked cells (Pavllo et al.: GRU, 1000, 2); teacher_forcing_ratio,
+    teacher_forcing_decay: the initial probability of reading the ground truth at a target step and
+    its factor after every epoch; norm_penalty: the weight on ``mean((‖out‖² − 1)²)``."""
+
+    cell: Cell = Cell.gru
+    hidden: int = positive(1000)
+    num_layers: int = positive(2)
+    teacher_forcing_ratio: float = probability(1.0)
+    teacher_forcing_decay: float = ranged(0.98, low=0.0, high=1.0, low_open=True)
+    norm_penalty: float = non_negative(0.01)
+
+    def __post_init__(self):
+        check_fields(self, "model.quaternet")
+
+
+@register_model("quaternet", options=QuaterNetConfig, representations=("quat",))
 class QuaterNet(MotionModel):
     default_loss = "euler"
 
-    def __init__(self, cfg: ModelConfig, *, skeleton: Skeleton, rep: str):
-        if rep != "quat":
-            raise InputError(f"QuaterNet works on quaternions (rep='quat'), got rep={rep!r}")
+    def __init__(self, options: QuaterNetConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep)
-        self.cell = make_cell(cfg.cell, self.feature_size, cfg.hidden, num_layers=cfg.num_layers)
-        self.initial_state = nn.Parameter(0.01 * torch.randn(cfg.num_layers, 1, cfg.hidden))  # learned h0
-        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, rep=rep)
-        self.norm_penalty = cfg.norm_penalty
-        self.teacher_forcing_ratio = cfg.teacher_forcing_ratio
-        self.teacher_forcing_decay = cfg.teacher_forcing_decay
+        self.cell = make_cell(options.cell, self.feature_size, options.hidden, num_layers=options.num_layers)
+        self.initial_state = nn.Parameter(0.01 * torch.randn(options.num_layers, 1, options.hidden))  # learned h0
+        self.head = build_head(head, context_size=options.hidden, skeleton=skeleton, rep=rep)
+        self.norm_penalty = options.norm_penalty
+        self.teacher_forcing_ratio = options.teacher_forcing_ratio
+        self.teacher_forcing_decay = options.teacher_forcing_decay
 
     def _start(self, seed: torch.Tensor):
         state = self.initial_state.expand(-1, seed.shape[0], -1).contiguous()  # (L, B, H)

@@ -1,37 +1,90 @@
-"""The one place model names live: ``register_model``, ``build_model``, ``list_models``."""
+"""The one place model names live: ``register_model``, ``build_model``, ``list_models``, ``list_baselines``.
+
+A registration names the model's options dataclass (the config section ``model.<name>``), the
+representations it supports and whether it is a parameter-free baseline (``posecast baseline``).
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from dataclasses import fields
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TypeVar
 
 from posecast.errors import InputError
 from posecast.models.base import MotionModel
-from posecast.models.config import ModelConfig
-from posecast.skeleton import Skeleton, get_skeleton
+from posecast.models.heads.registry import HeadSpec, list_heads
+from posecast.skeleton import REPRESENTATIONS, Skeleton, get_skeleton
 
-__all__ = ["register_model", "build_model", "list_models"]
+__all__ = [
+    "ModelEntry",
+    "register_model",
+    "unregister_model",
+    "model_entry",
+    "build_model",
+    "list_models",
+    "list_baselines",
+    "baseline_model",
+]
 
-_MODELS: dict[str, type[MotionModel]] = {}
 M = TypeVar("M", bound=type[MotionModel])
 
 
-def register_model(name: str) -> Callable[[M], M]:
-    """Class decorator: make ``build_model`` build this class for ``cfg.backbone == name``.
+def _reserved() -> set[str]:
+    """Names a section of ``model`` cannot take: its two choices and ModelConfig's own attributes."""
+    from posecast.models.config import ModelConfig
 
-    The class is constructed as ``cls(cfg, skeleton=..., rep=...)``. A second class under the same
-    name is an error.
+    return {"backbone", "head", *dir(ModelConfig)}
+
+
+@dataclass(frozen=True)
+class ModelEntry:
+    name: str
+    cls: type[MotionModel]
+    options: type | None  # a frozen dataclass of the model's options, or None (nothing to choose)
+    representations: tuple[str, ...]
+    baseline: bool  # parameter-free: ``posecast baseline`` runs it, training only evaluates it
+
+    @property
+    def baseline_name(self) -> str:
+        """The command-line name of a baseline (``zero_velocity`` → ``zero-velocity``)."""
+        return self.name.replace("_", "-")
+
+
+_MODELS: dict[str, ModelEntry] = {}
+
+
+def register_model(
+    name: str,
+    *,
+    options: type | None = None,
+    representations: tuple[str, ...] = tuple(REPRESENTATIONS),
+    baseline: bool = False,
+) -> Callable[[M], M]:
+    """Class decorator: ``build_model`` builds this class for ``backbone: name``.
+
+    The class is constructed as ``cls(options, head=HeadSpec, skeleton=..., rep=...)``, ``options``
+    an instance of ``options`` (None without). Building it in a representation outside
+    ``representations`` is an ``InputError``. A second class under the same name is an error.
     """
 
     def add(cls: M) -> M:
         if name in _MODELS:
-            raise ValueError(f"model {name!r} is already registered (by {_MODELS[name].__qualname__})")
-        _MODELS[name] = cls
+            raise ValueError(f"model {name!r} is already registered (by {_MODELS[name].cls.__qualname__})")
+        if not name.isidentifier() or name in _reserved() or name in list_heads():
+            raise ValueError(f"model name {name!r} cannot name the config section model.{name}")
+        unknown = sorted(set(representations) - set(REPRESENTATIONS))
+        if unknown:
+            raise ValueError(f"model {name!r}: unknown representations {unknown}")
+        _MODELS[name] = ModelEntry(name, cls, options, tuple(representations), baseline)
         cls.model_name = name
         return cls
 
     return add
+
+
+def unregister_model(name: str) -> None:
+    """Remove a model (tests that register their own)."""
+    del _MODELS[name]
 
 
 def list_models() -> list[str]:
@@ -39,24 +92,41 @@ def list_models() -> list[str]:
     return sorted(_MODELS)
 
 
-def build_model(cfg: ModelConfig | Mapping, *, skeleton: Skeleton | str, rep: str) -> MotionModel:
-    """The model ``cfg.backbone`` names, for the ``skeleton``'s major joints in representation ``rep``.
+def model_entry(name: str) -> ModelEntry:
+    try:
+        return _MODELS[name]
+    except KeyError:
+        raise InputError(f"unknown model {name!r}; expected one of {list_models()}") from None
 
-    ``cfg`` may also be a mapping of ``ModelConfig`` fields (e.g. an OmegaConf ``DictConfig``).
+
+def list_baselines() -> list[str]:
+    """The command-line names of the registered baselines (``zero-velocity``, ``constant-velocity``), sorted."""
+    return sorted(e.baseline_name for e in _MODELS.values() if e.baseline)
+
+
+def baseline_model(name: str) -> str:
+    """The registered model a baseline's command-line name runs."""
+    for entry in _MODELS.values():
+        if entry.baseline and entry.baseline_name == name:
+            return entry.name
+    raise InputError(f"unknown baseline {name!r}; expected one of {', '.join(list_baselines())}")
+
+
+def build_model(cfg, *, skeleton: Skeleton | str, rep: str) -> MotionModel:
+    """The model ``cfg.backbone`` names, for the ``skeleton``'s modelled joints in representation ``rep``.
+
+    ``cfg``: a :class:`~posecast.models.config.ModelConfig` (``model_config(...)``), or a mapping
+    of its nested form (e.g. an OmegaConf ``DictConfig``).
     """
-    cfg = _as_config(cfg)
-    if cfg.backbone not in _MODELS:
-        raise InputError(f"unknown model {cfg.backbone!r}; expected one of {list_models()}")
+    from posecast.models.config import ModelConfig, model_config
+
+    if not isinstance(cfg, ModelConfig):
+        cfg = model_config(cfg)
+    entry = model_entry(cfg.backbone)
+    if rep not in entry.representations:
+        raise InputError(
+            f"model {entry.name!r} supports the representations {list(entry.representations)}, not rep={rep!r}"
+        )
     if isinstance(skeleton, str):
         skeleton = get_skeleton(skeleton)
-    return _MODELS[cfg.backbone](cfg, skeleton=skeleton, rep=rep)
-
-
-def _as_config(cfg: ModelConfig | Mapping) -> ModelConfig:
-    if isinstance(cfg, ModelConfig):
-        return cfg
-    known = {f.name for f in fields(ModelConfig)}
-    unknown = sorted(set(cfg.keys()) - known)
-    if unknown:
-        raise InputError(f"model config: unknown keys {unknown}")
-    return ModelConfig(**{key: cfg[key] for key in cfg})
+    return entry.cls(cfg.options, head=HeadSpec(str(cfg.head), cfg.head_options), skeleton=skeleton, rep=rep)

@@ -9,28 +9,45 @@ is what makes the model robust to its own errors at test time (appendix §8.1).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 import torch.nn.functional as F
 from torch import nn
 
-from posecast.models.base import ModelOutput, MotionModel, make_cell, unroll
-from posecast.models.config import ModelConfig
-from posecast.models.heads import build_head
+from posecast.models.base import Cell, ModelOutput, MotionModel, make_cell, unroll
+from posecast.models.heads import HeadSpec, build_head
+from posecast.models.options import check_fields, positive, ranged
 from posecast.models.registry import register_model
 from posecast.skeleton import Skeleton
 
-__all__ = ["RNN"]
+__all__ = ["RNN", "RNNConfig"]
 
 
-@register_model("rnn")
+@dataclass(frozen=True)
+class RNNConfig:
+    """cell, hidden, num_layers: the recurrent cell, its units and depth; embed: units of the input
+    layer ``Linear(embed) + ReLU``; input_dropout: dropout on the network inputs (Table 4)."""
+
+    cell: Cell = Cell.lstm
+    hidden: int = positive(1024)
+    num_layers: int = positive(1)
+    embed: int = positive(256)
+    input_dropout: float = ranged(0.1, low=0.0, high=1.0, high_open=True)
+
+    def __post_init__(self):
+        check_fields(self, "model.rnn")
+
+
+@register_model("rnn", options=RNNConfig)
 class RNN(MotionModel):
-    def __init__(self, cfg: ModelConfig, *, skeleton: Skeleton, rep: str):
+    def __init__(self, options: RNNConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep)
-        self.default_loss = "joint_wise" if cfg.head == "spl" else "mse"
-        self.input_dropout = nn.Dropout(cfg.input_dropout)
-        self.embed = nn.Linear(self.feature_size, cfg.embed)
-        self.cell = make_cell(cfg.cell, cfg.embed, cfg.hidden, num_layers=cfg.num_layers)
-        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, rep=rep)
+        self.default_loss = "joint_wise" if head.name == "spl" else "mse"
+        self.input_dropout = nn.Dropout(options.input_dropout)
+        self.embed = nn.Linear(self.feature_size, options.embed)
+        self.cell = make_cell(options.cell, options.embed, options.hidden, num_layers=options.num_layers)
+        self.head = build_head(head, context_size=options.hidden, skeleton=skeleton, rep=rep)
 
     def _step(self, inputs: torch.Tensor, state):
         x = F.relu(self.embed(self.input_dropout(inputs)))  # (B, L, E)

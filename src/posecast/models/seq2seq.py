@@ -10,27 +10,51 @@ own predictions, as at test time), *dropout* (ground truth, dropout ``input_drop
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from enum import StrEnum
+
 import torch
 from torch import nn
 
-from posecast.models.base import ModelOutput, MotionModel, make_cell, unroll
-from posecast.models.config import ModelConfig
-from posecast.models.heads import build_head
+from posecast.models.base import Cell, ModelOutput, MotionModel, make_cell, unroll
+from posecast.models.heads import HeadSpec, build_head
+from posecast.models.options import check_fields, positive, ranged
 from posecast.models.registry import register_model
 from posecast.skeleton import Skeleton
 
-__all__ = ["Seq2seq"]
+__all__ = ["Seq2seq", "Seq2seqConfig", "Seq2seqVariant"]
 
 
-@register_model("seq2seq")
+class Seq2seqVariant(StrEnum):
+    supervised = "supervised"  # the decoder reads the ground truth in training
+    sampling = "sampling"  # it reads its own predictions, as at test time
+    dropout = "dropout"  # ground truth, dropout on the inputs
+
+
+@dataclass(frozen=True)
+class Seq2seqConfig:
+    """cell, hidden, num_layers: the shared encoder/decoder cell; variant: see the module docstring;
+    input_dropout: dropout on the inputs of the ``dropout`` variant (ignored by the others)."""
+
+    cell: Cell = Cell.lstm
+    hidden: int = positive(1024)
+    num_layers: int = positive(1)
+    variant: Seq2seqVariant = Seq2seqVariant.supervised
+    input_dropout: float = ranged(0.0, low=0.0, high=1.0, high_open=True)
+
+    def __post_init__(self):
+        check_fields(self, "model.seq2seq")
+
+
+@register_model("seq2seq", options=Seq2seqConfig)
 class Seq2seq(MotionModel):
-    def __init__(self, cfg: ModelConfig, *, skeleton: Skeleton, rep: str):
+    def __init__(self, options: Seq2seqConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep)
-        self.default_loss = "joint_wise" if cfg.head == "spl" else "mse"
-        self.variant = cfg.seq2seq_variant
-        self.input_dropout = nn.Dropout(cfg.input_dropout if self.variant == "dropout" else 0.0)
-        self.cell = make_cell(cfg.cell, self.feature_size, cfg.hidden, num_layers=cfg.num_layers)
-        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, rep=rep)
+        self.default_loss = "joint_wise" if head.name == "spl" else "mse"
+        self.variant = options.variant
+        self.input_dropout = nn.Dropout(options.input_dropout if self.variant == Seq2seqVariant.dropout else 0.0)
+        self.cell = make_cell(options.cell, self.feature_size, options.hidden, num_layers=options.num_layers)
+        self.head = build_head(head, context_size=options.hidden, skeleton=skeleton, rep=rep)
 
     def _step(self, inputs: torch.Tensor, state):
         context, state = self.cell(self.input_dropout(inputs), state)  # (B, L, H)
@@ -45,7 +69,7 @@ class Seq2seq(MotionModel):
     def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:
         self._check(seed, target)
         num_frames = target.shape[1]
-        feed_truth = self.variant != "sampling"
+        feed_truth = self.variant != Seq2seqVariant.sampling
         pred, _ = unroll(
             self._step,
             seed[:, -1:],

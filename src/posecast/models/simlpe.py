@@ -24,7 +24,7 @@ metres, 66 values) to the next 10:
 The network works on any flat vector (any skeleton, joint count and representation); its sizes
 follow ``feature_size``.
 
-**The SPL variant** (``head: spl``, with ``simlpe_head_on: frames`` in ``h36m3d/simlpe-spl``). The
+**The SPL variant** (``head: spl``, with ``simlpe: {head_on: frames}`` in ``h36m3d/simlpe-spl``). The
 output layer ``fc_out`` is replaced by the structured prediction layer of Aksan et al. (one
 ``Linear(H)-ReLU-Linear(3)`` a joint, reading the context and its parent's prediction, joints in
 kinematic-chain order; the tree of the position joints is ``Skeleton.modelled_parents("xyz")``: a
@@ -36,7 +36,7 @@ coefficient row is one frequency of the whole window, and a per-joint ReLU on it
 meaning. Moving ``fc_out`` behind the IDCT changes nothing else: a linear layer commutes with the
 IDCT (up to how its bias is spread over the frames), so ``simlpe`` and ``simlpe-spl`` differ in the
 structure of the output layer only. The SPL's output weights start 1e-8 times their default (zero
-bias), so siMLPe-SPL also starts as the identity. ``simlpe_head_on: coefficients`` puts any head
+bias), so siMLPe-SPL also starts as the identity. ``head_on: coefficients`` puts any head
 (the SPL included) where ``fc_out`` is, on the coefficient rows.
 
 ``released_state_dict`` maps the authors' released ``state_dict`` (either key naming) onto this
@@ -47,18 +47,45 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass
+from enum import StrEnum
 
 import torch
 from torch import nn
 
 from posecast.errors import InputError
 from posecast.models.base import ModelOutput, MotionModel
-from posecast.models.config import ModelConfig
-from posecast.models.heads import SPLHead, build_head
+from posecast.models.heads import HeadSpec, SPLHead, build_head
+from posecast.models.options import check_fields, non_negative, positive
 from posecast.models.registry import register_model
 from posecast.skeleton import Skeleton
 
-__all__ = ["SiMLPe", "dct_matrix", "released_state_dict", "load_released"]
+__all__ = ["SiMLPe", "SiMLPeConfig", "SiMLPeHeadOn", "dct_matrix", "released_state_dict", "load_released"]
+
+
+class SiMLPeHeadOn(StrEnum):
+    coefficients = "coefficients"  # each DCT coefficient row (siMLPe's fc_out)
+    frames = "frames"  # each decoded future frame (siMLPe-SPL)
+
+
+@dataclass(frozen=True)
+class SiMLPeConfig:
+    """frames: input frames (the DCT length); blocks: MLP blocks; out: frames a roll-out predicts
+    (SPEC §8: 50, 48, 10); head_on: where the output layer runs."""
+
+    frames: int = positive(50)
+    blocks: int = non_negative(48)
+    out: int = positive(10)
+    head_on: SiMLPeHeadOn = SiMLPeHeadOn.coefficients
+
+    def __post_init__(self):
+        check_fields(self, "model.simlpe")
+        if self.out > self.frames:
+            raise InputError(
+                f"model.simlpe.out={self.out} frames cannot exceed the "
+                f"model.simlpe.frames={self.frames} a roll-out decodes"
+            )
+
 
 _INIT_GAIN = 1e-8  # siMLPe's Xavier gain for the temporal FCs and fc_out: the network starts as the identity
 
@@ -95,22 +122,22 @@ class Block(nn.Module):
         return h + self.norm(y)  # the norm over the C channels of each coefficient row
 
 
-@register_model("simlpe")
+@register_model("simlpe", options=SiMLPeConfig)
 class SiMLPe(MotionModel):
-    def __init__(self, cfg: ModelConfig, *, skeleton: Skeleton, rep: str):
+    def __init__(self, options: SiMLPeConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep)
-        frames, channels = cfg.simlpe_frames, self.feature_size
-        self.frames, self.out_frames, self.head_on = frames, cfg.simlpe_out, cfg.simlpe_head_on
+        frames, channels = options.frames, self.feature_size
+        self.frames, self.out_frames, self.head_on = frames, options.out, options.head_on
         if rep == "xyz":
             self.default_loss = "position_velocity"  # siMLPe's objective (SPEC §8)
         else:
-            self.default_loss = "joint_wise" if cfg.head == "spl" else "mse"
+            self.default_loss = "joint_wise" if head.name == "spl" else "mse"
         dct = dct_matrix(frames)
         self.register_buffer("dct", dct.float(), persistent=False)  # (S, S)
-        self.register_buffer("idct", dct.T[: cfg.simlpe_out].contiguous().float(), persistent=False)  # (O, S)
+        self.register_buffer("idct", dct.T[: options.out].contiguous().float(), persistent=False)  # (O, S)
         self.fc_in = nn.Linear(channels, channels)
-        self.blocks = nn.ModuleList(Block(frames, channels) for _ in range(cfg.simlpe_blocks))
-        self.head = build_head(cfg, context_size=channels, skeleton=skeleton, rep=rep)
+        self.blocks = nn.ModuleList(Block(frames, channels) for _ in range(options.blocks))
+        self.head = build_head(head, context_size=channels, skeleton=skeleton, rep=rep)
         self._start_as_identity()
 
     def _start_as_identity(self) -> None:
@@ -130,7 +157,7 @@ class SiMLPe(MotionModel):
         h = x
         for block in self.blocks:
             h = block(h)
-        if self.head_on == "frames":
+        if self.head_on == SiMLPeHeadOn.frames:
             context = torch.mm(self.idct, h.view(frames, -1)).view(-1, batch, channels)  # (O, B, C) decoded
             offsets = self.head(context.transpose(0, 1))  # (B, O, C): one context a future frame
         else:

@@ -5,18 +5,18 @@ from __future__ import annotations
 import torch
 
 from posecast.models.base import ModelOutput, MotionModel
-from posecast.models.config import ModelConfig
+from posecast.models.heads import HeadSpec
 from posecast.models.registry import register_model
 from posecast.skeleton import Skeleton
 
 __all__ = ["ZeroVelocity"]
 
 
-@register_model("zero_velocity")
+@register_model("zero_velocity", baseline=True)
 class ZeroVelocity(MotionModel):
     """No parameters; ``forward`` returns the same output shapes as the others so a loss can be computed."""
 
-    def __init__(self, cfg: ModelConfig, *, skeleton: Skeleton, rep: str):
+    def __init__(self, options: None = None, *, head: HeadSpec | None = None, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep)
 
     def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:

@@ -1,7 +1,8 @@
 """The training side of an experiment config: data, optimisation and evaluation settings.
 
 Frozen dataclasses of plain types, so that OmegaConf can use them as a structured schema
-(``posecast.config`` composes them with ``ModelConfig`` and applies presets and overrides).
+(``posecast.config`` composes them with the model section, ``posecast.models.model_config_class``,
+and applies presets and overrides). Choices are Enum fields, ranges ``posecast.models.options`` rules.
 The defaults are RNN-SPL on AMASS (SPEC §6, appendix Table 4).
 """
 
@@ -15,8 +16,9 @@ from omegaconf import OmegaConf
 from posecast.data.normalization import NORMALIZATION_MODES
 from posecast.errors import InputError
 from posecast.evaluation.protocols import list_protocols
-from posecast.models.config import ModelConfig
-from posecast.skeleton import REPRESENTATIONS as _REPRESENTATION_SIZES
+from posecast.models.config import ModelConfig, model_config_class
+from posecast.models.options import check_fields, choices, non_negative, positive, probability, ranged
+from posecast.skeleton import REPRESENTATIONS
 from posecast.training.losses import LOSSES
 from posecast.training.sampler import WINDOW_MODES
 from posecast.training.schedules import DECAY_MODES
@@ -26,23 +28,22 @@ __all__ = [
     "TrainConfig",
     "EvalConfig",
     "ExperimentConfig",
-    "REPRESENTATIONS",
-    "NORMALIZATIONS",
-    "PROTOCOLS",
-    "LOSS_NAMES",
+    "Representation",
+    "Normalization",
+    "Windows",
+    "Decay",
+    "Loss",
+    "Device",
 ]
 
-# Derived from the code that implements them, so a new one needs no second list here.
-REPRESENTATIONS = tuple(_REPRESENTATION_SIZES)
-NORMALIZATIONS = NORMALIZATION_MODES
-PROTOCOLS = tuple(list_protocols())  # the protocol registry, posecast.evaluation.protocols
-LOSS_NAMES = ("auto", *LOSSES)  # "auto": the model's default_loss
-DEVICES = ("auto", "cpu", "cuda")
-
-
-def _check(section: str, name: str, value, allowed) -> None:
-    if value not in allowed:
-        raise InputError(f"{section}.{name}={value!r}; expected one of {list(allowed)}")
+# The choices, derived from the code that implements them (a new one needs no second list here);
+# the schema validates them. The protocol is asked of its registry when a config is checked.
+Representation = choices("Representation", REPRESENTATIONS)
+Normalization = choices("Normalization", NORMALIZATION_MODES)
+Windows = choices("Windows", WINDOW_MODES)
+Decay = choices("Decay", DECAY_MODES)
+Loss = choices("Loss", ("auto", *LOSSES))  # "auto": the model's default_loss
+Device = choices("Device", ("auto", "cpu", "cuda"))
 
 
 @dataclass(frozen=True)
@@ -65,23 +66,16 @@ class DataConfig:
 
     store: str = ""
     dataset: str = "amass"
-    representation: str = "rotmat"
-    normalization: str = "variance"
-    seed_frames: int = 120
-    target_frames: int = 24
-    batch_size: int = 64
-    windows: str = "per-sequence"
-    time_reversal: float = 0.0
+    representation: Representation = "rotmat"
+    normalization: Normalization = "variance"
+    seed_frames: int = positive(120)
+    target_frames: int = positive(24)
+    batch_size: int = positive(64)
+    windows: Windows = "per-sequence"
+    time_reversal: float = probability(0.0)
 
     def __post_init__(self):
-        _check("data", "representation", self.representation, REPRESENTATIONS)
-        _check("data", "normalization", self.normalization, NORMALIZATIONS)
-        _check("data", "windows", self.windows, WINDOW_MODES)
-        for name in ("seed_frames", "target_frames", "batch_size"):
-            if getattr(self, name) < 1:
-                raise InputError(f"data.{name} must be positive, got {getattr(self, name)}")
-        if not 0.0 <= self.time_reversal <= 1.0:
-            raise InputError(f"data.time_reversal must be a probability in [0, 1], got {self.time_reversal}")
+        check_fields(self, "data")
 
 
 @dataclass(frozen=True)
@@ -108,62 +102,29 @@ class TrainConfig:
     num_workers: threads that gather the next batch while the current one trains (0 = inline).
     """
 
-    loss: str = "joint_wise"
-    lr: float = 1e-3
-    decay: str = "staircase"
-    decay_rate: float = 0.98
-    decay_every: int = 1000
+    loss: Loss = "joint_wise"
+    lr: float = positive(1e-3)
+    decay: Decay = "staircase"
+    decay_rate: float = ranged(0.98, low=0.0, high=1.0, low_open=True)
+    decay_every: int = positive(1000)
     lr_milestones: list[int] = field(default_factory=list)
     lr_values: list[float] = field(default_factory=list)
-    weight_decay: float = 0.0
-    clip: float = 1.0
-    max_steps: int = 500_000
-    validate_every: int = 1000
-    checkpoint_every: int = 1000
-    patience: int = 20
-    min_improvement: float = 0.01
-    steps_per_epoch: int = 0
-    log_every: int = 50
-    seed: int = 1234
-    num_workers: int = 0
-    device: str = "auto"
+    weight_decay: float = non_negative(0.0)
+    clip: float = non_negative(1.0)  # 0 = no clipping
+    max_steps: int = non_negative(500_000)
+    validate_every: int = non_negative(1000)
+    checkpoint_every: int = non_negative(1000)
+    patience: int = non_negative(20)
+    min_improvement: float = ranged(0.01, low=0.0, high=1.0, high_open=True)  # a relative improvement
+    steps_per_epoch: int = non_negative(0)
+    log_every: int = positive(50)
+    seed: int = non_negative(1234)
+    num_workers: int = non_negative(0)
+    device: Device = "auto"
 
     def __post_init__(self):
-        _check("train", "loss", self.loss, LOSS_NAMES)
-        _check("train", "decay", self.decay, DECAY_MODES)
-        _check("train", "device", self.device, DEVICES)
-        for name in ("lr", "decay_rate", "clip", "min_improvement"):
-            if not math.isfinite(getattr(self, name)):
-                raise InputError(f"train.{name} must be a finite number, got {getattr(self, name)}")
-        if self.lr <= 0:
-            raise InputError(f"train.lr must be positive, got {self.lr}")
+        check_fields(self, "train")
         self._check_piecewise()
-        if not (math.isfinite(self.weight_decay) and self.weight_decay >= 0):
-            raise InputError(f"train.weight_decay must be a finite number ≥ 0, got {self.weight_decay}")
-        if not 0 < self.decay_rate <= 1:
-            raise InputError(
-                f"train.decay_rate must lie in (0, 1] (a factor the learning rate decays by), got {self.decay_rate}"
-            )
-        if self.clip < 0:
-            raise InputError(f"train.clip must not be negative (0 = no clipping), got {self.clip}")
-        if not 0 <= self.min_improvement < 1:
-            raise InputError(
-                f"train.min_improvement must lie in [0, 1) (a relative improvement), got {self.min_improvement}"
-            )
-        for name in ("decay_every", "log_every"):
-            if getattr(self, name) < 1:
-                raise InputError(f"train.{name} must be positive, got {getattr(self, name)}")
-        for name in (
-            "max_steps",
-            "validate_every",
-            "checkpoint_every",
-            "patience",
-            "steps_per_epoch",
-            "num_workers",
-            "seed",
-        ):
-            if getattr(self, name) < 0:
-                raise InputError(f"train.{name} must not be negative, got {getattr(self, name)}")
 
     def _check_piecewise(self) -> None:
         milestones, values = list(self.lr_milestones), list(self.lr_values)
@@ -193,14 +154,12 @@ class EvalConfig:
     """
 
     protocol: str = "amass-spl"
-    validation_frames: int = 0
+    validation_frames: int = non_negative(0)  # 0 = the protocol's
 
     def __post_init__(self):
-        _check("eval", "protocol", self.protocol, PROTOCOLS)
-        if self.validation_frames < 0:
-            raise InputError(
-                f"eval.validation_frames must not be negative (0 = the protocol's), got {self.validation_frames}"
-            )
+        check_fields(self, "eval")
+        if self.protocol not in list_protocols():  # asked now: a protocol registered after import trains too
+            raise InputError(f"eval.protocol={self.protocol!r}; expected one of {list_protocols()}")
 
 
 @dataclass(frozen=True)
@@ -208,12 +167,13 @@ class ExperimentConfig:
     """One training run: ``name`` (the preset it came from, if any), model, data, train, eval."""
 
     name: str = ""
-    model: ModelConfig = field(default_factory=ModelConfig)
+    model: ModelConfig = field(default_factory=lambda: model_config_class()())  # the registries' sections now
     data: DataConfig = field(default_factory=DataConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
 
     def to_dict(self) -> dict:
+        """Plain nested types (what a checkpoint stores; ``posecast.config.config_from_dict`` reads it)."""
         return asdict(self)
 
     def to_yaml(self) -> str:

@@ -2,17 +2,18 @@
 # Euler loss, learning rate and teacher forcing decayed once an epoch, gradient clip 0.1 (SPEC §6).
 model:
   backbone: quaternet
-  cell: gru
-  hidden: 1000
-  num_layers: 2
-  input_dropout: 0.0
   head: spl
-  spl_variant: sparse
-  spl_tree: kinematic
-  spl_hidden: 128
-  teacher_forcing_ratio: 1.0
-  teacher_forcing_decay: 0.98
-  norm_penalty: 0.01
+  quaternet:
+    cell: gru
+    hidden: 1000
+    num_layers: 2
+    teacher_forcing_ratio: 1.0
+    teacher_forcing_decay: 0.98
+    norm_penalty: 0.01
+  spl:
+    variant: sparse
+    tree: kinematic
+    hidden: 128
 data:
   dataset: amass
   representation: quat

@@ -2,4 +2,5 @@
 base: amass/quaternet-spl
 model:
   head: dense
-  head_hidden: 960
+  dense:
+    hidden: 960

@@ -1,4 +1,5 @@
 # RNN-SPL-indep. (Table 7): every joint predicted from the context alone, no parent.
 base: amass/rnn-spl
 model:
-  spl_variant: indep
+  spl:
+    variant: indep

@@ -1,5 +1,6 @@
 # RNN-SPL-random (Table 7): the SPL follows a random tree instead of the kinematic chain.
 base: amass/rnn-spl
 model:
-  spl_tree: random
-  spl_tree_seed: 0
+  spl:
+    tree: random
+    tree_seed: 0

@@ -1,4 +1,5 @@
 # RNN-SPL-reverse (Table 7): the SPL follows the kinematic chain reversed.
 base: amass/rnn-spl
 model:
-  spl_tree: reverse
+  spl:
+    tree: reverse

@@ -1,15 +1,17 @@
 # RNN-SPL on AMASS (Tables 5 and 7): rotation matrices, dense SPL with 64 units a joint, one LSTM 1024.
 model:
   backbone: rnn
-  cell: lstm
-  hidden: 1024
-  num_layers: 1
-  embed: 256
-  input_dropout: 0.1
   head: spl
-  spl_variant: dense
-  spl_tree: kinematic
-  spl_hidden: 64
+  rnn:
+    cell: lstm
+    hidden: 1024
+    num_layers: 1
+    embed: 256
+    input_dropout: 0.1
+  spl:
+    variant: dense
+    tree: kinematic
+    hidden: 64
 data:
   dataset: amass
   representation: rotmat

@@ -1,5 +1,6 @@
 # Seq2seq-dropout-SPL on AMASS (Table 5).
 base: amass/seq2seq-spl
 model:
-  seq2seq_variant: dropout
-  input_dropout: 0.1
+  seq2seq:
+    variant: dropout
+    input_dropout: 0.1

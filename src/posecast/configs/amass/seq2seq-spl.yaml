@@ -1,15 +1,17 @@
 # Seq2seq-SPL on AMASS (Table 5): exp-maps, one shared LSTM 1024, dense SPL 64, ground truth fed to the decoder.
 model:
   backbone: seq2seq
-  cell: lstm
-  hidden: 1024
-  num_layers: 1
-  input_dropout: 0.0
-  seq2seq_variant: supervised
   head: spl
-  spl_variant: dense
-  spl_tree: kinematic
-  spl_hidden: 64
+  seq2seq:
+    cell: lstm
+    hidden: 1024
+    num_layers: 1
+    input_dropout: 0.0
+    variant: supervised
+  spl:
+    variant: dense
+    tree: kinematic
+    hidden: 64
 data:
   dataset: amass
   representation: expmap

@@ -2,6 +2,7 @@
 base: cmu/rnn-spl
 model:
   head: dense
-  head_hidden: 960
+  dense:
+    hidden: 960
 train:
   loss: mse

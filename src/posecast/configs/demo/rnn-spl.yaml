@@ -3,14 +3,16 @@
 # target frames at 60 fps), so the model learns to roll out the full second it is tested on.
 model:
   backbone: rnn
-  cell: gru
-  hidden: 64
-  num_layers: 1
-  embed: 32
-  input_dropout: 0.1
   head: spl
-  spl_variant: sparse
-  spl_hidden: 32
+  rnn:
+    cell: gru
+    hidden: 64
+    num_layers: 1
+    embed: 32
+    input_dropout: 0.1
+  spl:
+    variant: sparse
+    hidden: 32
 data:
   dataset: synthetic
   representation: rotmat

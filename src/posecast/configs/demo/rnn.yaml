@@ -3,6 +3,7 @@
 base: demo/rnn-spl
 model:
   head: dense
-  head_hidden: 64
+  dense:
+    hidden: 64
 train:
   loss: mse

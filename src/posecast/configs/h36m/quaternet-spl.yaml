@@ -6,17 +6,18 @@
 # so the AMASS rates would leave lr ×1e-6 and teacher forcing ×0.001 by the first validation.
 model:
   backbone: quaternet
-  cell: gru
-  hidden: 1000
-  num_layers: 2
-  input_dropout: 0.0
   head: spl
-  spl_variant: sparse
-  spl_tree: kinematic
-  spl_hidden: 128
-  teacher_forcing_ratio: 1.0
-  teacher_forcing_decay: 0.995  # Pavllo et al. (H3.6M)
-  norm_penalty: 0.01
+  quaternet:
+    cell: gru
+    hidden: 1000
+    num_layers: 2
+    teacher_forcing_ratio: 1.0
+    teacher_forcing_decay: 0.995  # Pavllo et al. (H3.6M)
+    norm_penalty: 0.01
+  spl:
+    variant: sparse
+    tree: kinematic
+    hidden: 128
 data:
   dataset: h36m
   representation: quat

@@ -1,4 +1,5 @@
 # RNN-SPL-indep. (Table 6): every joint predicted from the context alone, no parent.
 base: h36m/rnn-spl
 model:
-  spl_variant: indep
+  spl:
+    variant: indep

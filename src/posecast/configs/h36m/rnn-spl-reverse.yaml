@@ -1,4 +1,5 @@
 # RNN-SPL-reverse (Table 6): the SPL follows the kinematic chain reversed.
 base: h36m/rnn-spl
 model:
-  spl_tree: reverse
+  spl:
+    tree: reverse

@@ -1,15 +1,17 @@
 # RNN-SPL on H3.6M (Table 6): rotation matrices, sparse SPL with 64 units a joint, one GRU 1024.
 model:
   backbone: rnn
-  cell: gru
-  hidden: 1024
-  num_layers: 1
-  embed: 256
-  input_dropout: 0.1
   head: spl
-  spl_variant: sparse
-  spl_tree: kinematic
-  spl_hidden: 64
+  rnn:
+    cell: gru
+    hidden: 1024
+    num_layers: 1
+    embed: 256
+    input_dropout: 0.1
+  spl:
+    variant: sparse
+    tree: kinematic
+    hidden: 64
 data:
   dataset: h36m
   representation: rotmat

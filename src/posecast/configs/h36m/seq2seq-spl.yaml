@@ -1,15 +1,17 @@
 # Seq2seq-SPL on H3.6M: exp-maps, one shared GRU 1024, sparse SPL 64, ground truth fed to the decoder.
 model:
   backbone: seq2seq
-  cell: gru
-  hidden: 1024
-  num_layers: 1
-  input_dropout: 0.0
-  seq2seq_variant: supervised
   head: spl
-  spl_variant: sparse
-  spl_tree: kinematic
-  spl_hidden: 64
+  seq2seq:
+    cell: gru
+    hidden: 1024
+    num_layers: 1
+    input_dropout: 0.0
+    variant: supervised
+  spl:
+    variant: sparse
+    tree: kinematic
+    hidden: 64
 data:
   dataset: h36m
   representation: expmap

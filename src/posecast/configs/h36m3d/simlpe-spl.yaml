@@ -2,7 +2,9 @@
 base: h36m3d/simlpe
 model:
   head: spl
-  spl_variant: sparse           # each joint reads its parent's prediction (nearest predicted ancestor)
-  spl_tree: kinematic
-  spl_hidden: 64                # Table 4's H3.6M setting
-  simlpe_head_on: frames        # after the IDCT: one context vector a future frame (see models/simlpe.py)
+  spl:
+    variant: sparse           # each joint reads its parent's prediction (nearest predicted ancestor)
+    tree: kinematic
+    hidden: 64                # Table 4's H3.6M setting
+  simlpe:
+    head_on: frames        # after the IDCT: one context vector a future frame (see models/simlpe.py)

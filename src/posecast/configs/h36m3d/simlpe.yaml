@@ -2,10 +2,11 @@
 model:
   backbone: simlpe
   head: linear                  # fc_out: Linear(66, 66) on each DCT coefficient row
-  simlpe_frames: 50
-  simlpe_blocks: 48
-  simlpe_out: 10
-  simlpe_head_on: coefficients
+  simlpe:
+    frames: 50
+    blocks: 48
+    out: 10
+    head_on: coefficients
 data:
   dataset: h36m
   representation: xyz           # the 22 position joints in metres, root at the origin (SPEC §7)

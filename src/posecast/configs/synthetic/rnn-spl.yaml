@@ -1,14 +1,16 @@
 # A tiny RNN-SPL for tests and the demo, on a store made by posecast.data.synthetic (SMPL, 60 fps).
 model:
   backbone: rnn
-  cell: gru
-  hidden: 32
-  num_layers: 1
-  embed: 16
-  input_dropout: 0.1
   head: spl
-  spl_variant: sparse
-  spl_hidden: 8
+  rnn:
+    cell: gru
+    hidden: 32
+    num_layers: 1
+    embed: 16
+    input_dropout: 0.1
+  spl:
+    variant: sparse
+    hidden: 8
 data:
   dataset: synthetic
   representation: rotmat

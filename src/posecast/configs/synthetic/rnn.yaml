@@ -2,6 +2,7 @@
 base: synthetic/rnn-spl
 model:
   head: dense
-  head_hidden: 32
+  dense:
+    hidden: 32
 train:
   loss: mse

@@ -2,11 +2,27 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 import torch.nn.functional as F
 from torch import nn
 
-__all__ = ["DenseHead", "LinearHead"]
+from posecast.models.heads.registry import out_size, register_head
+from posecast.models.options import check_fields, positive
+from posecast.skeleton import Skeleton
+
+__all__ = ["DenseHead", "LinearHead", "DenseConfig"]
+
+
+@dataclass(frozen=True)
+class DenseConfig:
+    """hidden: units of the dense head's hidden layer (960 on AMASS, Table 4)."""
+
+    hidden: int = positive(960)
+
+    def __post_init__(self):
+        check_fields(self, "model.dense")
 
 
 class DenseHead(nn.Module):
@@ -34,3 +50,13 @@ class LinearHead(nn.Module):
 
     def forward(self, context: torch.Tensor) -> torch.Tensor:
         return self.out(context)
+
+
+@register_head("dense", options=DenseConfig)
+def _dense(options: DenseConfig, *, context_size: int, skeleton: Skeleton, rep: str) -> DenseHead:
+    return DenseHead(context_size, out_size(skeleton, rep), hidden=options.hidden)
+
+
+@register_head("linear")
+def _linear(options: None, *, context_size: int, skeleton: Skeleton, rep: str) -> LinearHead:
+    return LinearHead(context_size, out_size(skeleton, rep))

@@ -18,6 +18,7 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 import torch
@@ -25,8 +26,44 @@ import torch.nn.functional as F
 from torch import nn
 
 from posecast.errors import InputError
+from posecast.models.heads.registry import register_head
+from posecast.models.options import check_fields, non_negative, positive
+from posecast.skeleton import REPRESENTATIONS, Skeleton
 
-__all__ = ["SPLHead", "spl_inputs"]
+__all__ = ["SPLHead", "SPLConfig", "SPLVariant", "SPLTree", "spl_inputs"]
+
+
+class SPLVariant(StrEnum):
+    """Which predictions a joint reads: its parent's, all its ancestors' (nearest first), or none."""
+
+    sparse = "sparse"
+    dense = "dense"
+    indep = "indep"
+
+
+class SPLTree(StrEnum):
+    """The tree the variant follows: the kinematic one, a relabelled copy (``tree_seed``), or reversed."""
+
+    kinematic = "kinematic"
+    random = "random"
+    reverse = "reverse"
+
+
+@dataclass(frozen=True)
+class SPLConfig:
+    """The structured prediction layer's options (Table 4: dense/kinematic, 64 or 128 units a joint).
+
+    variant, tree: see ``spl_inputs``; tree_seed draws the relabelling of ``tree: random`` (ignored
+    for the others and for ``indep``); hidden: units of each joint's MLP.
+    """
+
+    variant: SPLVariant = SPLVariant.dense
+    tree: SPLTree = SPLTree.kinematic
+    tree_seed: int = non_negative(0)
+    hidden: int = positive(64)
+
+    def __post_init__(self):
+        check_fields(self, "model.spl")
 
 
 def spl_inputs(
@@ -235,3 +272,11 @@ def _depths(inputs: tuple[tuple[int, ...], ...]) -> list[int]:
     for k in range(len(inputs)):
         visit(k, frozenset())
     return depth  # type: ignore[return-value]
+
+
+@register_head("spl", options=SPLConfig)
+def _spl(options: SPLConfig, *, context_size: int, skeleton: Skeleton, rep: str) -> SPLHead:
+    inputs = spl_inputs(
+        skeleton.modelled_parents(rep), variant=options.variant, tree=options.tree, seed=options.tree_seed
+    )
+    return SPLHead(context_size, inputs=inputs, joint_size=REPRESENTATIONS[rep], hidden=options.hidden)
