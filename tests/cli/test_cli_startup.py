@@ -52,8 +52,8 @@ def test_overrides_are_accepted_after_the_options(monkeypatch):
 
     seen = {}
     monkeypatch.setattr(train_cli, "run", lambda args: seen.update(spec=list(args.spec)) or 0)
-    assert main(["train", "demo/rnn", "--data", "S", "--out", "R", "train.max_steps=3", "model.hidden=8"]) == 0
-    assert seen["spec"] == ["demo/rnn", "train.max_steps=3", "model.hidden=8"]
+    assert main(["train", "demo/rnn", "--data", "S", "--out", "R", "train.max_steps=3", "model.rnn.hidden=8"]) == 0
+    assert seen["spec"] == ["demo/rnn", "train.max_steps=3", "model.rnn.hidden=8"]
     assert main(["train", "--resume", "R", "train.max_steps=3"]) == 0
     assert seen["spec"] == ["train.max_steps=3"]
 

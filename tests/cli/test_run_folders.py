@@ -27,7 +27,7 @@ from posecast.fileio import (
 )
 from posecast.training.checkpoint import load_checkpoint
 
-TINY = ["model.hidden=16", "model.embed=8", "model.spl_hidden=4", "train.device=cpu", "train.log_every=1"]
+TINY = ["model.rnn.hidden=16", "model.rnn.embed=8", "model.spl.hidden=4", "train.device=cpu", "train.log_every=1"]
 
 
 def _train_args(run: Path, store: Path, *extra: str) -> list[str]:

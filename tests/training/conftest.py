@@ -23,9 +23,11 @@ def tiny_config(synthetic_store):
     def make(*overrides: str):
         base = [
             f"data.store={synthetic_store}",
-            "model.hidden=16",
-            "model.embed=8",
-            "model.spl_hidden=4",
+            "model.rnn.hidden=16",
+            "model.rnn.embed=8",
+            "model.seq2seq.hidden=16",
+            "model.quaternet.hidden=16",
+            "model.spl.hidden=4",
             "train.max_steps=8",
             "train.validate_every=4",
             "train.checkpoint_every=4",

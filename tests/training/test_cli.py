@@ -10,9 +10,9 @@ from posecast.cli import main
 from posecast.training.checkpoint import load_checkpoint
 
 TINY = [
-    "model.hidden=16",
-    "model.embed=8",
-    "model.spl_hidden=4",
+    "model.rnn.hidden=16",
+    "model.rnn.embed=8",
+    "model.spl.hidden=4",
     "train.max_steps=6",
     "train.validate_every=3",
     "train.checkpoint_every=3",

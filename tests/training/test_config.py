@@ -216,7 +216,7 @@ def test_dict_and_yaml_round_trip(tmp_path):
         (["train.weight_decay=-1e-4"], "weight_decay"),
         (["data.time_reversal=1.5"], "time_reversal"),
         (["data.windows=every"], "data.windows"),
-        (["model.simlpe_frames=0"], "simlpe_frames"),
+        (["model.simlpe.frames=0"], "model.simlpe.frames"),
     ],
 )
 def test_simlpe_recipe_fields_are_validated(overrides, message):

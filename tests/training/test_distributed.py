@@ -38,7 +38,7 @@ def test_shards_are_disjoint_and_cover_the_batch():
 def test_two_processes_match_one(tiny_config, tmp_path):
     # No dropout: each rank draws its own masks, so only deterministic models can match exactly.
     cfg = tiny_config(
-        "model.input_dropout=0", "train.max_steps=6", "train.validate_every=3", "train.checkpoint_every=3"
+        "model.rnn.input_dropout=0", "train.max_steps=6", "train.validate_every=3", "train.checkpoint_every=3"
     )
     context = mp.start_processes(
         _worker, args=(2, _free_port(), cfg, str(tmp_path / "ddp")), nprocs=2, join=False, start_method="spawn"

@@ -5,13 +5,18 @@ from posecast.data.normalization import fit_normalizer
 from posecast.data.store import MotionStore
 from posecast.errors import InputError
 from posecast.forecaster import Forecaster
-from posecast.models import ModelConfig, build_model
+from posecast.models import build_model, model_config
 
 
 @pytest.fixture(params=["rotmat", "quat", "expmap"])
 def forecaster(request, synthetic_store):
     store = MotionStore.open(synthetic_store)
-    cfg = ModelConfig(backbone="rnn", cell="gru", hidden=16, embed=8, head="spl", spl_variant="sparse", spl_hidden=4)
+    cfg = model_config(
+        backbone="rnn",
+        head="spl",
+        rnn={"cell": "gru", "hidden": 16, "embed": 8},
+        spl={"variant": "sparse", "hidden": 4},
+    )
     torch.manual_seed(0)
     model = build_model(cfg, skeleton="smpl", rep=request.param)
     normalizer = fit_normalizer(store, rep=request.param, mode="std")

@@ -7,11 +7,11 @@ from posecast.data.features import joints_to_expmap_rows
 from posecast.data.normalization import Normalizer
 from posecast.data.store import MotionStore
 from posecast.forecaster import Forecaster
-from posecast.models import ModelConfig, build_model
+from posecast.models import build_model, model_config
 
 
 def _forecaster(skeleton: str, rep: str = "rotmat") -> Forecaster:
-    cfg = ModelConfig(backbone="rnn", cell="gru", hidden=16, embed=8, head="dense", head_hidden=8)
+    cfg = model_config(backbone="rnn", head="dense", rnn={"cell": "gru", "hidden": 16, "embed": 8}, dense={"hidden": 8})
     torch.manual_seed(0)
     model = build_model(cfg, skeleton=skeleton, rep=rep)
     normalizer = Normalizer.identity(model.feature_size)

@@ -15,10 +15,11 @@ from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import get_skeleton
 
 TINY = [
-    "model.hidden=16",
-    "model.embed=8",
-    "model.spl_hidden=4",
-    "model.head_hidden=8",
+    "model.rnn.hidden=16",
+    "model.rnn.embed=8",
+    "model.seq2seq.hidden=16",
+    "model.spl.hidden=4",
+    "model.dense.hidden=8",
     "train.max_steps=6",
     "train.validate_every=3",
     "train.checkpoint_every=3",

@@ -171,7 +171,7 @@ def _weights(path):
 
 
 def test_short_training_lowers_the_loss_and_validation(tiny_config, tmp_path):
-    cfg = tiny_config("train.max_steps=30", "train.validate_every=10", "model.input_dropout=0")
+    cfg = tiny_config("train.max_steps=30", "train.validate_every=10", "model.rnn.input_dropout=0")
     trainer, forecaster, _ = build_trainer(cfg, run_dir=tmp_path, progress=False)
     trainer.fit()
     lines = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
@@ -230,14 +230,14 @@ def test_loss_auto_uses_the_models_default(tiny_config, tmp_path):
     [
         [
             "model.backbone=seq2seq",
-            "model.seq2seq_variant=sampling",
+            "model.seq2seq.variant=sampling",
             "data.representation=expmap",
             "train.loss=joint_wise",
         ],
         [
             "model.backbone=quaternet",
-            "model.num_layers=2",
-            "model.spl_hidden=4",
+            "model.quaternet.num_layers=2",
+            "model.spl.hidden=4",
             "data.representation=quat",
             "data.normalization=none",
             "train.loss=euler",
@@ -245,7 +245,7 @@ def test_loss_auto_uses_the_models_default(tiny_config, tmp_path):
             "train.decay_rate=0.96",
             "train.clip=0.1",
         ],
-        ["model.backbone=rnn", "model.head=dense", "model.head_hidden=8", "train.loss=mse"],
+        ["model.backbone=rnn", "model.head=dense", "model.dense.hidden=8", "train.loss=mse"],
         ["model.backbone=zero_velocity"],
     ],
 )

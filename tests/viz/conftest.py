@@ -11,7 +11,7 @@ import torch
 from posecast.data.normalization import Normalizer
 from posecast.data.synthetic import write_synthetic_store
 from posecast.forecaster import Forecaster
-from posecast.models import ModelConfig, build_model
+from posecast.models import build_model, model_config
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import get_skeleton
 
@@ -27,8 +27,8 @@ def make_checkpoints(folder: Path) -> list[Path]:
     skel = get_skeleton("smpl")
     paths = []
     configs = {
-        "zero-velocity": ModelConfig(backbone="zero_velocity"),
-        "rnn": ModelConfig(backbone="rnn", hidden=16, embed=16, head="dense", head_hidden=16),
+        "zero-velocity": model_config(backbone="zero_velocity"),
+        "rnn": model_config(backbone="rnn", head="dense", rnn={"hidden": 16, "embed": 16}, dense={"hidden": 16}),
     }
     for name, cfg in configs.items():
         model = build_model(cfg, skeleton="smpl", rep="rotmat")

@@ -115,10 +115,10 @@ def test_render_checkpoint_prediction_on_frames_of_a_file(tmp_path):
     """A zero-velocity checkpoint predicts from 50 seed frames of a BVH file (h36m, 25 fps): a PNG comes out."""
     from posecast.data.normalization import Normalizer
     from posecast.forecaster import Forecaster
-    from posecast.models import ModelConfig, build_model
+    from posecast.models import build_model, model_config
 
     skel = get_skeleton("h36m")
-    config = ModelConfig(backbone="zero_velocity")
+    config = model_config(backbone="zero_velocity")
     normalizer = Normalizer("none").fit(np.zeros((4, skel.num_major * 3), np.float32))
     model = build_model(config, skeleton="h36m", rep="expmap")
     ckpt = Forecaster(model, model_config=config, skeleton="h36m", rep="expmap", normalizer=normalizer).save(
@@ -142,14 +142,14 @@ def test_render_checkpoint_draws_prediction_and_truth_in_one_frame(tmp_path):
     from posecast.data.store import StoreWriter
     from posecast.data.synthetic import generate
     from posecast.forecaster import Forecaster
-    from posecast.models import ModelConfig, build_model
+    from posecast.models import build_model, model_config
 
     skel = get_skeleton("smpl")
     with StoreWriter(tmp_path / "store", dataset="amass", skeleton="smpl", fps=60.0) as writer:
         for i, motion in enumerate(generate(2, seed=0, length=200)):
             motion.expmap[:, 0] = [1.2, 0.3, -0.4]  # a turned root, as real AMASS data has
             writer.add(motion, name=f"s{i}", split=("train", "test")[i], source=f"s{i}")
-    config = ModelConfig(backbone="zero_velocity")
+    config = model_config(backbone="zero_velocity")
     normalizer = Normalizer("none").fit(np.zeros((4, skel.num_major * 9), np.float32))
     model = build_model(config, skeleton="smpl", rep="rotmat")
     ckpt = Forecaster(model, model_config=config, skeleton="smpl", rep="rotmat", normalizer=normalizer).save(

@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "train",
         help="train a model from a preset (posecast list presets) or a YAML config",
-        description="Train PRESET_OR_YAML with dotted overrides (train.lr=5e-4 model.hidden=512). "
+        description="Train PRESET_OR_YAML with dotted overrides (train.lr=5e-4 model.rnn.hidden=512). "
         "The run folder gets config.yaml, log.jsonl, checkpoints/{last,best}.pt and eval/<protocol>.json.",
     )
     p.add_argument(
