@@ -6,6 +6,7 @@ All tensors are flat normalized features ``(B, T, N)``, ``N = K·M`` (K major jo
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from enum import StrEnum
 from typing import NamedTuple
 
@@ -13,9 +14,10 @@ import torch
 from torch import nn
 
 from posecast.errors import InputError
+from posecast.models.options import Options, positive
 from posecast.skeleton import REPRESENTATIONS, Skeleton
 
-__all__ = ["MotionModel", "ModelOutput", "Cell", "unroll", "make_cell", "parameter_count"]
+__all__ = ["MotionModel", "ModelOutput", "Cell", "RecurrentConfig", "unroll", "make_cell", "parameter_count"]
 
 
 class ModelOutput(NamedTuple):
@@ -30,14 +32,17 @@ class MotionModel(nn.Module):
     """Base class: ``forward`` for training (the model's own teacher-forcing rule), ``predict`` for test.
 
     Subclasses set ``default_loss`` (a key of ``posecast.training.losses.LOSSES``) so the trainer
-    can choose the paper's objective without knowing the model's name.
+    can choose the paper's objective without knowing the model's name; given its ``head``, the base
+    takes the head's (the SPL's per-joint loss, else MSE).
     """
 
     default_loss: str = "mse"
     model_name: str = ""  # set by ``register_model``
 
-    def __init__(self, *, skeleton: Skeleton, rep: str):
+    def __init__(self, *, skeleton: Skeleton, rep: str, head=None):
         super().__init__()
+        if head is not None:  # a HeadSpec (posecast.models.heads.registry)
+            self.default_loss = head.loss
         if rep not in REPRESENTATIONS:
             raise InputError(f"unknown representation {rep!r}; expected one of {list(REPRESENTATIONS)}")
         self.skeleton_name = skeleton.name
@@ -121,6 +126,15 @@ class Cell(StrEnum):
 
     lstm = "lstm"
     gru = "gru"
+
+
+@dataclass(frozen=True)
+class RecurrentConfig(Options):
+    """The options every recurrent backbone has: its cell, the cell's units and its depth."""
+
+    cell: Cell = Cell.lstm
+    hidden: int = positive(1024)
+    num_layers: int = positive(1)
 
 
 def make_cell(cell: Cell | str, input_size: int, hidden: int, *, num_layers: int = 1) -> nn.RNNBase:

@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
+from typing import ClassVar
 
 from posecast.errors import InputError
 from posecast.models.heads.registry import head_entry, list_heads
-from posecast.models.options import check_fields, choices
+from posecast.models.options import Options, choices
 from posecast.models.registry import list_models, model_entry
 
 __all__ = ["ModelConfig", "model_config", "model_config_class", "from_flat", "is_flat"]
@@ -24,15 +25,13 @@ _DEFAULT_BACKBONE, _DEFAULT_HEAD = "rnn", "spl"  # RNN-SPL on AMASS (SPEC §6, T
 
 
 @dataclasses.dataclass(frozen=True)
-class ModelConfig:
+class ModelConfig(Options):
     """The base of the schema: ``backbone`` and ``head`` name registered entries; ``model_config_class()``
     adds one field per options section. Build instances with :func:`model_config`."""
 
-    backbone: str = _DEFAULT_BACKBONE
+    section: ClassVar[str] = "model"
+    backbone: str = _DEFAULT_BACKBONE  # the schema's Backbone/Head enums: a bad name lists the registered ones
     head: str = _DEFAULT_HEAD
-
-    def __post_init__(self):
-        check_fields(self, "model")  # the schema's Backbone/Head enums: a bad name lists the registered ones
 
     @property
     def options(self):
@@ -101,41 +100,34 @@ def model_config(cfg: Mapping | None = None, /, **values) -> ModelConfig:
     return schema(**built)
 
 
-# The flat layout of earlier versions (checkpoints, run configs): old key → (section, key). A key
-# shared by several backbones (``hidden``) goes to each of them.
-_FLAT_KEYS = {
-    "cell": [("rnn", "cell"), ("seq2seq", "cell"), ("quaternet", "cell")],
-    "hidden": [("rnn", "hidden"), ("seq2seq", "hidden"), ("quaternet", "hidden")],
-    "num_layers": [("rnn", "num_layers"), ("seq2seq", "num_layers"), ("quaternet", "num_layers")],
-    "embed": [("rnn", "embed")],
-    "input_dropout": [("rnn", "input_dropout"), ("seq2seq", "input_dropout")],
-    "seq2seq_variant": [("seq2seq", "variant")],
-    "teacher_forcing_ratio": [("quaternet", "teacher_forcing_ratio")],
-    "teacher_forcing_decay": [("quaternet", "teacher_forcing_decay")],
-    "norm_penalty": [("quaternet", "norm_penalty")],
-    "simlpe_frames": [("simlpe", "frames")],
-    "simlpe_blocks": [("simlpe", "blocks")],
-    "simlpe_out": [("simlpe", "out")],
-    "simlpe_head_on": [("simlpe", "head_on")],
-    "head_hidden": [("dense", "hidden")],
-    "spl_variant": [("spl", "variant")],
-    "spl_tree": [("spl", "tree")],
-    "spl_tree_seed": [("spl", "tree_seed")],
-    "spl_hidden": [("spl", "hidden")],
+# The flat layout of earlier versions (checkpoints, run configs): each section, the prefix its keys
+# carried there, and its keys (``spl_hidden`` → ``spl.hidden``); a key shared by several backbones
+# (``hidden``) goes to each of them.
+_FLAT_SECTIONS = {
+    "rnn": ("", ("cell", "hidden", "num_layers", "embed", "input_dropout")),
+    "seq2seq": ("seq2seq_", ("cell", "hidden", "num_layers", "input_dropout", "seq2seq_variant")),
+    "quaternet": (
+        "",
+        ("cell", "hidden", "num_layers", "teacher_forcing_ratio", "teacher_forcing_decay", "norm_penalty"),
+    ),
+    "simlpe": ("simlpe_", ("simlpe_frames", "simlpe_blocks", "simlpe_out", "simlpe_head_on")),
+    "dense": ("head_", ("head_hidden",)),
+    "spl": ("spl_", ("spl_variant", "spl_tree", "spl_tree_seed", "spl_hidden")),
 }
+_FLAT_KEYS = {key for _, keys in _FLAT_SECTIONS.values() for key in keys}
 
 
 def from_flat(flat: Mapping) -> dict:
     """The nested form of a flat model config of earlier versions (``{"backbone", "cell", "hidden",
     "spl_variant", ...}``); each old key lands in the sections that now hold it."""
     nested: dict = {key: flat[key] for key in ("backbone", "head") if key in flat}
-    unknown = sorted(set(flat) - set(_FLAT_KEYS) - {"backbone", "head"})
+    unknown = sorted(set(flat) - _FLAT_KEYS - {"backbone", "head"})
     if unknown:
         raise InputError(f"model config: unknown keys {unknown}")
-    for old, targets in _FLAT_KEYS.items():
-        if old in flat:
-            for section, key in targets:
-                nested.setdefault(section, {})[key] = flat[old]
+    for section, (prefix, keys) in _FLAT_SECTIONS.items():
+        values = {key.removeprefix(prefix): flat[key] for key in keys if key in flat}
+        if values:
+            nested[section] = values
     return nested
 
 

@@ -15,10 +15,23 @@ import math
 import typing
 from collections.abc import Iterable
 from enum import Enum, StrEnum
+from typing import ClassVar
 
 from posecast.errors import InputError
 
-__all__ = ["choices", "ranged", "positive", "non_negative", "probability", "check_fields"]
+__all__ = ["Options", "choices", "ranged", "positive", "non_negative", "probability", "fraction", "check_fields"]
+
+
+class Options:
+    """Base of the options dataclasses: construction checks every field (``check_fields``).
+
+    ``section`` is the config key errors name: ``register_model`` / ``register_head`` set ``model.<name>``.
+    """
+
+    section: ClassVar[str] = "options"
+
+    def __post_init__(self):
+        check_fields(self, self.section)
 
 
 def choices(name: str, values: Iterable[str]) -> type[StrEnum]:
@@ -42,6 +55,11 @@ def non_negative(default):
 
 def probability(default):
     return ranged(default, low=0.0, high=1.0)
+
+
+def fraction(default):
+    """A share in [0, 1), such as a dropout rate."""
+    return ranged(default, low=0.0, high=1.0, high_open=True)
 
 
 def check_fields(obj, section: str) -> None:

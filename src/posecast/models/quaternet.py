@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
-from posecast.models.base import Cell, ModelOutput, MotionModel, make_cell, unroll
+from posecast.models.base import Cell, ModelOutput, MotionModel, RecurrentConfig, make_cell, unroll
 from posecast.models.heads import HeadSpec, build_head
-from posecast.models.options import check_fields, non_negative, positive, probability, ranged
+from posecast.models.options import non_negative, positive, probability, ranged
 from posecast.models.registry import register_model
 from posecast.rotations import quat_multiply, quat_normalize
 from posecast.skeleton import Skeleton
@@ -29,7 +29,7 @@ __all__ = ["QuaterNet", "QuaterNetConfig"]
 
 
 @dataclass(frozen=True)
-class QuaterNetConfig:
+class QuaterNetConfig(RecurrentConfig):
     """cell, hidden, num_layers: the stacked cells (Pavllo et al.: GRU, 1000, 2); teacher_forcing_ratio,
     teacher_forcing_decay: the initial probability of reading the ground truth at a target step and
     its factor after every epoch; norm_penalty: the weight on ``mean((‖out‖² − 1)²)``."""
@@ -40,9 +40,6 @@ class QuaterNetConfig:
     teacher_forcing_ratio: float = probability(1.0)
     teacher_forcing_decay: float = ranged(0.98, low=0.0, high=1.0, low_open=True)
     norm_penalty: float = non_negative(0.01)
-
-    def __post_init__(self):
-        check_fields(self, "model.quaternet")
 
 
 @register_model("quaternet", options=QuaterNetConfig, representations=("quat",))

@@ -12,6 +12,7 @@ from typing import TypeVar
 
 from posecast.errors import InputError
 from posecast.models.base import MotionModel
+from posecast.models.catalog import Catalog
 from posecast.models.heads.registry import HeadSpec, list_heads
 from posecast.skeleton import REPRESENTATIONS, Skeleton, get_skeleton
 
@@ -33,7 +34,7 @@ def _reserved() -> set[str]:
     """Names a section of ``model`` cannot take: its two choices and ModelConfig's own attributes."""
     from posecast.models.config import ModelConfig
 
-    return {"backbone", "head", *dir(ModelConfig)}
+    return {"backbone", "head", *dir(ModelConfig), *list_heads()}
 
 
 @dataclass(frozen=True)
@@ -50,7 +51,7 @@ class ModelEntry:
         return self.name.replace("_", "-")
 
 
-_MODELS: dict[str, ModelEntry] = {}
+_MODELS: Catalog[ModelEntry] = Catalog("model")
 
 
 def register_model(
@@ -68,35 +69,21 @@ def register_model(
     """
 
     def add(cls: M) -> M:
-        if name in _MODELS:
-            raise ValueError(f"model {name!r} is already registered (by {_MODELS[name].cls.__qualname__})")
-        if not name.isidentifier() or name in _reserved() or name in list_heads():
-            raise ValueError(f"model name {name!r} cannot name the config section model.{name}")
         unknown = sorted(set(representations) - set(REPRESENTATIONS))
         if unknown:
             raise ValueError(f"model {name!r}: unknown representations {unknown}")
-        _MODELS[name] = ModelEntry(name, cls, options, tuple(representations), baseline)
+        _MODELS.add(name, ModelEntry(name, cls, options, tuple(representations), baseline), taken=_reserved())
+        if options is not None:
+            options.section = f"model.{name}"
         cls.model_name = name
         return cls
 
     return add
 
 
-def unregister_model(name: str) -> None:
-    """Remove a model (tests that register their own)."""
-    del _MODELS[name]
-
-
-def list_models() -> list[str]:
-    """The registered backbone names, sorted."""
-    return sorted(_MODELS)
-
-
-def model_entry(name: str) -> ModelEntry:
-    try:
-        return _MODELS[name]
-    except KeyError:
-        raise InputError(f"unknown model {name!r}; expected one of {list_models()}") from None
+unregister_model = _MODELS.remove
+list_models = _MODELS.names
+model_entry = _MODELS.__getitem__
 
 
 def list_baselines() -> list[str]:

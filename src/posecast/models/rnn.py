@@ -15,9 +15,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from posecast.models.base import Cell, ModelOutput, MotionModel, make_cell, unroll
+from posecast.models.base import ModelOutput, MotionModel, RecurrentConfig, make_cell, unroll
 from posecast.models.heads import HeadSpec, build_head
-from posecast.models.options import check_fields, positive, ranged
+from posecast.models.options import fraction, positive
 from posecast.models.registry import register_model
 from posecast.skeleton import Skeleton
 
@@ -25,25 +25,18 @@ __all__ = ["RNN", "RNNConfig"]
 
 
 @dataclass(frozen=True)
-class RNNConfig:
-    """cell, hidden, num_layers: the recurrent cell, its units and depth; embed: units of the input
-    layer ``Linear(embed) + ReLU``; input_dropout: dropout on the network inputs (Table 4)."""
+class RNNConfig(RecurrentConfig):
+    """The cell (LSTM 1024), then embed: units of the input layer ``Linear(embed) + ReLU``;
+    input_dropout: dropout on the network inputs (Table 4)."""
 
-    cell: Cell = Cell.lstm
-    hidden: int = positive(1024)
-    num_layers: int = positive(1)
     embed: int = positive(256)
-    input_dropout: float = ranged(0.1, low=0.0, high=1.0, high_open=True)
-
-    def __post_init__(self):
-        check_fields(self, "model.rnn")
+    input_dropout: float = fraction(0.1)
 
 
 @register_model("rnn", options=RNNConfig)
 class RNN(MotionModel):
     def __init__(self, options: RNNConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
-        super().__init__(skeleton=skeleton, rep=rep)
-        self.default_loss = "joint_wise" if head.name == "spl" else "mse"
+        super().__init__(skeleton=skeleton, rep=rep, head=head)
         self.input_dropout = nn.Dropout(options.input_dropout)
         self.embed = nn.Linear(self.feature_size, options.embed)
         self.cell = make_cell(options.cell, options.embed, options.hidden, num_layers=options.num_layers)

@@ -16,9 +16,9 @@ from enum import StrEnum
 import torch
 from torch import nn
 
-from posecast.models.base import Cell, ModelOutput, MotionModel, make_cell, unroll
+from posecast.models.base import ModelOutput, MotionModel, RecurrentConfig, make_cell, unroll
 from posecast.models.heads import HeadSpec, build_head
-from posecast.models.options import check_fields, positive, ranged
+from posecast.models.options import fraction
 from posecast.models.registry import register_model
 from posecast.skeleton import Skeleton
 
@@ -32,25 +32,18 @@ class Seq2seqVariant(StrEnum):
 
 
 @dataclass(frozen=True)
-class Seq2seqConfig:
-    """cell, hidden, num_layers: the shared encoder/decoder cell; variant: see the module docstring;
-    input_dropout: dropout on the inputs of the ``dropout`` variant (ignored by the others)."""
+class Seq2seqConfig(RecurrentConfig):
+    """The shared encoder/decoder cell, then variant: see the module docstring; input_dropout:
+    dropout on the inputs of the ``dropout`` variant (ignored by the others)."""
 
-    cell: Cell = Cell.lstm
-    hidden: int = positive(1024)
-    num_layers: int = positive(1)
     variant: Seq2seqVariant = Seq2seqVariant.supervised
-    input_dropout: float = ranged(0.0, low=0.0, high=1.0, high_open=True)
-
-    def __post_init__(self):
-        check_fields(self, "model.seq2seq")
+    input_dropout: float = fraction(0.0)
 
 
 @register_model("seq2seq", options=Seq2seqConfig)
 class Seq2seq(MotionModel):
     def __init__(self, options: Seq2seqConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
-        super().__init__(skeleton=skeleton, rep=rep)
-        self.default_loss = "joint_wise" if head.name == "spl" else "mse"
+        super().__init__(skeleton=skeleton, rep=rep, head=head)
         self.variant = options.variant
         self.input_dropout = nn.Dropout(options.input_dropout if self.variant == Seq2seqVariant.dropout else 0.0)
         self.cell = make_cell(options.cell, self.feature_size, options.hidden, num_layers=options.num_layers)

@@ -56,7 +56,7 @@ from torch import nn
 from posecast.errors import InputError
 from posecast.models.base import ModelOutput, MotionModel
 from posecast.models.heads import HeadSpec, SPLHead, build_head
-from posecast.models.options import check_fields, non_negative, positive
+from posecast.models.options import Options, non_negative, positive
 from posecast.models.registry import register_model
 from posecast.skeleton import Skeleton
 
@@ -69,7 +69,7 @@ class SiMLPeHeadOn(StrEnum):
 
 
 @dataclass(frozen=True)
-class SiMLPeConfig:
+class SiMLPeConfig(Options):
     """frames: input frames (the DCT length); blocks: MLP blocks; out: frames a roll-out predicts
     (SPEC §8: 50, 48, 10); head_on: where the output layer runs."""
 
@@ -79,7 +79,7 @@ class SiMLPeConfig:
     head_on: SiMLPeHeadOn = SiMLPeHeadOn.coefficients
 
     def __post_init__(self):
-        check_fields(self, "model.simlpe")
+        super().__post_init__()
         if self.out > self.frames:
             raise InputError(
                 f"model.simlpe.out={self.out} frames cannot exceed the "
@@ -125,13 +125,11 @@ class Block(nn.Module):
 @register_model("simlpe", options=SiMLPeConfig)
 class SiMLPe(MotionModel):
     def __init__(self, options: SiMLPeConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
-        super().__init__(skeleton=skeleton, rep=rep)
+        super().__init__(skeleton=skeleton, rep=rep, head=head)
         frames, channels = options.frames, self.feature_size
         self.frames, self.out_frames, self.head_on = frames, options.out, options.head_on
         if rep == "xyz":
             self.default_loss = "position_velocity"  # siMLPe's objective (SPEC §8)
-        else:
-            self.default_loss = "joint_wise" if head.name == "spl" else "mse"
         dct = dct_matrix(frames)
         self.register_buffer("dct", dct.float(), persistent=False)  # (S, S)
         self.register_buffer("idct", dct.T[: options.out].contiguous().float(), persistent=False)  # (O, S)

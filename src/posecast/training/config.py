@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from typing import ClassVar
 
 from omegaconf import OmegaConf
 
@@ -17,7 +18,7 @@ from posecast.data.normalization import NORMALIZATION_MODES
 from posecast.errors import InputError
 from posecast.evaluation.protocols import list_protocols
 from posecast.models.config import ModelConfig, model_config_class
-from posecast.models.options import check_fields, choices, non_negative, positive, probability, ranged
+from posecast.models.options import Options, choices, non_negative, positive, probability, ranged
 from posecast.skeleton import REPRESENTATIONS
 from posecast.training.losses import LOSSES
 from posecast.training.sampler import WINDOW_MODES
@@ -47,7 +48,7 @@ Device = choices("Device", ("auto", "cpu", "cuda"))
 
 
 @dataclass(frozen=True)
-class DataConfig:
+class DataConfig(Options):
     """What the model reads.
 
     store: a folder made by ``posecast prepare`` (the CLI's ``--data`` sets it).
@@ -64,6 +65,7 @@ class DataConfig:
         time (siMLPe: 0.5).
     """
 
+    section: ClassVar[str] = "data"
     store: str = ""
     dataset: str = "amass"
     representation: Representation = "rotmat"
@@ -74,12 +76,9 @@ class DataConfig:
     windows: Windows = "per-sequence"
     time_reversal: float = probability(0.0)
 
-    def __post_init__(self):
-        check_fields(self, "data")
-
 
 @dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(Options):
     """How the model is optimised (SPEC §6).
 
     loss: a name from ``posecast.training.losses.LOSSES``, or ``"auto"`` for the model's
@@ -102,6 +101,7 @@ class TrainConfig:
     num_workers: threads that gather the next batch while the current one trains (0 = inline).
     """
 
+    section: ClassVar[str] = "train"
     loss: Loss = "joint_wise"
     lr: float = positive(1e-3)
     decay: Decay = "staircase"
@@ -123,7 +123,7 @@ class TrainConfig:
     device: Device = "auto"
 
     def __post_init__(self):
-        check_fields(self, "train")
+        super().__post_init__()
         self._check_piecewise()
 
     def _check_piecewise(self) -> None:
@@ -144,7 +144,7 @@ class TrainConfig:
 
 
 @dataclass(frozen=True)
-class EvalConfig:
+class EvalConfig(Options):
     """The test protocol (a name of the registry, ``posecast list protocols``); validation follows
     from it (``Protocol.validation``: AMASS the joint-angle sum over the centre validation windows;
     H3.6M and CMU the mean Euler error; 3D protocols the mean MPJPE), on its validation split.
@@ -153,11 +153,12 @@ class EvalConfig:
     the others all their target frames).
     """
 
+    section: ClassVar[str] = "eval"
     protocol: str = "amass-spl"
     validation_frames: int = non_negative(0)  # 0 = the protocol's
 
     def __post_init__(self):
-        check_fields(self, "eval")
+        super().__post_init__()
         if self.protocol not in list_protocols():  # asked now: a protocol registered after import trains too
             raise InputError(f"eval.protocol={self.protocol!r}; expected one of {list_protocols()}")
 

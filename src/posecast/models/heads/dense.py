@@ -9,20 +9,17 @@ import torch.nn.functional as F
 from torch import nn
 
 from posecast.models.heads.registry import out_size, register_head
-from posecast.models.options import check_fields, positive
+from posecast.models.options import Options, positive
 from posecast.skeleton import Skeleton
 
 __all__ = ["DenseHead", "LinearHead", "DenseConfig"]
 
 
 @dataclass(frozen=True)
-class DenseConfig:
+class DenseConfig(Options):
     """hidden: units of the dense head's hidden layer (960 on AMASS, Table 4)."""
 
     hidden: int = positive(960)
-
-    def __post_init__(self):
-        check_fields(self, "model.dense")
 
 
 class DenseHead(nn.Module):

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from torch import nn
 
-from posecast.errors import InputError
+from posecast.models.catalog import Catalog
 from posecast.skeleton import REPRESENTATIONS, Skeleton
 
 __all__ = ["HeadEntry", "HeadSpec", "register_head", "list_heads", "head_entry", "build_head", "out_size"]
@@ -25,6 +25,7 @@ class HeadEntry:
     name: str
     build: Builder
     options: type | None  # a frozen dataclass of the head's options, or None
+    loss: str  # the loss a backbone with this head trains with by default (a key of training.losses.LOSSES)
 
 
 @dataclass(frozen=True)
@@ -34,39 +35,30 @@ class HeadSpec:
     name: str
     options: object | None = None
 
+    @property
+    def loss(self) -> str:
+        return head_entry(self.name).loss
 
-_HEADS: dict[str, HeadEntry] = {}
+
+_HEADS: Catalog[HeadEntry] = Catalog("head")
 
 
-def register_head(name: str, *, options: type | None = None) -> Callable[[Builder], Builder]:
-    """Function decorator: ``build_head`` calls it for heads named ``name``; a second one is an error."""
+def register_head(name: str, *, options: type | None = None, loss: str = "mse") -> Callable[[Builder], Builder]:
+    """Function decorator: ``build_head`` calls it for heads named ``name``; a second one is an error.
+    ``loss``: the default loss of a backbone with this head (the SPL's per-joint ``joint_wise``)."""
 
     def add(build: Builder) -> Builder:
-        if name in _HEADS:
-            raise ValueError(f"head {name!r} is already registered")
-        if not name.isidentifier():
-            raise ValueError(f"head name {name!r} must be an identifier (it names the config section model.{name})")
-        _HEADS[name] = HeadEntry(name, build, options)
+        _HEADS.add(name, HeadEntry(name, build, options, loss))
+        if options is not None:
+            options.section = f"model.{name}"
         return build
 
     return add
 
 
-def unregister_head(name: str) -> None:
-    """Remove a head (tests that register their own)."""
-    del _HEADS[name]
-
-
-def list_heads() -> list[str]:
-    """The registered head names, sorted."""
-    return sorted(_HEADS)
-
-
-def head_entry(name: str) -> HeadEntry:
-    try:
-        return _HEADS[name]
-    except KeyError:
-        raise InputError(f"unknown head {name!r}; expected one of {list_heads()}") from None
+unregister_head = _HEADS.remove
+list_heads = _HEADS.names
+head_entry = _HEADS.__getitem__
 
 
 def build_head(head: HeadSpec | str, *, context_size: int, skeleton: Skeleton, rep: str) -> nn.Module:

@@ -27,7 +27,7 @@ from torch import nn
 
 from posecast.errors import InputError
 from posecast.models.heads.registry import register_head
-from posecast.models.options import check_fields, non_negative, positive
+from posecast.models.options import Options, non_negative, positive
 from posecast.skeleton import REPRESENTATIONS, Skeleton
 
 __all__ = ["SPLHead", "SPLConfig", "SPLVariant", "SPLTree", "spl_inputs"]
@@ -50,7 +50,7 @@ class SPLTree(StrEnum):
 
 
 @dataclass(frozen=True)
-class SPLConfig:
+class SPLConfig(Options):
     """The structured prediction layer's options (Table 4: dense/kinematic, 64 or 128 units a joint).
 
     variant, tree: see ``spl_inputs``; tree_seed draws the relabelling of ``tree: random`` (ignored
@@ -61,9 +61,6 @@ class SPLConfig:
     tree: SPLTree = SPLTree.kinematic
     tree_seed: int = non_negative(0)
     hidden: int = positive(64)
-
-    def __post_init__(self):
-        check_fields(self, "model.spl")
 
 
 def spl_inputs(
@@ -274,7 +271,7 @@ def _depths(inputs: tuple[tuple[int, ...], ...]) -> list[int]:
     return depth  # type: ignore[return-value]
 
 
-@register_head("spl", options=SPLConfig)
+@register_head("spl", options=SPLConfig, loss="joint_wise")  # SPL: one loss term a joint (Aksan et al. §3.3)
 def _spl(options: SPLConfig, *, context_size: int, skeleton: Skeleton, rep: str) -> SPLHead:
     inputs = spl_inputs(
         skeleton.modelled_parents(rep), variant=options.variant, tree=options.tree, seed=options.tree_seed
