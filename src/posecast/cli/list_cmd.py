@@ -81,13 +81,14 @@ def _models() -> str:
     from posecast.models import build_model, list_models, parameter_count
 
     rows = []
+    configs = {name: load_config(name) for name in list_presets()}  # each preset read once
     for backbone in list_models():
-        own = [p for p in list_presets() if load_config(p).model.backbone == backbone]
+        own = [p for p, cfg in configs.items() if cfg.model.backbone == backbone]
         presets = [p for p in own if p.startswith("amass/")] or own
         if not presets:
             rows.append((backbone, "-", "-", "-"))
         for name in presets:
-            cfg = load_config(name)
+            cfg = configs[name]
             skeleton = cfg.data.dataset if cfg.data.dataset in ("h36m", "cmu") else "smpl"
             with torch.device("meta"):  # shapes only: counting needs no memory and no initialisation
                 model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
