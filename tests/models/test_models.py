@@ -338,12 +338,7 @@ def test_a_flat_config_of_earlier_versions_maps_onto_the_sections():
         "input_dropout": 0.2,
         "variant": "dropout",
     }
-    assert nested["dense"] == {"hidden": 7} and nested["spl"] == {
-        "variant": "sparse",
-        "tree": "random",
-        "tree_seed": 3,
-        "hidden": 5,
-    }
+    assert nested["dense"] == {"hidden": 7} and "spl" not in nested and "rnn" not in nested  # unselected: defaults
     cfg = model_config(FLAT)
     assert (cfg.backbone, cfg.head, cfg.options, cfg.head_options) == (
         "seq2seq",

@@ -101,8 +101,8 @@ def model_config(cfg: Mapping | None = None, /, **values) -> ModelConfig:
 
 
 # The flat layout of earlier versions (checkpoints, run configs): each section, the prefix its keys
-# carried there, and its keys (``spl_hidden`` → ``spl.hidden``); a key shared by several backbones
-# (``hidden``) goes to each of them.
+# carried there, and its keys (``spl_hidden`` → ``spl.hidden``). Only the selected backbone's and
+# head's sections are filled: the others keep their defaults, as a new run of that model would.
 _FLAT_SECTIONS = {
     "rnn": ("", ("cell", "hidden", "num_layers", "embed", "input_dropout")),
     "seq2seq": ("seq2seq_", ("cell", "hidden", "num_layers", "input_dropout", "seq2seq_variant")),
@@ -119,13 +119,14 @@ _FLAT_KEYS = {key for _, keys in _FLAT_SECTIONS.values() for key in keys}
 
 def from_flat(flat: Mapping) -> dict:
     """The nested form of a flat model config of earlier versions (``{"backbone", "cell", "hidden",
-    "spl_variant", ...}``); each old key lands in the sections that now hold it."""
+    "spl_variant", ...}``): the old keys of the selected backbone and head land in their sections."""
     nested: dict = {key: flat[key] for key in ("backbone", "head") if key in flat}
     unknown = sorted(set(flat) - _FLAT_KEYS - {"backbone", "head"})
     if unknown:
         raise InputError(f"model config: unknown keys {unknown}")
+    selected = (flat.get("backbone", _DEFAULT_BACKBONE), flat.get("head", _DEFAULT_HEAD))
     for section, (prefix, keys) in _FLAT_SECTIONS.items():
-        values = {key.removeprefix(prefix): flat[key] for key in keys if key in flat}
+        values = {key.removeprefix(prefix): flat[key] for key in keys if key in flat and section in selected}
         if values:
             nested[section] = values
     return nested
