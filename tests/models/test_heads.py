@@ -6,12 +6,11 @@ import pytest
 import torch
 from torch import nn
 
-from posecast.models.heads import DenseHead, LinearHead, SPLHead, spl_inputs
+from posecast.models.heads import DenseHead, LinearHead, SPLHead, SPLTree, SPLVariant, spl_inputs
 from posecast.skeleton import get_skeleton
 
-VARIANTS = [("sparse", "kinematic"), ("dense", "kinematic"), ("indep", "kinematic")] + [
-    (variant, tree) for variant in ("sparse", "dense") for tree in ("random", "reverse")
-]
+# Every variant along every tree (``indep`` reads no tree: once).
+VARIANTS = [(v.value, t.value) for v in SPLVariant for t in SPLTree if v != SPLVariant.indep or t == SPLTree.kinematic]
 
 
 def make_spl(skeleton: str = "smpl", *, variant: str = "dense", tree: str = "kinematic", size: int = 3, seed: int = 0):

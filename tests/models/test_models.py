@@ -20,6 +20,7 @@ from posecast.models import (
     model_entry,
     register_model,
 )
+from posecast.models.base import RecurrentConfig
 from posecast.models.config import from_flat
 from posecast.models.heads import DenseConfig, LinearHead, list_heads, register_head, unregister_head
 from posecast.models.heads.registry import out_size
@@ -30,6 +31,8 @@ from posecast.models.seq2seq import Seq2seqConfig
 from posecast.skeleton import REPRESENTATIONS
 
 CASES = [(name, head) for name in list_models() for head in list_heads()]
+# The recurrent backbones (options extending RecurrentConfig): a one-frame seed, a residual of the input.
+RECURRENT = [name for name in list_models() if issubclass(model_entry(name).options or object, RecurrentConfig)]
 # Small sizes of the registered sections (an unlisted one keeps its defaults); siMLPe: 4-frame window, roll-outs of 2.
 TINY = {
     "rnn": {"hidden": 8, "embed": 6, "input_dropout": 0.1},
@@ -69,7 +72,8 @@ def inputs(model: MotionModel, *, seed_frames: int = 4, target_frames: int = 3, 
 
 
 def test_every_backbone_is_registered():
-    assert set(list_models()) >= {"zero_velocity", "rnn", "seq2seq", "quaternet", "simlpe"}
+    assert set(list_models()) >= {"zero_velocity", "constant_velocity", "rnn", "seq2seq", "quaternet", "simlpe"}
+    assert set(list_heads()) >= {"dense", "linear", "spl"} and RECURRENT == ["quaternet", "rnn", "seq2seq"]
 
 
 @pytest.mark.parametrize(("name", "head"), CASES)
@@ -111,13 +115,13 @@ def test_predict_equals_forward_fed_its_own_outputs(name, head):
     torch.testing.assert_close(out.target[:, -4:], pred)
 
 
-@pytest.mark.parametrize("name", ["rnn", "seq2seq", "quaternet"])
+@pytest.mark.parametrize("name", RECURRENT)
 def test_prediction_is_a_residual_of_the_input(name):
     model = build(name, "linear").eval()
     with torch.no_grad():
         model.head.out.weight.zero_()
         model.head.out.bias.zero_()
-        if name == "quaternet":
+        if model.rep == "quat":  # QuaterNet multiplies: its residual is the identity rotation
             model.head.out.bias.view(-1, 4)[:, 0] = 1.0  # identity quaternion ⊗ q = q
     seed, _ = inputs(model)
     with torch.no_grad():
@@ -205,21 +209,21 @@ def test_quaternet_needs_quaternions():
         build_model(tiny("quaternet"), skeleton="smpl", rep="rotmat")
 
 
-@pytest.mark.parametrize("name", ["rnn", "seq2seq"])
+@pytest.mark.parametrize("name", RECURRENT)
 def test_h36m_skeleton_and_every_representation(name):
-    for rep in ("rotmat", "quat", "expmap"):
+    for rep in set(model_entry(name).representations) - {"xyz"}:
         torch.manual_seed(0)
         model = build_model(tiny(name, spl={"variant": "sparse"}, **{name: {"cell": "gru"}}), skeleton="h36m", rep=rep)
         seed, target = inputs(model, seed_frames=2, target_frames=2, batch=1)
         assert model(seed, target).pred.shape[-1] == 21 * {"rotmat": 9, "quat": 4, "expmap": 3}[rep]
 
 
-def test_one_frame_seed():
-    for name in ("rnn", "seq2seq", "quaternet"):
-        model = build(name)
-        seed, target = inputs(model, seed_frames=1)
-        assert model.predict(seed, 2).shape == (2, 2, model.feature_size)
-        assert torch.isfinite(model(seed, target).pred).all()
+@pytest.mark.parametrize("name", RECURRENT)
+def test_one_frame_seed(name):
+    model = build(name)
+    seed, target = inputs(model, seed_frames=1)
+    assert model.predict(seed, 2).shape == (2, 2, model.feature_size)
+    assert torch.isfinite(model(seed, target).pred).all()
 
 
 def test_wrong_feature_size_is_an_input_error():
