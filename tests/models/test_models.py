@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import pickle
 
 import pytest
 import torch
@@ -372,3 +374,9 @@ def test_a_registered_head_is_built_from_its_section():
     finally:
         unregister_head("scaled")
     assert "scaled" not in list_heads()
+
+
+def test_a_model_config_pickles_and_copies():
+    """The schema class is built at run time; DDP's spawned workers and deepcopy rebuild it from the registries."""
+    cfg = tiny("rnn", "dense", rnn={"cell": "gru"})
+    assert pickle.loads(pickle.dumps(cfg)) == cfg and copy.deepcopy(cfg) == cfg

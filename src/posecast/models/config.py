@@ -47,6 +47,10 @@ class ModelConfig(Options):
         """The nested plain form a checkpoint stores (``model_config`` reads it back)."""
         return dataclasses.asdict(self)
 
+    def __reduce__(self):
+        # The schema class is made at run time: pickle (DDP's spawned workers) rebuilds it from the registries.
+        return (model_config, (self.to_dict(),))
+
 
 _SCHEMAS: dict[tuple, type[ModelConfig]] = {}
 
