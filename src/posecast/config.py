@@ -64,9 +64,16 @@ def apply_overrides(cfg: ExperimentConfig, overrides: list[str] | tuple[str, ...
 
 
 def _merge_overrides(merged: DictConfig, overrides) -> DictConfig:
+    from posecast.models.config import nested_keys
+
     for item in overrides:
         if "=" not in item:
             raise InputError(f"override {item!r}: expected key=value, like train.lr=5e-4")
+        key = item.split("=", 1)[0]
+        moved = nested_keys(key.removeprefix("model.")) if key.startswith("model.") else []
+        if moved:  # a key of the flat layout of earlier versions
+            where = ", ".join(f"model.{k}" for k in moved)
+            raise InputError(f"override {item!r}: unknown key {key!r}; model options live beside their model: {where}")
         merged = _merge(merged, OmegaConf.from_dotlist([item]), source=f"override {item!r}")
     return merged
 

@@ -156,7 +156,11 @@ def test_override_changes_the_value():
         ("nosection.x=1", "unknown key 'nosection'"),
         ("train.lr=fast", "'train.lr'"),
         ("model.rnn.hidden=1.5", "'model.rnn.hidden'"),
-        ("model.hidden=512", "unknown key 'model.hidden'"),
+        ("model.hidden=512", "unknown key 'model.hidden'; model options live beside their model: model.rnn.hidden,"),
+        (
+            "model.spl_hidden=4",
+            "unknown key 'model.spl_hidden'; model options live beside their model: model.spl.hidden",
+        ),
         ("model.rnn.cell=rnn", "bad value for 'model.rnn.cell': Invalid value 'rnn', expected one of [lstm, gru]"),
         ("model.head=mlp", "bad value for 'model.head': Invalid value 'mlp', expected one of [dense, linear, spl]"),
         ("data.representation=euler", "'data.representation': Invalid value 'euler', expected one of [rotmat,"),

@@ -19,7 +19,7 @@ from posecast.models.heads.registry import head_entry, list_heads
 from posecast.models.options import Options, choices
 from posecast.models.registry import list_models, model_entry
 
-__all__ = ["ModelConfig", "model_config", "model_config_class", "from_flat", "is_flat"]
+__all__ = ["ModelConfig", "model_config", "model_config_class", "from_flat", "is_flat", "nested_keys"]
 
 _DEFAULT_BACKBONE, _DEFAULT_HEAD = "rnn", "spl"  # RNN-SPL on AMASS (SPEC §6, Table 4)
 
@@ -134,6 +134,15 @@ def from_flat(flat: Mapping) -> dict:
         if values:
             nested[section] = values
     return nested
+
+
+def nested_keys(flat_key: str) -> list[str]:
+    """Where a key of the flat layout lives now (``hidden`` → ``rnn.hidden``, ``seq2seq.hidden``, ...)."""
+    return [
+        f"{section}.{flat_key.removeprefix(prefix)}"
+        for section, (prefix, keys) in _FLAT_SECTIONS.items()
+        if flat_key in keys
+    ]
 
 
 def is_flat(values: Mapping) -> bool:
