@@ -1,8 +1,9 @@
 """The training side of an experiment config: data, optimisation and evaluation settings.
 
-Frozen dataclasses of plain types, so that OmegaConf can use them as a structured schema
-(``posecast.config`` composes them with the model section, ``posecast.models.model_config_class``,
-and applies presets and overrides). Choices are Enum fields, ranges ``posecast.models.options`` rules.
+Frozen dataclasses, so that OmegaConf can use them as a structured schema (``posecast.config``
+composes them with the model section, ``posecast.models.model_config_class``, and applies presets
+and overrides). Choices are Enum fields (OmegaConf names the key and the allowed values; a checked
+field holds the plain string), ranges the field rules of ``posecast.models.options``.
 The defaults are RNN-SPL on AMASS (SPEC §6, appendix Table 4).
 """
 
