@@ -204,7 +204,7 @@ def test_a_file_with_another_hierarchy_is_refused(bvh_dir, tmp_path, change, joi
 
 
 TINY_YAML = """\
-model: {backbone: rnn, cell: gru, hidden: 16, num_layers: 1, embed: 8, head: spl, spl_hidden: 4}
+model: {backbone: rnn, head: spl, rnn: {cell: gru, hidden: 16, num_layers: 1, embed: 8}, spl: {hidden: 4}}
 data: {dataset: bvh, representation: rotmat, normalization: std, seed_frames: 20, target_frames: 10, batch_size: 4}
 train: {max_steps: 4, validate_every: 2, checkpoint_every: 2, log_every: 2, patience: 0, num_workers: 0,
   device: cpu, seed: 0}

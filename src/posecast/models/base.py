@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import torch
 from torch import nn
@@ -16,6 +16,9 @@ from torch import nn
 from posecast.errors import InputError
 from posecast.models.options import Options, positive
 from posecast.skeleton import REPRESENTATIONS, Skeleton
+
+if TYPE_CHECKING:
+    from posecast.models.heads.registry import HeadSpec
 
 __all__ = ["MotionModel", "ModelOutput", "Cell", "RecurrentConfig", "unroll", "make_cell", "parameter_count"]
 
@@ -39,9 +42,9 @@ class MotionModel(nn.Module):
     default_loss: str = "mse"
     model_name: str = ""  # set by ``register_model``
 
-    def __init__(self, *, skeleton: Skeleton, rep: str, head=None):
+    def __init__(self, *, skeleton: Skeleton, rep: str, head: HeadSpec | None = None):
         super().__init__()
-        if head is not None:  # a HeadSpec (posecast.models.heads.registry)
+        if head is not None:
             self.default_loss = head.loss
         if rep not in REPRESENTATIONS:
             raise InputError(f"unknown representation {rep!r}; expected one of {list(REPRESENTATIONS)}")
