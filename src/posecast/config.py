@@ -64,17 +64,29 @@ def apply_overrides(cfg: ExperimentConfig, overrides: list[str] | tuple[str, ...
 
 
 def _merge_overrides(merged: DictConfig, overrides) -> DictConfig:
+    from posecast.models.config import nested_keys
+
     for item in overrides:
         if "=" not in item:
             raise InputError(f"override {item!r}: expected key=value, like train.lr=5e-4")
+        key = item.split("=", 1)[0]
+        moved = nested_keys(key.removeprefix("model.")) if key.startswith("model.") else []
+        if moved:  # a key of the flat layout of earlier versions
+            where = ", ".join(f"model.{k}" for k in moved)
+            raise InputError(f"override {item!r}: unknown key {key!r}; model options live beside their model: {where}")
         merged = _merge(merged, OmegaConf.from_dotlist([item]), source=f"override {item!r}")
     return merged
 
 
 def config_from_dict(data: dict) -> ExperimentConfig:
-    """An :class:`ExperimentConfig` from its ``to_dict()`` form (as stored in a checkpoint)."""
+    """An :class:`ExperimentConfig` from its ``to_dict()`` form (as stored in a checkpoint); a model
+    section in the flat layout of earlier versions is read through ``posecast.models.from_flat``."""
+    from posecast.models.config import from_flat, is_flat
     from posecast.training.config import ExperimentConfig
 
+    model = data.get("model")
+    if isinstance(model, dict) and is_flat(model):
+        data = {**data, "model": from_flat(model)}
     return _to_object(
         _merge(OmegaConf.structured(ExperimentConfig), data, source="stored config"), source="stored config"
     )

@@ -15,9 +15,10 @@ from posecast.data.formats.h36m import read_h36m
 from posecast.errors import InputError
 from posecast.evaluation import get_protocol, list_protocols, register_protocol, score
 from posecast.evaluation.protocols import PROTOCOLS, Protocol
-from posecast.evaluation.runner import BASELINES, baseline_forecaster, evaluate_samples
+from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.metrics import mpjpe
+from posecast.models import list_baselines
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import get_skeleton
 
@@ -255,7 +256,7 @@ def test_constant_velocity_continues_positions_and_rotations(request):
 def test_baseline_cli_for_every_protocol(protocol, request, tmp_path):
     data = DATA[get_protocol(protocol).dataset]
     data = data if data == "synthetic" else str(request.getfixturevalue(data))
-    for name in BASELINES:
+    for name in list_baselines():
         out = tmp_path / f"{protocol}-{name}.json"
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the small folders hold 2 of 15 (8) actions

@@ -12,9 +12,9 @@ from posecast.runs import RunFolder
 from posecast.training.resume import MAY_CHANGE_ON_RESUME, changed_keys
 
 TINY = [
-    "model.hidden=16",
-    "model.embed=8",
-    "model.spl_hidden=4",
+    "model.rnn.hidden=16",
+    "model.rnn.embed=8",
+    "model.spl.hidden=4",
     "train.validate_every=2",
     "train.checkpoint_every=2",
     "train.device=cpu",
@@ -60,8 +60,8 @@ def test_api_resume_refuses_another_experiment(synthetic_store, tmp_path):
         "synthetic/rnn-spl", [*TINY, "train.max_steps=2"], data=synthetic_store, out=run, evaluate=False, progress=False
     )
     with pytest.raises(InputError, match=r"other values of model\.hidden, train\.lr; a resume may change only"):
-        api.train(overrides=["model.hidden=8", "train.lr=0.5"], out=run, resume=True, evaluate=False)
-    with pytest.raises(InputError, match="other values of model.hidden"):  # the preset form too
+        api.train(overrides=["model.rnn.hidden=8", "train.lr=0.5"], out=run, resume=True, evaluate=False)
+    with pytest.raises(InputError, match="other values of model.rnn.hidden"):  # the preset form too
         api.train("synthetic/rnn-spl", [*TINY[1:], "train.max_steps=2"], out=run, resume=True, evaluate=False)
 
 

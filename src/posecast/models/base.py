@@ -6,15 +6,21 @@ All tensors are flat normalized features ``(B, T, N)``, ``N = K·M`` (K major jo
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import NamedTuple
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import TYPE_CHECKING, NamedTuple
 
 import torch
 from torch import nn
 
 from posecast.errors import InputError
+from posecast.models.options import Options, positive
 from posecast.skeleton import REPRESENTATIONS, Skeleton
 
-__all__ = ["MotionModel", "ModelOutput", "unroll", "make_cell", "parameter_count"]
+if TYPE_CHECKING:
+    from posecast.models.heads.registry import HeadSpec
+
+__all__ = ["MotionModel", "ModelOutput", "Cell", "RecurrentConfig", "unroll", "make_cell", "parameter_count"]
 
 
 class ModelOutput(NamedTuple):
@@ -29,14 +35,17 @@ class MotionModel(nn.Module):
     """Base class: ``forward`` for training (the model's own teacher-forcing rule), ``predict`` for test.
 
     Subclasses set ``default_loss`` (a key of ``posecast.training.losses.LOSSES``) so the trainer
-    can choose the paper's objective without knowing the model's name.
+    can choose the paper's objective without knowing the model's name; given its ``head``, the base
+    takes the head's (the SPL's per-joint loss, else MSE).
     """
 
     default_loss: str = "mse"
     model_name: str = ""  # set by ``register_model``
 
-    def __init__(self, *, skeleton: Skeleton, rep: str):
+    def __init__(self, *, skeleton: Skeleton, rep: str, head: HeadSpec | None = None):
         super().__init__()
+        if head is not None:
+            self.default_loss = head.loss
         if rep not in REPRESENTATIONS:
             raise InputError(f"unknown representation {rep!r}; expected one of {list(REPRESENTATIONS)}")
         self.skeleton_name = skeleton.name
@@ -115,9 +124,25 @@ def unroll(
     return torch.cat(preds, dim=1), torch.cat(raws, dim=1)
 
 
-def make_cell(cell: str, input_size: int, hidden: int, *, num_layers: int = 1) -> nn.RNNBase:
+class Cell(StrEnum):
+    """The recurrent cell of the RNN backbones."""
+
+    lstm = "lstm"
+    gru = "gru"
+
+
+@dataclass(frozen=True)
+class RecurrentConfig(Options):
+    """The options every recurrent backbone has: its cell, the cell's units and its depth."""
+
+    cell: Cell = Cell.lstm
+    hidden: int = positive(1024)
+    num_layers: int = positive(1)
+
+
+def make_cell(cell: Cell | str, input_size: int, hidden: int, *, num_layers: int = 1) -> nn.RNNBase:
     """A batch-first ``nn.LSTM`` or ``nn.GRU``."""
-    kind = {"lstm": nn.LSTM, "gru": nn.GRU}[cell]
+    kind = {Cell.lstm: nn.LSTM, Cell.gru: nn.GRU}[Cell(cell)]
     return kind(input_size, hidden, num_layers=num_layers, batch_first=True)
 
 

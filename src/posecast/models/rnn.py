@@ -9,28 +9,38 @@ is what makes the model robust to its own errors at test time (appendix §8.1).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 import torch.nn.functional as F
 from torch import nn
 
-from posecast.models.base import ModelOutput, MotionModel, make_cell, unroll
-from posecast.models.config import ModelConfig
-from posecast.models.heads import build_head
+from posecast.models.base import ModelOutput, MotionModel, RecurrentConfig, make_cell, unroll
+from posecast.models.heads import HeadSpec, build_head
+from posecast.models.options import fraction, positive
 from posecast.models.registry import register_model
 from posecast.skeleton import Skeleton
 
-__all__ = ["RNN"]
+__all__ = ["RNN", "RNNConfig"]
 
 
-@register_model("rnn")
+@dataclass(frozen=True)
+class RNNConfig(RecurrentConfig):
+    """The cell (LSTM 1024), then embed: units of the input layer ``Linear(embed) + ReLU``;
+    input_dropout: dropout on the network inputs (Table 4)."""
+
+    embed: int = positive(256)
+    input_dropout: float = fraction(0.1)
+
+
+@register_model("rnn", options=RNNConfig)
 class RNN(MotionModel):
-    def __init__(self, cfg: ModelConfig, *, skeleton: Skeleton, rep: str):
-        super().__init__(skeleton=skeleton, rep=rep)
-        self.default_loss = "joint_wise" if cfg.head == "spl" else "mse"
-        self.input_dropout = nn.Dropout(cfg.input_dropout)
-        self.embed = nn.Linear(self.feature_size, cfg.embed)
-        self.cell = make_cell(cfg.cell, cfg.embed, cfg.hidden, num_layers=cfg.num_layers)
-        self.head = build_head(cfg, context_size=cfg.hidden, skeleton=skeleton, rep=rep)
+    def __init__(self, options: RNNConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
+        super().__init__(skeleton=skeleton, rep=rep, head=head)
+        self.input_dropout = nn.Dropout(options.input_dropout)
+        self.embed = nn.Linear(self.feature_size, options.embed)
+        self.cell = make_cell(options.cell, options.embed, options.hidden, num_layers=options.num_layers)
+        self.head = build_head(head, context_size=options.hidden, skeleton=skeleton, rep=rep)
 
     def _step(self, inputs: torch.Tensor, state):
         x = F.relu(self.embed(self.input_dropout(inputs)))  # (B, L, E)

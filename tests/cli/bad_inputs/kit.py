@@ -18,9 +18,9 @@ import numpy as np
 import torch
 
 TINY = [
-    "model.hidden=16",
-    "model.embed=8",
-    "model.spl_hidden=4",
+    "model.rnn.hidden=16",
+    "model.rnn.embed=8",
+    "model.spl.hidden=4",
     "train.max_steps=4",
     "train.validate_every=2",
     "train.checkpoint_every=2",
