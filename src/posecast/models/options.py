@@ -96,5 +96,5 @@ def _check_range(key: str, value, *, low, high, low_open, high_open, finite) -> 
 
 def _interval(low, high, low_open: bool, high_open: bool) -> str:
     if high is None:
-        return f"({low}, ∞)" if low_open else f"[{low}, ∞)"
-    return f"{'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+        return f"({low:g}, ∞)" if low_open else f"[{low:g}, ∞)"
+    return f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
