@@ -259,7 +259,7 @@ def test_config_validates_its_choices_and_ranges():
         model_config(spl={"variant": "full"})
     with pytest.raises(InputError, match=r"model.rnn.cell='rnn'; expected one of \['lstm', 'gru'\]"):
         RNNConfig(cell="rnn")
-    with pytest.raises(InputError, match=r"model.rnn.hidden must lie in \(0, ∞\), got 0"):
+    with pytest.raises(InputError, match=r"model.rnn.hidden must be positive, got 0"):
         RNNConfig(hidden=0)
     with pytest.raises(InputError, match="model.quaternet.norm_penalty must be a finite number"):
         QuaterNetConfig(norm_penalty=float("nan"))

@@ -59,7 +59,7 @@ def test_api_resume_refuses_another_experiment(synthetic_store, tmp_path):
     api.train(
         "synthetic/rnn-spl", [*TINY, "train.max_steps=2"], data=synthetic_store, out=run, evaluate=False, progress=False
     )
-    with pytest.raises(InputError, match=r"other values of model\.hidden, train\.lr; a resume may change only"):
+    with pytest.raises(InputError, match=r"other values of model\.rnn\.hidden, train\.lr; a resume may change only"):
         api.train(overrides=["model.rnn.hidden=8", "train.lr=0.5"], out=run, resume=True, evaluate=False)
     with pytest.raises(InputError, match="other values of model.rnn.hidden"):  # the preset form too
         api.train("synthetic/rnn-spl", [*TINY[1:], "train.max_steps=2"], out=run, resume=True, evaluate=False)
