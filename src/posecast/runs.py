@@ -17,6 +17,11 @@ from posecast.errors import InputError
 __all__ = ["RunFolder"]
 
 
+def _within(*parts: str) -> property:
+    """A path inside the run folder, as a read-only attribute: each name is spelled here once."""
+    return property(lambda self: self.path.joinpath(*parts), doc=f"``RUN/{'/'.join(parts)}``")
+
+
 @dataclass(frozen=True)
 class RunFolder:
     path: Path
@@ -32,29 +37,14 @@ class RunFolder:
             return cls(checkpoint.parent.parent)
         return None
 
-    @property
-    def config(self) -> Path:
-        return self.path / "config.yaml"
-
-    @property
-    def log(self) -> Path:
-        return self.path / "log.jsonl"
-
-    @property
-    def checkpoints(self) -> Path:
-        return self.path / "checkpoints"
-
-    @property
-    def last(self) -> Path:
-        return self.checkpoints / "last.pt"
-
-    @property
-    def best(self) -> Path:
-        return self.checkpoints / "best.pt"
-
-    @property
-    def evals(self) -> Path:
-        return self.path / "eval"
+    config = _within("config.yaml")
+    log = _within("log.jsonl")
+    checkpoints = _within("checkpoints")
+    last = _within("checkpoints", "last.pt")
+    best = _within("checkpoints", "best.pt")
+    evals = _within("eval")
+    tensorboard = _within("tensorboard")
+    lock = _within(".lock")
 
     def eval(self, protocol: str) -> Path:
         return self.evals / f"{protocol}.json"
@@ -62,14 +52,6 @@ class RunFolder:
     def eval_files(self) -> list[Path]:
         """The test results written so far, by protocol name."""
         return sorted(self.evals.glob("*.json")) if self.evals.is_dir() else []
-
-    @property
-    def tensorboard(self) -> Path:
-        return self.path / "tensorboard"
-
-    @property
-    def lock(self) -> Path:
-        return self.path / ".lock"
 
     @property
     def folders(self) -> tuple[Path, Path, Path]:

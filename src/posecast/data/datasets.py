@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 from posecast.data.motion import Motion
 from posecast.errors import InputError
+from posecast.registry import Registry
 
 __all__ = [
     "Dataset",
@@ -106,16 +107,12 @@ class Dataset:
         return f"{self.fps:g}" if self.source_fps == self.fps else f"{source} -> {self.fps:g}"
 
 
-_DATASETS: dict[str, Dataset] = {}
+_DATASETS: Registry[Dataset] = Registry("dataset")
 
 
 def register_dataset(dataset: Dataset) -> Dataset:
     """Add ``dataset`` under ``dataset.name``; a second entry of the same name is an error."""
-    known = _DATASETS.get(dataset.name)
-    if known is not None:
-        raise ValueError(f"dataset {dataset.name!r} is already registered ({known.description or known.reader})")
-    _DATASETS[dataset.name] = dataset
-    return dataset
+    return _DATASETS.add(dataset.name, dataset)
 
 
 def unregister_dataset(name: str) -> None:
@@ -137,10 +134,7 @@ def list_datasets() -> list[str]:
 
 def get_dataset(name: str) -> Dataset:
     """The entry of ``name``; an unknown name is an :class:`InputError` listing the known ones."""
-    datasets = _builtin()
-    if name not in datasets:
-        raise InputError(f"unknown dataset {name!r}; expected one of {', '.join(sorted(datasets))}")
-    return datasets[name]
+    return _builtin()[name]
 
 
 def dataset_fps(skeleton: str) -> float | None:

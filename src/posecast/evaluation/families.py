@@ -30,6 +30,7 @@ from posecast.evaluation.scoring import parse_rotations, score_positions, score_
 from posecast.evaluation.tables import mpjpe_rows, per_action_rows, until_rows
 from posecast.forecaster import Forecaster
 from posecast.metrics import complete_positions
+from posecast.registry import Registry
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import Skeleton, get_skeleton
 from posecast.viz.view import POSITIONAL_METRIC, positions_of
@@ -104,15 +105,12 @@ class MetricFamily:
     pck: bool = False
 
 
-FAMILIES: dict[str, MetricFamily] = {}
+FAMILIES: Registry[MetricFamily] = Registry("metric family")
 
 
 def register_family(family: MetricFamily) -> MetricFamily:
     """Add ``family`` to the registry; a second family of the same name is an error."""
-    if family.name in FAMILIES:
-        raise ValueError(f"metric family {family.name!r} is already registered")
-    FAMILIES[family.name] = family
-    return family
+    return FAMILIES.add(family.name, family)
 
 
 def _seed(samples: ProtocolSamples) -> torch.Tensor:

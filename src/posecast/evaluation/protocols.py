@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from posecast.errors import InputError
+from posecast.registry import Registry, unknown_name
 
 if TYPE_CHECKING:
     from posecast.evaluation.families import MetricFamily, Table
@@ -132,21 +133,14 @@ def _check_choice(protocol: Protocol, name: str, allowed) -> str:
     return value
 
 
-PROTOCOLS: dict[str, Protocol] = {}
-
-
-def _add(protocol: Protocol) -> Protocol:
-    if protocol.name in PROTOCOLS:
-        raise ValueError(f"protocol {protocol.name!r} is already registered")
-    PROTOCOLS[protocol.name] = protocol
-    return protocol
+PROTOCOLS: Registry[Protocol] = Registry("protocol")
 
 
 def register_protocol(protocol: Protocol) -> Protocol:
     """Add ``protocol`` to the registry; a second protocol of the same name, or a metric family, layout
     or validation criterion that is not registered, is an error."""
     protocol.table, protocol.criterion  # noqa: B018 — resolved now, not at the first evaluation
-    return _add(protocol)
+    return PROTOCOLS.add(protocol.name, protocol)
 
 
 def list_protocols() -> list[str]:
@@ -168,8 +162,8 @@ def get_protocol(name: str | Protocol) -> Protocol:
         return name
     try:
         return PROTOCOLS[name]
-    except (KeyError, TypeError):
-        raise InputError(f"unknown protocol {name!r}; expected one of {', '.join(PROTOCOLS)}") from None
+    except TypeError:  # not a name at all (a list, a dict)
+        raise InputError(unknown_name("protocol", name, PROTOCOLS)) from None
 
 
 _AMASS = dict(
@@ -279,4 +273,4 @@ _BUILT_IN = (
 # added without resolving their metric families, which import this module (tests/evaluation/test_families.py
 # resolves every entry's)
 for _protocol in _BUILT_IN:
-    _add(_protocol)
+    PROTOCOLS.add(_protocol.name, _protocol)
