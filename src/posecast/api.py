@@ -12,6 +12,7 @@ from posecast.evaluation.clips import export_clip, load_clip, render_clip
 from posecast.evaluation.runner import baseline_forecaster, evaluate_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.evaluation.scoring import score
+from posecast.evaluation.window_export import ProtocolWindows, protocol_windows, write_windows
 from posecast.fileio import load_npz
 from posecast.forecaster import Forecaster
 from posecast.runs import RunFolder
@@ -21,6 +22,7 @@ from posecast.training.resume import check_resume, stored_config
 __all__ = [
     "score",
     "score_file",
+    "windows",
     "baseline",
     "prepare",
     "train",
@@ -35,8 +37,10 @@ __all__ = [
 ]
 
 
-def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, rep: str = "rotmat") -> dict:
-    """Score an ``.npz`` with ``pred``, ``target`` (N, T, J·D), optional ``actions`` (N,) and ``seed`` (N, Ts, J·D)."""
+def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, rep: str = "rotmat", data=None) -> dict:
+    """Score an ``.npz`` with ``pred``, ``target`` (N, T, J·D), optional ``actions`` (N,), ``seed`` (N, Ts, J·D)
+    and ``fingerprint`` (carried on from ``posecast windows``); ``data``: a store whose protocol windows the
+    targets must be (:func:`~posecast.evaluation.window_export.check_windows`)."""
     arrays = load_npz(path)
     missing = [key for key in ("pred", "target") if key not in arrays]
     if missing:
@@ -44,8 +48,9 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
     for key in ("pred", "target"):
         if arrays[key].dtype.kind != "f":
             raise InputError(f"{path}: {key!r} holds {arrays[key].dtype} values, expected floating-point numbers")
-    if "actions" in arrays and arrays["actions"].dtype.kind not in "US":
-        raise InputError(f"{path}: 'actions' holds {arrays['actions'].dtype} values, expected action names (strings)")
+    for key, what in (("actions", "action names"), ("fingerprint", "the fingerprint `posecast windows` wrote")):
+        if key in arrays and arrays[key].dtype.kind not in "US":
+            raise InputError(f"{path}: {key!r} holds {arrays[key].dtype} values, expected {what} (strings)")
     try:
         return score(
             arrays["pred"],
@@ -55,9 +60,18 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
             rep=rep,
             actions=arrays.get("actions"),
             seed=arrays.get("seed"),
+            fingerprint=arrays.get("fingerprint"),
+            data=data,
         )
     except InputError as err:
         raise InputError(f"{path}: {err}") from None
+
+
+def windows(protocol: str, *, data, out: str | Path, target_frames: int | None = None) -> ProtocolWindows:
+    """Write the test windows ``protocol`` scores on ``data`` to ``out`` (.npz); ``posecast windows``."""
+    result = protocol_windows(data, protocol, target_frames=target_frames)
+    write_windows(out, result)
+    return result
 
 
 def baseline(name: str, *, protocol: str, data, target_frames: int | None = None) -> dict:

@@ -19,6 +19,7 @@ __all__ = ["main"]
 # its parser and sets ``func(args) -> int``.
 COMMAND_MODULES = (
     "score",
+    "windows",
     "baseline",
     "prepare",
     "render",
@@ -45,6 +46,7 @@ class _Parser(argparse.ArgumentParser):
 # (tests/cli/test_cli_startup.py); a module missing here is imported to be listed.
 _SUMMARIES = {
     "score": "score predictions (an .npz with pred and target) with a protocol",
+    "windows": "write the windows a protocol scores (seeds, targets, actions) for a model of another codebase",
     "baseline": "score a baseline (zero-velocity, constant-velocity) on a dataset with any protocol",
     "prepare": "convert a raw dataset folder into a memory-mapped training store",
     "render": "draw a sequence, a prediction sample or a checkpoint's prediction as PNG, GIF or MP4",

@@ -16,8 +16,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "score",
         help="score predictions (an .npz with pred and target) with a protocol",
         description="Score predictions. The .npz holds 'pred' and 'target' of shape (N, T, J·D) and, "
-        "optionally, 'actions' (N,) of action names and 'seed' (N, Ts, J·D), the true seed frames (cmu-euler-8's "
-        "Euler mask spans them). A dataset's raw exp-map rows (root position and every joint: "
+        "optionally, 'actions' (N,) of action names, 'seed' (N, Ts, J·D), the true seed frames (cmu-euler-8's "
+        "Euler mask spans them), and 'fingerprint', carried on from `posecast windows`: the targets are then "
+        "checked against it. A dataset's raw exp-map rows (root position and every joint: "
         f"{raw_rows_help()} values a frame) are accepted as they are "
         "(the representation is inferred from the values a frame).",
     )
@@ -29,6 +30,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help=f"one of {', '.join(REPRESENTATION_SIZES)} (default: inferred from the values a frame)",
     )
+    p.add_argument(
+        "--data",
+        default=None,
+        metavar="DIR",
+        help="a store (or raw folder) to cut the protocol's windows from and check the targets against",
+    )
     p.add_argument("--json", default=None, metavar="OUT", help="also write the result as JSON")
     p.set_defaults(func=run)
 
@@ -36,5 +43,5 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from posecast.api import score_file
 
-    result = score_file(args.pred, protocol=args.protocol, skeleton=args.skeleton, rep=args.rep)
+    result = score_file(args.pred, protocol=args.protocol, skeleton=args.skeleton, rep=args.rep, data=args.data)
     return show_result(result, json_path=args.json)

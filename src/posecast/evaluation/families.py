@@ -86,6 +86,8 @@ class MetricFamily:
     tables: ``{Protocol.layout: Table}``; criteria: ``{Protocol.validation: per_frame → float}``, lower is better.
     result_keys: the tables a result of the family holds besides ``per_frame`` (result files are checked for them).
     curves: ``{per-frame metric: axis label}`` of the report's error curves; pck: whether it draws PCK curves.
+    windows(exp-maps (N, T, J, 3), skeleton): a window's seed or target as ``score`` takes it (``posecast
+        windows``); None: the family's windows cannot be exported.
     """
 
     name: str
@@ -102,6 +104,7 @@ class MetricFamily:
     curves: Mapping[str, str]
     view: FamilyView
     pck: bool = False
+    windows: Callable[[np.ndarray, Skeleton], np.ndarray] | None = None
 
 
 FAMILIES: dict[str, MetricFamily] = {}
@@ -153,6 +156,12 @@ def _modelled_positions(expmap: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     return positions_of(skeleton.full_from_major(_rotmat(expmap[..., list(skeleton.major_joints), :])), skeleton)
 
 
+def _expmap_rows(expmap: np.ndarray, skeleton: Skeleton) -> np.ndarray:
+    """Exp-map rows (N, T, K·3) of the major joints: what the rotation metrics score (SPEC §4)."""
+    major = np.ascontiguousarray(expmap[..., list(skeleton.major_joints), :], dtype=np.float32)
+    return major.reshape(*major.shape[:-2], -1)
+
+
 def _rotation_view(pred: torch.Tensor, truth: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     # projected as the metrics project it (SPEC §4): raw matrices need not be rotations
     return positions_of(skeleton.full_from_major(project_to_rotation(pred)), skeleton)
@@ -197,6 +206,7 @@ ROTATION = register_family(
             "positional": "positional error (thigh units)",
         },
         pck=True,
+        windows=_expmap_rows,
         view=FamilyView(
             truth=_modelled_positions, prediction=_rotation_view, units="thigh units", metric=POSITIONAL_METRIC
         ),
@@ -255,6 +265,7 @@ MPJPE = register_family(
         criteria={"mpjpe_mean": lambda per_frame: float(np.mean(per_frame["mpjpe"]))},
         result_keys=("average",),
         curves={"mpjpe": "MPJPE (mm)"},
+        windows=lambda expmap, skeleton: _positions_mm(expmap, skeleton).astype(np.float32),
         view=FamilyView(
             truth=_positions_mm,
             prediction=_positions_view,

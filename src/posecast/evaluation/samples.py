@@ -40,7 +40,9 @@ class ProtocolSamples:
 
     ``seed`` (N, Ts, J, 3), ``target`` (N, Tt, J, 3); ``actions`` (N,) names or None;
     ``skipped``: actions left out because files were missing (each named in a warning);
-    ``skeleton``: the skeleton the windows are scored on (the protocol's preset, or the store's own).
+    ``skeleton``: the skeleton the windows are scored on (the protocol's preset, or the store's own);
+    ``sequences`` (N,): the sequence each window is cut from; ``starts`` (N,): its first seed frame there
+    (at the protocol's rate).
     """
 
     protocol: Protocol
@@ -50,6 +52,8 @@ class ProtocolSamples:
     skipped: tuple[str, ...] = ()
     skeleton: Skeleton | None = None
     split: str = "test"
+    sequences: np.ndarray | None = None
+    starts: np.ndarray | None = None
 
     def scoring_skeleton(self) -> Skeleton:
         """The skeleton to score with: the samples' own, else the protocol's preset."""
@@ -161,6 +165,8 @@ def _amass_samples(store: MotionStore, proto: Protocol, split: str, target_frame
         None,
         skeleton=store.skeleton_object(),
         split=split,
+        sequences=np.array([r.name for r in records], dtype=str)[local],
+        starts=np.asarray(starts, dtype=np.int64),
     )
 
 
@@ -209,7 +215,7 @@ def _srnn_samples(data, proto: Protocol, split: str, target_frames: int) -> Prot
     (subject,) = proto.split_subjects(split)
     rounds = proto.validation_rounds if split == "validation" and proto.validation_rounds else proto.rounds
     frames = _window_frames(proto, target_frames)
-    windows, actions, skipped = [], [], []
+    windows, actions, skipped, names, firsts = [], [], [], [], []
     for action in H36M_ACTIONS:
         sequences, missing = _h36m_pair(data, subject, action)
         if missing:
@@ -226,9 +232,11 @@ def _srnn_samples(data, proto: Protocol, split: str, target_frames: int) -> Prot
         subs, starts = srnn_windows(len(sequences[1]), len(sequences[2]), rounds=rounds)
         windows.append(_cut([sequences[1], sequences[2]], subs - 1, starts, frames))
         actions += [action] * len(starts)
+        names += [f"S{subject}/{action}_{sub}" for sub in subs.tolist()]
+        firsts.append(starts + frames[0])
     if not windows:
         raise InputError(f"{getattr(data, 'path', data)}: no H3.6M action of subject {subject} is complete")
-    return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split)
+    return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split, names, firsts)
 
 
 def _cmu_test_file(data, action: str, split: str) -> tuple[np.ndarray | None, str]:
@@ -245,7 +253,7 @@ def _cmu_samples(data, proto: Protocol, split: str, target_frames: int) -> Proto
     if isinstance(data, MotionStore) and data.dataset != "cmu":
         raise InputError(f"{data.path}: the {proto.name} protocol needs a CMU store, got {data.dataset}")
     frames = _window_frames(proto, target_frames)
-    windows, actions, skipped = [], [], []
+    windows, actions, skipped, names, firsts = [], [], [], [], []
     for action in CMU_ACTIONS:
         sequence, where = _cmu_test_file(data, action, split)
         if sequence is None:
@@ -255,11 +263,23 @@ def _cmu_samples(data, proto: Protocol, split: str, target_frames: int) -> Proto
         starts = cmu_windows(len(sequence), draws=proto.rounds, name=where)
         windows.append(_cut([sequence], np.zeros(len(starts), dtype=np.int64), starts, frames))
         actions += [action] * len(starts)
+        names += [f"{action}/{action}_1"] * len(starts)
+        firsts.append(starts + frames[0])
     if not windows:
         raise InputError(f"{getattr(data, 'path', data)}: no CMU test file of the {len(CMU_ACTIONS)} actions was found")
-    return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split)
+    return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split, names, firsts)
 
 
-def _split_windows(proto, windows, actions, skipped, split) -> ProtocolSamples:
+def _split_windows(proto, windows, actions, skipped, split, names, firsts) -> ProtocolSamples:
     seed, target = windows[:, : proto.seed_frames], windows[:, proto.seed_frames :]
-    return ProtocolSamples(proto, seed, target, actions, skipped, skeleton=get_skeleton(proto.skeleton), split=split)
+    return ProtocolSamples(
+        proto,
+        seed,
+        target,
+        actions,
+        skipped,
+        skeleton=get_skeleton(proto.skeleton),
+        split=split,
+        sequences=np.array(names, dtype=str),
+        starts=np.concatenate(firsts).astype(np.int64),
+    )

@@ -13,6 +13,7 @@ import torch
 from posecast.data.rows import check_rotations, rows_to_rotations
 from posecast.errors import InputError
 from posecast.evaluation.protocols import Protocol, get_protocol
+from posecast.evaluation.window_export import check_windows
 from posecast.metrics import PCK_THRESHOLDS, euler_error_per_sample, mpjpe, per_frame_metrics, until
 from posecast.rotations import project_to_rotation
 from posecast.skeleton import Skeleton, get_skeleton
@@ -172,6 +173,8 @@ def score(
     rep: str | None = "rotmat",
     actions=None,
     seed=None,
+    fingerprint: str | None = None,
+    data=None,
 ) -> dict:
     """Score flat predictions (N, T, F) against targets with a named protocol.
 
@@ -180,7 +183,10 @@ def score(
     ``mpjpe``) take positions in mm (``rep`` is ignored) and return :func:`score_positions`' dict.
     ``rep=None`` infers the representation from the number of values a frame
     (:func:`~posecast.data.rows.infer_rep`). ``seed``: the true seed rows (N, Ts, F) in the target's
-    layout, which CMU's Euler mask spans (``cmu-euler-8``, SPEC §9).
+    layout, which CMU's Euler mask spans (``cmu-euler-8``, SPEC §9). ``fingerprint`` (of ``posecast windows``)
+    or ``data`` (a store to cut the windows from) check that the targets are the protocol's
+    (:func:`~posecast.evaluation.window_export.check_windows`; without them, a count of windows other
+    than the protocol's is a warning).
     """
     proto = get_protocol(protocol)
     if skeleton is None and proto.uses_data_skeleton:
@@ -192,9 +198,11 @@ def score(
     if not proto.accepts_skeleton(skel.name):
         raise InputError(f"protocol {proto.name} scores the {proto.skeleton} skeleton, not {skel.name}")
     family = proto.family
+    given = target
     pred = family.parse(pred, skeleton=skel, rep=rep, name="pred")
     target = family.parse(target, skeleton=skel, rep=rep, name="target")
     seed = None if seed is None else family.parse(seed, skeleton=skel, rep=rep, name="seed")
+    check_windows(given, actions, protocol=proto, fingerprint=fingerprint, data=data)
     return family.score(pred, target, protocol=proto, skeleton=skel, actions=actions, seed=seed)
 
 
