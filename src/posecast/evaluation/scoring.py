@@ -202,7 +202,7 @@ def score(
     pred = family.parse(pred, skeleton=skel, rep=rep, name="pred")
     target = family.parse(target, skeleton=skel, rep=rep, name="target")
     seed = None if seed is None else family.parse(seed, skeleton=skel, rep=rep, name="seed")
-    check_windows(given, actions, protocol=proto, fingerprint=fingerprint, data=data)
+    check_windows(given, actions, protocol=proto, skeleton=skel, rep=rep, fingerprint=fingerprint, data=data)
     return family.score(pred, target, protocol=proto, skeleton=skel, actions=actions, seed=seed)
 
 

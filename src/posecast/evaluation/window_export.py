@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from posecast.data.formats.cmu import CMU_ACTIONS
 from posecast.data.formats.h36m import H36M_ACTIONS
@@ -24,6 +25,7 @@ from posecast.errors import InputError, warn
 from posecast.evaluation.protocols import Protocol, get_protocol
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
 from posecast.fileio import atomic_write_bytes
+from posecast.skeleton import resolve_skeleton
 
 __all__ = [
     "ProtocolWindows",
@@ -140,11 +142,15 @@ def expected_windows(protocol: str | Protocol) -> int | None:
     return None
 
 
-def check_windows(target, actions, *, protocol: str | Protocol, fingerprint=None, data=None) -> str | None:
+def check_windows(
+    target, actions, *, protocol: str | Protocol, skeleton=None, rep: str | None = None, fingerprint=None, data=None
+) -> str | None:
     """Check submitted targets against the protocol's windows; returns how they were checked (None: not).
 
     ``fingerprint``: the one a predictions file carries on from ``posecast windows`` — it must be this
-    protocol's and match the targets; ``data``: recompute the windows and compare the targets. Without
+    protocol's and match the targets; ``data``: recompute the windows and compare the targets, as the
+    family parses them (``skeleton``: a name or :class:`Skeleton`, default the protocol's; ``rep`` as
+    ``score`` takes it), so rotation matrices match exported exp-maps. Without
     either, a number of windows other than the protocol's (:func:`expected_windows`) is a warning.
     Mismatches are :class:`InputError`s: the numbers would not be the protocol's.
     """
@@ -165,17 +171,18 @@ def check_windows(target, actions, *, protocol: str | Protocol, fingerprint=None
         how = "fingerprint"
     if data is not None:
         windows = protocol_windows(data, proto, target_frames=target.shape[1] if target.ndim > 1 else None)
-        if target.shape[:2] == windows.target.shape[:2] and target.size == windows.target.size:
-            target = target.reshape(windows.target.shape)  # positions flat (N, T, J·3) or not
-        if target.shape != windows.target.shape:
+        family, skeleton = proto.family, resolve_skeleton(skeleton or proto.skeleton)
+        given = family.parse(target, skeleton=skeleton, rep=rep, name="target").to(torch.float64)
+        exported = family.parse(windows.target, skeleton=skeleton, rep=None, name="windows").to(torch.float64)
+        if given.shape != exported.shape:
             raise InputError(
-                f"'target' {target.shape} is not the {proto.name} windows of {data} {windows.target.shape}: "
-                "export them with `posecast windows`"
+                f"'target' {tuple(target.shape)} is not the {proto.name} windows of {data} "
+                f"{tuple(windows.target.shape)}: export them with `posecast windows`"
             )
-        gap = float(np.max(np.abs(target.astype(np.float64) - windows.target), initial=0.0))
-        if not gap <= _TARGET_TOLERANCE * max(1.0, float(np.max(np.abs(windows.target), initial=0.0))):
+        gap = float((given - exported).abs().max()) if given.numel() else 0.0
+        if not gap <= _TARGET_TOLERANCE * max(1.0, float(exported.abs().max())):
             raise InputError(
-                f"'target' differs from the {proto.name} windows of {data} (by up to {gap:.3g} {windows.unit}): "
+                f"'target' differs from the {proto.name} windows of {data} (by up to {gap:.3g}): "
                 "other windows, or another order; export them with `posecast windows`"
             )
         if actions is not None and not np.array_equal(np.asarray(actions).astype(str), windows.actions):

@@ -57,6 +57,37 @@ CASES = [
             d / "bad.npz", pred=rotmats(2, 6), target=rotmats(2, 6), actions=np.array([1.5, 2.5])
         ),
     ),
+    Case(
+        "score-fingerprint-of-other-targets",
+        lambda w, d: _score(w, d, d / "bad.npz"),
+        "fingerprint",
+        "are not the windows",
+        setup=lambda w, d: np.savez(
+            d / "bad.npz", pred=rotmats(2, 6), target=rotmats(2, 6), fingerprint=np.array("amass-spl:2:" + "0" * 64)
+        ),
+    ),
+    Case(
+        "score-fingerprint-of-another-protocol",
+        lambda w, d: _score(w, d, d / "bad.npz"),
+        "fingerprint",
+        "exported for protocol h36m-srnn",
+        setup=lambda w, d: np.savez(
+            d / "bad.npz", pred=rotmats(2, 6), target=rotmats(2, 6), fingerprint=np.array("h36m-srnn:2:" + "0" * 64)
+        ),
+    ),
+    Case(
+        "score-fingerprint-numbers",
+        lambda w, d: _score(w, d, d / "bad.npz"),
+        "'fingerprint'",
+        "expected the fingerprint",
+        setup=lambda w, d: np.savez(d / "bad.npz", pred=rotmats(2, 6), target=rotmats(2, 6), fingerprint=np.ones(3)),
+    ),
+    Case(
+        "score-data-other-windows",
+        lambda w, d: [*_score(w, d, w.preds), "--data", str(w.store)],
+        "target",
+        "is not the amass-spl windows",
+    ),
     *usage(
         "score",
         {
