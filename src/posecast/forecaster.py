@@ -1,6 +1,7 @@
 """A trained model packaged for use: network + normalizer + skeleton + representation.
 
-``Forecaster.load(path)`` rebuilds everything from one checkpoint file (a training checkpoint of
+Arrays in, arrays out: a numpy seed gives numpy predictions, a torch seed torch tensors (on the seed's
+device). ``Forecaster.load(path)`` rebuilds everything from one checkpoint file (a training checkpoint of
 ``RUN/checkpoints/`` or a file written by :meth:`Forecaster.save`); nothing else is read.
 
 Checkpoint fields used here: ``"forecaster"`` = ``{"model_config": dict, "skeleton": str,
@@ -14,6 +15,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -22,6 +24,7 @@ from posecast.data.normalization import Normalizer
 from posecast.data.rows import rows_to_expmap_joints
 from posecast.errors import InputError
 from posecast.fileio import load_torch_file, save_torch_file
+from posecast.metrics import complete_positions
 from posecast.models import ModelConfig, MotionModel, build_model
 from posecast.models.config import model_config as read_model_config
 from posecast.rotations import project_to_rotation
@@ -31,6 +34,14 @@ from posecast.skeleton import SKELETON_NAMES, Skeleton, resolve_skeleton
 __all__ = ["Forecaster", "FORECASTER_FORMAT"]
 
 FORECASTER_FORMAT = "posecast-checkpoint-1"
+
+#: what :meth:`Forecaster.predict_positions` returns: every joint of the skeleton, or the predicted ones
+POSITION_JOINTS = ("all", "predicted")
+
+
+def _like(result: torch.Tensor, seed) -> torch.Tensor | np.ndarray:
+    """The result in the seed's kind: numpy for a numpy seed, else the tensor."""
+    return result.cpu().numpy() if isinstance(seed, np.ndarray) else result
 
 
 class Forecaster(nn.Module):
@@ -58,14 +69,18 @@ class Forecaster(nn.Module):
         self.meta = dict(meta or {})
 
     # --- prediction ------------------------------------------------------------------------
-    @torch.no_grad()
-    def predict_features(self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256) -> torch.Tensor:
+    def predict_features(self, seed_expmap, num_frames: int, *, batch_size: int = 256) -> torch.Tensor | np.ndarray:
         """Seed exp-maps (N, Ts, J, 3) of every joint → (N, num_frames, K·D) raw features in ``rep``, un-normalized.
 
         The seed may also be flat rows (N, Ts, J·3) of exp-maps, or the dataset's raw rows (N, Ts, 3 + 3J):
         Martinez's 99 H3.6M columns, the CMU 117 (the root position, columns 0–2, is dropped). The network
-        runs on its own device in batches of ``batch_size``; the result is on the seed's device.
+        runs on its own device in batches of ``batch_size``; the result is on the seed's device (numpy for
+        a numpy seed).
         """
+        return _like(self._features(seed_expmap, num_frames, batch_size), seed_expmap)
+
+    @torch.no_grad()
+    def _features(self, seed_expmap, num_frames: int, batch_size: int) -> torch.Tensor:
         seed_expmap = torch.as_tensor(seed_expmap)
         if seed_expmap.dim() == 3:  # flat rows
             seed_expmap = rows_to_expmap_joints(seed_expmap, skeleton=self.skeleton, name="seed")
@@ -91,8 +106,8 @@ class Forecaster(nn.Module):
         return torch.cat(parts).to(seed_expmap.device)  # the result follows the input's device
 
     def predict(
-        self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256, project: bool = False
-    ) -> torch.Tensor:
+        self, seed_expmap, num_frames: int, *, batch_size: int = 256, project: bool = False
+    ) -> torch.Tensor | np.ndarray:
         """Seed exp-maps (N, Ts, J, 3) (or rows, see :meth:`predict_features`) → local rotation matrices
         (N, num_frames, K, 3, 3) of the major joints (``skeleton.major_joints``), un-normalized.
 
@@ -101,15 +116,32 @@ class Forecaster(nn.Module):
         """
         if self.rep == "xyz":
             raise InputError("this model predicts positions (representation xyz): use predict_positions")
-        features = self.predict_features(seed_expmap, num_frames, batch_size=batch_size)
+        features = self._features(seed_expmap, num_frames, batch_size)
         rotations = from_features(features, self.skeleton, self.rep)
-        return project_to_rotation(rotations) if project else rotations
+        return _like(project_to_rotation(rotations) if project else rotations, seed_expmap)
 
-    def predict_positions(self, seed_expmap: torch.Tensor, num_frames: int, *, batch_size: int = 256) -> torch.Tensor:
-        """Seed exp-maps (N, Ts, J, 3) → positions in mm (N, num_frames, P, 3) of ``skeleton.position_joints``,
-        root at the origin: a positions model's output, or forward kinematics of a rotation model's (SPEC §7)."""
-        features = self.predict_features(seed_expmap, num_frames, batch_size=batch_size)
-        return features_to_positions(features, self.skeleton, self.rep)
+    def predict_positions(
+        self, seed_expmap, num_frames: int, *, batch_size: int = 256, joints: str = "all"
+    ) -> torch.Tensor | np.ndarray:
+        """Seed exp-maps (N, Ts, J, 3) → positions in mm, root at the origin: a positions model's output, or
+        forward kinematics of a rotation model's (SPEC §7).
+
+        ``joints="all"``: (N, num_frames, J, 3), every joint of the skeleton as the 3D protocols score it
+        (H3.6M 32, CMU 38): the joints a positions model does not predict at their rest positions (the
+        root's children move with the root rotation alone, which is removed) and each twin copied from its
+        joint (:func:`~posecast.metrics.complete_positions`); ``"predicted"``: (N, num_frames, P, 3), the
+        ``skeleton.position_joints`` alone (H3.6M 22, CMU 25).
+        """
+        if joints not in POSITION_JOINTS:
+            raise InputError(f"joints must be one of {', '.join(POSITION_JOINTS)}, got {joints!r}")
+        predicted = features_to_positions(self._features(seed_expmap, num_frames, batch_size), self.skeleton, self.rep)
+        if joints == "all":
+            # the unpredicted joints hang from the root alone: at rest once its rotation is removed, as the
+            # forward kinematics of a rotation model puts them (tests/training/test_forecaster_numpy.py)
+            skel = self.skeleton
+            rest = skel.positions_mm(torch.eye(3, dtype=torch.float64).expand(skel.num_joints, 3, 3))
+            predicted = complete_positions(predicted, rest.to(predicted).expand(*predicted.shape[:-2], -1, -1), skel)
+        return _like(predicted, seed_expmap)
 
     @property
     def device(self) -> torch.device:

@@ -241,7 +241,7 @@ def test_constant_velocity_continues_positions_and_rotations(request):
     xyz = baseline_forecaster("constant-velocity", skeleton=skel, protocol="h36m-3d-8")
     samples = _samples(request, "h36m-3d-8")
     seed = torch.from_numpy(samples.seed[:3])
-    seen = xyz.predict_positions(seed, 1)  # a one-frame horizon: p_T + (p_T − p_{T−1})
+    seen = xyz.predict_positions(seed, 1, joints="predicted")  # a one-frame horizon: p_T + (p_T − p_{T−1})
     positions = skel.positions_mm(expmap_to_rotmat(seed[:, -2:].double()))[..., list(skel.position_joints), :]
     torch.testing.assert_close(seen[:, 0].double(), 2 * positions[:, 1] - positions[:, 0], atol=1e-3, rtol=0)
     future = xyz.predict_positions(seed, 5)

@@ -107,7 +107,9 @@ def checkpoint_clip(
         from posecast.metrics import complete_positions
         from posecast.viz.render import positions_from_rotations
 
-        pred_mm = forecaster.predict_positions(seed_t, target.shape[0])[0].to(torch.float64)  # (T, P, 3)
+        pred_mm = forecaster.predict_positions(seed_t, target.shape[0], joints="predicted")[0].to(
+            torch.float64
+        )  # (T, P, 3)
         truth_pos = torch.from_numpy(positions_from_rotations(truth, skel))  # (T, J, 3): the joints it does not predict
         drawn = complete_positions(pred_mm / skel.mm_per_unit, truth_pos, skel).numpy()
         return Clip(
