@@ -71,6 +71,13 @@ def register(subparsers) -> None:
         help=f"{_takers('unit_joint')}: the knee joint whose OFFSET (the thigh) is the length unit "
         "(default: found by name)",
     )
+    parser.add_argument(
+        "--include",
+        default=None,
+        metavar="A,B,...",
+        help=f"{_takers('include')}: comma-separated actions outside the benchmark to keep in the store "
+        "(walking_extra; left out by default, as Li et al. and LTD train without it)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)
 
@@ -80,8 +87,9 @@ def run(args: argparse.Namespace) -> int:
     from posecast.data.prepare import prepare  # imported on use: `posecast --help` stays fast
 
     given = options(args, *PREPARE_OPTIONS)  # None: not given
-    if args.major_joints is not None:
-        given["major_joints"] = [n.strip() for n in args.major_joints.split(",") if n.strip()]
+    for name in ("major_joints", "include"):
+        if given.get(name) is not None:
+            given[name] = [n.strip() for n in given[name].split(",") if n.strip()]
     report = prepare(args.dataset, **options(args, "raw", "out", "seed"), progress=not args.no_progress, **given)
     for line in report.lines():
         print(line)

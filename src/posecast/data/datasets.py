@@ -32,7 +32,7 @@ __all__ = [
 TEXT_SUFFIXES = (".txt", ".csv")
 
 #: the options of ``posecast prepare`` a dataset may take beyond ``--raw/--out/--seed`` (``Dataset.options``).
-PREPARE_OPTIONS = ("splits", "source_fps", "fps", "major_joints", "unit_joint")
+PREPARE_OPTIONS = ("splits", "source_fps", "fps", "major_joints", "unit_joint", "include")
 
 
 @dataclass(frozen=True)
@@ -65,6 +65,8 @@ class Dataset:
     - ``record(motion) -> dict``: fields of the store record (``name``, ``action``, ``subject``,
       ``subaction``); ``min_frames``: shorter sequences are dropped.
     - ``options``: the ``posecast prepare`` options it takes (names from ``PREPARE_OPTIONS``).
+    - ``actions``: the benchmark's actions; sequences of any other action (``Motion.meta["action"]``) are
+      left out of the store unless ``prepare --include`` names it (CMU: ``walking_extra``). Empty: all kept.
     - ``prepare(raw, *, out, splits, seed, progress, **options) -> PrepareReport``: a pipeline of its
       own, for files whose skeleton the store must record (BVH); None: the generic one.
     """
@@ -80,6 +82,7 @@ class Dataset:
     record: Callable[[Motion], dict] | None = None
     min_frames: int = 0
     options: tuple[str, ...] = ()
+    actions: tuple[str, ...] = ()
     prepare: Callable | None = None
     description: str = ""
 

@@ -10,7 +10,9 @@ every motion file of a folder (SPEC §1):
   ``train/``, ``validation/`` (or ``val/``) and ``test/`` where present (without a validation
   folder, a deterministic validation part is carved out of train), else a deterministic hash
   split (90 / 5 / 5);
-- sequences shorter than ``Dataset.min_frames`` are dropped (AMASS: 180 frames at 60 fps).
+- sequences shorter than ``Dataset.min_frames`` are dropped (AMASS: 180 frames at 60 fps);
+- sequences of actions outside the benchmark's (``Dataset.actions``: CMU's ``walking_extra``) are left
+  out unless ``include`` names them.
 
 A dataset whose files carry their own skeleton (BVH) runs a pipeline of its own (``Dataset.prepare``,
 :mod:`posecast.data.formats.bvh_dataset`). Where a ``.txt`` and its ``.npz`` copy both exist, the
@@ -50,6 +52,7 @@ class PrepareReport:
     sequences: Counter = field(default_factory=Counter)  # split → count
     frames: Counter = field(default_factory=Counter)  # split → frames
     dropped_short: int = 0
+    left_out: Counter = field(default_factory=Counter)  # action outside the benchmark → sequences
     unmatched: int = 0  # files not in the user's split lists
     split_aliases: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)  # dataset-specific lines (BVH: skeleton, unit, frame rate)
@@ -67,6 +70,12 @@ class PrepareReport:
             out.append(f"dropped {self.dropped_short} sequences {_too_short(get_dataset(self.dataset))}")
         if self.unmatched:
             out.append(f"left out {self.unmatched} files that match no entry of the split lists")
+        if self.left_out:
+            actions = ", ".join(f"{action} ({count})" for action, count in sorted(self.left_out.items()))
+            first = min(self.left_out)
+            out.append(
+                f"left out the sequences of actions outside the benchmark: {actions}; --include {first} keeps them"
+            )
         out += self.notes
         out.append(f"wrote {self.out} in {self.seconds:.1f} s")
         return out
@@ -133,6 +142,7 @@ def prepare(
     fps: float | None = None,
     major_joints: Sequence[str] | None = None,
     unit_joint: str | None = None,
+    include: Sequence[str] | None = None,
     progress: bool = True,
 ) -> PrepareReport:
     """Convert every motion file below ``raw`` with the registered ``dataset`` and write the store ``out`` atomically.
@@ -140,17 +150,18 @@ def prepare(
     ``splits``: a folder of split lists. ``seed`` salts the hash split. ``source_fps``: AMASS source
     rate for files that store none (default 120). BVH only: ``fps`` the store's rate (default 60),
     ``major_joints`` joint names (default all but the root), ``unit_joint`` the knee joint whose
-    OFFSET is the thigh unit (default: found by name). An option the dataset does not take
+    OFFSET is the thigh unit (default: found by name). CMU only: ``include`` actions outside the benchmark
+    to keep (``walking_extra``; Li et al. and LTD train without it). An option the dataset does not take
     (``Dataset.options``), or any bad file, aborts the run with an :class:`InputError`; ``out`` is then untouched.
     """
     entry = get_dataset(dataset)
-    given = dict(zip(PREPARE_OPTIONS, (splits, source_fps, fps, major_joints, unit_joint)))
+    given = dict(zip(PREPARE_OPTIONS, (splits, source_fps, fps, major_joints, unit_joint, include)))
     _check_options(entry, given)
     if source_fps is not None and not (math.isfinite(source_fps) and source_fps > 0):
         raise InputError(f"--source-fps must be a positive number, got {source_fps}")
     if entry.reader is None:
         raise InputError(f"{entry.name} has no raw files to prepare: it is generated ({entry.description})")
-    options = {k: v for k, v in given.items() if v is not None and k != "splits"}
+    options = {k: v for k, v in given.items() if v is not None and k not in ("splits", "include")}
     if entry.prepare is not None:
         return entry.prepare(raw, out=out, splits=splits, seed=seed, progress=progress, **options)
     started = time.perf_counter()
@@ -169,6 +180,10 @@ def prepare(
                 unmatched = unmatched or rel
                 continue
             motion = entry.reader(path, **options)
+            action = motion.meta.get("action")
+            if entry.actions and action not in entry.actions and action not in (include or ()):
+                report.left_out[action] += 1
+                continue
             if motion.num_frames < entry.min_frames:
                 report.dropped_short += 1
                 continue

@@ -88,6 +88,9 @@ CMU = register_dataset(
         split_aliases={"validation": "test"},  # protocol: SPEC §1 — validation reuses test, as for H3.6M
         split=_split,
         record=lambda motion: {key: motion.meta[key] for key in ("action", "subaction")},
+        # protocol: SPEC §9 — Li et al. and LTD train on the 8 actions; walking_extra only with --include
+        actions=CMU_ACTIONS,
+        options=("include",),
         description="CMU mocap exp-map rows of Li et al., {train,test}/{action}/{action}_{n}.txt",
     )
 )
