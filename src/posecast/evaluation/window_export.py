@@ -190,10 +190,14 @@ def check_windows(
         how = "data"
     expected = expected_windows(proto)
     if expected is not None and n != expected:
-        why = (
-            "the windows of the data that was given, not every action's"
-            if how
-            else "export its windows with `posecast windows`, or pass --data to check them"
-        )
-        warn(f"{n} windows scored, the {proto.name} protocol has {expected}: not the protocol's numbers ({why})")
+        if how:
+            warn(
+                f"{n} windows scored (checked against the {how}), the {proto.name} protocol has {expected} on data "
+                "with every action: not comparable with its published numbers"
+            )
+        else:
+            warn(
+                f"{n} windows scored, the {proto.name} protocol has {expected}: not the protocol's numbers "
+                "(export its windows with `posecast windows`, or give --data to check them)"
+            )
     return how
