@@ -21,6 +21,7 @@ __all__ = [
     "ROTATION_TOLERANCE",
     "raw_row_size",
     "infer_rep",
+    "fits_rotation_rows",
     "rows_to_rotations",
     "check_rotations",
     "rows_to_expmap_joints",
@@ -47,6 +48,11 @@ def _row_sizes(skeleton: Skeleton, rep: str) -> dict[int, str]:
 
 def _accepted(skeleton: Skeleton, rep: str) -> str:
     return " or ".join(f"{size} ({what})" for size, what in _row_sizes(skeleton, rep).items())
+
+
+def fits_rotation_rows(features: int, *, skeleton: Skeleton) -> bool:
+    """Whether rows of ``features`` values a frame are rotation rows of ``skeleton`` in some representation."""
+    return any(features in _row_sizes(skeleton, rep) for rep in REPRESENTATION_SIZES)
 
 
 def infer_rep(features: int, *, skeleton: Skeleton, name: str = "array") -> str:

@@ -13,18 +13,25 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+import torch
 
+from posecast.data.rows import fits_rotation_rows
 from posecast.errors import InputError
-from posecast.evaluation.protocols import default_protocol, get_protocol
+from posecast.evaluation.protocols import PROTOCOLS, Protocol, default_protocol, get_protocol
 from posecast.evaluation.runner import baseline_forecaster, predict_samples
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
+from posecast.fileio import load_npz
 from posecast.forecaster import Forecaster
+from posecast.metrics import complete_positions
 from posecast.runs import RunFolder
+from posecast.skeleton import get_skeleton
+from posecast.viz.inputs import is_predictions_file
 from posecast.viz.view import (
     ViewSet,
     ViewWindow,
     files_view_set,
     serve_view,
+    up_rotation,
     view_url,
     write_view,
 )
@@ -33,6 +40,7 @@ __all__ = [
     "view",
     "collect_view",
     "checkpoint_view_set",
+    "positions_view_set",
     "forecasters_view_set",
     "pick_windows",
     "is_checkpoint",
@@ -196,12 +204,105 @@ def collect_view(
         proto = get_protocol(protocol)
         skeleton = skeleton or proto.skeleton
         fps = fps or proto.fps
-    view_set = files_view_set(list(sources), skeleton=skeleton, rep=rep, fps=fps, protocol=protocol, up=up)
+    positions = _positions_protocol(sources, protocol=protocol, skeleton=skeleton)
+    if positions is not None:
+        view_set = positions_view_set(list(sources), protocol=positions, fps=fps, up=up)
+    else:
+        view_set = files_view_set(list(sources), skeleton=skeleton, rep=rep, fps=fps, protocol=protocol, up=up)
     pick = pick_windows(len(view_set.windows), windows)
     if len(pick) < len(view_set.windows):
         view_set.note = f"{len(pick)} of the {len(view_set.windows)} windows"
         view_set.windows = [view_set.windows[i] for i in pick]
     return view_set
+
+
+def _positions_protocol(sources, *, protocol, skeleton) -> Protocol | None:
+    """The protocol whose family reads the predictions files as positions in mm, or None: rotations.
+
+    ``protocol`` decides where given; else the first file's ``target``: (N, T, P or J, 3), or flat rows
+    of 3P or 3J values that are no rotation rows of ``skeleton`` or hold values no exp-map does (mm).
+    """
+    if protocol is not None:
+        proto = get_protocol(protocol)
+        return proto if proto.family.representation == "xyz" else None
+    first = sources[0] if sources else None
+    if skeleton is None or first is None or not is_predictions_file(first):
+        return None
+    target = load_npz(first).get("target")
+    skel = get_skeleton(skeleton)
+    sizes = {3 * len(skel.position_joints), 3 * skel.num_joints}
+    if target is None or target.dtype.kind != "f":
+        return None
+    if target.ndim == 4:
+        looks = target.shape[-1] == 3
+    elif target.ndim == 3 and target.shape[-1] in sizes:
+        looks = not fits_rotation_rows(target.shape[-1], skeleton=skel) or bool(
+            np.abs(target).max(initial=0.0) > _EXPMAP_LIMIT
+        )
+    else:
+        looks = False
+    if not looks:
+        return None
+    return next((p for p in PROTOCOLS.values() if p.skeleton == skel.name and p.family.representation == "xyz"), None)
+
+
+_EXPMAP_LIMIT = 4 * np.pi  # exp-map angles stay near [0, π]; joint positions in mm run to hundreds
+
+
+def positions_view_set(paths: Sequence[str | Path], *, protocol: Protocol, fps: float | None, up: str) -> ViewSet:
+    """Predictions files of joint positions in mm (what ``posecast score`` takes for ``protocol``): parsed by
+    the protocol's family, the joints a file does not give completed as scored (``complete_positions``)."""
+    family, skel = protocol.family, get_skeleton(protocol.skeleton)
+    turn = np.eye(3) if up == "auto" else up_rotation(up).T  # FK positions in mm are drawn as they are scored
+
+    def read(path, key, arrays):
+        try:
+            return family.parse(arrays[key], skeleton=skel, rep=None, name=key)
+        except InputError as err:
+            raise InputError(f"{path}: {err}") from None
+
+    files = []
+    for path in paths:
+        arrays = load_npz(path)
+        if "target" not in arrays:
+            raise InputError(f"{path}: no 'target' array: the view compares predictions with the ground truth")
+        files.append((path, arrays, read(path, "target", arrays)))
+    first_path, first, target = files[0]
+    truth = complete_positions(target, target, skel)  # a P-joint truth: the others at the origin, as scored
+    for path, _, other in files[1:]:
+        if other.shape != target.shape or not torch.allclose(other, target, atol=1e-3):
+            raise InputError(
+                f"{path}: another target than {first_path}'s; a view compares predictions of the same windows"
+            )
+    labels = _labels(paths)
+    preds = {}
+    for label, (path, arrays, _) in zip(labels, files):
+        pred = read(path, "pred", arrays)
+        if pred.shape[:2] != target.shape[:2]:
+            raise InputError(
+                f"{path}: pred {tuple(pred.shape)} and target {tuple(target.shape)} differ in windows or frames"
+            )
+        preds[label] = family.view.prediction(pred, truth.numpy(), skel) @ turn
+    seed = read(first_path, "seed", first) if "seed" in first else truth[:, :0]
+    seed = complete_positions(seed, seed, skel).numpy() @ turn
+    truth = truth.numpy() @ turn
+    actions = first.get("actions")
+    windows, seen = [], {}
+    for n in range(len(truth)):
+        action = str(actions[n]) if actions is not None and n < len(actions) else "window"
+        seen[action] = seen.get(action, -1) + 1
+        windows.append(ViewWindow(action, seen[action], seed[n], truth[n], {label: p[n] for label, p in preds.items()}))
+    return ViewSet(
+        skel,
+        fps or protocol.fps,
+        windows,
+        tuple(labels),
+        protocol=protocol.name,
+        data=", ".join(str(p) for p in paths),
+        units=family.view.units,
+        metric=family.view.metric,
+        error_joints=family.view.error_joints(skel),
+    )
 
 
 def view(
