@@ -19,7 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="an interactive 3D viewer (one HTML file) of predictions, ground truth and seeds",
         description="Write one self-contained HTML page (works offline, from disk) to turn, scrub and compare "
         "motion. SOURCE: run folders or checkpoints (with --data and --protocol: their predictions on the "
-        "protocol's windows), predictions .npz files of 'posecast score' (one model each, same targets), "
+        "protocol's windows), predictions .npz files of 'posecast score' (one model each, same targets; rotations, or "
+        "positions in mm as the 3D protocols score them: (N, T, J or P, 3) or flat), "
         f"or motion files (one window each; {motion_file_help()}).",
     )
     p.add_argument(
