@@ -63,7 +63,7 @@ def test_windows_then_numpy_zero_velocity_scores_as_the_baseline(request, name):
         windows.target,
         protocol=name,
         rep=None,
-        actions=windows.actions if windows.actions.any() else None,
+        actions=windows.actions,  # AMASS: empty names
         seed=windows.seed,
         fingerprint=windows.fingerprint,
     )
@@ -78,6 +78,14 @@ def test_windows_then_numpy_zero_velocity_scores_as_the_baseline(request, name):
             rtol=1e-4,
             atol=1e-6,
         )
+
+
+def test_the_fingerprint_takes_no_actions_as_empty_names_and_float64_copies_alike():
+    target = np.random.default_rng(0).normal(size=(3, 2, 45)).astype(np.float32)
+    print_ = window_fingerprint("amass-spl", target)
+    assert print_ == window_fingerprint("amass-spl", target.astype(np.float64), np.array(["", "", ""]))
+    assert print_.startswith("amass-spl:3:") and print_ != window_fingerprint("amass-spl", target, ["a", "", ""])
+    assert print_ != window_fingerprint("amass-spl", target[::-1])
 
 
 def test_the_windows_are_cut_where_their_sequence_and_start_say(small_h36m_store):

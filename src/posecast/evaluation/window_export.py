@@ -77,12 +77,13 @@ def window_fingerprint(protocol: str, target, actions=None) -> str:
     """``PROTOCOL:N:sha256`` of the window set: the protocol name, the targets as float32 and the actions.
 
     float32 because that is how the windows are written: a copy kept in float64 has the same print.
+    No actions (AMASS) and empty names are the same.
     """
     target = np.ascontiguousarray(np.asarray(target), dtype=np.float32)
+    names = np.full(len(target), "") if actions is None else np.asarray(actions).astype(str)
     digest = hashlib.sha256(f"{protocol}\0{target.shape}\0".encode())
     digest.update(target.tobytes())
-    if actions is not None:
-        digest.update("\0".join(np.asarray(actions).astype(str).tolist()).encode())
+    digest.update("\0".join(names.tolist()).encode())
     return f"{protocol}:{len(target)}:{digest.hexdigest()}"
 
 
