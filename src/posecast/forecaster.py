@@ -134,14 +134,17 @@ class Forecaster(nn.Module):
         """
         if joints not in POSITION_JOINTS:
             raise InputError(f"joints must be one of {', '.join(POSITION_JOINTS)}, got {joints!r}")
-        predicted = features_to_positions(self._features(seed_expmap, num_frames, batch_size), self.skeleton, self.rep)
-        if joints == "all":
-            # the unpredicted joints hang from the root alone: at rest once its rotation is removed, as the
-            # forward kinematics of a rotation model puts them (tests/training/test_forecaster_numpy.py)
-            skel = self.skeleton
-            rest = skel.positions_mm(torch.eye(3, dtype=torch.float64).expand(skel.num_joints, 3, 3))
-            predicted = complete_positions(predicted, rest.to(predicted).expand(*predicted.shape[:-2], -1, -1), skel)
-        return _like(predicted, seed_expmap)
+        features, skel = self._features(seed_expmap, num_frames, batch_size), self.skeleton
+        if joints == "predicted":
+            return _like(features_to_positions(features, skel, self.rep), seed_expmap)
+        if self.rep != "xyz":  # forward kinematics gives every joint (SPEC §7)
+            local = skel.full_from_major(from_features(features, skel, self.rep).to(torch.float64))
+            return _like(skel.positions_mm(local), seed_expmap)
+        # the joints a positions model leaves out hang from the root alone: at rest once its rotation is removed
+        rest = skel.positions_mm(torch.eye(3, dtype=torch.float64).expand(skel.num_joints, 3, 3))
+        predicted = features_to_positions(features, skel, self.rep)
+        full = complete_positions(predicted, rest.to(predicted).expand(*predicted.shape[:-2], -1, -1), skel)
+        return _like(full, seed_expmap)
 
     @property
     def device(self) -> torch.device:

@@ -62,15 +62,22 @@ class ProtocolWindows:
     fingerprint: str
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The ``.npz`` arrays of :func:`write_windows`."""
-        fields = ("seed", "target", "actions", "sequences", "starts")
-        scalars = {"protocol": self.protocol, "skeleton": self.skeleton, "unit": self.unit}
-        return {
-            **{name: getattr(self, name) for name in fields},
-            **{name: np.array(value) for name, value in scalars.items()},
-            "fps": np.array(self.fps),
-            "fingerprint": np.array(self.fingerprint),
-        }
+        """The ``.npz`` arrays of :func:`write_windows` (the names and numbers as 0-d arrays)."""
+        return {name: np.asarray(getattr(self, name)) for name in _FILE_FIELDS}
+
+
+_FILE_FIELDS = (
+    "seed",
+    "target",
+    "actions",
+    "sequences",
+    "starts",
+    "protocol",
+    "skeleton",
+    "fps",
+    "unit",
+    "fingerprint",
+)
 
 
 def window_fingerprint(protocol: str, target, actions=None) -> str:
