@@ -229,7 +229,39 @@ BAD = [
     ("negative fps", lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--fps", "-5")(t), "--fps"),
     ("nothing to view", lambda t, v, m: _view()(t), "at least one SOURCE"),
     ("predictions without target", lambda t, v, m: _view(str(_no_target(t)), "--skeleton", "smpl")(t), "target"),
+    # positions files (issue #14 B7): read as `score` reads them, so refused as it refuses them
+    *[
+        (f"positions {kind}", lambda t, v, m, k=kind: _view(str(_positions(t, k)), "--skeleton", "h36m")(t), message)
+        for kind, message in {
+            "in metres": "metres",
+            "NaN": "NaN",
+            "other frames": "differ in windows or frames",
+        }.items()
+    ],
+    (
+        "rotations with a 3D protocol",
+        lambda t, v, m: _view(str(_positions(t, "rotations")), "--protocol", "h36m-3d-256")(t),
+        "positions",
+    ),
 ]
+
+
+def _positions(tmp_path, kind):
+    """An H3.6M positions file in mm (N, T, 32, 3), damaged as ``kind`` says."""
+    rng = np.random.default_rng(0)
+    target = rng.normal(0, 300, (2, 5, 32, 3))
+    pred = target + rng.normal(0, 10, target.shape)
+    if kind == "in metres":
+        pred, target = pred / 1000, target / 1000
+    elif kind == "NaN":
+        pred[0, 0, 0, 0] = np.nan
+    elif kind == "other frames":
+        pred = pred[:, :3]
+    elif kind == "rotations":  # rotation matrices of the 21 major joints (189 values a frame)
+        pred = target = np.tile(np.eye(3).ravel(), (2, 5, 21))
+    path = tmp_path / "pos.npz"
+    np.savez(path, pred=pred, target=target)
+    return path
 
 
 def _no_target(tmp_path):
