@@ -58,6 +58,12 @@ SPLIT_DAMAGE = {
 
 
 CASES = [
+    Case(
+        "prepare-include-not-cmu",
+        lambda w, d: s("prepare", "amass", "--raw", w.amass, "--out", d / "store", "--include", "walking_extra"),
+        "--include",
+        "is for cmu only",
+    ),
     *folder_output_cases("prepare", lambda w, o: s("prepare", "amass", "--raw", w.amass, "--out", o, "--no-progress")),
     Case(
         "prepare-disk-full-keeps-old-store",
