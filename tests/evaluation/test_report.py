@@ -98,8 +98,9 @@ def test_h36m_table_keeps_only_actions_every_run_scored(tmp_path):
     )
     # one row per model and action (Table 6 has 44 columns in one row otherwise), the horizons as columns
     assert header == ["model", "action", "80", "160", "320", "400"]
-    assert [row[1] for row in rows] == ["walking", "walking"]
+    assert [row[1] for row in rows] == ["walking", "average", "walking", "average"]
     assert rows[0][2] == f"{both['srnn_euler']['walking'][1]:.3f}"
+    assert rows[1][2:] == rows[0][2:]  # the average of the one action every run scored
 
 
 def test_csv_has_mean_and_std_columns_and_paths_print_clean(tmp_path, capsys):
@@ -110,7 +111,8 @@ def test_csv_has_mean_and_std_columns_and_paths_print_clean(tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["report", *map(str, runs), str(single), "--out", f"{out}/"]) == 0
     assert f"wrote {out}/report.md" in capsys.readouterr().out and "//" not in str(out)
-    lines = (out / "report-long.csv").read_text().splitlines()
+    caption, *lines = (out / "report-long.csv").read_text().splitlines()
+    assert caption == "# values until t (sums; PCK as AUC)"
     header = lines[0].split(",")
     assert header[:3] == ["model", "Euler 600 mean", "Euler 600 std"] and "±" not in "".join(lines)
     spl, rnn = (dict(zip(header, line.split(","))) for line in lines[1:])

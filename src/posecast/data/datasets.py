@@ -67,6 +67,8 @@ class Dataset:
     - ``options``: the ``posecast prepare`` options it takes (names from ``PREPARE_OPTIONS``).
     - ``prepare(raw, *, out, splits, seed, progress, **options) -> PrepareReport``: a pipeline of its
       own, for files whose skeleton the store must record (BVH); None: the generic one.
+    - ``actions``: the benchmark's actions, all a per-action table's average should cover (H3.6M 15,
+      CMU 8; empty: no per-action benchmark).
     """
 
     name: str
@@ -82,6 +84,7 @@ class Dataset:
     options: tuple[str, ...] = ()
     prepare: Callable | None = None
     description: str = ""
+    actions: tuple[str, ...] = ()
 
     def __post_init__(self):
         unknown = sorted(set(self.options) - set(PREPARE_OPTIONS))

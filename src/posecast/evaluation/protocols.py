@@ -106,6 +106,13 @@ class Protocol:
         return self.family.criteria[_check_choice(self, "validation", self.family.criteria)]
 
     @property
+    def actions(self) -> tuple[str, ...]:
+        """The benchmark's actions (its dataset entry's, H3.6M 15, CMU 8): what a per-action average should cover."""
+        from posecast.data.datasets import get_dataset  # imported here: the registry stays light to import
+
+        return get_dataset(self.dataset).actions
+
+    @property
     def uses_data_skeleton(self) -> bool:
         """True where the windows are scored on the store's own skeleton, not a preset."""
         return self.skeleton is None

@@ -1,28 +1,37 @@
 """Compare runs in the paper's layouts: Table 5 (long term), Table 7 (short term), Table 6 (H3.6M).
 
-Runs of the same preset with different seeds are averaged and shown as mean ± std, as the
-paper's ablation tables average several runs.
+Runs whose resolved configs (``RUN/config.yaml``) are equal but for the seed and the keys that do not
+change results (:data:`NOT_RESULT_KEYS`) are seeds of one experiment: averaged and shown as mean ± std, as
+the paper's ablation tables average several runs. Any other runs get a row each, labelled by the keys
+in which they differ (``simlpe-cpu lr=0.003``); runs of one config that repeat a seed are marked.
+Run results are written here too (:func:`save_run_result`), beside the reading of them.
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.tables import UNTIL_METRICS, render_table
-from posecast.fileio import atomic_write_text
+from posecast.fileio import atomic_write_text, write_json
 from posecast.runs import RunFolder
 
 __all__ = [
     "RunResult",
     "load_run",
+    "save_run_result",
     "group_runs",
+    "repeated_seeds",
+    "table_caption",
+    "NOT_RESULT_KEYS",
+    "SEED_KEY",
     "comparison_table",
     "until_comparison",
     "per_action_comparison",
@@ -44,18 +53,38 @@ LAYOUTS = {
 #: (a protocol's table says which of them it prints: ``Protocol.table.report_layouts``)
 
 
+#: the config key that tells seeds apart
+SEED_KEY = "train.seed"
+#: config keys that do not change a run's numbers: runs that differ only in them (and the seed) are seeds of one config
+NOT_RESULT_KEYS = ("data.store", "train.log_every", "train.num_workers", "train.device", "train.checkpoint_every")
+
+
 @dataclass(frozen=True)
 class RunResult:
-    """One evaluated run: its label (the preset, or the folder name), seed and scored result."""
+    """One evaluated run: its label (the user's ``--label``, else the preset or the folder name), seed,
+    scored result, and its resolved config as flat dotted keys (None where the run has no ``config.yaml``).
+    ``named``: the label is the user's."""
 
     label: str
     seed: int | None
     result: dict
     path: Path
+    config: Mapping[str, object] | None = None
+    named: bool = False
 
 
-def load_run(path: str | Path, *, protocol: str | None = None) -> RunResult:
-    """Read ``RUN/eval/<protocol>.json`` (or a result JSON file itself) and the run's preset and seed."""
+def save_run_result(run_dir: str | Path, result: dict, *, preset: str, seed: int | None) -> Path:
+    """Write a test result into ``RUN/eval/<protocol>.json`` (atomically; other protocols' files stay), with
+    the run, preset and seed that :func:`load_run` reads back."""
+    path = RunFolder(run_dir).eval(result["protocol"])
+    write_json(path, {**result, "run": str(run_dir), "preset": preset, "seed": seed})
+    return path
+
+
+def load_run(path: str | Path, *, protocol: str | None = None, label: str | None = None) -> RunResult:
+    """Read ``RUN/eval/<protocol>.json`` (or a result JSON file itself), the run's preset and seed, and its
+    ``config.yaml`` (the run folder's, or that of the run a ``RUN/eval/`` file lies in). ``label``: the
+    user's name of the run."""
     path = Path(path)
     if path.is_file():
         files = [path]
@@ -88,8 +117,38 @@ def load_run(path: str | Path, *, protocol: str | None = None) -> RunResult:
     _check_keys(result, (("per_frame", dict), *((key, dict) for key in family.result_keys)), where=files[0])
     _check_numbers(result, where=files[0])
     result.setdefault("fps", get_protocol(result["protocol"]).fps)  # results written before they carried it
-    label = result.get("preset") or result.get("run") or (path.stem if path.is_file() else path.name)
-    return RunResult(label=str(label), seed=result.get("seed"), result=result, path=path)
+    config = _run_config(path.parent.parent if path.is_file() and path.parent.name == "eval" else path)
+    named = label is not None
+    if label is None:
+        label = result.get("preset") or result.get("run") or (path.stem if path.is_file() else path.name)
+    seed = result.get("seed", None if config is None else config.get(SEED_KEY))
+    return RunResult(label=str(label), seed=seed, result=result, path=path, config=config, named=named)
+
+
+def _run_config(folder: Path) -> dict[str, object] | None:
+    """The run's resolved config as ``{dotted key: value}``, or None where the folder has none."""
+    file = RunFolder(folder).config
+    if not file.is_file():
+        return None
+    try:
+        config = yaml.safe_load(file.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as err:
+        reason = " ".join(str(err).split())[:200]
+        raise InputError(f"{file}: not a readable run config ({type(err).__name__}: {reason})") from None
+    if not isinstance(config, dict):
+        raise InputError(f"{file}: not a run config (a YAML {type(config).__name__}, not a mapping)")
+    return _flatten(config)
+
+
+def _flatten(mapping: Mapping, prefix: str = "") -> dict[str, object]:
+    flat = {}
+    for key, value in mapping.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(_flatten(value, f"{name}."))
+        else:
+            flat[name] = tuple(value) if isinstance(value, list) else value
+    return flat
 
 
 def _check_keys(result: dict, keys, *, where: Path) -> None:
@@ -122,16 +181,92 @@ def _check_numbers(result: dict, *, where: Path) -> None:
 
 
 def group_runs(runs: list[RunResult]) -> dict[str, list[RunResult]]:
-    """Runs grouped by label, in first-seen order; all must share one protocol."""
+    """Runs grouped as seeds of one config, in first-seen order; all must share one protocol.
+
+    Runs are seeds of one another where their labels' base (the preset) and their configs agree on every key
+    but :data:`SEED_KEY` and :data:`NOT_RESULT_KEYS`; runs without a ``config.yaml`` (result files) group by
+    label alone. Groups of one base are labelled by what sets them apart (``simlpe-cpu lr=0.003``); a
+    group whose runs repeat a seed gets ``[seed S twice]`` (:func:`repeated_seeds` names the runs).
+    A user's label (``RunResult.named``) is kept as it is; one label for runs of different configs is an error.
+    """
     protocols = {r.result["protocol"] for r in runs}
     if len(protocols) > 1:
         raise InputError(
             f"runs use different protocols ({', '.join(sorted(protocols))}); compare one protocol at a time"
         )
-    groups: dict[str, list[RunResult]] = {}
+    by_key: dict[tuple, list[RunResult]] = {}
     for run in runs:
-        groups.setdefault(run.label, []).append(run)
+        by_key.setdefault((run.label, _comparable(run.config)), []).append(run)
+    labels = _labels(by_key)
+    groups: dict[str, list[RunResult]] = {}
+    for key, members in by_key.items():
+        label = labels[key] + "".join(f" [seed {seed} ×{count}]" for seed, count in _repeats(members).items())
+        groups[label] = members
     return groups
+
+
+def _comparable(config: Mapping | None) -> tuple | None:
+    """The config keys that change results, as a hashable key (None: the run's config is unknown)."""
+    if config is None:
+        return None
+    return tuple(sorted((k, repr(v)) for k, v in _results_keys(config).items()))
+
+
+def _labels(by_key: dict[tuple, list[RunResult]]) -> dict[tuple, str]:
+    """Each group's label: its base, then the values of the keys in which it differs from groups of that base."""
+    labels = {}
+    for base in dict.fromkeys(label for label, _ in by_key):
+        keys = [key for key in by_key if key[0] == base]
+        if len(keys) == 1:
+            labels[keys[0]] = base
+            continue
+        configs = [_results_keys(by_key[key][0].config or {}) for key in keys]
+        differing = _differing([config for key, config in zip(keys, configs) if key[1] is not None])
+        if any(run.named for key in keys for run in by_key[key]):
+            what = ", ".join(differing) or "a run without config.yaml"
+            raise InputError(f"--label {base!r} names runs whose configs differ ({what}); give each its own label")
+        short = {k: k.rsplit(".", 1)[-1] for k in differing}
+        if len(set(short.values())) < len(short):  # two keys of one last name (model.rnn.hidden, …): spell them out
+            short = {k: k for k in differing}
+        for key, config in zip(keys, configs):
+            if key[1] is None:
+                parts = [f"({by_key[key][0].path.name})"]
+            else:
+                parts = [f"{short[k]}={_value(config.get(k, 'unset'))}" for k in differing]
+            labels[key] = " ".join([base, *parts])
+    return labels
+
+
+def _results_keys(config: Mapping) -> dict[str, object]:
+    return {k: v for k, v in config.items() if k != SEED_KEY and k not in NOT_RESULT_KEYS}
+
+
+def _differing(configs: list[dict]) -> list[str]:
+    """The keys whose values are not the same in all ``configs`` (a missing key counts as a value), in order."""
+    keys = list(dict.fromkeys(k for config in configs for k in config))
+    return [k for k in keys if len({repr(config.get(k, "<unset>")) for config in configs}) > 1]
+
+
+def _value(value) -> str:
+    """A config value in short form: ``0.003``, ``gru``, ``(1, 2)``."""
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+def _repeats(runs: list[RunResult]) -> dict[int, int]:
+    """Seeds that several runs of one group share: ``{seed: number of runs}``."""
+    seeds = [r.seed for r in runs if r.seed is not None]
+    return {seed: seeds.count(seed) for seed in dict.fromkeys(seeds) if seeds.count(seed) > 1}
+
+
+def repeated_seeds(groups: dict[str, list[RunResult]]) -> list[str]:
+    """One warning line for each seed that runs of one group repeat: the same config and seed twice is a
+    repeat (the same numbers, or nondeterminism), not a second seed."""
+    lines = []
+    for label, runs in groups.items():
+        for seed in _repeats(runs):
+            paths = ", ".join(str(r.path) for r in runs if r.seed == seed)
+            lines.append(f"{label}: {paths} have the same config and seed {seed}: a repeat, not another seed")
+    return lines
 
 
 def _cell(values: list[float], digits: int, numbers: bool = False):
@@ -185,11 +320,13 @@ def per_action_comparison(
     header = ["model", "action", *(str(m) for m in ms)]
     rows = []
     for label, runs in groups.items():
-        for a in actions:
-            # protocol: SPEC §5 — H3.6M numbers are per frame: target frame f is index f − 1.
-            rows.append(
-                [label, a, *(_cell([r.result["srnn_euler"][a][f - 1] for r in runs], 3, numbers) for f in frames)]
-            )
+        # protocol: SPEC §5 — H3.6M numbers are per frame: target frame f is index f − 1.
+        values = np.array([[[r.result["srnn_euler"][a][f - 1] for f in frames] for a in actions] for r in runs])
+        for i, a in enumerate(actions):
+            rows.append([label, a, *(_cell(values[:, i, j].tolist(), 3, numbers) for j in range(len(frames)))])
+        # the mean over actions (of those every run scored) of each run, then mean ± std over seeds
+        average = values.mean(axis=1)
+        rows.append([label, "average", *(_cell(average[:, j].tolist(), 3, numbers) for j in range(len(frames)))])
     return header, rows
 
 
@@ -235,6 +372,24 @@ def mpjpe_comparison(
     return header, rows
 
 
+def table_caption(protocol: str, header: list[str], rows: list[list]) -> str:
+    """What a comparison table's values are (metric, unit, joints: the protocol's table title) and, for a
+    per-action table, how many of the benchmark's actions (``Protocol.actions``) its average covers,
+    naming the skipped ones: ``MPJPE (mm, all 32 joints) per action; the average covers 11 of 15 actions
+    (skipped: …)``."""
+    proto = get_protocol(protocol)
+    caption = proto.table.title(proto)
+    if "action" not in header:
+        return caption
+    column = header.index("action")
+    covered = list(dict.fromkeys(row[column] for row in rows if row[column] != "average"))
+    if not proto.actions:
+        return f"{caption}; the average covers {len(covered)} actions"
+    skipped = [a for a in proto.actions if a not in covered]
+    caption += f"; the average covers {len(covered)} of {len(proto.actions)} actions"
+    return caption + (f" (skipped: {', '.join(skipped)})" if skipped else "")
+
+
 def write_report(
     out: Path,
     groups: dict[str, list[RunResult]],
@@ -247,7 +402,8 @@ def write_report(
 ) -> Path:
     """Write ``report.md`` (the tables and curves), ``report-<layout>.csv`` / ``.tex``, ``pck.png`` (rotation
     protocols) and ``errors.png``. The CSV files hold numbers: a ``mean`` and a ``std`` column (over
-    seeds; empty for a single run) for each value of the tables.
+    seeds; empty for a single run) for each value of the tables, under a ``# caption`` line; every
+    table carries its :func:`table_caption` (the Markdown line above it, the LaTeX ``\\caption``).
 
     ``tables``: ``{layout: comparison_table(...)}``. ``intro`` and ``appendix`` are Markdown lines put
     under the title and after the figures (``posecast demo`` says there what it trained).
@@ -262,9 +418,11 @@ def write_report(
     markdown += [*proto.table.legend, ""]
     for layout, (header, rows) in tables.items():
         heading = f"## {layout} term" if layout in ("short", "long") else "## per action"
-        markdown += [heading, "", render_table(header, rows, style="markdown")]
-        atomic_write_text(out / f"report-{layout}.csv", _csv(*comparison_table(groups, layout=layout, numbers=True)))
-        atomic_write_text(out / f"report-{layout}.tex", render_table(header, rows, style="latex"))
+        caption = table_caption(protocol, header, rows)
+        markdown += [heading, "", f"{caption}.", "", render_table(header, rows, style="markdown")]
+        csv = _csv(*comparison_table(groups, layout=layout, numbers=True))
+        atomic_write_text(out / f"report-{layout}.csv", f"# {caption}\n{csv}")
+        atomic_write_text(out / f"report-{layout}.tex", _latex(caption, render_table(header, rows, style="latex")))
     results = {label: runs[0].result for label, runs in groups.items()}  # curves: the first seed of each
     if proto.family.pck:
         save_figure(plot_pck(results), out / "pck.png")
@@ -275,6 +433,12 @@ def write_report(
         markdown += [*appendix, ""]
     atomic_write_text(out / "report.md", "\n".join(markdown))
     return out / "report.md"
+
+
+def _latex(caption: str, tabular: str) -> str:
+    """The tabular in a table with the caption (what the values are, which actions the average covers)."""
+    text = caption.replace("_", r"\_").replace("%", r"\%")
+    return "\n".join([r"\begin{table}", r"\centering", rf"\caption{{{text}}}", tabular.rstrip(), r"\end{table}"]) + "\n"
 
 
 def _csv(header: list[str], rows: list[list]) -> str:

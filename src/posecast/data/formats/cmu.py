@@ -89,5 +89,6 @@ CMU = register_dataset(
         split=_split,
         record=lambda motion: {key: motion.meta[key] for key in ("action", "subaction")},
         description="CMU mocap exp-map rows of Li et al., {train,test}/{action}/{action}_{n}.txt",
+        actions=CMU_ACTIONS,
     )
 )

@@ -137,5 +137,6 @@ H36M = register_dataset(
         split=_split,
         split_aliases={"validation": "test"},  # protocol: SPEC §1 — subject 5 tests and validates
         record=_record,
+        actions=H36M_ACTIONS,
     )
 )
