@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from posecast.cli._output import add_protocol_options, show_result
+from posecast.evaluation.protocols import get_protocol
+from posecast.evaluation.report import save_run_result
 from posecast.evaluation.runner import evaluate_forecaster
+from posecast.fileio import check_writable
 from posecast.forecaster import Forecaster
+from posecast.runs import RunFolder
 
 __all__ = ["register", "run"]
 
@@ -16,15 +21,34 @@ def register(sub: argparse._SubParsersAction) -> None:
         "evaluate",
         help="score a trained checkpoint (or run folder) with a protocol",
         description="Load a checkpoint (or a run folder's best.pt), predict the protocol's test windows of --data "
-        "from their seeds, and print the protocol's table; --json writes the `posecast score --json` shape.",
+        "from their seeds, and print the protocol's table; --json writes the `posecast score --json` shape. "
+        "For a run folder (or a checkpoint in one) the result also goes to RUN/eval/<protocol>.json, which "
+        "`posecast report` reads (other protocols' results stay); not with a --target-frames of its own.",
     )
     p.add_argument("checkpoint", metavar="CKPT", help="a checkpoint file, or a run folder (its best.pt)")
     add_protocol_options(p, data_help="a prepared store, or a raw H3.6M (S1 … S11) or CMU (train/, test/) folder")
     p.set_defaults(func=run)
 
 
+def _run_result_file(args: argparse.Namespace) -> Path | None:
+    """``RUN/eval/<protocol>.json`` of the run the checkpoint belongs to; None for a loose checkpoint or for
+    other target frames than the protocol's (not the protocol's result)."""
+    protocol = get_protocol(args.protocol)
+    if args.target_frames not in (None, protocol.target_frames):
+        return None
+    path = Path(args.checkpoint)
+    run = RunFolder(path) if path.is_dir() else RunFolder.of_checkpoint(path)
+    return None if run is None else check_writable(run.eval(protocol.name), what="run result")  # before the work
+
+
 def run(args: argparse.Namespace) -> int:
     forecaster = Forecaster.load(args.checkpoint)
+    run_file = _run_result_file(args)
     result = evaluate_forecaster(forecaster, args.data, args.protocol, target_frames=args.target_frames)
-    result = {**result, "checkpoint": str(args.checkpoint), "preset": forecaster.meta.get("preset", "")}
-    return show_result(result, json_path=args.json)
+    preset = forecaster.meta.get("preset", "")
+    if run_file is not None:
+        save_run_result(run_file.parent.parent, result, preset=preset, seed=forecaster.meta.get("seed"))
+    code = show_result({**result, "checkpoint": str(args.checkpoint), "preset": preset}, json_path=args.json)
+    if run_file is not None:
+        print(f"wrote {run_file}")
+    return code

@@ -2,7 +2,9 @@
 
 ``train_experiment(cfg, run_dir=...)`` is what ``posecast train`` runs (also under ``torchrun``).
 After training, the best weights are tested with the config's protocol (``posecast.evaluation``)
-into ``RUN/eval/<protocol>.json``; ``test_fn`` replaces that test, ``evaluate=False`` skips it.
+into ``RUN/eval/<protocol>.json`` and (with ``progress``) its table printed, as ``posecast score`` prints
+it; ``test_fn`` replaces that test, ``evaluate=False`` skips it. A resume says its step; resuming a
+finished run reads its test result back instead of testing again.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import random
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -20,15 +23,16 @@ from posecast.data.normalization import Normalizer, fit_normalizer
 from posecast.data.store import MotionStore
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
+from posecast.evaluation.report import load_run, save_run_result
 from posecast.evaluation.runner import evaluate_forecaster
 from posecast.evaluation.samples import protocol_records
+from posecast.evaluation.tables import format_result
 from posecast.fileio import (
     atomic_write_text,
     check_writable,
     clean_temp_files,
     exclusive_lock,
     load_torch_file,
-    write_json,
 )
 from posecast.forecaster import Forecaster
 from posecast.models import build_model
@@ -77,16 +81,42 @@ def train_experiment(
             )
             if resume:
                 trainer.resume()
-            result = trainer.fit()
+                if info.is_main:
+                    _say_resume(trainer, run_dir)
+            fit = trainer.fit()
             if test_fn is not None and info.is_main:
-                _write_eval(test_fn(forecaster, store, cfg.eval.protocol), cfg, run_dir=Path(run_dir))
-            return result
+                _test(trainer, forecaster, store, cfg, test_fn=test_fn, run_dir=Path(run_dir), show=progress)
+            return fit
     except BaseException:
         if created and info.is_main:
             _remove_empty_folders(Path(run_dir))  # a run that failed before writing anything leaves nothing
         raise
     finally:
         teardown_distributed()
+
+
+def _say_resume(trainer: Trainer, run_dir) -> None:
+    """``--resume`` says where it goes on (stderr, beside the progress lines)."""
+    if trainer.resumed_finished:
+        line = f"train: {run_dir} finished at step {trainer.step}; nothing to train"
+    else:
+        line = f"train: resuming {run_dir} at step {trainer.step} of {trainer.cfg.max_steps}"
+    print(line, file=sys.stderr, flush=True)
+
+
+def _test(trainer: Trainer, forecaster, store, cfg: ExperimentConfig, *, test_fn: TestFn, run_dir: Path, show: bool):
+    """Test the best weights into ``RUN/eval/<protocol>.json`` and print the table ``posecast score`` prints; a
+    resumed run that had finished already reads its result back instead of testing again."""
+    done = RunFolder(run_dir).eval(cfg.eval.protocol)
+    if trainer.resumed_finished and done.is_file():
+        result = load_run(done).result
+        heading = f"test result of {run_dir} (read back from {done})"
+    else:
+        result = test_fn(forecaster, store, cfg.eval.protocol)
+        save_run_result(run_dir, result, preset=cfg.name, seed=cfg.train.seed)
+        heading = f"test of the best weights of {run_dir} → {done}"
+    if show:
+        print(f"{heading}:\n{format_result(result)}", end="", flush=True)
 
 
 def _remove_empty_folders(run_dir: Path) -> None:
@@ -246,14 +276,14 @@ def _validate_fn(cfg: ExperimentConfig, store: MotionStore, forecaster: Forecast
         validator = make_validator(store, protocol=cfg.eval.protocol, frames=cfg.eval.validation_frames or None)
     except InputError as err:  # name the config key, not the CLI option the message may speak of
         raise InputError(f"eval.validation_frames={cfg.eval.validation_frames}: {err}") from None
-    return lambda model: validator(forecaster)
+
+    def validate(model) -> float:
+        return validator(forecaster)
+
+    validate.metric = validator.metric  # what the progress lines call the score
+    return validate
 
 
 def _write_config(cfg: ExperimentConfig, run_dir: Path) -> None:
     atomic_write_text(RunFolder(run_dir).config, cfg.to_yaml())
 
-
-def _write_eval(result: dict, cfg: ExperimentConfig, *, run_dir: Path) -> Path:
-    path = RunFolder(run_dir).eval(cfg.eval.protocol)
-    write_json(path, {**result, "run": str(run_dir), "preset": cfg.name, "seed": cfg.train.seed})
-    return path

@@ -19,12 +19,14 @@ class RunLogger:
 
     The progress bar shows loss, learning rate and the last validation score. Where stderr is not
     a terminal (a batch job, a log file) there is no bar: one line every ``every`` steps (loss,
-    learning rate, steps/s, ETA) and one per validation instead. TensorBoard scalars go to
+    learning rate, steps/s, ETA) and one per validation instead, naming ``metric`` (the criterion and
+    its unit, ``Validator.metric``). TensorBoard scalars go to
     ``RUN/tensorboard`` when ``torch.utils.tensorboard`` can be imported.
     """
 
-    def __init__(self, run_dir: Path, *, enabled: bool, progress: bool, total: int):
+    def __init__(self, run_dir: Path, *, enabled: bool, progress: bool, total: int, metric: str = "validation score"):
         self.run = RunFolder(run_dir)
+        self.metric = metric
         self.path = self.run.log
         self.enabled, self.progress, self.total = enabled, progress, total
         self._bar = self._tb = self._file = None
@@ -69,7 +71,8 @@ class RunLogger:
         self._postfix["val"] = f"{score:.4g}"
         self._refresh()
         if self._lines:
-            print(f"train: step {step}: validation {score:.4g} (best {best:.4g})", file=sys.stderr, flush=True)
+            line = f"train: step {step}: validation {self.metric}: {score:.4g} (best {best:.4g})"
+            print(line, file=sys.stderr, flush=True)
         self.event({"step": step, "validation": score, "best": best, "bad_rounds": bad_rounds})
         self._scalars(step, {"val/score": score})
 

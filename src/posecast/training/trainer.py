@@ -99,7 +99,10 @@ class Trainer:
         self.stopper = EarlyStopping(patience=config.patience, min_improvement=config.min_improvement)
         self.step, self.finished, self.last_score, self.last_validated = 0, False, math.nan, -1
         self.resumed_finished = False  # resumed a run that had already finished: nothing new to log
-        self.log = RunLogger(self.run.path, enabled=dist.is_main, progress=progress, total=config.max_steps)
+        metric = getattr(validate_fn, "metric", "validation score")  # what the score measures, for progress lines
+        self.log = RunLogger(
+            self.run.path, enabled=dist.is_main, progress=progress, total=config.max_steps, metric=metric
+        )
 
     # --- public --------------------------------------------------------------------------
     @property

@@ -21,16 +21,17 @@ from posecast.evaluation.runner import predict_samples, score_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.forecaster import Forecaster
 
-__all__ = ["make_validator", "Validator"]
+__all__ = ["make_validator", "Validator", "criterion_label"]
 
 
 class Validator:
     """``validator(forecaster) -> float``: the score of a forecaster on fixed validation windows
-    (NaN if it diverged).
+    (NaN if it diverged); ``metric``: what the score is, for progress lines (``joint angle sum over 24
+    frames (rad)``).
     """
 
-    def __init__(self, samples, *, criterion: Callable[[Mapping], float]):
-        self.samples, self.criterion = samples, criterion
+    def __init__(self, samples, *, criterion: Callable[[Mapping], float], metric: str = "validation score"):
+        self.samples, self.criterion, self.metric = samples, criterion, metric
 
     def __call__(self, forecaster: Forecaster) -> float:
         pred = predict_samples(forecaster, self.samples)
@@ -45,4 +46,11 @@ def make_validator(store, *, protocol: str, frames: int | None = None) -> Valida
     """
     proto = get_protocol(protocol)
     samples = protocol_samples(store, proto, split="validation", target_frames=frames)
-    return Validator(samples, criterion=proto.criterion)
+    return Validator(samples, criterion=proto.criterion, metric=criterion_label(proto, samples.target.shape[1]))
+
+
+def criterion_label(protocol, frames: int) -> str:
+    """What the protocol's validation criterion measures over ``frames`` target frames, in its family's unit:
+    ``mpjpe mean over 25 frames (mm)``."""
+    proto = get_protocol(protocol)
+    return f"{proto.validation.replace('_', ' ')} over {frames} frames ({proto.family.unit})"
