@@ -286,4 +286,3 @@ def _validate_fn(cfg: ExperimentConfig, store: MotionStore, forecaster: Forecast
 
 def _write_config(cfg: ExperimentConfig, run_dir: Path) -> None:
     atomic_write_text(RunFolder(run_dir).config, cfg.to_yaml())
-
