@@ -15,6 +15,7 @@ from posecast.cli import main
 from posecast.data.formats.h36m import H36M_ACTIONS
 from posecast.errors import InputError
 from posecast.evaluation import score
+from posecast.evaluation.protocols import PROTOCOLS
 from posecast.evaluation.report import (
     NOT_RESULT_KEYS,
     comparison_table,
@@ -23,7 +24,6 @@ from posecast.evaluation.report import (
     repeated_seeds,
     table_caption,
 )
-from posecast.evaluation.protocols import PROTOCOLS
 
 
 def _amass_result(noise: float, seed: int) -> dict:
@@ -60,7 +60,7 @@ def _run(folder, config: dict, result: dict):
 
 def _ja(groups, label: str) -> str:
     header, rows = comparison_table(groups, layout="long")
-    return dict((row[0], row[header.index("Joint angle 1000")]) for row in rows)[label]
+    return {row[0]: row[header.index("Joint angle 1000")] for row in rows}[label]
 
 
 def test_runs_that_differ_in_lr_are_rows_of_their_own(tmp_path):
