@@ -334,8 +334,7 @@ def _render_window(path: Path, models: list[DemoModel], samples: ProtocolSamples
     tracks["ground truth"] = positions(samples.target[window])[GIF_EVERY - 1 :: GIF_EVERY]
     # Taking the frames that end each step of GIF_EVERY keeps the last seed pose and the captions' ms exact.
     seed_positions = positions(seed[0, -GIF_SEED_FRAMES:])[GIF_EVERY - 1 :: GIF_EVERY]
-    # each model in its colour of the report's curves (matplotlib's cycle, in the same order)
-    colors = {m.label: f"C{i}" for i, m in enumerate(models)}
+    # no colours given: each model in its palette colour (posecast.viz.colors), as in the report's curves and the page
     return render(
         path,
         tracks,
@@ -344,7 +343,6 @@ def _render_window(path: Path, models: list[DemoModel], samples: ProtocolSamples
         seed=seed_positions,
         layout="side",
         up="+y",
-        colors=colors,
         panel_px=300,
         joint_names=skeleton.joint_names,
     )

@@ -1,4 +1,5 @@
-"""Metric plots from evaluation results: PCK curves per horizon (the paper's Fig. 8) and error-versus-horizon curves.
+"""Metric plots from evaluation results: PCK curves per horizon (the paper's Fig. 8) and error-versus-
+horizon curves.
 
 Input: one evaluation result per run, in the JSON shape ``posecast score --json`` writes
 (``RUN/eval/<protocol>.json``)::
@@ -7,8 +8,10 @@ Input: one evaluation result per run, in the JSON shape ``posecast score --json`
      "per_frame": {"euler": [T], "joint_angle": [T], "positional": [T], "pck": {"<rho>": [T]}},
      "until": {"<t>": {...}}}
 
-Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas, never through pyplot,
-so nothing opens a window and no global figure state is touched.
+Each run (``{label: result}``, in order) is drawn in its colour of :mod:`posecast.viz.colors`, the colour
+the renders and the viewer give the same list of models. Figures are built on
+:class:`matplotlib.figure.Figure` with the Agg canvas, never through pyplot, so nothing opens a window
+and no global figure state is touched.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from matplotlib.figure import Figure
 
 from posecast.errors import InputError, require_file
 from posecast.metrics import auc_threshold_count
+from posecast.viz.colors import track_colors
 
 __all__ = [
     "load_result",
@@ -103,13 +107,14 @@ def plot_pck(
         raise InputError("plot_pck needs at least one result")
     fig = _new_figure(len(horizons_ms), panel_size=panel_size, dpi=dpi)
     axes = fig.subplots(1, len(horizons_ms), squeeze=False, sharey=True)[0]
+    colors = track_colors(list(loaded))  # each run in its colour of the renders and the viewer
     for ax, ms in zip(axes, horizons_ms):
         for label, result in loaded.items():
             t = max(1, int(round(ms * _fps(result, fps) / 1000.0)))
             rho, pck = pck_until(result, t)
             if limit_thresholds:
                 rho, pck = rho[: auc_threshold_count(t)], pck[: auc_threshold_count(t)]
-            ax.plot(rho, pck, marker="o", markersize=3, label=label)
+            ax.plot(rho, pck, marker="o", markersize=3, label=label, color=colors[label])
         ax.set_title(f"{ms:g} ms")
         ax.set_xlabel("threshold ρ (thigh units)")
         ax.grid(True, alpha=0.3)
@@ -142,6 +147,7 @@ def plot_error_curves(
     labels = dict(metrics) if isinstance(metrics, Mapping) else {metric: metric for metric in metrics}
     fig = _new_figure(len(labels), panel_size=panel_size, dpi=dpi)
     axes = fig.subplots(1, len(labels), squeeze=False)[0]
+    colors = track_colors(list(loaded))  # each run in its colour of the renders and the viewer
     for ax, (metric, axis_label) in zip(axes, labels.items()):
         for label, result in loaded.items():
             if metric not in result["per_frame"]:
@@ -150,7 +156,7 @@ def plot_error_curves(
             if cumulative:
                 values = np.cumsum(values)  # protocol: SPEC §4 — "until t" = sum over frames 1..t
             ms = np.arange(1, len(values) + 1) * 1000.0 / _fps(result, fps)
-            ax.plot(ms, values, label=label)
+            ax.plot(ms, values, label=label, color=colors[label])
         ax.set_xlabel("horizon (ms)")
         ax.set_ylabel(("sum of " if cumulative else "") + axis_label)
         ax.grid(True, alpha=0.3)

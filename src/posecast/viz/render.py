@@ -3,10 +3,11 @@
 Every function here draws joint *positions* ``(T, J, 3)`` (from :func:`positions_from_rotations`)
 with the skeleton's ``parents``. A figure shows *tracks* — ``{label: positions}``, e.g.
 ``{"prediction": ..., "ground truth": ...}`` — either one row each (``layout="side"``) or all in
-one row in their colours (``layout="overlay"``); prediction orange, ground truth green, the seed
-black. The first column of a strip (the first frames of an animation) is the seed. Given the
-``joint_names``, left limbs are drawn in the track's full colour, the centre and right limbs in
-lighter tints of it, the sides read by :func:`posecast.skeleton.joint_sides`, as the page reads
+one row in their colours (``layout="overlay"``), the colours of :mod:`posecast.viz.colors` (each model
+in its place's colour, the ground truth green, the seed near black). The first column of a strip (the
+first frames of an animation) is the seed. Given the ``joint_names``, left limbs are drawn in the
+track's full colour, the centre and right limbs in lighter tints of it, the sides read by
+:func:`posecast.skeleton.joint_sides`, as the page reads
 them (the figure's legend says so). A grey grid marks the ground (the lowest point of the motion),
 and unless ``azim`` is given the camera looks across the main direction of motion
 (:func:`motion_azimuth`), so a stride or an arm swing is seen from the side.
@@ -30,16 +31,15 @@ import numpy as np
 import torch
 from matplotlib import animation
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.colors import to_rgb
+from matplotlib.colors import to_hex, to_rgb
 from matplotlib.figure import Figure
 
 from posecast.errors import InputError
-from posecast.skeleton import CENTRE, LEFT, RIGHT, Skeleton, joint_sides
+from posecast.skeleton import LEFT, RIGHT, Skeleton, joint_sides
+from posecast.viz.colors import GROUND_TRUTH, SEED_COLOR, tint, track_colors
 
 __all__ = [
-    "TRACK_COLORS",
     "RenderStyle",
-    "SEED_COLOR",
     "positions_from_rotations",
     "detect_up",
     "view_rotation",
@@ -51,9 +51,6 @@ __all__ = [
     "ffmpeg_path",
 ]
 
-#: colours of the usual tracks; any other label is drawn in blue.
-TRACK_COLORS = {"prediction": "tab:orange", "ground truth": "tab:green", "sequence": "tab:blue"}
-SEED_COLOR = "black"
 SIDE_LEGEND = "left limbs: full colour · centre: lighter · right limbs: light"
 _DEFAULT_AZIM = -70.0  # matplotlib degrees: the body's front, a little from its left
 
@@ -131,21 +128,16 @@ def motion_azimuth(tracks: Mapping[str, np.ndarray], *, up: str = "+y", default:
     return nearest + max(-25.0, min(25.0, gap))
 
 
-#: how far each side's bones are lightened towards white (as the page's dark, middle and light shades)
-_SIDE_TINT = {LEFT: 0.0, CENTRE: 0.3, RIGHT: 0.55}
-
-
 def _tint(color, side: int) -> tuple[float, float, float]:
-    """The track colour for a left bone, lighter tints of it for a centre and a right one."""
-    rgb = np.array(to_rgb(color))
-    return tuple(rgb + (1.0 - rgb) * _SIDE_TINT[side])
+    """The track colour (any matplotlib colour) for a bone of ``side``: the palette's one rule of shades."""
+    return to_rgb(tint(to_hex(color), side))
 
 
 def prediction_tracks(pred: np.ndarray, target: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """``{"prediction": pred, "ground truth": target}`` (positions (T, J, 3)); target may be None."""
     tracks = {"prediction": pred}
     if target is not None:
-        tracks["ground truth"] = target
+        tracks[GROUND_TRUTH] = target
     return tracks
 
 
@@ -159,8 +151,8 @@ class RenderStyle:
     ``layout``: ``"side"`` (a row of panels, one a track) or ``"overlay"`` (all tracks in one panel);
     ``up``: the signed data axis that points up; ``panel_px``: a square panel's pixels (None: 300 for
     a strip, 320 for an animation); ``elev``, ``azim``: camera angles in degrees (``azim=None``: across
-    the motion); ``colors``: ``{label: colour}``; ``joint_names``: left limbs in the full colour,
-    centre and right ones lighter.
+    the motion); ``colors``: ``{label: colour}`` over :meth:`track_colors`; ``joint_names``: left limbs in
+    the full colour, centre and right ones lighter.
     """
 
     layout: str = "side"
@@ -172,6 +164,10 @@ class RenderStyle:
     linewidth: float = 2.0
     colors: Mapping[str, str] | None = None
     joint_names: Sequence[str] | None = None
+
+    def track_colors(self, labels: Sequence[str]) -> dict[str, str]:
+        """The colour of each track: the style's own, else the palette's (``viz.colors.track_colors``)."""
+        return {**track_colors(labels), **{k: v for k, v in (self.colors or {}).items() if k in labels}}
 
     def figure(self, num_rows: int, num_cols: int, *, panel_px: int) -> Figure:
         """An Agg figure of ``num_rows × num_cols`` panels without margins (``panel_px`` unless the style sets it)."""
@@ -200,7 +196,7 @@ class _Scene:
             raise InputError(f"tracks differ in length: { {k: v.shape[0] for k, v in self.tracks.items()} }")
         self.num_frames = lengths.pop()
         self.seed = None if seed is None else self._check(seed, "seed") @ rot.T
-        self.colors = {k: (style.colors or {}).get(k, TRACK_COLORS.get(k, "tab:blue")) for k in self.tracks}
+        self.colors = style.track_colors(list(self.tracks))
         self.rows = [[k] for k in self.tracks] if style.layout == "side" else [list(self.tracks)]
         every = np.concatenate(
             [v.reshape(-1, 3) for v in self.tracks.values()]

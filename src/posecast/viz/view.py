@@ -33,6 +33,7 @@ import torch
 from posecast.errors import InputError
 from posecast.fileio import atomic_write_text, load_npz
 from posecast.skeleton import Skeleton
+from posecast.viz.colors import GROUND_TRUTH_COLOR, SEED_COLOR, side_shades, track_colors
 
 __all__ = [
     "ViewWindow",
@@ -305,6 +306,12 @@ def page_data(view: ViewSet, *, title: str | None = None) -> dict:
             "error_joints": joints,
         },
         "models": list(view.models),
+        # the palette's (left, right, centre) shades: each model in its colour of the report's curves and the renders
+        "colors": {
+            "seed": side_shades(SEED_COLOR),
+            "truth": side_shades(GROUND_TRUTH_COLOR),
+            "models": [side_shades(color) for color in track_colors(list(view.models)).values()],
+        },
         "windows": windows,
         "error_scale": scale,
         "step": step,

@@ -6,17 +6,11 @@ import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 const data = JSON.parse(document.getElementById("posecast-data").textContent);
 const api = (window.posecastView = { ready: false, error: null, frame: 0, window: 0 });
 
-// [left, right, centre] per track: left limbs dark, right limbs light
-const SEED = ["#262626", "#a3a3a3", "#525252"];
-const TRUTH = ["#15803d", "#86efac", "#22c55e"];
-const MODELS = [
-  ["#c2410c", "#fdba74", "#f97316"],
-  ["#1d4ed8", "#93c5fd", "#3b82f6"],
-  ["#7e22ce", "#d8b4fe", "#a855f7"],
-  ["#be123c", "#fda4af", "#f43f5e"],
-  ["#0f766e", "#5eead4", "#14b8a6"],
-  ["#a16207", "#fde047", "#eab308"],
-];
+// [left, right, centre] shades per track, from the palette of posecast/viz/colors.py (page_data's "colors"):
+// each model in its colour of the report's curves and the renders, the ground truth and the seed their own
+const SEED = data.colors.seed;
+const TRUTH = data.colors.truth;
+const MODELS = data.colors.models;
 // error colour map (low → high): pale grey where a joint is right, through yellow to dark red where it breaks
 const ERROR_STOPS = ["#d1d5db", "#fde047", "#f97316", "#dc2626", "#7f1d1d"].map((c) => new THREE.Color(c));
 
@@ -26,7 +20,7 @@ const bones = skel.parents.map((p, j) => [p, j]).filter(([p]) => p >= 0);
 const tracks = [
   { name: "seed", kind: "seed", colors: SEED },
   { name: "ground truth", kind: "truth", colors: TRUTH },
-  ...data.models.map((m, i) => ({ name: m, kind: "pred", model: i, colors: MODELS[i % MODELS.length] })),
+  ...data.models.map((m, i) => ({ name: m, kind: "pred", model: i, colors: MODELS[i] })),
 ];
 api.tracks = tracks.map((t) => ({ name: t.name, colors: t.colors }));
 
