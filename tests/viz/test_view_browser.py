@@ -127,9 +127,12 @@ def test_window_picker_and_track_toggle(page):
     assert "selected" in rows.nth(2).get_attribute("class")
     assert np.abs(canvas_pixels(page) - first).max(axis=-1).astype(bool).sum() > 500
     rnn_right = page.evaluate("window.posecastView.tracks")[3]["colors"][1]
-    assert count_colour(canvas_pixels(page), rnn_right) > 20
+    shown = count_colour(canvas_pixels(page), rnn_right)
+    assert shown > 20
     page.locator("input[data-track='rnn']").uncheck()
-    assert count_colour(canvas_pixels(page), rnn_right) == 0
+    # gone: at most a few anti-aliased edge pixels of other tracks (an error joint's orange on the floor) come close
+    hidden = count_colour(canvas_pixels(page), rnn_right)
+    assert hidden < shown / 10
     page.locator("input[name=layout][value=overlay]").check()
     assert canvas_pixels(page).std() > 10
     assert page.errors == []

@@ -134,6 +134,7 @@ def test_right_limbs_are_a_light_tint_and_the_legend_says_so(tmp_path):
     from matplotlib.image import imread
 
     from posecast.skeleton import LEFT, RIGHT, get_skeleton
+    from posecast.viz.colors import track_colors
     from posecast.viz.render import SIDE_LEGEND, RenderStyle, _Scene, _tint, render_strip
 
     smpl = get_skeleton("smpl")
@@ -152,7 +153,8 @@ def test_right_limbs_are_a_light_tint_and_the_legend_says_so(tmp_path):
     )
     out = render_strip(tmp_path / "s.png", tracks, parents=smpl.parents, every=2, joint_names=smpl.joint_names)
     image = imread(out)[..., :3]
+    drawn = track_colors(["prediction"])["prediction"]  # the first model's colour of the palette
     for side in (LEFT, RIGHT):
-        colour = np.array(_tint("tab:orange", side))
+        colour = np.array(_tint(drawn, side))
         assert (np.abs(image - colour).max(axis=-1) < 0.02).any(), side  # both shades are drawn
     assert SIDE_LEGEND.startswith("left limbs")
