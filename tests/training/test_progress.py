@@ -57,12 +57,12 @@ def test_resume_says_its_step_and_a_finished_run_is_not_tested_again(trained, mo
     monkeypatch.setattr(experiment, "evaluate_forecaster", no_test)
     assert main(["train", "--resume", str(run)]) == 0
     printed = capsys.readouterr()
-    assert f"{run} finished at step 4; nothing to train" in printed.err
+    assert f"{run} finished at step 4; nothing to train" in printed.out
     assert format_result(json.loads(before)) in printed.out  # read back from RUN/eval
     assert (run / "eval" / "amass-spl.json").read_text() == before
     monkeypatch.undo()
     assert main(["train", "--resume", str(run), "train.max_steps=6", "--no-eval"]) == 0
-    assert f"resuming {run} at step 4 of 6" in capsys.readouterr().err
+    assert f"resuming {run} at step 4 of 6" in capsys.readouterr().out
 
 
 def test_evaluate_writes_the_runs_result_and_keeps_other_protocols(trained, synthetic_store, capsys):

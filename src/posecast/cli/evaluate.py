@@ -9,7 +9,7 @@ from posecast.cli._output import add_protocol_options, show_result
 from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.report import save_run_result
 from posecast.evaluation.runner import evaluate_forecaster
-from posecast.fileio import check_writable
+from posecast.fileio import check_writable, write_json
 from posecast.forecaster import Forecaster
 from posecast.runs import RunFolder
 
@@ -46,9 +46,12 @@ def run(args: argparse.Namespace) -> int:
     run_file = _run_result_file(args)
     result = evaluate_forecaster(forecaster, args.data, args.protocol, target_frames=args.target_frames)
     preset = forecaster.meta.get("preset", "")
+    shown = {**result, "checkpoint": str(args.checkpoint), "preset": preset}
+    if args.json:  # the files first: one that cannot be written fails the command before it reports success
+        write_json(args.json, shown)
     if run_file is not None:
         save_run_result(run_file.parent.parent, result, preset=preset, seed=forecaster.meta.get("seed"))
-    code = show_result({**result, "checkpoint": str(args.checkpoint), "preset": preset}, json_path=args.json)
+    code = show_result(shown, json_path=None)
     if run_file is not None:
         print(f"wrote {run_file}")
     return code

@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import functools
 import random
-import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -96,12 +95,12 @@ def train_experiment(
 
 
 def _say_resume(trainer: Trainer, run_dir) -> None:
-    """``--resume`` says where it goes on (stderr, beside the progress lines)."""
+    """``--resume`` says where it goes on (stdout, with the result: stderr's lines are the progress and errors)."""
     if trainer.resumed_finished:
         line = f"train: {run_dir} finished at step {trainer.step}; nothing to train"
     else:
         line = f"train: resuming {run_dir} at step {trainer.step} of {trainer.cfg.max_steps}"
-    print(line, file=sys.stderr, flush=True)
+    print(line, flush=True)
 
 
 def _test(trainer: Trainer, forecaster, store, cfg: ExperimentConfig, *, test_fn: TestFn, run_dir: Path, show: bool):
