@@ -75,4 +75,20 @@ def run(args: argparse.Namespace) -> int:
         f"posecast train: {run_dir}: {result.step} steps, best validation {result.best_score:.6g} at step "
         f"{result.best_step}{' (stopped early)' if result.stopped_early else ''}"
     )
+    if not args.no_eval:  # the test of the best weights, as `posecast score` prints it
+        _print_test(run_dir)
     return 0
+
+
+def _print_test(run_dir: Path) -> None:
+    """The run's test result (``RUN/eval/<protocol>.json`` of its config's protocol), as `posecast score` prints it."""
+    import yaml
+
+    from posecast.evaluation.report import load_run
+    from posecast.evaluation.tables import format_result
+    from posecast.runs import RunFolder
+
+    run = RunFolder(run_dir)
+    protocol = yaml.safe_load(run.config.read_text())["eval"]["protocol"]
+    table = format_result(load_run(run_dir, protocol=protocol).result)
+    print(f"test of the best weights ({run.eval(protocol)}):\n{table}", end="")

@@ -2,9 +2,8 @@
 
 ``train_experiment(cfg, run_dir=...)`` is what ``posecast train`` runs (also under ``torchrun``).
 After training, the best weights are tested with the config's protocol (``posecast.evaluation``)
-into ``RUN/eval/<protocol>.json`` and (with ``progress``) its table printed, as ``posecast score`` prints
-it; ``test_fn`` replaces that test, ``evaluate=False`` skips it. A resume says its step; resuming a
-finished run reads its test result back instead of testing again.
+into ``RUN/eval/<protocol>.json``; ``test_fn`` replaces that test, ``evaluate=False`` skips it. A resume
+says its step (with ``progress``); resuming a finished run keeps its test result instead of testing again.
 """
 
 from __future__ import annotations
@@ -22,10 +21,9 @@ from posecast.data.normalization import Normalizer, fit_normalizer
 from posecast.data.store import MotionStore
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
-from posecast.evaluation.report import load_run, save_run_result
+from posecast.evaluation.report import save_run_result
 from posecast.evaluation.runner import evaluate_forecaster
 from posecast.evaluation.samples import protocol_records
-from posecast.evaluation.tables import format_result
 from posecast.fileio import (
     atomic_write_text,
     check_writable,
@@ -80,11 +78,11 @@ def train_experiment(
             )
             if resume:
                 trainer.resume()
-                if info.is_main:
+                if info.is_main and progress:
                     _say_resume(trainer, run_dir)
             fit = trainer.fit()
             if test_fn is not None and info.is_main:
-                _test(trainer, forecaster, store, cfg, test_fn=test_fn, run_dir=Path(run_dir), show=progress)
+                _test(trainer, forecaster, store, cfg, test_fn=test_fn, run_dir=Path(run_dir))
             return fit
     except BaseException:
         if created and info.is_main:
@@ -103,19 +101,12 @@ def _say_resume(trainer: Trainer, run_dir) -> None:
     print(line, flush=True)
 
 
-def _test(trainer: Trainer, forecaster, store, cfg: ExperimentConfig, *, test_fn: TestFn, run_dir: Path, show: bool):
-    """Test the best weights into ``RUN/eval/<protocol>.json`` and print the table ``posecast score`` prints; a
-    resumed run that had finished already reads its result back instead of testing again."""
-    done = RunFolder(run_dir).eval(cfg.eval.protocol)
-    if trainer.resumed_finished and done.is_file():
-        result = load_run(done).result
-        heading = f"test result of {run_dir} (read back from {done})"
-    else:
-        result = test_fn(forecaster, store, cfg.eval.protocol)
-        save_run_result(run_dir, result, preset=cfg.name, seed=cfg.train.seed)
-        heading = f"test of the best weights of {run_dir} → {done}"
-    if show:
-        print(f"{heading}:\n{format_result(result)}", end="", flush=True)
+def _test(trainer: Trainer, forecaster, store, cfg: ExperimentConfig, *, test_fn: TestFn, run_dir: Path) -> None:
+    """Test the best weights into ``RUN/eval/<protocol>.json``; a resumed run that had finished already keeps
+    the result it has (``posecast train`` prints it)."""
+    if trainer.resumed_finished and RunFolder(run_dir).eval(cfg.eval.protocol).is_file():
+        return
+    save_run_result(run_dir, test_fn(forecaster, store, cfg.eval.protocol), preset=cfg.name, seed=cfg.train.seed)
 
 
 def _remove_empty_folders(run_dir: Path) -> None:
