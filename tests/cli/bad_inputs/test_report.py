@@ -47,6 +47,24 @@ FOREIGN = {
     "missing-keys": ('{"protocol": "amass-spl"}', "r.json", "no 'per_frame'"),
 }
 
+
+def _run_with_config(text: str):
+    """A run folder of the good result whose ``config.yaml`` holds ``text``."""
+
+    def setup(w, d):
+        write(d / "run" / "eval" / "amass-spl.json", w.result.read_text())
+        write(d / "run" / "config.yaml", text)
+
+    return setup
+
+
+#: run config text → (what the line names, the problem)
+CONFIGS = {
+    "config-not-yaml": ("a: [1, 2\n", "config.yaml", "not a readable run config"),
+    "config-list": ("- 1\n- 2\n", "config.yaml", "not a run config"),
+    "config-binary": (b"\xff\xfe\x00a", "config.yaml", "not a readable run config"),
+}
+
 CASES = [
     *folder_output_cases("report", lambda w, o: s("report", w.result, "--out", o)),
     *(
@@ -68,6 +86,22 @@ CASES = [
             setup=lambda w, d, t=text: write(d / "r.json", t),
         )
         for kind, (text, where, reason) in FOREIGN.items()
+    ),
+    *(
+        Case(f"report-{kind}", lambda w, d: s("report", d / "run"), where, reason, setup=_run_with_config(text))
+        for kind, (text, where, reason) in CONFIGS.items()
+    ),
+    Case("report-label-no-name", lambda w, d: s("report", w.result, "--label", w.result), "--label", "RUN=NAME"),
+    Case("report-label-other-run", lambda w, d: s("report", w.result, "--label", "x=y"), "--label", "not one of"),
+    Case(
+        "report-label-one-name-two-configs",
+        lambda w, d: s("report", d / "a", d / "b", "--label", f"{d / 'a'}=same", "--label", f"{d / 'b'}=same"),
+        "--label",
+        "configs differ",
+        setup=lambda w, d: [
+            (write(d / r / "eval" / "amass-spl.json", w.result.read_text()), write(d / r / "config.yaml", text))
+            for r, text in (("a", "train: {lr: 0.1}\n"), ("b", "train: {lr: 0.2}\n"))
+        ],
     ),
     Case("report-run-without-results", lambda w, d: s("report", folder(d / "run")), "run", "no evaluation result"),
     Case("report-missing", lambda w, d: s("report", d / "nothing.json"), "nothing.json", "no such run folder"),
