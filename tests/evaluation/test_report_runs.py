@@ -191,3 +191,10 @@ def test_euler_table_has_an_average_row_over_the_actions_every_run_scored(tmp_pa
         + ", ".join(a for a in H36M_ACTIONS if a not in ("walking", "eating"))
         + ")"
     )
+
+
+def test_runs_without_a_common_action_are_refused(tmp_path):
+    a = _h36m_3d_run(tmp_path / "a", ["walking"], 0)
+    b = _h36m_3d_run(tmp_path / "b", ["eating"], 1)
+    with pytest.raises(InputError, match="no action in common"):
+        comparison_table(group_runs([load_run(a), load_run(b)]), layout="3d")

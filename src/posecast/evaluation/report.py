@@ -317,6 +317,7 @@ def per_action_comparison(
     actions = [
         a for a in first["srnn_euler"] if all(a in r.result["srnn_euler"] for runs in groups.values() for r in runs)
     ]
+    _check_common(actions, groups)
     header = ["model", "action", *(str(m) for m in ms)]
     rows = []
     for label, runs in groups.items():
@@ -351,6 +352,7 @@ def mpjpe_comparison(
     """Rows (model, action) and (model, average) × the horizons: MPJPE in mm, mean ± std over seeds."""
     first = next(iter(groups.values()))[0].result
     actions = [a for a in first["actions"] if all(a in r.result["actions"] for runs in groups.values() for r in runs)]
+    _check_common(actions, groups)
     labels = dict(zip(protocol.report_ms, protocol.report_frames))
     frames = [labels[m] for m in ms if m in labels]
     header = ["model", "action", *(str(m) for m in ms if m in labels)]
@@ -388,6 +390,12 @@ def table_caption(protocol: str, header: list[str], rows: list[list]) -> str:
     skipped = [a for a in proto.actions if a not in covered]
     caption += f"; the average covers {len(covered)} of {len(proto.actions)} actions"
     return caption + (f" (skipped: {', '.join(skipped)})" if skipped else "")
+
+
+def _check_common(actions: list[str], groups: dict[str, list[RunResult]]) -> None:
+    if not actions:
+        paths = ", ".join(str(r.path) for runs in groups.values() for r in runs)
+        raise InputError(f"{paths}: the runs scored no action in common; nothing to compare or average")
 
 
 def write_report(
