@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import shutil
+
 import pytest
 
 from .kit import (
@@ -16,7 +18,22 @@ from .kit import (
     usage,
 )
 
+
+def _run_whose_eval_is_a_file(w, d):
+    """A copy of the good run whose ``eval`` is a file: its result cannot be written (found before the work)."""
+    shutil.copytree(w.run, d / "run")
+    shutil.rmtree(d / "run" / "eval", ignore_errors=True)
+    (d / "run" / "eval").write_text("not a folder\n")
+
+
 CASES = [
+    Case(
+        "evaluate-run-eval-not-a-folder",
+        lambda w, d: s("evaluate", d / "run", "--protocol", "amass-spl", "--data", w.store),
+        "eval",
+        "is a file, not a folder",
+        setup=_run_whose_eval_is_a_file,
+    ),
     *file_output_cases(
         "evaluate",
         lambda w, o: s("evaluate", w.ckpt, "--protocol", "amass-spl", "--data", w.store, "--json", o),
