@@ -70,6 +70,8 @@ class Dataset:
       left out of the store unless ``prepare --include`` names it (CMU: ``walking_extra``). Empty: all kept.
     - ``prepare(raw, *, out, splits, seed, progress, **options) -> PrepareReport``: a pipeline of its
       own, for files whose skeleton the store must record (BVH); None: the generic one.
+    - ``actions``: the benchmark's actions, all a per-action table's average should cover (H3.6M 15,
+      CMU 8; empty: no per-action benchmark).
     """
 
     name: str
@@ -86,6 +88,7 @@ class Dataset:
     actions: tuple[str, ...] = ()
     prepare: Callable | None = None
     description: str = ""
+    actions: tuple[str, ...] = ()
 
     def __post_init__(self):
         unknown = sorted(set(self.options) - set(PREPARE_OPTIONS))

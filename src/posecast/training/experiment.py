@@ -2,7 +2,8 @@
 
 ``train_experiment(cfg, run_dir=...)`` is what ``posecast train`` runs (also under ``torchrun``).
 After training, the best weights are tested with the config's protocol (``posecast.evaluation``)
-into ``RUN/eval/<protocol>.json``; ``test_fn`` replaces that test, ``evaluate=False`` skips it.
+into ``RUN/eval/<protocol>.json``; ``test_fn`` replaces that test, ``evaluate=False`` skips it. A resume
+says its step (with ``progress``); resuming a finished run keeps its test result instead of testing again.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from posecast.data.normalization import Normalizer, fit_normalizer
 from posecast.data.store import MotionStore
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
+from posecast.evaluation.report import save_run_result
 from posecast.evaluation.runner import evaluate_forecaster
 from posecast.evaluation.samples import protocol_records
 from posecast.fileio import (
@@ -28,7 +30,6 @@ from posecast.fileio import (
     clean_temp_files,
     exclusive_lock,
     load_torch_file,
-    write_json,
 )
 from posecast.forecaster import Forecaster
 from posecast.models import build_model
@@ -77,16 +78,35 @@ def train_experiment(
             )
             if resume:
                 trainer.resume()
-            result = trainer.fit()
+                if info.is_main and progress:
+                    _say_resume(trainer, run_dir)
+            fit = trainer.fit()
             if test_fn is not None and info.is_main:
-                _write_eval(test_fn(forecaster, store, cfg.eval.protocol), cfg, run_dir=Path(run_dir))
-            return result
+                _test(trainer, forecaster, store, cfg, test_fn=test_fn, run_dir=Path(run_dir))
+            return fit
     except BaseException:
         if created and info.is_main:
             _remove_empty_folders(Path(run_dir))  # a run that failed before writing anything leaves nothing
         raise
     finally:
         teardown_distributed()
+
+
+def _say_resume(trainer: Trainer, run_dir) -> None:
+    """``--resume`` says where it goes on (stdout, with the result: stderr's lines are the progress and errors)."""
+    if trainer.resumed_finished:
+        line = f"train: {run_dir} finished at step {trainer.step}; nothing to train"
+    else:
+        line = f"train: resuming {run_dir} at step {trainer.step} of {trainer.cfg.max_steps}"
+    print(line, flush=True)
+
+
+def _test(trainer: Trainer, forecaster, store, cfg: ExperimentConfig, *, test_fn: TestFn, run_dir: Path) -> None:
+    """Test the best weights into ``RUN/eval/<protocol>.json``; a resumed run that had finished already keeps
+    the result it has (``posecast train`` prints it)."""
+    if trainer.resumed_finished and RunFolder(run_dir).eval(cfg.eval.protocol).is_file():
+        return
+    save_run_result(run_dir, test_fn(forecaster, store, cfg.eval.protocol), preset=cfg.name, seed=cfg.train.seed)
 
 
 def _remove_empty_folders(run_dir: Path) -> None:
@@ -246,14 +266,13 @@ def _validate_fn(cfg: ExperimentConfig, store: MotionStore, forecaster: Forecast
         validator = make_validator(store, protocol=cfg.eval.protocol, frames=cfg.eval.validation_frames or None)
     except InputError as err:  # name the config key, not the CLI option the message may speak of
         raise InputError(f"eval.validation_frames={cfg.eval.validation_frames}: {err}") from None
-    return lambda model: validator(forecaster)
+
+    def validate(model) -> float:
+        return validator(forecaster)
+
+    validate.metric = validator.metric  # what the progress lines call the score
+    return validate
 
 
 def _write_config(cfg: ExperimentConfig, run_dir: Path) -> None:
     atomic_write_text(RunFolder(run_dir).config, cfg.to_yaml())
-
-
-def _write_eval(result: dict, cfg: ExperimentConfig, *, run_dir: Path) -> Path:
-    path = RunFolder(run_dir).eval(cfg.eval.protocol)
-    write_json(path, {**result, "run": str(run_dir), "preset": cfg.name, "seed": cfg.train.seed})
-    return path
