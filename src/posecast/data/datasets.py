@@ -66,12 +66,11 @@ class Dataset:
     - ``record(motion) -> dict``: fields of the store record (``name``, ``action``, ``subject``,
       ``subaction``); ``min_frames``: shorter sequences are dropped.
     - ``options``: the ``posecast prepare`` options it takes (names from ``PREPARE_OPTIONS``).
-    - ``actions``: the benchmark's actions; sequences of any other action (``Motion.meta["action"]``) are
-      left out of the store unless ``prepare --include`` names it (CMU: ``walking_extra``). Empty: all kept.
+    - ``actions``: the benchmark's actions (H3.6M 15, CMU 8), all a per-action table's average should
+      cover; sequences of any other action (``Motion.meta["action"]``) are left out of the store unless
+      ``prepare --include`` names it (CMU: ``walking_extra``). Empty: no per-action benchmark, all kept.
     - ``prepare(raw, *, out, splits, seed, progress, **options) -> PrepareReport``: a pipeline of its
       own, for files whose skeleton the store must record (BVH); None: the generic one.
-    - ``actions``: the benchmark's actions, all a per-action table's average should cover (H3.6M 15,
-      CMU 8; empty: no per-action benchmark).
     """
 
     name: str
@@ -88,7 +87,6 @@ class Dataset:
     actions: tuple[str, ...] = ()
     prepare: Callable | None = None
     description: str = ""
-    actions: tuple[str, ...] = ()
 
     def __post_init__(self):
         unknown = sorted(set(self.options) - set(PREPARE_OPTIONS))

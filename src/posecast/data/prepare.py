@@ -181,7 +181,7 @@ def prepare(
                 continue
             motion = entry.reader(path, **options)
             action = motion.meta.get("action")
-            if entry.actions and action not in entry.actions and action not in (include or ()):
+            if entry.actions and action is not None and action not in (*entry.actions, *(include or ())):
                 report.left_out[action] += 1
                 continue
             if motion.num_frames < entry.min_frames:

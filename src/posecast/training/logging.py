@@ -24,7 +24,7 @@ class RunLogger:
     ``RUN/tensorboard`` when ``torch.utils.tensorboard`` can be imported.
     """
 
-    def __init__(self, run_dir: Path, *, enabled: bool, progress: bool, total: int, metric: str = "validation score"):
+    def __init__(self, run_dir: Path, *, enabled: bool, progress: bool, total: int, metric: str = ""):
         self.run = RunFolder(run_dir)
         self.metric = metric
         self.path = self.run.log
@@ -71,7 +71,8 @@ class RunLogger:
         self._postfix["val"] = f"{score:.4g}"
         self._refresh()
         if self._lines:
-            line = f"train: step {step}: validation {self.metric}: {score:.4g} (best {best:.4g})"
+            named = f"{self.metric}: " if self.metric else ""
+            line = f"train: step {step}: validation {named}{score:.4g} (best {best:.4g})"
             print(line, file=sys.stderr, flush=True)
         self.event({"step": step, "validation": score, "best": best, "bad_rounds": bad_rounds})
         self._scalars(step, {"val/score": score})

@@ -91,7 +91,9 @@ CASES = [
         Case(f"report-{kind}", lambda w, d: s("report", d / "run"), where, reason, setup=_run_with_config(text))
         for kind, (text, where, reason) in CONFIGS.items()
     ),
-    Case("report-label-no-name", lambda w, d: s("report", w.result, "--label", w.result), "--label", "RUN=NAME"),
+    Case(
+        "report-label-no-name", lambda w, d: s("report", w.result, "--label", w.result), "--label", "expected RUN=NAME"
+    ),
     Case("report-label-other-run", lambda w, d: s("report", w.result, "--label", "x=y"), "--label", "not one of"),
     Case(
         "report-label-one-name-two-configs",

@@ -92,6 +92,5 @@ CMU = register_dataset(
         actions=CMU_ACTIONS,
         options=("include",),
         description="CMU mocap exp-map rows of Li et al., {train,test}/{action}/{action}_{n}.txt",
-        actions=CMU_ACTIONS,
     )
 )
