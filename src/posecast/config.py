@@ -74,7 +74,12 @@ def _merge_overrides(merged: DictConfig, overrides) -> DictConfig:
         if moved:  # a key of the flat layout of earlier versions
             where = ", ".join(f"model.{k}" for k in moved)
             raise InputError(f"override {item!r}: unknown key {key!r}; model options live beside their model: {where}")
-        merged = _merge(merged, OmegaConf.from_dotlist([item]), source=f"override {item!r}")
+        try:
+            update = OmegaConf.from_dotlist([item])
+        except Exception as err:  # yaml.YAMLError: the value is read as YAML (a tag, an unclosed bracket)
+            problem = str(err).splitlines()[0]
+            raise InputError(f"override {item!r}: bad value for {key!r}: not a plain YAML value ({problem})") from None
+        merged = _merge(merged, update, source=f"override {item!r}")
     return merged
 
 

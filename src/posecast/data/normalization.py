@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from posecast.data.features import feature_size, to_features
+from posecast.errors import InputError
 
 __all__ = ["NORMALIZATION_MODES", "VARIANCE_FLOOR", "Normalizer", "fit_normalizer"]
 
@@ -167,7 +168,10 @@ def fit_normalizer(
     skel = skeleton if skeleton is not None else store.skeleton_object()
     normalizer = Normalizer(mode)
     normalizer.reset(feature_size(skel, rep))
-    for record in store.sequences(split) if records is None else records:
+    records = store.sequences(split) if records is None else records
+    if not records:
+        raise InputError(f"{store.path}: the store has no {split} sequence to fit the normalizer on")
+    for record in records:
         poses = torch.from_numpy(np.array(store.poses(record)))  # (T, J, 3), copied out of the read-only map
         normalizer.update(to_features(poses[None], skel, rep))
     return normalizer.finalize()

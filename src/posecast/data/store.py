@@ -262,8 +262,9 @@ def _check_index(index: dict, where: Path) -> None:
             all(isinstance(v, int) and not isinstance(v, bool) for v in (start, length)),
             f"sequence {i} ({rec['name']}): start and length must be integers, got {start!r} and {length!r}",
         )
+        need(length >= 1, f"sequence {i} ({rec['name']}): an empty sequence (length {length}); a sequence needs frames")
         need(
-            start >= 0 and length >= 1 and start + length <= frames,
+            start >= 0 and start + length <= frames,
             f"sequence {i} ({rec['name']}): frames {start}..{start + length} "
             f"lie outside the {frames} frames of poses.npy",
         )

@@ -54,6 +54,11 @@ class MotionModel(nn.Module):
         self.joint_size = REPRESENTATIONS[rep]
         self.feature_size = self.num_joints * self.joint_size
 
+    @classmethod
+    def check_config(cls, options, *, seed_frames: int) -> None:
+        """Refuse, before a run writes anything, a config this model cannot work with (``InputError`` naming
+        the key); ``options``: the model's options (``model.<name>``), ``seed_frames``: ``data.seed_frames``."""
+
     def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:
         """Training pass: seed ``(B, Ts, N)``, target ``(B, Tt, N)`` → predictions and what they must match."""
         raise NotImplementedError

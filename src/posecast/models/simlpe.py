@@ -138,6 +138,14 @@ class SiMLPe(MotionModel):
         self.head = build_head(head, context_size=channels, skeleton=skeleton, rep=rep)
         self._start_as_identity()
 
+    @classmethod
+    def check_config(cls, options: SiMLPeConfig, *, seed_frames: int) -> None:
+        if seed_frames < options.frames:
+            raise InputError(
+                f"data.seed_frames={seed_frames}: siMLPe reads the last model.simlpe.frames={options.frames} "
+                f"seed frames; give data.seed_frames >= {options.frames} (or a smaller model.simlpe.frames)"
+            )
+
     def _start_as_identity(self) -> None:
         with torch.no_grad():
             if isinstance(self.head, SPLHead):

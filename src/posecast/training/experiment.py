@@ -31,7 +31,7 @@ from posecast.fileio import (
     write_json,
 )
 from posecast.forecaster import Forecaster
-from posecast.models import build_model
+from posecast.models import build_model, model_entry
 from posecast.runs import RunFolder
 from posecast.training.batches import TrainBatches
 from posecast.training.config import ExperimentConfig
@@ -139,6 +139,7 @@ def build_trainer(
     run_dir, device = Path(run_dir), torch.device(device)
     if not cfg.data.store:
         raise InputError("no data store: set data.store (the CLI's --data) to a folder made by `posecast prepare`")
+    _check_config(cfg)
     store = MotionStore.open(cfg.data.store)
     _check_store(cfg, store)
     skeleton = store.skeleton_object()  # a preset, or the skeleton a BVH store records
@@ -176,6 +177,17 @@ def build_trainer(
     return trainer, forecaster, store
 
 
+def _check_config(cfg: ExperimentConfig) -> None:
+    """Fail before the run writes anything when the config cannot work (the model's and the protocol's needs)."""
+    protocol = get_protocol(cfg.eval.protocol)
+    if cfg.data.representation == "xyz" and protocol.family.representation != "xyz":
+        raise InputError(
+            f"data.representation=xyz: a positions model cannot be scored with the rotation protocol "
+            f"{protocol.name} (eval.protocol); choose a positions protocol or a rotation representation"
+        )
+    model_entry(cfg.model.backbone).cls.check_config(cfg.model.options, seed_frames=cfg.data.seed_frames)
+
+
 def _check_store(cfg: ExperimentConfig, store: MotionStore) -> None:
     """Fail before training, not after it, when the store does not fit the config."""
     if store.dataset != cfg.data.dataset:
@@ -199,13 +211,11 @@ def _normalizer(cfg: ExperimentConfig, store: MotionStore, *, run_dir: Path, res
             return Normalizer.from_state_dict(ckpt["forecaster"]["normalizer"])
         except (KeyError, TypeError, ValueError) as err:
             raise InputError(f"{last}: damaged checkpoint (no usable normalizer: {type(err).__name__} {err})") from None
-    records = protocol_records(store, cfg.eval.protocol, "train")
+    records = _training_records(cfg, store)
     return fit_normalizer(store, rep=cfg.data.representation, mode=cfg.data.normalization, records=records)
 
 
-def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer, dist: DistInfo):
-    d = cfg.data
-    # The protocol picks the training sequences: H3.6M 3D trains on subjects 1, 6, 7, 8, 9 (SPEC §7).
+def _training_records(cfg: ExperimentConfig, store: MotionStore) -> list:
     records = protocol_records(store, cfg.eval.protocol, "train")
     if not records:
         subjects = get_protocol(cfg.eval.protocol).split_subjects("train")
@@ -213,6 +223,13 @@ def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer,
             f"{store.path}: the store has no training sequences"
             + (f" of subjects {list(subjects)}" if subjects else "")
         )
+    return records
+
+
+def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer, dist: DistInfo):
+    d = cfg.data
+    # The protocol picks the training sequences: H3.6M 3D trains on subjects 1, 6, 7, 8, 9 (SPEC §7).
+    records = _training_records(cfg, store)
     window = d.seed_frames + d.target_frames
     try:
         sampler = WindowSampler(

@@ -433,6 +433,8 @@ def damaged_store(kind: str) -> Callable:
             index["sequences"][-1]["length"] += 1000
         elif kind == "unknown-field":
             index["sequences"][0]["colour"] = "red"
+        elif kind == "empty-sequence":
+            index["sequences"][0]["length"] = 0
         elif kind == "fps-string":
             index["fps"] = "sixty"
         elif kind == "records-not-objects":
@@ -465,6 +467,7 @@ STORE_DAMAGE = {
     "start-string": ("index.json", "start and length must be integers"),
     "negative-start": ("index.json", "lie outside"),
     "beyond-end": ("index.json", "lie outside"),
+    "empty-sequence": ("index.json", "an empty sequence"),
     "unknown-field": ("colour", "unknown fields"),
     "fps-string": ("'fps'", "wrong type"),
     "records-not-objects": ("sequence 0", "not an object"),

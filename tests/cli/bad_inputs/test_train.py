@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 
 import pytest
@@ -111,7 +112,19 @@ OVERRIDES = {
     "data.representation=euler": ("representation", "expected one of"),
     "data.seed_frames=5000": ("store", "no training sequence has the 5010 frames"),
     "eval.protocol=h36m-srnn": ("protocol", "scores 'h36m'"),
+    "name=!!python/object/apply:os.system [touch pwned]": ("'name'", "not a plain YAML value"),
+    "data.representation=xyz": ("data.representation=xyz", "rotation protocol amass-spl"),
 }
+
+
+def _no_training_sequence(w, d):
+    """A copy of the good store whose training sequences all moved to the test split."""
+    shutil.copytree(w.store, d / "store")
+    index = json.loads((d / "store" / "index.json").read_text())
+    for record in index["sequences"]:
+        record["split"] = "test" if record["split"] == "train" else record["split"]
+    (d / "store" / "index.json").write_text(json.dumps(index))
+
 
 #: config text → (what the line names, the problem)
 YAMLS = {
@@ -204,6 +217,21 @@ CASES = [
                 "finds no CUDA device",
             )
         ]
+    ),
+    Case(
+        "train-simlpe-seed-shorter-than-its-frames",
+        lambda w, d: _train(
+            "model.backbone=simlpe", "model.head=dense", "data.seed_frames=10", "--data", w.store, "--out", d / "run"
+        ),
+        "data.seed_frames=10",
+        "give data.seed_frames >= 50",
+    ),
+    Case(
+        "train-store-no-training-sequence",
+        lambda w, d: _train("--data", d / "store", "--out", d / "run", "--no-progress"),
+        "store",
+        "no training sequences",
+        setup=_no_training_sequence,
     ),
     Case(
         "train-resume-with-bad-override",
