@@ -7,7 +7,7 @@ from pathlib import Path
 from posecast.config import apply_overrides, config_from_dict, load_config
 from posecast.data.datasets import get_dataset, list_datasets
 from posecast.data.prepare import prepare
-from posecast.errors import InputError
+from posecast.errors import InputError, unknown_name
 from posecast.evaluation.clips import export_clip, load_clip, render_clip
 from posecast.evaluation.runner import baseline_forecaster, evaluate_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
@@ -132,7 +132,7 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     from posecast.models.simlpe import load_released
 
     if kind not in IMPORTS:
-        raise InputError(f"unknown import {kind!r}; expected one of {', '.join(IMPORTS)}")
+        raise unknown_name("import", kind, IMPORTS)
     checkpoint, out = Path(checkpoint), Path(out)
     run = RunFolder(out)
     if run.best.exists():

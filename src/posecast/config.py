@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from posecast.errors import InputError
+from posecast.errors import InputError, unknown_name
 
 if TYPE_CHECKING:  # imported where used: listing presets needs no torch
     from posecast.training.config import ExperimentConfig
@@ -40,7 +40,8 @@ def preset_path(name: str) -> Path:
     """The YAML file of preset ``name`` (``"amass/rnn-spl"``)."""
     path = Path(str(resources.files("posecast.configs").joinpath(f"{name}.yaml")))
     if not path.is_file():
-        raise InputError(f"unknown preset {name!r}; `posecast list presets` shows the {len(list_presets())} presets")
+        presets = list_presets()
+        raise unknown_name("preset", name, presets, listing=f"`posecast list presets` shows the {len(presets)} presets")
     return path
 
 

@@ -1,10 +1,11 @@
 """The one error type for bad input: the CLI prints its message on one line and exits with code 2."""
 
+import difflib
 import os
 import sys
 import warnings
 
-__all__ = ["InputError", "warn", "require_file"]
+__all__ = ["InputError", "warn", "require_file", "did_you_mean", "unknown_name"]
 
 
 class InputError(ValueError):
@@ -31,3 +32,19 @@ def require_file(path) -> None:
         raise InputError(f"{path}: a folder, not a file")
     if not os.path.isfile(path):
         raise InputError(f"{path}: file not found")
+
+
+def did_you_mean(name, known) -> str:
+    """`` (did you mean 'y'?)`` with the name of ``known`` closest to ``name`` (``difflib``), else ``""``."""
+    close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def unknown_name(kind: str, name, known, *, listing: str | None = None) -> InputError:
+    """The error of every registry for a name it lacks: ``unknown <kind> 'x' (did you mean 'y'?); <listing>``.
+
+    ``known``: the registered names; ``listing`` replaces the default "expected one of a, b, c" (for long lists).
+    """
+    known = [str(k) for k in known]
+    listing = listing or f"expected one of {', '.join(known)}"
+    return InputError(f"unknown {kind} {name!r}{did_you_mean(name, known)}; {listing}")

@@ -12,7 +12,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 from posecast.data.motion import Motion
-from posecast.errors import InputError
+from posecast.errors import InputError, unknown_name
 
 __all__ = [
     "Dataset",
@@ -139,7 +139,7 @@ def get_dataset(name: str) -> Dataset:
     """The entry of ``name``; an unknown name is an :class:`InputError` listing the known ones."""
     datasets = _builtin()
     if name not in datasets:
-        raise InputError(f"unknown dataset {name!r}; expected one of {', '.join(sorted(datasets))}")
+        raise unknown_name("dataset", name, sorted(datasets))
     return datasets[name]
 
 

@@ -14,7 +14,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from posecast.errors import InputError
+from posecast.errors import unknown_name
 
 if TYPE_CHECKING:
     from posecast.evaluation.families import MetricFamily, Table
@@ -169,7 +169,7 @@ def get_protocol(name: str | Protocol) -> Protocol:
     try:
         return PROTOCOLS[name]
     except (KeyError, TypeError):
-        raise InputError(f"unknown protocol {name!r}; expected one of {', '.join(PROTOCOLS)}") from None
+        raise unknown_name("protocol", name, PROTOCOLS) from None
 
 
 _AMASS = dict(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Generic, TypeVar
 
-from posecast.errors import InputError
+from posecast.errors import unknown_name
 
 __all__ = ["Catalog"]
 
@@ -42,4 +42,4 @@ class Catalog(Generic[E]):
         try:
             return self._entries[name]
         except KeyError:
-            raise InputError(f"unknown {self.kind} {name!r}; expected one of {self.names()}") from None
+            raise unknown_name(self.kind, name, self.names()) from None

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TypeVar
 
-from posecast.errors import InputError
+from posecast.errors import InputError, unknown_name
 from posecast.models.base import MotionModel
 from posecast.models.catalog import Catalog
 from posecast.models.heads.registry import HeadSpec, list_heads
@@ -96,7 +96,7 @@ def baseline_model(name: str) -> str:
     for entry in _MODELS.values():
         if entry.baseline and entry.baseline_name == name:
             return entry.name
-    raise InputError(f"unknown baseline {name!r}; expected one of {', '.join(list_baselines())}")
+    raise unknown_name("baseline", name, list_baselines())
 
 
 def build_model(cfg, *, skeleton: Skeleton | str, rep: str) -> MotionModel:

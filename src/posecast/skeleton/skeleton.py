@@ -12,7 +12,7 @@ from importlib import resources
 import numpy as np
 import torch
 
-from posecast.errors import InputError
+from posecast.errors import InputError, unknown_name
 from posecast.rotations import REPRESENTATION_SIZES
 from posecast.skeleton.sides import joint_sides, mirror_joints
 
@@ -294,7 +294,7 @@ SKELETON_NAMES: Sequence[str] = _PresetNames()
 def get_skeleton(name: str) -> Skeleton:
     """A preset skeleton of :data:`SKELETON_NAMES` (read from the package on first use)."""
     if name not in _presets():
-        raise InputError(f"unknown skeleton {name!r}; expected one of {list(SKELETON_NAMES)}")
+        raise unknown_name("skeleton", name, SKELETON_NAMES)
     return _presets()[name]
 
 

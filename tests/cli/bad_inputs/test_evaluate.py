@@ -50,6 +50,11 @@ CASES = [
         "evaluate",
         {
             "protocol": (["evaluate", "CKPT", "--protocol", "nope", "--data", "STORE"], "nope", "unknown protocol"),
+            "protocol-near-miss": (
+                ["evaluate", "CKPT", "--protocol", "amass-spll", "--data", "STORE"],
+                "amass-spll",
+                "did you mean 'amass-spl'?",
+            ),
             "data-missing": (
                 ["evaluate", "CKPT", "--protocol", "amass-spl", "--data", "MISSING"],
                 "missing",

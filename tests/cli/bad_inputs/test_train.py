@@ -262,6 +262,12 @@ CASES = [
         "amass/nothing",
         "unknown preset",
     ),
+    Case(
+        "train-unknown-preset-near-miss",
+        lambda w, d: s("train", "synthetic/rnn-spll", "--data", w.store, "--out", d / "run"),
+        "synthetic/rnn-spll",
+        "did you mean 'synthetic/rnn-spl'?",
+    ),
     *usage(
         "train",
         {
