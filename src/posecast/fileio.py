@@ -32,6 +32,7 @@ __all__ = [
     "current_umask",
     "exclusive_lock",
     "load_npz",
+    "npz_problem",
     "load_torch_file",
     "os_reason",
     "save_torch_file",
@@ -134,7 +135,14 @@ def atomic_write_text(path: str | Path, text: str) -> None:
 
 
 def write_json(path: str | Path, obj) -> None:
-    atomic_write_text(path, json.dumps(obj, indent=1) + "\n")
+    """``obj`` as JSON, atomically; NaN and infinity are refused (they are no JSON: ``Infinity`` breaks readers)."""
+    try:
+        text = json.dumps(obj, indent=1, allow_nan=False)
+    except ValueError as err:
+        raise InputError(
+            f"{path}: not written: the result holds NaN or infinite numbers ({_first_line(err)})"
+        ) from None
+    atomic_write_text(path, text + "\n")
 
 
 def check_writable(path: str | Path, *, folder: bool = False, what: str = "output") -> Path:
@@ -305,6 +313,16 @@ def _first_line(err: BaseException) -> str:
     return text.splitlines()[0][:200] if text else type(err).__name__
 
 
+def npz_problem(err: BaseException) -> str:
+    """What ``np.load(..., allow_pickle=False)``'s failure means, in posecast's words (not numpy's pickle hint)."""
+    text = str(err)
+    if isinstance(err, ValueError) and "Object arrays cannot be loaded" in text:
+        return "it holds pickled Python objects, which posecast never loads (save plain number arrays)"
+    if isinstance(err, ValueError) and "pickled" in text:  # neither a zip nor an .npy header: numpy guesses pickle
+        return "neither a zip of arrays nor an .npy array"
+    return _first_line(err)
+
+
 def load_npz(path: str | Path) -> dict[str, np.ndarray]:
     """All arrays of an ``.npz`` file; a missing or unreadable file is an :class:`InputError`."""
     path = Path(path)
@@ -320,4 +338,4 @@ def load_npz(path: str | Path) -> dict[str, np.ndarray]:
     except InputError:
         raise
     except Exception as err:  # noqa: BLE001 — BadZipFile, EOFError, OSError, ValueError (object arrays): the file's fault
-        raise InputError(f"{path}: not a readable .npz file ({_first_line(err)})") from None
+        raise InputError(f"{path}: not a readable .npz file ({npz_problem(err)})") from None

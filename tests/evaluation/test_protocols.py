@@ -224,7 +224,7 @@ def test_score_3d_json_shapes_units_and_bad_input(tmp_path, capsys):
     )
     assert "average" in capsys.readouterr().out and json.loads((tmp_path / "o.json").read_text())["unit"] == "mm"
     bad = {
-        "metres": (pred / 1000, target / 1000, "looks like metres"),
+        "metres": (pred / 1000, target / 1000, "it looks like metres"),
         "nan": (np.where(pred > 500, np.nan, pred), target, "NaN"),
         "joints": (pred[:, :, :20], target, "shape"),
         "frames": (pred[:, :24], target, "differ"),

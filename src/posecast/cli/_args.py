@@ -55,6 +55,13 @@ def positive_float(text: str) -> float:
     return value
 
 
+def port_number(text: str) -> int:
+    value = _number(text, int)
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"must lie in 0..65535 (0: any free port), got {value}")
+    return value
+
+
 def add_up_option(p: argparse.ArgumentParser, *, help: str) -> None:
     p.add_argument("--up", default="auto", choices=UP_CHOICES, help=help)
 

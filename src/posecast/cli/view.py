@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.cli._args import add_up_option, options
+from posecast.cli._args import add_up_option, options, port_number, positive_float
 from posecast.cli._help import motion_file_help
 from posecast.models import list_baselines
 from posecast.rotations import REPRESENTATION_SIZES
@@ -45,18 +45,26 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--rep", default=None, choices=tuple(REPRESENTATION_SIZES), help="representation (default: inferred)"
     )
-    p.add_argument("--fps", type=float, default=None, help="frame rate of predictions files (default: the protocol's)")
+    p.add_argument(
+        "--fps", type=positive_float, default=None, help="frame rate of predictions files (default: the protocol's)"
+    )
     add_up_option(p, help="data axis that points up, for files (default: from the root)")
     p.add_argument("--title", default=None, help="page title")
     p.add_argument(
         "--serve", action="store_true", help="also serve the page on localhost and open a browser (Ctrl-C stops)"
     )
+    p.add_argument(
+        "--port", type=port_number, default=None, metavar="N", help="port of --serve (default 0: any free one)"
+    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from posecast.errors import InputError
     from posecast.evaluation.viewer import view
 
-    names = ("out", "serve", "title", "data", "protocol", "skeleton", "rep", "fps", "windows", "up")
+    if args.port is not None and not args.serve:
+        raise InputError(f"--port {args.port}: only --serve uses a port; add --serve or leave --port out")
+    names = ("out", "serve", "port", "title", "data", "protocol", "skeleton", "rep", "fps", "windows", "up")
     view(args.sources, baselines=args.baseline, **options(args, *names))
     return 0

@@ -30,6 +30,9 @@ __all__ = [
 #: largest |RᵀR − I| of a rotation matrix given as ground truth (a network's raw output need not be one).
 ROTATION_TOLERANCE = 1e-3
 _ZERO_QUATERNION = 1e-6
+#: median rotation angle (radians) above which exp-map rows are no angles (joint positions in mm are hundreds)
+_EXPMAP_MEDIAN_LIMIT = 2 * np.pi
+_UNIT_SAMPLE = 1 << 20  # exp-maps the median is taken over (spread over the array)
 
 
 def raw_row_size(skeleton: Skeleton) -> int:
@@ -95,6 +98,8 @@ def rows_to_rotations(
         joints = rows_to_expmap_joints(x, skeleton=skeleton, name=name)
     else:
         joints = x.unflatten(-1, (-1, REPRESENTATION_SIZES[rep]))  # (..., K or J, D)
+    if rep == "expmap":
+        _check_angles(joints, name)
     if rep == "quat":
         norms = joints.norm(dim=-1, keepdim=True)
         if bool((norms < _ZERO_QUATERNION).any()):
@@ -104,6 +109,18 @@ def rows_to_rotations(
     if truth and rep == "rotmat":  # quaternions and exp-maps are rotations by construction
         check_rotations(rot, name)
     return rot
+
+
+def _check_angles(joints: torch.Tensor, name: str) -> None:
+    """Exp-maps are angles of a few radians: rows of positions in mm read as exp-maps would score as rotations."""
+    flat = joints.reshape(-1, 3)
+    angles = flat[:: max(1, flat.shape[0] // _UNIT_SAMPLE)].norm(dim=-1)
+    median = float(angles.median()) if angles.numel() else 0.0
+    if median > _EXPMAP_MEDIAN_LIMIT:
+        raise InputError(
+            f"{name}: its exp-maps turn by {median:.3g} radians (median), not a rotation's few; "
+            "these look like joint positions (mm), which a positions (3D) protocol scores"
+        )
 
 
 def _numbers(x, name: str) -> np.ndarray:

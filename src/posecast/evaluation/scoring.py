@@ -19,7 +19,11 @@ from posecast.skeleton import Skeleton, get_skeleton
 
 __all__ = ["score", "parse_rotations", "to_positions", "score_rotations", "score_positions"]
 
-_METRES_LIMIT = 10.0  # a body's joints lie metres apart: in mm some |x| is far above 10
+#: the data's bones over the skeleton's in mm (median): people differ in size, units by 10× and 1000× (cm, m);
+#: far above: no unit (data of no body at all, such as 1e200)
+_BONE_SCALE_RANGE = (0.5, 20.0)
+_UNIT_GUESSES = ((0.03, "metres", 1000), (0.3, "centimetres", 10))  # (largest scale, unit, factor to mm)
+_SCALE_WINDOWS = 256  # windows the unit is judged on (spread over the set): the median needs no more
 
 
 def score_rotations(
@@ -121,12 +125,45 @@ def to_positions(x, *, skeleton: Skeleton, name: str = "array") -> torch.Tensor:
         )
     if not torch.isfinite(x).all():
         raise InputError(f"{name} holds NaN or Inf values")
-    if x.numel() and float(x.abs().max()) < _METRES_LIMIT:
-        raise InputError(
-            f"{name} looks like metres (largest |x| = {float(x.abs().max()):.3g}); "
-            "the 3D protocols take millimetres (× 1000)"
-        )
+    if x.numel():
+        _check_millimetres(x, skeleton=skeleton, name=name)
     return x
+
+
+def _bone_scale(x: torch.Tensor, skeleton: Skeleton) -> float:
+    """The median, over windows, frames and bones, of a joint's distance to its parent in ``x`` (N, T, P or J, 3)
+    over the same distance of the skeleton's rest pose in mm: 1 for millimetres, 0.1 for cm, 0.001 for metres."""
+    full = x.shape[-2] == skeleton.num_joints
+    joints = list(range(skeleton.num_joints)) if full else list(skeleton.position_joints)
+    parents = skeleton.parents if full else skeleton.position_parents
+    rest = skeleton.positions_mm(torch.eye(3, dtype=torch.float64).expand(skeleton.num_joints, 3, 3))[joints]
+    child = [k for k, p in enumerate(parents) if p >= 0]
+    parent = [parents[k] for k in child]
+    reference = (rest[child] - rest[parent]).norm(dim=-1)
+    keep = reference > 1.0  # twins (coinciding joints) have no bone between them
+    if not bool(keep.any()):
+        return 1.0
+    sample = x[:: max(1, x.shape[0] // _SCALE_WINDOWS)]
+    lengths = (sample[..., child, :] - sample[..., parent, :]).norm(dim=-1)[..., keep]  # (n, T, bones)
+    return float((lengths / reference[keep]).median())
+
+
+def _check_millimetres(x: torch.Tensor, *, skeleton: Skeleton, name: str) -> None:
+    """Judge the unit by the bones' lengths, not by the largest value (one outlier in metres passes that)."""
+    scale = _bone_scale(x, skeleton)
+    low, high = _BONE_SCALE_RANGE
+    if low <= scale <= high:
+        return
+    unit, factor = next(((u, f) for limit, u, f in _UNIT_GUESSES if scale < limit), (None, None))
+    guess = (
+        f"it looks like {unit}; the 3D protocols take millimetres (× {factor})"
+        if unit
+        else "no body is that large; the 3D protocols take millimetres of this skeleton"
+    )
+    raise InputError(
+        f"{name}: its bones are {scale:.3g} × the {skeleton.name} skeleton's in mm (median joint-to-parent "
+        f"distance); {guess}"
+    )
 
 
 def score_positions(

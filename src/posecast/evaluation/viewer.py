@@ -8,6 +8,7 @@ by :func:`posecast.viz.view.files_view_set` through :mod:`posecast.viz.inputs`.
 from __future__ import annotations
 
 import dataclasses
+import math
 import threading
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -23,6 +24,7 @@ from posecast.runs import RunFolder
 from posecast.viz.view import (
     ViewSet,
     ViewWindow,
+    bind_view_server,
     files_view_set,
     serve_view,
     view_url,
@@ -209,22 +211,30 @@ def view(
     *,
     out: str | Path = "view.html",
     serve: bool = False,
+    port: int = 0,
     title: str | None = None,
     echo: Callable[[str], None] = print,
     **options,
 ) -> Path:
     """Write the page of ``sources`` to ``out`` (options as :func:`collect_view`);
-    ``serve``: serve it on localhost until interrupted.
+    ``serve``: serve it on localhost (``port``; 0: any free one) until interrupted.
     """
     out = Path(out)
-    if options.get("fps") is not None and not options["fps"] > 0:
-        raise InputError(f"--fps must be positive, got {options['fps']}")
+    fps = options.get("fps")
+    if fps is not None and not (math.isfinite(fps) and fps > 0):
+        raise InputError(f"--fps {fps}: the frame rate must be a positive finite number")
     if out.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"{out}: the view is an HTML page; give --out a .html name")  # before any prediction runs
-    path = write_view(out, collect_view(sources, **options), title=title)
+    server = bind_view_server(out, port=port or 0) if serve else None  # a busy port: refused before the work
+    try:
+        path = write_view(out, collect_view(sources, **options), title=title)
+    except BaseException:
+        if server is not None:
+            server.server_close()
+        raise
     echo(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
-    if serve:
-        server = serve_view(path)
+    if server is not None:
+        server = serve_view(path, server=server)
         echo(f"serving {view_url(server, path)} (Ctrl-C stops)")
         try:
             threading.Event().wait()  # the server runs in its own thread; this one waits for Ctrl-C

@@ -23,6 +23,7 @@ from posecast.data.formats.bvh import BvhMotion
 from posecast.data.motion import Motion
 from posecast.data.rows import rows_to_rotations
 from posecast.errors import InputError, require_file
+from posecast.fileio import npz_problem
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
 
@@ -69,7 +70,7 @@ def _npz_keys(path: Path) -> list[str]:
         with np.load(path, allow_pickle=False) as archive:
             return list(archive.files)
     except Exception as err:  # BadZipFile, OSError, ValueError
-        raise InputError(f"{path}: cannot read npz archive: {err}") from None
+        raise InputError(f"{path}: cannot read npz archive: {npz_problem(err)}") from None
 
 
 def _text_columns(path: Path) -> int:
@@ -121,7 +122,7 @@ def _npz_columns(path: Path) -> dict[str, int | None]:
         with np.load(path, allow_pickle=False) as archive:
             shapes = {key: archive[key].shape for key in archive.files}
     except Exception as err:  # BadZipFile, OSError, ValueError (pickled content)
-        raise InputError(f"{path}: cannot read npz archive: {err}") from None
+        raise InputError(f"{path}: cannot read npz archive: {npz_problem(err)}") from None
     return {key: shape[1] if len(shape) == 2 else None for key, shape in shapes.items()}
 
 
@@ -188,7 +189,7 @@ def prediction_clip(
         with np.load(path, allow_pickle=False) as archive:
             arrays = {k: np.asarray(archive[k]) for k in ("pred", "target", "seed") if k in archive.files}
     except Exception as err:
-        raise InputError(f"{path}: cannot read npz archive: {err}") from None
+        raise InputError(f"{path}: cannot read npz archive: {npz_problem(err)}") from None
     if "pred" not in arrays:
         raise InputError(f"{path}: no 'pred' array (the 'posecast score' layout has pred and target)")
     for name, arr in arrays.items():

@@ -44,6 +44,7 @@ __all__ = [
     "page_data",
     "build_page",
     "write_view",
+    "bind_view_server",
     "serve_view",
     "view_url",
     "POSITIONAL_METRIC",
@@ -324,7 +325,8 @@ def _data_url(source: str) -> str:
 
 def _script_json(obj) -> str:
     # "<" escaped so that no string (a file name) can close the <script> element
-    return json.dumps(obj, separators=(",", ":")).replace("<", "\\u003c")
+    # allow_nan=False: Infinity and NaN are no JSON a browser parses (the inputs are checked before this)
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c")
 
 
 def build_page(view: ViewSet, *, title: str | None = None) -> str:
@@ -364,8 +366,23 @@ def write_view(path: str | Path, view: ViewSet, *, title: str | None = None) -> 
     return path
 
 
-def serve_view(path: str | Path, *, port: int = 0, open_browser: bool = True) -> http.server.ThreadingHTTPServer:
-    """Serve the page ``path`` on 127.0.0.1 (``port`` 0: any free one) in a background thread; open it.
+def bind_view_server(path: str | Path, *, port: int = 0) -> http.server.ThreadingHTTPServer:
+    """A server of the page ``path`` (which may not exist yet) bound to 127.0.0.1:``port``, not yet serving:
+    bound before the page is built, so that a busy port is refused before any work."""
+    try:
+        return _QuietServer(("127.0.0.1", port), functools.partial(_PageHandler, page=Path(path).resolve()))
+    except OSError as err:
+        raise InputError(
+            f"--port {port}: cannot serve on 127.0.0.1:{port} ({err.strerror or err}); "
+            "choose another --port (0: any free one)"
+        ) from None
+
+
+def serve_view(
+    path: str | Path, *, port: int = 0, open_browser: bool = True, server: http.server.ThreadingHTTPServer | None = None
+) -> http.server.ThreadingHTTPServer:
+    """Serve the page ``path`` on 127.0.0.1 (``port`` 0: any free one; or on ``server`` of
+    :func:`bind_view_server`) in a background thread; open it.
 
     Returns the server; call ``shutdown()`` to stop it. Only localhost can reach it, and only the
     page itself is served (nothing else of its folder).
@@ -373,7 +390,7 @@ def serve_view(path: str | Path, *, port: int = 0, open_browser: bool = True) ->
     path = Path(path).resolve()
     if not path.is_file():
         raise InputError(f"{path}: no such view file")
-    server = _QuietServer(("127.0.0.1", port), functools.partial(_PageHandler, page=path))
+    server = server or bind_view_server(path, port=port)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     if open_browser and os.environ.get("POSECAST_NO_BROWSER") is None:
         webbrowser.open(view_url(server, path))

@@ -332,7 +332,7 @@ AMASS_DAMAGE = {
     "betas-string": ({"betas": np.array(["tall", "thin"])}, "betas", "expected numbers"),
     "poses-string": ({"poses": np.full((400, 156), "0")}, "poses", "expected numbers"),
     "poses-integer": ({"poses": np.zeros((400, 156), np.int64)}, "poses", "expected floating-point"),
-    "poses-object": ({"poses": np.array([np.zeros(3), None], dtype=object)}, "bad_poses.npz", "cannot read npz"),
+    "poses-object": ({"poses": np.array([np.zeros(3), None], dtype=object)}, "bad_poses.npz", "pickled Python objects"),
     "poses-nan": ({"poses": np.full((400, 156), np.nan)}, "bad_poses.npz", "non-finite values"),
     "poses-1d": ({"poses": np.zeros(156)}, "poses", "must be a (T, C) table"),
     "trans-string": ({"trans": np.full((400, 3), "a")}, "trans", "expected numbers"),

@@ -16,7 +16,45 @@ from .kit import (
     rotmats,
     s,
     usage,
+    write,
 )
+
+
+def _h36m_positions(n: int = 4, t: int = 10) -> np.ndarray:
+    """``(n, t, 96)`` positions in mm of the H3.6M skeleton in random poses (all 32 joints)."""
+    import torch
+
+    from posecast.rotations import expmap_to_rotmat
+    from posecast.skeleton import get_skeleton
+
+    rng = np.random.default_rng(0)
+    rot = expmap_to_rotmat(torch.as_tensor(rng.normal(scale=0.3, size=(n, t, 32, 3))))
+    return get_skeleton("h36m").positions_mm(rot).reshape(n, t, 96).numpy()
+
+
+def _positions_file(change):
+    """A predictions file of H3.6M positions whose pred and target ``change(mm)`` spoils."""
+
+    def setup(w, d):
+        mm = _h36m_positions()
+        np.savez(d / "bad.npz", pred=change(mm + 3.0), target=change(mm))
+
+    return setup
+
+
+def _metres_with_an_outlier(mm):
+    metres = mm / 1000
+    metres[0, 0, 3] = 50.0  # one value far above any body's metres: the largest |x| alone passes for mm
+    return metres
+
+
+#: kind → (protocol, change of the mm positions, what the line names, the problem)
+POSITIONS_DAMAGE = {
+    "as-expmaps": ("h36m-srnn", lambda mm: mm, "pred", "look like joint positions (mm)"),
+    "centimetres": ("h36m-3d-8", lambda mm: mm / 10, "pred", "it looks like centimetres"),
+    "metres-with-an-outlier": ("h36m-3d-8", _metres_with_an_outlier, "pred", "it looks like metres"),
+    "huge": ("h36m-3d-8", lambda mm: mm * 1e200, "pred", "no body is that large"),
+}
 
 
 def _score(w, d, predictions):
@@ -56,6 +94,23 @@ CASES = [
         setup=lambda w, d: np.savez(
             d / "bad.npz", pred=rotmats(2, 6), target=rotmats(2, 6), actions=np.array([1.5, 2.5])
         ),
+    ),
+    *(
+        Case(
+            f"score-positions-{kind}",
+            lambda w, d, p=protocol: s("score", "--protocol", p, "--pred", d / "bad.npz", "--json", d / "o.json"),
+            where,
+            reason,
+            setup=_positions_file(change),
+        )
+        for kind, (protocol, change, where, reason) in POSITIONS_DAMAGE.items()
+    ),
+    Case(
+        "score-predictions-json",
+        lambda w, d: s("score", "--protocol", "amass-spl", "--pred", d / "p.json"),
+        "p.json",
+        "neither a zip of arrays nor an .npy array",
+        setup=lambda w, d: write(d / "p.json", '{"pred": [[1, 2]], "target": [[1, 2]]}\n'),
     ),
     *usage(
         "score",

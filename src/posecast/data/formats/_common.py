@@ -9,6 +9,7 @@ import numpy as np
 
 from posecast.data.datasets import TEXT_SUFFIXES
 from posecast.errors import InputError, require_file
+from posecast.fileio import npz_problem
 
 __all__ = ["read_table", "check_finite", "TEXT_SUFFIXES", "NPZ_SUFFIXES"]
 
@@ -72,7 +73,7 @@ def _read_npz(path: Path, key: str) -> np.ndarray:
     except InputError:
         raise
     except Exception as err:  # zipfile.BadZipFile, ValueError for pickled content, OSError, EOFError
-        raise InputError(f"{path}: cannot read npz archive: {err}") from None
+        raise InputError(f"{path}: cannot read npz archive: {npz_problem(err)}") from None
     if table.dtype.kind != "f":
         raise InputError(f"{path}: {key!r} holds {table.dtype} values, expected floating-point numbers")
     return table

@@ -27,6 +27,7 @@ from posecast.data.formats._common import NPZ_SUFFIXES, check_finite, read_table
 from posecast.data.motion import Motion
 from posecast.data.resampling import resample_motion
 from posecast.errors import InputError, require_file
+from posecast.fileio import npz_problem
 
 __all__ = [
     "AMASS",
@@ -64,7 +65,7 @@ def _read_official(path: Path) -> tuple[np.ndarray, dict]:
     try:
         archive = np.load(path, allow_pickle=False)
     except Exception as err:  # BadZipFile, ValueError (pickled object arrays), OSError
-        raise InputError(f"{path}: cannot read npz archive: {err}") from None
+        raise InputError(f"{path}: cannot read npz archive: {npz_problem(err)}") from None
     if not hasattr(archive, "files"):
         raise InputError(f"{path}: a single .npy array, not an .npz archive")
     with archive:
@@ -93,7 +94,7 @@ def _read_official(path: Path) -> tuple[np.ndarray, dict]:
         except InputError:
             raise
         except Exception as err:  # noqa: BLE001 — a damaged member of the zip (BadZipFile, EOFError, ValueError, OSError)
-            raise InputError(f"{path}: cannot read npz archive: {err}") from None
+            raise InputError(f"{path}: cannot read npz archive: {npz_problem(err)}") from None
     if poses.ndim != 2 or poses.shape[0] == 0:
         raise InputError(f"{path}: 'poses' must be a (T, C) table with T > 0, got shape {poses.shape}")
     if poses.shape[1] not in _POSE_WIDTHS:
