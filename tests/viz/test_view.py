@@ -7,6 +7,7 @@ import dataclasses
 import gzip
 import json
 import re
+import socket
 import urllib.error
 import urllib.request
 
@@ -227,9 +228,40 @@ BAD = [
         "--protocol",
     ),
     ("negative fps", lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--fps", "-5")(t), "--fps"),
+    ("infinite fps", lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--fps", "inf")(t), "--fps"),
+    (
+        "busy port",
+        lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--serve", "--port", str(_busy_port()))(t),
+        "choose another --port",
+    ),
+    (
+        "port without serve",
+        lambda t, v, m: _view(str(m(t / "p.npz")), "--skeleton", "smpl", "--port", "8000")(t),
+        "--serve",
+    ),
+    ("port out of range", lambda t, v, m: _view(str(m(t / "p.npz")), "--serve", "--port", "70000")(t), "0..65535"),
+    ("pickled motion file", lambda t, v, m: _view(str(_pickled_motion(t)))(t), "pickled Python objects"),
     ("nothing to view", lambda t, v, m: _view()(t), "at least one SOURCE"),
     ("predictions without target", lambda t, v, m: _view(str(_no_target(t)), "--skeleton", "smpl")(t), "target"),
 ]
+
+
+_HELD = []  # sockets that keep their ports busy for the test session
+
+
+def _busy_port() -> int:
+    held = socket.socket()
+    held.bind(("127.0.0.1", 0))
+    held.listen()
+    _HELD.append(held)
+    return held.getsockname()[1]
+
+
+def _pickled_motion(tmp_path):
+    """An AMASS-layout motion file whose ``poses`` is a pickled object array."""
+    path = tmp_path / "walk_poses.npz"
+    np.savez(path, poses=np.array([np.zeros(156), None], dtype=object), mocap_framerate=np.array(60.0))
+    return path
 
 
 def _no_target(tmp_path):
