@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 from posecast.config import apply_overrides, config_from_dict, load_config
@@ -12,7 +13,7 @@ from posecast.evaluation.clips import export_clip, load_clip, render_clip
 from posecast.evaluation.runner import baseline_forecaster, evaluate_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.evaluation.scoring import score
-from posecast.fileio import load_npz
+from posecast.fileio import check_writable, clean_temp_files, exclusive_lock, load_npz
 from posecast.forecaster import Forecaster
 from posecast.runs import RunFolder
 from posecast.training.experiment import train_experiment
@@ -122,21 +123,49 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     (the resolved preset ``h36m3d/simlpe``) and ``checkpoints/best.pt``, which ``Forecaster.load``,
     ``posecast evaluate``, ``render`` and ``report`` read like a trained run's. Returns the checkpoint.
     """
+    if kind not in IMPORTS:
+        raise unknown_name("import", kind, IMPORTS)
+    checkpoint, out = Path(checkpoint), Path(out)
+    run = RunFolder(out)
+    for folder in (run.checkpoints, run.path):
+        check_writable(folder, folder=True, what="run folder")
+    created = [folder for folder in run.folders if not folder.exists()]
+    try:
+        with exclusive_lock(run.lock, what=f"run folder {out}"):
+            clean_temp_files(run.checkpoints)  # what a killed import left (.best.pt.*.tmp)
+            _check_import_target(run)
+            forecaster, cfg = _released_forecaster(kind, checkpoint)
+            return _write_imported_run(run, forecaster, cfg)
+    finally:
+        for folder in created:  # a failed import leaves no folder it made (one that holds the new run is kept)
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+
+
+def _check_import_target(run: RunFolder) -> None:
+    """``--out`` is new, empty, or a folder this import may fill: a user's own files are never replaced."""
+    if run.best.exists():
+        raise InputError(f"{run.path}: already holds a run ({run.best.relative_to(run.path)}); choose another --out")
+    if not run.path.is_dir():
+        return
+    others = sorted(p.name for p in run.path.iterdir() if p != run.lock and p != run.checkpoints)
+    others += [f"checkpoints/{p.name}" for p in run.checkpoints.iterdir()] if run.checkpoints.is_dir() else []
+    if others:
+        shown = ", ".join(others[:3]) + (", …" if len(others) > 3 else "")
+        raise InputError(f"{run.path}: not empty and not a run folder (holds {shown}); choose a new or empty --out")
+
+
+def _released_forecaster(kind: str, checkpoint: Path):
+    """The released weights of ``kind`` as a :class:`Forecaster` (every tensor checked finite), and its config."""
     import hashlib
 
     import torch
 
     from posecast.data.normalization import Normalizer
-    from posecast.fileio import atomic_write_text, load_torch_file
+    from posecast.fileio import load_torch_file
     from posecast.models import build_model
     from posecast.models.simlpe import load_released
 
-    if kind not in IMPORTS:
-        raise unknown_name("import", kind, IMPORTS)
-    checkpoint, out = Path(checkpoint), Path(out)
-    run = RunFolder(out)
-    if run.best.exists():
-        raise InputError(f"{out}: already holds a run ({run.best.relative_to(out)}); choose another --out")
     state = load_torch_file(checkpoint, what="siMLPe state dict")
     cfg = load_config(IMPORTS[kind])
     dataset = get_dataset(cfg.data.dataset)  # the preset's dataset: its skeleton and protocol rate
@@ -144,6 +173,9 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     with torch.random.fork_rng():  # the weights are overwritten: building must not move the caller's RNG
         model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
     load_released(model, state, source=str(checkpoint))
+    for name, tensor in model.state_dict().items():
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            raise InputError(f"{checkpoint}: tensor {name} holds NaN or infinite weights")
     model.eval()
     normalizer = Normalizer.identity(model.feature_size)  # siMLPe reads raw metres
     sha = hashlib.sha256(checkpoint.read_bytes()).hexdigest()
@@ -158,5 +190,18 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     forecaster = Forecaster(
         model, model_config=cfg.model, skeleton=skeleton, rep=cfg.data.representation, normalizer=normalizer, meta=meta
     )
-    atomic_write_text(run.config, cfg.to_yaml())
-    return forecaster.save(run.best, extra={"config": cfg.to_dict(), "step": 0, "score": float("nan")})
+    return forecaster, cfg
+
+
+def _write_imported_run(run: RunFolder, forecaster: Forecaster, cfg) -> Path:
+    """``best.pt``, then ``config.yaml``; a failure (a full disk) removes both, so no half run stays."""
+    from posecast.fileio import atomic_write_text
+
+    try:
+        best = forecaster.save(run.best, extra={"config": cfg.to_dict(), "step": 0, "score": float("nan")})
+        atomic_write_text(run.config, cfg.to_yaml())
+    except BaseException:
+        for path in (run.config, run.best):
+            path.unlink(missing_ok=True)
+        raise
+    return best

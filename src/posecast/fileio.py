@@ -284,15 +284,29 @@ def load_torch_file(
         IndexError,
         MemoryError,
     ) as err:
-        raise InputError(
-            f"{path}: damaged, truncated or not a posecast {what} ({type(err).__name__}: {_first_line(err)})"
-        ) from None
+        raise InputError(f"{path}: {_torch_load_problem(path, err, what)}") from None
     if not isinstance(obj, dict):
         raise InputError(f"{path}: not a posecast {what} (holds a {type(obj).__name__}, not a dict)")
     if format is not None and obj.get("format") != format:
         found = obj.get("format")
         raise InputError(f"{path}: not a posecast {what} (format {found!r}, expected {format!r})")
     return obj
+
+
+def _torch_load_problem(path: Path, err: BaseException, what: str) -> str:
+    """Why ``torch.load`` failed, without the C++ text of torch's zip reader (``inline_container.cc``)."""
+    import zipfile
+
+    text = str(err)
+    if isinstance(err, RuntimeError) and ("inline_container" in text or "PytorchStreamReader" in text):
+        if zipfile.is_zipfile(path):
+            with zipfile.ZipFile(path) as archive:
+                names = archive.namelist()
+            if names and all(name.endswith(".npy") for name in names):
+                return f"an .npz archive of numpy arrays, not a torch file (a {what} is one)"
+            return f"a zip archive, but not a torch file (not a posecast {what})"
+        return f"damaged, truncated or not a posecast {what} (no complete torch archive)"
+    return f"damaged, truncated or not a posecast {what} ({type(err).__name__}: {_first_line(err)})"
 
 
 def save_torch_file(path: str | Path, obj: dict) -> Path:

@@ -289,6 +289,13 @@ def _write(kind: str, tmp_path) -> Path:
     elif kind == "too_few_blocks":
         state = torch.load(good, weights_only=True)
         torch.save({k: v for k, v in state.items() if ".47." not in k}, path)
+    elif kind == "npz":
+        with open(path, "wb") as f:  # an .npz under the .pth name
+            np.savez(f, weight=np.zeros(3))
+    elif kind == "nan_weights":
+        state = torch.load(good, weights_only=True)
+        state["motion_transformer.transformer.3.fc0.fc.weight"][0, 0] = float("nan")
+        torch.save(state, path)
     elif kind == "posecast_checkpoint":
         torch.save({"format": "posecast-checkpoint-1", "model": {}, "forecaster": {}}, path)
     return path
@@ -305,6 +312,8 @@ BAD_FILES = {
     "wrong_shapes": r"blocks\.3\.fc\.weight has shape \(40, 40\)",
     "too_few_blocks": "tensors missing",
     "posecast_checkpoint": "not a siMLPe state dict",
+    "npz": "an .npz archive of numpy arrays, not a torch file",
+    "nan_weights": r"blocks\.3\.fc\.weight holds NaN or infinite weights",
 }
 
 
@@ -321,6 +330,44 @@ def test_bad_import_file_is_one_line_naming_it(kind, message, tmp_path, capsys):
     assert main(["import", "simlpe", str(path), "--out", str(tmp_path / "run2")]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0]
+
+
+def test_import_never_replaces_a_users_files_in_a_folder_that_is_not_a_run(tmp_path, capsys):
+    from posecast.cli import main
+
+    src = _saved_released(tmp_path)
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "config.yaml").write_text("my own config\n")
+    assert main(["import", "simlpe", str(src), "--out", str(mine)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not empty and not a run folder" in err[0] and str(mine) in err[0], err
+    assert sorted(p.name for p in mine.iterdir()) == ["config.yaml"]
+    assert (mine / "config.yaml").read_text() == "my own config\n"
+
+
+def test_import_removes_what_a_killed_import_left_and_a_full_disk_leaves_nothing(tmp_path, monkeypatch, capsys):
+    import errno
+    import os
+
+    from posecast.cli import main
+
+    src = _saved_released(tmp_path)
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / ".best.pt.x1y2z3.tmp").write_bytes(b"half a checkpoint")  # a kill mid-write
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(os, "fsync", full)
+    assert main(["import", "simlpe", str(src), "--out", str(run)]) == 2
+    monkeypatch.undo()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "No space left on device" in err[0], err
+    assert list((run / "checkpoints").iterdir()) == [] and list(run.iterdir()) == [run / "checkpoints"]  # no half run
+    assert main(["import", "simlpe", str(src), "--out", str(run)]) == 0
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["best.pt"]
 
 
 @pytest.mark.skipif(not RELEASED.is_file(), reason="../shared/checkpoints/simlpe/h36m_model_40000.pth is not here")
