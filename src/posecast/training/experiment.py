@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import random
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 
@@ -67,26 +68,45 @@ def train_experiment(
     test_fn = (test_fn or evaluate_forecaster) if evaluate else None
     info, device = setup_distributed(cfg.train.device)
     created = not Path(run_dir).exists()
+    fresh = False  # this process started the run: until its first last.pt, a failure removes what it wrote
     try:
         # rank 0 owns the run folder: one process at a time, the leftovers of killed ones removed
         with run_lock(run_dir) if info.is_main else contextlib.nullcontext():
             if info.is_main:
                 _prepare_run_dir(Path(run_dir), resume=resume)
+            fresh = info.is_main and not resume
             trainer, forecaster, store = build_trainer(
-                cfg, run_dir=run_dir, dist=info, device=device, resume=resume, progress=progress
+                cfg, run_dir=run_dir, dist=info, device=device, resume=resume, progress=progress, write_config=False
             )
             if resume:
-                trainer.resume()
+                trainer.resume()  # a damaged checkpoint or log is found before config.yaml is rewritten
+            if info.is_main:
+                _write_config(cfg, Path(run_dir))
             result = trainer.fit()
             if test_fn is not None and info.is_main:
                 _write_eval(test_fn(forecaster, store, cfg.eval.protocol), cfg, run_dir=Path(run_dir))
             return result
-    except BaseException:
+    except BaseException as err:
+        if fresh and isinstance(err, Exception) and not RunFolder(run_dir).last.is_file():
+            _remove_unresumable_run(Path(run_dir))  # nothing to resume: no config, log or best.pt of it stays
         if created and info.is_main:
             _remove_empty_folders(Path(run_dir))  # a run that failed before writing anything leaves nothing
         raise
     finally:
         teardown_distributed()
+
+
+def _remove_unresumable_run(run_dir: Path) -> None:
+    """What a fresh run that failed before its first ``last.pt`` wrote (a full disk): a best.pt alone would
+    block the folder (nothing to resume), a config and log alone describe no run."""
+    run = RunFolder(run_dir)
+    for path in (run.config, run.log, run.best):
+        with contextlib.suppress(OSError):
+            path.unlink(missing_ok=True)
+    for folder in run.folders:
+        clean_temp_files(folder)
+    with contextlib.suppress(OSError):
+        shutil.rmtree(run.tensorboard)
 
 
 def _remove_empty_folders(run_dir: Path) -> None:
@@ -134,8 +154,10 @@ def build_trainer(
     device: torch.device | str = "cpu",
     resume: bool = False,
     progress: bool = True,
+    write_config: bool = True,
 ) -> tuple[Trainer, Forecaster, MotionStore]:
-    """Everything a run needs, built deterministically from ``cfg`` (the trainer not yet resumed)."""
+    """Everything a run needs, built deterministically from ``cfg`` (the trainer not yet resumed);
+    ``write_config``: write ``config.yaml`` (``train_experiment`` writes it after the resume's checks)."""
     run_dir, device = Path(run_dir), torch.device(device)
     if not cfg.data.store:
         raise InputError("no data store: set data.store (the CLI's --data) to a folder made by `posecast prepare`")
@@ -160,7 +182,7 @@ def build_trainer(
     loss_name = model.default_loss if cfg.train.loss == "auto" else cfg.train.loss
     loss_fn = functools.partial(LOSSES[loss_name], joint_size=model.joint_size)
     payload = {"config": cfg.to_dict(), "forecaster": forecaster.payload()}
-    if dist.is_main:
+    if dist.is_main and write_config:
         _write_config(cfg, run_dir)
     trainer = Trainer(
         model,

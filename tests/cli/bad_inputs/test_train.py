@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 import torch
@@ -117,6 +118,14 @@ OVERRIDES = {
 }
 
 
+def _damaged_log(w, d):
+    """A copy of the good run whose log has a line that is no JSON (not the last: that one a full disk may tear)."""
+    shutil.copytree(w.run, d / "run")
+    log = d / "run" / "log.jsonl"
+    lines = log.read_text().splitlines()
+    log.write_text("\n".join([lines[0], "{not json", *lines[1:]]) + "\n")
+
+
 def _no_training_sequence(w, d):
     """A copy of the good store whose training sequences all moved to the test split."""
     shutil.copytree(w.store, d / "store")
@@ -219,6 +228,13 @@ CASES = [
         ]
     ),
     Case(
+        "train-resume-damaged-log",
+        lambda w, d: s(*_RESUME, d / "run", "train.max_steps=6", "--no-progress", "--no-eval"),
+        "log.jsonl:2",
+        "the run log is damaged",
+        setup=_damaged_log,
+    ),
+    Case(
         "train-simlpe-seed-shorter-than-its-frames",
         lambda w, d: _train(
             "model.backbone=simlpe", "model.head=dense", "data.seed_frames=10", "--data", w.store, "--out", d / "run"
@@ -293,3 +309,22 @@ CASES = [
 @pytest.mark.parametrize("case", CASES, ids=lambda c: c.id)
 def test_bad_input(case, check_bad_input):
     check_bad_input(case)
+
+
+def test_a_full_disk_at_the_first_checkpoint_leaves_no_run(w, tmp_path, monkeypatch, capsys):
+    """The config and the log are written, then the disk fills: no config, log or best.pt of the run stays."""
+    from posecast.cli import main
+    from posecast.fileio import WriteError
+    from posecast.training import trainer
+
+    def full(path, obj):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_bytes(b"half a checkpoint")  # what a writer without atomic replace would leave
+        raise WriteError(f"{path}: cannot write (No space left on device)")
+
+    monkeypatch.setattr(trainer, "save_torch_file", full)
+    run = tmp_path / "run"
+    assert main(_train("--data", str(w.store), "--out", str(run), "--no-progress", "--no-eval")) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "No space left on device" in lines[0], lines
+    assert not run.exists(), sorted(str(p) for p in run.rglob("*"))
