@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import stat
 
 import numpy as np
 import pytest
@@ -87,6 +88,17 @@ def test_failed_write_keeps_old_store(tmp_path, rng):
     assert [p.name for p in tmp_path.iterdir()] == ["store"]  # no temporary folder left
     new = _write(path, _motions(rng, [3]))  # a successful write replaces it
     assert len(new) == 1 and sorted(p.name for p in tmp_path.iterdir()) == ["store"]
+
+
+def test_preparing_again_keeps_the_modes_of_the_store_it_replaces(tmp_path, rng):
+    path = tmp_path / "store"
+    _write(path, _motions(rng, [6, 6]))
+    path.chmod(0o700)
+    for name in ("index.json", "poses.npy", "trans.npy"):
+        (path / name).chmod(0o600)
+    _write(path, _motions(rng, [5, 7]))
+    modes = {p.name: stat.S_IMODE(p.stat().st_mode) for p in [path, *path.iterdir()]}
+    assert modes == {"store": 0o700, "index.json": 0o600, "poses.npy": 0o600, "trans.npy": 0o600}
 
 
 def test_writer_refuses_other_folders_and_mismatches(tmp_path, rng):

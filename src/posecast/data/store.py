@@ -28,6 +28,7 @@ import contextlib
 import json
 import os
 import shutil
+import stat
 import struct
 import tempfile
 from collections.abc import Sequence
@@ -473,10 +474,21 @@ class StoreWriter:
                 "sequences": self._records,
             }
             (self._tmp / "index.json").write_text(json.dumps(index, indent=1))
+            self._keep_modes()
             self._replace()
         self._done = True
         self._release()
         return self.out_dir
+
+    def _keep_modes(self) -> None:
+        """A store prepared again keeps the modes of the one it replaces (a private 700/600 store stays private)."""
+        if not self.out_dir.is_dir():
+            return
+        os.chmod(self._tmp, stat.S_IMODE(self.out_dir.stat().st_mode))
+        for new in self._tmp.iterdir():
+            old = self.out_dir / new.name
+            if old.is_file():
+                os.chmod(new, stat.S_IMODE(old.stat().st_mode))
 
     def _replace(self) -> None:
         # Two renames: the old store moves aside only once the new one is complete, and is
