@@ -416,6 +416,8 @@ class StoreWriter:
             raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
         if abs(motion.fps - self._meta["fps"]) > 1e-6:
             raise ValueError(f"{name}: motion at {motion.fps:g} fps, store at {self._meta['fps']:g} fps")
+        if motion.num_frames < 1:
+            raise InputError(f"{source or name}: an empty sequence (0 frames); a store holds sequences with frames")
         if self._skeleton is not None and motion.num_joints != self._skeleton.num_joints:
             raise InputError(
                 f"{source or name}: {motion.num_joints} joints, the store's skeleton has {self._skeleton.num_joints}"
