@@ -163,7 +163,7 @@ def _released_forecaster(kind: str, checkpoint: Path):
 
     from posecast.data.normalization import Normalizer
     from posecast.fileio import load_torch_file
-    from posecast.models import build_model
+    from posecast.models import build_model, check_finite_weights
     from posecast.models.simlpe import load_released
 
     state = load_torch_file(checkpoint, what="siMLPe state dict")
@@ -173,9 +173,7 @@ def _released_forecaster(kind: str, checkpoint: Path):
     with torch.random.fork_rng():  # the weights are overwritten: building must not move the caller's RNG
         model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
     load_released(model, state, source=str(checkpoint))
-    for name, tensor in model.state_dict().items():
-        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
-            raise InputError(f"{checkpoint}: tensor {name} holds NaN or infinite weights")
+    check_finite_weights(model, source=str(checkpoint))
     model.eval()
     normalizer = Normalizer.identity(model.feature_size)  # siMLPe reads raw metres
     sha = hashlib.sha256(checkpoint.read_bytes()).hexdigest()

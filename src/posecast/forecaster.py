@@ -22,7 +22,7 @@ from posecast.data.normalization import Normalizer
 from posecast.data.rows import rows_to_expmap_joints
 from posecast.errors import InputError
 from posecast.fileio import load_torch_file, save_torch_file
-from posecast.models import ModelConfig, MotionModel, build_model
+from posecast.models import ModelConfig, MotionModel, build_model, check_finite_weights
 from posecast.models.config import model_config as read_model_config
 from posecast.rotations import project_to_rotation
 from posecast.runs import RunFolder
@@ -169,6 +169,7 @@ class Forecaster(nn.Module):
         except (KeyError, TypeError, ValueError, RuntimeError, AttributeError, IndexError) as err:
             detail = " ".join(str(err).split())[:300]
             raise InputError(f"{source}: damaged checkpoint ({type(err).__name__}: {detail})") from None
+        check_finite_weights(model, source=source)
         model.eval()
         return cls(
             model,

@@ -6,7 +6,7 @@ options dataclass beside it, composed under ``model.<name>`` by :func:`model_con
 """
 
 from posecast.models import constant_velocity, quaternet, rnn, seq2seq, simlpe, zero_velocity  # noqa: F401  (registers the backbones)
-from posecast.models.base import Cell, ModelOutput, MotionModel, parameter_count
+from posecast.models.base import Cell, ModelOutput, MotionModel, check_finite_weights, parameter_count
 from posecast.models.config import ModelConfig, from_flat, model_config, model_config_class
 from posecast.models.constant_velocity import ConstantVelocity
 from posecast.models.heads import (
@@ -49,6 +49,7 @@ __all__ = [
     "baseline_model",
     "model_entry",
     "parameter_count",
+    "check_finite_weights",
     "register_model",
     "unregister_model",
     "build_head",

@@ -20,7 +20,16 @@ from posecast.skeleton import REPRESENTATIONS, Skeleton
 if TYPE_CHECKING:
     from posecast.models.heads.registry import HeadSpec
 
-__all__ = ["MotionModel", "ModelOutput", "Cell", "RecurrentConfig", "unroll", "make_cell", "parameter_count"]
+__all__ = [
+    "MotionModel",
+    "ModelOutput",
+    "Cell",
+    "RecurrentConfig",
+    "unroll",
+    "make_cell",
+    "parameter_count",
+    "check_finite_weights",
+]
 
 
 class ModelOutput(NamedTuple):
@@ -149,6 +158,14 @@ def make_cell(cell: Cell | str, input_size: int, hidden: int, *, num_layers: int
     """A batch-first ``nn.LSTM`` or ``nn.GRU``."""
     kind = {Cell.lstm: nn.LSTM, Cell.gru: nn.GRU}[Cell(cell)]
     return kind(input_size, hidden, num_layers=num_layers, batch_first=True)
+
+
+def check_finite_weights(model: nn.Module, *, source: str) -> None:
+    """An :class:`InputError` naming the first tensor of ``model`` (weights or buffers) with a NaN or an
+    infinity: such weights predict NaN, and every score of them would be NaN."""
+    for name, tensor in model.state_dict().items():
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            raise InputError(f"{source}: tensor {name} holds NaN or infinite weights")
 
 
 def parameter_count(model: nn.Module, *, one_rnn_bias: bool = False) -> int:

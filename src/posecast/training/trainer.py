@@ -22,6 +22,7 @@ from torch import nn
 from posecast.errors import InputError
 from posecast.fileio import load_torch_file, save_torch_file
 from posecast.forecaster import FORECASTER_FORMAT
+from posecast.models import check_finite_weights
 from posecast.runs import RunFolder
 from posecast.training.checkpoint import capture_rng_state, restore_rng_state
 from posecast.training.config import TrainConfig
@@ -152,6 +153,7 @@ class Trainer:
         except (KeyError, TypeError, ValueError, RuntimeError, IndexError, AttributeError) as err:
             detail = " ".join(str(err).split())[:300]
             raise InputError(f"{path}: not a resumable training checkpoint ({type(err).__name__}: {detail})") from None
+        check_finite_weights(self.model, source=str(path))
         self.log.truncate_after(self.step)
         return self.step
 

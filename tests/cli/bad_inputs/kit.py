@@ -201,6 +201,11 @@ def bad_checkpoint(kind: str) -> Callable:
             ckpt = torch.load(w.ckpt, weights_only=True)
             del ckpt["forecaster"]["normalizer"]
             torch.save(ckpt, path)
+        elif kind == "nan-weights":
+            ckpt = torch.load(w.ckpt, weights_only=True)
+            key = next(k for k, v in ckpt["model"].items() if v.is_floating_point())
+            ckpt["model"][key].view(-1)[0] = float("nan")
+            torch.save(ckpt, path)
         elif kind == "folder":
             folder(path)
         return path
@@ -221,6 +226,7 @@ CHECKPOINT_DAMAGE = {
     "wrong-shapes": "damaged checkpoint",
     "code": "nothing in it was run",
     "missing-entries": "damaged checkpoint",
+    "nan-weights": "holds NaN or infinite weights",
     "folder": "no checkpoints/best.pt",
 }
 

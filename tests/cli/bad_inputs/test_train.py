@@ -67,6 +67,15 @@ def _resume_with(kind):
     return setup
 
 
+def _nan_in_last(w, d):
+    """A copy of the good run whose ``last.pt`` (training state and all) has a NaN weight."""
+    shutil.copytree(w.run, d / "run")
+    last = d / "run" / "checkpoints" / "last.pt"
+    ckpt = torch.load(last, weights_only=True)
+    next(v for v in ckpt["model"].values() if v.is_floating_point()).view(-1)[0] = float("nan")
+    torch.save(ckpt, last)
+
+
 def _best_as_last(w, d):
     """A valid checkpoint without training state where ``last.pt`` must be."""
     run = d / "run"
@@ -78,6 +87,7 @@ def _best_as_last(w, d):
 RESUME_DAMAGE = {
     **CHECKPOINT_DAMAGE,
     "wrong-shapes": "not a resumable training checkpoint",  # a changed best.pt holds no training state
+    "nan-weights": "not a resumable training checkpoint",
     "folder": "nothing to resume",
 }
 
@@ -185,6 +195,13 @@ CASES = [
             setup=_resume_with(kind),
         )
         for kind, reason in RESUME_DAMAGE.items()
+    ),
+    Case(
+        "train-resume-nan-in-last",
+        lambda w, d: s(*_RESUME, d / "run", "--no-progress", "--no-eval"),
+        "last.pt",
+        "holds NaN or infinite weights",
+        setup=_nan_in_last,
     ),
     Case(
         "train-resume-best-as-last",
