@@ -9,6 +9,8 @@ from pathlib import Path
 import pytest
 import torch
 
+from posecast.config import list_presets
+
 from .kit import (
     CHECKPOINT_DAMAGE,
     FAST,
@@ -345,3 +347,12 @@ def test_a_full_disk_at_the_first_checkpoint_leaves_no_run(w, tmp_path, monkeypa
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and "No space left on device" in lines[0], lines
     assert not run.exists(), sorted(str(p) for p in run.rglob("*"))
+
+
+@pytest.mark.parametrize("preset", list_presets())
+def test_every_preset_passes_the_start_up_checks(preset):
+    """The checks that refuse a config before anything is written refuse no shipped preset."""
+    from posecast.config import load_config
+    from posecast.training.experiment import _check_config  # the one start-up check of a config
+
+    _check_config(load_config(preset))
