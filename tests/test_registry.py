@@ -9,7 +9,7 @@ from posecast.evaluation.families import FAMILIES
 from posecast.evaluation.protocols import PROTOCOLS
 from posecast.models.heads.registry import _HEADS
 from posecast.models.registry import _MODELS
-from posecast.registry import Registry, unknown_name
+from posecast.registry import Registry
 
 REGISTRIES = {"protocol": PROTOCOLS, "metric family": FAMILIES, "dataset": datasets(), "model": _MODELS, "head": _HEADS}
 
@@ -22,10 +22,7 @@ def test_every_registry_refuses_a_duplicate_and_names_an_unknown(kind):
     with pytest.raises(ValueError, match="already registered"):
         registry.add(name, registry[name])
     typo = name[:-1] + ("x" if name[-1] != "x" else "y")
-    with pytest.raises(InputError, match=f"unknown {kind} {typo!r}; expected one of .*did you mean {name!r}"):
+    with pytest.raises(InputError, match=rf"unknown {kind} {typo!r} \(did you mean '[^']+'\?\); expected one of "):
         registry[typo]
-
-
-def test_unknown_name_lists_sorted_and_suggests_only_close_names():
-    assert unknown_name("thing", "zzz", ["b", "a"]) == "unknown thing 'zzz'; expected one of a, b"
-    assert unknown_name("protocol", "h36m-srn", ["h36m-srnn", "amass-spl"]).endswith("; did you mean 'h36m-srnn'?")
+    with pytest.raises(InputError, match=f"expected one of {', '.join(sorted(registry))}$"):
+        registry["zzzzzzzz"]

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from posecast.errors import InputError
+from posecast.errors import InputError, unknown_name
 
 if TYPE_CHECKING:  # imported where used: listing presets needs no torch
     from posecast.training.config import ExperimentConfig
@@ -40,7 +40,8 @@ def preset_path(name: str) -> Path:
     """The YAML file of preset ``name`` (``"amass/rnn-spl"``)."""
     path = Path(str(resources.files("posecast.configs").joinpath(f"{name}.yaml")))
     if not path.is_file():
-        raise InputError(f"unknown preset {name!r}; `posecast list presets` shows the {len(list_presets())} presets")
+        presets = list_presets()
+        raise unknown_name("preset", name, presets, listing=f"`posecast list presets` shows the {len(presets)} presets")
     return path
 
 
@@ -74,7 +75,12 @@ def _merge_overrides(merged: DictConfig, overrides) -> DictConfig:
         if moved:  # a key of the flat layout of earlier versions
             where = ", ".join(f"model.{k}" for k in moved)
             raise InputError(f"override {item!r}: unknown key {key!r}; model options live beside their model: {where}")
-        merged = _merge(merged, OmegaConf.from_dotlist([item]), source=f"override {item!r}")
+        try:
+            update = OmegaConf.from_dotlist([item])
+        except Exception as err:  # yaml.YAMLError: the value is read as YAML (a tag, an unclosed bracket)
+            problem = str(err).splitlines()[0]
+            raise InputError(f"override {item!r}: bad value for {key!r}: not a plain YAML value ({problem})") from None
+        merged = _merge(merged, update, source=f"override {item!r}")
     return merged
 
 

@@ -32,6 +32,7 @@ __all__ = [
     "current_umask",
     "exclusive_lock",
     "load_npz",
+    "npz_problem",
     "load_torch_file",
     "os_reason",
     "save_torch_file",
@@ -134,7 +135,14 @@ def atomic_write_text(path: str | Path, text: str) -> None:
 
 
 def write_json(path: str | Path, obj) -> None:
-    atomic_write_text(path, json.dumps(obj, indent=1) + "\n")
+    """``obj`` as JSON, atomically; NaN and infinity are refused (they are no JSON: ``Infinity`` breaks readers)."""
+    try:
+        text = json.dumps(obj, indent=1, allow_nan=False)
+    except ValueError as err:
+        raise InputError(
+            f"{path}: not written: the result holds NaN or infinite numbers ({_first_line(err)})"
+        ) from None
+    atomic_write_text(path, text + "\n")
 
 
 def check_writable(path: str | Path, *, folder: bool = False, what: str = "output") -> Path:
@@ -276,15 +284,29 @@ def load_torch_file(
         IndexError,
         MemoryError,
     ) as err:
-        raise InputError(
-            f"{path}: damaged, truncated or not a posecast {what} ({type(err).__name__}: {_first_line(err)})"
-        ) from None
+        raise InputError(f"{path}: {_torch_load_problem(path, err, what)}") from None
     if not isinstance(obj, dict):
         raise InputError(f"{path}: not a posecast {what} (holds a {type(obj).__name__}, not a dict)")
     if format is not None and obj.get("format") != format:
         found = obj.get("format")
         raise InputError(f"{path}: not a posecast {what} (format {found!r}, expected {format!r})")
     return obj
+
+
+def _torch_load_problem(path: Path, err: BaseException, what: str) -> str:
+    """Why ``torch.load`` failed, without the C++ text of torch's zip reader (``inline_container.cc``)."""
+    import zipfile
+
+    text = str(err)
+    if isinstance(err, RuntimeError) and ("inline_container" in text or "PytorchStreamReader" in text):
+        if zipfile.is_zipfile(path):
+            with zipfile.ZipFile(path) as archive:
+                names = archive.namelist()
+            if names and all(name.endswith(".npy") for name in names):
+                return f"an .npz archive of numpy arrays, not a torch file (a {what} is one)"
+            return f"a zip archive, but not a torch file (not a posecast {what})"
+        return f"damaged, truncated or not a posecast {what} (no complete torch archive)"
+    return f"damaged, truncated or not a posecast {what} ({type(err).__name__}: {_first_line(err)})"
 
 
 def save_torch_file(path: str | Path, obj: dict) -> Path:
@@ -305,6 +327,16 @@ def _first_line(err: BaseException) -> str:
     return text.splitlines()[0][:200] if text else type(err).__name__
 
 
+def npz_problem(err: BaseException) -> str:
+    """What ``np.load(..., allow_pickle=False)``'s failure means, in posecast's words (not numpy's pickle hint)."""
+    text = str(err)
+    if isinstance(err, ValueError) and "Object arrays cannot be loaded" in text:
+        return "it holds pickled Python objects, which posecast never loads (save plain number arrays)"
+    if isinstance(err, ValueError) and "pickled" in text:  # neither a zip nor an .npy header: numpy guesses pickle
+        return "neither a zip of arrays nor an .npy array"
+    return _first_line(err)
+
+
 def load_npz(path: str | Path) -> dict[str, np.ndarray]:
     """All arrays of an ``.npz`` file; a missing or unreadable file is an :class:`InputError`."""
     path = Path(path)
@@ -320,4 +352,4 @@ def load_npz(path: str | Path) -> dict[str, np.ndarray]:
     except InputError:
         raise
     except Exception as err:  # noqa: BLE001 — BadZipFile, EOFError, OSError, ValueError (object arrays): the file's fault
-        raise InputError(f"{path}: not a readable .npz file ({_first_line(err)})") from None
+        raise InputError(f"{path}: not a readable .npz file ({npz_problem(err)})") from None

@@ -2,28 +2,18 @@
 
 A :class:`Registry` is a dict in registration order whose :meth:`~Registry.add` refuses a second
 entry of a name and whose lookup of an unknown name is an :class:`~posecast.errors.InputError` that
-lists the known names and suggests the closest ones.
+lists the known names and suggests the closest one (:func:`posecast.errors.unknown_name`).
 """
 
 from __future__ import annotations
 
-import difflib
-from collections.abc import Iterable
 from typing import TypeVar
 
-from posecast.errors import InputError
+from posecast.errors import unknown_name
 
-__all__ = ["Registry", "unknown_name"]
+__all__ = ["Registry"]
 
 E = TypeVar("E")
-
-
-def unknown_name(kind: str, name, known: Iterable[str]) -> str:
-    """``unknown protocol 'h36m-3d'; expected one of …; did you mean 'h36m-3d-8'?``"""
-    known = sorted(known)
-    close = difflib.get_close_matches(str(name), known, n=3, cutoff=0.6)
-    hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
-    return f"unknown {kind} {name!r}; expected one of {', '.join(known)}{hint}"
 
 
 class Registry(dict[str, E]):
@@ -41,4 +31,4 @@ class Registry(dict[str, E]):
         return entry
 
     def __missing__(self, name) -> E:
-        raise InputError(unknown_name(self.kind, name, self))
+        raise unknown_name(self.kind, name, sorted(self))

@@ -28,6 +28,7 @@ import contextlib
 import json
 import os
 import shutil
+import stat
 import struct
 import tempfile
 from collections.abc import Sequence
@@ -262,8 +263,9 @@ def _check_index(index: dict, where: Path) -> None:
             all(isinstance(v, int) and not isinstance(v, bool) for v in (start, length)),
             f"sequence {i} ({rec['name']}): start and length must be integers, got {start!r} and {length!r}",
         )
+        need(length >= 1, f"sequence {i} ({rec['name']}): an empty sequence (length {length}); a sequence needs frames")
         need(
-            start >= 0 and length >= 1 and start + length <= frames,
+            start >= 0 and start + length <= frames,
             f"sequence {i} ({rec['name']}): frames {start}..{start + length} "
             f"lie outside the {frames} frames of poses.npy",
         )
@@ -414,6 +416,8 @@ class StoreWriter:
             raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
         if abs(motion.fps - self._meta["fps"]) > 1e-6:
             raise ValueError(f"{name}: motion at {motion.fps:g} fps, store at {self._meta['fps']:g} fps")
+        if motion.num_frames < 1:
+            raise InputError(f"{source or name}: an empty sequence (0 frames); a store holds sequences with frames")
         if self._skeleton is not None and motion.num_joints != self._skeleton.num_joints:
             raise InputError(
                 f"{source or name}: {motion.num_joints} joints, the store's skeleton has {self._skeleton.num_joints}"
@@ -472,10 +476,21 @@ class StoreWriter:
                 "sequences": self._records,
             }
             (self._tmp / "index.json").write_text(json.dumps(index, indent=1))
+            self._keep_modes()
             self._replace()
         self._done = True
         self._release()
         return self.out_dir
+
+    def _keep_modes(self) -> None:
+        """A store prepared again keeps the modes of the one it replaces (a private 700/600 store stays private)."""
+        if not self.out_dir.is_dir():
+            return
+        os.chmod(self._tmp, stat.S_IMODE(self.out_dir.stat().st_mode))
+        for new in self._tmp.iterdir():
+            old = self.out_dir / new.name
+            if old.is_file():
+                os.chmod(new, stat.S_IMODE(old.stat().st_mode))
 
     def _replace(self) -> None:
         # Two renames: the old store moves aside only once the new one is complete, and is

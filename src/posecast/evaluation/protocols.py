@@ -14,8 +14,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from posecast.errors import InputError
-from posecast.registry import Registry, unknown_name
+from posecast.errors import unknown_name
+from posecast.registry import Registry
 
 if TYPE_CHECKING:
     from posecast.evaluation.families import MetricFamily, Table
@@ -170,7 +170,7 @@ def get_protocol(name: str | Protocol) -> Protocol:
     try:
         return PROTOCOLS[name]
     except TypeError:  # not a name at all (a list, a dict)
-        raise InputError(unknown_name("protocol", name, PROTOCOLS)) from None
+        raise unknown_name("protocol", name, PROTOCOLS) from None
 
 
 _AMASS = dict(

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import random
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 
@@ -32,7 +33,7 @@ from posecast.fileio import (
     load_torch_file,
 )
 from posecast.forecaster import Forecaster
-from posecast.models import build_model
+from posecast.models import build_model, model_entry
 from posecast.runs import RunFolder
 from posecast.training.batches import TrainBatches
 from posecast.training.config import ExperimentConfig
@@ -68,23 +69,29 @@ def train_experiment(
     test_fn = (test_fn or evaluate_forecaster) if evaluate else None
     info, device = setup_distributed(cfg.train.device)
     created = not Path(run_dir).exists()
+    fresh = False  # this process started the run: until its first last.pt, a failure removes what it wrote
     try:
         # rank 0 owns the run folder: one process at a time, the leftovers of killed ones removed
         with run_lock(run_dir) if info.is_main else contextlib.nullcontext():
             if info.is_main:
                 _prepare_run_dir(Path(run_dir), resume=resume)
+            fresh = info.is_main and not resume
             trainer, forecaster, store = build_trainer(
-                cfg, run_dir=run_dir, dist=info, device=device, resume=resume, progress=progress
+                cfg, run_dir=run_dir, dist=info, device=device, resume=resume, progress=progress, write_config=False
             )
             if resume:
-                trainer.resume()
+                trainer.resume()  # a damaged checkpoint or log is found before config.yaml is rewritten
                 if info.is_main and progress:
                     _say_resume(trainer, run_dir)
+            if info.is_main:
+                _write_config(cfg, Path(run_dir))
             fit = trainer.fit()
             if test_fn is not None and info.is_main:
                 _test(trainer, forecaster, store, cfg, test_fn=test_fn, run_dir=Path(run_dir))
             return fit
-    except BaseException:
+    except BaseException as err:
+        if fresh and isinstance(err, Exception) and not RunFolder(run_dir).last.is_file():
+            _remove_unresumable_run(Path(run_dir))  # nothing to resume: no config, log or best.pt of it stays
         if created and info.is_main:
             _remove_empty_folders(Path(run_dir))  # a run that failed before writing anything leaves nothing
         raise
@@ -107,6 +114,19 @@ def _test(trainer: Trainer, forecaster, store, cfg: ExperimentConfig, *, test_fn
     if trainer.resumed_finished and RunFolder(run_dir).eval(cfg.eval.protocol).is_file():
         return
     save_run_result(run_dir, test_fn(forecaster, store, cfg.eval.protocol), preset=cfg.name, seed=cfg.train.seed)
+
+
+def _remove_unresumable_run(run_dir: Path) -> None:
+    """What a fresh run that failed before its first ``last.pt`` wrote (a full disk): a best.pt alone would
+    block the folder (nothing to resume), a config and log alone describe no run."""
+    run = RunFolder(run_dir)
+    for path in (run.config, run.log, run.best):
+        with contextlib.suppress(OSError):
+            path.unlink(missing_ok=True)
+    for folder in run.folders:
+        clean_temp_files(folder)
+    with contextlib.suppress(OSError):
+        shutil.rmtree(run.tensorboard)
 
 
 def _remove_empty_folders(run_dir: Path) -> None:
@@ -154,11 +174,14 @@ def build_trainer(
     device: torch.device | str = "cpu",
     resume: bool = False,
     progress: bool = True,
+    write_config: bool = True,
 ) -> tuple[Trainer, Forecaster, MotionStore]:
-    """Everything a run needs, built deterministically from ``cfg`` (the trainer not yet resumed)."""
+    """Everything a run needs, built deterministically from ``cfg`` (the trainer not yet resumed);
+    ``write_config``: write ``config.yaml`` (``train_experiment`` writes it after the resume's checks)."""
     run_dir, device = Path(run_dir), torch.device(device)
     if not cfg.data.store:
         raise InputError("no data store: set data.store (the CLI's --data) to a folder made by `posecast prepare`")
+    _check_config(cfg)
     store = MotionStore.open(cfg.data.store)
     _check_store(cfg, store)
     skeleton = store.skeleton_object()  # a preset, or the skeleton a BVH store records
@@ -179,7 +202,7 @@ def build_trainer(
     loss_name = model.default_loss if cfg.train.loss == "auto" else cfg.train.loss
     loss_fn = functools.partial(LOSSES[loss_name], joint_size=model.joint_size)
     payload = {"config": cfg.to_dict(), "forecaster": forecaster.payload()}
-    if dist.is_main:
+    if dist.is_main and write_config:
         _write_config(cfg, run_dir)
     trainer = Trainer(
         model,
@@ -194,6 +217,17 @@ def build_trainer(
         progress=progress,
     )
     return trainer, forecaster, store
+
+
+def _check_config(cfg: ExperimentConfig) -> None:
+    """Fail before the run writes anything when the config cannot work (the model's and the protocol's needs)."""
+    protocol = get_protocol(cfg.eval.protocol)
+    if cfg.data.representation == "xyz" and protocol.family.representation != "xyz":
+        raise InputError(
+            f"data.representation=xyz: a positions model cannot be scored with the rotation protocol "
+            f"{protocol.name} (eval.protocol); choose a positions protocol or a rotation representation"
+        )
+    model_entry(cfg.model.backbone).cls.check_config(cfg.model.options, seed_frames=cfg.data.seed_frames)
 
 
 def _check_store(cfg: ExperimentConfig, store: MotionStore) -> None:
@@ -219,13 +253,11 @@ def _normalizer(cfg: ExperimentConfig, store: MotionStore, *, run_dir: Path, res
             return Normalizer.from_state_dict(ckpt["forecaster"]["normalizer"])
         except (KeyError, TypeError, ValueError) as err:
             raise InputError(f"{last}: damaged checkpoint (no usable normalizer: {type(err).__name__} {err})") from None
-    records = protocol_records(store, cfg.eval.protocol, "train")
+    records = _training_records(cfg, store)
     return fit_normalizer(store, rep=cfg.data.representation, mode=cfg.data.normalization, records=records)
 
 
-def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer, dist: DistInfo):
-    d = cfg.data
-    # The protocol picks the training sequences: H3.6M 3D trains on subjects 1, 6, 7, 8, 9 (SPEC §7).
+def _training_records(cfg: ExperimentConfig, store: MotionStore) -> list:
     records = protocol_records(store, cfg.eval.protocol, "train")
     if not records:
         subjects = get_protocol(cfg.eval.protocol).split_subjects("train")
@@ -233,6 +265,13 @@ def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer,
             f"{store.path}: the store has no training sequences"
             + (f" of subjects {list(subjects)}" if subjects else "")
         )
+    return records
+
+
+def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer, dist: DistInfo):
+    d = cfg.data
+    # The protocol picks the training sequences: H3.6M 3D trains on subjects 1, 6, 7, 8, 9 (SPEC §7).
+    records = _training_records(cfg, store)
     window = d.seed_frames + d.target_frames
     try:
         sampler = WindowSampler(

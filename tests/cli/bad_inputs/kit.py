@@ -201,6 +201,11 @@ def bad_checkpoint(kind: str) -> Callable:
             ckpt = torch.load(w.ckpt, weights_only=True)
             del ckpt["forecaster"]["normalizer"]
             torch.save(ckpt, path)
+        elif kind == "nan-weights":
+            ckpt = torch.load(w.ckpt, weights_only=True)
+            key = next(k for k, v in ckpt["model"].items() if v.is_floating_point())
+            ckpt["model"][key].view(-1)[0] = float("nan")
+            torch.save(ckpt, path)
         elif kind == "folder":
             folder(path)
         return path
@@ -221,6 +226,7 @@ CHECKPOINT_DAMAGE = {
     "wrong-shapes": "damaged checkpoint",
     "code": "nothing in it was run",
     "missing-entries": "damaged checkpoint",
+    "nan-weights": "holds NaN or infinite weights",
     "folder": "no checkpoints/best.pt",
 }
 
@@ -332,7 +338,7 @@ AMASS_DAMAGE = {
     "betas-string": ({"betas": np.array(["tall", "thin"])}, "betas", "expected numbers"),
     "poses-string": ({"poses": np.full((400, 156), "0")}, "poses", "expected numbers"),
     "poses-integer": ({"poses": np.zeros((400, 156), np.int64)}, "poses", "expected floating-point"),
-    "poses-object": ({"poses": np.array([np.zeros(3), None], dtype=object)}, "bad_poses.npz", "cannot read npz"),
+    "poses-object": ({"poses": np.array([np.zeros(3), None], dtype=object)}, "bad_poses.npz", "pickled Python objects"),
     "poses-nan": ({"poses": np.full((400, 156), np.nan)}, "bad_poses.npz", "non-finite values"),
     "poses-1d": ({"poses": np.zeros(156)}, "poses", "must be a (T, C) table"),
     "trans-string": ({"trans": np.full((400, 3), "a")}, "trans", "expected numbers"),
@@ -433,6 +439,8 @@ def damaged_store(kind: str) -> Callable:
             index["sequences"][-1]["length"] += 1000
         elif kind == "unknown-field":
             index["sequences"][0]["colour"] = "red"
+        elif kind == "empty-sequence":
+            index["sequences"][0]["length"] = 0
         elif kind == "fps-string":
             index["fps"] = "sixty"
         elif kind == "records-not-objects":
@@ -465,6 +473,7 @@ STORE_DAMAGE = {
     "start-string": ("index.json", "start and length must be integers"),
     "negative-start": ("index.json", "lie outside"),
     "beyond-end": ("index.json", "lie outside"),
+    "empty-sequence": ("index.json", "an empty sequence"),
     "unknown-field": ("colour", "unknown fields"),
     "fps-string": ("'fps'", "wrong type"),
     "records-not-objects": ("sequence 0", "not an object"),

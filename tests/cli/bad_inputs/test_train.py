@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import json
 import shutil
+from pathlib import Path
 
 import pytest
 import torch
+
+from posecast.config import list_presets
 
 from .kit import (
     CHECKPOINT_DAMAGE,
@@ -65,6 +69,15 @@ def _resume_with(kind):
     return setup
 
 
+def _nan_in_last(w, d):
+    """A copy of the good run whose ``last.pt`` (training state and all) has a NaN weight."""
+    shutil.copytree(w.run, d / "run")
+    last = d / "run" / "checkpoints" / "last.pt"
+    ckpt = torch.load(last, weights_only=True)
+    next(v for v in ckpt["model"].values() if v.is_floating_point()).view(-1)[0] = float("nan")
+    torch.save(ckpt, last)
+
+
 def _best_as_last(w, d):
     """A valid checkpoint without training state where ``last.pt`` must be."""
     run = d / "run"
@@ -76,6 +89,7 @@ def _best_as_last(w, d):
 RESUME_DAMAGE = {
     **CHECKPOINT_DAMAGE,
     "wrong-shapes": "not a resumable training checkpoint",  # a changed best.pt holds no training state
+    "nan-weights": "not a resumable training checkpoint",
     "folder": "nothing to resume",
 }
 
@@ -111,7 +125,27 @@ OVERRIDES = {
     "data.representation=euler": ("representation", "expected one of"),
     "data.seed_frames=5000": ("store", "no training sequence has the 5010 frames"),
     "eval.protocol=h36m-srnn": ("protocol", "scores 'h36m'"),
+    "name=!!python/object/apply:os.system [touch pwned]": ("'name'", "not a plain YAML value"),
+    "data.representation=xyz": ("data.representation=xyz", "rotation protocol amass-spl"),
 }
+
+
+def _damaged_log(w, d):
+    """A copy of the good run whose log has a line that is no JSON (not the last: that one a full disk may tear)."""
+    shutil.copytree(w.run, d / "run")
+    log = d / "run" / "log.jsonl"
+    lines = log.read_text().splitlines()
+    log.write_text("\n".join([lines[0], "{not json", *lines[1:]]) + "\n")
+
+
+def _no_training_sequence(w, d):
+    """A copy of the good store whose training sequences all moved to the test split."""
+    shutil.copytree(w.store, d / "store")
+    index = json.loads((d / "store" / "index.json").read_text())
+    for record in index["sequences"]:
+        record["split"] = "test" if record["split"] == "train" else record["split"]
+    (d / "store" / "index.json").write_text(json.dumps(index))
+
 
 #: config text → (what the line names, the problem)
 YAMLS = {
@@ -165,6 +199,13 @@ CASES = [
         for kind, reason in RESUME_DAMAGE.items()
     ),
     Case(
+        "train-resume-nan-in-last",
+        lambda w, d: s(*_RESUME, d / "run", "--no-progress", "--no-eval"),
+        "last.pt",
+        "holds NaN or infinite weights",
+        setup=_nan_in_last,
+    ),
+    Case(
         "train-resume-best-as-last",
         lambda w, d: s(*_RESUME, d / "run", "--no-progress", "--no-eval"),
         "last.pt",
@@ -206,6 +247,28 @@ CASES = [
         ]
     ),
     Case(
+        "train-resume-damaged-log",
+        lambda w, d: s(*_RESUME, d / "run", "train.max_steps=6", "--no-progress", "--no-eval"),
+        "log.jsonl:2",
+        "the run log is damaged",
+        setup=_damaged_log,
+    ),
+    Case(
+        "train-simlpe-seed-shorter-than-its-frames",
+        lambda w, d: _train(
+            "model.backbone=simlpe", "model.head=dense", "data.seed_frames=10", "--data", w.store, "--out", d / "run"
+        ),
+        "data.seed_frames=10",
+        "give data.seed_frames >= 50",
+    ),
+    Case(
+        "train-store-no-training-sequence",
+        lambda w, d: _train("--data", d / "store", "--out", d / "run", "--no-progress"),
+        "store",
+        "no training sequences",
+        setup=_no_training_sequence,
+    ),
+    Case(
         "train-resume-with-bad-override",
         lambda w, d: s(*_RESUME, d / "run", "train.clip=-2", "--no-progress"),
         "train.clip",
@@ -234,6 +297,12 @@ CASES = [
         "amass/nothing",
         "unknown preset",
     ),
+    Case(
+        "train-unknown-preset-near-miss",
+        lambda w, d: s("train", "synthetic/rnn-spll", "--data", w.store, "--out", d / "run"),
+        "synthetic/rnn-spll",
+        "did you mean 'synthetic/rnn-spl'?",
+    ),
     *usage(
         "train",
         {
@@ -259,3 +328,31 @@ CASES = [
 @pytest.mark.parametrize("case", CASES, ids=lambda c: c.id)
 def test_bad_input(case, check_bad_input):
     check_bad_input(case)
+
+
+def test_a_full_disk_at_the_first_checkpoint_leaves_no_run(w, tmp_path, monkeypatch, capsys):
+    """The config and the log are written, then the disk fills: no config, log or best.pt of the run stays."""
+    from posecast.cli import main
+    from posecast.fileio import WriteError
+    from posecast.training import trainer
+
+    def full(path, obj):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_bytes(b"half a checkpoint")  # what a writer without atomic replace would leave
+        raise WriteError(f"{path}: cannot write (No space left on device)")
+
+    monkeypatch.setattr(trainer, "save_torch_file", full)
+    run = tmp_path / "run"
+    assert main(_train("--data", str(w.store), "--out", str(run), "--no-progress", "--no-eval")) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "No space left on device" in lines[0], lines
+    assert not run.exists(), sorted(str(p) for p in run.rglob("*"))
+
+
+@pytest.mark.parametrize("preset", list_presets())
+def test_every_preset_passes_the_start_up_checks(preset):
+    """The checks that refuse a config before anything is written refuse no shipped preset."""
+    from posecast.config import load_config
+    from posecast.training.experiment import _check_config  # the one start-up check of a config
+
+    _check_config(load_config(preset))
