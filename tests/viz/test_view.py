@@ -275,6 +275,9 @@ def _positions(tmp_path, kind):
         pred = target = np.tile(np.eye(3).ravel(), (2, 5, 21))
     path = tmp_path / "pos.npz"
     np.savez(path, pred=pred, target=target)
+    return path
+
+
 _HELD = []  # sockets that keep their ports busy for the test session
 
 
