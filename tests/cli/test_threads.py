@@ -81,7 +81,28 @@ def test_the_command_line_runs_a_command_on_the_idle_cores(monkeypatch, tmp_path
         monkeypatch.setattr(os, "getloadavg", lambda: (float(os.cpu_count()), 0.0, 0.0))  # every core busy
         argv = ["score", "--pred", str(tmp_path / "p.npz"), "--protocol", "amass-spl"]
         assert _seen_threads(monkeypatch, "score", argv) == 1
+        train = ["train", "demo/rnn", "--data", str(tmp_path), "--out", str(tmp_path / "run")]
+        assert _seen_threads(monkeypatch, "train", train) == 1  # training too (issue #14 D)
         assert torch.get_num_threads() == 2  # restored for the caller of main
         assert _seen_threads(monkeypatch, "demo", ["demo", "--out", str(tmp_path / "d")]) == 1  # fixed
     finally:
         torch.set_num_threads(1)  # as tests/conftest.py sets it
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_train_progress_header_says_the_thread_count(tmp_path, capsys, threads):
+    from posecast.training.logging import RunLogger
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        log = RunLogger(tmp_path, enabled=True, progress=True, total=20)
+        log.open(0)
+        for step in range(1, 21):
+            log.step(step, loss=0.5, lr=1e-3, grad_norm=1.0, epoch=0, every=10)
+        log.close()
+    finally:
+        torch.set_num_threads(before)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0].endswith(f" · {threads} torch thread{'s' if threads > 1 else ''}"), lines[0]
+    assert not any("torch thread" in line for line in lines[1:])

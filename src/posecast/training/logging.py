@@ -32,6 +32,7 @@ class RunLogger:
         self._t0 = time.perf_counter()
         self._lines = False  # progress as text lines (stderr is not a terminal)
         self._first_step = 0
+        self._announced = False  # the first progress line also says the thread count
 
     def open(self, step: int) -> None:
         if not self.enabled:
@@ -44,7 +45,8 @@ class RunLogger:
         if self.progress and _is_terminal(sys.stderr):
             from tqdm.auto import tqdm
 
-            self._bar = tqdm(total=self.total, initial=step, desc="train", unit="step", dynamic_ncols=True)
+            desc = f"train ({_threads_phrase()})"  # what the command line chose (cli/_threads.py)
+            self._bar = tqdm(total=self.total, initial=step, desc=desc, unit="step", dynamic_ncols=True)
         elif self.progress:
             self._lines, self._first_step, self._t_first = True, step, time.perf_counter()
         self._tb = _tensorboard_writer(self.run.tensorboard)
@@ -119,9 +121,11 @@ class RunLogger:
         elapsed = time.perf_counter() - self._t_first
         rate = (step - self._first_step) / elapsed if elapsed > 0 else 0.0
         eta = _clock((self.total - step) / rate) if rate > 0 else "?"
+        first = "" if self._announced else f" · {_threads_phrase()}"  # the first line is the header
+        self._announced = True
         return (
             f"train: step {step}/{self.total} ({100 * step / max(self.total, 1):.0f}%) · loss {loss:.4g} · "
-            f"lr {lr:.3g} · {rate:.2f} steps/s · ETA {eta}"
+            f"lr {lr:.3g} · {rate:.2f} steps/s · ETA {eta}{first}"
         )
 
     def _refresh(self) -> None:
@@ -154,3 +158,11 @@ def _tensorboard_writer(folder: Path):
     except ImportError:
         return None
     return SummaryWriter(str(folder))
+
+
+def _threads_phrase() -> str:
+    """``2 torch threads``: the count the run computes with (the command line chose it from the idle cores)."""
+    import torch
+
+    n = torch.get_num_threads()
+    return f"{n} torch thread{'s' if n != 1 else ''}"
