@@ -31,3 +31,11 @@ def require_file(path) -> None:
         raise InputError(f"{path}: a folder, not a file")
     if not os.path.isfile(path):
         raise InputError(f"{path}: file not found")
+
+
+def all_finite(x) -> bool:
+    """Whether the tensor ``x`` holds no NaN or Inf. One sum decides in the common case (a NaN or Inf
+    makes it non-finite), without ``isfinite``'s temporaries (1.7× the input's bytes for float32)."""
+    if x.numel() == 0 or bool(x.sum().isfinite()):
+        return True
+    return bool(x.isfinite().all())  # the sum may overflow although every value is finite

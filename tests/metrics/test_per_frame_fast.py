@@ -5,9 +5,10 @@ import roma
 import torch
 from torch.testing import assert_close
 
+from posecast.errors import all_finite
 from posecast.metrics import euler_error_batched, per_frame_metrics
 from posecast.metrics.kinematic import joint_angle_error, joint_distances, pck, positional_error
-from posecast.metrics.per_frame import all_finite, full_rotations
+from posecast.metrics.per_frame import full_rotations
 from posecast.rotations import project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, get_skeleton
 

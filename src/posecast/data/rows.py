@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from posecast.errors import InputError
+from posecast.errors import InputError, all_finite
 from posecast.rotations import REPRESENTATION_SIZES, convert
 from posecast.rotations.protocol import rotation_defects
 from posecast.skeleton import Skeleton
@@ -85,7 +85,7 @@ def rows_to_rotations(
     rep = rep or infer_rep(features, skeleton=skeleton, name=name)
     if rep != "rotmat" or x.dtype not in (torch.float32, torch.float64):
         x = x.to(torch.float64)
-    if not bool(torch.isfinite(x).all()):
+    if not all_finite(x):
         raise InputError(f"{name} holds NaN or Inf values")
     if features not in _row_sizes(skeleton, rep):
         raise InputError(

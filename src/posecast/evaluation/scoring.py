@@ -11,7 +11,7 @@ import numpy as np
 import torch
 
 from posecast.data.rows import check_rotations, rows_to_rotations
-from posecast.errors import InputError
+from posecast.errors import InputError, all_finite
 from posecast.evaluation.protocols import Protocol, get_protocol
 from posecast.metrics import PCK_THRESHOLDS, euler_error_per_sample, mpjpe, per_frame_metrics, until
 from posecast.rotations import project_to_rotation
@@ -119,7 +119,7 @@ def to_positions(x, *, skeleton: Skeleton, name: str = "array") -> torch.Tensor:
             f"{name} must have shape (N, T, {counts[0]} or {counts[1]}, 3) or (N, T, {3 * counts[0]} or "
             f"{3 * counts[1]}) for the {skeleton.name} skeleton's positions, got {tuple(x.shape)}"
         )
-    if not torch.isfinite(x).all():
+    if not all_finite(x):
         raise InputError(f"{name} holds NaN or Inf values")
     if x.numel() and float(x.abs().max()) < _METRES_LIMIT:
         raise InputError(

@@ -4,23 +4,16 @@ from __future__ import annotations
 
 import torch
 
-from posecast.errors import InputError
+from posecast.errors import InputError, all_finite
 from posecast.metrics.euler import euler_error_from_difference
 from posecast.metrics.kinematic import PCK_THRESHOLDS, pck, positional_error
 from posecast.rotations import geodesic_angle, project_to_rotation, rotmat_to_euler_martinez
 from posecast.skeleton import Skeleton
 
-__all__ = ["per_frame_metrics", "full_rotations", "all_finite", "EULER_BATCH"]
+__all__ = ["per_frame_metrics", "full_rotations", "EULER_BATCH"]
 
 #: SPL's evaluation scores consecutive batches of this many samples, each with its own Euler mask.
 EULER_BATCH = 256
-
-
-def all_finite(x: torch.Tensor) -> bool:
-    """Whether ``x`` holds no NaN or Inf; one sum decides in the common case (a NaN or Inf makes it non-finite)."""
-    if x.numel() == 0 or bool(torch.isfinite(x.sum())):
-        return True
-    return bool(torch.isfinite(x).all())  # the sum may overflow although every value is finite
 
 
 def full_rotations(rot: torch.Tensor, skeleton: Skeleton) -> torch.Tensor:
