@@ -18,7 +18,14 @@ import torch
 from posecast.rotations import convert, expmap_to_rotmat, quat_continuous, quat_normalize, quat_to_rotmat
 from posecast.skeleton import REPRESENTATIONS, Skeleton, get_skeleton
 
-__all__ = ["REPRESENTATIONS", "feature_size", "to_features", "from_features", "features_to_positions"]
+__all__ = [
+    "REPRESENTATIONS",
+    "feature_size",
+    "to_features",
+    "from_features",
+    "features_to_positions",
+    "expmap_positions_mm",
+]
 
 _MM_PER_METRE = 1000.0
 
@@ -52,7 +59,7 @@ def to_features(expmap: torch.Tensor, skeleton: Skeleton | str, rep: str) -> tor
             f"expected (..., T, {skel.num_joints}, 3) exp-maps for skeleton {skel.name!r}, got {tuple(expmap.shape)}"
         )
     if rep == "xyz":
-        positions = skel.positions_mm(expmap_to_rotmat(expmap.to(torch.float64)))  # (..., T, J, 3) mm
+        positions = expmap_positions_mm(expmap, skel)  # (..., T, J, 3) mm
         metres = positions[..., list(skel.position_joints), :] / _MM_PER_METRE
         return metres.to(expmap.dtype).flatten(-2)
     major = expmap[..., list(skel.major_joints), :]  # (..., T, K, 3)
@@ -60,6 +67,20 @@ def to_features(expmap: torch.Tensor, skeleton: Skeleton | str, rep: str) -> tor
     if rep == "quat":
         x = quat_continuous(x, dim=-3)  # protocol: SPEC §2 — sign-continuous along time
     return x.flatten(-2)
+
+
+def expmap_positions_mm(expmap, skeleton: Skeleton) -> torch.Tensor:
+    """(..., J, 3) local exp-maps → (..., J, 3) float64 positions in mm (``Skeleton.positions_mm``).
+
+    Each distinct frame is computed once: a protocol's windows overlap (h36m-3d-256's 211k seed and
+    target frames hold 28k distinct ones), and a frame's positions depend on that frame alone, so
+    the values equal the frame-by-frame ones exactly.
+    """
+    expmap = torch.as_tensor(expmap).to(torch.float64)
+    frames = expmap.reshape(-1, expmap.shape[-2] * 3)
+    distinct, back = torch.unique(frames, dim=0, return_inverse=True)
+    positions = skeleton.positions_mm(expmap_to_rotmat(distinct.unflatten(-1, (-1, 3))))  # (F, J, 3)
+    return positions[back].reshape(expmap.shape)
 
 
 def from_features(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -> torch.Tensor:

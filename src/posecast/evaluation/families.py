@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from posecast.data.features import expmap_positions_mm
 from posecast.errors import InputError
 from posecast.evaluation.protocols import PROTOCOLS, Protocol
 from posecast.evaluation.report import (
@@ -214,7 +215,7 @@ def _predict_positions(forecaster: Forecaster, samples: ProtocolSamples) -> torc
 def _score_position_windows(pred: torch.Tensor, samples: ProtocolSamples) -> dict:
     skeleton = samples.scoring_skeleton()
     # protocol: SPEC §7, §9 — ground truth by FK of every joint in mm, root position and rotation removed.
-    target = skeleton.positions_mm(_rotmat(samples.target))
+    target = expmap_positions_mm(samples.target, skeleton)
     return score_positions(pred, target, protocol=samples.protocol, skeleton=skeleton, actions=samples.actions)
 
 
@@ -224,7 +225,7 @@ def _parse_positions(x, *, skeleton: Skeleton, rep: str | None, name: str) -> to
 
 def _positions_mm(expmap: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     """Positions in mm as the MPJPE protocols score them (SPEC §7)."""
-    return skeleton.positions_mm(_rotmat(expmap)).numpy()
+    return expmap_positions_mm(expmap, skeleton).numpy()
 
 
 def _score_positions(pred: torch.Tensor, target: torch.Tensor, *, seed=None, **where) -> dict:
