@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 import torch
 
-from posecast.data.features import feature_size, features_to_positions, from_features, to_features
+from posecast.data.features import (
+    expmap_positions_mm,
+    feature_size,
+    features_to_positions,
+    from_features,
+    to_features,
+)
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import REPRESENTATIONS, SKELETON_NAMES, get_skeleton
 
@@ -56,3 +62,16 @@ def test_rotmat_is_not_projected_and_errors():
         to_features(torch.zeros(1, 1, 24, 3), "smpl", "euler")
     with pytest.raises(ValueError, match=r"expected \(..., T, 32, 3\)"):
         to_features(torch.zeros(1, 1, 24, 3), "h36m", "expmap")
+
+
+@pytest.mark.parametrize("name", SKELETON_NAMES)
+def test_positions_of_distinct_frames_equal_frame_by_frame(name):
+    """Overlapping windows share frames; computing each distinct frame once changes no value."""
+    skeleton = get_skeleton(name)
+    gen = torch.Generator().manual_seed(0)
+    frames = torch.randn(7, skeleton.num_joints, 3, generator=gen)
+    windows = torch.stack([frames[i : i + 4] for i in range(4)])  # (4, 4, J, 3), frames shared between windows
+    expected = skeleton.positions_mm(expmap_to_rotmat(windows.to(torch.float64)))
+    got = expmap_positions_mm(windows, skeleton)
+    assert got.shape == (4, 4, skeleton.num_joints, 3) and got.dtype == torch.float64
+    assert torch.equal(got, expected)
