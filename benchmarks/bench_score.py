@@ -75,7 +75,7 @@ def _time_process(pred, target, args) -> None:
     command = [
         "/usr/bin/time",
         "-f",
-        "%e %M",
+        "%e %U %S %M",
         sys.executable,
         "-m",
         "posecast",
@@ -88,15 +88,16 @@ def _time_process(pred, target, args) -> None:
     commands = {"posecast": command}
     if args.original:
         original = [args.original_python or sys.executable, "-c", _ORIGINAL, args.original, args.npz]
-        commands["original"] = ["/usr/bin/time", "-f", "%e %M", *original]
+        commands["original"] = ["/usr/bin/time", "-f", "%e %U %S %M", *original]
     try:
         for i in range(args.repeats):
             for name, cmd in commands.items():
                 load = os.getloadavg()[0]
                 done = subprocess.run(cmd, capture_output=True, text=True, check=True)
-                wall, rss_kb = re.findall(r"([0-9.]+) ([0-9]+)\s*$", done.stderr)[-1]
+                wall, user, system, rss_kb = re.findall(r"([0-9.]+) ([0-9.]+) ([0-9.]+) ([0-9]+)\s*$", done.stderr)[-1]
                 print(
-                    f"run {i + 1} {name}: {float(wall):.2f} s wall, peak RSS {int(rss_kb):,} KB "
+                    f"run {i + 1} {name}: {float(wall):.2f} s wall ({float(user) + float(system):.2f} s CPU), "
+                    f"peak RSS {int(rss_kb):,} KB "
                     f"({int(rss_kb) / 1024:.0f} MiB), load {load:.2f} at start, {args.busy} busy processes beside it"
                 )
                 if i == 0:
