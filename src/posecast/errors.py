@@ -5,7 +5,7 @@ import os
 import sys
 import warnings
 
-__all__ = ["InputError", "warn", "require_file", "did_you_mean", "unknown_name"]
+__all__ = ["InputError", "warn", "require_file", "did_you_mean", "unknown_name", "all_finite"]
 
 
 class InputError(ValueError):
@@ -48,3 +48,11 @@ def unknown_name(kind: str, name, known, *, listing: str | None = None) -> Input
     known = [str(k) for k in known]
     listing = listing or f"expected one of {', '.join(known)}"
     return InputError(f"unknown {kind} {name!r}{did_you_mean(name, known)}; {listing}")
+
+
+def all_finite(x) -> bool:
+    """Whether the tensor ``x`` holds no NaN or Inf. One sum decides in the common case (a NaN or Inf
+    makes it non-finite), without ``isfinite``'s temporaries (1.7× the input's bytes for float32)."""
+    if x.numel() == 0 or bool(x.sum().isfinite()):
+        return True
+    return bool(x.isfinite().all())  # the sum may overflow although every value is finite
