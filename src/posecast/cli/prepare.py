@@ -71,6 +71,14 @@ def register(subparsers) -> None:
         help=f"{_takers('unit_joint')}: the knee joint whose OFFSET (the thigh) is the length unit "
         "(default: found by name)",
     )
+    for split in ("train", "validation", "test"):
+        parser.add_argument(
+            f"--{split}-sets",
+            default=None,
+            metavar="A,B,...",
+            help=f"{_takers(split + '_sets')}: the sub-datasets (top folders under --raw) of the {split} split "
+            "(default the papers' lists, SPEC §10; giving any of these three leaves the others empty)",
+        )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)
 

@@ -18,6 +18,7 @@ __all__ = [
     "Dataset",
     "Layout",
     "PREPARE_OPTIONS",
+    "SET_OPTIONS",
     "TEXT_SUFFIXES",
     "register_dataset",
     "unregister_dataset",
@@ -32,7 +33,18 @@ __all__ = [
 TEXT_SUFFIXES = (".txt", ".csv")
 
 #: the options of ``posecast prepare`` a dataset may take beyond ``--raw/--out/--seed`` (``Dataset.options``).
-PREPARE_OPTIONS = ("splits", "source_fps", "fps", "major_joints", "unit_joint")
+PREPARE_OPTIONS = (
+    "splits",
+    "source_fps",
+    "fps",
+    "major_joints",
+    "unit_joint",
+    "train_sets",
+    "validation_sets",
+    "test_sets",
+)
+#: the ``prepare`` options that name the sub-datasets (top folders) of each split (``Dataset.subsets``)
+SET_OPTIONS = {"train_sets": "train", "validation_sets": "validation", "test_sets": "test"}
 
 
 @dataclass(frozen=True)
@@ -53,7 +65,7 @@ class Layout:
 class Dataset:
     """A registered dataset.
 
-    - ``reader(path, **options) -> Motion`` at the protocol rate; ``options``: the ``prepare`` options
+    - ``reader(path, **options) -> Motion`` (or a list of them: one file, several people) at the protocol rate; ``options``: the ``prepare`` options
       the user gave that the dataset takes, but ``splits``. None: a generated dataset, no raw files.
     - ``skeleton``: a preset name, or None for files that carry their own hierarchy (BVH).
     - ``fps``: the protocol rate of the store (None: ``prepare --fps``); ``source_fps``: the rate of
@@ -63,7 +75,10 @@ class Dataset:
       ``--splits`` lists, else ``train/ validation/ test/`` folders, else the hash split).
     - ``split_aliases``: splits that reuse another (H3.6M, CMU: ``{"validation": "test"}``).
     - ``record(motion) -> dict``: fields of the store record (``name``, ``action``, ``subject``,
-      ``subaction``); ``min_frames``: shorter sequences are dropped.
+      ``subaction``); ``min_frames``: shorter sequences are dropped; ``min_source_frames``: the same on the
+      file's own frame count before any resampling (``Motion.meta["source_frames"]``).
+    - ``subsets``: ``{split: sub-dataset names}``, the split of each file by its top folder under the raw
+      folder (AMASS's sub-datasets); the ``--train-sets/--validation-sets/--test-sets`` options replace them.
     - ``options``: the ``posecast prepare`` options it takes (names from ``PREPARE_OPTIONS``).
     - ``prepare(raw, *, out, splits, seed, progress, **options) -> PrepareReport``: a pipeline of its
       own, for files whose skeleton the store must record (BVH); None: the generic one.
@@ -79,6 +94,8 @@ class Dataset:
     split: Callable[[Motion, str, int], str] | None = None
     record: Callable[[Motion], dict] | None = None
     min_frames: int = 0
+    min_source_frames: int = 0
+    subsets: Mapping[str, tuple[str, ...]] | None = None
     options: tuple[str, ...] = ()
     prepare: Callable | None = None
     description: str = ""

@@ -28,7 +28,7 @@ from pathlib import Path, PurePosixPath
 
 from tqdm import tqdm
 
-from posecast.data.datasets import PREPARE_OPTIONS, Dataset, get_dataset, list_datasets
+from posecast.data.datasets import PREPARE_OPTIONS, SET_OPTIONS, Dataset, get_dataset, list_datasets
 from posecast.data.splits import SplitLists, carve_validation, hash_split
 from posecast.data.store import StoreWriter
 from posecast.errors import InputError
@@ -66,14 +66,41 @@ class PrepareReport:
         if self.dropped_short:
             out.append(f"dropped {self.dropped_short} sequences {_too_short(get_dataset(self.dataset))}")
         if self.unmatched:
-            out.append(f"left out {self.unmatched} files that match no entry of the split lists")
+            out.append(f"left out {self.unmatched} files that match no entry of the split lists (or sub-datasets)")
         out += self.notes
         out.append(f"wrote {self.out} in {self.seconds:.1f} s")
         return out
 
 
 def _too_short(entry: Dataset) -> str:
+    if entry.min_source_frames:
+        return f"shorter than {entry.min_source_frames} frames before the stride"
     return f"shorter than {entry.min_frames} frames at {entry.fps:g} fps"
+
+
+def _names(value) -> tuple[str, ...]:
+    """``"A,B"`` or ``["A", "B"]`` → ``("A", "B")``."""
+    items = value.split(",") if isinstance(value, str) else value
+    return tuple(str(item).strip() for item in items if str(item).strip())
+
+
+def subset_splits(entry: Dataset, given: dict) -> dict[str, str] | None:
+    """``{sub-dataset: split}`` of an entry that splits by top folder (``Dataset.subsets``): the user's
+    ``--train-sets/--validation-sets/--test-sets`` where any is given (the others then empty), else the entry's."""
+    if entry.subsets is None:
+        return None
+    user = {SET_OPTIONS[k]: _names(v) for k, v in given.items() if k in SET_OPTIONS and v is not None}
+    lists = user if user else entry.subsets
+    table: dict[str, str] = {}
+    for split, names in lists.items():
+        for name in names:
+            if table.setdefault(name, split) != split:
+                raise InputError(f"sub-dataset {name!r} is listed for both {table[name]} and {split}")
+    return table
+
+
+def _motions(read) -> list:
+    return read if isinstance(read, list) else [read]
 
 
 def find_motion_files(raw: str | Path, *, suffixes: dict[str, int] | None = None) -> list[Path]:
@@ -133,6 +160,9 @@ def prepare(
     fps: float | None = None,
     major_joints: Sequence[str] | None = None,
     unit_joint: str | None = None,
+    train_sets: str | Sequence[str] | None = None,
+    validation_sets: str | Sequence[str] | None = None,
+    test_sets: str | Sequence[str] | None = None,
     progress: bool = True,
 ) -> PrepareReport:
     """Convert every motion file below ``raw`` with the registered ``dataset`` and write the store ``out`` atomically.
@@ -140,17 +170,20 @@ def prepare(
     ``splits``: a folder of split lists. ``seed`` salts the hash split. ``source_fps``: AMASS source
     rate for files that store none (default 120). BVH only: ``fps`` the store's rate (default 60),
     ``major_joints`` joint names (default all but the root), ``unit_joint`` the knee joint whose
-    OFFSET is the thigh unit (default: found by name). An option the dataset does not take
+    OFFSET is the thigh unit (default: found by name). ``train_sets`` … ``test_sets`` (AMASS-3D): the
+    sub-datasets (top folders, ``"A,B"`` or a list) of each split, replacing the papers' lists (SPEC §10). An option the dataset does not take
     (``Dataset.options``), or any bad file, aborts the run with an :class:`InputError`; ``out`` is then untouched.
     """
     entry = get_dataset(dataset)
     given = dict(zip(PREPARE_OPTIONS, (splits, source_fps, fps, major_joints, unit_joint)))
+    given.update(train_sets=train_sets, validation_sets=validation_sets, test_sets=test_sets)
     _check_options(entry, given)
     if source_fps is not None and not (math.isfinite(source_fps) and source_fps > 0):
         raise InputError(f"--source-fps must be a positive number, got {source_fps}")
     if entry.reader is None:
         raise InputError(f"{entry.name} has no raw files to prepare: it is generated ({entry.description})")
-    options = {k: v for k, v in given.items() if v is not None and k != "splits"}
+    by_set = subset_splits(entry, given)
+    options = {k: v for k, v in given.items() if v is not None and k != "splits" and k not in SET_OPTIONS}
     if entry.prepare is not None:
         return entry.prepare(raw, out=out, splits=splits, seed=seed, progress=progress, **options)
     started = time.perf_counter()
@@ -163,25 +196,37 @@ def prepare(
     with StoreWriter(out, dataset=entry.name, skeleton=entry.skeleton, fps=entry.fps, split_aliases=aliases) as writer:
         for path in tqdm(files, desc=f"prepare {entry.name}", unit="file", disable=None if progress else True):
             rel = path.relative_to(raw).as_posix()
-            split = None if entry.split is not None else listed_split(rel, raw=raw, lists=lists, seed=seed)
-            if entry.split is None and split is None:
+            if by_set is not None:
+                split = by_set.get(PurePosixPath(rel).parts[0])
+            else:
+                split = None if entry.split is not None else listed_split(rel, raw=raw, lists=lists, seed=seed)
+            if split is None and (entry.split is None or by_set is not None):
                 report.unmatched += 1
                 unmatched = unmatched or rel
                 continue
-            motion = entry.reader(path, **options)
-            if motion.num_frames < entry.min_frames:
-                report.dropped_short += 1
-                continue
-            split = split or entry.split(motion, rel, seed)
-            fields = entry.record(motion) if entry.record is not None else {}
-            name = fields.pop("name", str(PurePosixPath(rel).with_suffix("")))
-            writer.add(motion, name=name, split=split, source=rel, **fields)
-            report.sequences[split] += 1
-            report.frames[split] += motion.num_frames
+            motions = _motions(entry.reader(path, **options))
+            for k, motion in enumerate(motions):
+                short = motion.meta.get("source_frames", motion.num_frames) < entry.min_source_frames
+                if short or motion.num_frames < entry.min_frames:
+                    report.dropped_short += 1
+                    continue
+                split_k = split or entry.split(motion, rel, seed)
+                fields = entry.record(motion) if entry.record is not None else {}
+                name = fields.pop("name", str(PurePosixPath(rel).with_suffix("")))
+                if len(motions) > 1:
+                    name = f"{name}/{k}"  # one file, several people (3DPW)
+                writer.add(motion, name=name, split=split_k, source=rel, **fields)
+                report.sequences[split_k] += 1
+                report.frames[split_k] += motion.num_frames
         if writer.num_sequences == 0:
             why = [f"{report.dropped_short} of them {_too_short(entry)}"] if report.dropped_short else []
             if unmatched is not None:
-                why.insert(0, f"{report.unmatched} match no split list entry: {lists.describe_mismatch(unmatched)}")
+                mismatch = (
+                    f"no sub-dataset of {sorted(by_set)} holds {unmatched}"
+                    if by_set is not None
+                    else lists.describe_mismatch(unmatched)
+                )
+                why.insert(0, f"{report.unmatched} match no split list entry: {mismatch}")
             raise InputError(f"{raw}: no sequence left to write from {len(files)} files ({'; '.join(why)})")
     report.seconds = time.perf_counter() - started
     return report

@@ -14,6 +14,10 @@ Accepted files, field by field
 SMPL joint j is ``poses[:, 3j : 3j+3]``. The body is joints 0–21; SMPL's hand joints 22 and 23
 are set to zero (identity), which is what the SPL protocol assumes for non-modelled joints.
 The result is resampled to 60 fps (``posecast.data.resampling``; SPEC §1).
+
+Two dataset entries: ``amass`` (SPL's protocol, 60 fps, SMPL) and ``amass-3d`` (the 3D-joint protocols of
+SPEC §10: every ``int(rate // 25)``-th frame of the 22 body joints on ``smpl_p3d0``, files split by the
+sub-dataset folder they sit in, e.g. ``raw/ACCAD/...``).
 """
 
 from __future__ import annotations
@@ -30,12 +34,18 @@ from posecast.errors import InputError, require_file
 
 __all__ = [
     "AMASS",
+    "AMASS_3D",
+    "AMASS_3D_FPS",
+    "AMASS_3D_MIN_SOURCE_FRAMES",
+    "AMASS_3D_SUBSETS",
     "AMASS_MIN_FRAMES",
     "AMASS_FPS",
     "AMASS_DEFAULT_SOURCE_FPS",
     "SMPL_NUM_JOINTS",
     "BODY_JOINTS",
+    "amass_3d_stride",
     "read_amass",
+    "read_amass_3d",
 ]
 
 AMASS_FPS = 60.0  # SPEC §1: the protocol's frame rate
@@ -44,6 +54,25 @@ AMASS_MIN_FRAMES = 180  # protocol: SPEC §1 — SPL drops AMASS sequences short
 SMPL_NUM_JOINTS = 24
 BODY_JOINTS = 22  # SMPL joints 0–21
 _POSE_WIDTHS = (66, 72, 156, 165)  # body only, SMPL, SMPL-H, SMPL-X
+AMASS_3D_FPS = 30.0  # protocol: SPEC §10 — 120 Hz strided by int(120 // 25) = 4
+AMASS_3D_MIN_SOURCE_FRAMES = 75  # protocol: SPEC §10 — 50 + 25, checked on the raw length
+#: protocol: SPEC §10 — HisRepItself's amass_splits (siMLPe's too), with AMASS's later names of the same sets
+AMASS_3D_SUBSETS = {
+    "train": (
+        "ACCAD",
+        "MPI_Limits",
+        "PosePrior",
+        "CMU",
+        "Eyes_Japan_Dataset",
+        "KIT",
+        "EKUT",
+        "TotalCapture",
+        "TCD_handMocap",
+        "TCDHands",
+    ),
+    "validation": ("HumanEva", "MPI_HDM05", "HDM05", "SFU", "MPI_mosh", "MoSh"),
+    "test": ("BioMotionLab_NTroje", "BMLrub"),
+}
 
 
 def _decode(value: np.ndarray) -> str:
@@ -108,13 +137,9 @@ def _read_official(path: Path) -> tuple[np.ndarray, dict]:
     return poses, fields
 
 
-def read_amass(path: str | Path, *, fps: float | None = None, target_fps: float | None = AMASS_FPS) -> Motion:
-    """Read an AMASS file → :class:`Motion` (T', 24, 3) on the ``smpl`` skeleton at ``target_fps``.
-
-    ``fps``: the source frame rate; None takes the file's ``mocap_framerate`` and, where the file
-    has none (body66 copies, text), 120. An explicit value overrides the file's field.
-    ``target_fps=None`` keeps the source rate. ``meta``: source, source_fps, gender, betas.
-    """
+def _read_poses(path: str | Path, fps: float | None) -> tuple[np.ndarray, dict, float]:
+    """The (T, C) axis-angle table of an AMASS file, its other fields and its frame rate (``fps`` if
+    given, else the file's ``mocap_framerate``, else 120)."""
     path = Path(path)
     require_file(path)
     if path.suffix.lower() in NPZ_SUFFIXES:
@@ -124,16 +149,54 @@ def read_amass(path: str | Path, *, fps: float | None = None, target_fps: float 
     source_fps = fps if fps is not None else fields.get("fps", AMASS_DEFAULT_SOURCE_FPS)
     if not np.isfinite(source_fps) or source_fps <= 0:
         raise InputError(f"{path}: invalid frame rate {source_fps}")
+    return poses, fields, float(source_fps)
+
+
+def read_amass(path: str | Path, *, fps: float | None = None, target_fps: float | None = AMASS_FPS) -> Motion:
+    """Read an AMASS file → :class:`Motion` (T', 24, 3) on the ``smpl`` skeleton at ``target_fps``.
+
+    ``fps``: the source frame rate; None takes the file's ``mocap_framerate`` and, where the file
+    has none (body66 copies, text), 120. An explicit value overrides the file's field.
+    ``target_fps=None`` keeps the source rate. ``meta``: source, source_fps, gender, betas.
+    """
+    poses, fields, source_fps = _read_poses(path, fps)
     expmap = np.zeros((len(poses), SMPL_NUM_JOINTS, 3), dtype=np.float32)  # hands 22, 23 stay identity
     expmap[:, :BODY_JOINTS] = poses[:, : 3 * BODY_JOINTS].reshape(len(poses), BODY_JOINTS, 3)
-    meta = {"source": str(path), "source_fps": float(source_fps), "source_frames": int(len(poses))}
+    meta = {"source": str(path), "source_fps": source_fps, "source_frames": int(len(poses))}
     meta.update({k: v for k, v in fields.items() if k in ("gender", "betas")})
     motion = Motion(expmap=expmap, trans=fields.get("trans"), fps=source_fps, skeleton="smpl", meta=meta)
     return motion if target_fps is None else resample_motion(motion, target_fps)
 
 
+def amass_3d_stride(source_fps: float) -> int:
+    """Keep every n-th frame: ``int(rate // 25)`` (120 Hz → 4, i.e. 30 fps; 100 Hz → 4, 25 fps; 60 Hz → 2)."""
+    # protocol: SPEC §10 — HisRepItself's and siMLPe's loaders stride by int(mocap_framerate // 25), not to 25 fps
+    return max(int(source_fps // 25), 1)
+
+
+def read_amass_3d(path: str | Path, *, fps: float | None = None) -> Motion:
+    """Read an AMASS file as the 3D-joint protocols do (SPEC §10) → :class:`Motion` (T', 22, 3) on ``smpl_p3d0``.
+
+    Every :func:`amass_3d_stride`-th frame of the 22 body joints; ``fps`` as :func:`read_amass`.
+    ``meta["source_frames"]`` is the raw length (the protocol skips files shorter than 75 raw frames).
+    """
+    poses, fields, source_fps = _read_poses(path, fps)
+    stride = amass_3d_stride(source_fps)
+    body = poses[::stride, : 3 * BODY_JOINTS].reshape(-1, BODY_JOINTS, 3)
+    trans = fields.get("trans")
+    meta = {"source": str(path), "source_fps": source_fps, "source_frames": int(len(poses)), "stride": stride}
+    # protocol: SPEC §10 — the store is labelled 30 fps whatever the stride gives (a 100 Hz file is 25 fps)
+    return Motion(
+        expmap=body, trans=None if trans is None else trans[::stride], fps=AMASS_3D_FPS, skeleton="smpl_p3d0", meta=meta
+    )
+
+
 def _read_for_store(path: str | Path, *, source_fps: float | None = None) -> Motion:
     return read_amass(path, fps=source_fps)
+
+
+def _read_for_3d_store(path: str | Path, *, source_fps: float | None = None) -> Motion:
+    return read_amass_3d(path, fps=source_fps)
 
 
 AMASS = register_dataset(
@@ -151,5 +214,22 @@ AMASS = register_dataset(
         min_frames=AMASS_MIN_FRAMES,
         options=("splits", "source_fps"),
         description="AMASS SMPL(-H/-X) axis-angle archives or body-only copies",
+    )
+)
+
+AMASS_3D = register_dataset(
+    Dataset(
+        name="amass-3d",
+        reader=_read_for_3d_store,
+        skeleton="smpl_p3d0",
+        fps=AMASS_3D_FPS,
+        source_fps=None,
+        layouts=AMASS.layouts,
+        record=lambda motion: {"subject": Path(motion.meta["source"]).parent.name},
+        # protocol: SPEC §10 — files shorter than 75 raw frames are skipped (before the stride)
+        min_source_frames=AMASS_3D_MIN_SOURCE_FRAMES,
+        subsets=AMASS_3D_SUBSETS,
+        options=("source_fps", "train_sets", "validation_sets", "test_sets"),
+        description="AMASS for the 3D-joint protocols (SPEC §10): splits by sub-dataset, int(rate // 25) strides",
     )
 )
