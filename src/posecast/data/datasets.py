@@ -66,7 +66,8 @@ class Dataset:
     """A registered dataset.
 
     - ``reader(path, **options) -> Motion`` (or a list: one file, several people) at the protocol rate;
-      ``options``: the ``prepare`` options the user gave that the dataset takes, but ``splits``. None: a generated dataset, no raw files.
+      ``options``: the ``prepare`` options the user gave that the dataset takes, but ``splits``.
+      None: a generated dataset, no raw files.
     - ``skeleton``: a preset name, or None for files that carry their own hierarchy (BVH).
     - ``fps``: the protocol rate of the store (None: ``prepare --fps``); ``source_fps``: the rate of
       the files (None: each file stores its own).

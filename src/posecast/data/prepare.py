@@ -172,7 +172,8 @@ def prepare(
     ``major_joints`` joint names (default all but the root), ``unit_joint`` the knee joint whose
     OFFSET is the thigh unit (default: found by name). ``train_sets`` … ``test_sets`` (AMASS-3D): the
     sub-datasets (top folders, ``"A,B"`` or a list) of each split, replacing the papers' lists (SPEC §10).
-    An option the dataset does not take (``Dataset.options``), or any bad file, aborts the run with an :class:`InputError`; ``out`` is then untouched.
+    An option the dataset does not take (``Dataset.options``), or any bad file, aborts the run with an
+    :class:`InputError`; ``out`` is then untouched.
     """
     entry = get_dataset(dataset)
     given = dict(zip(PREPARE_OPTIONS, (splits, source_fps, fps, major_joints, unit_joint)))
