@@ -237,7 +237,10 @@ def _positions_view(pred: torch.Tensor, truth: np.ndarray, skeleton: Skeleton) -
 
 
 def _mpjpe_title(protocol: Protocol) -> str:
-    return f"MPJPE ({protocol.family.unit}, all {get_skeleton(protocol.skeleton).num_joints} joints) per action"
+    skeleton = get_skeleton(protocol.skeleton)
+    if protocol.mpjpe_joints == "predicted":
+        return f"MPJPE ({protocol.family.unit}, the {len(skeleton.position_joints)} predicted joints) per action"
+    return f"MPJPE ({protocol.family.unit}, all {skeleton.num_joints} joints) per action"
 
 
 # protocol: SPEC §7, §9 — MPJPE of joint positions in mm, one row per action and their average.

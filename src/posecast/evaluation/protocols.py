@@ -30,8 +30,10 @@ __all__ = [
 ]
 
 #: window samplers (``posecast.evaluation.samples``): SPL's AMASS windows, Martinez's SRNN draws
-#: per H3.6M action, Li et al.'s / LTD's draws per CMU test file.
-SAMPLERS = ("amass", "srnn", "cmu")
+#: per H3.6M action, Li et al.'s / LTD's draws per CMU test file, every window starting each ``shift``
+#: frames of every sequence (HisRepItself's and siMLPe's AMASS and 3DPW windows).
+SAMPLERS = ("amass", "srnn", "cmu", "shift")
+_MPJPE_JOINTS = ("all", "predicted")
 _EULER = ("spl", "martinez", "li")
 
 
@@ -54,6 +56,9 @@ class Protocol:
         frame's time at ``fps``).
     layout: one of the family's tables — rotation: ``"until"`` (Tables 5 and 7), ``"per_action"``
         (Table 6); mpjpe: ``"mpjpe"`` (actions × horizons).
+    shift: the ``shift`` sampler's step between window starts.
+    mpjpe_joints: what the headline MPJPE averages over, ``"all"`` joints of the skeleton (SPEC §7, §9) or
+        the ``"predicted"`` ones (SPEC §10: joints 4..21 of ``smpl_p3d0``).
     validation: one of the family's criteria, what early stopping watches on the validation split, lower
         is better — ``"joint_angle_sum"`` over the first ``validation_frames`` frames, ``"euler_mean"``
         or ``"mpjpe_mean"`` over all target frames; validation_rounds: SRNN rounds at validation (0: as test).
@@ -80,12 +85,16 @@ class Protocol:
     short_term_frames: int | None = None
     validation_frames: int = 0
     validation_rounds: int = 0
+    shift: int = 0
+    mpjpe_joints: str = "all"
 
     def __post_init__(self):
-        for name, allowed in (("sampler", SAMPLERS), ("euler", _EULER)):
+        for name, allowed in (("sampler", SAMPLERS), ("euler", _EULER), ("mpjpe_joints", _MPJPE_JOINTS)):
             _check_choice(self, name, allowed)
         if self.report_labels_ms and len(self.report_labels_ms) != len(self.report_frames):
             raise ValueError(f"protocol {self.name}: one label per report frame")
+        if (self.sampler == "shift") != (self.shift > 0):
+            raise ValueError(f"protocol {self.name}: a positive shift goes with the shift sampler only")
 
     @property
     def family(self) -> MetricFamily:
@@ -220,6 +229,21 @@ _CMU = dict(
     report_frames=_H36M_FRAMES,
     report_labels_ms=(80, 160, 320, 400, 560, 1000),
 )
+# protocol: SPEC §10 — HisRepItself's and siMLPe's AMASS / 3DPW windows: 50 + 25 frames starting every 5th
+# frame of every test sequence, at "30 fps" (int(rate // 25) strides); MPJPE over joints 4..21 of smpl_p3d0;
+# the printed labels are H3.6M's 25 fps ones (frame 2 is 67 ms at 30 fps, printed 80), as the papers print them.
+_3D_30FPS = dict(
+    skeleton="smpl_p3d0",
+    fps=30.0,
+    sampler="shift",
+    shift=5,
+    seed_frames=50,
+    target_frames=25,
+    mpjpe_joints="predicted",
+    report_frames=(1, 3, 7, 9, 13, 17, 21, 24),
+    report_labels_ms=(80, 160, 320, 400, 560, 720, 880, 1000),
+    **_PER_ACTION_MPJPE,
+)
 
 #: the registered protocols, in the order `posecast list` shows them: each a name, a description and
 #: what sets it apart from the shared settings of its dataset above.
@@ -274,6 +298,20 @@ _BUILT_IN = (
         seed_frames=10,
         **_PER_ACTION_MPJPE,
         **_CMU,
+    ),
+    # protocol: SPEC §10 — test on the store's test split (BMLrub by default: `posecast prepare amass-3d`).
+    Protocol(
+        name="amass-3d",
+        description="AMASS MPJPE (mm, 18 joints), windows every 5 frames (HisRepItself, siMLPe)",
+        dataset="amass-3d",
+        **_3D_30FPS,
+    ),
+    # protocol: SPEC §10 — 3DPW's test sequences, every person (`posecast prepare 3dpw`); a model of amass-3d.
+    Protocol(
+        name="3dpw-3d",
+        description="3DPW MPJPE (mm, 18 joints), windows every 5 frames, models trained on AMASS",
+        dataset="3dpw",
+        **_3D_30FPS,
     ),
 )
 # added without resolving their metric families, which import this module (tests/evaluation/test_families.py

@@ -109,18 +109,23 @@ def protocol_samples(
     target_frames = int(target_frames)
     # amass windows are 180 frames (120 seed + at most 60 target); Martinez's SRNN draws keep 150 frames
     # clear after the draw (50 seed + at most 100 target); a CMU draw leaves 75 frames (50 + 25).
-    most = {"amass": AMASS_WINDOW - proto.seed_frames, "srnn": _SRNN_MARGIN - _SRNN_SEED, "cmu": proto.target_frames}[
-        proto.sampler
-    ]
+    most = {
+        "amass": AMASS_WINDOW - proto.seed_frames,
+        "srnn": _SRNN_MARGIN - _SRNN_SEED,
+        "cmu": proto.target_frames,
+        "shift": proto.target_frames,
+    }[proto.sampler]
     if not 1 <= target_frames <= most:
         raise InputError(f"--target-frames must lie in 1..{most} for protocol {proto.name}, got {target_frames}")
     if isinstance(data, MotionStore):
         _check_store(data, proto)
-    elif proto.sampler == "amass":
+    elif proto.sampler in ("amass", "shift"):
         raise InputError(
             f"{data}: the {proto.name} protocol needs a prepared store (run `posecast prepare {proto.dataset}` first)"
         )
-    build = {"amass": _amass_samples, "srnn": _srnn_samples, "cmu": _cmu_samples}[proto.sampler]
+    build = {"amass": _amass_samples, "srnn": _srnn_samples, "cmu": _cmu_samples, "shift": _shift_samples}[
+        proto.sampler
+    ]
     return build(data, proto, split, target_frames)
 
 
@@ -162,6 +167,22 @@ def _amass_samples(store: MotionStore, proto: Protocol, split: str, target_frame
         skeleton=store.skeleton_object(),
         split=split,
     )
+
+
+def _shift_samples(store: MotionStore, proto: Protocol, split: str, target_frames: int) -> ProtocolSamples:
+    """Every window of seed + target frames starting each ``proto.shift`` frames of each sequence of ``split``."""
+    records = protocol_records(store, proto, split)
+    if not records:
+        raise InputError(f"{store.path}: the store has no {split} sequences")
+    full = proto.seed_frames + proto.target_frames
+    # protocol: SPEC §10 — valid_frames = arange(0, T − 75 + 1, 5) per sequence (HisRepItself's shift_step)
+    local, starts = amass_test_windows([r.length for r in records], window=full, stride=proto.shift)
+    if len(local) == 0:
+        raise InputError(f"{store.path}: no {split} sequence has the {full} frames of a {proto.name} window")
+    ids = np.array([r.id for r in records])[local]
+    frames = store.gather(ids, starts, proto.seed_frames + target_frames)
+    seed, target = frames[:, : proto.seed_frames], frames[:, proto.seed_frames :]
+    return ProtocolSamples(proto, seed, target, None, skeleton=store.skeleton_object(), split=split)
 
 
 def _h36m_pair(data, subject: int, action: str) -> tuple[dict[int, np.ndarray], list[str]]:

@@ -141,6 +141,8 @@ def score_positions(
     if n == 0 or t == 0:
         raise InputError(f"nothing to score: {n} samples of {t} frames")
     all_joints, predicted = mpjpe(pred.to(torch.float64), target.to(torch.float64), skeleton)  # (N, T) each
+    if protocol.mpjpe_joints == "predicted":
+        all_joints = predicted  # protocol: SPEC §10 — the published tables average the 18 predicted joints
     key = f"mpjpe{len(skeleton.position_joints)}"
     per_frame = {"mpjpe": all_joints, key: predicted}
     by_action = _per_action(torch.stack([all_joints, predicted], -1), actions, n)  # name → (T, 2) lists
