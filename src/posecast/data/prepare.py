@@ -192,6 +192,8 @@ def prepare(
     files = find_motion_files(raw, suffixes=_suffix_rank(entry))
     lists = SplitLists.from_dir(splits) if splits is not None else None
     aliases = dict(entry.split_aliases)
+    if by_set is not None and "validation" not in by_set.values():
+        aliases["validation"] = "test"  # the user's lists name no validation sets: validate on the test sets
     report = PrepareReport(out=Path(out), dataset=entry.name, files=len(files), split_aliases=aliases)
     unmatched = None
     with StoreWriter(out, dataset=entry.name, skeleton=entry.skeleton, fps=entry.fps, split_aliases=aliases) as writer:
