@@ -5,6 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from types import SimpleNamespace
 
+import pickle
+import struct
+
 import numpy as np
 import pytest
 
@@ -27,6 +30,45 @@ def write_npz(path: Path, **arrays) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     np.savez(path, **arrays)
     return path
+
+
+class _Python2Pickler(pickle._Pickler):
+    """Writes bytes as Python 2's ``str`` (SHORT_BINSTRING / BINSTRING), as 3DPW's files hold them."""
+
+    dispatch = dict(pickle._Pickler.dispatch)
+
+    def _save_py2_str(self, obj: bytes):
+        if len(obj) < 256:
+            self.write(pickle.SHORT_BINSTRING + bytes([len(obj)]) + obj)
+        else:
+            self.write(pickle.BINSTRING + struct.pack("<i", len(obj)) + obj)
+        self.memoize(obj)
+
+    dispatch[bytes] = _save_py2_str
+
+
+def _py2(value):
+    """Strings as latin-1 bytes (Python 2's str), containers walked."""
+    if isinstance(value, str):
+        return value.encode("latin-1")
+    if isinstance(value, dict):
+        return {_py2(k): _py2(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_py2(v) for v in value]
+    return value
+
+
+def _write_3dpw(path, people: list[np.ndarray], name="downtown_walking_00"):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = {"sequence": name, "genders": ["m", "f"][: len(people)], "poses_60Hz": people, "betas": [np.zeros(10)]}
+    with open(path, "wb") as file:
+        _Python2Pickler(file, protocol=2).dump(_py2(data))
+
+
+@pytest.fixture
+def write_3dpw():
+    """``write_3dpw(path, people: list of (T, 72))``: a 3DPW sequence file as Python 2 pickled it (protocol 2)."""
+    return _write_3dpw
 
 
 @pytest.fixture

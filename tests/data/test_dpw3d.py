@@ -2,7 +2,6 @@
 
 import os
 import pickle
-import struct
 
 import numpy as np
 import pytest
@@ -14,46 +13,13 @@ from posecast.data.store import MotionStore
 from posecast.errors import InputError
 
 
-class _Python2Pickler(pickle._Pickler):
-    """Writes bytes as Python 2's ``str`` (SHORT_BINSTRING / BINSTRING), as 3DPW's files hold them."""
-
-    dispatch = dict(pickle._Pickler.dispatch)
-
-    def _save_py2_str(self, obj: bytes):
-        if len(obj) < 256:
-            self.write(pickle.SHORT_BINSTRING + bytes([len(obj)]) + obj)
-        else:
-            self.write(pickle.BINSTRING + struct.pack("<i", len(obj)) + obj)
-        self.memoize(obj)
-
-    dispatch[bytes] = _save_py2_str
-
-
-def _py2(value):
-    """Strings as latin-1 bytes (Python 2's str), containers walked."""
-    if isinstance(value, str):
-        return value.encode("latin-1")
-    if isinstance(value, dict):
-        return {_py2(k): _py2(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_py2(v) for v in value]
-    return value
-
-
-def write_3dpw(path, people: list[np.ndarray], name="downtown_walking_00"):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    data = {"sequence": name, "genders": ["m", "f"][: len(people)], "poses_60Hz": people, "betas": [np.zeros(10)]}
-    with open(path, "wb") as file:
-        _Python2Pickler(file, protocol=2).dump(_py2(data))
-
-
 @pytest.fixture
 def people():
     rng = np.random.default_rng(0)
     return [rng.normal(scale=0.3, size=(161, 72)), rng.normal(scale=0.3, size=(90, 72))]
 
 
-def test_a_python2_pickle_reads_every_person_every_2nd_frame_22_joints(tmp_path, people):
+def test_a_python2_pickle_reads_every_person_every_2nd_frame_22_joints(tmp_path, people, write_3dpw):
     path = tmp_path / "test" / "seq.pkl"
     write_3dpw(path, people)
     assert pickle.SHORT_BINSTRING in path.read_bytes()  # Python 2 strings, decoded as latin-1
@@ -98,7 +64,7 @@ def test_a_bad_3dpw_file_names_itself(tmp_path, content, problem):
         read_3dpw(path)
 
 
-def test_prepare_3dpw_keeps_every_person_of_each_split(tmp_path, people):
+def test_prepare_3dpw_keeps_every_person_of_each_split(tmp_path, people, write_3dpw):
     write_3dpw(tmp_path / "raw" / "test" / "a.pkl", people)
     write_3dpw(tmp_path / "raw" / "train" / "b.pkl", people[:1])
     prepare("3dpw", raw=tmp_path / "raw", out=tmp_path / "store", progress=False)
