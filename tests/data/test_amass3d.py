@@ -1,5 +1,5 @@
 """AMASS and 3DPW 3D-joint benchmarks (SPEC §10): splits by sub-dataset, int(rate // 25) strides, the raw-length
-skip, windows of 50 + 25 every 5 frames, MPJPE over joints 4..21 of smpl_p3d0 — against computations written out here."""
+skip, windows of 50 + 25 every 5 frames, MPJPE over joints 4..21 of smpl_p3d0, against computations written out here."""
 
 import json
 from pathlib import Path

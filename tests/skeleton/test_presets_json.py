@@ -79,7 +79,7 @@ def test_skeleton_names_are_the_json_entries_in_order():
 @pytest.mark.parametrize("name", SKELETON_NAMES)
 def test_presets_keep_their_numbers(name):
     """The thigh lengths of SPEC §3, §7, §9 (mm), and the stored offsets over them."""
-    mm = {"smpl": 365.5595576006, "h36m": 442.894413, "cmu": 531.5601012362}
+    mm = {"smpl": 365.5595576006, "h36m": 442.894413, "cmu": 531.5601012362, "smpl_p3d0": 390.4337734121}
     skel, spec = get_skeleton(name), package_json()[name]
     assert skel.mm_per_unit == pytest.approx(mm[name], abs=1e-9)
     assert skel.joint_names == tuple(spec["joint_names"]) and skel.parents == tuple(spec["parents"])
