@@ -88,6 +88,36 @@ def small_cmu_store(small_cmu, tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def small_amass3d_store(tmp_path_factory) -> Path:
+    """An ``amass-3d`` store of smooth 120 Hz files: ACCAD trains, SFU validates, BMLrub tests (SPEC §10's lists)."""
+    raw = tmp_path_factory.mktemp("amass3d-raw")
+    rng = np.random.default_rng(10)
+    for k, subset in enumerate(("ACCAD", "ACCAD", "SFU", "BMLrub", "BMLrub")):
+        path = raw / subset / "s1" / f"m{k}_poses.npz"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(path, poses=_smooth(rng, 480, 156), mocap_framerate=np.array(120.0))
+    out = tmp_path_factory.mktemp("amass3d-store") / "store"
+    prepare("amass-3d", raw=raw, out=out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
+def small_3dpw_store(tmp_path_factory) -> Path:
+    """A ``3dpw`` store of two smooth 60 Hz people a split (pickles of numpy arrays, as 3DPW's ``poses_60Hz``)."""
+    import pickle
+
+    raw = tmp_path_factory.mktemp("3dpw-raw")
+    rng = np.random.default_rng(11)
+    for split in ("train", "validation", "test"):
+        (raw / split).mkdir()
+        people = [_smooth(rng, 240, 72).astype(np.float64) for _ in range(2)]
+        (raw / split / "walk.pkl").write_bytes(pickle.dumps({"poses_60Hz": people}, protocol=4))
+    out = tmp_path_factory.mktemp("3dpw-store") / "store"
+    prepare("3dpw", raw=raw, out=out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
 def fk_by_hand():
     """``fk(expmap (T, J, 3), skeleton_name) -> (T, J, 3)`` for every preset: SPEC §7 / §9 written out joint by
     joint from skeletons.json — the root's rotation and position removed, the dataset's own offsets (H3.6M mm,

@@ -131,7 +131,7 @@ def test_a_registered_toy_dataset_prepares_scores_and_views(toy, tmp_path, rng, 
 
 def test_the_toy_dataset_is_gone_after_its_test():
     assert "toy" not in list_datasets()
-    with pytest.raises(InputError, match="unknown dataset 'toy'; expected one of amass"):
+    with pytest.raises(InputError, match="unknown dataset 'toy'; expected one of 3dpw, amass"):
         get_dataset("toy")
 
 
@@ -240,9 +240,10 @@ def test_every_preset_skeleton_has_a_default_rate():
 
 
 def test_help_texts_name_the_registered_datasets(toy, capsys):
+    detected = [name for name in FILE_DATASETS if get_dataset(name).layouts]  # what view/render/export read
     for command in ("prepare", "render", "export", "view"):
         text = main_help(command, capsys)
-        assert all(name in text for name in FILE_DATASETS + ["toy"]), command
+        assert all(name in text for name in (FILE_DATASETS if command == "prepare" else detected) + ["toy"]), command
     for name in SKELETON_NAMES:
         assert f"{name} {dataset_fps(name):g}" in main_help("render", capsys)
 

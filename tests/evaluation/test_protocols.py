@@ -23,7 +23,13 @@ from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import get_skeleton
 
 # one small data source per dataset of the registry (synthetic stands in for AMASS; BVH has its own tests)
-DATA = {"h36m": "small_h36m_store", "cmu": "small_cmu_store", "amass": "synthetic"}
+DATA = {
+    "h36m": "small_h36m_store",
+    "cmu": "small_cmu_store",
+    "amass": "synthetic",
+    "amass-3d": "small_amass3d_store",
+    "3dpw": "small_3dpw_store",
+}
 
 
 def _samples(request, name: str, **kwargs):

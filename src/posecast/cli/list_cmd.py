@@ -67,7 +67,9 @@ def _datasets() -> str:
             d.name,
             d.skeleton or "the files'",
             d.rate(),
-            d.describe_layouts() if d.layouts else "generated",
+            d.describe_layouts()
+            if d.layouts
+            else (f"{', '.join(d.suffixes)} (prepare only)" if d.suffixes else "generated"),
             ", ".join(f"{k} = {v}" for k, v in d.split_aliases.items()) or "-",
             d.description,
         )

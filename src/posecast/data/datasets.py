@@ -71,7 +71,9 @@ class Dataset:
     - ``skeleton``: a preset name, or None for files that carry their own hierarchy (BVH).
     - ``fps``: the protocol rate of the store (None: ``prepare --fps``); ``source_fps``: the rate of
       the files (None: each file stores its own).
-    - ``layouts``: how its files look, for ``view``/``render``/``export`` to detect the format.
+    - ``layouts``: how its files look, for ``view``/``render``/``export`` to detect the format;
+      ``suffixes``: file types ``prepare`` reads besides those of its layouts (files nothing detects:
+      ``amass-3d`` reads ``amass``'s files another way, 3DPW's pickles hold several people).
     - ``split(motion, rel, seed) -> split``: a fixed split read from the file (None: the user's
       ``--splits`` lists, else ``train/ validation/ test/`` folders, else the hash split).
     - ``split_aliases``: splits that reuse another (H3.6M, CMU: ``{"validation": "test"}``).
@@ -91,6 +93,7 @@ class Dataset:
     fps: float | None
     source_fps: float | None = None
     layouts: tuple[Layout, ...] = ()
+    suffixes: tuple[str, ...] = ()
     split_aliases: Mapping[str, str] = field(default_factory=dict)
     split: Callable[[Motion, str, int], str] | None = None
     record: Callable[[Motion], dict] | None = None

@@ -134,7 +134,7 @@ def find_motion_files(raw: str | Path, *, suffixes: dict[str, int] | None = None
 
 def _suffix_rank(entry: Dataset) -> dict[str, int]:
     """The entry's file types, text before ``.npz`` copies, then in the order its layouts name them."""
-    suffixes = dict.fromkeys(s for layout in entry.layouts for s in layout.suffixes)
+    suffixes = dict.fromkeys([*(s for layout in entry.layouts for s in layout.suffixes), *entry.suffixes])
     ordered = sorted(suffixes, key=lambda s: _SUFFIX_RANK.get(s, len(_SUFFIX_RANK)))
     return {suffix: i for i, suffix in enumerate(ordered)}
 

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from posecast.data.datasets import Dataset, Layout, register_dataset
-from posecast.data.formats._common import NPZ_SUFFIXES, check_finite, read_table
+from posecast.data.formats._common import NPZ_SUFFIXES, TEXT_SUFFIXES, check_finite, read_table
 from posecast.data.motion import Motion
 from posecast.data.resampling import resample_motion
 from posecast.errors import InputError, require_file
@@ -224,7 +224,7 @@ AMASS_3D = register_dataset(
         skeleton="smpl_p3d0",
         fps=AMASS_3D_FPS,
         source_fps=None,
-        layouts=AMASS.layouts,
+        suffixes=(*TEXT_SUFFIXES, *NPZ_SUFFIXES),  # amass's files: view/render detect them as amass
         record=lambda motion: {"subject": Path(motion.meta["source"]).parent.name},
         # protocol: SPEC §10 — files shorter than 75 raw frames are skipped (before the stride)
         min_source_frames=AMASS_3D_MIN_SOURCE_FRAMES,

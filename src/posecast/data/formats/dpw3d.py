@@ -16,7 +16,7 @@ from pathlib import Path, PurePosixPath
 
 import numpy as np
 
-from posecast.data.datasets import Dataset, Layout, register_dataset
+from posecast.data.datasets import Dataset, register_dataset
 from posecast.data.formats._common import check_finite
 from posecast.data.motion import Motion
 from posecast.errors import InputError, require_file
@@ -109,7 +109,7 @@ DPW3D = register_dataset(
         skeleton="smpl_p3d0",
         fps=DPW3D_FPS,
         source_fps=_SOURCE_FPS,
-        layouts=(Layout(72, key=None, suffixes=(".pkl",)),),
+        suffixes=(".pkl",),  # not a layout: a file holds several people, view/render read one motion
         split=_split,
         record=lambda motion: {"subject": str(motion.meta["person"])},
         description="3DPW sequenceFiles/*.pkl (Python-2 pickles, numpy arrays only), every person",
