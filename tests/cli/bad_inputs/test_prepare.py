@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import pickle
 import shutil
 
 import pytest
@@ -35,6 +36,16 @@ def _amass_npz(kind):
         shutil.move(path, target)
 
     return setup
+
+
+class _RunsCode:
+    def __reduce__(self):
+        return os.system, ("echo ran",)
+
+
+def _3dpw_pickle(content):
+    """A 3DPW folder whose one test file pickles ``content``."""
+    return lambda w, d: write(d / "raw" / "test" / "seq.pkl", pickle.dumps(content, protocol=2))
 
 
 #: the text formats: (dataset, file in its raw layout, columns a frame)
@@ -85,6 +96,34 @@ CASES = [
             setup=_amass_npz(kind),
         )
         for kind in ("empty", "truncated", "not-zip")
+    ),
+    Case(
+        "prepare-3dpw-pickle-runs-code",
+        lambda w, d: s("prepare", "3dpw", "--raw", d / "raw", "--out", d / "store"),
+        "seq.pkl",
+        "refused to load: the pickle names posix.system",
+        setup=_3dpw_pickle({"poses_60Hz": [_RunsCode()]}),
+    ),
+    Case(
+        "prepare-3dpw-no-poses",
+        lambda w, d: s("prepare", "3dpw", "--raw", d / "raw", "--out", d / "store"),
+        "seq.pkl",
+        "expected a dict with 'poses_60Hz'",
+        setup=_3dpw_pickle({"poses": []}),
+    ),
+    Case(
+        "prepare-amass-3d-set-in-two-splits",
+        lambda w, d: s(
+            "prepare", "amass-3d", "--raw", w.amass, "--out", d / "s", "--train-sets", "A", "--test-sets", "A"
+        ),
+        "'A'",
+        "listed for both train and test",
+    ),
+    Case(
+        "prepare-amass-3d-no-listed-set",
+        lambda w, d: s("prepare", "amass-3d", "--raw", w.amass, "--out", d / "s", "--test-sets", "Nope"),
+        "amass",
+        "match no split list entry",
     ),
     *bvh_cases("prepare", lambda w, d: s("prepare", "bvh", "--raw", d / "raw", "--out", d / "store", "--no-progress")),
     *(
