@@ -3,6 +3,6 @@ base: amass3d/simlpe-spl
 data:
   batch_size: 64
 train:
-  max_steps: 2000
-  lr_milestones: [1750]
-  checkpoint_every: 250
+  max_steps: 800
+  lr_milestones: [700]          # the full recipe's drop near the end (100,000 of 115,000)
+  checkpoint_every: 100
