@@ -5,6 +5,7 @@ import pytest
 import torch
 
 from posecast.config import apply_overrides, config_from_dict, list_presets, load_config, preset_path
+from posecast.data.datasets import get_dataset
 from posecast.errors import InputError
 from posecast.evaluation import get_protocol
 from posecast.models import build_model
@@ -41,7 +42,7 @@ def test_every_paper_row_has_a_preset_for_both_datasets():
 def test_preset_loads_and_builds_its_model(name):
     cfg = load_config(name)
     assert cfg.name == name
-    skeleton = get_skeleton({"h36m": "h36m", "cmu": "cmu"}.get(cfg.data.dataset, "smpl"))
+    skeleton = get_skeleton(get_dataset(cfg.data.dataset).skeleton or "smpl")  # a BVH store's own: SMPL here
     with torch.device("meta"):  # the architecture only, no memory
         model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
     assert (
