@@ -6,7 +6,7 @@
 # continued with --resume to each step count of STEPS; after each segment its *last* weights (no selection: the
 # stand-in validates on its test split) are scored on amass-3d: the learning curve.
 #
-#   benchmarks/train_amass3d.sh [OUT]      (environment: ACCAD_RAW, STEPS="250 500 800", SEEDS="1 2")
+#   benchmarks/train_amass3d.sh [OUT]      (environment: ACCAD_RAW, STEPS="250 500 800" (default; a loaded machine: STEPS="75 150"), SEEDS="1 2")
 #
 # Prints one line a segment: preset, seed, steps, wall seconds, MPJPE at 80 / 400 / 1000 ms.
 set -euo pipefail
