@@ -160,3 +160,22 @@ def test_a_model_trained_on_amass_3d_scores_on_3dpw_3d_without_retraining(amass_
         result = api.evaluate(run, protocol=protocol, data=tmp_path / store)
         assert result["protocol"] == protocol and len(result["per_frame"]["mpjpe"]) == 25
     assert result["n_samples"] == 2 * len(range(0, 100 - 75 + 1, 5))  # two people, 100 frames at 30 fps each
+
+
+@pytest.mark.parametrize("baseline", ["zero-velocity", "constant-velocity"])
+def test_3dpw_3d_baselines_match_the_written_out_computation(baseline, tmp_path, write_3dpw):
+    t = np.arange(190)[:, None] / 60.0
+    people = [0.4 * np.sin(2 * np.pi * (0.3 + 0.02 * np.arange(72)) * t + k) for k in range(2)]
+    write_3dpw(tmp_path / "pw" / "test" / "walk.pkl", people)
+    prepare("3dpw", raw=tmp_path / "pw", out=tmp_path / "store", progress=False)
+    result = api.baseline(baseline, protocol="3dpw-3d", data=tmp_path / "store")
+    errors = []
+    for poses in people:  # every 2nd frame, the first 22 of 24 joints, ang2joint FK, windows every 5
+        positions = ang2joint_mm(poses[::2].reshape(-1, 24, 3)[:, :22])[:, 4:22]
+        for start in range(0, len(positions) - 75 + 1, 5):
+            last, before = positions[start + 49], positions[start + 48]
+            steps = np.arange(1, 26)[:, None, None] * (baseline == "constant-velocity")
+            pred = last + steps * (last - before)
+            errors.append(np.linalg.norm(positions[start + 50 : start + 75] - pred, axis=-1).mean(-1))
+    assert result["n_samples"] == len(errors) == 2 * 5  # 95 frames a person: starts 0, 5, ..., 20
+    assert_close(np.asarray(result["per_frame"]["mpjpe"]), np.mean(errors, axis=0), rtol=1e-5, atol=1e-3)
