@@ -17,7 +17,12 @@ _POSITION_PROTOCOLS = [name for name in list_protocols() if get_protocol(name).m
 @pytest.mark.parametrize("name", _POSITION_PROTOCOLS)
 def test_the_view_draws_what_mpjpe_scores(name, request):
     proto = get_protocol(name)
-    stores = {"h36m": "small_h36m_store", "cmu": "small_cmu_store"}
+    stores = {
+        "h36m": "small_h36m_store",
+        "cmu": "small_cmu_store",
+        "amass-3d": "small_amass3d_store",
+        "3dpw": "small_3dpw_store",
+    }
     if proto.dataset not in stores:
         pytest.skip(f"no small {proto.dataset} store here")
     samples = protocol_samples(request.getfixturevalue(stores[proto.dataset]), proto)
@@ -26,8 +31,9 @@ def test_the_view_draws_what_mpjpe_scores(name, request):
     view = forecasters_view_set({"cv": forecaster}, samples, windows=None)
     pred = np.stack([w.predictions["cv"] for w in view.windows])  # (N, T, J, 3) mm
     truth = np.stack([w.truth for w in view.windows])
-    dst, src = (list(joints) for joints in zip(*skel.coinciding))
-    np.testing.assert_array_equal(pred[..., dst, :], pred[..., src, :])  # the twins copied, as scoring does
-    per_frame = np.linalg.norm(pred - truth, axis=-1).mean(-1).mean(0)  # mean over all J joints, then windows
+    for dst, src in skel.coinciding:
+        np.testing.assert_array_equal(pred[..., dst, :], pred[..., src, :])  # the twins copied, as scoring does
+    joints = list(skel.position_joints) if proto.mpjpe_joints == "predicted" else slice(None)  # SPEC §10: 18 of 22
+    per_frame = np.linalg.norm(pred - truth, axis=-1)[..., joints].mean(-1).mean(0)  # over the joints, then windows
     expected = evaluate_samples(forecaster, samples)["per_frame"]["mpjpe"]
     np.testing.assert_allclose(per_frame, expected, rtol=1e-9, atol=1e-9)
