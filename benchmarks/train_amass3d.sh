@@ -6,7 +6,10 @@
 # continued with --resume to each step count of STEPS; after each segment its *last* weights (no selection: the
 # stand-in validates on its test split) are scored on amass-3d: the learning curve.
 #
-#   benchmarks/train_amass3d.sh [OUT]      (environment: ACCAD_RAW, STEPS="250 500 800" (default; a loaded machine: STEPS="75 150"), SEEDS="1 2")
+#   benchmarks/train_amass3d.sh [OUT]      (environment: ACCAD_RAW, STEPS="250 500 800", SEEDS="1 2", BUDGET=360)
+#
+# BUDGET: wall seconds a run may take (training and its evaluations); a segment that would pass it is
+# stopped and not reported, and the run ends there (a loaded machine reaches fewer steps).
 #
 # Prints one line a segment: preset, seed, steps, wall seconds, MPJPE at 80 / 400 / 1000 ms.
 set -euo pipefail
@@ -15,6 +18,7 @@ OUT=${1:-benchmarks/out/amass3d}
 RAW=${ACCAD_RAW:-../shared/datasets/amass_accad_body66}
 read -r -a STEPS <<< "${STEPS:-250 500 800}"
 read -r -a SEEDS <<< "${SEEDS:-1 2}"
+BUDGET=${BUDGET:-360}
 STORE="$OUT/store"
 export OMP_NUM_THREADS=1
 mkdir -p "$OUT"
@@ -25,17 +29,21 @@ for BASELINE in zero-velocity constant-velocity; do
 done
 
 curve() {  # preset seed
-    local preset=$1 seed=$2 run="$OUT/${1//\//-}-seed$2" start k
+    local preset=$1 seed=$2 run="$OUT/${1//\//-}-seed$2" start k left
     start=$(date +%s)
     for k in "${STEPS[@]}"; do
+        left=$(( start + BUDGET - $(date +%s) ))
+        [ "$left" -gt 0 ] || break
         if [ -f "$run/checkpoints/last.pt" ]; then
-            python -m posecast train --resume "$run" --no-progress "train.max_steps=$k" > /dev/null
+            timeout "$left" python -m posecast train --resume "$run" --no-progress "train.max_steps=$k" > /dev/null || break
         else
-            python -m posecast train "$preset" --data "$STORE" --out "$run" --no-progress \
-                "train.seed=$seed" "train.max_steps=$k" > /dev/null
+            timeout "$left" python -m posecast train "$preset" --data "$STORE" --out "$run" --no-progress \
+                "train.seed=$seed" "train.max_steps=$k" > /dev/null || break
         fi
-        python -m posecast evaluate "$run/checkpoints/last.pt" --protocol amass-3d --data "$STORE" \
-            --json "$run/eval/curve-$k.json" > /dev/null
+        left=$(( start + BUDGET - $(date +%s) ))
+        [ "$left" -gt 0 ] || break
+        timeout "$left" python -m posecast evaluate "$run/checkpoints/last.pt" --protocol amass-3d --data "$STORE" \
+            --json "$run/eval/curve-$k.json" > /dev/null || break
         python - "$run/eval/curve-$k.json" "$preset" "$seed" "$k" "$(( $(date +%s) - start ))" <<'PY'
 import json, sys
 r, (preset, seed, steps, wall) = json.load(open(sys.argv[1])), sys.argv[2:]
