@@ -19,6 +19,7 @@ __all__ = [
     "Dataset",
     "Layout",
     "PREPARE_OPTIONS",
+    "SET_OPTIONS",
     "TEXT_SUFFIXES",
     "register_dataset",
     "unregister_dataset",
@@ -33,7 +34,19 @@ __all__ = [
 TEXT_SUFFIXES = (".txt", ".csv")
 
 #: the options of ``posecast prepare`` a dataset may take beyond ``--raw/--out/--seed`` (``Dataset.options``).
-PREPARE_OPTIONS = ("splits", "source_fps", "fps", "major_joints", "unit_joint", "include")
+PREPARE_OPTIONS = (
+    "splits",
+    "source_fps",
+    "fps",
+    "major_joints",
+    "unit_joint",
+    "train_sets",
+    "validation_sets",
+    "test_sets",
+    "include",
+)
+#: the ``prepare`` options that name the sub-datasets (top folders) of each split (``Dataset.subsets``)
+SET_OPTIONS = {"train_sets": "train", "validation_sets": "validation", "test_sets": "test"}
 
 
 @dataclass(frozen=True)
@@ -54,17 +67,23 @@ class Layout:
 class Dataset:
     """A registered dataset.
 
-    - ``reader(path, **options) -> Motion`` at the protocol rate; ``options``: the ``prepare`` options
-      the user gave that the dataset takes, but ``splits``. None: a generated dataset, no raw files.
+    - ``reader(path, **options) -> Motion`` (or a list: one file, several people) at the protocol rate;
+      ``options``: the ``prepare`` options the user gave that the dataset takes, but ``splits``.
+      None: a generated dataset, no raw files.
     - ``skeleton``: a preset name, or None for files that carry their own hierarchy (BVH).
     - ``fps``: the protocol rate of the store (None: ``prepare --fps``); ``source_fps``: the rate of
       the files (None: each file stores its own).
-    - ``layouts``: how its files look, for ``view``/``render``/``export`` to detect the format.
+    - ``layouts``: how its files look, for ``view``/``render``/``export`` to detect the format;
+      ``suffixes``: file types ``prepare`` reads besides those of its layouts (files nothing detects:
+      ``amass-3d`` reads ``amass``'s files another way, 3DPW's pickles hold several people).
     - ``split(motion, rel, seed) -> split``: a fixed split read from the file (None: the user's
       ``--splits`` lists, else ``train/ validation/ test/`` folders, else the hash split).
     - ``split_aliases``: splits that reuse another (H3.6M, CMU: ``{"validation": "test"}``).
     - ``record(motion) -> dict``: fields of the store record (``name``, ``action``, ``subject``,
-      ``subaction``); ``min_frames``: shorter sequences are dropped.
+      ``subaction``); ``min_frames``: shorter sequences are dropped; ``min_source_frames``: the same on the
+      file's own frame count before any resampling (``Motion.meta["source_frames"]``).
+    - ``subsets``: ``{split: sub-dataset names}``, the split of each file by its top folder under the raw
+      folder (AMASS's sub-datasets); the ``--train-sets/--validation-sets/--test-sets`` options replace them.
     - ``options``: the ``posecast prepare`` options it takes (names from ``PREPARE_OPTIONS``).
     - ``actions``: the benchmark's actions (H3.6M 15, CMU 8), all a per-action table's average should
       cover; sequences of any other action (``Motion.meta["action"]``) are left out of the store unless
@@ -79,10 +98,13 @@ class Dataset:
     fps: float | None
     source_fps: float | None = None
     layouts: tuple[Layout, ...] = ()
+    suffixes: tuple[str, ...] = ()
     split_aliases: Mapping[str, str] = field(default_factory=dict)
     split: Callable[[Motion, str, int], str] | None = None
     record: Callable[[Motion], dict] | None = None
     min_frames: int = 0
+    min_source_frames: int = 0
+    subsets: Mapping[str, tuple[str, ...]] | None = None
     options: tuple[str, ...] = ()
     actions: tuple[str, ...] = ()
     prepare: Callable | None = None
