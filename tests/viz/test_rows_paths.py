@@ -15,7 +15,7 @@ import posecast.evaluation.viewer as viewer
 import posecast.viz.render as render
 from posecast.cli import main
 from posecast.data.rows import expmap_joints_to_rows
-from posecast.evaluation.protocols import default_protocol
+from posecast.evaluation.protocols import PROTOCOLS, default_protocol
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, get_skeleton
 
@@ -46,7 +46,15 @@ def _spy(monkeypatch, module, name: str) -> list:
     return calls
 
 
-@pytest.mark.parametrize("name", SKELETON_NAMES)
+# the skeletons a rotation protocol scores (smpl_p3d0 only has positions protocols)
+ROTATION_SKELETONS = [
+    n
+    for n in SKELETON_NAMES
+    if any(p.skeleton == n and p.family.representation == "rotmat" for p in PROTOCOLS.values())
+]
+
+
+@pytest.mark.parametrize("name", ROTATION_SKELETONS)
 def test_raw_rows_render_export_and_view_as_they_score(tmp_path, monkeypatch, name):
     skel = get_skeleton(name)
     rng = np.random.default_rng(3)
