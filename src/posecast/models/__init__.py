@@ -1,14 +1,24 @@
 """Motion models: one interface (``MotionModel``), a registry of backbones, a registry of output heads.
 
 Importing this package registers every backbone (``zero_velocity``, ``constant_velocity``, ``rnn``,
-``seq2seq``, ``quaternet``, ``simlpe``) and head (``dense``, ``linear``, ``spl``); each keeps its
+``seq2seq``, ``quaternet``, ``simlpe``, ``ltd``, ``hisrep``) and head (``dense``, ``linear``, ``spl``); each keeps its
 options dataclass beside it, composed under ``model.<name>`` by :func:`model_config_class`.
 """
 
-from posecast.models import constant_velocity, quaternet, rnn, seq2seq, simlpe, zero_velocity  # noqa: F401  (registers the backbones)
+from posecast.models import (  # noqa: F401  (registers the backbones)
+    constant_velocity,
+    hisrep,
+    ltd,
+    quaternet,
+    rnn,
+    seq2seq,
+    simlpe,
+    zero_velocity,
+)
 from posecast.models.base import Cell, ModelOutput, MotionModel, parameter_count
 from posecast.models.config import ModelConfig, from_flat, model_config, model_config_class
 from posecast.models.constant_velocity import ConstantVelocity
+from posecast.models.gcn import GCN
 from posecast.models.heads import (
     DenseHead,
     HeadSpec,
@@ -20,6 +30,8 @@ from posecast.models.heads import (
     spl_inputs,
     unregister_head,
 )
+from posecast.models.hisrep import HisRep, HisRepConfig
+from posecast.models.ltd import LTD, LTDConfig
 from posecast.models.quaternet import QuaterNet, QuaterNetConfig
 from posecast.models.registry import (
     baseline_model,
@@ -70,4 +82,9 @@ __all__ = [
     "QuaterNetConfig",
     "SiMLPe",
     "SiMLPeConfig",
+    "GCN",
+    "LTD",
+    "LTDConfig",
+    "HisRep",
+    "HisRepConfig",
 ]

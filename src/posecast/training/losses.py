@@ -8,7 +8,7 @@ import torch
 
 from posecast.rotations import quat_to_euler_zyx, wrap_angle
 
-__all__ = ["joint_wise_loss", "mse_loss", "euler_loss", "position_velocity_loss", "LOSSES"]
+__all__ = ["joint_wise_loss", "mse_loss", "euler_loss", "position_loss", "position_velocity_loss", "LOSSES"]
 
 
 def joint_wise_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int) -> torch.Tensor:
@@ -32,6 +32,13 @@ def euler_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int = 4)
     return wrap_angle(pred_euler - target_euler).abs().mean()
 
 
+def position_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int = 3) -> torch.Tensor:
+    """LTD's and HisRepItself's objective (SPEC §11): mean over joints and frames of the L2 distance."""
+    if joint_size != 3:
+        raise ValueError(f"position_loss needs 3D positions (joint_size 3), got joint_size {joint_size}")
+    return torch.linalg.vector_norm(pred.unflatten(-1, (-1, 3)) - target.unflatten(-1, (-1, 3)), dim=-1).mean()
+
+
 def position_velocity_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int = 3) -> torch.Tensor:
     """siMLPe's objective on joint positions (SPEC §8): mean over joints and frames of the L2 distance,
     plus the same on the frame-to-frame differences of the predicted frames (in the features' unit:
@@ -49,5 +56,6 @@ LOSSES: dict[str, Callable[..., torch.Tensor]] = {
     "joint_wise": joint_wise_loss,
     "mse": mse_loss,
     "euler": euler_loss,
+    "position": position_loss,
     "position_velocity": position_velocity_loss,
 }

@@ -142,12 +142,23 @@ class SPLHead(nn.Module):
     """Context ``(..., C)`` → joint predictions ``(..., K·M)`` along a tree (see the module docstring).
 
     ``inputs[k]`` lists the joints joint k reads (``spl_inputs``); ``joint_size`` is M, ``hidden`` is H.
+    ``per_joint``: the context is ``(..., K, C)``, one vector a joint (the graph networks' node features,
+    ``models/gcn.py``), instead of one ``(..., C)`` all joints share.
     Internally joints are stored in processing order (by depth, then input width); ``joint_layers``
     gives one joint's MLP back in ``nn.Linear`` form.
     """
 
-    def __init__(self, context_size: int, *, inputs: Sequence[Sequence[int]], joint_size: int, hidden: int):
+    def __init__(
+        self,
+        context_size: int,
+        *,
+        inputs: Sequence[Sequence[int]],
+        joint_size: int,
+        hidden: int,
+        per_joint: bool = False,
+    ):
         super().__init__()
+        self.per_joint = per_joint
         self.inputs = tuple(tuple(int(i) for i in row) for row in inputs)
         self.context_size, self.joint_size, self.hidden = context_size, joint_size, hidden
         num = self.num_joints = len(self.inputs)
@@ -200,16 +211,22 @@ class SPLHead(nn.Module):
             self.output_bias.uniform_(-bound, bound)
 
     def forward(self, context: torch.Tensor, *, joint_inputs: torch.Tensor | None = None) -> torch.Tensor:
-        """``(..., C)`` → ``(..., K·M)``.
+        """``(..., C)`` (``per_joint``: ``(..., K, C)``) → ``(..., K·M)``.
 
         ``joint_inputs`` ``(..., K·M)``, if given, is what the joints read as their inputs'
         predictions instead of the head's own (teacher forcing inside the layer; the tests use it
         to check which predictions each joint depends on directly).
         """
-        lead = context.shape[:-1]
         num, hidden, size = self.num_joints, self.hidden, self.joint_size
-        flat = context.reshape(-1, self.context_size)  # (R, C), R = product of the leading axes
-        pre = F.linear(flat, self.context_weight, self.hidden_bias).view(-1, num, hidden)  # (R, K, H)
+        if self.per_joint:  # joint k's own context: (R, K, C) in processing order, one batched matmul
+            lead = context.shape[:-2]
+            own = context.reshape(-1, num, self.context_size).index_select(1, self._order)
+            weight = self.context_weight.view(num, hidden, self.context_size)
+            pre = torch.einsum("rkc,khc->rkh", own, weight) + self.hidden_bias.view(num, hidden)  # (R, K, H)
+        else:
+            lead = context.shape[:-1]
+            flat = context.reshape(-1, self.context_size)  # (R, C), R = product of the leading axes
+            pre = F.linear(flat, self.context_weight, self.hidden_bias).view(-1, num, hidden)  # (R, K, H)
         given = None
         if joint_inputs is not None:
             given = joint_inputs.reshape(-1, num, size).index_select(1, self._order)  # processing order

@@ -1,0 +1,120 @@
+"""LTD (Mao et al., *Learning Trajectory Dependencies for Human Motion Prediction*, ICCV 2019; SPEC §11).
+
+On the flat positions of the modelled joints (``xyz``; N = 3 × position joints = node_n, H3.6M 66), in the
+authors' unit (``scale``: posecast's metres × 1000 = mm; BatchNorm and the loss are scale-sensitive):
+
+    last I = 10 seed frames ─pad with the last frame to L = I + O = 35─► X (B, L, N)
+    C = D[:dct_n] X                       (B, N, dct_n): each coordinate's trajectory, dct_n = 35 coefficients
+    Ĉ = GCN(C)                            (B, N, dct_n): 12 residual graph blocks, 256 hidden, plus C
+    X̂ = D[:, :dct_n]ᵀ Ĉ                    (B, L, N): all 35 frames reconstructed
+    prediction = X̂[:, I:]                 the last O = 25 frames
+
+D is the orthonormal DCT-II (``simlpe.dct_matrix``; the authors invert it, the same matrix). Training
+(``forward``) returns all L frames and what they must match — the I seed frames and the first O target
+frames — in mm, so the loss (mean joint distance over the 35 frames) and its gradient clip are the
+authors' numbers. 2,555,275 parameters in the paper's configuration. More than O frames at test time:
+roll-outs, each reading the last I frames predicted.
+
+``head: linear`` is the authors' output layer ``gc7``; ``head: spl`` replaces it by the SPL along the
+kinematic tree (``models/gcn.py`` says what that changes and why). ``released_state_dict`` reads the
+authors' checkpoints (``ckpt_best.pth.tar``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from posecast.errors import InputError
+from posecast.models.base import ModelOutput, MotionModel
+from posecast.models.gcn import GCN, JointSPL
+from posecast.models.heads import HeadSpec
+from posecast.models.options import Options, fraction, positive
+from posecast.models.registry import register_model
+from posecast.models.simlpe import dct_matrix
+from posecast.skeleton import Skeleton
+
+__all__ = ["LTD", "LTDConfig", "graph_output_layer"]
+
+
+@dataclass(frozen=True)
+class LTDConfig(Options):
+    """input_frames I, output_frames O (the window L = I + O), dct_n coefficients kept, hidden features,
+    stages (residual blocks), dropout, scale (features × scale = the network's unit; the authors' mm)."""
+
+    input_frames: int = positive(10)
+    output_frames: int = positive(25)
+    dct_n: int = positive(35)
+    hidden: int = positive(256)
+    stages: int = positive(12)
+    dropout: float = fraction(0.5)
+    scale: float = positive(1000.0)
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.dct_n > self.input_frames + self.output_frames:
+            raise InputError(
+                f"model.ltd.dct_n={self.dct_n} exceeds the {self.input_frames + self.output_frames} frames "
+                "(input_frames + output_frames) the DCT runs over"
+            )
+
+
+def graph_output_layer(head: HeadSpec, hidden: int, out: int, *, skeleton: Skeleton, name: str):
+    """The GCN's last layer a head names: ``linear`` the authors' ``gc7`` (None), ``spl`` a ``JointSPL``."""
+    if head.name == "linear":
+        return None
+    if head.name == "spl":
+        from posecast.models.heads.spl import SPLConfig
+
+        return JointSPL(hidden, out, skeleton=skeleton, options=head.options or SPLConfig())
+    raise InputError(f"model {name!r} takes head 'linear' (the authors' gc7) or 'spl', not {head.name!r}")
+
+
+@register_model("ltd", options=LTDConfig, representations=("xyz",))
+class LTD(MotionModel):
+    def __init__(self, options: LTDConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
+        super().__init__(skeleton=skeleton, rep=rep, head=head)
+        self.default_loss = "position"  # mean joint distance over all L frames, whatever the head
+        self.input_frames, self.output_frames = options.input_frames, options.output_frames
+        self.scale = options.scale
+        frames = options.input_frames + options.output_frames
+        dct = dct_matrix(frames)[: options.dct_n]  # (dct_n, L)
+        self.register_buffer("dct", dct.float(), persistent=False)
+        self.register_buffer("idct", dct.T.contiguous().float(), persistent=False)  # (L, dct_n)
+        pad = list(range(options.input_frames)) + [options.input_frames - 1] * options.output_frames
+        self.register_buffer("pad", torch.tensor(pad), persistent=False)
+        last = graph_output_layer(head, options.hidden, options.dct_n, skeleton=skeleton, name="ltd")
+        self.gcn = GCN(
+            options.dct_n,
+            options.hidden,
+            node_n=self.feature_size,
+            num_stage=options.stages,
+            dropout=options.dropout,
+            out_layer=last,
+        )
+
+    def frames(self, seed: torch.Tensor) -> torch.Tensor:
+        """The last I seed frames ``(B, ≥I, N)`` in metres → all L reconstructed frames ``(B, L, N)`` in mm."""
+        if seed.shape[1] < self.input_frames:
+            raise InputError(f"LTD reads the last {self.input_frames} seed frames, got a seed of {seed.shape[1]}")
+        padded = seed[:, -self.input_frames :].index_select(1, self.pad) * self.scale  # (B, L, N)
+        coefficients = torch.matmul(self.dct, padded).transpose(1, 2)  # (B, N, dct_n)
+        return torch.matmul(self.idct, self.gcn(coefficients).transpose(1, 2))  # (B, L, N)
+
+    def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:
+        self._check(seed, target)
+        if target.shape[1] < self.output_frames:
+            raise InputError(f"LTD trains on {self.output_frames} target frames, got {target.shape[1]}")
+        truth = torch.cat([seed[:, -self.input_frames :], target[:, : self.output_frames]], dim=1) * self.scale
+        return ModelOutput(self.frames(seed), truth, seed.new_zeros(()))
+
+    def predict(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
+        self._check(seed)
+        window, outs, done = seed, [], 0
+        while done < num_frames:
+            out = self.frames(window)[:, self.input_frames :] / self.scale  # (B, O, N) metres
+            outs.append(out)
+            done += out.shape[1]
+            window = torch.cat([window, out], dim=1)
+        return torch.cat(outs, dim=1)[:, :num_frames]
