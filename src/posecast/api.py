@@ -111,16 +111,36 @@ def evaluate(checkpoint: str | Path, *, protocol: str, data, target_frames: int 
 
 
 #: ``posecast import KIND``: the released weights each kind reads, and the preset its run gets.
-IMPORTS = {"simlpe": "h36m3d/simlpe"}
+IMPORTS = {"simlpe": "h36m3d/simlpe", "ltd": "h36m3d/ltd", "hisrep": "h36m3d/hisrep"}
+
+#: what each kind's file is called in messages, and the prefix posecast's module adds to the authors' keys
+_WHAT = {"simlpe": ("siMLPe state dict", None), "ltd": ("LTD", "gcn."), "hisrep": ("HisRepItself", "")}
+
+
+def _load_authors_file(path: Path, what: str) -> dict:
+    """The authors' file with ``weights_only``; their ``err`` may be a numpy scalar, which is data, not code."""
+    import numpy as np
+    import torch
+
+    from posecast.fileio import load_torch_file
+
+    scalar = np._core.multiarray.scalar
+    dtypes = [type(np.dtype(t)) for t in (np.float64, np.float32, np.int64)]
+    # pickles of numpy < 2 name the scalar numpy.core.multiarray.scalar
+    with torch.serialization.safe_globals([scalar, (scalar, "numpy.core.multiarray.scalar"), np.dtype, *dtypes]):
+        return load_torch_file(path, what=f"{what} checkpoint")
 
 
 def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     """Turn another project's released weights into a posecast run folder; ``posecast import``.
 
     ``simlpe``: siMLPe's H3.6M ``state_dict`` (``h36m_model_40000.pth``; key names
-    ``motion_transformer.transformer.N`` or ``motion_mlp.mlps.N``). ``out`` gets ``config.yaml``
-    (the resolved preset ``h36m3d/simlpe``) and ``checkpoints/best.pt``, which ``Forecaster.load``,
-    ``posecast evaluate``, ``render`` and ``report`` read like a trained run's. Returns the checkpoint.
+    ``motion_transformer.transformer.N`` or ``motion_mlp.mlps.N``). ``ltd``, ``hisrep``: the authors'
+    ``ckpt_best.pth.tar`` (``{"epoch", "lr", "err", "state_dict", "optimizer"}``, or the bare ``state_dict``;
+    ``module.`` keys of DataParallel too), checked key by key and shape by shape. Files are read with
+    ``weights_only``: nothing in them runs. ``out`` gets ``config.yaml`` (the resolved preset
+    ``IMPORTS[kind]``) and ``checkpoints/best.pt``, which ``Forecaster.load``, ``posecast evaluate``,
+    ``render``, ``view`` and ``report`` read like a trained run's. Returns the checkpoint.
     """
     import hashlib
 
@@ -129,6 +149,7 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     from posecast.data.normalization import Normalizer
     from posecast.fileio import atomic_write_text, load_torch_file
     from posecast.models import build_model
+    from posecast.models.gcn import load_authors_checkpoint
     from posecast.models.simlpe import load_released
 
     if kind not in IMPORTS:
@@ -137,15 +158,20 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     run = RunFolder(out)
     if run.best.exists():
         raise InputError(f"{out}: already holds a run ({run.best.relative_to(out)}); choose another --out")
-    state = load_torch_file(checkpoint, what="siMLPe state dict")
+    what, prefix = _WHAT[kind]
+    state = load_torch_file(checkpoint, what=what) if kind == "simlpe" else _load_authors_file(checkpoint, what)
     cfg = load_config(IMPORTS[kind])
     dataset = get_dataset(cfg.data.dataset)  # the preset's dataset: its skeleton and protocol rate
     skeleton = dataset.skeleton
     with torch.random.fork_rng():  # the weights are overwritten: building must not move the caller's RNG
         model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
-    load_released(model, state, source=str(checkpoint))
+    info = {}
+    if kind == "simlpe":
+        load_released(model, state, source=str(checkpoint))
+    else:
+        info = load_authors_checkpoint(model, state, source=str(checkpoint), what=what, prefix=prefix)
     model.eval()
-    normalizer = Normalizer.identity(model.feature_size)  # siMLPe reads raw metres
+    normalizer = Normalizer.identity(model.feature_size)  # the models read raw metres
     sha = hashlib.sha256(checkpoint.read_bytes()).hexdigest()
     # "preset" labels the run in reports: not cfg.name, or the released model would be averaged with trained seeds
     meta = {
@@ -153,7 +179,7 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
         "fps": dataset.fps,
         "preset": f"{kind}-released",
         "seed": None,
-        "imported_from": {"kind": kind, "file": checkpoint.name, "sha256": sha},
+        "imported_from": {"kind": kind, "file": checkpoint.name, "sha256": sha, **info},
     }
     forecaster = Forecaster(
         model, model_config=cfg.model, skeleton=skeleton, rep=cfg.data.representation, normalizer=normalizer, meta=meta

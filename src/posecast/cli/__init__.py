@@ -55,7 +55,7 @@ _SUMMARIES = {
     "report": "compare runs in the paper's layout",
     "demo": "train and compare RNN-SPL, RNN and zero-velocity on built-in synthetic data (no download)",
     "view": "an interactive 3D viewer (one HTML file) of predictions, ground truth and seeds",
-    "import_cmd": "turn released weights of another project (siMLPe) into a posecast run folder",
+    "import_cmd": "turn released weights of another project (siMLPe, LTD, HisRepItself) into a posecast run folder",
 }
 
 

@@ -1,8 +1,10 @@
-"""``posecast import simlpe CKPT --out RUN``: another project's released weights as a posecast run folder."""
+"""``posecast import {simlpe,ltd,hisrep} CKPT --out RUN``: released weights of another project as a run folder."""
 
 from __future__ import annotations
 
 import argparse
+
+from posecast.api import IMPORTS
 
 __all__ = ["register", "run"]
 
@@ -10,11 +12,13 @@ __all__ = ["register", "run"]
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "import",
-        help="turn released weights of another project (siMLPe) into a posecast run folder",
+        help="turn released weights of another project (siMLPe, LTD, HisRepItself) into a posecast run folder",
         description="simlpe: siMLPe's H3.6M state_dict (h36m_model_40000.pth, either key naming) becomes a run "
-        "of preset h36m3d/simlpe (config.yaml, checkpoints/best.pt) that evaluate, render and report read.",
+        "of preset h36m3d/simlpe; ltd, hisrep: the authors' ckpt_best.pth.tar (state_dict inside, DataParallel's "
+        "module. keys too) a run of h36m3d/ltd or h36m3d/hisrep. Each run (config.yaml, checkpoints/best.pt) is "
+        "read by evaluate, render, view and report. Files load with weights_only: nothing in them runs.",
     )
-    p.add_argument("kind", choices=("simlpe",), help="whose weights")
+    p.add_argument("kind", choices=tuple(IMPORTS), help="whose weights")
     p.add_argument("checkpoint", metavar="CKPT", help="the released weights file")
     p.add_argument("--out", required=True, metavar="RUN", help="the run folder to write")
     p.set_defaults(func=run)

@@ -24,14 +24,16 @@ The blocks before it still mix all nodes, so each joint's context is global.
 from __future__ import annotations
 
 import math
+import numbers
 
 import torch
 from torch import nn
 
+from posecast.errors import InputError
 from posecast.models.heads.spl import SPLConfig, SPLHead, spl_inputs
 from posecast.skeleton import Skeleton
 
-__all__ = ["GraphConvolution", "GC_Block", "GCN", "JointSPL"]
+__all__ = ["GraphConvolution", "GC_Block", "GCN", "JointSPL", "load_authors_checkpoint"]
 
 
 class GraphConvolution(nn.Module):
@@ -132,3 +134,44 @@ class JointSPL(nn.Module):
         batch, nodes, hidden = y.shape
         out = self.head(y.reshape(batch, nodes // 3, 3 * hidden))  # (B, K·3·F): joint k's x, y, z rows
         return out.view(batch, nodes, self.out_feature)
+
+
+# --- the authors' checkpoints ------------------------------------------------------------------
+
+_OPTIONAL = "num_batches_tracked"  # BatchNorm's counter, absent from checkpoints of PyTorch < 0.4.1
+
+
+def load_authors_checkpoint(model: nn.Module, checkpoint: dict, *, source: str, what: str, prefix: str = "") -> dict:
+    """Load an LTD / HisRepItself ``ckpt_best.pth.tar`` (``{"epoch", "lr", "err", "state_dict", "optimizer"}``)
+    or its bare ``state_dict`` into ``model``; return ``{"epoch", "err"}`` where the file has them.
+
+    Keys may carry DataParallel's ``module.``; ``prefix`` is what posecast's module adds to the authors'
+    names (LTD's network is ``gcn``). Every key and every shape is checked: an unknown or missing key, or
+    a shape another configuration would have, is an :class:`InputError` naming ``source``.
+    """
+    if not isinstance(checkpoint, dict):
+        raise InputError(f"{source}: not an {what} checkpoint (a {type(checkpoint).__name__}, not a dict)")
+    state = checkpoint.get("state_dict", checkpoint)
+    if not isinstance(state, dict) or not state or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        found = ", ".join(map(str, list(checkpoint)[:5])) or "nothing"
+        raise InputError(f"{source}: not an {what} checkpoint (no 'state_dict' of tensors; found {found})")
+    mapped = {prefix + str(k).removeprefix("module."): v for k, v in state.items()}
+    expected = model.state_dict()
+    unknown = sorted(set(mapped) - set(expected))
+    if unknown:
+        raise InputError(
+            f"{source}: not this {what} (unknown keys {unknown[:3]}{' …' if len(unknown) > 3 else ''}; "
+            f"a model of {len(getattr(model, 'gcn', model).gcbs)} stages has none)"
+        )
+    missing = sorted(k for k in set(expected) - set(mapped) if not k.endswith(_OPTIONAL))
+    if missing:
+        raise InputError(
+            f"{source}: incomplete {what} checkpoint ({len(missing)} tensors missing, e.g. {missing[0]!r})"
+        )
+    for key, tensor in expected.items():
+        if key in mapped and mapped[key].shape != tensor.shape:
+            raise InputError(
+                f"{source}: {key} has shape {tuple(mapped[key].shape)}, this {what} needs {tuple(tensor.shape)}"
+            )
+    model.load_state_dict({**expected, **mapped})
+    return {k: float(checkpoint[k]) for k in ("epoch", "err") if isinstance(checkpoint.get(k), numbers.Real)}
