@@ -5,4 +5,4 @@ data:
 train:
   max_steps: 12000
   lr_milestones: [9000]         # the full recipe's drop at 75% of the steps (30,000 of 40,000)
-  checkpoint_every: 1000
+  checkpoint_every: 500

@@ -5,4 +5,4 @@ data:
 train:
   max_steps: 12000
   lr_milestones: [9000]
-  checkpoint_every: 1000
+  checkpoint_every: 500
