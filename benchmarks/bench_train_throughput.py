@@ -8,11 +8,13 @@ matrix-multiply peak measured in the same run. FlopCounterMode has no formula fo
 it does not see are counted analytically: ``2·G·H·(I + H)`` per layer, frame and sample forward
 (G = 4 gates for LSTM, 3 for GRU) and twice that backward. siMLPe (``h36m3d/simlpe``) is all
 matrix products (DCT, linear layers), which FlopCounterMode counts; its layer norms are not counted.
+The GCN line (``h36m3d/{ltd,ltd-spl,hisrep,hisrep-spl}``: graph convolutions, HisRep's attention
+convolutions) is matrix products and convolutions, all counted; its BatchNorms and tanh are not.
 
     python benchmarks/bench_train_throughput.py [--presets amass/rnn-spl h36m/rnn-spl h36m3d/simlpe] [--steps 5]
         [--batch B] [--threads N] [--device cpu] [--json benchmarks/out/train_throughput.json]
 
-``--batch`` defaults to each preset's own batch size (RNNs 64, siMLPe 256).
+``--batch`` defaults to each preset's own batch size (RNNs 64, siMLPe 256, LTD 16, HisRepItself 32).
 """
 
 from __future__ import annotations
@@ -125,6 +127,7 @@ def bench_preset(preset: str, *, batch: int, steps: int, device: torch.device, p
         "frames": cfg.data.seed_frames + cfg.data.target_frames,
         "parameters": sum(p.numel() for p in model.parameters()),
         "step_s": seconds,
+        "steps_per_s": 1 / seconds,
         "samples_per_s": batch / seconds,
         "gflop_per_step": flops / 1e9,
         "gflop_per_s": gflops,
@@ -134,7 +137,19 @@ def bench_preset(preset: str, *, batch: int, steps: int, device: torch.device, p
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--presets", nargs="+", default=["amass/rnn-spl", "h36m/rnn-spl", "h36m3d/simlpe"])
+    parser.add_argument(
+        "--presets",
+        nargs="+",
+        default=[
+            "amass/rnn-spl",
+            "h36m/rnn-spl",
+            "h36m3d/simlpe",
+            "h36m3d/ltd",
+            "h36m3d/ltd-spl",
+            "h36m3d/hisrep",
+            "h36m3d/hisrep-spl",
+        ],
+    )
     parser.add_argument("--steps", type=int, default=5)
     parser.add_argument("--batch", type=int, default=None, help="default: each preset's data.batch_size")
     parser.add_argument("--threads", type=int, default=None)
@@ -149,12 +164,13 @@ def main() -> None:
     rows = [bench_preset(p, batch=args.batch, steps=args.steps, device=device, peak=peak) for p in args.presets]
     print(f"device {device}, {torch.get_num_threads()} threads, float32 matmul peak {peak:.1f} GFLOP/s")
     print(
-        f"{'preset':<20} {'batch':>5} {'params':>10} {'step s':>8} {'samples/s':>10} "
+        f"{'preset':<20} {'batch':>5} {'params':>10} {'step s':>8} {'steps/s':>8} {'samples/s':>10} "
         f"{'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8}"
     )
     for r in rows:
         print(
-            f"{r['preset']:<20} {r['batch']:>5} {r['parameters']:>10,} {r['step_s']:>8.3f} {r['samples_per_s']:>10.1f} "
+            f"{r['preset']:<20} {r['batch']:>5} {r['parameters']:>10,} {r['step_s']:>8.3f} {r['steps_per_s']:>8.2f} "
+            f"{r['samples_per_s']:>10.1f} "
             f"{r['gflop_per_step']:>11.2f} {r['gflop_per_s']:>8.1f} {r['fraction_of_matmul_peak']:>8.1%}"
         )
     out = Path(args.json)
