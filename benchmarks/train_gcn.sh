@@ -6,7 +6,8 @@
 #
 # OUT (default benchmarks/out/gcn) receives store/ (unless STORE is given), one run folder per preset and seed
 # (its log.jsonl is the learning curve) and eval_<preset>_s<seed>_<protocol>.json.
-# Environment: STORE, H36M_RAW (default ../shared/datasets/h36m_expmap), SEEDS (default "1"), OMP_NUM_THREADS=1.
+# Environment: STORE, H36M_RAW (default ../shared/datasets/h36m_expmap), SEEDS (default "1"), STEPS (overrides the
+# presets' train.max_steps, for a machine slower than one free core), OMP_NUM_THREADS=1.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-benchmarks/out/gcn}
@@ -25,7 +26,7 @@ for SEED in ${SEEDS:-1}; do
         RUN="$OUT/$NAME"
         if [ ! -f "$RUN/checkpoints/best.pt" ]; then
             START=$(date +%s)
-            python -m posecast train "$PRESET" "train.seed=$SEED" --data "$STORE" --out "$RUN" --no-eval --no-progress
+            python -m posecast train "$PRESET" "train.seed=$SEED" ${STEPS:+"train.max_steps=$STEPS"} --data "$STORE" --out "$RUN" --no-eval --no-progress
             echo "$NAME: training took $(( $(date +%s) - START )) s"
         fi
         for PROTOCOL in h36m-3d-256 h36m-3d-8; do
