@@ -140,7 +140,8 @@ def test_an_imported_run_evaluates_reports_renders_and_views(kind, small_h36m_st
     store = str(small_h36m_store)
     assert main(["evaluate", str(run), "--protocol", protocol, "--data", store, "--json", str(result)]) == 0
     scores = json.loads(result.read_text())
-    assert np.isfinite(json.dumps(scores).count("mpjpe")) and "walking" in json.dumps(scores)
+    assert scores["protocol"] == protocol and set(scores["actions"]) == {"walking", "eating"}
+    assert all(np.isfinite(row["mpjpe"]) and row["mpjpe"] > 0 for row in scores["at_ms"].values())
     assert main(["report", str(run), "--protocol", protocol, "--layout", "3d", "--out", str(tmp_path / "rep")]) == 0
     png = tmp_path / "pred.png"
     args = ["--checkpoint", str(run), "--protocol", protocol, "--data", store, "--out", str(png)]
