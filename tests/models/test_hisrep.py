@@ -65,15 +65,19 @@ def test_predict_equals_the_roll_outs_written_out_from_the_spec(kernel, out, fra
     torch.testing.assert_close(pred, torch.from_numpy(expected), rtol=1e-5, atol=1e-7)  # float32 DCT buffers
 
 
-def test_training_is_one_roll_out_over_the_last_kernel_seed_frames_and_the_target():
+def test_training_is_the_roll_outs_over_the_last_kernel_seed_frames_and_the_target():
     model, options = tiny(3, 3, 8)
     rng = np.random.default_rng(1)
     seed, target = (torch.from_numpy(np.cumsum(rng.normal(scale=0.05, size=(2, t, 66)), axis=1)) for t in (8, 4))
     with torch.no_grad():
-        pred, truth, _ = model(seed, target)
+        pred, truth, _ = model(seed, target[:, :3])
+        long_pred, long_truth, _ = model(seed, target)  # 4 target frames: two roll-outs
     _, frames = reference_hisrep(model.state_dict(), seed.numpy(), 3, **options)
-    torch.testing.assert_close(pred, torch.from_numpy(frames), rtol=1e-4, atol=1e-4)  # (B, 6, N) in mm
-    torch.testing.assert_close(truth, torch.cat([seed[:, -3:], target[:, :3]], dim=1) * 1000.0)
+    torch.testing.assert_close(pred, torch.from_numpy(frames / 1000.0), rtol=1e-5, atol=1e-7)  # (B, 6, N)
+    torch.testing.assert_close(truth, torch.cat([seed[:, -3:], target[:, :3]], dim=1))
+    with torch.no_grad():
+        torch.testing.assert_close(long_pred, torch.cat([pred[:, :3], model.predict(seed, 4)], dim=1))
+    torch.testing.assert_close(long_truth, torch.cat([seed[:, -3:], target], dim=1))
     assert model.default_loss == "position"
     with pytest.raises(InputError, match="last 8 seed frames"):
         model.predict(seed[:, :7], 3)

@@ -83,18 +83,21 @@ def test_forward_equals_the_pass_written_out_from_the_spec():
     torch.testing.assert_close(pred, torch.from_numpy(frames[:, 4:] / 1000.0), rtol=1e-5, atol=1e-7)
 
 
-def test_training_returns_all_frames_and_the_seed_and_target_in_mm():
+def test_training_returns_all_frames_and_the_seed_and_target_they_match():
+    """The authors' pair: all I + O frames reconstructed against the I seed and O target frames (metres)."""
     model = tiny_ltd()
     rng = np.random.default_rng(1)
-    seed, target = (torch.from_numpy(rng.normal(scale=0.3, size=(2, t, 66))) for t in (6, 5))
+    seed, target = (torch.from_numpy(rng.normal(scale=0.3, size=(2, t, 66))) for t in (6, 3))
     with torch.no_grad():
         pred, truth, extra = model(seed, target)
-    expected = torch.from_numpy(reference_ltd(model.state_dict(), seed.numpy(), **TINY))
-    torch.testing.assert_close(pred, expected, rtol=1e-4, atol=1e-4)  # mm; the DCT buffers are float32
-    torch.testing.assert_close(truth, torch.cat([seed[:, -4:], target[:, :3]], dim=1) * 1000.0)
+    expected = torch.from_numpy(reference_ltd(model.state_dict(), seed.numpy(), **TINY) / 1000.0)
+    torch.testing.assert_close(pred, expected, rtol=1e-5, atol=1e-7)  # the DCT buffers are float32
+    torch.testing.assert_close(truth, torch.cat([seed[:, -4:], target], dim=1))
     assert model.default_loss == "position" and float(extra) == 0.0
-    with pytest.raises(InputError, match="trains on 3 target frames"):
-        model(seed, target[:, :2])
+    with torch.no_grad():  # a longer target: the roll-outs predict reads
+        long_pred, long_truth, _ = model(seed, torch.cat([target, target[:, :2]], dim=1))
+        torch.testing.assert_close(long_pred[:, 4:], model.predict(seed, 5))
+    assert long_truth.shape[1] == 4 + 5
     with pytest.raises(InputError, match="last 4 seed frames"):
         model.predict(seed[:, :3], 3)
 
@@ -134,9 +137,7 @@ def test_the_spl_variant_replaces_gc7_and_nothing_else():
     assert not hasattr(model.gcn, "gc7") and hasattr(model.gcn, "spl")
 
 
-def test_a_head_other_than_linear_or_spl_is_refused():
-    with pytest.raises(InputError, match="takes head 'linear'"):
-        build_model(model_config(backbone="ltd", head="dense", ltd=TINY), skeleton="h36m", rep="xyz")
+def test_positions_only_and_a_dct_within_the_window():
     with pytest.raises(InputError, match="supports the representations"):
         build_model(model_config(backbone="ltd", head="linear", ltd=TINY), skeleton="h36m", rep="rotmat")
     with pytest.raises(InputError, match="dct_n=40 exceeds"):

@@ -41,6 +41,8 @@ TINY = {
     "seq2seq": {"hidden": 8, "input_dropout": 0.1},
     "quaternet": {"hidden": 8, "num_layers": 2},
     "simlpe": {"frames": 4, "blocks": 2, "out": 2},
+    "ltd": {"input_frames": 2, "output_frames": 3, "dct_n": 4, "hidden": 6, "stages": 1},
+    "hisrep": {"input_frames": 4, "out": 2, "kernel": 2, "dct_n": 3, "d_model": 6, "stages": 1},
     "dense": {"hidden": 10},
     "spl": {"hidden": 4},
 }

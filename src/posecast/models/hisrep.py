@@ -19,8 +19,9 @@ d_model hidden, dropout 0.3. 3,415,952 parameters in the paper's configuration.
 Roll-outs (``AttModel.forward``): each appends its O frames to the history, and the keys and values
 gain the O windows that now fit (the sub-sequences starting at T−L+1 … T+O−L). The authors compute
 the new windows with M in place of O, the same for their only setting O = M = 10. Training
-(``forward``) runs one roll-out and returns the L frames and what they match — the last M seed
-frames and the first O target frames — in mm (the authors' loss and gradient clip).
+(``forward``) runs the roll-outs the target needs (one for the authors' 10 frames) and returns the
+first one's M reconstructed seed frames and the predicted frames beside the last M seed frames and the
+target (the authors' 20), in metres: the loss is the authors' / 1000, and so is the presets' clip.
 
 ``head: linear`` is the authors' ``gc7``; ``head: spl`` the SPL (``models/gcn.py``).
 """
@@ -59,7 +60,7 @@ class HisRepConfig(Options):
     d_model: int = positive(256)
     stages: int = positive(12)
     dropout: float = fraction(0.3)
-    scale: float = positive(1000.0)
+    scale: float = positive(1000.0)  # metres → mm at the model boundary, both ways
 
     def __post_init__(self):
         super().__post_init__()
@@ -149,15 +150,17 @@ class HisRep(MotionModel):
                 values = torch.cat([values, self._values(history[:, first:])], dim=1)
         return torch.stack(outs, dim=1)
 
+    def _predicted(self, seed: torch.Tensor, num_frames: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """The first roll-out's M reconstructed seed frames and ``num_frames`` predicted ones, in metres."""
+        outs = self.rollouts(seed, -(-num_frames // self.out)) / self.scale  # (B, count, L, N)
+        return outs[:, 0, : self.kernel], outs[:, :, -self.out :].flatten(1, 2)[:, :num_frames]
+
     def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:
         self._check(seed, target)
-        if target.shape[1] < self.out:
-            raise InputError(f"HisRep trains on {self.out} target frames, got {target.shape[1]}")
-        truth = torch.cat([seed[:, -self.kernel :], target[:, : self.out]], dim=1) * self.scale
-        return ModelOutput(self.rollouts(seed, 1)[:, 0], truth, seed.new_zeros(()))
+        rebuilt, future = self._predicted(seed, target.shape[1])
+        truth = torch.cat([seed[:, -self.kernel :], target], dim=1)
+        return ModelOutput(torch.cat([rebuilt, future], dim=1), truth, seed.new_zeros(()))
 
     def predict(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
         self._check(seed)
-        count = -(-num_frames // self.out)
-        out = self.rollouts(seed, count)[:, :, -self.out :].flatten(1, 2) / self.scale  # (B, count·O, N)
-        return out[:, :num_frames]
+        return self._predicted(seed, num_frames)[1]

@@ -10,10 +10,11 @@ authors' unit (``scale``: posecast's metres × 1000 = mm; BatchNorm and the loss
     prediction = X̂[:, I:]                 the last O = 25 frames
 
 D is the orthonormal DCT-II (``simlpe.dct_matrix``; the authors invert it, the same matrix). Training
-(``forward``) returns all L frames and what they must match — the I seed frames and the first O target
-frames — in mm, so the loss (mean joint distance over the 35 frames) and its gradient clip are the
-authors' numbers. 2,555,275 parameters in the paper's configuration. More than O frames at test time:
-roll-outs, each reading the last I frames predicted.
+(``forward``) returns the I reconstructed seed frames and the predicted ones beside the seed and target
+frames they must match (the authors' 35 for O = 25 target frames: the loss is over all of them), in
+metres: the loss is the authors' / 1000, so the presets clip the gradient norm at the authors' 1 / 1000
+(Adam does not see the scale but through its ε, negligible here). 2,555,275 parameters in the paper's
+configuration. More than O frames: roll-outs, each reading the last I frames so far.
 
 ``head: linear`` is the authors' output layer ``gc7``; ``head: spl`` replaces it by the SPL along the
 kinematic tree (``models/gcn.py`` says what that changes and why). ``released_state_dict`` reads the
@@ -49,7 +50,7 @@ class LTDConfig(Options):
     hidden: int = positive(256)
     stages: int = positive(12)
     dropout: float = fraction(0.5)
-    scale: float = positive(1000.0)
+    scale: float = positive(1000.0)  # metres → mm at the model boundary, both ways
 
     def __post_init__(self):
         super().__post_init__()
@@ -61,14 +62,19 @@ class LTDConfig(Options):
 
 
 def graph_output_layer(head: HeadSpec, hidden: int, out: int, *, skeleton: Skeleton, name: str):
-    """The GCN's last layer a head names: ``linear`` the authors' ``gc7`` (None), ``spl`` a ``JointSPL``."""
+    """The GCN's last layer a head names: ``linear`` the authors' ``gc7`` (None), ``spl`` a ``JointSPL``,
+    ``dense`` one ``Linear-ReLU-Linear`` shared by every node (no node mixing in the last layer)."""
+    from posecast.models.heads import DenseHead
+    from posecast.models.heads.dense import DenseConfig
+    from posecast.models.heads.spl import SPLConfig
+
     if head.name == "linear":
         return None
     if head.name == "spl":
-        from posecast.models.heads.spl import SPLConfig
-
         return JointSPL(hidden, out, skeleton=skeleton, options=head.options or SPLConfig())
-    raise InputError(f"model {name!r} takes head 'linear' (the authors' gc7) or 'spl', not {head.name!r}")
+    if head.name == "dense":
+        return DenseHead(hidden, out, hidden=(head.options or DenseConfig()).hidden)
+    raise InputError(f"model {name!r} takes head 'linear' (the authors' gc7), 'spl' or 'dense', not {head.name!r}")
 
 
 @register_model("ltd", options=LTDConfig, representations=("xyz",))
@@ -95,26 +101,30 @@ class LTD(MotionModel):
         )
 
     def frames(self, seed: torch.Tensor) -> torch.Tensor:
-        """The last I seed frames ``(B, ≥I, N)`` in metres → all L reconstructed frames ``(B, L, N)`` in mm."""
+        """The last I seed frames ``(B, ≥I, N)`` in metres → all L reconstructed frames ``(B, L, N)`` in metres."""
         if seed.shape[1] < self.input_frames:
             raise InputError(f"LTD reads the last {self.input_frames} seed frames, got a seed of {seed.shape[1]}")
-        padded = seed[:, -self.input_frames :].index_select(1, self.pad) * self.scale  # (B, L, N)
+        padded = seed[:, -self.input_frames :].index_select(1, self.pad) * self.scale  # (B, L, N) mm
         coefficients = torch.matmul(self.dct, padded).transpose(1, 2)  # (B, N, dct_n)
-        return torch.matmul(self.idct, self.gcn(coefficients).transpose(1, 2))  # (B, L, N)
+        return torch.matmul(self.idct, self.gcn(coefficients).transpose(1, 2)) / self.scale  # (B, L, N)
+
+    def _rollouts(self, seed: torch.Tensor, num_frames: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """The first window's I reconstructed seed frames and ``num_frames`` predicted ones (roll-outs of O)."""
+        window, outs, done, rebuilt = seed, [], 0, None
+        while done < num_frames:
+            frames = self.frames(window)
+            rebuilt = frames[:, : self.input_frames] if rebuilt is None else rebuilt
+            outs.append(frames[:, self.input_frames :])
+            done += self.output_frames
+            window = torch.cat([window, outs[-1]], dim=1)
+        return rebuilt, torch.cat(outs, dim=1)[:, :num_frames]
 
     def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:
         self._check(seed, target)
-        if target.shape[1] < self.output_frames:
-            raise InputError(f"LTD trains on {self.output_frames} target frames, got {target.shape[1]}")
-        truth = torch.cat([seed[:, -self.input_frames :], target[:, : self.output_frames]], dim=1) * self.scale
-        return ModelOutput(self.frames(seed), truth, seed.new_zeros(()))
+        rebuilt, future = self._rollouts(seed, target.shape[1])
+        truth = torch.cat([seed[:, -self.input_frames :], target], dim=1)
+        return ModelOutput(torch.cat([rebuilt, future], dim=1), truth, seed.new_zeros(()))
 
     def predict(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
         self._check(seed)
-        window, outs, done = seed, [], 0
-        while done < num_frames:
-            out = self.frames(window)[:, self.input_frames :] / self.scale  # (B, O, N) metres
-            outs.append(out)
-            done += out.shape[1]
-            window = torch.cat([window, out], dim=1)
-        return torch.cat(outs, dim=1)[:, :num_frames]
+        return self._rollouts(seed, num_frames)[1]

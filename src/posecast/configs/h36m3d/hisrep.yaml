@@ -11,7 +11,7 @@ model:
     d_model: 256
     stages: 12
     dropout: 0.3
-    scale: 1000.0               # metres → the authors' mm (keys ÷ 1000 inside, BatchNorm, loss and clip in mm)
+    scale: 1000.0               # metres → the authors' mm inside (keys ÷ 1000 there, BatchNorm)
 data:
   dataset: h36m
   representation: xyz
@@ -21,12 +21,12 @@ data:
   batch_size: 32
   windows: uniform              # windows drawn uniformly over every start (skip_rate 1 of the released model)
 train:
-  loss: position                # mean joint distance (mm) over the last 20 frames (10 seed + 10 target)
+  loss: position                # mean joint distance over the last 20 frames (10 seed + 10 target), metres
   lr: 4.7766e-4                 # 5e-4 × 0.1^(1/50): the authors decay before the first epoch already
   decay: staircase
   decay_rate: 0.954993          # 0.1^(1/50) each epoch
   decay_every: 895
-  clip: 10000.0                 # --max_norm 10000
+  clip: 10.0                    # --max_norm 10000 on the authors' mm loss = 10 on the loss in metres
   max_steps: 44750              # 50 epochs
   validate_every: 895           # once an epoch on subject 11; the best epoch is kept (ckpt_best)
   checkpoint_every: 895

@@ -10,7 +10,7 @@ model:
     hidden: 256
     stages: 12
     dropout: 0.5
-    scale: 1000.0               # metres → the authors' mm (BatchNorm, the loss and its clip are in mm)
+    scale: 1000.0               # metres → the authors' mm inside the network (BatchNorm is scale-sensitive)
 data:
   dataset: h36m
   representation: xyz
@@ -20,12 +20,12 @@ data:
   batch_size: 16
   windows: all                  # every 35-frame window, stride 1, shuffled each epoch (LTD's loader)
 train:
-  loss: position                # mean joint distance (mm) over all 35 frames
+  loss: position                # mean joint distance over all 35 frames (metres; the authors' mm / 1000)
   lr: 5.0e-4
   decay: staircase              # ×0.96 every 2 epochs (LTD decays after epochs 2, 4, …: one epoch later)
   decay_rate: 0.96
   decay_every: 18296
-  clip: 1.0                     # --max_norm: gradient norm 1 on the mm loss
+  clip: 0.001                   # --max_norm 1 on the authors' mm loss = 0.001 on the loss in metres
   max_steps: 457400             # 50 epochs
   validate_every: 9148          # once an epoch on subject 11; the best epoch is kept (ckpt_best)
   checkpoint_every: 9148
