@@ -29,7 +29,7 @@ for SEED in ${SEEDS:-1}; do
             python -m posecast train "$PRESET" "train.seed=$SEED" ${STEPS:+"train.max_steps=$STEPS"} --data "$STORE" --out "$RUN" --no-eval --no-progress
             echo "$NAME: training took $(( $(date +%s) - START )) s"
         fi
-        for PROTOCOL in h36m-3d-256 h36m-3d-8; do
+        for PROTOCOL in h36m-3d-8 h36m-3d-256; do  # the cheap one first (88 windows, 2816)
             python -m posecast evaluate "$RUN" --protocol "$PROTOCOL" --data "$STORE" \
                 --json "$OUT/eval_${NAME}_$PROTOCOL.json" > "$OUT/eval_${NAME}_$PROTOCOL.txt" 2>&1 \
                 || echo "$NAME: $PROTOCOL failed: $(tail -1 "$OUT/eval_${NAME}_$PROTOCOL.txt")"
