@@ -8,7 +8,14 @@ import pytest
 import torch
 
 from posecast.rotations import expmap_to_quat
-from posecast.training.losses import LOSSES, euler_loss, joint_wise_loss, mse_loss, position_velocity_loss
+from posecast.training.losses import (
+    LOSSES,
+    euler_loss,
+    joint_wise_loss,
+    mse_loss,
+    position_loss,
+    position_velocity_loss,
+)
 
 
 def test_joint_wise_loss_sums_joint_norms_and_averages_frames():
@@ -63,8 +70,18 @@ def test_losses_by_name():
         "joint_wise": joint_wise_loss,
         "mse": mse_loss,
         "euler": euler_loss,
+        "position": position_loss,
         "position_velocity": position_velocity_loss,
     } == LOSSES
+
+
+def test_position_loss_is_the_mean_joint_distance():
+    """LTD's and HisRep's objective: joint distances 5 and 0 (frame 1), 13 and 1 (frame 2) → mean 19 / 4."""
+    pred = torch.zeros(1, 2, 6)
+    target = torch.tensor([[[3.0, 4.0, 0.0, 0.0, 0.0, 0.0], [12.0, 0.0, 5.0, 0.0, 1.0, 0.0]]])
+    torch.testing.assert_close(position_loss(pred, target), torch.tensor(19 / 4))
+    with pytest.raises(ValueError, match="joint_size 3"):
+        position_loss(pred, target, joint_size=2)
 
 
 def test_position_velocity_loss_by_hand():
