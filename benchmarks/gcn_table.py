@@ -26,13 +26,13 @@ def main() -> None:
         print("|---|" + "---|" * len(horizons))
         for name, result in rows:
             print(f"| {name} | " + " | ".join(f"{result['at_ms'][h]['mpjpe']:.1f}" for h in horizons) + " |")
-    print("\n**Learning curves** (training loss, mean joint distance in mm, every logged step)\n")
+    print("\n**Learning curves** (training loss: mean joint distance, m × 1000 = mm, every logged step)\n")
     for log in sorted(out.glob("*/log.jsonl")):
         lines = [json.loads(line) for line in log.read_text().splitlines()]
         curve = [(x["step"], x["loss"]) for x in lines if "loss" in x]
-        best = [x for x in lines if "best" in x or "validation" in x]
-        points = ", ".join(f"{s}: {v:.1f}" for s, v in curve)
-        print(f"- {log.parent.name}: {points}" + (f"; validation {best[-1]}" if best else ""))
+        best = [x["best"] for x in lines if "best" in x]
+        points = ", ".join(f"{s}: {1000 * v:.1f}" for s, v in curve)
+        print(f"- {log.parent.name}: {points}" + (f"; S11 validation MPJPE {best[-1]:.1f} mm" if best else ""))
 
 
 if __name__ == "__main__":
