@@ -30,7 +30,7 @@ from posecast.models.quaternet import QuaterNetConfig
 from posecast.models.registry import baseline_model, list_baselines
 from posecast.models.rnn import RNNConfig
 from posecast.models.seq2seq import Seq2seqConfig
-from posecast.skeleton import REPRESENTATIONS
+from posecast.skeleton import REPRESENTATIONS, SKELETON_NAMES, get_skeleton
 
 CASES = [(name, head) for name in list_models() for head in list_heads()]
 # The recurrent backbones (options extending RecurrentConfig): a one-frame seed, a residual of the input.
@@ -382,3 +382,21 @@ def test_a_model_config_pickles_and_copies():
     """The schema class is built at run time; DDP's spawned workers and deepcopy rebuild it from the registries."""
     cfg = tiny("rnn", "dense", rnn={"cell": "gru"})
     assert pickle.loads(pickle.dumps(cfg)) == cfg and copy.deepcopy(cfg) == cfg
+
+
+POSITION_BACKBONES = [name for name in list_models() if "xyz" in model_entry(name).representations]
+
+
+@pytest.mark.parametrize("skeleton", SKELETON_NAMES)
+@pytest.mark.parametrize("name", POSITION_BACKBONES)
+@pytest.mark.parametrize("head", list_heads())
+def test_positions_models_predict_the_position_joints(name, head, skeleton):
+    skel = get_skeleton(skeleton)
+    cfg = model_config(backbone=name, head=head, **TINY)
+    torch.manual_seed(0)
+    model = build_model(cfg, skeleton=skel, rep="xyz")
+    assert model.num_joints == len(skel.position_joints) and model.feature_size == 3 * len(skel.position_joints)
+    seed, target = torch.randn(2, 4, model.feature_size), torch.randn(2, 3, model.feature_size)
+    out = model(seed, target)
+    assert out.pred.shape == out.target.shape and torch.isfinite(out.pred).all()
+    assert model.predict(seed, 5).shape == (2, 5, model.feature_size)
