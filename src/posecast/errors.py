@@ -5,7 +5,7 @@ import os
 import sys
 import warnings
 
-__all__ = ["InputError", "warn", "require_file", "did_you_mean", "unknown_name", "all_finite"]
+__all__ = ["InputError", "warn", "require_file", "did_you_mean", "check_choice", "unknown_name", "all_finite"]
 
 
 class InputError(ValueError):
@@ -38,6 +38,14 @@ def did_you_mean(name, known) -> str:
     """`` (did you mean 'y'?)`` with the name of ``known`` closest to ``name`` (``difflib``), else ``""``."""
     close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def check_choice(key: str, value, known) -> None:
+    """A config value that must be one of ``known``, else one line: ``data.dataset='h36' (did you mean 'h36m'?);
+    expected one of [...]``."""
+    known = list(known)
+    if value not in known:
+        raise InputError(f"{key}={value!r}{did_you_mean(value, known)}; expected one of {known}")
 
 
 def unknown_name(kind: str, name, known, *, listing: str | None = None) -> InputError:

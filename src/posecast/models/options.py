@@ -17,7 +17,7 @@ from collections.abc import Iterable
 from enum import Enum, StrEnum
 from typing import ClassVar
 
-from posecast.errors import InputError, did_you_mean
+from posecast.errors import InputError, check_choice
 
 __all__ = ["Options", "choices", "ranged", "positive", "non_negative", "probability", "fraction", "check_fields"]
 
@@ -69,11 +69,7 @@ def check_fields(obj, section: str) -> None:
     for f in dataclasses.fields(obj):
         value, kind = getattr(obj, f.name), hints.get(f.name)
         if isinstance(kind, type) and issubclass(kind, Enum):
-            allowed = [m.value for m in kind]
-            if value not in allowed:
-                raise InputError(
-                    f"{section}.{f.name}={value!r}{did_you_mean(value, allowed)}; expected one of {allowed}"
-                )
+            check_choice(f"{section}.{f.name}", value, [m.value for m in kind])
             object.__setattr__(obj, f.name, str(kind(value).value))
         rule = f.metadata.get("range")
         if rule is not None:

@@ -17,7 +17,7 @@ from omegaconf import OmegaConf
 
 from posecast.data.datasets import list_datasets
 from posecast.data.normalization import NORMALIZATION_MODES
-from posecast.errors import InputError, did_you_mean
+from posecast.errors import InputError, check_choice
 from posecast.evaluation.protocols import list_protocols
 from posecast.models.config import ModelConfig, model_config_class
 from posecast.models.options import Options, choices, non_negative, positive, probability, ranged
@@ -80,11 +80,7 @@ class DataConfig(Options):
 
     def __post_init__(self):
         super().__post_init__()
-        if self.dataset not in list_datasets():  # asked now: a dataset registered after import counts too
-            known = list_datasets()
-            raise InputError(
-                f"data.dataset={self.dataset!r}{did_you_mean(self.dataset, known)}; expected one of {known}"
-            )
+        check_choice("data.dataset", self.dataset, list_datasets())  # asked now: one registered later counts too
 
 
 @dataclass(frozen=True)
@@ -169,11 +165,7 @@ class EvalConfig(Options):
 
     def __post_init__(self):
         super().__post_init__()
-        if self.protocol not in list_protocols():  # asked now: a protocol registered after import trains too
-            known = list_protocols()
-            raise InputError(
-                f"eval.protocol={self.protocol!r}{did_you_mean(self.protocol, known)}; expected one of {known}"
-            )
+        check_choice("eval.protocol", self.protocol, list_protocols())  # asked now: one registered later trains too
 
 
 @dataclass(frozen=True)
