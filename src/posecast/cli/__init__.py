@@ -47,7 +47,7 @@ class _Parser(argparse.ArgumentParser):
 _SUMMARIES = {
     "score": "score predictions (an .npz with pred and target) with a protocol",
     "windows": "write the windows a protocol scores (seeds, targets, actions) for a model of another codebase",
-    "baseline": "score a baseline (zero-velocity, constant-velocity) on a dataset with any protocol",
+    "baseline": "score a parameter-free baseline (posecast list models) on a dataset with any protocol",
     "prepare": "convert a raw dataset folder into a memory-mapped training store",
     "render": "draw a sequence, a prediction sample or a checkpoint's prediction as PNG, GIF or MP4",
     "export": "export a sequence or a prediction sample to BVH",

@@ -12,7 +12,7 @@ from posecast.models import list_baselines
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "baseline",
-        help=f"score a baseline ({', '.join(list_baselines())}) on a dataset with any protocol",
+        help="score a parameter-free baseline (posecast list models) on a dataset with any protocol",
         description="Score a parameter-free baseline (zero-velocity repeats the last seed pose; constant-velocity "
         "continues its last step) on the protocol's test windows of --data, and print the protocol's table.",
     )
