@@ -18,7 +18,7 @@ import torch
 from posecast.models import build_model, model_config
 from posecast.models.simlpe import dct_matrix
 
-torch.Tensor.cuda = lambda self, *a, **k: self  # the authors hard-code .cuda()
+torch.Tensor.cuda = lambda self, *a, **k: self  # the authors move every tensor to the GPU by hand
 torch.manual_seed(0)
 # --- LTD ---
 LTD, HISREP = sys.argv[1], sys.argv[2]
