@@ -112,19 +112,23 @@ def assert_one_error_line(case: Case, code: int, err: str) -> None:
     assert case.reason.lower() in line, f"{case.reason!r} (the problem) not in {lines[0]!r}"
 
 
+def prepared(case: Case, w, tmp_path: Path) -> tuple[Path, list, dict]:
+    """The case's folder with its setup done, its argv, and a snapshot of everything that must not change."""
+    if "read-only" in case.id and sys_writable():
+        pytest.skip("/sys is writable on this machine: no read-only folder to test with")
+    d = tmp_path / "case"
+    d.mkdir()
+    if case.setup is not None:
+        case.setup(w, d)
+    return d, case.argv(w, d), snapshot(d, w.root)
+
+
 @pytest.fixture
 def check_bad_input(w, tmp_path, capsys, monkeypatch):
     """``check_bad_input(case)``: run the case's command in-process and check the refusal."""
 
     def check(case: Case) -> None:
-        if "read-only" in case.id and sys_writable():
-            pytest.skip("/sys is writable on this machine: no read-only folder to test with")
-        d = tmp_path / "case"
-        d.mkdir()
-        if case.setup is not None:
-            case.setup(w, d)
-        argv = case.argv(w, d)
-        before = snapshot(d, w.root)
+        d, argv, before = prepared(case, w, tmp_path)
         capsys.readouterr()
         if case.disk_full:
             # every flush to disk fails as on a full disk (what atomic writes and the store writer call last)

@@ -10,7 +10,7 @@ import pytest
 
 from posecast.cli import COMMAND_MODULES, command_name
 
-from .conftest import assert_one_error_line, snapshot, sys_writable
+from .conftest import assert_one_error_line, prepared, snapshot
 
 #: commands with bad-input tables of their own (tests/viz/test_view.py, tests/models/test_simlpe.py)
 OWN_SUITES = {"view", "import"}
@@ -59,14 +59,7 @@ SUBPROCESS = (
 @pytest.mark.parametrize("case", [c for c in ALL if c.id in SUBPROCESS], ids=lambda c: c.id)
 def test_bad_input_in_a_real_process(case, w, tmp_path):
     """The ``posecast`` entry point itself: exit status 2 and one line, as a shell sees them."""
-    if "read-only" in case.id and sys_writable():
-        pytest.skip("/sys is writable on this machine")
-    d = tmp_path / "case"
-    d.mkdir()
-    if case.setup is not None:
-        case.setup(w, d)
-    argv = case.argv(w, d)
-    before = snapshot(d, w.root)
+    d, argv, before = prepared(case, w, tmp_path)
     proc = subprocess.run(
         [sys.executable, "-m", "posecast", *argv], check=False, capture_output=True, text=True, timeout=300
     )
