@@ -4,37 +4,47 @@ from __future__ import annotations
 
 import contextlib
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from posecast.config import apply_overrides, config_from_dict, load_config
-from posecast.data.datasets import get_dataset, list_datasets
-from posecast.data.prepare import prepare
 from posecast.errors import InputError, unknown_name
-from posecast.evaluation.clips import export_clip, load_clip, render_clip
-from posecast.evaluation.runner import baseline_forecaster, evaluate_forecaster, evaluate_samples
-from posecast.evaluation.samples import protocol_samples
 from posecast.evaluation.scoring import score
-from posecast.evaluation.window_export import ProtocolWindows, protocol_windows, write_windows
 from posecast.fileio import check_writable, clean_temp_files, exclusive_lock, load_npz
-from posecast.forecaster import Forecaster
 from posecast.runs import RunFolder
-from posecast.training.experiment import train_experiment
-from posecast.training.resume import check_resume, stored_config
+
+if TYPE_CHECKING:
+    from posecast.evaluation.window_export import ProtocolWindows
+    from posecast.forecaster import Forecaster
+
+# Each function imports what it needs: `posecast score` then loads no config, model or training code.
+#: names this module offers from their homes, imported on first use
+_REEXPORTS = {
+    "prepare": "posecast.data.prepare",
+    "get_dataset": "posecast.data.datasets",
+    "list_datasets": "posecast.data.datasets",
+    "load_clip": "posecast.evaluation.clips",
+    "render_clip": "posecast.evaluation.clips",
+    "export_clip": "posecast.evaluation.clips",
+}
+
+
+def __getattr__(name: str):
+    if name in _REEXPORTS:
+        import importlib
+
+        return getattr(importlib.import_module(_REEXPORTS[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "score",
     "score_file",
     "windows",
     "baseline",
-    "prepare",
     "train",
     "evaluate",
-    "load_clip",
-    "render_clip",
-    "export_clip",
     "import_model",
-    "get_dataset",
-    "list_datasets",
     "IMPORTS",
+    *_REEXPORTS,
 ]
 
 
@@ -70,6 +80,8 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
 
 def windows(protocol: str, *, data, out: str | Path, target_frames: int | None = None) -> ProtocolWindows:
     """Write the test windows ``protocol`` scores on ``data`` to ``out`` (.npz); ``posecast windows``."""
+    from posecast.evaluation.window_export import protocol_windows, write_windows
+
     result = protocol_windows(data, protocol, target_frames=target_frames)
     write_windows(out, result)
     return result
@@ -78,6 +90,8 @@ def windows(protocol: str, *, data, out: str | Path, target_frames: int | None =
 def baseline(name: str, *, protocol: str, data, target_frames: int | None = None) -> dict:
     """Score a parameter-free baseline (``posecast.models.list_baselines()``: zero-velocity,
     constant-velocity) on ``data`` (a store, a raw H3.6M or CMU folder, or ``"synthetic"``) with any protocol."""
+    from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
+    from posecast.evaluation.samples import protocol_samples
     from posecast.models import baseline_model
 
     baseline_model(name)  # an unknown name fails before the data are read
@@ -103,6 +117,10 @@ def train(
     Returns a ``FitResult``: ``step`` (steps trained), ``best_score`` and ``best_step`` (the best
     validation, whose weights the run's best checkpoint holds and the test scored), ``stopped_early``.
     """
+    from posecast.config import apply_overrides, config_from_dict, load_config
+    from posecast.training.experiment import train_experiment
+    from posecast.training.resume import check_resume, stored_config
+
     overrides = list(overrides) + ([f"data.store={Path(data).resolve()}"] if data is not None else [])
     if resume:
         stored = stored_config(out)
@@ -121,6 +139,9 @@ def train(
 
 def evaluate(checkpoint: str | Path, *, protocol: str, data, target_frames: int | None = None) -> dict:
     """Score a checkpoint (or run folder) with a protocol; ``posecast evaluate``."""
+    from posecast.evaluation.runner import evaluate_forecaster
+    from posecast.forecaster import Forecaster
+
     forecaster = Forecaster.load(checkpoint)
     return evaluate_forecaster(forecaster, data, protocol, target_frames=target_frames)
 
@@ -195,8 +216,11 @@ def _released_forecaster(kind: str, checkpoint: Path):
 
     import torch
 
+    from posecast.config import load_config
+    from posecast.data.datasets import get_dataset
     from posecast.data.normalization import Normalizer
     from posecast.fileio import load_torch_file
+    from posecast.forecaster import Forecaster
     from posecast.models import build_model, check_finite_weights
     from posecast.models.gcn import load_authors_checkpoint
     from posecast.models.simlpe import load_released

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -29,12 +30,14 @@ from posecast.evaluation.report import (
 from posecast.evaluation.samples import ProtocolSamples
 from posecast.evaluation.scoring import parse_rotations, score_positions, score_rotations, to_positions
 from posecast.evaluation.tables import mpjpe_rows, per_action_rows, until_rows
-from posecast.forecaster import Forecaster
 from posecast.metrics import complete_positions
 from posecast.registry import Registry
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import Skeleton, get_skeleton
 from posecast.viz.view import POSITIONAL_METRIC, positions_of
+
+if TYPE_CHECKING:  # the score path loads no model code
+    from posecast.forecaster import Forecaster
 
 __all__ = ["MetricFamily", "Table", "FamilyView", "FAMILIES", "register_family", "ROTATION", "MPJPE"]
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 
 from posecast.errors import InputError, all_finite
 from posecast.metrics.euler import euler_error_from_difference
 from posecast.metrics.kinematic import PCK_THRESHOLDS, pck, positional_error
-from posecast.rotations import geodesic_angle, project_to_rotation, rotmat_to_euler_martinez
+from posecast.rotations.protocol import euler_martinez_components, geodesic_angle_components, project_components
 from posecast.skeleton import Skeleton
 
 __all__ = ["per_frame_metrics", "full_rotations", "EULER_BATCH"]
@@ -94,17 +95,20 @@ def _score_batch(plan, pred, target, parts, euler_prefixes, thresholds, *, piece
     d_e = torch.empty(n, t, 3 * k, dtype=torch.float64, device=pred.device)  # pred − target, piece by piece
     g_e = torch.empty_like(d_e)
     for begin in range(0, n, piece):
+        rows = slice(begin, begin + piece)
+        b = len(range(n)[rows])
         # protocol: SPEC §4 — predictions (not targets) are projected to the nearest rotation first.
-        p = plan.major_locals(project_to_rotation(plan.take_major(pred[begin : begin + piece]).to(torch.float64)))
-        g = plan.major_locals(plan.take_major(target[begin : begin + piece]).to(torch.float64))
+        p = plan.components(pred[rows])
+        p = plan.identity_root(project_components(p.reshape(9, -1)).view(p.shape))
+        g = plan.identity_root(plan.components(target[rows]))
         # Euler angles of the major joints: the others are identities, whose dimensions the mask drops.
-        g_e[begin : begin + piece] = rotmat_to_euler_martinez(g).flatten(2)  # (b, T, K·3)
-        d_e[begin : begin + piece] = rotmat_to_euler_martinez(p).flatten(2) - g_e[begin : begin + piece]
-        p_glob, g_glob = plan.globals(p), plan.globals(g)  # (b, T, K, 3, 3)
-        parts["joint_angle"][begin : begin + piece] = geodesic_angle(p_glob, g_glob).mean(-1)
-        dist = (plan.positions(p_glob) - plan.positions(g_glob)).norm(dim=-1)  # (b, T, K)
-        parts["positional"][begin : begin + piece] = positional_error(dist)
-        parts["pck"][begin : begin + piece] = pck(dist, thresholds)
+        g_e[rows] = plan.by_frame(euler_martinez_components(g), b, t)  # (b, T, K·3)
+        d_e[rows] = plan.by_frame(euler_martinez_components(p), b, t) - g_e[rows]
+        p_glob, g_glob = plan.globals(p), plan.globals(g)  # (3, 3, K, M)
+        parts["joint_angle"][rows] = geodesic_angle_components(p_glob, g_glob).mean(0).view(b, t)
+        dist = plan.position_distances(p_glob, g_glob).T.reshape(b, t, k)  # (b, T, K)
+        parts["positional"][rows] = positional_error(dist)
+        parts["pck"][rows] = pck(dist, thresholds)
     parts["euler"][:] = euler_error_from_difference(d_e, g_e)
     for frames in euler_prefixes:
         parts[f"euler@{frames}"][:] = euler_error_from_difference(d_e[:, :frames], g_e[:, :frames])
@@ -116,17 +120,19 @@ class _MajorTree:
     The protocol sets every other joint's local rotation (and the root's) to the identity
     (SPEC §3), so a major joint's global rotation is its nearest major ancestor's composed with
     its own local one, and a bone below a non-major joint is turned by that joint's nearest major
-    ancestor. Products with an identity are exact in floating point: the values equal those of
-    the full tree (:func:`full_rotations`, ``local_to_global``, ``positions_from_global``), with
-    about K/J of the work.
+    ancestor. The values equal those of the full tree (:func:`full_rotations`, ``local_to_global``,
+    ``positions_from_global``) with about K/J of the work.
+
+    Rotations are held component-first, (3, 3, K, M) for M = samples × frames: each entry of the
+    3×3 blocks is one contiguous vector, so a tree level's products are two vector operations
+    instead of many tiny matrix products.
     """
 
     def __init__(self, skeleton: Skeleton):
         self.skeleton = skeleton
+        self.right = skeleton.composition == "right"
         major, parents = list(skeleton.major_joints), skeleton.parents
-        slot = {j: k for k, j in enumerate(major)}
         self.major = major
-        self.root_slot = slot.get(0)  # protocol: SPEC §3 — the root rotation is the identity
         # rotation levels: major joints by depth in the tree of nearest major ancestors
         mparents = skeleton.major_parents
         depth = []
@@ -135,26 +141,34 @@ class _MajorTree:
             while p >= 0:
                 d, p = d + 1, mparents[p]
             depth.append(d)
-        self.rot_levels = [[k for k in range(len(major)) if depth[k] == d] for d in range(max(depth, default=-1) + 1)]
-        self.rot_parents = mparents
+        # slots in level order: slot s holds major joint order[s]; a level is the slice of its slots
+        order = sorted(range(len(major)), key=lambda k: depth[k])
+        slot_of = {k: s for s, k in enumerate(order)}
+        self.order = torch.tensor(order)
+        self.rot_levels = []
+        for d in range(max(depth, default=-1) + 1):
+            slots = [slot_of[k] for k in order if depth[k] == d]
+            level = slice(slots[0], slots[-1] + 1)
+            ups = None if d == 0 else torch.tensor([slot_of[mparents[order[s]]] for s in slots])
+            self.rot_levels.append((level, ups))
 
-        def source(j: int) -> int:  # slot whose global rotation joint j has; -1: the identity
+        slot = {major[k]: s for s, k in enumerate(order)}  # joint → its slot
+        self.root_slot = slot.get(0)  # protocol: SPEC §3 — the root rotation is the identity
+
+        def source(j: int) -> int:  # slot whose global rotation joint j's bone turns with; -1: the identity
             while j >= 0 and j not in slot:
                 j = parents[j]
             return slot.get(j, -1) if j >= 0 else -1
 
-        # position joints: the major joints and their ancestors, level by level as the full tree
-        needed = set()
-        for j in major:
-            while j >= 0 and j not in needed:
-                needed.add(j)
-                j = parents[j]
-        self.pos_levels = [[j for j in level if j in needed] for level in skeleton.levels]
-        self.pos_joints = [j for level in self.pos_levels for j in level]
-        self.bone_source = [source(parents[j]) if parents[j] >= 0 else -1 for j in self.pos_joints]
-        order = {j: i for i, j in enumerate(self.pos_joints)}
-        self.pos_parent = [order.get(parents[j], -1) for j in self.pos_joints]
-        self.major_in_pos = [order[j] for j in major]
+        # A major joint's position is the sum of the bones on its path from the root. Bones turned
+        # by an identity are the same in prediction and truth, so a position *difference* is the
+        # sum of the differences of the turned bones alone: path (K, B) @ bone differences (B, M).
+        bones = sorted({j for m in major for j in _path(m, parents) if source(parents[j]) >= 0})
+        self.bone_source = torch.tensor([source(parents[j]) for j in bones], dtype=torch.long)
+        self.bone_offsets = torch.tensor(np.asarray(skeleton.offsets)[bones].T.copy(), dtype=torch.float64)  # (3, B)
+        self.paths = torch.tensor(
+            [[float(j in _path(major[k], parents)) for j in bones] for k in order], dtype=torch.float64
+        )
 
     def take_major(self, rot: torch.Tensor) -> torch.Tensor:
         """(..., K or J, 3, 3) → (..., K, 3, 3) the major joints' rotations."""
@@ -168,47 +182,60 @@ class _MajorTree:
             f"got {rot.shape[-3]} joints"
         )
 
-    def major_locals(self, rot: torch.Tensor) -> torch.Tensor:
-        """The root's rotation (when it is a major joint) set to the identity (SPEC §3)."""
-        if self.root_slot is None:
-            return rot
-        rot = rot.clone()
-        rot[..., self.root_slot, :, :] = torch.eye(3, dtype=rot.dtype, device=rot.device)
+    def components(self, rot: torch.Tensor) -> torch.Tensor:
+        """(b, T, K or J, 3, 3) → (3, 3, K, b·T) float64 of the major joints in slot (level) order, a new tensor.
+
+        The metrics are sums over joints, so the order of the slots changes none of them."""
+        major = self.take_major(rot).index_select(-3, self.order.to(rot.device)).permute(3, 4, 2, 0, 1)
+        out = torch.empty(major.shape, dtype=torch.float64, device=rot.device)
+        return out.copy_(major).flatten(3)
+
+    @staticmethod
+    def by_frame(values: torch.Tensor, b: int, t: int) -> torch.Tensor:
+        """(3, K, b·T) per-joint triples → (b, T, K·3), joint-major as the Euler mask's dimensions."""
+        return values.permute(2, 1, 0).reshape(b, t, -1)
+
+    def identity_root(self, rot: torch.Tensor) -> torch.Tensor:
+        """The root's rotation (when it is a major joint) set to the identity (SPEC §3), in place."""
+        if self.root_slot is not None:
+            rot[:, :, self.root_slot] = 0.0
+            rot[0, 0, self.root_slot] = rot[1, 1, self.root_slot] = rot[2, 2, self.root_slot] = 1.0
         return rot
 
     def globals(self, local: torch.Tensor) -> torch.Tensor:
-        """(..., K, 3, 3) local → global rotations of the major joints.
+        """(3, 3, K, M) local → global rotations of the major joints, one tree level at a time.
 
-        One product a joint on views of its slice: about twice as fast as gathering each depth
-        level through advanced indexing, with the same values.
+        The slots are in level order (:meth:`components`), so each level is a slice; its product
+        is three multiply-adds of (3, 3, n, M) vectors, written in place.
         """
-        joints = local.unbind(-3)
-        right = self.skeleton.composition == "right"
-        out: list[torch.Tensor | None] = [None] * len(joints)
-        for level in self.rot_levels:
-            for k in level:
-                p = self.rot_parents[k]
-                out[k] = joints[k] if p < 0 else (out[p] @ joints[k] if right else joints[k] @ out[p])
-        return torch.stack(out, dim=-3)
-
-    def positions(self, glob: torch.Tensor) -> torch.Tensor:
-        """(..., K, 3, 3) global rotations of the major joints → (..., K, 3) their positions, root at the origin."""
-        rotations = glob.unbind(-3)
-        offsets = self.skeleton.offsets_tensor(glob)  # (J, 3)
-        right = self.skeleton.composition == "right"
-        positions: list[torch.Tensor | None] = []  # by position joint; None: the origin
-        for i, j in enumerate(self.pos_joints):
-            parent, source = self.pos_parent[i], self.bone_source[i]
-            if parent < 0:
-                positions.append(None)  # a root stays at the origin
+        out = torch.empty_like(local)
+        for level, parents in self.rot_levels:
+            if parents is None:
+                out[:, :, level] = local[:, :, level]
                 continue
-            if source < 0:  # below joints whose rotations are all identities
-                bone = offsets[j]
-            else:
-                bone = rotations[source] @ offsets[j] if right else offsets[j] @ rotations[source]
-            positions.append(bone if positions[parent] is None else positions[parent] + bone)
-        shape = (*glob.shape[:-3], 3)
-        return torch.stack(
-            [glob.new_zeros(shape) if positions[i] is None else positions[i].expand(shape) for i in self.major_in_pos],
-            dim=-2,
-        )
+            glob, own, dest = out[:, :, parents], local[:, :, level], out[:, :, level]
+            # right: G = G_parent @ R, G[i, j] = Σ_l G_parent[i, l] R[l, j]; left: G = R @ G_parent
+            first, second = (glob, own) if self.right else (own, glob)
+            torch.mul(first[:, 0:1], second[0:1], out=dest)
+            dest.addcmul_(first[:, 1:2], second[1:2]).addcmul_(first[:, 2:3], second[2:3])
+        return out
+
+    def position_distances(self, pred_glob: torch.Tensor, target_glob: torch.Tensor) -> torch.Tensor:
+        """(3, 3, K, M) global rotations of prediction and truth → (K, M) distances of the major joints' positions."""
+        turned = pred_glob[:, :, self.bone_source] - target_glob[:, :, self.bone_source]  # (3, 3, B, M)
+        offsets = self.bone_offsets.to(turned)
+        if self.right:  # bone = G_parent @ offset
+            bones = (turned * offsets[None, :, :, None]).sum(1)
+        else:  # bone = offsetᵀ @ G_parent (row vectors)
+            bones = (turned * offsets[:, None, :, None]).sum(0)
+        diff = self.paths.to(bones) @ bones  # (3, K, M)
+        return diff.square().sum(0).sqrt()
+
+
+def _path(j: int, parents) -> list[int]:
+    """Joint ``j`` and its ancestors, the root excluded (it has no bone)."""
+    path = []
+    while parents[j] >= 0:
+        path.append(j)
+        j = parents[j]
+    return path

@@ -13,6 +13,9 @@ from posecast.rotations.conversions import _roma
 
 __all__ = [
     "project_to_rotation",
+    "project_components",
+    "euler_martinez_components",
+    "geodesic_angle_components",
     "rotation_defects",
     "rotmat_to_euler_martinez",
     "geodesic_angle",
@@ -29,49 +32,53 @@ def project_to_rotation(matrix: torch.Tensor, *, max_iterations: int = 30) -> to
     a batched SVD. Matrices with ``det M ≤ 0`` or that did not converge go through the SVD.
     """
     # protocol: SPEC §4 — predictions (never targets) are projected before any metric.
-    tol = 1e-12 if matrix.dtype == torch.float64 else 1e-6
-    shape = matrix.shape
     if matrix.numel() == 0:
         return matrix.clone()
     # Component-major layout (9, M): each entry of the 3×3 blocks is one contiguous vector, so the
     # cofactors and products below are plain vector operations (several times faster than on
     # (..., 3, 3) views).
     m = matrix.reshape(-1, 9).T.contiguous()
-    r, det_matrix = m, None
+    return project_components(m, max_iterations=max_iterations).T.reshape(matrix.shape)
+
+
+def project_components(m: torch.Tensor, *, max_iterations: int = 30) -> torch.Tensor:
+    """:func:`project_to_rotation` of (9, M) row-major 3×3 blocks, one component a row, in that layout."""
+    tol = 1e-12 if m.dtype == torch.float64 else 1e-6
+    r, det_matrix, settled = m, None, False
     for _ in range(max_iterations):
         cof, det = _cofactors_by_component(r)
         det_matrix = det if det_matrix is None else det_matrix
-        nxt = 0.5 * (r + cof / det)
+        nxt = torch.addcdiv(r, cof, det).mul_(0.5)
         # a singular matrix turns NaN; it goes through the SVD below and must not stop the others
-        step = (nxt - r).abs().nan_to_num(0.0).amax()
+        step = (nxt - r).abs_().nan_to_num_(0.0).amax()
         r = nxt
         if not bool(step > tol):
+            settled = True
             break
-    converged = (det_matrix > 0) & (_orthogonality_error(r) < 100 * tol)
-    r = r.T.reshape(shape)
+    # Every finite column moved by at most tol: R ≈ R⁻ᵀ, so it is orthogonal to ~tol and only the
+    # determinant and the non-finite (singular) columns are left to check.
+    if settled:
+        converged = (det_matrix > 0) & torch.isfinite(r).all(0)
+    else:
+        converged = (det_matrix > 0) & (_orthogonality_error(r) < 100 * tol)
     if bool(converged.all()):
         return r
-    converged = converged.reshape(shape[:-2])
-    return _replace(r, ~converged, _roma().special_procrustes(matrix[~converged]))
+    bad = ~converged
+    r = r.clone()
+    r[:, bad] = _roma().special_procrustes(m[:, bad].T.reshape(-1, 3, 3)).reshape(-1, 9).T
+    return r
 
 
 def _cofactors_by_component(m: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """(9, M) row-major 3×3 blocks → their cofactor matrices (9, M) and determinants (M,)."""
-    a0, a1, a2, b0, b1, b2, c0, c1, c2 = m
-    cof = torch.stack(
-        [
-            b1 * c2 - b2 * c1,
-            b2 * c0 - b0 * c2,
-            b0 * c1 - b1 * c0,  # row a: b × c
-            c1 * a2 - c2 * a1,
-            c2 * a0 - c0 * a2,
-            c0 * a1 - c1 * a0,  # row b: c × a
-            a1 * b2 - a2 * b1,
-            a2 * b0 - a0 * b2,
-            a0 * b1 - a1 * b0,  # row c: a × b
-        ]
-    )
-    return cof, a0 * cof[0] + a1 * cof[1] + a2 * cof[2]
+    rows = m.view(3, 3, -1)
+    cof = torch.empty_like(m).view(3, 3, -1)
+    for i in range(3):  # cofactor row i = row i+1 × row i+2 (cyclically): a → b × c, b → c × a, c → a × b
+        u, v = rows[(i + 1) % 3], rows[(i + 2) % 3]
+        for j in range(3):
+            k, n = (j + 1) % 3, (j + 2) % 3
+            torch.mul(u[k], v[n], out=cof[i, j]).addcmul_(u[n], v[k], value=-1)
+    return cof.view(9, -1), (rows[0] * cof[0]).sum(0)
 
 
 def rotation_defects(matrix: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -91,33 +98,32 @@ def _orthogonality_error(m: torch.Tensor) -> torch.Tensor:
     return error
 
 
-def _replace(values: torch.Tensor, where: torch.Tensor, replacement: torch.Tensor) -> torch.Tensor:
-    out = values.clone()
-    out[where] = replacement
-    return out
-
-
 def rotmat_to_euler_martinez(rotmat: torch.Tensor) -> torch.Tensor:
     """(..., 3, 3) → (..., 3) Euler angles ``(e1, e2, e3)`` exactly as Martinez's ``rotmat2euler``.
 
     Gimbal lock (``R[0,2] = ±1`` exactly) follows the original's special case: ``e3 = 0``,
     ``e2 = -π/2`` for +1 and ``+π/2`` for −1, ``e1 = atan2(R[0,1], R[0,2])`` (SPEC §4).
     """
-    r02 = rotmat[..., 0, 2]
+    return euler_martinez_components(rotmat.movedim((-2, -1), (0, 1))).movedim(0, -1)
+
+
+def euler_martinez_components(r: torch.Tensor) -> torch.Tensor:
+    """:func:`rotmat_to_euler_martinez` of rotations given component-first, (3, 3, ...) → (3, ...)."""
+    r02 = r[0, 2]
     locked = (r02 == 1) | (r02 == -1)
     # protocol: SPEC §4 — the regular branch divides by cos(e2) as the original does; at the
     # lock the division is by zero, so it is evaluated on a safe stand-in and replaced below.
     safe_r02 = torch.where(locked, torch.zeros_like(r02), r02)
     e2 = -torch.asin(safe_r02)
     cos_e2 = torch.cos(e2)
-    e1 = torch.atan2(rotmat[..., 1, 2] / cos_e2, rotmat[..., 2, 2] / cos_e2)
-    e3 = torch.atan2(rotmat[..., 0, 1] / cos_e2, rotmat[..., 0, 0] / cos_e2)
-    delta = torch.atan2(rotmat[..., 0, 1], r02)
-    half_pi = torch.full_like(r02, math.pi / 2)
-    e1 = torch.where(locked, delta, e1)
-    e2 = torch.where(locked, torch.where(r02 == -1, half_pi, -half_pi), e2)
-    e3 = torch.where(locked, torch.zeros_like(e3), e3)
-    return torch.stack([e1, e2, e3], dim=-1)
+    e1 = torch.atan2(r[1, 2] / cos_e2, r[2, 2] / cos_e2)
+    e3 = torch.atan2(r[0, 1] / cos_e2, r[0, 0] / cos_e2)
+    if bool(locked.any()):
+        half_pi = torch.full_like(r02, math.pi / 2)
+        e1 = torch.where(locked, torch.atan2(r[0, 1], r02), e1)
+        e2 = torch.where(locked, torch.where(r02 == -1, half_pi, -half_pi), e2)
+        e3 = torch.where(locked, torch.zeros_like(e3), e3)
+    return torch.stack([e1, e2, e3])
 
 
 def geodesic_angle(rot_a: torch.Tensor, rot_b: torch.Tensor) -> torch.Tensor:
@@ -126,14 +132,16 @@ def geodesic_angle(rot_a: torch.Tensor, rot_b: torch.Tensor) -> torch.Tensor:
     Follows OpenCV's ``Rodrigues``: ``acos`` of the clamped cosine, and exactly 0 where the sine
     term is below 1e-5 and the cosine is positive (SPEC §4).
     """
-    diff = rot_a @ rot_b.transpose(-1, -2)
-    trace = diff.diagonal(dim1=-2, dim2=-1).sum(-1)
-    cos = ((trace - 1) / 2).clamp(-1.0, 1.0)
-    axis = torch.stack(
-        [diff[..., 2, 1] - diff[..., 1, 2], diff[..., 0, 2] - diff[..., 2, 0], diff[..., 1, 0] - diff[..., 0, 1]],
-        dim=-1,
-    )
-    sin = 0.5 * axis.norm(dim=-1)
+    return geodesic_angle_components(rot_a.movedim((-2, -1), (0, 1)), rot_b.movedim((-2, -1), (0, 1)))
+
+
+def geodesic_angle_components(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """:func:`geodesic_angle` of rotations given component-first, (3, 3, ...) each → (...)."""
+    d = a[:, None, 0] * b[None, :, 0]  # d[i, j] = Σ_l a[i, l] b[j, l]: the entries of a bᵀ
+    d.addcmul_(a[:, None, 1], b[None, :, 1]).addcmul_(a[:, None, 2], b[None, :, 2])
+    cos = ((d[0, 0] + d[1, 1] + d[2, 2] - 1) / 2).clamp(-1.0, 1.0)
+    axis = torch.stack([d[2, 1] - d[1, 2], d[0, 2] - d[2, 0], d[1, 0] - d[0, 1]])
+    sin = 0.5 * axis.square().sum(0).sqrt()
     angle = torch.acos(cos)
     # protocol: SPEC §4 — OpenCV returns a zero vector for tiny rotations.
     return torch.where((sin < 1e-5) & (cos > 0), torch.zeros_like(angle), angle)
