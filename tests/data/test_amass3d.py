@@ -10,7 +10,9 @@ import torch
 from torch.testing import assert_close
 
 from posecast import api
+from posecast.cli import main
 from posecast.data.prepare import prepare
+from posecast.data.splits import hash_split
 from posecast.data.store import MotionStore
 from posecast.errors import InputError
 from posecast.evaluation.samples import protocol_samples
@@ -113,8 +115,98 @@ def test_user_lists_assign_sub_datasets_and_validate_on_test(amass_raw, tmp_path
     assert store.index["split_aliases"] == {"validation": "test"}
     with pytest.raises(InputError, match="'ACCAD' is listed for both train and test"):
         prepare("amass-3d", raw=raw, out=tmp_path / "other", train_sets="ACCAD", test_sets="ACCAD", progress=False)
-    with pytest.raises(InputError, match="--train-sets is for amass-3d only; amass does not take it"):
-        prepare("amass", raw=raw, out=tmp_path / "other", train_sets="ACCAD", progress=False)
+    with pytest.raises(InputError, match="--train-sets is for amass and amass-3d only; h36m does not take it"):
+        prepare("h36m", raw=raw, out=tmp_path / "other", train_sets="ACCAD", progress=False)
+
+
+#: per dataset: the store's joints, the strides of a 120 Hz and a 60 Hz file (SPEC §1: to 60 fps; §10: rate // 25)
+SUB_DATASET_STORES = {"amass": (24, 2, 1), "amass-3d": (22, 4, 2)}
+
+
+@pytest.fixture
+def two_sub_datasets(tmp_path):
+    """ACCAD: a staged body-66 copy (no frame rate: 120 Hz); BMLrub: the same frames as a full 156-value
+    archive at 120 Hz, and a 60 Hz archive. Returns the raw folder and each file's (T, 66) body values."""
+    raw = tmp_path / "raw"
+    rng = np.random.default_rng(4)
+    full = rng.normal(scale=0.3, size=(400, 156))
+    slow = rng.normal(scale=0.3, size=(380, 156))
+    (raw / "ACCAD" / "s1").mkdir(parents=True)
+    (raw / "BMLrub" / "s2").mkdir(parents=True)
+    np.savez(raw / "ACCAD" / "s1" / "a_poses.npz", poses=full[:, :66].astype(np.float32))
+    np.savez(raw / "BMLrub" / "s2" / "a_poses.npz", poses=full, mocap_framerate=np.array(120.0))
+    np.savez(
+        raw / "BMLrub" / "s2" / "b_poses.npz", poses=slow, mocap_framerate=np.array(60.0), trans=np.zeros((380, 3))
+    )
+    body = {"ACCAD/s1/a_poses": full[:, :66], "BMLrub/s2/a_poses": full[:, :66], "BMLrub/s2/b_poses": slow[:, :66]}
+    return raw, body
+
+
+@pytest.mark.parametrize("dataset", sorted(SUB_DATASET_STORES))
+def test_prepare_assigns_sub_datasets_by_name_and_records_each_files_rate(dataset, two_sub_datasets, tmp_path):
+    raw, body = two_sub_datasets
+    joints, fast, slow = SUB_DATASET_STORES[dataset]
+    report = prepare(dataset, raw=raw, out=tmp_path / "store", train_sets="ACCAD", test_sets="BMLrub", progress=False)
+    store = MotionStore.open(tmp_path / "store")
+    assert [r.name for r in store.sequences("train")] == ["ACCAD/s1/a_poses"]
+    assert [r.name for r in store.sequences("test")] == ["BMLrub/s2/a_poses", "BMLrub/s2/b_poses"]
+    assert store.split_aliases == {"validation": "test"}  # no validation sets: validate on the test sets
+    rates = {r.name: (r.source_fps, r.stride, r.source_frames) for r in store.records}
+    assert rates == {
+        "ACCAD/s1/a_poses": (120.0, fast, 400),  # a body-66 copy stores no rate: the ACCAD default
+        "BMLrub/s2/a_poses": (120.0, fast, 400),
+        "BMLrub/s2/b_poses": (60.0, slow, 380),
+    }
+    for record in store.records:  # every stride-th frame of the 22 body joints; the hands (smpl 22, 23) zero
+        stride = rates[record.name][1]
+        expected = np.zeros((len(body[record.name][::stride]), joints, 3), np.float32)
+        expected[:, :22] = body[record.name][::stride].reshape(-1, 22, 3)
+        assert_close(np.array(store.poses(record)), expected)
+    assert_close(np.array(store.poses(0)), np.array(store.poses(1)))  # a body-66 copy reads as its full archive
+    assert f"source rates: 120 Hz ×2 (stride {fast}), 60 Hz ×1" in "\n".join(report.lines())
+
+
+def test_the_default_split_of_amass_is_spl_s_and_of_amass_3d_the_papers_lists(two_sub_datasets, tmp_path):
+    raw, _ = two_sub_datasets
+    prepare("amass-3d", raw=raw, out=tmp_path / "3d", progress=False)
+    by_split = {s: [r.name for r in MotionStore.open(tmp_path / "3d").sequences(s)] for s in ("train", "test")}
+    assert by_split == {"train": ["ACCAD/s1/a_poses"], "test": ["BMLrub/s2/a_poses", "BMLrub/s2/b_poses"]}
+    prepare("amass", raw=raw, out=tmp_path / "spl", progress=False)  # SPEC §1: no lists, no split folders: the hash
+    store = MotionStore.open(tmp_path / "spl")
+    assert {r.name: r.split for r in store.records} == {
+        name: hash_split(name + ".npz", seed=0)
+        for name in ("ACCAD/s1/a_poses", "BMLrub/s2/a_poses", "BMLrub/s2/b_poses")
+    }
+
+
+def test_split_lists_and_sub_datasets_together_are_refused(two_sub_datasets, tmp_path):
+    raw, _ = two_sub_datasets
+    with pytest.raises(InputError, match="--splits and --test-sets both assign the splits"):
+        prepare("amass", raw=raw, out=tmp_path / "store", splits=tmp_path, test_sets="BMLrub", progress=False)
+    assert not (tmp_path / "store").exists()
+
+
+def test_prepare_help_says_which_command_prepares_which_benchmark(capsys):
+    assert main(["prepare", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    benchmarks = "for the 3D-joint benchmarks of HisRepItself/siMLPe: `posecast prepare amass-3d`"
+    assert f"{benchmarks}, its default splits are the papers' lists" in text
+    assert "amass AMASS for SPL's rotation protocol amass-spl" in text
+
+
+@pytest.mark.parametrize(
+    ("prepared", "protocol", "right"), [("amass", "amass-3d", "amass-3d"), ("amass-3d", "amass-spl", "amass")]
+)
+def test_a_protocol_refuses_the_other_amass_store_naming_the_command_it_needs(
+    prepared, protocol, right, two_sub_datasets, tmp_path
+):
+    raw, _ = two_sub_datasets
+    prepare(prepared, raw=raw, out=tmp_path / "store", train_sets="ACCAD", test_sets="BMLrub", progress=False)
+    with pytest.raises(InputError) as err:
+        api.baseline("zero-velocity", protocol=protocol, data=tmp_path / "store")
+    message = str(err.value)
+    assert "\n" not in message and message.startswith(str(tmp_path / "store"))
+    assert f"a store of `posecast prepare {prepared}`" in message and f"`posecast prepare {right}` prepares" in message
 
 
 def _zero_velocity_by_hand(poses66: np.ndarray) -> np.ndarray:

@@ -140,8 +140,10 @@ def test_store_records_frames_fps_and_skeleton(bvh_dir, tmp_path, capsys):
         == 0
     )
     printed = capsys.readouterr().out
-    assert "unit = OFFSET of 'LeftLeg'" in printed and "120 fps -> 60 (stride 2)" in printed
+    assert "unit = OFFSET of 'LeftLeg'" in printed and "source rates: 120 Hz ×4 (stride 2) -> 60 fps" in printed
     store = MotionStore.open(tmp_path / "store")
+    assert [(r.stride, r.source_frames) for r in store.records] == [(2, FRAMES)] * 4
+    assert [r.source_fps for r in store.records] == pytest.approx([SOURCE_FPS] * 4)  # 1 / the file's Frame Time
     assert store.dataset == "bvh" and store.skeleton == "bvh" and store.fps == 60.0
     assert [len(store.sequences(s)) for s in ("train", "validation", "test")] == [2, 1, 1]
     assert all(r.length == FRAMES // 2 for r in store.records)

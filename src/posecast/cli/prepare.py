@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import textwrap
 
 from posecast.cli._args import options, positive_float
 
 __all__ = ["register"]
+
+_WIDTH = 100  # the epilog's and description's line width (argparse does not wrap a raw epilog)
 
 
 def _takers(option: str) -> str:
@@ -14,6 +17,24 @@ def _takers(option: str) -> str:
     from posecast.data.datasets import get_dataset, list_datasets
 
     return ", ".join(name.upper() for name in list_datasets() if option in get_dataset(name).options)
+
+
+def _datasets_epilog(names: list[str]) -> str:
+    """``which benchmark each DATASET prepares:`` and one indented paragraph a dataset (its description)."""
+    from posecast.data.datasets import get_dataset
+
+    width = max(map(len, names)) + 4
+    paragraphs = [
+        textwrap.fill(
+            get_dataset(name).description,
+            width=_WIDTH,
+            initial_indent=f"  {name}".ljust(width),
+            subsequent_indent=" " * width,
+            break_on_hyphens=False,
+        )
+        for name in names
+    ]
+    return "\n".join(["which data and benchmark each DATASET prepares:", *paragraphs])
 
 
 def register(subparsers) -> None:
@@ -25,8 +46,14 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "prepare",
         help="convert a raw dataset folder into a memory-mapped training store",
-        description="Convert every motion file of a raw dataset folder (original formats and .npz copies) into "
-        "a prepared store: poses.npy (all frames), trans.npy, index.json. Written atomically.",
+        description=textwrap.fill(
+            "Convert every motion file of a raw dataset folder (original formats and .npz copies) into "
+            "a prepared store: poses.npy (all frames), trans.npy, index.json (each sequence's source frame "
+            "rate and stride too). Written atomically.",
+            width=_WIDTH,
+        ),
+        epilog=_datasets_epilog(readable),
+        formatter_class=argparse.RawDescriptionHelpFormatter,  # the epilog's one paragraph a dataset
     )
     parser.add_argument(
         "dataset",
@@ -83,8 +110,13 @@ def register(subparsers) -> None:
             f"--{split}-sets",
             default=None,
             metavar="A,B,...",
-            help=f"{_takers(split + '_sets')}: the sub-datasets (top folders under --raw) of the {split} split "
-            "(default the papers' lists, SPEC §10; giving any of these three leaves the others empty)",
+            help=f"{_takers(split + '_sets')}: the sub-datasets (top folders under --raw) of the {split} split"
+            + (
+                " (amass-3d's default: the papers' lists, SPEC §10; amass's: --splits, else its split of SPEC §1; "
+                "giving any of the three --*-sets leaves the others empty, and none goes with --splits)"
+                if split == "train"
+                else " (as --train-sets)"
+            ),
         )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)

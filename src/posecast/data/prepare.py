@@ -6,6 +6,9 @@ every motion file of a folder (SPEC §1):
 
 - a fixed split read from the file (``Dataset.split``: H3.6M's subjects, CMU's ``train/`` and
   ``test/`` folders, whose validation reuses test through ``split_aliases``); otherwise
+- the split of each top folder (AMASS's sub-datasets, :func:`subset_splits`): the user's
+  ``--train-sets/--validation-sets/--test-sets`` (amass-3d, amass), else ``Dataset.subsets`` (amass-3d:
+  the papers' lists); without validation sets, validation reuses test; otherwise
 - the user's split lists (``--splits`` folder, see :mod:`posecast.data.splits`), else top folders
   ``train/``, ``validation/`` (or ``val/``) and ``test/`` where present (without a validation
   folder, a deterministic validation part is carved out of train), else a deterministic hash
@@ -13,6 +16,9 @@ every motion file of a folder (SPEC §1):
 - sequences shorter than ``Dataset.min_frames`` are dropped (AMASS: 180 frames at 60 fps);
 - sequences of actions outside the benchmark's (``Dataset.actions``: CMU's ``walking_extra``) are left
   out unless ``include`` names them.
+
+Each record keeps what the reader says of its source file (``Motion.meta``: ``source_fps``, ``stride``,
+``source_frames``; :data:`~posecast.data.store.SOURCE_FIELDS`); the report counts the source rates.
 
 A dataset whose files carry their own skeleton (BVH) runs a pipeline of its own (``Dataset.prepare``,
 :mod:`posecast.data.formats.bvh_dataset`). Where a ``.txt`` and its ``.npz`` copy both exist, the
@@ -32,10 +38,10 @@ from tqdm import tqdm
 
 from posecast.data.datasets import PREPARE_OPTIONS, SET_OPTIONS, Dataset, get_dataset, list_datasets
 from posecast.data.splits import SplitLists, carve_validation, hash_split
-from posecast.data.store import StoreWriter
+from posecast.data.store import StoreWriter, source_fields
 from posecast.errors import InputError
 
-__all__ = ["PrepareReport", "find_motion_files", "listed_split", "prepare"]
+__all__ = ["PrepareReport", "find_motion_files", "listed_split", "prepare", "subset_splits"]
 
 _SUFFIX_RANK = {".txt": 0, ".csv": 1, ".npz": 2}  # the original text format first
 _SKIP_NAMES = {"shape.npz"}  # AMASS per-subject body-shape archives: no motion
@@ -55,8 +61,30 @@ class PrepareReport:
     left_out: Counter = field(default_factory=Counter)  # action outside the benchmark → sequences
     unmatched: int = 0  # files not in the user's split lists
     split_aliases: dict = field(default_factory=dict)
-    notes: list = field(default_factory=list)  # dataset-specific lines (BVH: skeleton, unit, frame rate)
+    notes: list = field(default_factory=list)  # dataset-specific lines (BVH: skeleton, unit)
+    source_rates: Counter = field(default_factory=Counter)  # (source_fps, stride) → sequences
+    fps: float | None = None  # the store's rate
     seconds: float = 0.0
+
+    def added(self, motion, split: str) -> None:
+        """Count one sequence written to ``split``: its frames and its source rate and stride (``source_fields``)."""
+        self.sequences[split] += 1
+        self.frames[split] += motion.num_frames
+        source = source_fields(motion.meta)
+        if source["source_fps"] is not None:
+            self.source_rates[source["source_fps"], source["stride"]] += 1
+
+    def rates_line(self) -> str | None:
+        """``source rates: 120 Hz ×234 (stride 4), 60 Hz ×2 (stride 2) -> 30 fps`` (None: no reader said)."""
+        if not self.source_rates:
+            return None
+
+        def how(stride):
+            return " (resampled)" if stride is None else "" if stride == 1 else f" (stride {stride})"
+
+        rates = sorted(self.source_rates.items(), key=lambda item: (-item[1], -item[0][0]))
+        text = ", ".join(f"{fps:g} Hz ×{count}{how(stride)}" for (fps, stride), count in rates)
+        return f"source rates: {text}" + (f" -> {self.fps:g} fps" if self.fps is not None else "")
 
     def lines(self) -> list[str]:
         splits = ", ".join(
@@ -76,7 +104,7 @@ class PrepareReport:
             out.append(
                 f"left out the sequences of actions outside the benchmark: {actions}; --include {first} keeps them"
             )
-        out += self.notes
+        out += [line for line in (self.rates_line(),) if line is not None] + self.notes
         out.append(f"wrote {self.out} in {self.seconds:.1f} s")
         return out
 
@@ -94,12 +122,16 @@ def _names(value) -> tuple[str, ...]:
 
 
 def subset_splits(entry: Dataset, given: dict) -> dict[str, str] | None:
-    """``{sub-dataset: split}`` of an entry that splits by top folder (``Dataset.subsets``): the user's
-    ``--train-sets/--validation-sets/--test-sets`` where any is given (the others then empty), else the entry's."""
-    if entry.subsets is None:
-        return None
+    """``{sub-dataset: split}``, the split of each file by its top folder: the user's
+    ``--train-sets/--validation-sets/--test-sets`` where any is given (the others then empty), else the
+    entry's ``Dataset.subsets`` (amass-3d: the papers' lists); None where neither is (amass: SPEC §1's split)."""
     user = {SET_OPTIONS[k]: _names(v) for k, v in given.items() if k in SET_OPTIONS and v is not None}
+    if user and given.get("splits") is not None:
+        flags = ", ".join("--" + k.replace("_", "-") for k in SET_OPTIONS if given.get(k) is not None)
+        raise InputError(f"--splits and {flags} both assign the splits; give the split lists or the sub-datasets")
     lists = user if user else entry.subsets
+    if lists is None:
+        return None
     table: dict[str, str] = {}
     for split, names in lists.items():
         for name in names:
@@ -180,8 +212,9 @@ def prepare(
     ``splits``: a folder of split lists. ``seed`` salts the hash split. ``source_fps``: AMASS source
     rate for files that store none (default 120). BVH only: ``fps`` the store's rate (default 60),
     ``major_joints`` joint names (default all but the root), ``unit_joint`` the knee joint whose
-    OFFSET is the thigh unit (default: found by name). ``train_sets`` … ``test_sets`` (AMASS-3D): the
-    sub-datasets (top folders, ``"A,B"`` or a list) of each split, replacing the papers' lists (SPEC §10).
+    OFFSET is the thigh unit (default: found by name). ``train_sets`` … ``test_sets`` (amass-3d, amass): the
+    sub-datasets (top folders, ``"A,B"`` or a list) of each split, replacing amass-3d's papers' lists (SPEC §10)
+    or amass's split of SPEC §1 (not together with ``splits``).
     CMU only: ``include`` actions outside the benchmark to keep (``walking_extra``; Li et al. and LTD train
     without it). An option the dataset does not take (``Dataset.options``), or any bad file, aborts the run
     with an :class:`InputError`; ``out`` is then untouched.
@@ -206,7 +239,7 @@ def prepare(
     aliases = dict(entry.split_aliases)
     if by_set is not None and "validation" not in by_set.values():
         aliases["validation"] = "test"  # the user's lists name no validation sets: validate on the test sets
-    report = PrepareReport(out=Path(out), dataset=entry.name, files=len(files), split_aliases=aliases)
+    report = PrepareReport(out=Path(out), dataset=entry.name, files=len(files), split_aliases=aliases, fps=entry.fps)
     unmatched = None
     with StoreWriter(out, dataset=entry.name, skeleton=entry.skeleton, fps=entry.fps, split_aliases=aliases) as writer:
         for path in tqdm(files, desc=f"prepare {entry.name}", unit="file", disable=None if progress else True):
@@ -235,8 +268,7 @@ def prepare(
                 if len(motions) > 1:
                     name = f"{name}/{k}"  # one file, several people (3DPW)
                 writer.add(motion, name=name, split=split_k, source=rel, **fields)
-                report.sequences[split_k] += 1
-                report.frames[split_k] += motion.num_frames
+                report.added(motion, split_k)
         if writer.num_sequences == 0:
             why = [f"{report.dropped_short} of them {_too_short(entry)}"] if report.dropped_short else []
             if unmatched is not None:

@@ -72,7 +72,9 @@ def _lerp(values: np.ndarray, positions: np.ndarray) -> np.ndarray:
 def resample_motion(motion: Motion, fps: float) -> Motion:
     """``motion`` at ``fps``: ``x[::r]`` for an integer ratio r (raw values kept), else slerp/lerp.
 
-    ``meta["resampling"]`` records which of the two was used.
+    ``meta["resampling"]`` records which of the two was used, ``meta["stride"]`` the source frames a kept
+    frame stands for (a stride of an earlier stride multiplies it; None once frames are interpolated) and
+    ``meta["source_frames"]`` the frame count before the first resampling (the store records both).
     """
     stride = integer_stride(motion.fps, fps)
     if stride is not None:
@@ -82,10 +84,15 @@ def resample_motion(motion: Motion, fps: float) -> Motion:
             np.ascontiguousarray(expmap), None if trans is None else np.ascontiguousarray(trans), fps
         )
         out.meta["resampling"] = f"stride {stride}"
+        out.meta["source_frames"] = motion.meta.get("source_frames", motion.num_frames)
+        earlier = motion.meta.get("stride", 1)
+        out.meta["stride"] = None if earlier is None else earlier * stride
         return out
     positions = resample_times(motion.num_frames, src_fps=motion.fps, dst_fps=fps)
     expmap = slerp_expmap(motion.expmap, positions)
     trans = None if motion.trans is None else _lerp(motion.trans, positions)
     out = motion.with_frames(expmap, trans, fps)
     out.meta["resampling"] = f"slerp {motion.fps:g}->{fps:g}"
+    out.meta["source_frames"] = motion.meta.get("source_frames", motion.num_frames)
+    out.meta["stride"] = None  # interpolated: no source frame is kept as it was
     return out

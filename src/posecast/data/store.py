@@ -7,12 +7,16 @@ Folder layout (``FORMAT_VERSION`` 1)
   the sequences that do not; their record says ``has_trans: false``).
 - ``index.json`` top level: ``format_version, dataset, skeleton, fps, num_frames, num_joints,
   split_aliases`` and ``sequences``: one record per sequence with ``name, split, start, length,
-  action, subject, subaction, source, has_trans`` (``start`` is the first row in ``poses.npy``).
+  action, subject, subaction, source, has_trans`` (``start`` is the first row in ``poses.npy``) and
+  what the reader did to the file's frames (``SOURCE_FIELDS``, null where the reader does not say):
+  ``source_fps`` (the file's rate, or the default or override used), ``source_frames`` (its raw frame
+  count), ``stride`` (every n-th frame kept; null where frames were interpolated). Stores written
+  before these fields read them as None.
 
 Stores whose skeleton is no preset (``posecast prepare bvh``) also hold ``skeleton_spec``: the
 skeleton itself (:meth:`~posecast.skeleton.Skeleton.to_dict`: names, parents, offsets in thigh
 units, major joints, composition), and ``info``: free-form facts of the conversion (the unit
-length, the source frame rate). :meth:`MotionStore.skeleton_object` builds the skeleton of any
+length and the file it was measured on). :meth:`MotionStore.skeleton_object` builds the skeleton of any
 store. Older stores without these keys read as before (format version 1 still).
 
 ``split_aliases`` maps a split that has no sequences of its own to the one it reuses: H3.6M
@@ -42,11 +46,18 @@ from posecast.errors import InputError
 from posecast.fileio import check_writable, clean_temp_files, current_umask, exclusive_lock, os_reason
 from posecast.skeleton import Skeleton, resolve_skeleton, skeleton_from_dict
 
-__all__ = ["FORMAT_VERSION", "SPLITS", "SequenceRecord", "MotionStore", "StoreWriter"]
+__all__ = ["FORMAT_VERSION", "SOURCE_FIELDS", "SPLITS", "SequenceRecord", "MotionStore", "StoreWriter", "source_fields"]
 
 FORMAT_VERSION = 1
 SPLITS = ("train", "validation", "test")
 _HEADER_BYTES = 128  # fixed .npy header size, so the shape can be written after streaming the data
+#: the facts of a sequence's source file a reader puts in ``Motion.meta`` and the store records as they are
+SOURCE_FIELDS = {"source_fps": float, "stride": int, "source_frames": int}
+
+
+def source_fields(meta: dict) -> dict:
+    """``{source_fps, stride, source_frames}`` of a motion's ``meta`` (None where the reader does not say)."""
+    return {key: None if meta.get(key) is None else kind(meta[key]) for key, kind in SOURCE_FIELDS.items()}
 
 
 @dataclass(frozen=True)
@@ -63,6 +74,9 @@ class SequenceRecord:
     subaction: int | None = None
     source: str | None = None
     has_trans: bool = False
+    source_fps: float | None = None  # the source file's frame rate
+    stride: int | None = None  # every stride-th source frame is stored (None: interpolated, or not known)
+    source_frames: int | None = None  # the source file's frame count
 
 
 class MotionStore:
@@ -273,6 +287,15 @@ def _check_index(index: dict, where: Path) -> None:
             isinstance(rec.get("has_trans", False), bool),
             f"sequence {i} ({rec['name']}): has_trans must be true or false",
         )
+        for key, kind in SOURCE_FIELDS.items():
+            value = rec.get(key)
+            need(
+                value is None
+                or (
+                    isinstance(value, (int, kind)) and not isinstance(value, bool) and np.isfinite(value) and value > 0
+                ),
+                f"sequence {i} ({rec['name']}): {key} must be a positive {kind.__name__} or null, got {value!r:.40}",
+            )
 
 
 def _check_arrays(path: Path, index: dict, poses: np.ndarray, trans: np.ndarray | None) -> None:
@@ -411,7 +434,8 @@ class StoreWriter:
         subaction: int | None = None,
         source: str | None = None,
     ) -> None:
-        """Append one sequence (its fps must equal the store's)."""
+        """Append one sequence (its fps must equal the store's); its record copies the source facts of
+        ``motion.meta`` (:data:`SOURCE_FIELDS`)."""
         if split not in SPLITS:
             raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
         if abs(motion.fps - self._meta["fps"]) > 1e-6:
@@ -441,6 +465,7 @@ class StoreWriter:
                 "subaction": subaction,
                 "source": source,
                 "has_trans": motion.trans is not None,
+                **source_fields(motion.meta),
             }
         )
         self._frames += motion.num_frames

@@ -136,9 +136,10 @@ def protocol_samples(
 def _check_store(store: MotionStore, proto: Protocol) -> None:
     if not proto.accepts_skeleton(store.skeleton):
         hint = "; score a store with its own skeleton with --protocol bvh-spl" if "skeleton_spec" in store.index else ""
+        made = "a generated store" if store.dataset == "synthetic" else f"a store of `posecast prepare {store.dataset}`"
         raise InputError(
-            f"{store.path}: store skeleton {store.skeleton!r} does not match protocol {proto.name} "
-            f"({proto.skeleton}){hint}"
+            f"{store.path}: {made} (skeleton {store.skeleton!r}) does not match protocol {proto.name} "
+            f"({proto.skeleton}); `posecast prepare {proto.dataset}` prepares its data{hint}"
         )
     if abs(store.fps - proto.fps) > 1e-6:
         raise InputError(

@@ -17,7 +17,9 @@ The result is resampled to 60 fps (``posecast.data.resampling``; SPEC §1).
 
 Two dataset entries: ``amass`` (SPL's protocol, 60 fps, SMPL) and ``amass-3d`` (the 3D-joint protocols of
 SPEC §10: every ``int(rate // 25)``-th frame of the 22 body joints on ``smpl_p3d0``, files split by the
-sub-dataset folder they sit in, e.g. ``raw/ACCAD/...``).
+sub-dataset folder they sit in, e.g. ``raw/ACCAD/...``, the papers' lists by default). ``amass`` splits by
+sub-dataset too where the user lists them (``--train-sets`` ...; the same code, ``prepare.subset_splits``).
+Each sequence's record keeps the file's rate (``source_fps``), raw length and stride.
 """
 
 from __future__ import annotations
@@ -213,8 +215,9 @@ AMASS = register_dataset(
         ),
         record=lambda motion: {"subject": Path(motion.meta["source"]).parent.name},
         min_frames=AMASS_MIN_FRAMES,
-        options=("splits", "source_fps"),
-        description="AMASS SMPL(-H/-X) axis-angle archives or body-only copies",
+        options=("splits", "source_fps", "train_sets", "validation_sets", "test_sets"),
+        description="AMASS for SPL's rotation protocol amass-spl (smpl, 60 fps); for the 3D-joint benchmarks "
+        "of HisRepItself/siMLPe: `posecast prepare amass-3d`, its default splits are the papers' lists",
     )
 )
 
@@ -231,6 +234,7 @@ AMASS_3D = register_dataset(
         min_source_frames=AMASS_3D_MIN_SOURCE_FRAMES,
         subsets=AMASS_3D_SUBSETS,
         options=("source_fps", "train_sets", "validation_sets", "test_sets"),
-        description="AMASS for the 3D-joint protocols (SPEC §10): splits by sub-dataset, int(rate // 25) strides",
+        description="AMASS for the 3D-joint protocols amass-3d/3dpw-3d of HisRepItself/siMLPe (smpl_p3d0, "
+        "int(rate // 25) strides, SPEC §10): splits by sub-dataset, the papers' lists by default",
     )
 )

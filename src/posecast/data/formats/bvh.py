@@ -428,6 +428,8 @@ def _to_motion(path: Path, joints: list[_Joint], fps: float, table: np.ndarray, 
             composition = "left"
     meta = {
         "source": str(path),
+        "source_fps": fps,
+        "source_frames": len(table),
         "composition": composition,
         "joint_positions": joint_positions,
         "root_offset": joints[0].offset,

@@ -57,8 +57,8 @@ def prepare_bvh(
     lists = SplitLists.from_dir(splits) if splits is not None else None
     first = _read_plain_bvh(files[0])
     skeleton, unit = dataset_skeleton(first, major_joints=major_joints, knee=unit_joint)
-    report = PrepareReport(out=Path(out), dataset="bvh", files=len(files))
-    info = {**unit, "unit_source": files[0].relative_to(raw).as_posix(), "source_fps": [], "resampling": []}
+    report = PrepareReport(out=Path(out), dataset="bvh", files=len(files), fps=fps)
+    info = {**unit, "unit_source": files[0].relative_to(raw).as_posix()}
     unmatched = None
     split_of = {path: listed_split(path.relative_to(raw).as_posix(), raw=raw, lists=lists, seed=seed) for path in files}
     if lists is not None and not any(split_of.values()):
@@ -78,18 +78,16 @@ def prepare_bvh(
             motion = first if path == files[0] else _read_plain_bvh(path)
             _check_hierarchy(motion, first, path=path, reference=files[0])
             motion = _bvh_to_store_units(motion, unit=unit["unit_length"], fps=fps)
-            _note_rate(info, motion)
             subject = path.parent.name if path.parent != raw else None
             writer.add(motion, name=str(PurePosixPath(rel).with_suffix("")), split=split, subject=subject, source=rel)
-            report.sequences[split] += 1
-            report.frames[split] += motion.num_frames
+            report.added(motion, split)
         if writer.num_sequences == 0:
             raise InputError(
                 f"{raw}: no sequence left to write: none of the {len(files)} files matches the split lists; "
                 f"{lists.describe_mismatch(unmatched)}"
             )
         writer.info.update(info)
-    report.notes += _bvh_notes(skeleton, info, fps=fps)
+    report.notes += _bvh_notes(skeleton, info)
     report.seconds = time.perf_counter() - started
     return report
 
@@ -139,28 +137,14 @@ def _check_hierarchy(motion: BvhMotion, first: BvhMotion, *, path: Path, referen
 
 def _bvh_to_store_units(motion: BvhMotion, *, unit: float, fps: float):
     """Root positions in thigh units (those of the recorded offsets), frames at ``fps``."""
-    source_fps = motion.fps
     trans = None if motion.trans is None else motion.trans / unit
-    scaled = motion.with_frames(motion.expmap, trans, motion.fps)
-    out = resample_motion(scaled, fps)
-    out.meta["source_fps"] = source_fps
-    return out
+    return resample_motion(motion.with_frames(motion.expmap, trans, motion.fps), fps)  # meta keeps source_fps
 
 
-def _note_rate(info: dict, motion) -> None:
-    rate, how = round(float(motion.meta["source_fps"]), 4), motion.meta["resampling"]
-    if rate not in info["source_fps"]:
-        info["source_fps"].append(rate)
-    if how not in info["resampling"]:
-        info["resampling"].append(how)
-
-
-def _bvh_notes(skeleton, info: dict, *, fps: float) -> list[str]:
-    rates = ", ".join(f"{r:g}" for r in info["source_fps"])
+def _bvh_notes(skeleton, info: dict) -> list[str]:
     return [
         f"skeleton: {skeleton.num_joints} joints, {skeleton.num_major} major; unit = OFFSET of {info['unit_joint']!r} "
-        f"({info['unit_length']:g} file units, the thigh)",
-        f"frame rate: {rates} fps -> {fps:g} ({'; '.join(info['resampling'])})",
+        f"({info['unit_length']:g} file units, the thigh)"
     ]
 
 

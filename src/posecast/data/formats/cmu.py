@@ -22,7 +22,7 @@ from posecast.data.formats._common import read_table
 from posecast.data.motion import Motion
 from posecast.data.splits import hash_split
 
-__all__ = ["CMU", "CMU_FPS", "CMU_COLUMNS", "CMU_NUM_JOINTS", "CMU_ACTIONS", "read_cmu_rows", "read_cmu"]
+__all__ = ["CMU", "CMU_FPS", "CMU_STRIDE", "CMU_COLUMNS", "CMU_NUM_JOINTS", "CMU_ACTIONS", "read_cmu_rows", "read_cmu"]
 
 #: the 8 benchmark actions of Li et al.'s split (SPEC §9), one test file ``{action}_1`` each.
 CMU_ACTIONS = (
@@ -37,6 +37,7 @@ CMU_ACTIONS = (
 )
 
 CMU_FPS = 120.0
+CMU_STRIDE = 2  # protocol: SPEC §1 — the benchmark loaders keep frames range(0, T, 2): 60 Hz
 CMU_COLUMNS = 117
 CMU_NUM_JOINTS = 38
 
@@ -44,18 +45,20 @@ CMU_NUM_JOINTS = 38
 def read_cmu_rows(path: str | Path, *, downsample: bool = True) -> np.ndarray:
     """The raw (T, 117) float32 rows; every 2nd frame (60 fps) when ``downsample``."""
     rows = read_table(path, columns=CMU_COLUMNS, key="expmap")
-    # protocol: SPEC §1 — the CMU benchmark loaders keep frames range(0, T, 2).
-    return np.ascontiguousarray(rows[::2]) if downsample else rows
+    return np.ascontiguousarray(rows[::CMU_STRIDE]) if downsample else rows
 
 
 def read_cmu(path: str | Path, *, downsample: bool = True) -> Motion:
     """Read one CMU file (``.txt`` or ``.npz``) → :class:`Motion` (T, 38, 3), ``skeleton="cmu"``.
 
     ``meta``: action (the parent folder), split (``train``/``test`` when the grandparent folder
-    is one of them), name ``{action}/{stem}``, subaction (the stem's number, else None), source, source_fps.
+    is one of them), name ``{action}/{stem}``, subaction (the stem's number, else None), source, source_fps,
+    source_frames (the file's), stride.
     """
     path = Path(path)
-    rows = read_cmu_rows(path, downsample=downsample)
+    raw = read_cmu_rows(path, downsample=False)
+    stride = CMU_STRIDE if downsample else 1
+    rows = np.ascontiguousarray(raw[::stride])
     split = path.parent.parent.name if path.parent.parent.name in ("train", "test") else None
     number = path.stem.rsplit("_", 1)[-1]
     meta = {
@@ -65,11 +68,11 @@ def read_cmu(path: str | Path, *, downsample: bool = True) -> Motion:
         "name": f"{path.parent.name}/{path.stem}",
         "source": str(path),
         "source_fps": CMU_FPS,
+        "source_frames": len(raw),
+        "stride": stride,
     }
     expmap = rows[:, 3:].reshape(len(rows), CMU_NUM_JOINTS, 3)
-    return Motion(
-        expmap=expmap, trans=rows[:, :3], fps=CMU_FPS / 2 if downsample else CMU_FPS, skeleton="cmu", meta=meta
-    )
+    return Motion(expmap=expmap, trans=rows[:, :3], fps=CMU_FPS / stride, skeleton="cmu", meta=meta)
 
 
 def _split(motion: Motion, rel: str, seed: int) -> str:
@@ -82,7 +85,7 @@ CMU = register_dataset(
         name="cmu",
         reader=read_cmu,
         skeleton="cmu",
-        fps=CMU_FPS / 2,
+        fps=CMU_FPS / CMU_STRIDE,
         source_fps=CMU_FPS,
         layouts=(Layout(CMU_COLUMNS, key="expmap"),),
         split_aliases={"validation": "test"},  # protocol: SPEC §1 — validation reuses test, as for H3.6M

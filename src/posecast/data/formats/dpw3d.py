@@ -90,7 +90,13 @@ def read_3dpw(path: str | Path) -> list[Motion]:
         check_finite(poses, where=f"{path} (person {k})")
         stride = int(_SOURCE_FPS // 25)  # protocol: SPEC §10 — every 2nd frame: 30 fps
         body = poses[::stride].reshape(-1, 24, 3)[:, :_BODY_JOINTS]
-        meta = {"source": str(path), "source_fps": _SOURCE_FPS, "source_frames": len(poses), "person": k}
+        meta = {
+            "source": str(path),
+            "source_fps": _SOURCE_FPS,
+            "source_frames": len(poses),
+            "stride": stride,
+            "person": k,
+        }
         motions.append(Motion(expmap=body, trans=None, fps=DPW3D_FPS, skeleton="smpl_p3d0", meta=meta))
     return motions
 
@@ -112,6 +118,7 @@ DPW3D = register_dataset(
         suffixes=(".pkl",),  # not a layout: a file holds several people, view/render read one motion
         split=_split,
         record=lambda motion: {"subject": str(motion.meta["person"])},
-        description="3DPW sequenceFiles/*.pkl (Python-2 pickles, numpy arrays only), every person",
+        description="3DPW sequenceFiles/*.pkl for the 3D-joint protocol 3dpw-3d (Python-2 pickles, numpy arrays "
+        "only), every person",
     )
 )

@@ -29,6 +29,7 @@ from posecast.errors import InputError
 __all__ = [
     "H36M_ACTIONS",
     "H36M_FPS",
+    "H36M_STRIDE",
     "H36M_COLUMNS",
     "H36M_TRAIN_SUBJECTS",
     "H36M_TEST_SUBJECTS",
@@ -57,6 +58,7 @@ H36M_ACTIONS = (
     "walkingtogether",
 )
 H36M_FPS = 50.0
+H36M_STRIDE = 2  # protocol: SPEC §1 — 25 fps: the even frames of the 50 fps file (Martinez keeps x[::2])
 H36M_COLUMNS = 99
 H36M_NUM_JOINTS = 32
 H36M_TRAIN_SUBJECTS = (1, 6, 7, 8, 9, 11)  # SPEC §1
@@ -87,16 +89,16 @@ def parse_h36m_name(path: str | Path) -> dict:
 def read_h36m_rows(path: str | Path, *, downsample: bool = True) -> np.ndarray:
     """The raw Martinez rows: (T, 99) float32; at 25 fps when ``downsample`` (else the 50 fps source)."""
     rows = read_table(path, columns=H36M_COLUMNS, key="expmap")
-    # protocol: SPEC §1 — 25 fps are the even frames of the 50 fps file (Martinez keeps x[::2]).
-    return np.ascontiguousarray(rows[::2]) if downsample else rows
+    return np.ascontiguousarray(rows[::H36M_STRIDE]) if downsample else rows
 
 
 def read_h36m(path: str | Path, *, downsample: bool = True) -> Motion:
     """Read one H3.6M file (``.txt`` or ``.npz`` copy) → :class:`Motion` on the ``h36m`` skeleton.
 
     ``expmap`` (T, 32, 3) = columns 3–98, ``trans`` (T, 3) = columns 0–2, fps 25 (50 without
-    ``downsample``). ``meta``: source, source_fps, and for a file named ``S{subject}/{action}_{sub}``
-    subject, action, subaction, name (other names are read too: ``prepare`` needs the subject, not ``view``).
+    ``downsample``). ``meta``: source, source_fps, source_frames (the file's), stride, and for a file named
+    ``S{subject}/{action}_{sub}`` subject, action, subaction, name (other names are read too: ``prepare`` needs
+    the subject, not ``view``).
     """
     try:
         info = parse_h36m_name(path)
@@ -104,12 +106,12 @@ def read_h36m(path: str | Path, *, downsample: bool = True) -> Motion:
         if "not an H3.6M file name" not in str(err):
             raise
         info = {}
-    rows = read_h36m_rows(path, downsample=downsample)
+    raw = read_h36m_rows(path, downsample=False)
+    stride = H36M_STRIDE if downsample else 1
+    rows = np.ascontiguousarray(raw[::stride])
     expmap = rows[:, 3:].reshape(len(rows), H36M_NUM_JOINTS, 3)
-    meta = {**info, "source": str(path), "source_fps": H36M_FPS}
-    return Motion(
-        expmap=expmap, trans=rows[:, :3], fps=H36M_FPS / 2 if downsample else H36M_FPS, skeleton="h36m", meta=meta
-    )
+    meta = {**info, "source": str(path), "source_fps": H36M_FPS, "source_frames": len(raw), "stride": stride}
+    return Motion(expmap=expmap, trans=rows[:, :3], fps=H36M_FPS / stride, skeleton="h36m", meta=meta)
 
 
 def _split(motion: Motion, rel: str, seed: int) -> str:
@@ -132,7 +134,7 @@ H36M = register_dataset(
         layouts=(Layout(H36M_COLUMNS, key="expmap"),),
         reader=read_h36m,
         source_fps=H36M_FPS,
-        fps=H36M_FPS / 2,  # protocol: SPEC §1 — the even frames
+        fps=H36M_FPS / H36M_STRIDE,  # protocol: SPEC §1 — the even frames
         skeleton="h36m",
         split=_split,
         split_aliases={"validation": "test"},  # protocol: SPEC §1 — subject 5 tests and validates
