@@ -72,3 +72,5 @@ def test_prepare_3dpw_keeps_every_person_of_each_split(tmp_path, people, write_3
     assert store.skeleton == "smpl_p3d0" and store.fps == 30.0
     assert sorted(r.name for r in store.sequences("test")) == ["test/a/0", "test/a/1"]
     assert [r.length for r in store.sequences("train")] == [81]
+    rates = [(r.source_fps, r.stride, r.source_frames) for r in store.sequences("test")]
+    assert rates == [(60.0, 2, 161), (60.0, 2, 90)]  # each person's raw 60 Hz length, every 2nd frame kept

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from posecast.cli import main
-from posecast.data.formats import read_amass, read_h36m
+from posecast.data.datasets import get_dataset
+from posecast.data.formats import read_amass, read_cmu, read_h36m
 from posecast.data.prepare import find_motion_files, prepare
 from posecast.data.store import MotionStore
 
@@ -40,6 +41,43 @@ def test_prepare_cmu_and_amass(tiny_cmu, tiny_amass, tmp_path):
     np.testing.assert_array_equal(amass.poses(rec), read_amass(tiny_amass / rec.source).expmap)
     again = prepare("amass", raw=tiny_amass, out=tmp_path / "amass2", progress=False)
     assert [r.split for r in MotionStore.open(again.out).sequences()] == [r.split for r in amass.sequences()]
+
+
+@pytest.mark.parametrize(
+    ("dataset", "raw", "source_fps", "stride", "store_fps"),
+    [
+        ("h36m", "tiny_h36m", 50.0, 2, 25.0),
+        ("cmu", "tiny_cmu", 120.0, 2, 60.0),
+        ("amass", "tiny_amass", 120.0, 2, 60.0),
+    ],
+)
+def test_each_record_keeps_its_files_rate_stride_and_length(
+    dataset, raw, source_fps, stride, store_fps, request, tmp_path
+):
+    raw = request.getfixturevalue(raw)
+    report = prepare(dataset, raw=raw, out=tmp_path / "store", progress=False)
+    store = MotionStore.open(report.out)
+    for record in store.records:
+        motion = get_dataset(dataset).reader(raw / record.source)
+        raw_frames = motion.meta["source_frames"]
+        assert (record.source_fps, record.stride, record.source_frames) == (source_fps, stride, raw_frames)
+        assert record.length == len(range(0, raw_frames, stride))  # every stride-th frame of the file
+    assert store.fps == store_fps == source_fps / stride
+    assert f"source rates: {source_fps:g} Hz ×{len(store)} (stride {stride}) -> {store_fps:g} fps" in report.lines()
+
+
+def test_h36m_and_cmu_readers_say_their_files_rate(tmp_path, rng, files):
+    h36m = read_h36m(files.txt(tmp_path / "S5" / "walking_1.txt", files.smooth(rng, 101, 99)))
+    cmu = read_cmu(files.txt(tmp_path / "test" / "walking" / "walking_1.txt", files.smooth(rng, 25, 117)))
+    assert {k: h36m.meta[k] for k in ("source_fps", "stride", "source_frames")} == {
+        "source_fps": 50.0,
+        "stride": 2,
+        "source_frames": 101,
+    }
+    assert (h36m.num_frames, h36m.fps, cmu.num_frames, cmu.fps) == (51, 25.0, 13, 60.0)
+    assert (cmu.meta["source_fps"], cmu.meta["stride"], cmu.meta["source_frames"]) == (120.0, 2, 25)
+    full = read_cmu(tmp_path / "test" / "walking" / "walking_1.txt", downsample=False)
+    assert (full.num_frames, full.fps, full.meta["stride"]) == (25, 120.0, 1)
 
 
 def test_prepare_amass_with_split_lists(tmp_path, files, rng):

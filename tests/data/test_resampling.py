@@ -62,3 +62,13 @@ def test_slerp_exact_at_source_frames_and_shortest_arc():
     torch.testing.assert_close(r[0], roma.rotvec_to_rotmat(torch.from_numpy(a[0]).double()), atol=1e-6, rtol=0)
     angle = np.linalg.norm(mid[1, 0])
     np.testing.assert_allclose(angle, np.pi, atol=1e-5)  # halfway along the short arc is the π rotation
+
+
+def test_resampling_says_the_stride_and_the_source_length(rng):
+    m = _motion(rng, 41, 240.0)
+    half = resample_motion(m, 120.0)
+    quarter = resample_motion(half, 60.0)  # a stride of a stride: every 4th source frame
+    assert [(x.meta["stride"], x.meta["source_frames"]) for x in (half, quarter)] == [(2, 41), (4, 41)]
+    np.testing.assert_array_equal(quarter.expmap, m.expmap[::4])
+    slerped = resample_motion(_motion(rng, 21, 100.0), 60.0)
+    assert (slerped.meta["stride"], slerped.meta["source_frames"]) == (None, 21)  # interpolated: no stride

@@ -121,3 +121,47 @@ def test_open_errors(tmp_path):
     (tmp_path / "index.json").write_text('{"format_version": 99}')
     with pytest.raises(InputError, match="store format 99"):
         MotionStore.open(tmp_path)
+
+
+def test_records_keep_the_readers_source_rate_stride_and_length(tmp_path, rng):
+    moved, plain = _motions(rng, [6, 4])
+    moved.meta.update(source_fps=120, stride=4, source_frames=24, subject="not a source field")
+    store = _write(tmp_path / "store", [moved, plain])
+    assert [(r.source_fps, r.stride, r.source_frames) for r in store.records] == [(120.0, 4, 24), (None, None, None)]
+    assert isinstance(store.records[0].source_fps, float)
+    record = json.loads((tmp_path / "store" / "index.json").read_text())["sequences"][0]
+    assert (record["source_fps"], record["stride"], record["source_frames"]) == (120.0, 4, 24)
+
+
+def test_a_store_written_before_the_source_fields_still_loads(tmp_path, rng):
+    motions = _motions(rng, [7, 5])
+    _write(tmp_path / "store", motions)
+    index_file = tmp_path / "store" / "index.json"
+    index = json.loads(index_file.read_text())
+    for record in index["sequences"]:  # as StoreWriter wrote them before: no source fields
+        for key in ("source_fps", "stride", "source_frames"):
+            del record[key]
+    index_file.write_text(json.dumps(index))
+    store = MotionStore.open(tmp_path / "store")
+    assert [(r.source_fps, r.stride, r.source_frames) for r in store.records] == [(None, None, None)] * 2
+    np.testing.assert_array_equal(store.poses(1), motions[1].expmap)
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "problem"),
+    [
+        ("stride", 0, "stride must be a positive int or null"),
+        ("stride", 2.5, "stride must be a positive int or null"),
+        ("source_frames", "400", "source_frames must be a positive int or null"),
+        ("source_fps", -120.0, "source_fps must be a positive float or null"),
+        ("source_fps", True, "source_fps must be a positive float or null"),
+    ],
+)
+def test_a_damaged_source_field_is_refused_on_open(tmp_path, rng, key, value, problem):
+    _write(tmp_path / "store", _motions(rng, [7, 5]))
+    index_file = tmp_path / "store" / "index.json"
+    index = json.loads(index_file.read_text())
+    index["sequences"][1][key] = value
+    index_file.write_text(json.dumps(index))
+    with pytest.raises(InputError, match=rf"index.json: sequence 1 \(seq1\): {problem}"):
+        MotionStore.open(tmp_path / "store")

@@ -566,3 +566,37 @@ def expand(args: list[str], w, d: Path) -> list[str]:
         "NEWRUN": d / "newrun",
     }
     return [str(table.get(a, a)) for a in args]
+
+
+# --------------------------------------------------------------------------- the other AMASS store
+
+#: (store prepared, protocol given, the command the line must name): a protocol of one AMASS store on the other's
+OTHER_AMASS_STORES = (("amass", "amass-3d", "amass-3d"), ("amass-3d", "amass-spl", "amass"))
+
+
+def other_amass_store_cases(command: str, argv: Callable) -> list[Case]:
+    """``argv(w, d, protocol)`` scores ``d/{dataset}_store`` with ``protocol``: a store of ``prepare amass`` for
+    ``amass-3d`` and the reverse; the line names the store, what it is, and the command that prepares the right one."""
+
+    def setup(dataset):
+        from posecast.data.prepare import prepare
+
+        def make(w, d):  # w.amass: sub-datasets "train" and "test"
+            prepare(
+                dataset, raw=w.amass, out=d / f"{dataset}_store", train_sets="train", test_sets="test", progress=False
+            )
+
+        return make
+
+    return [
+        Case(
+            f"{command}-{protocol}-on-a-{dataset}-store",
+            lambda w, d, p=protocol, ds=dataset: argv(w, d / f"{ds}_store", p),
+            f"{dataset}_store: a store of `posecast prepare {dataset}`",
+            f"does not match protocol {protocol} (smpl_p3d0); `posecast prepare {right}` prepares its data"
+            if protocol != "amass-spl"
+            else f"does not match protocol {protocol} (smpl); `posecast prepare {right}` prepares its data",
+            setup=setup(dataset),
+        )
+        for dataset, protocol, right in OTHER_AMASS_STORES
+    ]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from .kit import Case, file_output_cases, s, spec_cases, store_cases, usage
+from .kit import Case, file_output_cases, other_amass_store_cases, s, spec_cases, store_cases, usage
 
 CASES = [
     *file_output_cases(
@@ -17,6 +17,9 @@ CASES = [
     ),
     *spec_cases(
         "baseline", lambda w, d: s("baseline", "zero-velocity", "--protocol", "bvh-spl", "--data", d / "store")
+    ),
+    *other_amass_store_cases(
+        "baseline", lambda w, store, protocol: s("baseline", "zero-velocity", "--protocol", protocol, "--data", store)
     ),
     Case(
         "baseline-target-frames-huge",

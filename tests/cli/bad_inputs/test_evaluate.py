@@ -12,6 +12,7 @@ from .kit import (
     copy_of,
     existing,
     file_output_cases,
+    other_amass_store_cases,
     output_is_input_case,
     s,
     store_cases,
@@ -56,6 +57,9 @@ CASES = [
         lambda w, d: s(
             "evaluate", w.ckpt, "--protocol", "amass-spl", "--data", d / "store", "--json", existing(d, "out.json")
         ),
+    ),
+    *other_amass_store_cases(
+        "evaluate", lambda w, store, protocol: s("evaluate", w.ckpt, "--protocol", protocol, "--data", store)
     ),
     Case(
         "evaluate-target-frames-zero",

@@ -126,6 +126,35 @@ CASES = [
         "listed for both train and test",
     ),
     Case(
+        "prepare-amass-splits-and-sets",
+        lambda w, d: s(
+            "prepare", "amass", "--raw", w.amass, "--out", d / "s", "--splits", d / "splits", "--test-sets", "test"
+        ),
+        "--splits and --test-sets",
+        "both assign the splits",
+        setup=lambda w, d: write(d / "splits" / "test_fnames.txt", "test/A/a_2_poses.npz\n"),
+    ),
+    Case(
+        "prepare-amass-set-in-two-splits",
+        lambda w, d: s(
+            "prepare", "amass", "--raw", w.amass, "--out", d / "s", "--train-sets", "train,test", "--test-sets", "test"
+        ),
+        "'test'",
+        "listed for both train and test",
+    ),
+    Case(
+        "prepare-amass-no-listed-set",
+        lambda w, d: s("prepare", "amass", "--raw", w.amass, "--out", d / "s", "--train-sets", "Nope"),
+        "amass",
+        "match no split list entry",
+    ),
+    Case(
+        "prepare-h36m-sets",
+        lambda w, d: s("prepare", "h36m", "--raw", w.amass, "--out", d / "s", "--train-sets", "train"),
+        "--train-sets",
+        "is for amass and amass-3d only",
+    ),
+    Case(
         "prepare-amass-3d-no-listed-set",
         lambda w, d: s("prepare", "amass-3d", "--raw", w.amass, "--out", d / "s", "--test-sets", "Nope"),
         "amass",
