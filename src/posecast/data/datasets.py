@@ -83,7 +83,8 @@ class Dataset:
       ``subaction``); ``min_frames``: shorter sequences are dropped; ``min_source_frames``: the same on the
       file's own frame count before any resampling (``Motion.meta["source_frames"]``).
     - ``subsets``: ``{split: sub-dataset names}``, the split of each file by its top folder under the raw
-      folder (AMASS's sub-datasets); the ``--train-sets/--validation-sets/--test-sets`` options replace them.
+      folder (AMASS's sub-datasets); the ``--train-sets/--validation-sets/--test-sets`` options replace them,
+      and split an entry without ``subsets`` that takes them (``amass``) the same way.
     - ``options``: the ``posecast prepare`` options it takes (names from ``PREPARE_OPTIONS``).
     - ``actions``: the benchmark's actions (H3.6M 15, CMU 8), all a per-action table's average should
       cover; sequences of any other action (``Motion.meta["action"]``) are left out of the store unless

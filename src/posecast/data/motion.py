@@ -20,7 +20,8 @@ class Motion:
     ``trans``    (T, 3) float32 root position / translation, or None where the source has none.
     ``fps``      frames per second of ``expmap``.
     ``skeleton`` skeleton name: ``"smpl"``, ``"h36m"`` or ``"cmu"`` (CMU has no preset yet).
-    ``meta``     free-form facts about the source (subject, action, source file, source fps …).
+    ``meta``     free-form facts about the source (subject, action, source file …); a store records
+                 ``source_fps``, ``stride`` and ``source_frames`` where a reader says them (``store.SOURCE_FIELDS``).
     """
 
     expmap: np.ndarray

@@ -72,7 +72,7 @@ class PrepareReport:
         self.frames[split] += motion.num_frames
         source = source_fields(motion.meta)
         if source["source_fps"] is not None:
-            self.source_rates[source["source_fps"], source["stride"]] += 1
+            self.source_rates[round(source["source_fps"], 3), source["stride"]] += 1  # a BVH Frame Time: 120.00005
 
     def rates_line(self) -> str | None:
         """``source rates: 120 Hz ×234 (stride 4), 60 Hz ×2 (stride 2) -> 30 fps`` (None: no reader said)."""
