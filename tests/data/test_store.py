@@ -140,7 +140,7 @@ def test_a_store_written_before_the_source_fields_still_loads(tmp_path, rng):
     index = json.loads(index_file.read_text())
     for record in index["sequences"]:  # as StoreWriter wrote them before: no source fields
         for key in ("source_fps", "stride", "source_frames"):
-            del record[key]
+            record.pop(key)
     index_file.write_text(json.dumps(index))
     store = MotionStore.open(tmp_path / "store")
     assert [(r.source_fps, r.stride, r.source_frames) for r in store.records] == [(None, None, None)] * 2

@@ -104,7 +104,8 @@ class PrepareReport:
             out.append(
                 f"left out the sequences of actions outside the benchmark: {actions}; --include {first} keeps them"
             )
-        out += [line for line in (self.rates_line(),) if line is not None] + self.notes
+        rates = self.rates_line()
+        out += ([rates] if rates else []) + self.notes
         out.append(f"wrote {self.out} in {self.seconds:.1f} s")
         return out
 
