@@ -15,6 +15,8 @@ __all__ = ["per_frame_metrics", "full_rotations", "EULER_BATCH"]
 
 #: SPL's evaluation scores consecutive batches of this many samples, each with its own Euler mask.
 EULER_BATCH = 256
+#: samples a piece of a batch holds per torch thread (benchmarks/RESULTS.md, issue #14 D)
+PIECE = 16
 
 
 def full_rotations(rot: torch.Tensor, skeleton: Skeleton) -> torch.Tensor:
@@ -84,14 +86,16 @@ def per_frame_metrics(
     return {name: out[name] for name in names}
 
 
-def _score_batch(plan, pred, target, parts, euler_prefixes, thresholds, *, piece: int = 16) -> None:
+def _score_batch(plan, pred, target, parts, euler_prefixes, thresholds) -> None:
     """Metrics of one batch of samples (one Euler mask), written into the ``parts`` views of the results.
 
-    The rotations go ``piece`` samples at a time (a few MB a tensor), so the temporaries stay
+    The rotations go a few samples at a time (:data:`PIECE` a thread), so the temporaries stay
     small whatever the batch; only the Euler angles of the whole batch are kept, for its mask.
     """
     n, t = pred.shape[:2]
     k = plan.skeleton.num_major
+    # 16 samples a thread: few MB a tensor; with fewer, each op's threads wait on each other more than they work
+    piece = PIECE * max(1, min(torch.get_num_threads(), 4))
     d_e = torch.empty(n, t, 3 * k, dtype=torch.float64, device=pred.device)  # pred − target, piece by piece
     g_e = torch.empty_like(d_e)
     for begin in range(0, n, piece):
