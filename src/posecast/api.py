@@ -4,37 +4,39 @@ from __future__ import annotations
 
 import contextlib
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from posecast.config import apply_overrides, config_from_dict, load_config
 from posecast.data.datasets import get_dataset, list_datasets
-from posecast.data.prepare import prepare
 from posecast.errors import InputError, unknown_name
-from posecast.evaluation.clips import export_clip, load_clip, render_clip
-from posecast.evaluation.runner import baseline_forecaster, evaluate_forecaster, evaluate_samples
-from posecast.evaluation.samples import protocol_samples
-from posecast.evaluation.scoring import score
-from posecast.evaluation.window_export import ProtocolWindows, protocol_windows, write_windows
 from posecast.fileio import check_writable, clean_temp_files, exclusive_lock, load_npz
-from posecast.forecaster import Forecaster
+from posecast.lazy import lazy_exports
 from posecast.runs import RunFolder
-from posecast.training.experiment import train_experiment
-from posecast.training.resume import check_resume, stored_config
+
+if TYPE_CHECKING:  # the computing modules are imported by the functions that use them: `import posecast.api` is fast
+    from posecast.evaluation.window_export import ProtocolWindows
+    from posecast.forecaster import Forecaster
+
+_REEXPORTED, __getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "posecast.data.prepare": ("prepare",),
+        "posecast.evaluation.clips": ("export_clip", "load_clip", "render_clip"),
+        "posecast.evaluation.scoring": ("score",),
+    },
+)
 
 __all__ = [
-    "score",
     "score_file",
     "windows",
     "baseline",
-    "prepare",
     "train",
     "evaluate",
-    "load_clip",
-    "render_clip",
-    "export_clip",
     "import_model",
     "get_dataset",
     "list_datasets",
     "IMPORTS",
+    *_REEXPORTED,
 ]
 
 
@@ -42,6 +44,8 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
     """Score an ``.npz`` with ``pred``, ``target`` (N, T, J·D), optional ``actions`` (N,), ``seed`` (N, Ts, J·D)
     and ``fingerprint`` (carried on from ``posecast windows``); ``data``: a store whose protocol windows the
     targets must be (:func:`~posecast.evaluation.window_export.check_windows`)."""
+    from posecast.evaluation.scoring import score
+
     arrays = load_npz(path)
     missing = [key for key in ("pred", "target") if key not in arrays]
     if missing:
@@ -70,6 +74,8 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
 
 def windows(protocol: str, *, data, out: str | Path, target_frames: int | None = None) -> ProtocolWindows:
     """Write the test windows ``protocol`` scores on ``data`` to ``out`` (.npz); ``posecast windows``."""
+    from posecast.evaluation.window_export import protocol_windows, write_windows
+
     result = protocol_windows(data, protocol, target_frames=target_frames)
     write_windows(out, result)
     return result
@@ -78,6 +84,8 @@ def windows(protocol: str, *, data, out: str | Path, target_frames: int | None =
 def baseline(name: str, *, protocol: str, data, target_frames: int | None = None) -> dict:
     """Score a parameter-free baseline (``posecast.models.list_baselines()``: zero-velocity,
     constant-velocity) on ``data`` (a store, a raw H3.6M or CMU folder, or ``"synthetic"``) with any protocol."""
+    from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
+    from posecast.evaluation.samples import protocol_samples
     from posecast.models import baseline_model
 
     baseline_model(name)  # an unknown name fails before the data are read
@@ -103,6 +111,9 @@ def train(
     Returns a ``FitResult``: ``step`` (steps trained), ``best_score`` and ``best_step`` (the best
     validation, whose weights the run's best checkpoint holds and the test scored), ``stopped_early``.
     """
+    from posecast.training.experiment import train_experiment
+    from posecast.training.resume import check_resume, stored_config
+
     overrides = list(overrides) + ([f"data.store={Path(data).resolve()}"] if data is not None else [])
     if resume:
         stored = stored_config(out)
@@ -121,6 +132,9 @@ def train(
 
 def evaluate(checkpoint: str | Path, *, protocol: str, data, target_frames: int | None = None) -> dict:
     """Score a checkpoint (or run folder) with a protocol; ``posecast evaluate``."""
+    from posecast.evaluation.runner import evaluate_forecaster
+    from posecast.forecaster import Forecaster
+
     forecaster = Forecaster.load(checkpoint)
     return evaluate_forecaster(forecaster, data, protocol, target_frames=target_frames)
 
@@ -197,6 +211,7 @@ def _released_forecaster(kind: str, checkpoint: Path):
 
     from posecast.data.normalization import Normalizer
     from posecast.fileio import load_torch_file
+    from posecast.forecaster import Forecaster
     from posecast.models import build_model, check_finite_weights
     from posecast.models.gcn import load_authors_checkpoint
     from posecast.models.simlpe import load_released

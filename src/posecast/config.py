@@ -8,6 +8,7 @@ and then the overrides; an unknown key or a value of the wrong type raises
 
 from __future__ import annotations
 
+import functools
 import os
 from importlib import resources
 from pathlib import Path
@@ -21,7 +22,7 @@ from posecast.errors import InputError, unknown_name
 if TYPE_CHECKING:  # imported where used: listing presets needs no torch
     from posecast.training.config import ExperimentConfig
 
-__all__ = ["load_config", "apply_overrides", "config_from_dict", "list_presets", "preset_path"]
+__all__ = ["load_config", "apply_overrides", "config_from_dict", "list_presets", "preset_path", "preset_value"]
 
 _BASE_KEY = "base"  # a preset may start from another preset and change a few keys
 
@@ -43,6 +44,32 @@ def preset_path(name: str) -> Path:
         presets = list_presets()
         raise unknown_name("preset", name, presets, listing=f"`posecast list presets` shows the {len(presets)} presets")
     return path
+
+
+def preset_value(preset: str, key: str, default=None):
+    """One dotted ``key`` of a shipped preset as written: the preset's own value, else its ``base:``'s (not
+    validated; plain YAML, no schema: `posecast list models` reads every preset's backbone in milliseconds)."""
+    node = _plain_preset(preset)
+    value = node
+    for part in key.split("."):
+        value = value.get(part, _MISSING) if isinstance(value, dict) else _MISSING
+    if value is not _MISSING:
+        return value
+    base = node.get(_BASE_KEY)
+    return preset_value(base, key, default) if isinstance(base, str) else default
+
+
+_MISSING = object()
+
+
+@functools.cache
+def _plain_preset(preset: str) -> dict:
+    """A shipped preset's own keys, read once (libyaml's parser where it is installed: 20× faster)."""
+    import yaml
+
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    node = yaml.load(preset_path(preset).read_text(), Loader=loader)  # noqa: S506 (a safe loader)
+    return node if isinstance(node, dict) else {}
 
 
 def load_config(

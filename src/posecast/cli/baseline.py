@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.api import baseline
 from posecast.cli._output import add_protocol_options, show_result
-from posecast.models import list_baselines
+from posecast.models.manifest import known_baselines
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -16,7 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Score a parameter-free baseline (zero-velocity repeats the last seed pose; constant-velocity "
         "continues its last step) on the protocol's test windows of --data, and print the protocol's table.",
     )
-    p.add_argument("name", choices=list_baselines())
+    p.add_argument("name", choices=known_baselines())
     add_protocol_options(
         p, data_help="a prepared store, a raw H3.6M (S1 … S11) or CMU (train/, test/) folder, or 'synthetic'"
     )
@@ -24,5 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from posecast.api import baseline
+
     result = baseline(args.name, protocol=args.protocol, data=args.data, target_frames=args.target_frames)
     return show_result(result, json_path=args.json)

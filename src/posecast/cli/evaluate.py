@@ -7,10 +7,7 @@ from pathlib import Path
 
 from posecast.cli._output import add_protocol_options, show_result
 from posecast.evaluation.protocols import get_protocol
-from posecast.evaluation.report import save_run_result
-from posecast.evaluation.runner import evaluate_forecaster
 from posecast.fileio import check_writable, write_json
-from posecast.forecaster import Forecaster
 from posecast.runs import RunFolder
 
 __all__ = ["register", "run"]
@@ -42,6 +39,10 @@ def _run_result_file(args: argparse.Namespace) -> Path | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from posecast.evaluation.report import save_run_result
+    from posecast.evaluation.runner import evaluate_forecaster
+    from posecast.forecaster import Forecaster
+
     forecaster = Forecaster.load(args.checkpoint)
     run_file = _run_result_file(args)
     result = evaluate_forecaster(forecaster, args.data, args.protocol, target_frames=args.target_frames)

@@ -4,6 +4,9 @@ datasets."""
 from __future__ import annotations
 
 import argparse
+from collections import Counter
+
+from posecast.errors import InputError
 
 __all__ = ["register", "run"]
 
@@ -13,7 +16,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "list",
         help="list the experiment presets or the registered models",
         description="presets: every shipped preset (one per row of Tables 5-7; `posecast train PRESET`) with its "
-        "description. models: every registered backbone with the parameter counts of its AMASS presets; "
+        "description. models: every built-in backbone, whether it is learned or a baseline, its representations "
+        "and its presets; with --parameters the parameter counts of its AMASS presets instead, where "
         '"TF count (one RNN bias)" leaves out the second bias vector that torch\'s LSTM/GRU cells carry and '
         "the authors' TensorFlow cells do not, so it is the number the paper gives.",
     )
@@ -23,6 +27,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=("presets", "models", "protocols", "datasets"),
         help="what to list (without it: what can be listed)",
     )
+    p.add_argument(
+        "--parameters",
+        action="store_true",
+        help="with models: count each model's parameters on its presets (imports torch and builds every "
+        "model: takes seconds)",
+    )
     p.set_defaults(func=run)
 
 
@@ -30,12 +40,18 @@ def run(args: argparse.Namespace) -> int:
     if args.what is None:
         print(
             "posecast list presets     the shipped experiment presets\n"
-            "posecast list models      the registered models with parameter counts\n"
+            "posecast list models      the built-in models: kind, representations, presets "
+            "(--parameters: parameter counts)\n"
             "posecast list protocols   the evaluation protocols\n"
             "posecast list datasets    the registered datasets: skeleton, frame rates, file layouts"
         )
         return 0
-    listing = {"presets": _presets, "models": _models, "protocols": _protocols, "datasets": _datasets}
+    if args.parameters and args.what != "models":
+        raise InputError(
+            f"--parameters counts the parameters of models, not of {args.what}: posecast list models --parameters"
+        )
+    listing = {"presets": _presets, "models": _parameters if args.parameters else _models}
+    listing.update(protocols=_protocols, datasets=_datasets)
     print(listing[args.what](), end="")
     return 0
 
@@ -96,6 +112,28 @@ def _first_comment(path) -> str:
 
 
 def _models() -> str:
+    """Each backbone: learned or a baseline, its representations and its presets by dataset folder, read
+    from the model files and the presets without importing torch (``models.manifest.known_models``)."""
+    from posecast.config import list_presets, preset_value
+    from posecast.models.manifest import known_models
+
+    backbones = {name: preset_value(name, "model.backbone") for name in list_presets()}
+    rows = []
+    for info in known_models().values():
+        folders = Counter(name.split("/")[0] for name, backbone in backbones.items() if backbone == info.name)
+        rows.append(
+            (
+                info.name,
+                "baseline" if info.baseline else "learned",
+                ", ".join(info.representations or ("see the model",)),
+                ", ".join(f"{folder} {count}" for folder, count in sorted(folders.items())) or "-",
+            )
+        )
+    note = "`posecast list presets` names the presets; `posecast list models --parameters` counts the parameters."
+    return _table(("model", "kind", "representations", "presets"), rows) + "\n" + note + "\n"
+
+
+def _parameters() -> str:
     """Each registered backbone with the parameter counts of its AMASS presets (SMPL, 15 joints), or
     of its presets on other datasets where it has no AMASS one (siMLPe: H3.6M's 22 position joints).
 

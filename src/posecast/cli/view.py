@@ -6,7 +6,7 @@ import argparse
 
 from posecast.cli._args import add_up_option, options, port_number, positive_float
 from posecast.cli._help import motion_file_help
-from posecast.models import list_baselines
+from posecast.models.manifest import known_baselines
 from posecast.rotations import REPRESENTATION_SIZES
 from posecast.skeleton import SKELETON_NAMES
 
@@ -30,9 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--baseline",
         action="append",
         default=[],
-        choices=list_baselines(),
+        choices=known_baselines(),
         metavar="NAME",
-        help=f"also show a baseline's prediction ({', '.join(list_baselines())}; with --data; repeatable)",
+        help=f"also show a baseline's prediction ({', '.join(known_baselines())}; with --data; repeatable)",
     )
     p.add_argument("--out", default="view.html", metavar="FILE", help="output .html (default view.html)")
     p.add_argument(

@@ -10,7 +10,6 @@ frames, translations linearly.
 from __future__ import annotations
 
 import numpy as np
-import torch
 
 from posecast.data.motion import Motion
 
@@ -48,6 +47,8 @@ def slerp_expmap(expmap: np.ndarray, positions: np.ndarray) -> np.ndarray:
     its own weight, so the same formula is written with roma's rotvec composition instead.
     Returns (T', J, 3) float32 with angles in [0, π].
     """
+    import torch  # here, as roma below: reading and striding need neither (`prepare --help` starts without torch)
+
     t = expmap.shape[0]
     lo = np.clip(np.floor(positions).astype(np.int64), 0, max(t - 2, 0))
     hi = np.minimum(lo + 1, t - 1)

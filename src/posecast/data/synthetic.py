@@ -19,7 +19,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from posecast.data.datasets import Dataset, register_dataset
 from posecast.data.motion import Motion
@@ -131,6 +130,7 @@ def _angles(kind: str, t: np.ndarray, rng: np.random.Generator) -> tuple[np.ndar
 def _angles_to_expmap(angles: np.ndarray) -> np.ndarray:
     """(T, J, 3) angles → (T, J, 3) axis-angle of ``R_x(a) R_y(b) R_z(c)``."""
     import roma  # here: its import costs about a second (torch._dynamo)
+    import torch
 
     x = torch.from_numpy(angles)
     eye = torch.eye(3, dtype=x.dtype)

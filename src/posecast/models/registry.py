@@ -1,11 +1,13 @@
 """The one place model names live: ``register_model``, ``build_model``, ``list_models``, ``list_baselines``.
 
 A registration names the model's options dataclass (the config section ``model.<name>``), the
-representations it supports and whether it is a parameter-free baseline (``posecast baseline``).
+representations it supports and whether it is a parameter-free baseline (``posecast baseline``). The
+built-in model files (``models.manifest.model_modules``) are imported when the registry is first read.
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TypeVar
@@ -14,6 +16,7 @@ from posecast.errors import InputError, unknown_name
 from posecast.models.base import MotionModel
 from posecast.models.catalog import Catalog
 from posecast.models.heads.registry import HeadSpec, list_heads
+from posecast.models.manifest import model_modules
 from posecast.skeleton import REPRESENTATIONS, Skeleton, get_skeleton
 
 __all__ = [
@@ -81,19 +84,41 @@ def register_model(
     return add
 
 
-unregister_model = _MODELS.remove
-list_models = _MODELS.names
-model_entry = _MODELS.__getitem__
+_loaded: list[bool] = []  # the built-in model files were imported
+
+
+def _registered() -> Catalog[ModelEntry]:
+    """The registry, with the built-in models in it (their files are imported on the first read)."""
+    if not _loaded:
+        _loaded.append(True)
+        for module in model_modules():
+            importlib.import_module(module)
+    return _MODELS
+
+
+def unregister_model(name: str) -> None:
+    """Forget ``name`` (tests that register their own models remove them after)."""
+    _registered().remove(name)
+
+
+def list_models() -> list[str]:
+    """The registered model names, sorted."""
+    return _registered().names()
+
+
+def model_entry(name: str) -> ModelEntry:
+    """The registration of ``name``; an unknown name is an ``InputError`` listing the registered ones."""
+    return _registered()[name]
 
 
 def list_baselines() -> list[str]:
     """The command-line names of the registered baselines (``zero-velocity``, ``constant-velocity``), sorted."""
-    return sorted(e.baseline_name for e in _MODELS.values() if e.baseline)
+    return sorted(e.baseline_name for e in _registered().values() if e.baseline)
 
 
 def baseline_model(name: str) -> str:
     """The registered model a baseline's command-line name runs."""
-    for entry in _MODELS.values():
+    for entry in _registered().values():
         if entry.baseline and entry.baseline_name == name:
             return entry.name
     raise unknown_name("baseline", name, list_baselines())

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import torch
 
+from posecast.rotations.sizes import REPRESENTATION_SIZES
+
 __all__ = [
     "expmap_to_rotmat",
     "rotmat_to_expmap",
@@ -20,7 +22,6 @@ __all__ = [
     "quat_normalize",
     "quat_continuous",
     "convert",
-    "REPRESENTATION_SIZES",
 ]
 
 
@@ -29,10 +30,6 @@ def _roma():
     import roma
 
     return roma
-
-
-#: values a joint takes in each representation (SPEC §2).
-REPRESENTATION_SIZES = {"rotmat": 9, "quat": 4, "expmap": 3}
 
 
 def expmap_to_rotmat(expmap: torch.Tensor) -> torch.Tensor:

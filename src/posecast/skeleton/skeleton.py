@@ -8,13 +8,16 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
+from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
 
 from posecast.errors import InputError, unknown_name
-from posecast.rotations import REPRESENTATION_SIZES
+from posecast.rotations.sizes import REPRESENTATION_SIZES
 from posecast.skeleton.sides import joint_sides, mirror_joints
+
+if TYPE_CHECKING:  # torch is imported by the methods that compute: preset names and sizes need none
+    import torch
 
 __all__ = [
     "Skeleton",
@@ -157,10 +160,14 @@ class Skeleton:
 
     def offsets_tensor(self, like: torch.Tensor) -> torch.Tensor:
         """(J, 3) offsets with the dtype and device of ``like``."""
+        import torch
+
         return torch.as_tensor(np.asarray(self.offsets), dtype=like.dtype, device=like.device)
 
     def full_from_major(self, major: torch.Tensor) -> torch.Tensor:
         """(..., K, 3, 3) rotations of the major joints → (..., J, 3, 3), the others identity."""
+        import torch
+
         if major.shape[-3] != self.num_major:
             raise ValueError(f"skeleton {self.name!r} has {self.num_major} major joints, got {major.shape[-3]}")
         full = torch.eye(3, dtype=major.dtype, device=major.device).expand(*major.shape[:-3], self.num_joints, 3, 3)
@@ -191,6 +198,8 @@ class Skeleton:
     def positions_mm(self, local: torch.Tensor) -> torch.Tensor:
         """(..., J, 3, 3) local rotations of every joint → (..., J, 3) positions in mm, root at the
         origin; the root's own rotation is not applied (SPEC §7, §9: root position and rotation removed)."""
+        import torch
+
         local = local.clone()
         local[..., list(self.levels[0]), :, :] = torch.eye(3, dtype=local.dtype, device=local.device)
         return self.forward_kinematics(local) * self.mm_per_unit
@@ -201,6 +210,8 @@ class Skeleton:
         Every bone vector (parent's global rotation applied to the offset) is computed at once;
         only the cumulative sum down the tree goes level by level.
         """
+        import torch
+
         self._check_joints(glob.shape[-3])
         offsets = self.offsets_tensor(glob)
         parents = [max(p, 0) for p in self.parents]
@@ -219,6 +230,8 @@ class Skeleton:
 
     def _scatter(self, levels: list[torch.Tensor], axis: int) -> torch.Tensor:
         """Concatenate per-depth blocks along the joint ``axis`` and put them back in joint order."""
+        import torch
+
         order = torch.tensor([j for joints in self.levels for j in joints])
         inverse = torch.empty_like(order)
         inverse[order] = torch.arange(len(order))

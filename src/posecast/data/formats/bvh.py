@@ -40,15 +40,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
 
 from posecast.data.motion import Motion
 from posecast.errors import InputError, require_file
 from posecast.fileio import atomic_write_text
-from posecast.rotations import expmap_to_rotmat, rotmat_to_expmap
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
+
+if TYPE_CHECKING:  # imported where rotations are computed: registering the dataset needs no torch
+    import torch
 
 __all__ = [
     "BvhMotion",
@@ -120,6 +122,10 @@ def write_bvh(
     SMPL thigh units into cm). ``rotation_order``: the order of the rotation channels, one of
     :data:`BVH_ROTATION_ORDERS`. Returns the path written.
     """
+    import torch
+
+    from posecast.rotations import expmap_to_rotmat
+
     path = Path(path)
     skel = get_skeleton(skeleton) if isinstance(skeleton, str) else skeleton
     order = rotation_order.upper()
@@ -391,6 +397,9 @@ def _read_motion(src: _Lines, joints: list[_Joint]) -> tuple[float, np.ndarray]:
 def _to_motion(path: Path, joints: list[_Joint], fps: float, table: np.ndarray, *, match_preset: bool) -> BvhMotion:
     num_frames, num_joints = table.shape[0], len(joints)
     import roma  # here: its import costs about a second (torch._dynamo)
+    import torch
+
+    from posecast.rotations import rotmat_to_expmap
 
     local = torch.eye(3, dtype=torch.float64).repeat(num_frames, num_joints, 1, 1)
     trans = None

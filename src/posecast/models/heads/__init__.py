@@ -3,32 +3,31 @@
 Importing this package registers ``dense``, ``linear`` and ``spl``.
 """
 
-from posecast.models.heads.dense import DenseConfig, DenseHead, LinearHead
-from posecast.models.heads.registry import (
-    HeadEntry,
-    HeadSpec,
-    build_head,
-    head_entry,
-    list_heads,
-    register_head,
-    unregister_head,
-)
-from posecast.models.heads.spl import SPLConfig, SPLHead, SPLTree, SPLVariant, spl_inputs
+from posecast.lazy import lazy_exports
 
-__all__ = [
-    "DenseHead",
-    "DenseConfig",
-    "LinearHead",
-    "SPLHead",
-    "SPLConfig",
-    "SPLVariant",
-    "SPLTree",
-    "spl_inputs",
-    "HeadEntry",
-    "HeadSpec",
-    "build_head",
-    "head_entry",
-    "list_heads",
-    "register_head",
-    "unregister_head",
-]
+__all__, __getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "posecast.models.heads.dense": (
+            "DenseConfig",
+            "DenseHead",
+            "LinearHead",
+        ),
+        "posecast.models.heads.registry": (
+            "HeadEntry",
+            "HeadSpec",
+            "build_head",
+            "head_entry",
+            "list_heads",
+            "register_head",
+            "unregister_head",
+        ),
+        "posecast.models.heads.spl": (
+            "SPLConfig",
+            "SPLHead",
+            "SPLTree",
+            "SPLVariant",
+            "spl_inputs",
+        ),
+    },
+)

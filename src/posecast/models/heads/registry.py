@@ -1,17 +1,20 @@
 """The one place head names live: ``register_head``, ``list_heads``, ``build_head``.
 
 A head maps a backbone's context ``(..., C)`` to the flat pose of the modelled joints ``(..., K·M)``.
-Its options dataclass (if any) becomes the section ``model.<name>`` of the experiment config.
+Its options dataclass (if any) becomes the section ``model.<name>`` of the experiment config. The
+built-in head files (``models.manifest.head_modules``) are imported when the registry is first read.
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from torch import nn
 
 from posecast.models.catalog import Catalog
+from posecast.models.manifest import head_modules
 from posecast.skeleton import REPRESENTATIONS, Skeleton
 
 __all__ = ["HeadEntry", "HeadSpec", "register_head", "list_heads", "head_entry", "build_head", "out_size"]
@@ -56,9 +59,31 @@ def register_head(name: str, *, options: type | None = None, loss: str = "mse") 
     return add
 
 
-unregister_head = _HEADS.remove
-list_heads = _HEADS.names
-head_entry = _HEADS.__getitem__
+_loaded: list[bool] = []  # the built-in head files were imported
+
+
+def _registered() -> Catalog[HeadEntry]:
+    """The registry, with the built-in heads in it (their files are imported on the first read)."""
+    if not _loaded:
+        _loaded.append(True)
+        for module in head_modules():
+            importlib.import_module(module)
+    return _HEADS
+
+
+def unregister_head(name: str) -> None:
+    """Forget ``name`` (tests that register their own heads remove them after)."""
+    _registered().remove(name)
+
+
+def list_heads() -> list[str]:
+    """The registered head names, sorted."""
+    return _registered().names()
+
+
+def head_entry(name: str) -> HeadEntry:
+    """The registration of ``name``; an unknown name is an ``InputError`` listing the registered ones."""
+    return _registered()[name]
 
 
 def build_head(head: HeadSpec | str, *, context_size: int, skeleton: Skeleton, rep: str) -> nn.Module:
