@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
 import pytest
 import roma
 import torch
 
 from posecast.cli import main
-from posecast.cli._threads import command_threads, idle_cores
+from posecast.cli._threads import ENV_VAR, choose_threads, command_threads, idle_cores
 from posecast.evaluation import score
 from posecast.metrics import per_frame_metrics
 from posecast.skeleton import get_skeleton
@@ -57,11 +58,97 @@ def test_idle_cores_follow_the_load_average(monkeypatch, load, expected):
 def test_command_threads_never_exceed_torchs_setting_and_are_restored(monkeypatch):
     before = torch.get_num_threads()
     monkeypatch.setattr(os, "getloadavg", lambda: (0.0, 0.0, 0.0))  # every core idle
-    with command_threads() as chosen:
-        assert chosen == torch.get_num_threads() == min(before, idle_cores())
-    with command_threads(fixed=1) as chosen:
-        assert chosen == torch.get_num_threads() == 1
+    with command_threads(choose_threads()) as choice:
+        assert choice.threads == torch.get_num_threads() == min(before, idle_cores())
+    with command_threads(choose_threads(fixed=1)) as choice:
+        assert choice.threads == torch.get_num_threads() == 1
     assert torch.get_num_threads() == before
+
+
+@pytest.fixture
+def two_cores(monkeypatch):
+    """A machine of two cores whose load average the test sets (``two_cores(1.2)``), torch set to 2 threads."""
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1})
+    monkeypatch.delenv(ENV_VAR, raising=False)
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    yield lambda load: monkeypatch.setattr(os, "getloadavg", lambda: (load, 0.0, 0.0))
+    torch.set_num_threads(before)
+
+
+@pytest.mark.parametrize(
+    ("load", "line"),
+    [
+        (0.0, "posecast: 2 torch threads (2 of 2 cores idle, load 0.0)"),
+        (1.2, "posecast: 1 torch thread (1 of 2 cores idle, load 1.2)"),
+        (7.5, "posecast: 1 torch thread (1 of 2 cores idle, load 7.5)"),  # never fewer than one
+    ],
+)
+def test_the_choice_says_how_many_cores_were_idle(two_cores, load, line):
+    two_cores(load)
+    assert choose_threads().line() == line
+
+
+def test_torchs_own_lower_setting_is_kept_and_said(two_cores, monkeypatch):
+    two_cores(0.0)
+    torch.set_num_threads(1)
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")
+    assert choose_threads().line() == (
+        "posecast: 1 torch thread (2 of 2 cores idle, load 0.0, torch's setting 1 (OMP_NUM_THREADS=1))"
+    )
+
+
+def test_an_explicit_count_wins_and_says_where_it_came_from(two_cores, monkeypatch):
+    two_cores(1e6)  # busy: the idle rule would say 1
+    assert choose_threads(3).line() == "posecast: 3 torch threads (--threads 3)"
+    monkeypatch.setenv(ENV_VAR, "2")
+    assert choose_threads().line() == f"posecast: 2 torch threads ({ENV_VAR}=2)"
+    assert choose_threads(fixed=1).threads == 2  # the user's variable over a command's own setting
+    assert choose_threads(4).threads == 4  # the option over the variable
+
+
+def _score_file(tmp_path):
+    pred, target = _rotations()
+    path = tmp_path / "p.npz"
+    np.savez(path, pred=pred.flatten(-3).numpy(), target=target.flatten(-3).numpy())
+    return ["score", "--pred", str(path), "--protocol", "amass-spl", "--skeleton", "smpl"]
+
+
+def test_a_computing_command_says_its_choice_once_after_its_work(two_cores, tmp_path, capsys):
+    two_cores(1.2)
+    assert main(_score_file(tmp_path)) == 0
+    captured = capsys.readouterr()
+    assert captured.err.splitlines() == ["posecast: 1 torch thread (1 of 2 cores idle, load 1.2)"]
+    assert captured.out  # the table went to stdout
+    assert main([*_score_file(tmp_path), "--threads", "2"]) == 0
+    assert capsys.readouterr().err.splitlines() == ["posecast: 2 torch threads (--threads 2)"]
+
+
+def test_a_refused_input_ends_in_its_one_error_line_without_the_choice(two_cores, tmp_path, capsys, monkeypatch):
+    two_cores(0.0)
+    argv = ["score", "--pred", str(tmp_path / "missing.npz"), "--protocol", "amass-spl"]
+    assert main(argv) == 2
+    assert len(capsys.readouterr().err.splitlines()) == 1
+    monkeypatch.setenv(ENV_VAR, "many")
+    assert main(_score_file(tmp_path)) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and f"{ENV_VAR}='many'" in err[0] and "whole number" in err[0], err
+
+
+def test_a_listing_says_nothing_of_threads(capsys):
+    assert main(["list", "protocols"]) == 0
+    assert "torch thread" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("progress", [[], ["--no-progress"]])
+def test_train_says_its_choice_with_and_without_progress(two_cores, tmp_path, capsys, monkeypatch, progress):
+    import posecast.cli.train as train_cli
+
+    two_cores(1.2)
+    monkeypatch.setattr(train_cli, "run", lambda args: 0)
+    argv = ["train", "demo/rnn", "--data", str(tmp_path), "--out", str(tmp_path / "run"), *progress]
+    assert main(argv) == 0
+    assert capsys.readouterr().err.splitlines() == ["posecast: 1 torch thread (1 of 2 cores idle, load 1.2)"]
 
 
 def _seen_threads(monkeypatch, module: str, argv: list[str]) -> int:

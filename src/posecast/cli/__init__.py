@@ -10,6 +10,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from posecast.cli._threads import add_threads_option, announce, choose_threads, command_threads
 from posecast.errors import InputError
 from posecast.fileio import os_reason
 
@@ -78,6 +79,8 @@ def build_parser(command: str | None = "*") -> argparse.ArgumentParser:
         name = command_name(module)
         if command in ("*", name) or module not in _SUMMARIES:
             importlib.import_module(f"posecast.cli.{module}").register(sub)
+            if name not in _WITHOUT_TORCH:
+                add_threads_option(sub.choices[name])
         else:
             sub.add_parser(name, help=_SUMMARIES[module], add_help=False)
     return parser
@@ -106,7 +109,8 @@ _FOLDER_OUTPUTS = ("prepare", "train", "report", "demo", "import")
 
 
 # commands that start without torch (a listing); every other command computes with torch, with the
-# thread count main chooses (a command may fix its own with set_defaults(torch_threads=N))
+# thread count main chooses and announces (--threads N; a command may fix its own with
+# set_defaults(torch_threads=N))
 _WITHOUT_TORCH = ("list",)
 
 
@@ -196,26 +200,28 @@ def main(argv: list[str] | None = None) -> int:
     created: list[Path] = []
     try:
         created = _check_outputs(args)
+        threads = _thread_choice(args)
     except InputError as err:
         return _fail(args.command, str(err))
     try:
-        with _threads_for(args):
+        with contextlib.nullcontext() if threads is None else command_threads(threads):
             code = _run(args)
     except BaseException:
         _remove_empty_folders(created)
         raise
     if code != 0:
         _remove_empty_folders(created)
+    elif threads is not None:
+        announce(threads)
     return code
 
 
-def _threads_for(args: argparse.Namespace):
-    """torch's thread count for the command, chosen once here: the libraries leave it alone."""
+def _thread_choice(args: argparse.Namespace):
+    """torch's thread count for the command, chosen once here (the libraries leave it alone); None for a
+    command without torch."""
     if args.command in _WITHOUT_TORCH:
-        return contextlib.nullcontext()
-    from posecast.cli._threads import command_threads
-
-    return command_threads(getattr(args, "torch_threads", None))
+        return None
+    return choose_threads(getattr(args, "threads", None), fixed=getattr(args, "torch_threads", None))
 
 
 def _run(args: argparse.Namespace) -> int:
