@@ -1,5 +1,6 @@
 """Packages whose public names are imported on first use (PEP 562), so that ``--help`` and listings start
-without torch: importing ``posecast.evaluation`` loads nothing, ``posecast.evaluation.score`` loads scoring.
+without torch: importing ``posecast.evaluation`` loads nothing, ``posecast.evaluation.score`` loads scoring
+(``posecast.api`` re-exports a few names the same way).
 
 A package states where each of its names lives, once::
 
@@ -16,8 +17,8 @@ from collections.abc import Callable, Mapping, Sequence
 __all__ = ["lazy_exports"]
 
 
-class _LazyPackage(types.ModuleType):
-    """A package whose exported names win over its submodules of the same name.
+class _LazyModule(types.ModuleType):
+    """A package (or module) whose exported names win over its submodules of the same name.
 
     The import system binds each imported submodule as an attribute of its package; where the package
     exports a name of that spelling (``posecast.data.prepare``, the function), the exported name is kept,
@@ -51,5 +52,5 @@ def lazy_exports(
     def __dir__() -> list[str]:
         return sorted({*namespace, *home_of})
 
-    sys.modules[package].__class__ = _LazyPackage
+    sys.modules[package].__class__ = _LazyModule
     return list(home_of), __getattr__, __dir__

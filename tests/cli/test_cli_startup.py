@@ -24,9 +24,40 @@ def _imports_after(argv: list[str]) -> set[str]:
     return set(done.stdout.split())
 
 
-@pytest.mark.parametrize("argv", [["--help"], [], ["list"], ["list", "presets"], ["--version"], ["train", "--help"]])
+HEAVY = {"torch", "matplotlib", "roma"}
+
+
+@pytest.mark.parametrize("argv", [["--help"], [], ["list"], ["--version"]])
 def test_help_and_list_import_no_torch(argv):
-    assert not {"torch", "matplotlib", "roma"} & _imports_after(argv)
+    assert not HEAVY & _imports_after(argv)
+
+
+@pytest.mark.parametrize("module", COMMAND_MODULES)
+def test_every_commands_help_imports_no_torch(module):
+    assert not HEAVY & _imports_after([command_name(module), "--help"])
+
+
+@pytest.mark.parametrize("what", ["presets", "models", "protocols", "datasets"])
+def test_the_listings_import_no_torch(what):
+    assert not HEAVY & _imports_after(["list", what])
+
+
+def test_list_models_without_torch_names_kind_representations_and_presets(capsys):
+    from posecast.models.manifest import builtin_models
+
+    assert main(["list", "models"]) == 0
+    rows = {line.split()[0]: line for line in capsys.readouterr().out.splitlines()[1:] if line.strip()}
+    for name, info in builtin_models().items():
+        kind = "baseline" if info.baseline else "learned"
+        assert f"  {kind}  " in rows[name] and ", ".join(info.representations) in rows[name], rows[name]
+    # presets by folder: amass/zero-velocity and h36m/zero-velocity; none trains constant-velocity
+    assert rows["zero_velocity"].endswith("  amass 1, h36m 1") and rows["constant_velocity"].endswith("  -")
+
+
+def test_parameters_go_with_models_only(capsys):
+    assert main(["list", "presets", "--parameters"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--parameters" in err and "posecast list models --parameters" in err
 
 
 def test_summaries_equal_each_commands_help():

@@ -80,9 +80,11 @@ def test_bad_override_is_a_clean_error(synthetic_store, tmp_path, capsys):
     assert main(["train", "--resume", str(tmp_path / "nothing")]) == 2
 
 
-@pytest.mark.parametrize("what, expect", [("presets", ["h36m/rnn-spl"]), ("models", ["6,299,399", "6,295,303"])])
+@pytest.mark.parametrize(
+    "what, expect", [("presets", ["h36m/rnn-spl"]), ("models --parameters", ["6,299,399", "6,295,303"])]
+)
 def test_list(what, expect, capsys):
-    assert main(["list", what]) == 0
+    assert main(["list", *what.split()]) == 0
     out = capsys.readouterr().out
     assert all(e in out for e in expect)  # models: torch's count and SPEC §6's (one RNN bias)
 

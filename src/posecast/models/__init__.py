@@ -1,8 +1,9 @@
 """Motion models: one interface (``MotionModel``), a registry of backbones, a registry of output heads.
 
-Importing this package registers every backbone (``zero_velocity``, ``constant_velocity``, ``rnn``,
-``seq2seq``, ``quaternet``, ``simlpe``, ``ltd``, ``hisrep``) and head (``dense``, ``linear``, ``spl``); each keeps its
-options dataclass beside it, composed under ``model.<name>`` by :func:`model_config_class`.
+The first read of a registry (``list_models``, ``build_model``, ...) imports the built-in backbones
+(``zero_velocity``, ``constant_velocity``, ``rnn``, ``seq2seq``, ``quaternet``, ``simlpe``, ``ltd``, ``hisrep``) and
+heads (``dense``, ``linear``, ``spl``), whose files ``models.manifest`` finds; each keeps its options dataclass beside
+it, composed under ``model.<name>`` by :func:`model_config_class`. Names load on first use (``posecast.lazy``).
 """
 
 from posecast.lazy import lazy_exports

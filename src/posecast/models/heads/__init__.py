@@ -1,6 +1,6 @@
 """Output layers that map a backbone's context ``(..., C)`` to a flat pose ``(..., K·M)``, and their registry.
 
-Importing this package registers ``dense``, ``linear`` and ``spl``.
+The registry's first read imports ``dense``, ``linear`` and ``spl`` (``models.manifest.head_modules``).
 """
 
 from posecast.lazy import lazy_exports
