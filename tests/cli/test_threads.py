@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import os
 
 import numpy as np
@@ -9,7 +10,7 @@ import pytest
 import roma
 import torch
 
-from posecast.cli import main
+from posecast.cli import _WITHOUT_TORCH, COMMAND_MODULES, build_parser, command_name, main
 from posecast.cli._threads import ENV_VAR, choose_threads, command_threads, idle_cores
 from posecast.evaluation import score
 from posecast.metrics import per_frame_metrics
@@ -193,3 +194,11 @@ def test_the_train_progress_header_says_the_thread_count(tmp_path, capsys, threa
     lines = capsys.readouterr().err.splitlines()
     assert lines[0].endswith(f" · {threads} torch thread{'s' if threads > 1 else ''}"), lines[0]
     assert not any("torch thread" in line for line in lines[1:])
+
+
+@pytest.mark.parametrize("module", COMMAND_MODULES)
+def test_every_computing_command_takes_threads(module):
+    name = command_name(module)
+    parser = build_parser(name)
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[name]
+    assert ("--threads" in sub._option_string_actions) == (name not in _WITHOUT_TORCH), name
