@@ -82,7 +82,8 @@ def two_cores(monkeypatch):
     [
         (0.0, "posecast: 2 torch threads (2 of 2 cores idle, load 0.0)"),
         (1.2, "posecast: 1 torch thread (1 of 2 cores idle, load 1.2)"),
-        (7.5, "posecast: 1 torch thread (1 of 2 cores idle, load 7.5)"),  # never fewer than one
+        (2.3, "posecast: 1 torch thread (no core idle: 2 cores, load 2.3)"),  # never fewer than one
+        (7.5, "posecast: 1 torch thread (no core idle: 2 cores, load 7.5)"),
     ],
 )
 def test_the_choice_says_how_many_cores_were_idle(two_cores, load, line):

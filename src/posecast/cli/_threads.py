@@ -44,10 +44,14 @@ def _load_and_cores() -> tuple[float, int]:
     return load, cores
 
 
+def _idle(load: float, cores: int) -> int:
+    """Cores less the load, rounded (0: every core busy)."""
+    return max(0, int(cores - load + 0.5))
+
+
 def idle_cores() -> int:
     """Cores this process may run on less the 1-minute load average (at least 1)."""
-    load, cores = _load_and_cores()
-    return max(1, int(cores - load + 0.5))
+    return max(1, _idle(*_load_and_cores()))
 
 
 @dataclass(frozen=True)
@@ -84,8 +88,11 @@ def choose_threads(option: int | None = None, *, fixed: int | None = None) -> Th
     import torch
 
     load, cores = _load_and_cores()
-    idle, most = idle_cores(), torch.get_num_threads()
-    reason = f"{idle} of {cores} core{'s' if cores != 1 else ''} idle, load {load:.1f}"
+    idle, most = max(1, _idle(load, cores)), torch.get_num_threads()
+    if _idle(load, cores):
+        reason = f"{idle} of {cores} core{'s' if cores != 1 else ''} idle, load {load:.1f}"
+    else:
+        reason = f"no core idle: {cores} core{'s' if cores != 1 else ''}, load {load:.1f}"
     if most < idle:
         omp = os.environ.get("OMP_NUM_THREADS")
         reason += f", torch's setting {most}" + (f" (OMP_NUM_THREADS={omp})" if omp else "")
