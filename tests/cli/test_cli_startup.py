@@ -10,6 +10,7 @@ import pytest
 
 import posecast
 from posecast.cli import _SUMMARIES, COMMAND_MODULES, command_name, main
+from posecast.config import list_presets, load_config, preset_value
 
 
 def _imports_after(argv: list[str]) -> set[str]:
@@ -162,3 +163,10 @@ def test_a_folder_is_not_reported_as_a_missing_file(tmp_path, capsys, argv):
     assert main([a.format(d=folder) for a in argv]) == 2
     err = capsys.readouterr().err
     assert "a folder, not a file" in err and "not found" not in err
+
+
+@pytest.mark.parametrize("preset", list_presets())
+def test_a_presets_plain_backbone_is_its_configs(preset):
+    # what `list models` reads without the schema is what training builds
+    assert preset_value(preset, "model.backbone") == load_config(preset).model.backbone
+    assert preset_value(preset, "no.such.key", "absent") == "absent"
