@@ -7,7 +7,6 @@ built-in model files (``models.manifest.model_modules``) are imported when the r
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TypeVar
@@ -54,7 +53,7 @@ class ModelEntry:
         return self.name.replace("_", "-")
 
 
-_MODELS: Catalog[ModelEntry] = Catalog("model")
+_MODELS: Catalog[ModelEntry] = Catalog("model", builtins=model_modules)
 
 
 def register_model(
@@ -84,41 +83,29 @@ def register_model(
     return add
 
 
-_loaded: list[bool] = []  # the built-in model files were imported
-
-
-def _registered() -> Catalog[ModelEntry]:
-    """The registry, with the built-in models in it (their files are imported on the first read)."""
-    if not _loaded:
-        _loaded.append(True)
-        for module in model_modules():
-            importlib.import_module(module)
-    return _MODELS
-
-
 def unregister_model(name: str) -> None:
     """Forget ``name`` (tests that register their own models remove them after)."""
-    _registered().remove(name)
+    _MODELS.loaded().remove(name)
 
 
 def list_models() -> list[str]:
     """The registered model names, sorted."""
-    return _registered().names()
+    return _MODELS.loaded().names()
 
 
 def model_entry(name: str) -> ModelEntry:
     """The registration of ``name``; an unknown name is an ``InputError`` listing the registered ones."""
-    return _registered()[name]
+    return _MODELS.loaded()[name]
 
 
 def list_baselines() -> list[str]:
     """The command-line names of the registered baselines (``zero-velocity``, ``constant-velocity``), sorted."""
-    return sorted(e.baseline_name for e in _registered().values() if e.baseline)
+    return sorted(e.baseline_name for e in _MODELS.loaded().values() if e.baseline)
 
 
 def baseline_model(name: str) -> str:
     """The registered model a baseline's command-line name runs."""
-    for entry in _registered().values():
+    for entry in _MODELS.loaded().values():
         if entry.baseline and entry.baseline_name == name:
             return entry.name
     raise unknown_name("baseline", name, list_baselines())

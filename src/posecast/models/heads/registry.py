@@ -7,7 +7,6 @@ built-in head files (``models.manifest.head_modules``) are imported when the reg
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -43,7 +42,7 @@ class HeadSpec:
         return head_entry(self.name).loss
 
 
-_HEADS: Catalog[HeadEntry] = Catalog("head")
+_HEADS: Catalog[HeadEntry] = Catalog("head", builtins=head_modules)
 
 
 def register_head(name: str, *, options: type | None = None, loss: str = "mse") -> Callable[[Builder], Builder]:
@@ -59,31 +58,19 @@ def register_head(name: str, *, options: type | None = None, loss: str = "mse") 
     return add
 
 
-_loaded: list[bool] = []  # the built-in head files were imported
-
-
-def _registered() -> Catalog[HeadEntry]:
-    """The registry, with the built-in heads in it (their files are imported on the first read)."""
-    if not _loaded:
-        _loaded.append(True)
-        for module in head_modules():
-            importlib.import_module(module)
-    return _HEADS
-
-
 def unregister_head(name: str) -> None:
     """Forget ``name`` (tests that register their own heads remove them after)."""
-    _registered().remove(name)
+    _HEADS.loaded().remove(name)
 
 
 def list_heads() -> list[str]:
     """The registered head names, sorted."""
-    return _registered().names()
+    return _HEADS.loaded().names()
 
 
 def head_entry(name: str) -> HeadEntry:
     """The registration of ``name``; an unknown name is an ``InputError`` listing the registered ones."""
-    return _registered()[name]
+    return _HEADS.loaded()[name]
 
 
 def build_head(head: HeadSpec | str, *, context_size: int, skeleton: Skeleton, rep: str) -> nn.Module:
