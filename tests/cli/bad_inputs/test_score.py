@@ -160,6 +160,11 @@ CASES = [
             ),
             "missing-file": (["score", "--protocol", "amass-spl", "--pred", "MISSING"], "missing.npz", "no such file"),
             "json-empty": (["score", "--protocol", "amass-spl", "--pred", "PREDS", "--json="], "--json", "is empty"),
+            "threads": (
+                ["score", "--protocol", "amass-spl", "--pred", "PREDS", "--threads", "0"],
+                "--threads",
+                "at least 1",
+            ),
         },
     ),
 ]
