@@ -7,36 +7,25 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from posecast.errors import InputError, unknown_name
-from posecast.evaluation.scoring import score
 from posecast.fileio import check_writable, clean_temp_files, exclusive_lock, load_npz
+from posecast.lazy import lazy_exports
 from posecast.runs import RunFolder
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # each function imports what it needs: `posecast score` loads no config, model or training code
     from posecast.evaluation.window_export import ProtocolWindows
     from posecast.forecaster import Forecaster
 
-# Each function imports what it needs: `posecast score` then loads no config, model or training code.
-#: names this module offers from their homes, imported on first use
-_REEXPORTS = {
-    "prepare": "posecast.data.prepare",
-    "get_dataset": "posecast.data.datasets",
-    "list_datasets": "posecast.data.datasets",
-    "load_clip": "posecast.evaluation.clips",
-    "render_clip": "posecast.evaluation.clips",
-    "export_clip": "posecast.evaluation.clips",
-}
-
-
-def __getattr__(name: str):
-    if name in _REEXPORTS:
-        import importlib
-
-        return getattr(importlib.import_module(_REEXPORTS[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
+_REEXPORTED, __getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "posecast.data.datasets": ("get_dataset", "list_datasets"),
+        "posecast.data.prepare": ("prepare",),
+        "posecast.evaluation.clips": ("export_clip", "load_clip", "render_clip"),
+        "posecast.evaluation.scoring": ("score",),
+    },
+)
 
 __all__ = [
-    "score",
     "score_file",
     "windows",
     "baseline",
@@ -44,7 +33,7 @@ __all__ = [
     "evaluate",
     "import_model",
     "IMPORTS",
-    *_REEXPORTS,
+    *_REEXPORTED,
 ]
 
 
@@ -52,6 +41,8 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
     """Score an ``.npz`` with ``pred``, ``target`` (N, T, J·D), optional ``actions`` (N,), ``seed`` (N, Ts, J·D)
     and ``fingerprint`` (carried on from ``posecast windows``); ``data``: a store whose protocol windows the
     targets must be (:func:`~posecast.evaluation.window_export.check_windows`)."""
+    from posecast.evaluation.scoring import score
+
     arrays = load_npz(path)
     missing = [key for key in ("pred", "target") if key not in arrays]
     if missing:

@@ -1,7 +1,8 @@
 """The one place model names live: ``register_model``, ``build_model``, ``list_models``, ``list_baselines``.
 
 A registration names the model's options dataclass (the config section ``model.<name>``), the
-representations it supports and whether it is a parameter-free baseline (``posecast baseline``).
+representations it supports and whether it is a parameter-free baseline (``posecast baseline``). The
+built-in model files (``models.manifest.model_modules``) are imported when the registry is first read.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from posecast.errors import InputError, unknown_name
 from posecast.models.base import MotionModel
 from posecast.models.catalog import Catalog
 from posecast.models.heads.registry import HeadSpec, list_heads
+from posecast.models.manifest import model_modules
 from posecast.skeleton import REPRESENTATIONS, Skeleton, get_skeleton
 
 __all__ = [
@@ -51,7 +53,7 @@ class ModelEntry:
         return self.name.replace("_", "-")
 
 
-_MODELS: Catalog[ModelEntry] = Catalog("model")
+_MODELS: Catalog[ModelEntry] = Catalog("model", builtins=model_modules)
 
 
 def register_model(
@@ -81,19 +83,29 @@ def register_model(
     return add
 
 
-unregister_model = _MODELS.remove
-list_models = _MODELS.names
-model_entry = _MODELS.__getitem__
+def unregister_model(name: str) -> None:
+    """Forget ``name`` (tests that register their own models remove them after)."""
+    _MODELS.loaded().remove(name)
+
+
+def list_models() -> list[str]:
+    """The registered model names, sorted."""
+    return _MODELS.loaded().names()
+
+
+def model_entry(name: str) -> ModelEntry:
+    """The registration of ``name``; an unknown name is an ``InputError`` listing the registered ones."""
+    return _MODELS.loaded()[name]
 
 
 def list_baselines() -> list[str]:
     """The command-line names of the registered baselines (``zero-velocity``, ``constant-velocity``), sorted."""
-    return sorted(e.baseline_name for e in _MODELS.values() if e.baseline)
+    return sorted(e.baseline_name for e in _MODELS.loaded().values() if e.baseline)
 
 
 def baseline_model(name: str) -> str:
     """The registered model a baseline's command-line name runs."""
-    for entry in _MODELS.values():
+    for entry in _MODELS.loaded().values():
         if entry.baseline and entry.baseline_name == name:
             return entry.name
     raise unknown_name("baseline", name, list_baselines())

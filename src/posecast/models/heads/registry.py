@@ -1,7 +1,8 @@
 """The one place head names live: ``register_head``, ``list_heads``, ``build_head``.
 
 A head maps a backbone's context ``(..., C)`` to the flat pose of the modelled joints ``(..., K·M)``.
-Its options dataclass (if any) becomes the section ``model.<name>`` of the experiment config.
+Its options dataclass (if any) becomes the section ``model.<name>`` of the experiment config. The
+built-in head files (``models.manifest.head_modules``) are imported when the registry is first read.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 from torch import nn
 
 from posecast.models.catalog import Catalog
+from posecast.models.manifest import head_modules
 from posecast.skeleton import REPRESENTATIONS, Skeleton
 
 __all__ = ["HeadEntry", "HeadSpec", "register_head", "list_heads", "head_entry", "build_head", "out_size"]
@@ -40,7 +42,7 @@ class HeadSpec:
         return head_entry(self.name).loss
 
 
-_HEADS: Catalog[HeadEntry] = Catalog("head")
+_HEADS: Catalog[HeadEntry] = Catalog("head", builtins=head_modules)
 
 
 def register_head(name: str, *, options: type | None = None, loss: str = "mse") -> Callable[[Builder], Builder]:
@@ -56,9 +58,19 @@ def register_head(name: str, *, options: type | None = None, loss: str = "mse") 
     return add
 
 
-unregister_head = _HEADS.remove
-list_heads = _HEADS.names
-head_entry = _HEADS.__getitem__
+def unregister_head(name: str) -> None:
+    """Forget ``name`` (tests that register their own heads remove them after)."""
+    _HEADS.loaded().remove(name)
+
+
+def list_heads() -> list[str]:
+    """The registered head names, sorted."""
+    return _HEADS.loaded().names()
+
+
+def head_entry(name: str) -> HeadEntry:
+    """The registration of ``name``; an unknown name is an ``InputError`` listing the registered ones."""
+    return _HEADS.loaded()[name]
 
 
 def build_head(head: HeadSpec | str, *, context_size: int, skeleton: Skeleton, rep: str) -> nn.Module:
