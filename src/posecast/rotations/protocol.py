@@ -69,22 +69,26 @@ def project_components(m: torch.Tensor, *, max_iterations: int = 30) -> torch.Te
     return r
 
 
-def _cofactors_by_component(m: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """(9, M) row-major 3×3 blocks → their cofactor matrices (9, M) and determinants (M,)."""
-    rows = m.view(3, 3, -1)
-    cof = torch.empty_like(m).view(3, 3, -1)
-    for i in range(3):  # cofactor row i = row i+1 × row i+2 (cyclically): a → b × c, b → c × a, c → a × b
-        u, v = rows[(i + 1) % 3], rows[(i + 2) % 3]
+def _cofactors_by_component(m: torch.Tensor, *, rows: int = 3) -> tuple[torch.Tensor, torch.Tensor]:
+    """(9, M) row-major 3×3 blocks → their cofactor matrices (9, M) and determinants (M,).
+
+    ``rows=1`` computes the first cofactor row alone (3, M): all the determinant needs."""
+    blocks = m.view(3, 3, -1)
+    cof = m.new_empty(rows, 3, m.shape[-1])
+    for i in range(rows):  # cofactor row i = row i+1 × row i+2 (cyclically): a → b × c, b → c × a, c → a × b
+        u, v = blocks[(i + 1) % 3], blocks[(i + 2) % 3]
         for j in range(3):
             k, n = (j + 1) % 3, (j + 2) % 3
             torch.mul(u[k], v[n], out=cof[i, j]).addcmul_(u[n], v[k], value=-1)
-    return cof.view(9, -1), (rows[0] * cof[0]).sum(0)
+    return cof.view(3 * rows, -1), (blocks[0] * cof[0]).sum(0)
 
 
 def rotation_defects(matrix: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """(..., 3, 3) → (largest |RᵀR − I| entry, determinant), each (...): how far from rotations they are."""
     m = matrix.reshape(-1, 9).T.contiguous()
-    return _orthogonality_error(m).reshape(matrix.shape[:-2]), _cofactors_by_component(m)[1].reshape(matrix.shape[:-2])
+    return _orthogonality_error(m).reshape(matrix.shape[:-2]), _cofactors_by_component(m, rows=1)[1].reshape(
+        matrix.shape[:-2]
+    )
 
 
 def _orthogonality_error(m: torch.Tensor) -> torch.Tensor:
