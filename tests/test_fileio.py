@@ -41,3 +41,24 @@ def test_an_npz_read_as_a_torch_file_names_no_torch_internals(tmp_path):
     with pytest.raises(InputError, match=r"an \.npz archive of numpy arrays, not a torch file") as err:
         load_torch_file(path)
     assert "inline_container" not in str(err.value)
+
+
+@pytest.mark.parametrize("save", [np.savez, np.savez_compressed])
+def test_load_npz_maps_stored_arrays_and_reads_the_rest(tmp_path, save):
+    path = tmp_path / "p.npz"
+    arrays = {
+        "pred": np.arange(24, dtype=np.float32).reshape(2, 3, 4),
+        "fortran": np.asfortranarray(np.arange(6.0).reshape(2, 3)),
+        "actions": np.array(["walking", "eating"]),
+        "empty": np.zeros((0, 3)),
+    }
+    save(path, **arrays)
+    loaded = load_npz(path)
+    assert set(loaded) == set(arrays)
+    for key, value in arrays.items():
+        np.testing.assert_array_equal(loaded[key], value)
+        assert type(loaded[key]) is np.ndarray and loaded[key].dtype == value.dtype
+    mapped = isinstance(loaded["pred"].base, np.memmap)
+    assert mapped == (save is np.savez)  # stored members are mapped, compressed ones read
+    loaded["pred"][0, 0, 0] = -1.0  # copy-on-write: the file keeps its values
+    np.testing.assert_array_equal(np.load(path)["pred"], arrays["pred"])

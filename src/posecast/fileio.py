@@ -337,6 +337,38 @@ def npz_problem(err: BaseException) -> str:
     return _first_line(err)
 
 
+def _mapped_members(path: Path) -> dict[str, np.ndarray]:
+    """The uncompressed numeric arrays of an ``.npz`` (``np.savez``) mapped from the file copy-on-write instead
+    of read: hundreds of MB of predictions then cost no copy. Members it cannot map are left to ``np.load``."""
+    import struct
+    import zipfile
+
+    fmt = np.lib.format
+    headers = {(1, 0): fmt.read_array_header_1_0, (2, 0): fmt.read_array_header_2_0}
+    mapped = {}
+    with zipfile.ZipFile(path) as archive, open(path, "rb") as f:
+        for info in archive.infolist():
+            if info.compress_type != zipfile.ZIP_STORED or not info.filename.endswith(".npy"):
+                continue
+            f.seek(info.header_offset)
+            local = f.read(30)  # the member's local header; its name and extra field follow it
+            if len(local) < 30 or local[:4] != b"PK\x03\x04":
+                continue
+            start = info.header_offset + 30 + sum(struct.unpack("<HH", local[26:30]))
+            f.seek(start)
+            try:
+                shape, fortran, dtype = headers[fmt.read_magic(f)](f)
+            except (KeyError, ValueError):
+                continue
+            nbytes = dtype.itemsize * int(np.prod(shape))
+            if dtype.hasobject or dtype.kind not in "biuf" or nbytes == 0 or f.tell() + nbytes > start + info.file_size:
+                continue
+            order = "F" if fortran else "C"
+            member = np.memmap(path, dtype=dtype, mode="c", offset=f.tell(), shape=shape, order=order)
+            mapped[info.filename[:-4]] = member.view(np.ndarray)  # a plain array; its base keeps the map
+    return mapped
+
+
 def load_npz(path: str | Path) -> dict[str, np.ndarray]:
     """All arrays of an ``.npz`` file; a missing or unreadable file is an :class:`InputError`."""
     path = Path(path)
@@ -348,7 +380,8 @@ def load_npz(path: str | Path) -> dict[str, np.ndarray]:
         with np.load(path, allow_pickle=False) as data:
             if not hasattr(data, "files"):
                 raise InputError(f"{path}: a single .npy array, not an .npz archive")
-            return {key: data[key] for key in data.files}
+            mapped = _mapped_members(path)
+            return {key: mapped[key] if key in mapped else data[key] for key in data.files}
     except InputError:
         raise
     except Exception as err:  # noqa: BLE001 — BadZipFile, EOFError, OSError, ValueError (object arrays): the file's fault

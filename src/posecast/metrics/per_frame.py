@@ -217,7 +217,7 @@ class _MajorTree:
             if parents is None:
                 out[:, :, level] = local[:, :, level]
                 continue
-            glob, own, dest = out[:, :, parents], local[:, :, level], out[:, :, level]
+            glob, own, dest = out.index_select(2, parents), local[:, :, level], out[:, :, level]
             # right: G = G_parent @ R, G[i, j] = Σ_l G_parent[i, l] R[l, j]; left: G = R @ G_parent
             first, second = (glob, own) if self.right else (own, glob)
             torch.mul(first[:, 0:1], second[0:1], out=dest)
@@ -226,7 +226,7 @@ class _MajorTree:
 
     def position_distances(self, pred_glob: torch.Tensor, target_glob: torch.Tensor) -> torch.Tensor:
         """(3, 3, K, M) global rotations of prediction and truth → (K, M) distances of the major joints' positions."""
-        turned = pred_glob[:, :, self.bone_source] - target_glob[:, :, self.bone_source]  # (3, 3, B, M)
+        turned = (pred_glob - target_glob).index_select(2, self.bone_source)  # (3, 3, B, M)
         offsets = self.bone_offsets.to(turned)
         if self.right:  # bone = G_parent @ offset
             bones = (turned * offsets[None, :, :, None]).sum(1)

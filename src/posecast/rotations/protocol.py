@@ -58,7 +58,7 @@ def project_components(m: torch.Tensor, *, max_iterations: int = 30) -> torch.Te
     # Every finite column moved by at most tol: R ≈ R⁻ᵀ, so it is orthogonal to ~tol and only the
     # determinant and the non-finite (singular) columns are left to check.
     if settled:
-        converged = (det_matrix > 0) & torch.isfinite(r).all(0)
+        converged = (det_matrix > 0) & torch.isfinite(r.sum(0))  # a NaN or Inf entry makes its column's sum one
     else:
         converged = (det_matrix > 0) & (_orthogonality_error(r) < 100 * tol)
     if bool(converged.all()):
