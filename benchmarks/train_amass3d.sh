@@ -6,7 +6,7 @@
 # continued with --resume to each step count of STEPS; after each segment its *last* weights (no selection: the
 # stand-in validates on its test split) are scored on amass-3d: the learning curve.
 #
-#   benchmarks/train_amass3d.sh [OUT]      (environment: ACCAD_RAW, STEPS="250 500 800", SEEDS="1 2", BUDGET=360)
+#   benchmarks/train_amass3d.sh [OUT]      (environment: ACCAD_RAW, STEPS="250 500 1000 … 4000", SEEDS="1 2", BUDGET=2700)
 #
 # BUDGET: wall seconds a run may take (training and its evaluations); a segment that would pass it is
 # stopped and not reported, and the run ends there (a loaded machine reaches fewer steps).
@@ -16,9 +16,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-benchmarks/out/amass3d}
 RAW=${ACCAD_RAW:-../shared/datasets/amass_accad_body66}
-read -r -a STEPS <<< "${STEPS:-250 500 800}"
+read -r -a STEPS <<< "${STEPS:-250 500 1000 1500 2000 2500 3000 4000}"
 read -r -a SEEDS <<< "${SEEDS:-1 2}"
-BUDGET=${BUDGET:-360}
+BUDGET=${BUDGET:-2700}
 STORE="$OUT/store"
 export OMP_NUM_THREADS=1
 mkdir -p "$OUT"
