@@ -46,6 +46,9 @@ def preset_path(name: str) -> Path:
     return path
 
 
+_MISSING = object()  # a key the preset does not set
+
+
 def preset_value(preset: str, key: str, default=None):
     """One dotted ``key`` of a shipped preset as written: the preset's own value, else its ``base:``'s (not
     validated; plain YAML, no schema: `posecast list models` reads every preset's backbone in milliseconds)."""
@@ -57,9 +60,6 @@ def preset_value(preset: str, key: str, default=None):
         return value
     base = node.get(_BASE_KEY)
     return preset_value(base, key, default) if isinstance(base, str) else default
-
-
-_MISSING = object()
 
 
 @functools.cache

@@ -50,8 +50,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(
             f"--parameters counts the parameters of models, not of {args.what}: posecast list models --parameters"
         )
-    listing = {"presets": _presets, "models": _parameters if args.parameters else _models}
-    listing.update(protocols=_protocols, datasets=_datasets)
+    models = _parameters if args.parameters else _models
+    listing = {"presets": _presets, "models": models, "protocols": _protocols, "datasets": _datasets}
     print(listing[args.what](), end="")
     return 0
 
