@@ -57,15 +57,26 @@ def _posecast(*args: str, **kwargs) -> subprocess.Popen:
     )
 
 
-def _wait_for(path: Path, proc: subprocess.Popen, *, timeout: float = 120.0) -> None:
+def _wait_until(done, proc: subprocess.Popen, *, timeout: float = 120.0) -> None:
+    """Poll ``done()`` while ``proc`` runs; the process ending first, or the timeout, fails the test."""
     deadline = time.monotonic() + timeout
-    while not path.exists():
+    while not done():
         if proc.poll() is not None:
-            raise AssertionError(f"the first process ended before taking its lock: {proc.communicate()}")
+            raise AssertionError(f"the first process ended before it got there: {proc.communicate()}")
         if time.monotonic() > deadline:
             proc.kill()
-            raise AssertionError(f"{path} never appeared")
+            raise AssertionError(f"timed out waiting for {done}")
         time.sleep(0.05)
+
+
+def _wait_for(path: Path, proc: subprocess.Popen) -> None:
+    _wait_until(path.exists, proc)
+
+
+def _logged_lines(run: Path) -> int:
+    """Complete training lines of a log another process is writing (its last line may be half written)."""
+    log = run / "log.jsonl"
+    return sum(line.endswith("\n") and '"loss"' in line for line in log.open()) if log.is_file() else 0
 
 
 def _one_error_line(err: str) -> str:
@@ -101,7 +112,7 @@ def test_two_trains_on_one_run_folder(store, tmp_path, capsys):
         assert first.poll() is None, f"the first process ended: {first.communicate()}"
         assert second.returncode == 2, err
         assert "in use by another posecast process" in _one_error_line(err) and str(first.pid) in err
-        time.sleep(1.0)  # let it log some steps
+        _wait_until(lambda: _logged_lines(run) >= 3, first)  # let it log some steps
     finally:
         first.send_signal(signal.SIGKILL)
         first.wait()
@@ -119,12 +130,15 @@ def test_two_trains_on_one_run_folder(store, tmp_path, capsys):
 
 def test_two_resumes_at_once_do_not_duplicate_log_lines(store, tmp_path):
     run = tmp_path / "run"
-    assert main(_train_args(run, store, "train.max_steps=2", "train.validate_every=2", "train.checkpoint_every=2")) == 0
+    # patience=0: validating every 2 steps, early stopping would end the first process within a second
+    every = ["train.validate_every=2", "train.checkpoint_every=2", "train.patience=0"]
+    assert main(_train_args(run, store, "train.max_steps=2", *every)) == 0
     first = _posecast("train", "--resume", str(run), "train.max_steps=1000000", "--no-progress", "--no-eval")
     try:
         _wait_for(run / ".lock", first)
         second = _posecast("train", "--resume", str(run), "train.max_steps=6", "--no-progress", "--no-eval")
         _, err = second.communicate(timeout=120)
+        assert first.poll() is None, f"the first process ended: {first.communicate()}"
         assert second.returncode == 2 and "in use" in _one_error_line(err), err
     finally:
         first.send_signal(signal.SIGKILL)
