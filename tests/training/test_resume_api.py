@@ -21,30 +21,16 @@ TINY = [
 ]
 
 
+def _fresh_run(store, out, steps: int):
+    return api.train(
+        "synthetic/rnn-spl", [*TINY, f"train.max_steps={steps}"], data=store, out=out, evaluate=False, progress=False
+    )
+
+
 def test_api_resume_continues_and_gives_the_weights_of_one_run(synthetic_store, tmp_path):
     once, twice = tmp_path / "once", tmp_path / "twice"
-    assert (
-        api.train(
-            "synthetic/rnn-spl",
-            [*TINY, "train.max_steps=4"],
-            data=synthetic_store,
-            out=once,
-            evaluate=False,
-            progress=False,
-        ).step
-        == 4
-    )
-    assert (
-        api.train(
-            "synthetic/rnn-spl",
-            [*TINY, "train.max_steps=2"],
-            data=synthetic_store,
-            out=twice,
-            evaluate=False,
-            progress=False,
-        ).step
-        == 2
-    )
+    assert _fresh_run(synthetic_store, once, 4).step == 4
+    assert _fresh_run(synthetic_store, twice, 2).step == 2
     torch.manual_seed(99)  # a fresh process's random state: the resume restores the run's own
     result = api.train(overrides=["train.max_steps=4"], out=twice, resume=True, evaluate=False, progress=False)
     assert result.step == 4
@@ -56,9 +42,7 @@ def test_api_resume_continues_and_gives_the_weights_of_one_run(synthetic_store, 
 
 def test_api_resume_refuses_another_experiment(synthetic_store, tmp_path):
     run = tmp_path / "run"
-    api.train(
-        "synthetic/rnn-spl", [*TINY, "train.max_steps=2"], data=synthetic_store, out=run, evaluate=False, progress=False
-    )
+    _fresh_run(synthetic_store, run, 2)
     with pytest.raises(InputError, match=r"other values of model\.rnn\.hidden, train\.lr; a resume may change only"):
         api.train(overrides=["model.rnn.hidden=8", "train.lr=0.5"], out=run, resume=True, evaluate=False)
     with pytest.raises(InputError, match="other values of model.rnn.hidden"):  # the preset form too
