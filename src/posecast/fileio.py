@@ -8,13 +8,17 @@ one-line message names the path and the reason.
 from __future__ import annotations
 
 import errno
+import io
 import json
 import os
+import pickle
 import shutil
 import tempfile
 import threading
+from collections.abc import Mapping
 from contextlib import contextmanager, suppress
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -32,7 +36,12 @@ __all__ = [
     "current_umask",
     "exclusive_lock",
     "load_npz",
+    "load_npz_pickle",
+    "load_numpy_pickle",
+    "load_restricted_pickle",
     "npz_problem",
+    "numpy_pickle_globals",
+    "RestrictedUnpickler",
     "load_torch_file",
     "os_reason",
     "save_torch_file",
@@ -386,3 +395,120 @@ def load_npz(path: str | Path) -> dict[str, np.ndarray]:
         raise
     except Exception as err:  # noqa: BLE001 — BadZipFile, EOFError, OSError, ValueError (object arrays): the file's fault
         raise InputError(f"{path}: not a readable .npz file ({npz_problem(err)})") from None
+
+
+# --------------------------------------------------------------------------- pickles that may name only some globals
+
+
+def numpy_pickle_globals() -> dict[tuple[str, str], object]:
+    """The globals a pickled ndarray names: its reconstructor, the class, dtypes and scalars (numpy 1 and 2 paths)."""
+    try:
+        from numpy._core import multiarray  # numpy 2
+    except ImportError:  # numpy 1
+        from numpy.core import multiarray
+
+    allowed = {("numpy", "ndarray"): np.ndarray, ("numpy", "dtype"): np.dtype}
+    for module in ("numpy.core.multiarray", "numpy._core.multiarray"):
+        allowed[(module, "_reconstruct")] = multiarray._reconstruct
+        allowed[(module, "scalar")] = multiarray.scalar
+    return allowed
+
+
+class RestrictedUnpickler(pickle.Unpickler):
+    """An unpickler that builds plain containers, numbers, strings and the globals of ``allowed`` and nothing else.
+
+    A pickle runs code by naming a global (``os.system``, ``builtins.eval``) that loading then calls; here
+    any global outside ``allowed`` (``{(module, name): object}``) is an :class:`InputError` naming ``where``,
+    raised before anything is called. ``what`` says what the file may hold (``"a numpy array"``).
+    """
+
+    def __init__(
+        self, file: BinaryIO, *, where: str, allowed: Mapping[tuple[str, str], object], what: str, encoding="ASCII"
+    ):
+        super().__init__(file, encoding=encoding)
+        self._where, self._allowed, self._what = where, allowed, what
+
+    def find_class(self, module: str, name: str):
+        found = self._allowed.get((module, name))
+        if found is None:
+            raise InputError(f"{self._where}: refused to load: the pickle names {module}.{name}, not {self._what}")
+        return found
+
+    def persistent_load(self, pid):
+        raise InputError(f"{self._where}: refused to load: the pickle refers to outside objects, not {self._what}")
+
+
+def load_restricted_pickle(
+    source: str | Path | bytes,
+    *,
+    allowed: Mapping[tuple[str, str], object],
+    what: str,
+    where: str | None = None,
+    encoding: str = "ASCII",
+):
+    """The object of a pickle file (or of ``bytes``, named ``where``) read with :class:`RestrictedUnpickler`;
+    a refused global or a damaged pickle is an :class:`InputError` naming the file."""
+    if isinstance(source, bytes):
+        where, file = where or "pickle", io.BytesIO(source)
+    else:
+        path = Path(source)
+        if path.is_dir():
+            raise InputError(f"{path}: a folder, not a file")
+        if not path.is_file():
+            raise InputError(f"{path}: file not found")
+        where, file = where or str(path), None
+    try:
+        with file if file is not None else open(path, "rb") as f:
+            return RestrictedUnpickler(f, where=where, allowed=allowed, what=what, encoding=encoding).load()
+    except InputError:
+        raise
+    except Exception as err:  # noqa: BLE001 — UnpicklingError, EOFError, ValueError, TypeError of a damaged file
+        raise InputError(f"{where}: cannot read pickle: {type(err).__name__}: {_first_line(err)}") from None
+
+
+def load_numpy_pickle(source: str | Path | bytes, *, where: str | None = None, encoding: str = "latin1"):
+    """A pickle of numpy arrays in plain containers (3DPW's files; Python 2's ``str`` decoded as latin-1,
+    which keeps every byte): :func:`load_restricted_pickle` allowing :func:`numpy_pickle_globals` only."""
+    return load_restricted_pickle(
+        source, allowed=numpy_pickle_globals(), what="a numpy array", where=where, encoding=encoding
+    )
+
+
+def load_npz_pickle(path: str | Path, key: str):
+    """The object array ``key`` of an ``.npz`` whose ``.npy`` member holds a pickle (``np.savez`` of Python
+    objects), unpickled by :func:`load_numpy_pickle`: numpy arrays in dicts, lists, strings and numbers only.
+
+    Returns the object ndarray (a 0-d one for a saved dict: ``.item()`` is the dict). A missing file, a file
+    that is no zip, no member ``key``, or a member of plain numbers, is an :class:`InputError` naming the file.
+    """
+    import zipfile
+
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path}: a folder, not an .npz file")
+    if not path.is_file():
+        raise InputError(f"{path}: file not found")
+    fmt = np.lib.format
+    headers = {(1, 0): fmt.read_array_header_1_0, (2, 0): fmt.read_array_header_2_0}
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+            if f"{key}.npy" not in names:
+                members = sorted(n.removesuffix(".npy") for n in names)
+                raise InputError(f"{path}: no array {key!r} in the archive (has {members})")
+            with archive.open(f"{key}.npy") as member:
+                version = fmt.read_magic(member)
+                if version not in headers:
+                    raise InputError(f"{path}: {key!r} is an .npy array of unknown version {version}")
+                shape, _, dtype = headers[version](member)
+                if not dtype.hasobject:
+                    raise InputError(f"{path}: {key!r} holds a {dtype} array of shape {shape}, not pickled objects")
+                payload = member.read()
+    except InputError:
+        raise
+    except Exception as err:  # noqa: BLE001 — BadZipFile, a damaged member (zlib.error, EOFError), ValueError
+        raise InputError(f"{path}: not a readable .npz archive ({type(err).__name__}: {_first_line(err)})") from None
+    found = load_numpy_pickle(payload, where=str(path), encoding="ASCII")
+    if not isinstance(found, np.ndarray):
+        raise InputError(f"{path}: {key!r} does not hold an object array (it unpickles to a {type(found).__name__})")
+    return found

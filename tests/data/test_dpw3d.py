@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 from torch.testing import assert_close
 
-from posecast.data.formats.dpw3d import load_numpy_pickle, read_3dpw
+from posecast.data.formats.dpw3d import read_3dpw
 from posecast.data.prepare import prepare
 from posecast.data.store import MotionStore
 from posecast.errors import InputError
+from posecast.fileio import load_numpy_pickle
 
 
 @pytest.fixture

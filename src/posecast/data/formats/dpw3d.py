@@ -2,8 +2,8 @@
 
 Each file is a Python-2 pickle (strings decoded as latin-1) of a dict whose ``poses_60Hz`` is a list of
 (T, 72) SMPL axis-angle arrays, one a person. A pickle can run code when it is loaded, so it is read with
-:class:`NumpyOnlyUnpickler`, which builds numpy arrays and nothing else: any other global a file names
-(``os.system``, ``builtins.eval``, ...) is refused with an :class:`InputError` naming the file, before it runs.
+:func:`posecast.fileio.load_numpy_pickle`, which builds numpy arrays and nothing else: any other global a file
+names (``os.system``, ``builtins.eval``, ...) is refused with an :class:`InputError` naming the file, before it runs.
 
 Every person becomes one sequence on ``smpl_p3d0``: the first 22 of the 24 SMPL joints, every 2nd frame
 (``int(60 // 25)``: 30 fps; SPEC §10). The split is the top folder (``train``, ``validation``, ``test``).
@@ -11,7 +11,6 @@ Every person becomes one sequence on ``smpl_p3d0``: the first 22 of the 24 SMPL 
 
 from __future__ import annotations
 
-import pickle
 from pathlib import Path, PurePosixPath
 
 import numpy as np
@@ -19,56 +18,15 @@ import numpy as np
 from posecast.data.datasets import Dataset, register_dataset
 from posecast.data.formats._common import check_finite
 from posecast.data.motion import Motion
-from posecast.errors import InputError, require_file
+from posecast.errors import InputError
+from posecast.fileio import load_numpy_pickle
 
-__all__ = ["DPW3D", "DPW3D_FPS", "NumpyOnlyUnpickler", "read_3dpw", "load_numpy_pickle"]
+__all__ = ["DPW3D", "DPW3D_FPS", "read_3dpw"]
 
 DPW3D_FPS = 30.0  # protocol: SPEC §10 — 60 Hz strided by int(60 // 25) = 2
 _SOURCE_FPS = 60.0
 _BODY_JOINTS = 22  # protocol: SPEC §10 — 3DPW drops the last 2 of its 24 SMPL joints
 _SPLITS = {"train": "train", "validation": "validation", "val": "validation", "test": "test"}
-
-
-def _numpy_globals() -> dict[tuple[str, str], object]:
-    """The globals a pickled ndarray names: its reconstructor, the class, dtypes and scalars (numpy 1 and 2 paths)."""
-    try:
-        from numpy._core import multiarray  # numpy 2
-    except ImportError:  # numpy 1
-        from numpy.core import multiarray
-
-    allowed = {("numpy", "ndarray"): np.ndarray, ("numpy", "dtype"): np.dtype}
-    for module in ("numpy.core.multiarray", "numpy._core.multiarray"):
-        allowed[(module, "_reconstruct")] = multiarray._reconstruct
-        allowed[(module, "scalar")] = multiarray.scalar
-    return allowed
-
-
-class NumpyOnlyUnpickler(pickle.Unpickler):
-    """An unpickler that reconstructs numpy arrays (and plain containers, numbers, strings) and nothing else."""
-
-    def __init__(self, file, *, where: str):
-        super().__init__(file, encoding="latin1")  # Python 2's str holds bytes: latin-1 keeps every byte
-        self._where = where
-        self._allowed = _numpy_globals()
-
-    def find_class(self, module: str, name: str):
-        found = self._allowed.get((module, name))
-        if found is None:
-            raise InputError(f"{self._where}: refused to load: the pickle names {module}.{name}, not a numpy array")
-        return found
-
-
-def load_numpy_pickle(path: str | Path):
-    """The object of a pickle of numpy arrays, read with :class:`NumpyOnlyUnpickler`."""
-    path = Path(path)
-    require_file(path)
-    try:
-        with open(path, "rb") as file:
-            return NumpyOnlyUnpickler(file, where=str(path)).load()
-    except InputError:
-        raise
-    except Exception as err:  # UnpicklingError, EOFError, ValueError, TypeError of a damaged file
-        raise InputError(f"{path}: cannot read pickle: {type(err).__name__}: {err}") from None
 
 
 def read_3dpw(path: str | Path) -> list[Motion]:
