@@ -80,6 +80,7 @@ def test_skeleton_names_are_the_json_entries_in_order():
 def test_presets_keep_their_numbers(name):
     """The thigh lengths of SPEC §3, §7, §9 (mm), and the stored offsets over them."""
     mm = {"smpl": 365.5595576006, "h36m": 442.894413, "cmu": 531.5601012362, "smpl_p3d0": 390.4337734121}
+    mm |= {"humaneva15": 410.0, "h36m17": 443.0}  # nominal drawing poses: thighs of 41 cm and 443 mm
     skel, spec = get_skeleton(name), package_json()[name]
     assert skel.mm_per_unit == pytest.approx(mm[name], abs=1e-9)
     assert skel.joint_names == tuple(spec["joint_names"]) and skel.parents == tuple(spec["parents"])
@@ -95,3 +96,12 @@ def test_each_preset_entry_has_the_fields_of_the_loop():
         spec = package_json()[name]
         assert {"joint_names", "parents", "major_joints", "composition", "units"} <= set(spec), name
         assert spec["composition"] in ("left", "right")
+
+
+def test_a_subset_skeleton_keeps_its_source_through_its_dict_form():
+    from posecast.skeleton import skeleton_from_dict
+
+    h17 = get_skeleton("h36m17")
+    again = skeleton_from_dict(h17.to_dict())
+    assert again == h17 and again.subset_of == "h36m" and again.subset_joints == h17.subset_joints
+    assert "subset_of" not in get_skeleton("humaneva15").to_dict()  # the others' dict form is as before

@@ -49,6 +49,9 @@ class Skeleton:
     predicts (default: every joint but the root); ``coinciding``, ``(joint, twin)`` pairs whose
     positions are copied from the twin before MPJPE; ``mm_per_unit``, millimetres in one offset unit
     (the thigh length; 1.0 where unknown, e.g. BVH stores).
+
+    A skeleton of some joints of another preset names it: ``subset_of`` (its name) and ``subset_joints``
+    (joint k is joint ``subset_joints[k]`` of it; H3.6M's 17 positions joints of the 32-joint tree).
     """
 
     name: str
@@ -60,6 +63,8 @@ class Skeleton:
     position_joints: tuple[int, ...] = ()
     coinciding: tuple[tuple[int, int], ...] = ()
     mm_per_unit: float = 1.0
+    subset_of: str | None = None
+    subset_joints: tuple[int, ...] = ()
     _levels: tuple[tuple[int, ...], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -82,6 +87,10 @@ class Skeleton:
         for joints in (self.major_joints, self.position_joints, [j for pair in self.coinciding for j in pair]):
             if any(not 0 <= j < n for j in joints):
                 raise ValueError(f"skeleton {self.name!r}: joint index out of range 0..{n - 1} in {list(joints)}")
+        if (self.subset_of is None) != (not self.subset_joints) or len(self.subset_joints) not in (0, n):
+            raise ValueError(
+                f"skeleton {self.name!r}: subset_of needs one subset joint a joint, got {self.subset_joints}"
+            )
 
     @property
     def num_joints(self) -> int:
@@ -107,6 +116,7 @@ class Skeleton:
             "position_joints": list(self.position_joints),
             "coinciding": [list(pair) for pair in self.coinciding],
             "mm_per_unit": self.mm_per_unit,
+            **({"subset_of": self.subset_of, "subset_joints": list(self.subset_joints)} if self.subset_of else {}),
         }
 
     @cached_property
@@ -268,6 +278,8 @@ def skeletons_from_json(data: Mapping) -> dict[str, Skeleton]:
             position_joints=tuple(spec.get("used_joints_3d", ())),
             coinciding=_pairs(spec.get("coinciding_joints", {})),
             mm_per_unit=thigh * float(units["mm_per_value"]),
+            subset_of=spec["subset_of"]["skeleton"] if "subset_of" in spec else None,
+            subset_joints=tuple(spec["subset_of"]["joints"]) if "subset_of" in spec else (),
         )
     return presets
 
@@ -330,6 +342,8 @@ def skeleton_from_dict(spec: Mapping, *, where: str = "skeleton") -> Skeleton:
             position_joints=tuple(int(j) for j in spec.get("position_joints", ())),
             coinciding=tuple((int(a), int(b)) for a, b in spec.get("coinciding", ())),
             mm_per_unit=float(spec.get("mm_per_unit", 1.0)),
+            subset_of=None if spec.get("subset_of") is None else str(spec["subset_of"]),
+            subset_joints=tuple(int(j) for j in spec.get("subset_joints", ())),
         )
     except (TypeError, ValueError) as err:
         raise InputError(f"{where}: bad skeleton definition: {err}") from None
