@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from posecast.data.windows import amass_test_windows, amass_validation_windows, random_windows, srnn_windows
+from posecast.data.windows import (
+    amass_test_windows,
+    amass_validation_windows,
+    dlow_windows,
+    random_windows,
+    srnn_windows,
+)
 
 
 def test_amass_test_windows_by_hand():
@@ -17,6 +23,21 @@ def test_amass_test_windows_by_hand():
     np.testing.assert_array_equal(ids, [0, 0, 0, 1, 1])
     np.testing.assert_array_equal(starts, [0, 3, 6, 0, 3])
     assert amass_test_windows([])[0].shape == (0,)
+
+
+def test_dlow_windows_by_hand_with_the_exclusive_upper_bound():
+    # history 15 + future 60 = 75: L=75 none (the window ending on the last frame is not used); 76: [0];
+    # 90: [0]; 91: [0, 15]; 74: none; 121: [0, 15, 30, 45]
+    ids, starts = dlow_windows([75, 76, 90, 91, 74, 121], history=15, future=60)
+    np.testing.assert_array_equal(ids, [1, 2, 3, 3, 5, 5, 5, 5])
+    np.testing.assert_array_equal(starts, [0, 0, 0, 15, 0, 15, 30, 45])
+    lengths = np.random.default_rng(0).integers(0, 400, size=50)
+    ids, starts = dlow_windows(lengths, history=25, future=100)
+    expected = [(i, s) for i, n in enumerate(lengths) for s in range(0, n - 125, 25)]  # protocol: DLow's loop
+    assert list(zip(ids.tolist(), starts.tolist())) == expected and ids.dtype == starts.dtype == np.int64
+    assert dlow_windows([], history=15, future=60)[0].shape == (0,)
+    with pytest.raises(ValueError, match="history must be positive"):
+        dlow_windows([100], history=0, future=60)
 
 
 def test_amass_validation_windows_by_hand():

@@ -22,6 +22,7 @@ __all__ = [
     "random_windows",
     "srnn_windows",
     "cmu_windows",
+    "dlow_windows",
 ]
 
 AMASS_WINDOW = 180  # protocol: SPEC §5 — 120 seed + up to 60 target frames at 60 fps
@@ -126,3 +127,22 @@ def cmu_windows(length: int, *, draws: int = 8, name: str = "sequence") -> np.nd
         raise InputError(f"{name} has {length} frames at 60 Hz; the CMU windows need more than {_CMU_WINDOW}")
     rng = np.random.RandomState(SRNN_SEED)
     return np.array([rng.randint(0, length - _CMU_WINDOW) for _ in range(draws)], dtype=np.int64)
+
+
+def dlow_windows(lengths, *, history: int, future: int) -> tuple[np.ndarray, np.ndarray]:
+    """DLow's test windows: starts ``range(0, L − (history + future), history)`` in each sequence of length L.
+
+    The upper bound is exclusive (a window ending on the last frame is not used, a sequence of exactly
+    ``history + future`` frames has none). Returns ``(seq_ids, starts)`` (N,) int64, sequence-major and each
+    sequence's starts ascending: the order that numbers the windows of the stochastic protocols.
+    """
+    # protocol: docs/protocols/stochastic.md — DLow's iter_generator(step=t_his), copied by GSPS and STARS
+    if history < 1 or future < 0:
+        raise ValueError(f"history must be positive and future non-negative, got {history} and {future}")
+    lengths = _lengths(lengths)
+    room = lengths - (history + future)  # starts lie in [0, room)
+    counts = np.where(room > 0, (room - 1) // history + 1, 0)
+    seq_ids = np.repeat(np.arange(len(lengths), dtype=np.int64), counts)
+    first = np.cumsum(counts) - counts
+    starts = (np.arange(counts.sum(), dtype=np.int64) - np.repeat(first, counts)) * history
+    return seq_ids, starts
