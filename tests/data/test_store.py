@@ -165,3 +165,29 @@ def test_a_damaged_source_field_is_refused_on_open(tmp_path, rng, key, value, pr
     index_file.write_text(json.dumps(index))
     with pytest.raises(InputError, match=rf"index.json: sequence 1 \(seq1\): {problem}"):
         MotionStore.open(tmp_path / "store")
+
+
+def test_pose_values_say_what_the_store_holds_and_old_stores_hold_exp_maps(tmp_path, rng):
+    store = _write(tmp_path / "old", _motions(rng, [4]))
+    assert store.pose_values == "expmap" and not store.holds_positions
+    store.require_expmap("a reader")  # nothing to refuse
+    index_file = tmp_path / "old" / "index.json"
+    index = json.loads(index_file.read_text())
+    del index["pose_values"]  # a store written before the field: exp-maps, as then
+    index_file.write_text(json.dumps(index))
+    assert MotionStore.open(tmp_path / "old").pose_values == "expmap"
+    index["pose_values"] = "quaternions"
+    index_file.write_text(json.dumps(index))
+    with pytest.raises(InputError, match="index.json: 'pose_values' must be one of"):
+        MotionStore.open(tmp_path / "old")
+
+    positions = Motion(expmap=rng.normal(size=(6, 5, 3)), trans=None, fps=25.0, skeleton="h36m", values="positions")
+    with StoreWriter(tmp_path / "new", dataset="toy", skeleton="h36m", fps=25.0, pose_values="positions") as w:
+        w.add(positions, name="p", split="test")
+        with pytest.raises(ValueError, match="a motion of expmap, the store holds positions"):
+            w.add(_motions(rng, [3])[0], name="q", split="test")
+    store = MotionStore.open(tmp_path / "new")
+    assert store.pose_values == "positions" and store.holds_positions
+    np.testing.assert_array_equal(store.poses(0), positions.expmap)
+    with pytest.raises(InputError, match=r"new: holds joint positions in metres .* not the exp-maps a reader reads"):
+        store.require_expmap("a reader")

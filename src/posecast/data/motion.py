@@ -8,20 +8,25 @@ import numpy as np
 
 from posecast.errors import InputError
 
-__all__ = ["Motion"]
+__all__ = ["Motion", "POSE_VALUES"]
+
+#: what a motion's (T, J, 3) array holds: local axis-angle of every joint, or joint positions in metres
+POSE_VALUES = ("expmap", "positions")
 
 
 @dataclass
 class Motion:
-    """One motion sequence in local axis-angle form.
+    """One motion sequence in local axis-angle form (or, for the positions datasets, as joint positions).
 
     ``expmap``   (T, J, 3) float32: local axis-angle of EVERY joint of ``skeleton`` (joint 0 is the
-                 root orientation; non-modelled joints are zero, i.e. the identity).
+                 root orientation; non-modelled joints are zero, i.e. the identity); where ``values`` is
+                 ``"positions"``, the positions of every joint in metres instead (world frame, root kept).
     ``trans``    (T, 3) float32 root position / translation, or None where the source has none.
     ``fps``      frames per second of ``expmap``.
     ``skeleton`` skeleton name: ``"smpl"``, ``"h36m"`` or ``"cmu"`` (CMU has no preset yet).
     ``meta``     free-form facts about the source (subject, action, source file …); a store records
                  ``source_fps``, ``stride`` and ``source_frames`` where a reader says them (``store.SOURCE_FIELDS``).
+    ``values``   what ``expmap`` holds, one of :data:`POSE_VALUES` (the store records it as ``pose_values``).
     """
 
     expmap: np.ndarray
@@ -29,10 +34,13 @@ class Motion:
     fps: float
     skeleton: str
     meta: dict = field(default_factory=dict)
+    values: str = "expmap"
 
     def __post_init__(self):
         self.expmap = np.ascontiguousarray(self.expmap, dtype=np.float32)
         where = self.meta.get("source", "motion")
+        if self.values not in POSE_VALUES:
+            raise ValueError(f"{where}: values must be one of {POSE_VALUES}, got {self.values!r}")
         if self.expmap.ndim != 3 or self.expmap.shape[-1] != 3:
             raise InputError(f"{where}: expmap must have shape (T, J, 3), got {self.expmap.shape}")
         if self.trans is not None:

@@ -165,6 +165,7 @@ def fit_normalizer(
     One sequence at a time (features of a whole sequence, so quaternions are sign-continuous
     within it); ``skeleton`` defaults to the store's.
     """
+    store.require_expmap("the normalizer's features")
     skel = skeleton if skeleton is not None else store.skeleton_object()
     normalizer = Normalizer(mode)
     normalizer.reset(feature_size(skel, rep))

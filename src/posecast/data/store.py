@@ -2,16 +2,23 @@
 
 Folder layout (``FORMAT_VERSION`` 1)
 ------------------------------------
-- ``poses.npy``  (F, J, 3) float32: local axis-angle of all sequences, concatenated.
+- ``poses.npy``  (F, J, 3) float32: local axis-angle of all sequences, concatenated (or joint positions:
+  ``pose_values``).
 - ``trans.npy``  (F, 3) float32 root positions, only where some sequence has them (zeros for
   the sequences that do not; their record says ``has_trans: false``).
 - ``index.json`` top level: ``format_version, dataset, skeleton, fps, num_frames, num_joints,
-  split_aliases`` and ``sequences``: one record per sequence with ``name, split, start, length,
+  split_aliases, pose_values`` and ``sequences``: one record per sequence with ``name, split, start, length,
   action, subject, subaction, source, has_trans`` (``start`` is the first row in ``poses.npy``) and
   what the reader did to the file's frames (``SOURCE_FIELDS``, null where the reader does not say):
   ``source_fps`` (the file's rate, or the default or override used), ``source_frames`` (its raw frame
   count), ``stride`` (every n-th frame kept; null where frames were interpolated). Stores written
   before these fields read them as None.
+
+``pose_values`` says what ``poses.npy`` holds: ``"expmap"`` (the rotation datasets), or ``"positions"`` —
+joint positions in metres (F, J, 3), world frame, the root not subtracted (``posecast prepare humaneva``,
+``h36m-positions``: the stochastic benchmark). A store without the field (written before it) holds exp-maps.
+Every reader of exp-maps calls :meth:`MotionStore.require_expmap`, so a positions store is refused in one line
+rather than read as rotations.
 
 Stores whose skeleton is no preset (``posecast prepare bvh``) also hold ``skeleton_spec``: the
 skeleton itself (:meth:`~posecast.skeleton.Skeleton.to_dict`: names, parents, offsets in thigh
@@ -41,12 +48,21 @@ from pathlib import Path
 
 import numpy as np
 
-from posecast.data.motion import Motion
+from posecast.data.motion import POSE_VALUES, Motion
 from posecast.errors import InputError
 from posecast.fileio import check_writable, clean_temp_files, current_umask, exclusive_lock, os_reason
 from posecast.skeleton import Skeleton, resolve_skeleton, skeleton_from_dict
 
-__all__ = ["FORMAT_VERSION", "SOURCE_FIELDS", "SPLITS", "SequenceRecord", "MotionStore", "StoreWriter", "source_fields"]
+__all__ = [
+    "FORMAT_VERSION",
+    "POSE_VALUES",
+    "SOURCE_FIELDS",
+    "SPLITS",
+    "SequenceRecord",
+    "MotionStore",
+    "StoreWriter",
+    "source_fields",
+]
 
 FORMAT_VERSION = 1
 SPLITS = ("train", "validation", "test")
@@ -89,6 +105,8 @@ class MotionStore:
         self.skeleton: str = index["skeleton"]
         self.fps: float = float(index["fps"])
         self.split_aliases: dict[str, str] = dict(index.get("split_aliases", {}))
+        #: what ``poses.npy`` holds (:data:`POSE_VALUES`): ``"expmap"``, or ``"positions"`` in metres
+        self.pose_values: str = index.get("pose_values", "expmap")
         self.records: tuple[SequenceRecord, ...] = tuple(
             SequenceRecord(id=i, **{k: v for k, v in rec.items() if k != "id"})
             for i, rec in enumerate(index["sequences"])
@@ -123,6 +141,19 @@ class MotionStore:
         return cls(path, index, poses, trans)
 
     # --- queries ---------------------------------------------------------------------------
+    @property
+    def holds_positions(self) -> bool:
+        """True where ``poses.npy`` holds joint positions in metres (``pose_values`` ``"positions"``)."""
+        return self.pose_values == "positions"
+
+    def require_expmap(self, reader: str) -> None:
+        """Refuse a positions store in one line, for a ``reader`` of exp-maps (``"protocol h36m-256"``)."""
+        if self.holds_positions:
+            raise InputError(
+                f"{self.path}: holds joint positions in metres (a `posecast prepare {self.dataset}` store), "
+                f"not the exp-maps {reader} reads"
+            )
+
     @property
     def info(self) -> dict:
         """Facts of the conversion recorded by ``posecast prepare`` (empty for most datasets)."""
@@ -263,6 +294,10 @@ def _check_index(index: dict, where: Path) -> None:
         isinstance(aliases, dict) and all(isinstance(k, str) and v in SPLITS for k, v in aliases.items()),
         f"'split_aliases' must map split names to splits, got {aliases!r:.80}",
     )
+    need(
+        index.get("pose_values", "expmap") in POSE_VALUES,
+        f"'pose_values' must be one of {list(POSE_VALUES)}, got {index.get('pose_values')!r:.40}",
+    )
     frames = index["num_frames"]
     for i, rec in enumerate(index["sequences"]):
         need(isinstance(rec, dict), f"sequence {i} is not an object")
@@ -346,7 +381,8 @@ class StoreWriter:
     Use as a context manager: leaving the block with an exception removes the temporary folder,
     leaving the block normally commits. ``out_dir`` may be an existing store (it is replaced
     only after the new one is complete) but not another non-empty folder. ``skeleton``: a preset
-    name, or a :class:`Skeleton` recorded in full (``skeleton_spec``); ``info``: facts for ``index.json``.
+    name, or a :class:`Skeleton` recorded in full (``skeleton_spec``); ``info``: facts for ``index.json``;
+    ``pose_values``: what every added motion holds (``Motion.values``).
     """
 
     def __init__(
@@ -358,7 +394,10 @@ class StoreWriter:
         fps: float,
         split_aliases: dict[str, str] | None = None,
         info: dict | None = None,
+        pose_values: str = "expmap",
     ):
+        if pose_values not in POSE_VALUES:
+            raise ValueError(f"pose_values must be one of {POSE_VALUES}, got {pose_values!r}")
         self.out_dir = Path(out_dir)
         if self.out_dir.exists() and not self.out_dir.is_dir():
             raise InputError(f"{self.out_dir}: exists and is not a folder")
@@ -383,6 +422,7 @@ class StoreWriter:
             "skeleton": skeleton,
             "fps": float(fps),
             "split_aliases": dict(split_aliases or {}),
+            "pose_values": pose_values,
         }
         self._skeleton = skeleton if isinstance(skeleton, Skeleton) else None
         if self._skeleton is not None:
@@ -438,6 +478,8 @@ class StoreWriter:
         ``motion.meta`` (:data:`SOURCE_FIELDS`)."""
         if split not in SPLITS:
             raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
+        if motion.values != self._meta["pose_values"]:
+            raise ValueError(f"{name}: a motion of {motion.values}, the store holds {self._meta['pose_values']}")
         if abs(motion.fps - self._meta["fps"]) > 1e-6:
             raise ValueError(f"{name}: motion at {motion.fps:g} fps, store at {self._meta['fps']:g} fps")
         if motion.num_frames < 1:

@@ -134,6 +134,7 @@ def protocol_samples(
 
 
 def _check_store(store: MotionStore, proto: Protocol) -> None:
+    store.require_expmap(f"protocol {proto.name}")  # every sampler here cuts exp-map windows
     if not proto.accepts_skeleton(store.skeleton):
         hint = "; score a store with its own skeleton with --protocol bvh-spl" if "skeleton_spec" in store.index else ""
         made = "a generated store" if store.dataset == "synthetic" else f"a store of `posecast prepare {store.dataset}`"

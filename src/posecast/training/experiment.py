@@ -232,6 +232,7 @@ def _check_config(cfg: ExperimentConfig) -> None:
 
 def _check_store(cfg: ExperimentConfig, store: MotionStore) -> None:
     """Fail before training, not after it, when the store does not fit the config."""
+    store.require_expmap("training (its features, normalizer and windows)")
     if store.dataset != cfg.data.dataset:
         raise InputError(
             f"{store.path}: a {store.dataset!r} store, but {cfg.name or 'the config'} is for "
