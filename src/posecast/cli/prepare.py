@@ -61,7 +61,12 @@ def register(subparsers) -> None:
         help=f"{' | '.join(readable)}: a registered dataset ('posecast list datasets' gives each one's skeleton, "
         "frame rates and file layouts)",
     )
-    parser.add_argument("--raw", required=True, metavar="DIR", help="the raw dataset folder")
+    parser.add_argument(
+        "--raw",
+        required=True,
+        metavar="DIR",
+        help="the raw dataset folder (a dataset of one file, as VideoPose3D's .npz: the file or its folder)",
+    )
     parser.add_argument(
         "--out", required=True, metavar="DIR", help="the store folder to write (an existing store is replaced)"
     )

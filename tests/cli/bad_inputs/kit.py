@@ -600,3 +600,19 @@ def other_amass_store_cases(command: str, argv: Callable) -> list[Case]:
         )
         for dataset, protocol, right in OTHER_AMASS_STORES
     ]
+
+
+# --------------------------------------------------------------------------- VideoPose3D's positions files
+
+
+def positions_npz(path: Path, data) -> Path:
+    """A file in VideoPose3D's layout (``data_3d_*.npz``): ``positions_3d``, ``data`` pickled in a 0-d object array."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(path, positions_3d=np.array(data, dtype=object))
+    return path
+
+
+def humaneva_chunks(frames: int = 90, joints: int = 15, value: float = 0.1) -> dict:
+    """HumanEva-I's layout with one train and one test chunk of ``frames`` (T, joints, 3) float32 frames."""
+    poses = np.full((frames, joints, 3), value, dtype=np.float32)
+    return {"Train/S1": {"Walking 1 chunk0": poses}, "Validate/S1": {"Walking 1 chunk0": poses.copy()}}

@@ -4,7 +4,26 @@ from __future__ import annotations
 
 import pytest
 
-from .kit import Case, file_output_cases, other_amass_store_cases, s, spec_cases, store_cases, usage
+from posecast.data.prepare import prepare
+
+from .kit import (
+    Case,
+    file_output_cases,
+    humaneva_chunks,
+    other_amass_store_cases,
+    positions_npz,
+    s,
+    spec_cases,
+    store_cases,
+    usage,
+)
+
+
+def _positions_store(w, d):
+    """A store of joint positions (``posecast prepare humaneva``) where a protocol reads exp-maps."""
+    raw = positions_npz(d / "raw" / "data_3d_humaneva15.npz", humaneva_chunks())
+    prepare("humaneva", raw=raw, out=d / "store", progress=False)
+
 
 CASES = [
     *file_output_cases(
@@ -20,6 +39,13 @@ CASES = [
     ),
     *other_amass_store_cases(
         "baseline", lambda w, store, protocol: s("baseline", "zero-velocity", "--protocol", protocol, "--data", store)
+    ),
+    Case(
+        "baseline-positions-store",
+        lambda w, d: s("baseline", "zero-velocity", "--protocol", "h36m-3d-256", "--data", d / "store"),
+        "store",
+        "holds joint positions in metres (a `posecast prepare humaneva` store), not the exp-maps protocol h36m-3d-256",
+        setup=_positions_store,
     ),
     Case(
         "baseline-target-frames-huge",

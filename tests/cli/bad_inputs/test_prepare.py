@@ -6,6 +6,7 @@ import os
 import pickle
 import shutil
 
+import numpy as np
 import pytest
 
 from .kit import (
@@ -18,8 +19,10 @@ from .kit import (
     existing,
     folder,
     folder_output_cases,
+    humaneva_chunks,
     numbers,
     output_is_input_case,
+    positions_npz,
     s,
     usage,
     write,
@@ -46,6 +49,21 @@ class _RunsCode:
 def _3dpw_pickle(content):
     """A 3DPW folder whose one test file pickles ``content``."""
     return lambda w, d: write(d / "raw" / "test" / "seq.pkl", pickle.dumps(content, protocol=2))
+
+
+def _humaneva(data):
+    """A folder holding ``data_3d_humaneva15.npz`` whose ``positions_3d`` pickles ``data``."""
+    return lambda w, d: positions_npz(d / "raw" / "data_3d_humaneva15.npz", data)
+
+
+def _humaneva_case(kind: str, reason: str, setup, where: str = "data_3d_humaneva15.npz") -> Case:
+    return Case(
+        f"prepare-humaneva-{kind}",
+        lambda w, d: s("prepare", "humaneva", "--raw", d / "raw", "--out", d / "store", "--no-progress"),
+        where,
+        reason,
+        setup=setup,
+    )
 
 
 #: the text formats: (dataset, file in its raw layout, columns a frame)
@@ -117,6 +135,38 @@ CASES = [
         "expected a dict with 'poses_60Hz'",
         setup=_3dpw_pickle({"poses": []}),
     ),
+    _humaneva_case("no-file", "no data_3d_humaneva15.npz in this folder", lambda w, d: folder(d / "raw"), "raw"),
+    Case(
+        "prepare-humaneva-missing",
+        lambda w, d: s("prepare", "humaneva", "--raw", d / "gone.npz", "--out", d / "store"),
+        "gone.npz",
+        "no such file or folder",
+    ),
+    _humaneva_case(
+        "not-npz", "not a readable .npz archive", lambda w, d: write(d / "raw" / "data_3d_humaneva15.npz", "x")
+    ),
+    _humaneva_case(
+        "no-positions-3d",
+        "no array 'positions_3d' in the archive",
+        lambda w, d: np.savez(folder(d / "raw") / "data_3d_humaneva15.npz", positions_2d=np.zeros(3)),
+    ),
+    _humaneva_case(
+        "plain-numbers",
+        "holds a float64 array",
+        lambda w, d: np.savez(folder(d / "raw") / "data_3d_humaneva15.npz", positions_3d=np.zeros((4, 15, 3))),
+    ),
+    _humaneva_case(
+        "pickle-runs-code",
+        "refused to load: the pickle names posix.system",
+        _humaneva({"Train/S1": {"Walking 1 chunk0": _RunsCode()}}),
+    ),
+    _humaneva_case(
+        "wrong-shape",
+        "expected a float array (t, 15, 3), got float32 (90, 17, 3)",
+        _humaneva(humaneva_chunks(joints=17)),
+    ),
+    _humaneva_case("nan", "non-finite values (NaN/Inf)", _humaneva(humaneva_chunks(value=np.nan))),
+    _humaneva_case("not-a-dict", "must pickle a non-empty dict", _humaneva([1, 2, 3])),
     Case(
         "prepare-amass-3d-set-in-two-splits",
         lambda w, d: s(
