@@ -32,7 +32,19 @@ from posecast.models.rnn import RNNConfig
 from posecast.models.seq2seq import Seq2seqConfig
 from posecast.skeleton import REPRESENTATIONS, SKELETON_NAMES, get_skeleton
 
-CASES = [(name, head) for name in list_models() for head in list_heads()]
+
+def trained_here(name: str) -> bool:
+    """False for a network posecast only imports: its ``check_config`` refuses every configuration (STARS)."""
+    try:
+        entry = model_entry(name)
+        entry.cls.check_config(entry.options() if entry.options else None, seed_frames=50)
+    except InputError:
+        return False
+    return True
+
+
+# The backbones posecast trains × every head: the training pass's tests (an imported-only network has its own).
+CASES = [(name, head) for name in list_models() if trained_here(name) for head in list_heads()]
 # The recurrent backbones (options extending RecurrentConfig): a one-frame seed, a residual of the input.
 RECURRENT = [name for name in list_models() if issubclass(model_entry(name).options or object, RecurrentConfig)]
 # Small sizes of the registered sections (an unlisted one keeps its defaults); siMLPe: 4-frame window, roll-outs of 2.
@@ -43,6 +55,7 @@ TINY = {
     "simlpe": {"frames": 4, "blocks": 2, "out": 2},
     "ltd": {"input_frames": 2, "output_frames": 3, "dct_n": 4, "hidden": 6, "stages": 1},
     "hisrep": {"input_frames": 4, "out": 2, "kernel": 2, "dct_n": 3, "d_model": 6, "stages": 1},
+    "stars": {"dct_n": 3, "t_his": 4, "t_pred": 5, "channels": [4, 3, 4, 3, 6, 3, 4], "latent_hidden": 2},
     "dense": {"hidden": 10},
     "spl": {"hidden": 4},
 }
@@ -384,7 +397,7 @@ def test_a_model_config_pickles_and_copies():
     assert pickle.loads(pickle.dumps(cfg)) == cfg and copy.deepcopy(cfg) == cfg
 
 
-POSITION_BACKBONES = [name for name in list_models() if "xyz" in model_entry(name).representations]
+POSITION_BACKBONES = [n for n in list_models() if "xyz" in model_entry(n).representations and trained_here(n)]
 
 
 @pytest.mark.parametrize("skeleton", SKELETON_NAMES)
