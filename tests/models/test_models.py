@@ -33,6 +33,8 @@ from posecast.models.seq2seq import Seq2seqConfig
 from posecast.skeleton import REPRESENTATIONS, SKELETON_NAMES, get_skeleton
 
 CASES = [(name, head) for name in list_models() for head in list_heads()]
+# Deterministic backbones: ``predict`` is ``forward`` fed its own outputs (a generative model's forward is its loss)
+DETERMINISTIC = [(name, head) for name, head in CASES if not model_entry(name).cls.stochastic]
 # The recurrent backbones (options extending RecurrentConfig): a one-frame seed, a residual of the input.
 RECURRENT = [name for name in list_models() if issubclass(model_entry(name).options or object, RecurrentConfig)]
 # Small sizes of the registered sections (an unlisted one keeps its defaults); siMLPe: 4-frame window, roll-outs of 2.
@@ -43,6 +45,18 @@ TINY = {
     "simlpe": {"frames": 4, "blocks": 2, "out": 2},
     "ltd": {"input_frames": 2, "output_frames": 3, "dct_n": 4, "hidden": 6, "stages": 1},
     "hisrep": {"input_frames": 4, "out": 2, "kernel": 2, "dct_n": 3, "d_model": 6, "stages": 1},
+    "dlow": {"nz": 4, "rnn": 6, "mlp": 8, "mlp_out": 5, "samples": 3, "map_mlp": 8, "map_mlp_out": 6},
+    # HumanMAC: 3 DCT coefficients of the 7-frame windows below, a 4-step sampler; x0 so the SPL head fits
+    "humanmac": {
+        "coefficients": 3,
+        "blocks": 2,
+        "width": 8,
+        "ffn": 12,
+        "heads": 2,
+        "steps": 20,
+        "ddim_steps": 4,
+        "target": "x0",
+    },
     "dense": {"hidden": 10},
     "spl": {"hidden": 4},
 }
@@ -100,14 +114,18 @@ def test_gradient_reaches_every_parameter(name, head):
     if not model.is_trainable:
         assert not list(model.parameters())
         return
+    with torch.no_grad():  # a zero-initialised layer (HumanMAC's outputs) passes no gradient before a first step
+        for p in model.parameters():
+            p.add_(0.01 * torch.randn_like(p))
     seed, target = inputs(model)
     out = model(seed, target)
     ((out.pred - out.target).square().mean() + out.extra_loss).backward()
-    missing = [n for n, p in model.named_parameters() if p.grad is None or not p.grad.abs().sum() > 0]
+    trained = [(n, p) for n, p in model.named_parameters() if p.requires_grad]  # frozen ones are not trained
+    missing = [n for n, p in trained if p.grad is None or not p.grad.abs().sum() > 0]
     assert not missing, f"{name}/{head}: no gradient for {missing}"
 
 
-@pytest.mark.parametrize(("name", "head"), CASES)
+@pytest.mark.parametrize(("name", "head"), DETERMINISTIC)
 def test_predict_equals_forward_fed_its_own_outputs(name, head):
     model = build(name, head).eval()
     seed, _ = inputs(model)
@@ -117,6 +135,26 @@ def test_predict_equals_forward_fed_its_own_outputs(name, head):
     # RNN: frame Ts − 1 onwards of the all-frames output predicts the target frames.
     torch.testing.assert_close(out.pred[:, -4:], pred)
     torch.testing.assert_close(out.target[:, -4:], pred)
+
+
+@pytest.mark.parametrize(("name", "head"), CASES)
+def test_sample_follows_the_stochastic_contract(name, head):
+    """``sample``: K futures (B, K, T, N) drawn from the generator alone for a stochastic model; a deterministic
+    one returns its one prediction (K = 1). Either way the same generator state gives the same futures."""
+    model = build(name, head).eval()
+    seed, _ = inputs(model)
+
+    def draw(state: int) -> torch.Tensor:
+        return model.sample(seed, 3, 4, generator=torch.Generator().manual_seed(state))
+
+    first = draw(0)
+    torch.testing.assert_close(draw(0), first, rtol=0, atol=0)
+    if model.stochastic:
+        assert first.shape == (2, 4, 3, model.feature_size) and not torch.allclose(draw(1), first)
+    else:
+        assert first.shape == (2, 1, 3, model.feature_size)
+        with torch.no_grad():
+            torch.testing.assert_close(first, model.predict(seed, 3).unsqueeze(1))
 
 
 @pytest.mark.parametrize("name", RECURRENT)

@@ -27,5 +27,9 @@ __all__, __getattr__, __dir__ = lazy_exports(
             "complete_positions",
             "mpjpe",
         ),
+        "posecast.metrics.realism": (
+            "bone_length_spread",
+            "bone_lengths",
+        ),
     },
 )

@@ -1,9 +1,10 @@
 """Motion models: one interface (``MotionModel``), a registry of backbones, a registry of output heads.
 
 The first read of a registry (``list_models``, ``build_model``, ...) imports the built-in backbones
-(``zero_velocity``, ``constant_velocity``, ``rnn``, ``seq2seq``, ``quaternet``, ``simlpe``, ``ltd``, ``hisrep``) and
-heads (``dense``, ``linear``, ``spl``), whose files ``models.manifest`` finds; each keeps its options dataclass beside
-it, composed under ``model.<name>`` by :func:`model_config_class`. Names load on first use (``posecast.lazy``).
+(``zero_velocity``, ``constant_velocity``, ``rnn``, ``seq2seq``, ``quaternet``, ``simlpe``, ``ltd``, ``hisrep``, and
+the generative ``dlow`` and ``humanmac``) and heads (``dense``, ``linear``, ``spl``), whose files ``models.manifest``
+finds; each keeps its options dataclass beside it, composed under ``model.<name>`` by :func:`model_config_class`.
+Names load on first use (``posecast.lazy``).
 """
 
 from posecast.lazy import lazy_exports
@@ -25,6 +26,10 @@ __all__, __getattr__, __dir__ = lazy_exports(
             "model_config_class",
         ),
         "posecast.models.constant_velocity": ("ConstantVelocity",),
+        "posecast.models.dlow": (
+            "DLow",
+            "DLowConfig",
+        ),
         "posecast.models.gcn": ("GCN",),
         "posecast.models.heads": (
             "DenseHead",
@@ -40,6 +45,10 @@ __all__, __getattr__, __dir__ = lazy_exports(
         "posecast.models.hisrep": (
             "HisRep",
             "HisRepConfig",
+        ),
+        "posecast.models.humanmac": (
+            "HumanMAC",
+            "HumanMACConfig",
         ),
         "posecast.models.ltd": (
             "LTD",

@@ -1,6 +1,8 @@
 """The one interface every motion model follows, and the recurrent unrolling the backbones share.
 
 All tensors are flat normalized features ``(B, T, N)``, ``N = K·M`` (K major joints, M values a joint).
+Stochastic models (``stochastic = True``) draw ``K`` futures a seed with :meth:`MotionModel.sample`,
+``(B, K, T, N)``; a deterministic model answers ``sample`` with its one prediction (K = 1).
 """
 
 from __future__ import annotations
@@ -8,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import torch
 from torch import nn
@@ -29,6 +31,7 @@ __all__ = [
     "make_cell",
     "parameter_count",
     "check_finite_weights",
+    "standard_normal",
 ]
 
 
@@ -50,6 +53,8 @@ class MotionModel(nn.Module):
 
     default_loss: str = "mse"
     model_name: str = ""  # set by ``register_model``
+    #: True: ``sample`` draws different futures for different generator states (a generative model)
+    stochastic: ClassVar[bool] = False
 
     def __init__(self, *, skeleton: Skeleton, rep: str, head: HeadSpec | None = None):
         super().__init__()
@@ -75,6 +80,18 @@ class MotionModel(nn.Module):
     def predict(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
         """Autoregressive test pass: seed ``(B, Ts, N)`` → ``(B, num_frames, N)``, own output fed back."""
         raise NotImplementedError
+
+    def sample(
+        self, seed: torch.Tensor, num_frames: int, num_samples: int, *, generator: torch.Generator | None = None
+    ) -> torch.Tensor:
+        """``num_samples`` futures of each seed: ``(B, Ts, N)`` → ``(B, K, num_frames, N)``.
+
+        A stochastic model draws all K in one batched pass (B·K rows), its noise only from ``generator``
+        (the same generator state gives the same futures; None: torch's default generator). This default,
+        for deterministic models, returns the one prediction of :meth:`predict`: K = 1 whatever
+        ``num_samples`` asks (a metric over samples then sees one future, APD 0).
+        """
+        return self.predict(seed, num_frames).unsqueeze(1)  # (B, 1, T, N)
 
     def on_epoch_end(self) -> None:
         """Called by the trainer after every epoch (QuaterNet decays its teacher-forcing ratio)."""
@@ -158,6 +175,19 @@ def make_cell(cell: Cell | str, input_size: int, hidden: int, *, num_layers: int
     """A batch-first ``nn.LSTM`` or ``nn.GRU``."""
     kind = {Cell.lstm: nn.LSTM, Cell.gru: nn.GRU}[Cell(cell)]
     return kind(input_size, hidden, num_layers=num_layers, batch_first=True)
+
+
+def standard_normal(
+    shape: Sequence[int], *, like: torch.Tensor, generator: torch.Generator | None = None
+) -> torch.Tensor:
+    """N(0, 1) noise of ``shape`` with the dtype and device of ``like``, drawn from ``generator``.
+
+    The numbers are drawn on the generator's device (a CPU generator may drive a GPU model: the noise is
+    then drawn on the CPU and moved), so a generator state names the same noise on any device.
+    """
+    device = generator.device if generator is not None else like.device
+    noise = torch.randn(tuple(shape), generator=generator, device=device, dtype=like.dtype)
+    return noise.to(like.device)
 
 
 def check_finite_weights(model: nn.Module, *, source: str) -> None:
