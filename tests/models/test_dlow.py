@@ -151,6 +151,21 @@ def test_the_decoder_feeds_back_its_own_frames(humaneva_skeleton, smooth_windows
     assert five.shape == (2, 5, 42)
 
 
+def test_the_decoder_is_the_gru_cell_on_hidden_latent_and_previous_frame(humaneva_skeleton, smooth_windows):
+    """The decoder's written-out cell (the fixed part of its input projected once) against ``nn.GRUCell``
+    called on [h_x, z, previous frame] at every step, the authors' loop."""
+    model = build(humaneva_skeleton).double().eval()
+    seed = smooth_windows(3, 5, 42).double()
+    vae = model.vae
+    h_x, z = vae.encode_x(seed), torch.randn(3, SMALL["nz"], dtype=torch.float64)
+    state, frame, frames = vae.drnn_mlp(h_x), seed[:, -1], []
+    for _ in range(4):
+        state = vae.d_rnn(torch.cat([h_x, z, frame], dim=1), state)
+        frame = vae.head(vae.d_mlp(state))
+        frames.append(frame)
+    torch.testing.assert_close(vae.decode(h_x, seed[:, -1], z, 4), torch.stack(frames, 1))
+
+
 # --- sampling ------------------------------------------------------------------------------------
 
 

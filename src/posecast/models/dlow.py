@@ -52,6 +52,7 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from posecast.errors import InputError
@@ -129,15 +130,32 @@ class CVAE(nn.Module):
         return self.e_mu(h), self.e_logvar(h)
 
     def decode(self, h_x: torch.Tensor, last: torch.Tensor, z: torch.Tensor, num_frames: int) -> torch.Tensor:
-        """h_x ``(R, H)``, the last observed frame ``(R, D)``, latents ``(R, nz)`` → ``(R, num_frames, D)``."""
+        """h_x ``(R, H)``, the last observed frame ``(R, D)``, latents ``(R, nz)`` → ``(R, num_frames, D)``.
+
+        The GRU cell's input is [h_x, z, previous frame]; the first two are the same at every step, so their
+        part of the input projection is computed once and each step multiplies only the frame's D columns
+        (the cell's arithmetic written out; the same numbers as ``nn.GRUCell``, a third fewer operations).
+        """
+        cell, fixed = self.d_rnn, h_x.shape[1] + z.shape[1]
         state = self.drnn_mlp(h_x)  # (R, H)
-        context = torch.cat([h_x, z], dim=1)  # (R, H + nz): the same at every step
+        gates_in = F.linear(torch.cat([h_x, z], dim=1), cell.weight_ih[:, :fixed], cell.bias_ih)  # (R, 3H)
+        frame_weight = cell.weight_ih[:, fixed:]  # (3H, D)
         frames, frame = [], last
         for _ in range(num_frames):  # autoregressive: each step reads the frame before
-            state = self.d_rnn(torch.cat([context, frame], dim=1), state)
+            state = _gru_step(gates_in + frame @ frame_weight.T, state, cell)
             frame = self.head(self.d_mlp(state))  # (R, D): the frame itself
             frames.append(frame)
         return torch.stack(frames, dim=1)
+
+
+def _gru_step(gates_in: torch.Tensor, state: torch.Tensor, cell: nn.GRUCell) -> torch.Tensor:
+    """``nn.GRUCell`` given its input projection ``gates_in`` ``(R, 3H)`` (bias included): r, z, n gates."""
+    gates_h = F.linear(state, cell.weight_hh, cell.bias_hh)  # (R, 3H)
+    r_in, z_in, n_in = gates_in.chunk(3, dim=1)
+    r_h, z_h, n_h = gates_h.chunk(3, dim=1)
+    reset, update = torch.sigmoid(r_in + r_h), torch.sigmoid(z_in + z_h)
+    candidate = torch.tanh(n_in + reset * n_h)
+    return candidate + update * (state - candidate)  # (1 − u)·n + u·h
 
 
 class LatentMapping(nn.Module):
