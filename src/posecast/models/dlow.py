@@ -38,11 +38,11 @@ decoder emits absolute joint positions frame by frame, and a diverse latent move
 plain ``d_out`` lets a sample place a wrist independently of its elbow, so bones stretch between samples and
 frames. Reading the parent's position lets each joint be placed relative to it — the kinematic prior the
 SPL brings — without changing anything else (encoders, latent, losses). Any registered head fits in place of
-``d_out`` (``linear`` is the authors').
+``d_out``; ``linear`` is the authors' (name it: a model config's default head is ``spl``).
 
 Predictions without noise (``predict``): stage ``vae`` decodes z = 0 (the prior's mean); stage ``dlow`` the
 first latent at ε = 0 (z = b_1). The authors train in float64; posecast in the input's dtype (float32 changes
-nothing the protocol prints).
+nothing the protocol prints, docs/models/dlow.md).
 """
 
 from __future__ import annotations

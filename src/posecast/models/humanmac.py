@@ -273,6 +273,7 @@ class HumanMAC(MotionModel):
         flips[b] = torch.where(coins[2], -1.0, 1.0)
         transform = torch.where(coins[0], rotation, m) * flips[:, None]  # negate after rotating
         joints = window.unflatten(-1, (-1, 3))  # (B, T, V, 3)
+        # v ← flips ⊙ (R v); the authors multiply row vectors by R(θ), a rotation by −θ: the same distribution
         return (joints @ transform.T).flatten(-2)
 
     # --- sampling ---------------------------------------------------------------------------------
@@ -351,6 +352,6 @@ def _zero_output_layer(head: nn.Module) -> None:
         if isinstance(head, SPLHead):
             head.output_weight.zero_()
             head.output_bias.zero_()
-        else:  # LinearHead / DenseHead: the last Linear is ``out``
+        elif isinstance(getattr(head, "out", None), nn.Linear):  # LinearHead / DenseHead: the last Linear
             head.out.weight.zero_()
-            head.out.bias.zero_()
+            head.out.bias.zero_()  # another registered head keeps its own initialisation
