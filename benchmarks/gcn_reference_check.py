@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from posecast.models import build_model, model_config
-from posecast.models.simlpe import dct_matrix
+from posecast.models.dct import dct_matrix
 
 torch.Tensor.cuda = lambda self, *a, **k: self  # the authors move every tensor to the GPU by hand
 torch.manual_seed(0)

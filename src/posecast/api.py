@@ -32,7 +32,6 @@ __all__ = [
     "train",
     "evaluate",
     "import_model",
-    "IMPORTS",
     *_REEXPORTED,
 ]
 
@@ -137,25 +136,21 @@ def evaluate(checkpoint: str | Path, *, protocol: str, data, target_frames: int 
     return evaluate_forecaster(forecaster, data, protocol, target_frames=target_frames)
 
 
-#: ``posecast import KIND``: the released weights each kind reads, and the preset its run gets.
-IMPORTS = {"simlpe": "h36m3d/simlpe", "ltd": "h36m3d/ltd", "hisrep": "h36m3d/hisrep"}
-
-#: what each kind's file is called in messages, and the prefix posecast's module adds to the authors' keys
-_WHAT = {"simlpe": ("siMLPe state dict", None), "ltd": ("LTD", "gcn."), "hisrep": ("HisRepItself", "")}
-
-
-def _load_authors_file(path: Path, what: str) -> dict:
-    """The authors' file with ``weights_only``; their ``err`` may be a numpy scalar, which is data, not code."""
-    import numpy as np
+def _read_released(path: Path, importer) -> dict:
+    """The released file with ``weights_only``; an importer's ``numpy_scalars`` (the authors' ``err``) are data,
+    not code."""
+    import numpy as np  # here, as in every function of this module: `posecast score` loads no model code
     import torch
 
     from posecast.fileio import load_torch_file
 
+    if not importer.numpy_scalars:
+        return load_torch_file(path, what=importer.what)
     scalar = np._core.multiarray.scalar
     dtypes = [type(np.dtype(t)) for t in (np.float64, np.float32, np.int64)]
     # pickles of numpy < 2 name the scalar numpy.core.multiarray.scalar
     with torch.serialization.safe_globals([scalar, (scalar, "numpy.core.multiarray.scalar"), np.dtype, *dtypes]):
-        return load_torch_file(path, what=f"{what} checkpoint")
+        return load_torch_file(path, what=f"{importer.what} checkpoint")
 
 
 def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
@@ -165,12 +160,15 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     ``motion_transformer.transformer.N`` or ``motion_mlp.mlps.N``). ``ltd``, ``hisrep``: the authors'
     ``ckpt_best.pth.tar`` (``{"epoch", "lr", "err", "state_dict", "optimizer"}``, or the bare ``state_dict``;
     ``module.`` keys of DataParallel too), checked key by key and shape by shape. Files are read with
-    ``weights_only``: nothing in them runs. ``out`` gets ``config.yaml`` (the resolved preset
-    ``IMPORTS[kind]``) and ``checkpoints/best.pt``, which ``Forecaster.load``, ``posecast evaluate``,
-    ``render``, ``view`` and ``report`` read like a trained run's. Returns the checkpoint.
+    ``weights_only``: nothing in them runs. ``out`` gets ``config.yaml`` (the resolved preset of the model's
+    ``Importer``, ``posecast.models.manifest.known_importers()``) and ``checkpoints/best.pt``, which
+    ``Forecaster.load``, ``posecast evaluate``, ``render``, ``view`` and ``report`` read like a trained run's.
+    Returns the checkpoint.
     """
-    if kind not in IMPORTS:
-        raise unknown_name("import", kind, IMPORTS)
+    from posecast.models.manifest import known_importers  # torch-free: an unknown kind fails before torch loads
+
+    if kind not in known_importers():
+        raise unknown_name("import", kind, known_importers())
     checkpoint, out = Path(checkpoint), Path(out)
     run = RunFolder(out)
     for folder in (run.checkpoints, run.path):
@@ -203,31 +201,24 @@ def _check_import_target(run: RunFolder) -> None:
 
 def _released_forecaster(kind: str, checkpoint: Path):
     """The released weights of ``kind`` as a :class:`Forecaster` (every tensor checked finite), and its config."""
-    import hashlib
+    import hashlib  # here, as in every function of this module: `posecast score` loads no model code
 
     import torch
 
     from posecast.config import load_config
     from posecast.data.datasets import get_dataset
     from posecast.data.normalization import Normalizer
-    from posecast.fileio import load_torch_file
     from posecast.forecaster import Forecaster
-    from posecast.models import build_model, check_finite_weights
-    from posecast.models.gcn import load_authors_checkpoint
-    from posecast.models.simlpe import load_released
+    from posecast.models import build_model, check_finite_weights, model_entry
 
-    what, prefix = _WHAT[kind]
-    state = load_torch_file(checkpoint, what=what) if kind == "simlpe" else _load_authors_file(checkpoint, what)
-    cfg = load_config(IMPORTS[kind])
+    importer = model_entry(kind).importer
+    state = _read_released(checkpoint, importer)
+    cfg = load_config(importer.preset)
     dataset = get_dataset(cfg.data.dataset)  # the preset's dataset: its skeleton and protocol rate
     skeleton = dataset.skeleton
     with torch.random.fork_rng():  # the weights are overwritten: building must not move the caller's RNG
         model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation)
-    info = {}
-    if kind == "simlpe":
-        load_released(model, state, source=str(checkpoint))
-    else:
-        info = load_authors_checkpoint(model, state, source=str(checkpoint), what=what, prefix=prefix)
+    info = importer.load(model, state, source=str(checkpoint), what=importer.what) or {}
     check_finite_weights(model, source=str(checkpoint))
     model.eval()
     normalizer = Normalizer.identity(model.feature_size)  # the models read raw metres
@@ -248,7 +239,7 @@ def _released_forecaster(kind: str, checkpoint: Path):
 
 def _write_imported_run(run: RunFolder, forecaster: Forecaster, cfg) -> Path:
     """``best.pt``, then ``config.yaml``; a failure (a full disk) removes both, so no half run stays."""
-    from posecast.fileio import atomic_write_text
+    from posecast.fileio import atomic_write_text  # here, as in every function of this module
 
     try:
         best = forecaster.save(run.best, extra={"config": cfg.to_dict(), "step": 0, "score": float("nan")})

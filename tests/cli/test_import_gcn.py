@@ -14,7 +14,7 @@ from posecast.cli import main
 from posecast.config import load_config
 from posecast.errors import InputError
 from posecast.forecaster import Forecaster
-from posecast.models import build_model
+from posecast.models import build_model, model_entry
 
 KINDS = {"ltd": ("h36m3d/ltd", "gcn.", "h36m-3d-8", 10), "hisrep": ("h36m3d/hisrep", "", "h36m-3d-256", 50)}
 
@@ -53,7 +53,8 @@ def test_import_gives_the_source_modules_predictions(kind, data_parallel, tmp_pa
     src = _authors_checkpoint(kind, tmp_path / "ckpt_best.pth.tar", data_parallel=data_parallel, model=model)
     best = import_model(kind, src, out=tmp_path / "run")
     forecaster = Forecaster.load(best)
-    assert forecaster.model.model_name == kind and forecaster.meta["preset"] == f"{kind}-released"
+    assert type(forecaster.model) is model_entry(kind).cls and forecaster.model_config.backbone == kind
+    assert forecaster.meta["preset"] == f"{kind}-released"
     assert forecaster.meta["imported_from"]["epoch"] == 37 and forecaster.meta["imported_from"]["err"] == 57.25
     seed = torch.cumsum(torch.randn(3, KINDS[kind][3], 66) * 0.01, dim=1)
     with torch.no_grad():

@@ -1,4 +1,5 @@
-"""models.manifest: the built-in models read from their ``@register_model`` lines without torch equal the registry."""
+"""models.manifest: the built-in models read from the catalog and their ``@register_model`` lines without torch
+equal the registry, and the catalog leaves no registering file out."""
 
 from __future__ import annotations
 
@@ -9,7 +10,15 @@ import pytest
 
 from posecast.models import list_heads, model_entry
 from posecast.models.heads import head_entry
-from posecast.models.manifest import _registrations, builtin_models, head_modules, known_baselines, model_modules
+from posecast.models.manifest import (
+    _HERE,
+    _registrations,
+    builtin_models,
+    head_modules,
+    known_baselines,
+    known_importers,
+    model_modules,
+)
 
 BUILT_IN = sorted(builtin_models())
 
@@ -30,6 +39,24 @@ def test_the_static_view_of_a_model_equals_its_registration(name):
         entry.baseline_name,
     )
     assert info.representations == entry.representations  # every built-in states them literally (or not at all)
+    assert info.import_preset == (entry.importer and entry.importer.preset)
+
+
+def test_the_importers_are_known_without_torch_and_equal_the_entries():
+    from posecast.models import list_models
+
+    assert known_importers() == {n: model_entry(n).importer.preset for n in list_models() if model_entry(n).importer}
+    assert set(known_importers()) >= {"simlpe", "ltd", "hisrep"}
+
+
+def test_the_catalog_imports_every_file_that_registers_a_model_or_a_head():
+    def module(path):
+        return "posecast." + ".".join(path.relative_to(_HERE.parent).with_suffix("").parts)
+
+    files = {module(path): path for path in sorted(_HERE.rglob("*.py"))}
+    for decorator, listed in (("register_model", model_modules()), ("register_head", head_modules())):
+        registering = {m for m, _ in _registrations(files, decorator)}
+        assert registering == set(listed), decorator
 
 
 def test_the_head_modules_are_those_that_register_the_heads():
@@ -56,7 +83,7 @@ def test_a_decorator_is_read_from_its_literal_arguments(tmp_path):
         "@other('ignored')\nclass D: ...\n"
     )
     (tmp_path / "none.py").write_text("class E: ...\n")
-    calls = _registrations(tmp_path, "pkg", "register_model")
+    calls = _registrations({f"pkg.{p.stem}": p for p in sorted(tmp_path.glob("*.py"))}, "register_model")
     assert [(module, call.args[0].value) for module, call in calls] == [
         ("pkg.toys", "plain"),
         ("pkg.toys", "still"),

@@ -24,27 +24,22 @@ from posecast.models import (
 )
 from posecast.models.base import RecurrentConfig
 from posecast.models.config import from_flat
-from posecast.models.heads import DenseConfig, LinearHead, list_heads, register_head, unregister_head
-from posecast.models.heads.registry import out_size
+from posecast.models.heads import DenseConfig, LinearHead, head_entry, list_heads, register_head, unregister_head
+from posecast.models.heads.registry import SECTION_RESERVED, out_size
+from posecast.models.options import Options, positive
 from posecast.models.quaternet import QuaterNetConfig
-from posecast.models.registry import baseline_model, list_baselines
+from posecast.models.registry import baseline_model, list_baselines, options_section, unregister_model
 from posecast.models.rnn import RNNConfig
 from posecast.models.seq2seq import Seq2seqConfig
 from posecast.skeleton import REPRESENTATIONS, SKELETON_NAMES, get_skeleton
 
-CASES = [(name, head) for name in list_models() for head in list_heads()]
+CASES = [(name, head) for name in list_models() for head in list_heads() if model_entry(name).supports_head(head)]
 # The recurrent backbones (options extending RecurrentConfig): a one-frame seed, a residual of the input.
 RECURRENT = [name for name in list_models() if issubclass(model_entry(name).options or object, RecurrentConfig)]
-# Small sizes of the registered sections (an unlisted one keeps its defaults); siMLPe: 4-frame window, roll-outs of 2.
+# Small sizes of the registered sections, each entry's own (``tiny=`` of its registration; none: its defaults).
 TINY = {
-    "rnn": {"hidden": 8, "embed": 6, "input_dropout": 0.1},
-    "seq2seq": {"hidden": 8, "input_dropout": 0.1},
-    "quaternet": {"hidden": 8, "num_layers": 2},
-    "simlpe": {"frames": 4, "blocks": 2, "out": 2},
-    "ltd": {"input_frames": 2, "output_frames": 3, "dct_n": 4, "hidden": 6, "stages": 1},
-    "hisrep": {"input_frames": 4, "out": 2, "kernel": 2, "dct_n": 3, "d_model": 6, "stages": 1},
-    "dense": {"hidden": 10},
-    "spl": {"hidden": 4},
+    **{name: dict(model_entry(name).tiny) for name in list_models() if model_entry(name).tiny},
+    **{name: dict(head_entry(name).tiny) for name in list_heads() if head_entry(name).tiny},
 }
 
 
@@ -400,3 +395,57 @@ def test_positions_models_predict_the_position_joints(name, head, skeleton):
     out = model(seed, target)
     assert out.pred.shape == out.target.shape and torch.isfinite(out.pred).all()
     assert model.predict(seed, 5).shape == (2, 5, model.feature_size)
+
+
+def test_registration_leaves_the_model_and_its_options_as_written():
+    """The registered name lives on the entry: neither the class nor its options class gains an attribute."""
+
+    @dataclasses.dataclass(frozen=True)
+    class PlainConfig(Options):
+        hidden: int = positive(3)
+
+    class Plain(MotionModel):
+        pass
+
+    before = (dict(vars(Plain)), dict(vars(PlainConfig)))
+    register_model("plain", options=PlainConfig)(Plain)
+    try:
+        assert (dict(vars(Plain)), dict(vars(PlainConfig))) == before
+        assert model_entry("plain").cls is Plain and options_section(PlainConfig) == "model.plain"
+        with pytest.raises(InputError, match=r"model.plain.hidden must be positive"):  # the entry names the key
+            PlainConfig(hidden=0)
+    finally:
+        unregister_model("plain")
+    assert options_section(PlainConfig) is None
+
+
+@pytest.mark.parametrize("name", list_models())
+def test_a_model_is_built_with_the_heads_its_entry_lists_and_refuses_others(name):
+    entry = model_entry(name)
+    refused = [head for head in list_heads() if not entry.supports_head(head)]
+    for head in refused:
+        with pytest.raises(InputError, match=rf"model '{name}' takes the heads \[.*\], not head='{head}'"):
+            build(name, head)
+
+    @register_head("elsewhere")
+    def elsewhere(options, *, context_size, skeleton, rep):
+        return LinearHead(context_size, out_size(skeleton, rep))
+
+    try:  # a head registered after the model: a model that lists its heads refuses it
+        if entry.heads is not None:
+            with pytest.raises(InputError, match="not head='elsewhere'"):
+                build(name, "elsewhere")
+        else:
+            assert isinstance(build(name, "elsewhere"), MotionModel)
+    finally:
+        unregister_head("elsewhere")
+
+
+def test_a_section_name_is_an_identifier_and_not_one_of_the_config_s_own():
+    public = {name for name in dir(ModelConfig) if not name.startswith("_")}
+    assert public <= SECTION_RESERVED  # a model or head of such a name would hide ModelConfig's attribute
+    for bad in ("head", "options", "to_dict", "two words", "_private"):
+        with pytest.raises(ValueError, match="cannot name the config section"):
+            register_model(bad)(MotionModel)
+    with pytest.raises(ValueError, match="a head's"):
+        register_model("spl")(MotionModel)

@@ -13,7 +13,8 @@ import torch
 from posecast.config import load_config
 from posecast.errors import InputError
 from posecast.models import SiMLPe, SiMLPeConfig, build_model, model_config, parameter_count
-from posecast.models.simlpe import dct_matrix, load_released, released_state_dict
+from posecast.models.dct import dct_matrix
+from posecast.models.simlpe import load_released, released_state_dict
 
 
 def simlpe(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.api import IMPORTS
+from posecast.models.manifest import known_importers
 
 __all__ = ["register", "run"]
 
@@ -18,14 +18,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "module. keys too) a run of h36m3d/ltd or h36m3d/hisrep. Each run (config.yaml, checkpoints/best.pt) is "
         "read by evaluate, render, view and report. Files load with weights_only: nothing in them runs.",
     )
-    p.add_argument("kind", choices=tuple(IMPORTS), help="whose weights")
+    p.add_argument("kind", choices=tuple(known_importers()), help="whose weights")
     p.add_argument("checkpoint", metavar="CKPT", help="the released weights file")
     p.add_argument("--out", required=True, metavar="RUN", help="the run folder to write")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.api import import_model
+    from posecast.api import import_model  # here: --help loads no torch
 
     path = import_model(args.kind, args.checkpoint, out=args.out)
     print(f"wrote {path}")

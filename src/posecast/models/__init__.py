@@ -2,7 +2,7 @@
 
 The first read of a registry (``list_models``, ``build_model``, ...) imports the built-in backbones
 (``zero_velocity``, ``constant_velocity``, ``rnn``, ``seq2seq``, ``quaternet``, ``simlpe``, ``ltd``, ``hisrep``) and
-heads (``dense``, ``linear``, ``spl``), whose files ``models.manifest`` finds; each keeps its options dataclass beside
+heads (``dense``, ``linear``, ``spl``) that ``models.catalog`` lists; each keeps its options dataclass beside
 it, composed under ``model.<name>`` by :func:`model_config_class`. Names load on first use (``posecast.lazy``).
 """
 
@@ -49,9 +49,11 @@ __all__, __getattr__, __dir__ = lazy_exports(
             "QuaterNet",
             "QuaterNetConfig",
         ),
+        "posecast.models.factory": ("build_model",),
         "posecast.models.registry": (
+            "Importer",
+            "ModelEntry",
             "baseline_model",
-            "build_model",
             "list_baselines",
             "list_models",
             "model_entry",

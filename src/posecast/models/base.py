@@ -49,7 +49,6 @@ class MotionModel(nn.Module):
     """
 
     default_loss: str = "mse"
-    model_name: str = ""  # set by ``register_model``
 
     def __init__(self, *, skeleton: Skeleton, rep: str, head: HeadSpec | None = None):
         super().__init__()

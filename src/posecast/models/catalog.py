@@ -1,45 +1,19 @@
-"""The model and head registries: a :class:`~posecast.registry.Registry` whose names also name config sections,
-filled with its built-in entries on first read."""
+"""The built-in models and heads: importing this module imports every file that registers one.
+
+:data:`posecast.models.registry.MODELS` and :data:`posecast.models.heads.registry.HEADS` import it on
+their first read. ``models.manifest`` reads these imports and the files' ``@register_model`` lines with
+``ast`` (no torch) for ``posecast list models`` and the help texts. A new built-in backbone is its file
+plus one import here (``tests/models/test_manifest.py`` checks that no registering file is left out).
+"""
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable, Sequence
-from typing import TypeVar
+from posecast.models import constant_velocity, hisrep, ltd, quaternet, rnn, seq2seq, simlpe, zero_velocity
+from posecast.models.heads import dense, spl
 
-from posecast.registry import Registry
+__all__ = ["MODEL_MODULES", "HEAD_MODULES"]
 
-__all__ = ["Catalog"]
-
-E = TypeVar("E")
-
-
-class Catalog(Registry[E]):
-    """Entries by name, listed sorted; ``kind`` ("model", "head") names them in errors. A name must be an
-    identifier: it also names the config section ``model.<name>``. ``builtins()`` names the modules whose
-    import registers the built-in entries (``models.manifest``); :meth:`loaded` imports them once."""
-
-    def __init__(self, kind: str, *, builtins: Callable[[], Sequence[str]] = tuple):
-        super().__init__(kind)
-        self._builtins, self._loaded = builtins, False
-
-    def loaded(self) -> Catalog[E]:
-        """This catalog with the built-in entries in it (their modules are imported on the first call)."""
-        if not self._loaded:
-            self._loaded = True  # first: a module being imported registers through add(), not here
-            for module in self._builtins():
-                importlib.import_module(module)
-        return self
-
-    def add(self, name: str, entry: E, *, taken: set[str] = frozenset()) -> E:
-        if not name.isidentifier() or name in taken:
-            raise ValueError(f"{self.kind} name {name!r} cannot name the config section model.{name}")
-        return super().add(name, entry)
-
-    def remove(self, name: str) -> None:
-        """Forget ``name`` (tests that register their own entries remove them after)."""
-        del self[name]
-
-    def names(self) -> list[str]:
-        """The registered names, sorted."""
-        return sorted(self)
+#: the files that register the built-in models
+MODEL_MODULES = (constant_velocity, hisrep, ltd, quaternet, rnn, seq2seq, simlpe, zero_velocity)
+#: the files that register the built-in heads
+HEAD_MODULES = (dense, spl)

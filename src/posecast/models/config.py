@@ -60,6 +60,9 @@ def model_config_class() -> type[ModelConfig]:
     sections = [(name, model_entry(name).options) for name in list_models()]
     sections += [(name, head_entry(name).options) for name in list_heads()]
     sections = [(name, options) for name, options in sections if options is not None]
+    shared = sorted(set(list_models()) & set(list_heads()))
+    if shared:  # the registries refuse it where they can; a head registered after a model of its name lands here
+        raise ValueError(f"{', '.join(shared)}: a model's and a head's name; each names a section model.<name>")
     key = (tuple(list_models()), tuple(list_heads()), tuple(sections))
     if key not in _SCHEMAS:
         backbone = choices("Backbone", list_models())

@@ -30,10 +30,20 @@ import torch
 from torch import nn
 
 from posecast.errors import InputError
+from posecast.models.heads.dense import DenseConfig, DenseHead
+from posecast.models.heads.registry import HeadSpec
 from posecast.models.heads.spl import SPLConfig, SPLHead, spl_inputs
 from posecast.skeleton import Skeleton
 
-__all__ = ["GraphConvolution", "GC_Block", "GCN", "JointSPL", "load_authors_checkpoint"]
+__all__ = [
+    "GraphConvolution",
+    "GC_Block",
+    "GCN",
+    "JointSPL",
+    "GRAPH_HEADS",
+    "graph_output_layer",
+    "load_authors_checkpoint",
+]
 
 
 class GraphConvolution(nn.Module):
@@ -134,6 +144,29 @@ class JointSPL(nn.Module):
         batch, nodes, hidden = y.shape
         out = self.head(y.reshape(batch, nodes // 3, 3 * hidden))  # (B, K·3·F): joint k's x, y, z rows
         return out.view(batch, nodes, self.out_feature)
+
+
+def _gc7(hidden: int, out: int, *, skeleton: Skeleton, options) -> None:
+    return None  # the GCN builds the authors' own last layer, gc7
+
+
+def _joint_spl(hidden: int, out: int, *, skeleton: Skeleton, options: SPLConfig | None) -> JointSPL:
+    return JointSPL(hidden, out, skeleton=skeleton, options=options or SPLConfig())
+
+
+def _node_dense(hidden: int, out: int, *, skeleton: Skeleton, options: DenseConfig | None) -> DenseHead:
+    return DenseHead(hidden, out, hidden=(options or DenseConfig()).hidden)  # one MLP shared by every node
+
+
+#: the graph form of each head a graph network can end in, by head name: ``linear`` the authors' ``gc7``
+#: (None: the GCN's own), ``spl`` a ``JointSPL``, ``dense`` one ``Linear-ReLU-Linear`` shared by every node
+#: (no node mixing in the last layer). LTD's and HisRep's entries list these heads (``ModelEntry.heads``).
+GRAPH_HEADS = {"linear": _gc7, "spl": _joint_spl, "dense": _node_dense}
+
+
+def graph_output_layer(head: HeadSpec, hidden: int, out: int, *, skeleton: Skeleton) -> nn.Module | None:
+    """The GCN's last layer in the graph form of ``head`` (:data:`GRAPH_HEADS`; the factory refused any other)."""
+    return GRAPH_HEADS[head.name](hidden, out, skeleton=skeleton, options=head.options)
 
 
 # --- the authors' checkpoints ------------------------------------------------------------------

@@ -28,6 +28,7 @@ target (the authors' 20), in metres: the loss is the authors' / 1000, and so is 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import torch
@@ -35,12 +36,11 @@ from torch import nn
 
 from posecast.errors import InputError
 from posecast.models.base import ModelOutput, MotionModel
-from posecast.models.gcn import GCN
+from posecast.models.dct import dct_matrix
+from posecast.models.gcn import GCN, GRAPH_HEADS, graph_output_layer, load_authors_checkpoint
 from posecast.models.heads import HeadSpec
-from posecast.models.ltd import graph_output_layer
 from posecast.models.options import Options, fraction, positive
-from posecast.models.registry import register_model
-from posecast.models.simlpe import dct_matrix
+from posecast.models.registry import Importer, register_model
 from posecast.skeleton import Skeleton
 
 __all__ = ["HisRep", "HisRepConfig"]
@@ -85,7 +85,19 @@ def _encoder(channels: int, d_model: int, kernel: int) -> nn.Sequential:
     )
 
 
-@register_model("hisrep", options=HisRepConfig, representations=("xyz",))
+@register_model(
+    "hisrep",
+    options=HisRepConfig,
+    representations=("xyz",),
+    heads=tuple(GRAPH_HEADS),
+    tiny={"input_frames": 4, "out": 2, "kernel": 2, "dct_n": 3, "d_model": 6, "stages": 1},
+    importer=Importer(
+        preset="h36m3d/hisrep",
+        what="HisRepItself",
+        load=functools.partial(load_authors_checkpoint, prefix=""),
+        numpy_scalars=True,
+    ),
+)
 class HisRep(MotionModel):
     def __init__(self, options: HisRepConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep, head=head)
@@ -106,7 +118,7 @@ class HisRep(MotionModel):
         n = self.feature_size
         self.convQ = _encoder(n, options.d_model, options.kernel)  # noqa: N815  (the authors' key names)
         self.convK = _encoder(n, options.d_model, options.kernel)  # noqa: N815
-        last = graph_output_layer(head, options.d_model, 2 * options.dct_n, skeleton=skeleton, name="hisrep")
+        last = graph_output_layer(head, options.d_model, 2 * options.dct_n, skeleton=skeleton)
         self.gcn = GCN(
             2 * options.dct_n,
             options.d_model,

@@ -9,7 +9,7 @@ authors' unit (``scale``: posecast's metres × 1000 = mm; BatchNorm and the loss
     X̂ = D[:, :dct_n]ᵀ Ĉ                    (B, L, N): all 35 frames reconstructed
     prediction = X̂[:, I:]                 the last O = 25 frames
 
-D is the orthonormal DCT-II (``simlpe.dct_matrix``; the authors invert it, the same matrix). Training
+D is the orthonormal DCT-II (``models.dct.dct_matrix``; the authors invert it, the same matrix). Training
 (``forward``) returns the I reconstructed seed frames and the predicted ones beside the seed and target
 frames they must match (the authors' 35 for O = 25 target frames: the loss is over all of them), in
 metres: the loss is the authors' / 1000, so the presets clip the gradient norm at the authors' 1 / 1000
@@ -17,26 +17,28 @@ metres: the loss is the authors' / 1000, so the presets clip the gradient norm a
 configuration. More than O frames: roll-outs, each reading the last I frames so far.
 
 ``head: linear`` is the authors' output layer ``gc7``; ``head: spl`` replaces it by the SPL along the
-kinematic tree (``models/gcn.py`` says what that changes and why). ``released_state_dict`` reads the
+kinematic tree, ``head: dense`` by a per-node MLP (``models/gcn.py``'s ``GRAPH_HEADS`` says what that changes
+and why; the entry takes these heads alone). ``released_state_dict`` reads the
 authors' checkpoints (``ckpt_best.pth.tar``).
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import torch
 
 from posecast.errors import InputError
 from posecast.models.base import ModelOutput, MotionModel
-from posecast.models.gcn import GCN, JointSPL
+from posecast.models.dct import dct_matrix
+from posecast.models.gcn import GCN, GRAPH_HEADS, graph_output_layer, load_authors_checkpoint
 from posecast.models.heads import HeadSpec
 from posecast.models.options import Options, fraction, positive
-from posecast.models.registry import register_model
-from posecast.models.simlpe import dct_matrix
+from posecast.models.registry import Importer, register_model
 from posecast.skeleton import Skeleton
 
-__all__ = ["LTD", "LTDConfig", "graph_output_layer"]
+__all__ = ["LTD", "LTDConfig"]
 
 
 @dataclass(frozen=True)
@@ -61,23 +63,19 @@ class LTDConfig(Options):
             )
 
 
-def graph_output_layer(head: HeadSpec, hidden: int, out: int, *, skeleton: Skeleton, name: str):
-    """The GCN's last layer a head names: ``linear`` the authors' ``gc7`` (None), ``spl`` a ``JointSPL``,
-    ``dense`` one ``Linear-ReLU-Linear`` shared by every node (no node mixing in the last layer)."""
-    from posecast.models.heads import DenseHead
-    from posecast.models.heads.dense import DenseConfig
-    from posecast.models.heads.spl import SPLConfig
-
-    if head.name == "linear":
-        return None
-    if head.name == "spl":
-        return JointSPL(hidden, out, skeleton=skeleton, options=head.options or SPLConfig())
-    if head.name == "dense":
-        return DenseHead(hidden, out, hidden=(head.options or DenseConfig()).hidden)
-    raise InputError(f"model {name!r} takes head 'linear' (the authors' gc7), 'spl' or 'dense', not {head.name!r}")
-
-
-@register_model("ltd", options=LTDConfig, representations=("xyz",))
+@register_model(
+    "ltd",
+    options=LTDConfig,
+    representations=("xyz",),
+    heads=tuple(GRAPH_HEADS),
+    tiny={"input_frames": 2, "output_frames": 3, "dct_n": 4, "hidden": 6, "stages": 1},
+    importer=Importer(
+        preset="h36m3d/ltd",
+        what="LTD",
+        load=functools.partial(load_authors_checkpoint, prefix="gcn."),  # posecast's module holds the network as gcn
+        numpy_scalars=True,
+    ),
+)
 class LTD(MotionModel):
     def __init__(self, options: LTDConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep, head=head)
@@ -90,7 +88,7 @@ class LTD(MotionModel):
         self.register_buffer("idct", dct.T.contiguous().float(), persistent=False)  # (L, dct_n)
         pad = list(range(options.input_frames)) + [options.input_frames - 1] * options.output_frames
         self.register_buffer("pad", torch.tensor(pad), persistent=False)
-        last = graph_output_layer(head, options.hidden, options.dct_n, skeleton=skeleton, name="ltd")
+        last = graph_output_layer(head, options.hidden, options.dct_n, skeleton=skeleton)
         self.gcn = GCN(
             options.dct_n,
             options.hidden,

@@ -18,6 +18,7 @@ from enum import Enum, StrEnum
 from typing import ClassVar
 
 from posecast.errors import InputError, check_choice
+from posecast.models.registry import options_section
 
 __all__ = ["Options", "choices", "ranged", "positive", "non_negative", "probability", "fraction", "check_fields"]
 
@@ -25,13 +26,15 @@ __all__ = ["Options", "choices", "ranged", "positive", "non_negative", "probabil
 class Options:
     """Base of the options dataclasses: construction checks every field (``check_fields``).
 
-    ``section`` is the config key errors name: ``register_model`` / ``register_head`` set ``model.<name>``.
+    Errors name the field's config key: ``model.<name>.<field>`` for the options of a registered model or
+    head (the registry knows the section, :func:`~posecast.models.registry.options_section`), else
+    ``<section>.<field>`` of the class's own ``section`` (``data``, ``train``, ``eval``).
     """
 
     section: ClassVar[str] = "options"
 
     def __post_init__(self):
-        check_fields(self, self.section)
+        check_fields(self, options_section(type(self)) or self.section)
 
 
 def choices(name: str, values: Iterable[str]) -> type[StrEnum]:

@@ -42,7 +42,7 @@ class QuaterNetConfig(RecurrentConfig):
     norm_penalty: float = non_negative(0.01)
 
 
-@register_model("quaternet", options=QuaterNetConfig, representations=("quat",))
+@register_model("quaternet", options=QuaterNetConfig, representations=("quat",), tiny={"hidden": 8, "num_layers": 2})
 class QuaterNet(MotionModel):
     default_loss = "euler"
 

@@ -1,59 +1,99 @@
-"""The one place model names live: ``register_model``, ``build_model``, ``list_models``, ``list_baselines``.
+"""The one place model names live: :class:`ModelEntry`, ``register_model``, ``list_models``, ``list_baselines``.
 
 A registration names the model's options dataclass (the config section ``model.<name>``), the
-representations it supports and whether it is a parameter-free baseline (``posecast baseline``). The
-built-in model files (``models.manifest.model_modules``) are imported when the registry is first read.
+representations and heads it supports, whether it is a parameter-free baseline (``posecast baseline``),
+the small options the tests build it with and, for a model whose authors released weights, how
+``posecast import`` reads them. All of it stays on the entry: the registered class and its options class
+are left as they were written (``options_section`` answers which section an options class fills).
+
+This module is a leaf of types (no torch): the built-in model files, which register themselves, are
+imported by :mod:`posecast.models.catalog` on the first read of the registry; ``models.factory`` builds
+a model from a config, ``models.config`` composes the config's schema from the registry.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import TypeVar
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import TYPE_CHECKING, TypeVar
 
-from posecast.errors import InputError, unknown_name
-from posecast.models.base import MotionModel
-from posecast.models.catalog import Catalog
-from posecast.models.heads.registry import HeadSpec, list_heads
-from posecast.models.manifest import model_modules
-from posecast.skeleton import REPRESENTATIONS, Skeleton, get_skeleton
+from posecast.errors import unknown_name
+from posecast.models.heads.registry import HEADS, check_section_name
+from posecast.registry import Registry
+from posecast.skeleton.skeleton import REPRESENTATIONS
+
+if TYPE_CHECKING:
+    from posecast.models.base import MotionModel
 
 __all__ = [
     "ModelEntry",
+    "Importer",
+    "MODELS",
     "register_model",
     "unregister_model",
     "model_entry",
-    "build_model",
     "list_models",
     "list_baselines",
     "baseline_model",
+    "options_section",
 ]
 
-M = TypeVar("M", bound=type[MotionModel])
+M = TypeVar("M", bound="type[MotionModel]")
 
 
-def _reserved() -> set[str]:
-    """Names a section of ``model`` cannot take: its two choices and ModelConfig's own attributes."""
-    from posecast.models.config import ModelConfig
+@dataclass(frozen=True)
+class Importer:
+    """How ``posecast import NAME`` turns another project's released weights into a run of ``preset``.
 
-    return {"backbone", "head", *dir(ModelConfig), *list_heads()}
+    ``what``: what the file is called in messages; ``load(model, state, *, source, what)`` copies the
+    file's state dict onto the built model (an ``InputError`` for a key or shape it does not expect) and
+    returns facts about the file for the run's ``imported_from`` (or None); ``numpy_scalars``: the file
+    pickles numpy scalars beside the weights (the authors' ``err``), data that ``weights_only`` may read.
+    """
+
+    preset: str
+    what: str
+    load: Callable[..., dict | None]
+    numpy_scalars: bool = False
 
 
 @dataclass(frozen=True)
 class ModelEntry:
+    """One registered model.
+
+    ``options``: a frozen dataclass of the model's options, or None (nothing to choose); ``heads``: the
+    head names it can be built with (None: every registered head); ``baseline``: parameter-free,
+    ``posecast baseline`` runs it and training only evaluates it; ``tiny``: option values of a small
+    model, what the tests build every backbone × head with; ``importer``: its released weights (or None).
+    """
+
     name: str
     cls: type[MotionModel]
-    options: type | None  # a frozen dataclass of the model's options, or None (nothing to choose)
+    options: type | None
     representations: tuple[str, ...]
-    baseline: bool  # parameter-free: ``posecast baseline`` runs it, training only evaluates it
+    baseline: bool = False
+    heads: tuple[str, ...] | None = None
+    tiny: Mapping[str, object] = field(default_factory=dict)
+    importer: Importer | None = None
 
     @property
     def baseline_name(self) -> str:
         """The command-line name of a baseline (``zero_velocity`` → ``zero-velocity``)."""
         return self.name.replace("_", "-")
 
+    def supports_head(self, head: str) -> bool:
+        return self.heads is None or head in self.heads
 
-_MODELS: Catalog[ModelEntry] = Catalog("model", builtins=model_modules)
+
+def _check_model_name(name: str) -> None:
+    check_section_name("model", name)
+    if name in HEADS.registered():
+        raise ValueError(f"model name {name!r} is a head's: both name a section model.{name}")
+
+
+#: the registered models; the first read imports the built-in ones (:mod:`posecast.models.catalog`)
+MODELS: Registry[ModelEntry] = Registry("model", builtins=("posecast.models.catalog",), check_name=_check_model_name)
 
 
 def register_model(
@@ -62,22 +102,33 @@ def register_model(
     options: type | None = None,
     representations: tuple[str, ...] = tuple(REPRESENTATIONS),
     baseline: bool = False,
+    heads: tuple[str, ...] | None = None,
+    tiny: Mapping[str, object] | None = None,
+    importer: Importer | None = None,
 ) -> Callable[[M], M]:
     """Class decorator: ``build_model`` builds this class for ``backbone: name``.
 
     The class is constructed as ``cls(options, head=HeadSpec, skeleton=..., rep=...)``, ``options``
     an instance of ``options`` (None without). Building it in a representation outside
-    ``representations`` is an ``InputError``. A second class under the same name is an error.
+    ``representations``, or with a head outside ``heads``, is an ``InputError``. A second class under
+    the same name is an error. The class itself is returned unchanged.
     """
+    unknown = sorted(set(representations) - set(REPRESENTATIONS))
+    if unknown:
+        raise ValueError(f"model {name!r}: unknown representations {unknown}")
 
     def add(cls: M) -> M:
-        unknown = sorted(set(representations) - set(REPRESENTATIONS))
-        if unknown:
-            raise ValueError(f"model {name!r}: unknown representations {unknown}")
-        _MODELS.add(name, ModelEntry(name, cls, options, tuple(representations), baseline), taken=_reserved())
-        if options is not None:
-            options.section = f"model.{name}"
-        cls.model_name = name
+        entry = ModelEntry(
+            name,
+            cls,
+            options,
+            tuple(representations),
+            baseline=baseline,
+            heads=None if heads is None else tuple(heads),
+            tiny=MappingProxyType(dict(tiny or {})),
+            importer=importer,
+        )
+        MODELS.add(name, entry)
         return cls
 
     return add
@@ -85,47 +136,39 @@ def register_model(
 
 def unregister_model(name: str) -> None:
     """Forget ``name`` (tests that register their own models remove them after)."""
-    _MODELS.loaded().remove(name)
+    MODELS.remove(name)
 
 
 def list_models() -> list[str]:
     """The registered model names, sorted."""
-    return _MODELS.loaded().names()
+    return MODELS.names()
 
 
 def model_entry(name: str) -> ModelEntry:
     """The registration of ``name``; an unknown name is an ``InputError`` listing the registered ones."""
-    return _MODELS.loaded()[name]
+    return MODELS[name]
 
 
 def list_baselines() -> list[str]:
     """The command-line names of the registered baselines (``zero-velocity``, ``constant-velocity``), sorted."""
-    return sorted(e.baseline_name for e in _MODELS.loaded().values() if e.baseline)
+    return sorted(e.baseline_name for e in MODELS.values() if e.baseline)
 
 
 def baseline_model(name: str) -> str:
     """The registered model a baseline's command-line name runs."""
-    for entry in _MODELS.loaded().values():
+    for entry in MODELS.values():
         if entry.baseline and entry.baseline_name == name:
             return entry.name
     raise unknown_name("baseline", name, list_baselines())
 
 
-def build_model(cfg, *, skeleton: Skeleton | str, rep: str) -> MotionModel:
-    """The model ``cfg.backbone`` names, for the ``skeleton``'s modelled joints in representation ``rep``.
+def options_section(cls: type) -> str | None:
+    """``model.<name>``, the config section whose options ``cls`` is (a registered model's or head's), else None.
 
-    ``cfg``: a :class:`~posecast.models.config.ModelConfig` (``model_config(...)``), or a mapping
-    of its nested form (e.g. an OmegaConf ``DictConfig``).
+    Asked of the entries registered so far (an options class is constructed after its module registered it).
     """
-    from posecast.models.config import ModelConfig, model_config
-
-    if not isinstance(cfg, ModelConfig):
-        cfg = model_config(cfg)
-    entry = model_entry(cfg.backbone)
-    if rep not in entry.representations:
-        raise InputError(
-            f"model {entry.name!r} supports the representations {list(entry.representations)}, not rep={rep!r}"
-        )
-    if isinstance(skeleton, str):
-        skeleton = get_skeleton(skeleton)
-    return entry.cls(cfg.options, head=HeadSpec(str(cfg.head), cfg.head_options), skeleton=skeleton, rep=rep)
+    for registry in (MODELS, HEADS):
+        for name, entry in registry.registered().items():
+            if entry.options is cls:
+                return f"model.{name}"
+    return None

@@ -33,7 +33,7 @@ class RNNConfig(RecurrentConfig):
     input_dropout: float = fraction(0.1)
 
 
-@register_model("rnn", options=RNNConfig)
+@register_model("rnn", options=RNNConfig, tiny={"hidden": 8, "embed": 6, "input_dropout": 0.1})
 class RNN(MotionModel):
     def __init__(self, options: RNNConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep, head=head)

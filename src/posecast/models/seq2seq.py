@@ -40,7 +40,7 @@ class Seq2seqConfig(RecurrentConfig):
     input_dropout: float = fraction(0.0)
 
 
-@register_model("seq2seq", options=Seq2seqConfig)
+@register_model("seq2seq", options=Seq2seqConfig, tiny={"hidden": 8, "input_dropout": 0.1})
 class Seq2seq(MotionModel):
     def __init__(self, options: Seq2seqConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep, head=head)

@@ -45,7 +45,6 @@ module's keys.
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from enum import StrEnum
@@ -55,12 +54,13 @@ from torch import nn
 
 from posecast.errors import InputError
 from posecast.models.base import ModelOutput, MotionModel
+from posecast.models.dct import dct_matrix
 from posecast.models.heads import HeadSpec, SPLHead, build_head
 from posecast.models.options import Options, non_negative, positive
-from posecast.models.registry import register_model
+from posecast.models.registry import Importer, register_model
 from posecast.skeleton import Skeleton
 
-__all__ = ["SiMLPe", "SiMLPeConfig", "SiMLPeHeadOn", "dct_matrix", "released_state_dict", "load_released"]
+__all__ = ["SiMLPe", "SiMLPeConfig", "SiMLPeHeadOn", "released_state_dict", "load_released"]
 
 
 class SiMLPeHeadOn(StrEnum):
@@ -90,17 +90,6 @@ class SiMLPeConfig(Options):
 _INIT_GAIN = 1e-8  # siMLPe's Xavier gain for the temporal FCs and fc_out: the network starts as the identity
 
 
-def dct_matrix(n: int) -> torch.Tensor:
-    """The orthonormal DCT-II matrix ``(n, n)`` float64: coefficients = ``D @ frames``,
-    frames = ``Dᵀ @ coefficients``.
-    """
-    k = torch.arange(n, dtype=torch.float64)[:, None]
-    i = torch.arange(n, dtype=torch.float64)[None, :]
-    weight = torch.full((n, 1), math.sqrt(2.0 / n), dtype=torch.float64)
-    weight[0] = math.sqrt(1.0 / n)
-    return weight * torch.cos(math.pi * (i + 0.5) * k / n)
-
-
 class Block(nn.Module):
     """``h ← h + LN(FC_t(h))`` on ``(S, B, C)``: the FC mixes the S coefficients, the norm the C channels.
 
@@ -122,7 +111,16 @@ class Block(nn.Module):
         return h + self.norm(y)  # the norm over the C channels of each coefficient row
 
 
-@register_model("simlpe", options=SiMLPeConfig)
+@register_model(
+    "simlpe",
+    options=SiMLPeConfig,
+    tiny={"frames": 4, "blocks": 2, "out": 2},  # a 4-frame window, roll-outs of 2
+    importer=Importer(
+        preset="h36m3d/simlpe",
+        what="siMLPe state dict",
+        load=lambda model, state, *, source, what: load_released(model, state, source=source),
+    ),
+)
 class SiMLPe(MotionModel):
     def __init__(self, options: SiMLPeConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep, head=head)

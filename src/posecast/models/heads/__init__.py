@@ -1,6 +1,6 @@
 """Output layers that map a backbone's context ``(..., C)`` to a flat pose ``(..., K·M)``, and their registry.
 
-The registry's first read imports ``dense``, ``linear`` and ``spl`` (``models.manifest.head_modules``).
+The registry's first read imports ``dense`` (with ``linear``) and ``spl`` (``models.catalog``).
 """
 
 from posecast.lazy import lazy_exports

@@ -49,7 +49,7 @@ class LinearHead(nn.Module):
         return self.out(context)
 
 
-@register_head("dense", options=DenseConfig)
+@register_head("dense", options=DenseConfig, tiny={"hidden": 10})
 def _dense(options: DenseConfig, *, context_size: int, skeleton: Skeleton, rep: str) -> DenseHead:
     return DenseHead(context_size, out_size(skeleton, rep), hidden=options.hidden)
 

@@ -288,7 +288,7 @@ def _depths(inputs: tuple[tuple[int, ...], ...]) -> list[int]:
     return depth  # type: ignore[return-value]
 
 
-@register_head("spl", options=SPLConfig, loss="joint_wise")  # the SPL paper trains with one loss term a joint
+@register_head("spl", options=SPLConfig, loss="joint_wise", tiny={"hidden": 4})  # SPL: one loss term a joint
 def _spl(options: SPLConfig, *, context_size: int, skeleton: Skeleton, rep: str) -> SPLHead:
     inputs = spl_inputs(
         skeleton.modelled_parents(rep), variant=options.variant, tree=options.tree, seed=options.tree_seed
