@@ -270,3 +270,34 @@ def test_an_npz_array_of_another_width_is_refused_by_its_reader(name, tmp_path, 
     path = files.npz(tmp_path / "S1" / "walking_1.npz", **{layout.key: files.smooth(rng, 8, layout.columns + 1)})
     with pytest.raises(InputError, match=rf"walking_1.npz: expected .*values a frame.*got {layout.columns + 1}"):
         read_motion_file(path)
+
+
+# ------------------------------------------------------------------------ the catalog and the raw files
+
+
+def test_the_catalog_imports_every_module_that_registers_a_built_in_dataset():
+    """datasets.py imports no format (no cycle); the catalog above the formats is what the registry loads."""
+    from posecast.data import catalog
+
+    package = Path(catalog.__file__).parent
+    registering = {
+        path.relative_to(package).with_suffix("").as_posix().replace("/", ".")
+        for path in package.rglob("*.py")
+        if "register_dataset(" in path.read_text() and path.name != "datasets.py"
+    }
+    assert {m.__name__.removeprefix("posecast.data.") for m in catalog.BUILT_IN_MODULES} == registering
+
+
+RAW = [name for name in list_datasets() if get_dataset(name).raw_files is not None]
+
+
+@pytest.mark.parametrize("name", RAW)
+def test_a_raw_folder_is_read_where_its_dataset_entry_says(name, tmp_path, files, rng):
+    """The protocols that score a raw folder find each sequence through ``Dataset.raw_files``, and its reader
+    reads the first of those files: the layout of a release is spelled once, beside its reader."""
+    entry = get_dataset(name)
+    action = entry.actions[0]
+    paths = entry.raw_files(tmp_path, split="test", subject=5, action=action, subaction=1)
+    assert all(path.is_relative_to(tmp_path) and action in path.name for path in paths)
+    files.txt(paths[0], files.smooth(rng, 40, entry.layouts[0].columns, scale=0.3))
+    assert entry.reader(paths[0]).num_frames == round(40 * entry.fps / entry.source_fps)

@@ -1,15 +1,19 @@
-"""The one place dataset names live: each format module registers one :class:`Dataset` entry.
+"""The one place dataset names live: the :class:`Dataset` type, its registry and the lookups.
 
 An entry says everything the rest of posecast needs about a dataset: its reader, its frame rates,
 its skeleton, how its files are laid out (so ``view``/``render`` detect a file's format), how
-``prepare`` splits it and which ``prepare`` options it takes. Adding a dataset is one
-``register_dataset(Dataset(...))`` beside its reader (``tests/data/test_datasets.py`` shows it).
+``prepare`` splits it, which ``prepare`` options it takes and where a raw folder keeps one sequence.
+This module imports no format: each format module registers its entry with ``register_dataset(Dataset(...))``
+beside its reader, and :mod:`posecast.data.catalog` (above the formats) imports the built-in ones, which
+the registry does on its first read. Adding a dataset is one entry beside its reader and one import in
+the catalog (``tests/data/test_datasets.py`` shows it).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from posecast.data.motion import Motion
 from posecast.errors import InputError
@@ -18,6 +22,7 @@ from posecast.registry import Registry
 __all__ = [
     "Dataset",
     "Layout",
+    "DATASETS",
     "PREPARE_OPTIONS",
     "SET_OPTIONS",
     "TEXT_SUFFIXES",
@@ -91,6 +96,9 @@ class Dataset:
       ``prepare --include`` names it (CMU: ``walking_extra``). Empty: no per-action benchmark, all kept.
     - ``prepare(raw, *, out, splits, seed, progress, **options) -> PrepareReport``: a pipeline of its
       own, for files whose skeleton the store must record (BVH); None: the generic one.
+    - ``raw_files(raw, *, split, subject, action, subaction) -> (path, ...)``: where a raw folder of the
+      original release keeps one sequence, the preferred file first (the protocols that score a raw folder,
+      H3.6M's and CMU's, read it through this); None: its protocols read prepared stores only.
     """
 
     name: str
@@ -109,6 +117,7 @@ class Dataset:
     options: tuple[str, ...] = ()
     actions: tuple[str, ...] = ()
     prepare: Callable | None = None
+    raw_files: Callable[..., tuple[Path, ...]] | None = None
     description: str = ""
 
     def __post_init__(self):
@@ -134,39 +143,33 @@ class Dataset:
         return f"{self.fps:g}" if self.source_fps == self.fps else f"{source} -> {self.fps:g}"
 
 
-_DATASETS: Registry[Dataset] = Registry("dataset")
+#: the registered datasets; the first read imports the built-in ones (:mod:`posecast.data.catalog`)
+DATASETS: Registry[Dataset] = Registry("dataset", builtins=("posecast.data.catalog",))
 
 
 def register_dataset(dataset: Dataset) -> Dataset:
     """Add ``dataset`` under ``dataset.name``; a second entry of the same name is an error."""
-    return _DATASETS.add(dataset.name, dataset)
+    return DATASETS.add(dataset.name, dataset)
 
 
 def unregister_dataset(name: str) -> None:
     """Remove a registered dataset (a test's toy format, after the test)."""
-    _DATASETS.pop(name, None)
-
-
-def _builtin() -> dict[str, Dataset]:
-    import posecast.data.formats  # noqa: F401  (its modules register the shipped datasets)
-    import posecast.data.synthetic  # noqa: F401
-
-    return _DATASETS
+    DATASETS.pop(name, None)
 
 
 def list_datasets() -> list[str]:
     """The registered dataset names, sorted."""
-    return sorted(_builtin())
+    return DATASETS.names()
 
 
 def get_dataset(name: str) -> Dataset:
     """The entry of ``name``; an unknown name is an :class:`InputError` listing the known ones."""
-    return _builtin()[name]
+    return DATASETS[name]
 
 
 def dataset_fps(skeleton: str) -> float | None:
     """The protocol rate of the first registered dataset on preset ``skeleton`` (None if none is)."""
-    return next((d.fps for d in _builtin().values() if d.skeleton == skeleton and d.fps is not None), None)
+    return next((d.fps for d in DATASETS.values() if d.skeleton == skeleton and d.fps is not None), None)
 
 
 def matching_datasets(suffix: str, *, columns: int | None = None, key: str | None = None) -> list[Dataset]:
@@ -175,7 +178,7 @@ def matching_datasets(suffix: str, *, columns: int | None = None, key: str | Non
     registration order: the shipped formats first, so a layout a later entry repeats keeps its meaning."""
     return [
         d
-        for d in _builtin().values()
+        for d in DATASETS.values()
         if d.reader is not None
         and any(
             suffix in layout.suffixes

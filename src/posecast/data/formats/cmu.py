@@ -22,7 +22,17 @@ from posecast.data.formats._common import read_table
 from posecast.data.motion import Motion
 from posecast.data.splits import hash_split
 
-__all__ = ["CMU", "CMU_FPS", "CMU_STRIDE", "CMU_COLUMNS", "CMU_NUM_JOINTS", "CMU_ACTIONS", "read_cmu_rows", "read_cmu"]
+__all__ = [
+    "CMU",
+    "CMU_FPS",
+    "CMU_STRIDE",
+    "CMU_COLUMNS",
+    "CMU_NUM_JOINTS",
+    "CMU_ACTIONS",
+    "cmu_raw_files",
+    "read_cmu_rows",
+    "read_cmu",
+]
 
 #: the 8 benchmark actions of Li et al.'s split (SPEC §9), one test file ``{action}_1`` each.
 CMU_ACTIONS = (
@@ -40,6 +50,11 @@ CMU_FPS = 120.0
 CMU_STRIDE = 2  # protocol: SPEC §1 — the benchmark loaders keep frames range(0, T, 2): 60 Hz
 CMU_COLUMNS = 117
 CMU_NUM_JOINTS = 38
+
+
+def cmu_raw_files(raw: str | Path, *, split: str, action: str, subaction: int, subject=None) -> tuple[Path, ...]:
+    """The files that may hold ``{split}/{action}/{action}_{subaction}`` in a raw folder (``.txt``, then ``.npz``)."""
+    return tuple(Path(raw) / split / action / f"{action}_{subaction}{suffix}" for suffix in (".txt", ".npz"))
 
 
 def read_cmu_rows(path: str | Path, *, downsample: bool = True) -> np.ndarray:
@@ -94,6 +109,7 @@ CMU = register_dataset(
         # protocol: SPEC §9 — Li et al. and LTD train on the 8 actions; walking_extra only with --include
         actions=CMU_ACTIONS,
         options=("include",),
+        raw_files=cmu_raw_files,
         description="CMU mocap exp-map rows of Li et al., {train,test}/{action}/{action}_{n}.txt",
     )
 )

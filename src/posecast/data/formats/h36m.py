@@ -34,6 +34,7 @@ __all__ = [
     "H36M_TRAIN_SUBJECTS",
     "H36M_TEST_SUBJECTS",
     "H36M",
+    "h36m_raw_files",
     "parse_h36m_name",
     "read_h36m_rows",
     "read_h36m",
@@ -64,6 +65,7 @@ H36M_NUM_JOINTS = 32
 H36M_TRAIN_SUBJECTS = (1, 6, 7, 8, 9, 11)  # SPEC §1
 H36M_TEST_SUBJECTS = (5,)  # SPEC §1: test and validation
 
+_RAW_SUFFIXES = (".txt", ".npz")  # the release's text, then the development copy's archive
 _NAME = re.compile(r"^(?P<action>[a-z]+)_(?P<sub>\d+)$")
 _SUBJECT = re.compile(r"^S(?P<subject>\d+)$")
 
@@ -84,6 +86,11 @@ def parse_h36m_name(path: str | Path) -> dict:
         raise InputError(f"{path}: unknown H3.6M action {action!r}")
     subj = int(subject["subject"])
     return {"subject": subj, "action": action, "subaction": int(name["sub"]), "name": f"S{subj}/{path.stem}"}
+
+
+def h36m_raw_files(raw: str | Path, *, subject: int, action: str, subaction: int, split=None) -> tuple[Path, ...]:
+    """The files that may hold ``S{subject}/{action}_{subaction}`` in a raw folder (``.txt``, then ``.npz``)."""
+    return tuple(Path(raw) / f"S{subject}" / f"{action}_{subaction}{suffix}" for suffix in _RAW_SUFFIXES)
 
 
 def read_h36m_rows(path: str | Path, *, downsample: bool = True) -> np.ndarray:
@@ -140,5 +147,6 @@ H36M = register_dataset(
         split_aliases={"validation": "test"},  # protocol: SPEC §1 — subject 5 tests and validates
         record=_record,
         actions=H36M_ACTIONS,
+        raw_files=h36m_raw_files,
     )
 )
