@@ -15,6 +15,7 @@ from posecast.data.formats.h36m import read_h36m
 from posecast.errors import InputError
 from posecast.evaluation import get_protocol, list_protocols, register_protocol, score
 from posecast.evaluation.protocols import PROTOCOLS, Protocol
+from posecast.evaluation.resolve import family_of
 from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.metrics import mpjpe
@@ -50,7 +51,7 @@ def test_every_protocol_cuts_its_windows_and_scores_zero_velocity(request, name)
         baseline_forecaster("zero-velocity", skeleton=samples.scoring_skeleton(), protocol=name), samples
     )
     assert result["protocol"] == name and result["fps"] == proto.fps and result["n_samples"] == len(samples.seed)
-    curve = result["per_frame"][next(iter(proto.family.curves))]  # the family's headline error
+    curve = result["per_frame"][next(iter(family_of(proto).curves))]  # the family's headline error
     assert len(curve) == proto.target_frames and curve[-1] > curve[0] > 0  # errors grow with the horizon
     if proto.sampler != "amass":  # validation: the protocol's own windows of its validation split
         validation = _samples(request, name, split="validation")

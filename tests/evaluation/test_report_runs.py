@@ -12,6 +12,7 @@ import torch
 import yaml
 
 from posecast.cli import main
+from posecast.data.datasets import get_dataset
 from posecast.data.formats.h36m import H36M_ACTIONS
 from posecast.errors import InputError
 from posecast.evaluation import score
@@ -167,12 +168,13 @@ def test_3d_report_states_metric_unit_joints_and_the_actions_its_average_covers(
 
 def test_every_per_action_protocol_counts_its_datasets_actions():
     for protocol in PROTOCOLS.values():
+        actions = get_dataset(protocol.dataset).actions
         header = ["model", "action", "80"]
-        rows = [["m", protocol.actions[0], "1"], ["m", "average", "1"]] if protocol.actions else []
+        rows = [["m", actions[0], "1"], ["m", "average", "1"]] if actions else []
         caption = table_caption(protocol.name, header, rows)
-        if protocol.actions:
-            assert f"covers 1 of {len(protocol.actions)} actions" in caption
-    assert len(PROTOCOLS["h36m-srnn"].actions) == 15 and len(PROTOCOLS["cmu-euler-8"].actions) == 8
+        if actions:
+            assert f"covers 1 of {len(actions)} actions" in caption
+    assert len(get_dataset("h36m").actions) == 15 and len(get_dataset("cmu").actions) == 8
 
 
 def test_euler_table_has_an_average_row_over_the_actions_every_run_scored(tmp_path):

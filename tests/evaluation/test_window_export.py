@@ -13,7 +13,7 @@ from posecast import api
 from posecast.cli import main
 from posecast.data.store import MotionStore
 from posecast.errors import InputError
-from posecast.evaluation import get_protocol, list_protocols, score
+from posecast.evaluation import family_of, get_protocol, list_protocols, score
 from posecast.evaluation.window_export import expected_windows, protocol_windows, window_fingerprint
 from posecast.rotations import expmap_to_rotmat
 
@@ -55,7 +55,7 @@ def test_windows_then_numpy_zero_velocity_scores_as_the_baseline(request, name):
     windows = _quiet(protocol_windows, data, name)
     proto = get_protocol(name)
     assert windows.seed.shape[:2] == (len(windows.target), proto.seed_frames)
-    assert windows.target.shape[1] == proto.target_frames and windows.unit == proto.family.unit
+    assert windows.target.shape[1] == proto.target_frames and windows.unit == family_of(proto).unit
     pred = _zero_velocity(windows.seed, windows.target.shape[1])
     got = _quiet(
         score,

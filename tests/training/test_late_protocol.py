@@ -12,7 +12,8 @@ import posecast.training.config  # noqa: F401  (imported before the protocol exi
 from posecast.cli import main
 from posecast.config import load_config
 from posecast.errors import InputError
-from posecast.evaluation.protocols import PROTOCOLS, register_protocol
+from posecast.evaluation.protocols import PROTOCOLS
+from posecast.evaluation.resolve import register_protocol
 
 LATE = "amass-spl-late"
 

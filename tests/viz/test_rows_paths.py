@@ -15,7 +15,8 @@ import posecast.evaluation.viewer as viewer
 import posecast.viz.render as render
 from posecast.cli import main
 from posecast.data.rows import expmap_joints_to_rows
-from posecast.evaluation.protocols import PROTOCOLS, default_protocol
+from posecast.evaluation.protocols import PROTOCOLS
+from posecast.evaluation.resolve import default_protocol, family_of
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.skeleton import SKELETON_NAMES, get_skeleton
 
@@ -50,7 +51,7 @@ def _spy(monkeypatch, module, name: str) -> list:
 ROTATION_SKELETONS = [
     n
     for n in SKELETON_NAMES
-    if any(p.skeleton == n and p.family.representation == "rotmat" for p in PROTOCOLS.values())
+    if any(p.skeleton == n and family_of(p).representation == "rotmat" for p in PROTOCOLS.values())
 ]
 
 

@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 from posecast.errors import InputError
-from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.report import (
     LAYOUTS,
     NOT_RESULT_KEYS,
@@ -19,6 +18,7 @@ from posecast.evaluation.report import (
     table_caption,
     write_report,
 )
+from posecast.evaluation.resolve import table_of
 from posecast.evaluation.tables import render_table
 
 
@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     for line in repeated_seeds(groups):
         print(f"posecast report: warning: {line}", file=sys.stderr)
     protocol = next(iter(groups.values()))[0].result["protocol"]
-    layouts = [args.layout] if args.layout else list(get_protocol(protocol).table.report_layouts)
+    layouts = [args.layout] if args.layout else list(table_of(protocol).report_layouts)
     tables = {layout: comparison_table(groups, layout=layout) for layout in layouts}
     for layout, table in tables.items():
         print(f"{protocol} · {layout} term" if layout in ("short", "long") else protocol)

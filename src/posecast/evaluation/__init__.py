@@ -1,4 +1,5 @@
-"""Evaluation: the protocol registry, windows, scoring (rotation metrics and MPJPE), tables and reports."""
+"""Evaluation: the protocol, family and sampler registries, windows, scoring (rotation metrics and MPJPE),
+tables and reports."""
 
 from posecast.lazy import lazy_exports
 
@@ -15,7 +16,18 @@ __all__, __getattr__, __dir__ = lazy_exports(
             "Protocol",
             "get_protocol",
             "list_protocols",
+        ),
+        "posecast.evaluation.resolve": (
+            "criterion_of",
+            "family_of",
             "register_protocol",
+            "sampler_of",
+            "table_of",
+        ),
+        "posecast.evaluation.samplers": (
+            "SAMPLERS",
+            "Sampler",
+            "register_sampler",
         ),
         "posecast.evaluation.scoring": (
             "score",

@@ -13,7 +13,8 @@ import numpy as np
 import torch
 
 from posecast.errors import InputError
-from posecast.evaluation.protocols import default_protocol, get_protocol
+from posecast.evaluation.protocols import get_protocol
+from posecast.evaluation.resolve import default_protocol
 from posecast.evaluation.samples import protocol_samples
 from posecast.fileio import atomic_output
 from posecast.forecaster import Forecaster
@@ -104,7 +105,7 @@ def checkpoint_clip(
 
     seed_rot, truth = as_modelled(seed), as_modelled(target)
     if forecaster.rep == "xyz":  # a positions model (siMLPe): its joints where it puts them, the rest as SPEC §7
-        from posecast.metrics import complete_positions
+        from posecast.metrics import complete_positions  # here: `export` needs no metrics and no matplotlib
         from posecast.viz.render import positions_from_rotations
 
         pred_mm = forecaster.predict_positions(seed_t, target.shape[0], joints="predicted")[0].to(
@@ -153,7 +154,7 @@ def render_clip(
     """Draw ``clip`` into ``out`` by its suffix: ``.png`` (every ``every``-th frame), ``.gif`` or ``.mp4``
     (the last ``seed_frames`` seed frames first; None: all). ``up``: the data axis that points up, or
     ``"auto"`` (from the root rotation)."""
-    from posecast.viz.render import detect_up, positions_from_rotations, render
+    from posecast.viz.render import detect_up, positions_from_rotations, render  # matplotlib only here
 
     out = render_path(out)
     if every < 1:
@@ -186,7 +187,7 @@ def export_clip(
 ) -> tuple[Path, int]:
     """Write ``clip``'s ``track`` (``"prediction"`` or ``"target"``; a motion file's one track) as BVH,
     after its seed frames where ``with_seed``; returns the file and its number of frames."""
-    from posecast.data.formats.bvh import write_bvh
+    from posecast.data.formats.bvh import write_bvh  # here: `render` needs no BVH writer
 
     out = bvh_path(out)
     label = {"prediction": "prediction", "target": "ground truth"}[track]

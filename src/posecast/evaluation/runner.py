@@ -12,6 +12,7 @@ from posecast.data.features import feature_size
 from posecast.data.normalization import Normalizer
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
+from posecast.evaluation.resolve import family_of
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
 from posecast.forecaster import Forecaster
 from posecast.models import baseline_model, build_model, model_config
@@ -29,7 +30,7 @@ __all__ = [
 def baseline_forecaster(name: str, *, skeleton: Skeleton, protocol) -> Forecaster:
     """A parameter-free baseline as a forecaster in the representation of the protocol's metric family."""
     backbone = baseline_model(name)  # a registered ``baseline=True`` model (posecast.models.list_baselines)
-    rep = get_protocol(protocol).family.representation
+    rep = family_of(protocol).representation
     config = model_config(backbone=backbone)
     model = build_model(config, skeleton=skeleton, rep=rep)
     # The baselines extrapolate real rotations or positions: no normalization.
@@ -51,7 +52,7 @@ def predict_samples(forecaster: Forecaster, samples: ProtocolSamples) -> torch.T
             f"the data's skeleton {samples.scoring_skeleton().name!r} has other joints than the model's "
             f"{forecaster.skeleton.name!r}"
         )
-    return samples.protocol.family.predict(forecaster, samples)
+    return family_of(samples.protocol).predict(forecaster, samples)
 
 
 def evaluate_samples(forecaster: Forecaster, samples: ProtocolSamples) -> dict:
@@ -61,7 +62,7 @@ def evaluate_samples(forecaster: Forecaster, samples: ProtocolSamples) -> dict:
 
 def score_samples(pred: torch.Tensor, samples: ProtocolSamples) -> dict:
     """Score predictions of every window (:func:`predict_samples`' output) with the samples' protocol."""
-    result = samples.protocol.family.score_windows(pred, samples)
+    result = family_of(samples.protocol).score_windows(pred, samples)
     if samples.skipped:
         result["skipped_actions"] = list(samples.skipped)
     return result

@@ -1,7 +1,9 @@
 """The windows of each protocol and split, from a prepared store or a raw H3.6M / CMU folder.
 
 One function, :func:`protocol_samples`, serves test and validation alike: the protocol's sampler
-(``Protocol.sampler``) cuts the windows of the split it is asked for.
+(``Protocol.sampler``, an entry of :data:`posecast.evaluation.samplers.SAMPLERS`) cuts the windows of the
+split it is asked for. The built-in samplers are registered at the end of this module, beside their window
+functions; a raw folder's files are found through the dataset entry (``Dataset.raw_files``).
 """
 
 from __future__ import annotations
@@ -12,8 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from posecast.data.formats.cmu import CMU_ACTIONS, read_cmu
-from posecast.data.formats.h36m import H36M_ACTIONS, read_h36m
+from posecast.data.datasets import Dataset, get_dataset
 from posecast.data.store import MotionStore, SequenceRecord
 from posecast.data.synthetic import write_synthetic_store
 from posecast.data.windows import (
@@ -27,6 +28,8 @@ from posecast.data.windows import (
 )
 from posecast.errors import InputError, warn
 from posecast.evaluation.protocols import Protocol, get_protocol
+from posecast.evaluation.resolve import sampler_of
+from posecast.evaluation.samplers import Sampler, register_sampler
 from posecast.skeleton import Skeleton, get_skeleton
 
 __all__ = ["ProtocolSamples", "protocol_samples", "protocol_records", "open_data", "synthetic_store", "SYNTHETIC"]
@@ -105,32 +108,23 @@ def protocol_samples(
     """All windows of ``protocol`` on ``split`` (``"test"`` or ``"validation"``) of ``data`` (a store,
     a store folder, a raw H3.6M or CMU folder, or ``"synthetic"``)."""
     proto = get_protocol(protocol)
+    sampler = sampler_of(proto)
     data = open_data(data) if isinstance(data, (str, Path)) else data
     if target_frames is None:
         target_frames = (
             proto.validation_frames if split == "validation" and proto.validation_frames else proto.target_frames
         )
     target_frames = int(target_frames)
-    # amass windows are 180 frames (120 seed + at most 60 target); Martinez's SRNN draws keep 150 frames
-    # clear after the draw (50 seed + at most 100 target); a CMU draw leaves 75 frames (50 + 25).
-    most = {
-        "amass": AMASS_WINDOW - proto.seed_frames,
-        "srnn": _SRNN_MARGIN - _SRNN_SEED,
-        "cmu": proto.target_frames,
-        "shift": proto.target_frames,
-    }[proto.sampler]
+    most = sampler.longest_target(proto)
     if not 1 <= target_frames <= most:
         raise InputError(f"--target-frames must lie in 1..{most} for protocol {proto.name}, got {target_frames}")
     if isinstance(data, MotionStore):
         _check_store(data, proto)
-    elif proto.sampler in ("amass", "shift"):
+    elif sampler.needs_store:
         raise InputError(
             f"{data}: the {proto.name} protocol needs a prepared store (run `posecast prepare {proto.dataset}` first)"
         )
-    build = {"amass": _amass_samples, "srnn": _srnn_samples, "cmu": _cmu_samples, "shift": _shift_samples}[
-        proto.sampler
-    ]
-    return build(data, proto, split, target_frames)
+    return sampler.windows(data, proto, split, target_frames)
 
 
 def _check_store(store: MotionStore, proto: Protocol) -> None:
@@ -192,7 +186,16 @@ def _shift_samples(store: MotionStore, proto: Protocol, split: str, target_frame
     return ProtocolSamples(proto, seed, target, None, skeleton=store.skeleton_object(), split=split)
 
 
-def _h36m_pair(data, subject: int, action: str) -> tuple[dict[int, np.ndarray], list[str]]:
+def _raw_sequence(data: Path, entry: Dataset, **where) -> tuple[np.ndarray | None, str]:
+    """One sequence of a raw folder, read at the protocol rate as its dataset entry says (``Dataset.raw_files``),
+    or None; and where it would be (the first candidate file, and the others' types)."""
+    files = entry.raw_files(data, **where)
+    path = next((f for f in files if f.is_file()), None)
+    others = f" (or {', '.join(f.suffix for f in files[1:])})" if len(files) > 1 else ""
+    return (None if path is None else entry.reader(path).expmap), f"{files[0]}{others}"
+
+
+def _h36m_pair(data, subject: int, action: str, entry: Dataset) -> tuple[dict[int, np.ndarray], list[str]]:
     """Subactions 1 and 2 of ``action`` of ``subject`` at 25 fps, (T, 32, 3) each, and what is missing."""
     found, missing = {}, []
     for sub in (1, 2):
@@ -207,12 +210,12 @@ def _h36m_pair(data, subject: int, action: str) -> tuple[dict[int, np.ndarray], 
             else:
                 missing.append(f"{data.path}: S{subject}/{action}_{sub}")
         else:
-            files = [data / f"S{subject}" / f"{action}_{sub}{ext}" for ext in (".txt", ".npz")]
-            path = next((f for f in files if f.is_file()), None)
-            if path is None:
-                missing.append(f"{data / f'S{subject}' / action}_{sub}.txt (or .npz)")
+            # 25 fps, protocol: SPEC §1
+            frames, where = _raw_sequence(data, entry, split=None, subject=subject, action=action, subaction=sub)
+            if frames is None:
+                missing.append(where)
             else:
-                found[sub] = read_h36m(path).expmap  # 25 fps, protocol: SPEC §1
+                found[sub] = frames
     return found, missing
 
 
@@ -237,9 +240,10 @@ def _srnn_samples(data, proto: Protocol, split: str, target_frames: int) -> Prot
     (subject,) = proto.split_subjects(split)
     rounds = proto.validation_rounds if split == "validation" and proto.validation_rounds else proto.rounds
     frames = _window_frames(proto, target_frames)
+    entry = get_dataset(proto.dataset)
     windows, actions, skipped, names, firsts = [], [], [], [], []
-    for action in H36M_ACTIONS:
-        sequences, missing = _h36m_pair(data, subject, action)
+    for action in entry.actions:
+        sequences, missing = _h36m_pair(data, subject, action, entry)
         if missing:
             # Never report an action from a partial set of windows.
             warn(f"skipping {action}: missing {', '.join(missing)}")
@@ -261,23 +265,23 @@ def _srnn_samples(data, proto: Protocol, split: str, target_frames: int) -> Prot
     return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split, names, firsts)
 
 
-def _cmu_test_file(data, action: str, split: str) -> tuple[np.ndarray | None, str]:
+def _cmu_test_file(data, action: str, split: str, entry: Dataset) -> tuple[np.ndarray | None, str]:
     """The 60 Hz exp-maps (T, 38, 3) of ``{action}_1`` of the split (SPEC §9: one test file per action)."""
     if isinstance(data, MotionStore):
         recs = [r for r in data.sequences(split) if r.action == action and r.name.split("/")[-1] == f"{action}_1"]
         return (np.asarray(data.poses(recs[0])) if recs else None), f"{data.path}: {split} {action}/{action}_1"
-    files = [data / "test" / action / f"{action}_1{ext}" for ext in (".txt", ".npz")]
-    path = next((f for f in files if f.is_file()), None)
-    return (read_cmu(path).expmap if path else None), f"{data / 'test' / action / action}_1.txt (or .npz)"
+    folder = entry.split_aliases.get(split, split)  # protocol: SPEC §1 — a raw folder validates on its test files
+    return _raw_sequence(data, entry, split=folder, subject=None, action=action, subaction=1)
 
 
 def _cmu_samples(data, proto: Protocol, split: str, target_frames: int) -> ProtocolSamples:
     if isinstance(data, MotionStore) and data.dataset != "cmu":
         raise InputError(f"{data.path}: the {proto.name} protocol needs a CMU store, got {data.dataset}")
     frames = _window_frames(proto, target_frames)
+    entry = get_dataset(proto.dataset)
     windows, actions, skipped, names, firsts = [], [], [], [], []
-    for action in CMU_ACTIONS:
-        sequence, where = _cmu_test_file(data, action, split)
+    for action in entry.actions:
+        sequence, where = _cmu_test_file(data, action, split, entry)
         if sequence is None:
             warn(f"skipping {action}: missing {where}")
             skipped.append(action)
@@ -288,7 +292,9 @@ def _cmu_samples(data, proto: Protocol, split: str, target_frames: int) -> Proto
         names += [f"{action}/{action}_1"] * len(starts)
         firsts.append(starts + frames[0])
     if not windows:
-        raise InputError(f"{getattr(data, 'path', data)}: no CMU test file of the {len(CMU_ACTIONS)} actions was found")
+        raise InputError(
+            f"{getattr(data, 'path', data)}: no CMU test file of the {len(entry.actions)} actions was found"
+        )
     return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split, names, firsts)
 
 
@@ -305,3 +311,46 @@ def _split_windows(proto, windows, actions, skipped, split, names, firsts) -> Pr
         sequences=np.array(names, dtype=str),
         starts=np.concatenate(firsts).astype(np.int64),
     )
+
+
+def _srnn_expected(proto: Protocol) -> int:
+    long_enough = 10_000  # any subaction long enough for every draw: the count does not depend on it
+    return len(get_dataset(proto.dataset).actions) * len(srnn_windows(long_enough, long_enough, rounds=proto.rounds)[1])
+
+
+# protocol: SPEC §5, §9, §10 — the built-in samplers. AMASS windows are 180 frames (120 seed + at most 60
+# target); Martinez's SRNN draws keep 150 frames clear after the draw (50 seed + at most 100 target); a CMU
+# draw leaves 75 frames (50 + 25); the shift windows are the protocol's seed + target frames.
+for _sampler in (
+    Sampler(
+        "amass",
+        "SPL's AMASS windows: seed + 60 frames every 120 frames of each test sequence, one centred in each "
+        "validation sequence",
+        windows=_amass_samples,
+        longest_target=lambda proto: AMASS_WINDOW - proto.seed_frames,
+    ),
+    Sampler(
+        "srnn",
+        "Martinez's SRNN draws per H3.6M action (rounds of two, one per subaction)",
+        windows=_srnn_samples,
+        longest_target=lambda proto: _SRNN_MARGIN - _SRNN_SEED,
+        needs_store=False,
+        expected=_srnn_expected,
+    ),
+    Sampler(
+        "cmu",
+        "Li et al.'s / LTD's draws per CMU test file",
+        windows=_cmu_samples,
+        longest_target=lambda proto: proto.target_frames,
+        needs_store=False,
+        expected=lambda proto: len(get_dataset(proto.dataset).actions) * proto.rounds,
+    ),
+    Sampler(
+        "shift",
+        "every window starting each `shift` frames of every sequence (HisRepItself's, siMLPe's AMASS and 3DPW)",
+        windows=_shift_samples,
+        longest_target=lambda proto: proto.target_frames,
+        takes_shift=True,
+    ),
+):
+    register_sampler(_sampler)

@@ -18,7 +18,8 @@ import torch
 
 from posecast.data.rows import fits_rotation_rows
 from posecast.errors import InputError
-from posecast.evaluation.protocols import PROTOCOLS, Protocol, default_protocol, get_protocol
+from posecast.evaluation.protocols import PROTOCOLS, Protocol, get_protocol
+from posecast.evaluation.resolve import default_protocol, family_of
 from posecast.evaluation.runner import baseline_forecaster, predict_samples
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
 from posecast.fileio import load_npz
@@ -78,7 +79,7 @@ def forecasters_view_set(
 ) -> ViewSet:
     """Each forecaster's prediction of the windows of ``samples`` (at most ``windows`` of them).
 
-    As the protocol's metric family shows them (``Protocol.family.view``): rotation protocols:
+    As the protocol's metric family shows them (``resolve.family_of(protocol).view``): rotation protocols:
     positions by forward kinematics in thigh units, the joints the models do not predict (SMPL: the
     root) at rest in all tracks; MPJPE protocols: positions in mm as they are scored, the joints a
     model does not predict taken from the ground truth (scored as exact).
@@ -88,7 +89,7 @@ def forecasters_view_set(
     pick = pick_windows(count, windows)
     actions = samples.actions[pick] if samples.actions is not None else None
     sub = dataclasses.replace(samples, seed=samples.seed[pick], target=samples.target[pick], actions=actions)
-    view = samples.protocol.family.view
+    view = family_of(samples.protocol).view
     seed_pos, truth_pos = view.truth(sub.seed, skel), view.truth(sub.target, skel)
     preds = {label: view.prediction(predict_samples(f, sub), truth_pos, skel) for label, f in forecasters.items()}
     view_windows = [
@@ -226,7 +227,7 @@ def _positions_protocol(sources, *, protocol, skeleton) -> Protocol | None:
     """
     if protocol is not None:
         proto = get_protocol(protocol)
-        return proto if proto.family.representation == "xyz" else None
+        return proto if family_of(proto).representation == "xyz" else None
     first = sources[0] if sources else None
     if skeleton is None or first is None or not is_predictions_file(first):
         return None
@@ -245,7 +246,9 @@ def _positions_protocol(sources, *, protocol, skeleton) -> Protocol | None:
         looks = False
     if not looks:
         return None
-    return next((p for p in PROTOCOLS.values() if p.skeleton == skel.name and p.family.representation == "xyz"), None)
+    return next(
+        (p for p in PROTOCOLS.values() if p.skeleton == skel.name and family_of(p).representation == "xyz"), None
+    )
 
 
 _EXPMAP_LIMIT = 4 * np.pi  # exp-map angles stay near [0, π]; joint positions in mm run to hundreds
@@ -254,7 +257,7 @@ _EXPMAP_LIMIT = 4 * np.pi  # exp-map angles stay near [0, π]; joint positions i
 def positions_view_set(paths: Sequence[str | Path], *, protocol: Protocol, fps: float | None, up: str) -> ViewSet:
     """Predictions files of joint positions in mm (what ``posecast score`` takes for ``protocol``): parsed by
     the protocol's family, the joints a file does not give completed as scored (``complete_positions``)."""
-    family, skel = protocol.family, get_skeleton(protocol.skeleton)
+    family, skel = family_of(protocol), get_skeleton(protocol.skeleton)
     turn = np.eye(3) if up == "auto" else up_rotation(up).T  # FK positions in mm are drawn as they are scored
 
     def read(path, key, arrays):

@@ -18,11 +18,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from posecast.data.formats.cmu import CMU_ACTIONS
-from posecast.data.formats.h36m import H36M_ACTIONS
-from posecast.data.windows import srnn_windows
 from posecast.errors import InputError, warn
 from posecast.evaluation.protocols import Protocol, get_protocol
+from posecast.evaluation.resolve import family_of, sampler_of
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
 from posecast.fileio import atomic_write_bytes
 from posecast.skeleton import resolve_skeleton
@@ -96,7 +94,7 @@ def window_fingerprint(protocol: str, target, actions=None) -> str:
 
 def _as_windows(samples: ProtocolSamples) -> ProtocolWindows:
     proto = samples.protocol
-    family, skeleton = proto.family, samples.scoring_skeleton()
+    family, skeleton = family_of(proto), samples.scoring_skeleton()
     if family.windows is None:
         raise InputError(f"the windows of protocol {proto.name} (metric {family.name}) cannot be exported")
 
@@ -140,14 +138,9 @@ def write_windows(path: str | Path, windows: ProtocolWindows) -> Path:
 
 def expected_windows(protocol: str | Protocol) -> int | None:
     """How many test windows the protocol scores on complete data (every action); None where the
-    store decides (AMASS, BVH)."""
+    store decides (AMASS, BVH): its sampler's ``expected``."""
     proto = get_protocol(protocol)
-    if proto.sampler == "srnn":
-        long_enough = 10_000  # any subaction long enough for every draw: the count does not depend on it
-        return len(H36M_ACTIONS) * len(srnn_windows(long_enough, long_enough, rounds=proto.rounds)[1])
-    if proto.sampler == "cmu":
-        return len(CMU_ACTIONS) * proto.rounds
-    return None
+    return sampler_of(proto).expected(proto)
 
 
 def check_windows(
@@ -179,7 +172,7 @@ def check_windows(
         how = "fingerprint"
     if data is not None:
         windows = protocol_windows(data, proto, target_frames=target.shape[1] if target.ndim > 1 else None)
-        family, skeleton = proto.family, resolve_skeleton(skeleton or proto.skeleton)
+        family, skeleton = family_of(proto), resolve_skeleton(skeleton or proto.skeleton)
         given = family.parse(target, skeleton=skeleton, rep=rep, name="target").to(torch.float64)
         exported = family.parse(windows.target, skeleton=skeleton, rep=None, name="windows").to(torch.float64)
         if given.shape != exported.shape:

@@ -23,6 +23,7 @@ from posecast.data.store import MotionStore
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.report import save_run_result
+from posecast.evaluation.resolve import family_of
 from posecast.evaluation.runner import evaluate_forecaster
 from posecast.evaluation.samples import protocol_records
 from posecast.fileio import (
@@ -222,7 +223,7 @@ def build_trainer(
 def _check_config(cfg: ExperimentConfig) -> None:
     """Fail before the run writes anything when the config cannot work (the model's and the protocol's needs)."""
     protocol = get_protocol(cfg.eval.protocol)
-    if cfg.data.representation == "xyz" and protocol.family.representation != "xyz":
+    if cfg.data.representation == "xyz" and family_of(protocol).representation != "xyz":
         raise InputError(
             f"data.representation=xyz: a positions model cannot be scored with the rotation protocol "
             f"{protocol.name} (eval.protocol); choose a positions protocol or a rotation representation"

@@ -1,6 +1,6 @@
 """The validation score early stopping watches: the protocol's own windows of the validation split,
 scored by the same code as the test (``posecast.evaluation``), reduced by the protocol's criterion
-(``Protocol.criterion``, one of its metric family's):
+(``resolve.criterion_of(protocol)``, one of its metric family's):
 
 - ``joint_angle_sum`` (AMASS): the sum over the first ``frames`` target frames of the mean
   joint-angle error, one centred window per validation sequence (SPEC §5, §6).
@@ -17,6 +17,7 @@ from collections.abc import Callable, Mapping
 import torch
 
 from posecast.evaluation.protocols import get_protocol
+from posecast.evaluation.resolve import criterion_of, family_of
 from posecast.evaluation.runner import predict_samples, score_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.forecaster import Forecaster
@@ -46,11 +47,11 @@ def make_validator(store, *, protocol: str, frames: int | None = None) -> Valida
     """
     proto = get_protocol(protocol)
     samples = protocol_samples(store, proto, split="validation", target_frames=frames)
-    return Validator(samples, criterion=proto.criterion, metric=criterion_label(proto, samples.target.shape[1]))
+    return Validator(samples, criterion=criterion_of(proto), metric=criterion_label(proto, samples.target.shape[1]))
 
 
 def criterion_label(protocol, frames: int) -> str:
     """What the protocol's validation criterion measures over ``frames`` target frames, in its family's unit:
     ``mpjpe mean over 25 frames (mm)``."""
     proto = get_protocol(protocol)
-    return f"{proto.validation.replace('_', ' ')} over {frames} frames ({proto.family.unit})"
+    return f"{proto.validation.replace('_', ' ')} over {frames} frames ({family_of(proto).unit})"
