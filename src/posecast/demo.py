@@ -25,16 +25,19 @@ import numpy as np
 import torch
 
 from posecast.config import load_config
+from posecast.data.frames import frames_at_ms
 from posecast.data.store import MotionStore
 from posecast.data.synthetic import write_synthetic_store
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
 from posecast.evaluation.report import comparison_table, group_runs, load_run, write_report
+from posecast.evaluation.resolve import family_of
 from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
 from posecast.evaluation.samples import ProtocolSamples, protocol_samples
 from posecast.evaluation.tables import render_table
 from posecast.fileio import write_json
 from posecast.forecaster import Forecaster
+from posecast.metrics.entries import Metric
 from posecast.rotations import expmap_to_rotmat, project_to_rotation
 from posecast.runs import RunFolder
 from posecast.skeleton import get_skeleton
@@ -67,6 +70,8 @@ DEMO_ENTRIES = ("data", "runs", "report")
 GIF_SEED_FRAMES, GIF_EVERY = 60, 2
 #: the horizons (ms) of the verdict: the paper's short- and long-term ends
 VERDICT_MS = (400, 1000)
+#: the metric of the verdict (a key of the protocol's family's metrics): its sums until the horizons
+VERDICT_METRIC = "joint_angle"
 
 
 @dataclass(frozen=True)
@@ -99,13 +104,18 @@ class DemoResult:
         return next(m for m in self.models if m.name == name)
 
 
+def _verdict_metric(protocol: str) -> Metric:
+    return family_of(protocol).metrics[VERDICT_METRIC]
+
+
 def beats_baseline(result: dict, baseline: dict) -> dict[int, tuple[float, float, bool]]:
     """``{ms: (model, baseline, model < baseline)}`` of the joint-angle sums until 400 and 1000 ms."""
     fps = get_protocol(result["protocol"]).fps
+    column = _verdict_metric(result["protocol"]).column
     out = {}
     for ms in VERDICT_MS:
-        key = str(round(ms * fps / 1000))
-        a, b = float(result["until"][key]["joint_angle"]), float(baseline["until"][key]["joint_angle"])
+        key = str(frames_at_ms(ms, fps))
+        a, b = float(result["until"][key][column]), float(baseline["until"][key][column])
         out[ms] = (a, b, a < b)
     return out
 
@@ -297,11 +307,12 @@ def _head_text(model_cfg) -> str:
 
 def _verdict_lines(models, baseline) -> list[str]:
     lines = []
+    what = _verdict_metric(DEMO_PROTOCOL).label.lower().replace(" ", "-")  # joint-angle
     for m in models:
         verdict = beats_baseline(m.result, baseline)
         parts = ", ".join(f"until {ms} ms {a:.3f} vs {b:.3f}" for ms, (a, b, _) in verdict.items())
         word = "beats" if all(ok for _, _, ok in verdict.values()) else "does NOT beat"
-        lines.append(f"{m.label} {word} zero-velocity (joint-angle sum, {parts})")
+        lines.append(f"{m.label} {word} zero-velocity ({what} sum, {parts})")
     return lines
 
 
@@ -350,7 +361,7 @@ def _render_window(path: Path, models: list[DemoModel], samples: ProtocolSamples
 
 def _write_view(path: Path, models: list[DemoModel], samples: ProtocolSamples) -> Path:
     """report/view.html: the test windows with both models and zero-velocity, in ``posecast view``'s page."""
-    from posecast.evaluation.viewer import forecasters_view_set
+    from posecast.evaluation.viewer import forecasters_view_set  # here: the viewer's page code only for the page
     from posecast.viz.view import write_view
 
     forecasters = {m.label: m.forecaster for m in models}
@@ -362,9 +373,10 @@ def _write_view(path: Path, models: list[DemoModel], samples: ProtocolSamples) -
 def _summary(result: DemoResult, groups: dict) -> list[str]:
     """What the command prints at the end: the joint-angle sums of both layouts, the verdicts, the times."""
     short, long = (comparison_table(groups, layout=layout) for layout in ("short", "long"))
-    header = [short[0][0], *(h for h in short[0] + long[0] if h.startswith("Joint angle"))]
+    label = _verdict_metric(DEMO_PROTOCOL).label  # the table's columns of the verdict's metric: "Joint angle 400"
+    header = [short[0][0], *(h for h in short[0] + long[0] if h.startswith(label))]
     rows = [
-        [a[0], *(c for h, c in zip(short[0] + long[0], a + b) if h.startswith("Joint angle"))]
+        [a[0], *(c for h, c in zip(short[0] + long[0], a + b) if h.startswith(label))]
         for a, b in zip(short[1], long[1])
     ]
     table = render_table(header, rows)

@@ -16,12 +16,15 @@ import torch
 from posecast.cli import main
 from posecast.errors import InputError
 from posecast.evaluation import FAMILIES, get_protocol, list_protocols, register_family, register_protocol, score
-from posecast.evaluation.families import MPJPE
+from posecast.evaluation.family_mpjpe import MPJPE, MPJPE_METRICS
 from posecast.evaluation.protocols import PROTOCOLS
 from posecast.evaluation.report import LAYOUTS
+from posecast.evaluation.resolve import criterion_of, family_of, table_of
 from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
 from posecast.evaluation.samples import protocol_samples
+from posecast.evaluation.tables import result_table
 from posecast.evaluation.viewer import forecasters_view_set
+from posecast.metrics.entries import Metric, metric_registry
 from posecast.rotations import REPRESENTATION_SIZES
 from posecast.skeleton import get_skeleton
 from posecast.training.validation import make_validator
@@ -33,10 +36,10 @@ SRC = Path(__file__).resolve().parents[2] / "src" / "posecast"
 @pytest.mark.parametrize("name", list_protocols())
 def test_every_protocol_resolves_its_family_table_and_criterion(name):
     proto = get_protocol(name)
-    family = proto.family
+    family = family_of(proto)
     assert family is FAMILIES[proto.metric]
-    assert proto.table in family.tables.values() and proto.criterion in family.criteria.values()
-    assert set(proto.table.report_layouts) <= set(LAYOUTS)
+    assert table_of(proto) in family.tables.values() and criterion_of(proto) in family.criteria.values()
+    assert set(table_of(proto).report_layouts) <= set(LAYOUTS)
     assert family.representation in (*REPRESENTATION_SIZES, "xyz")
 
 
@@ -117,7 +120,10 @@ CENTIMETRES = dataclasses.replace(
     unit="cm",
     score_windows=lambda pred, samples: _in_cm(MPJPE.score_windows(pred, samples)),
     score=lambda pred, target, **kwargs: _in_cm(MPJPE.score(pred, target, **kwargs)),
-    curves={"mpjpe": "MPJPE (cm)"},
+    metrics=metric_registry(
+        "mpjpe-cm metric",
+        *(dataclasses.replace(m, unit="cm", curve=m.curve and "MPJPE (cm)") for m in MPJPE_METRICS.values()),
+    ),
     view=dataclasses.replace(MPJPE.view, metric="MPJPE in cm"),
 )
 
@@ -182,8 +188,86 @@ def test_a_positions_model_on_a_rotation_protocol_names_the_positions_protocols(
         warnings.simplefilter("ignore")
         samples = protocol_samples(small_h36m_store, "h36m-srnn")
     xyz = baseline_forecaster("zero-velocity", skeleton=get_skeleton("h36m"), protocol="h36m-3d-8")
-    positions = [p for p in list_protocols() if get_protocol(p).family.representation == "xyz"]
+    positions = [p for p in list_protocols() if family_of(p).representation == "xyz"]
     with pytest.raises(
         InputError, match=f"rotation protocol h36m-srnn; use a positions protocol \\({', '.join(positions)}\\)"
     ):
         evaluate_samples(xyz, samples)
+
+
+# ------------------------------------------------------------------------------- a new metric
+
+
+# one small data source per dataset (synthetic stands in for AMASS), as tests/evaluation/test_protocols.py
+_DATA = {"amass": "synthetic", "h36m": "small_h36m_store", "cmu": "small_cmu_store"}
+
+
+def _largest_gap(pred: torch.Tensor, target: torch.Tensor, skeleton) -> torch.Tensor:
+    """(N, T): the largest difference of any value of a frame (a rotation entry, a coordinate in mm)."""
+    return (pred.to(torch.float64) - target.to(torch.float64)).flatten(2).abs().amax(-1)
+
+
+@pytest.fixture(params=list(FAMILIES))
+def family_with_a_new_metric(request):
+    family = FAMILIES[request.param]
+    headline = next(iter(family.metrics.values()))
+    metric = Metric(
+        "largest_gap",
+        "Largest gap",
+        family.unit,
+        4,
+        headline.aggregation,  # the family's tables aggregate every metric alike (until-t sums, or at t)
+        legend="the largest difference of any value of a frame, mean over the windows.",
+        curve="largest gap (a metric of the test)",
+        per_frame=_largest_gap,
+    )
+    family.metrics.add(metric.key, metric)
+    try:
+        yield family, metric
+    finally:
+        family.metrics.pop(metric.key)
+
+
+def test_a_new_metric_is_one_entry(family_with_a_new_metric, request, tmp_path, capsys):
+    """A metric added to a family is scored (``score``'s JSON), printed (tables), compared and explained
+    (``posecast report``) and drawn (the error curves), with no other change."""
+    family, metric = family_with_a_new_metric
+    proto = next(p for p in PROTOCOLS.values() if p.metric == family.name and p.dataset in _DATA)
+    data = _DATA[proto.dataset]
+    data = data if data == "synthetic" else request.getfixturevalue(data)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the small folders hold 2 of 15 (8) actions
+        samples = protocol_samples(data, proto)
+    skeleton = samples.scoring_skeleton()
+    target = family.windows(samples.target, skeleton)
+    pred = target + np.float32(0.01)
+
+    # score's JSON: the metric's per-frame values are its function's on the parsed arrays, averaged over windows
+    result = score(pred, target, protocol=proto.name, skeleton=skeleton, rep=None, actions=samples.actions)
+    parsed = [family.parse(x, skeleton=skeleton, rep=None, name="x") for x in (pred, target)]
+    expected = _largest_gap(*parsed, skeleton).mean(0)
+    torch.testing.assert_close(torch.tensor(result["per_frame"][metric.key], dtype=torch.float64), expected)
+    for horizon in result.get("until", {}).values():  # the "until t" tables sum it as the other metrics
+        assert metric.column in horizon
+    for action in result.get("actions", {}).values():  # the per-action tables hold it as the other metrics
+        assert len(action[metric.key]) == proto.target_frames
+
+    # the table score prints
+    header, rows = result_table(result)
+    printed = [row for row in rows if metric.label in row]
+    assert printed and len(printed[0]) == len(header) and re.fullmatch(r"\d+\.\d{4}", printed[0][-1])  # its digits
+
+    # the report: its legend line, its columns, its curve
+    (tmp_path / "run.json").write_text(json.dumps({**result, "preset": "largest-gap"}))
+    assert main(["report", str(tmp_path / "run.json"), "--out", str(tmp_path / "report")]) == 0
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert f"- **{metric.label}**: {metric.legend}" in text
+    assert all(metric.label in csv.read_text() for csv in (tmp_path / "report").glob("report-*.csv"))
+    assert (tmp_path / "report" / "errors.png").stat().st_size > 0
+    assert metric.label in capsys.readouterr().out
+    figure = plot_error_curves({"run": result}, metrics=family.curves)
+    assert metric.curve in [ax.get_ylabel() for ax in figure.axes]
+
+
+def test_the_new_metric_is_gone_after_its_test():
+    assert all("largest_gap" not in family.metrics for family in FAMILIES.values())

@@ -17,9 +17,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from posecast.data.datasets import get_dataset
+from posecast.data.frames import frames_at_ms
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
-from posecast.evaluation.tables import UNTIL_METRICS, render_table
+from posecast.evaluation.resolve import family_of, table_of
+from posecast.evaluation.tables import PER_ACTION_DIGITS, render_table, result_key
 from posecast.fileio import atomic_write_text, write_json
 from posecast.runs import RunFolder
 
@@ -50,7 +53,7 @@ LAYOUTS = {
     "h36m": (80, 160, 320, 400),  # Table 6
     "3d": (80, 160, 320, 400, 560, 720, 880, 1000),  # the 3D-joint papers (SPEC §7, §9): MPJPE per action
 }
-#: (a protocol's table says which of them it prints: ``Protocol.table.report_layouts``)
+#: (a protocol's table says which of them it prints: ``resolve.table_of(protocol).report_layouts``)
 
 
 #: the config key that tells seeds apart
@@ -111,7 +114,7 @@ def load_run(path: str | Path, *, protocol: str | None = None, label: str | None
         raise InputError(f"{files[0]}: not a posecast result (a JSON {type(result).__name__}, not an object)")
     _check_keys(result, (("protocol", str),), where=files[0])
     try:
-        family = get_protocol(result["protocol"]).family
+        family = family_of(result["protocol"])
     except InputError as err:
         raise InputError(f"{files[0]}: {err}") from None
     _check_keys(result, (("per_frame", dict), *((key, dict) for key in family.result_keys)), where=files[0])
@@ -296,7 +299,7 @@ def comparison_table(
         raise InputError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
     first = next(iter(groups.values()))[0].result
     protocol = get_protocol(first["protocol"])
-    table = protocol.table
+    table = table_of(protocol)
     if layout not in table.report_layouts:
         raise InputError(
             f"layout {layout!r} does not fit protocol {protocol.name}; use {' or '.join(table.report_layouts)}"
@@ -309,7 +312,7 @@ def per_action_comparison(
 ) -> tuple[list[str], list[list]]:
     """Rows (model, action) × the horizons: the per-frame Euler error, mean ± std over seeds."""
     first = next(iter(groups.values()))[0].result
-    frames = [round(m * protocol.fps / 1000) for m in ms]
+    frames = [frames_at_ms(m, protocol.fps) for m in ms]
     # protocol: SPEC §9 — CMU prints H3.6M's labels at 60 Hz frames: take the protocol's own frame of each label
     labels = dict(zip(protocol.report_ms, protocol.report_frames))
     frames = [labels[m] + 1 if m in labels else f for m, f in zip(ms, frames)]
@@ -323,25 +326,28 @@ def per_action_comparison(
     for label, runs in groups.items():
         # protocol: SPEC §5 — H3.6M numbers are per frame: target frame f is index f − 1.
         values = np.array([[[r.result["srnn_euler"][a][f - 1] for f in frames] for a in actions] for r in runs])
+        digits = PER_ACTION_DIGITS
         for i, a in enumerate(actions):
-            rows.append([label, a, *(_cell(values[:, i, j].tolist(), 3, numbers) for j in range(len(frames)))])
+            rows.append([label, a, *(_cell(values[:, i, j].tolist(), digits, numbers) for j in range(len(frames)))])
         # the mean over actions (of those every run scored) of each run, then mean ± std over seeds
         average = values.mean(axis=1)
-        rows.append([label, "average", *(_cell(average[:, j].tolist(), 3, numbers) for j in range(len(frames)))])
+        rows.append([label, "average", *(_cell(average[:, j].tolist(), digits, numbers) for j in range(len(frames)))])
     return header, rows
 
 
 def until_comparison(
     groups: dict[str, list[RunResult]], ms: tuple[int, ...], protocol, numbers: bool = False
 ) -> tuple[list[str], list[list]]:
-    """One row per group, columns metric × horizon: the values until t, mean ± std over seeds."""
-    frames = [round(m * protocol.fps / 1000) for m in ms]
-    header = ["model", *(f"{name} {m}" for name, _ in UNTIL_METRICS.values() for m in ms)]
+    """One row per group, columns (tabled metric of the family) × horizon: the values until t, mean ± std over seeds."""
+    frames = [frames_at_ms(m, protocol.fps) for m in ms]
+    metrics = family_of(protocol).tabled()
+    header = ["model", *(f"{metric.label} {m}" for metric in metrics for m in ms)]
     rows = []
     for label, runs in groups.items():
         cells = []
-        for metric, (_, digits) in UNTIL_METRICS.items():
-            cells += [_cell([_until_value(r.result, f, metric) for r in runs], digits, numbers) for f in frames]
+        for metric in metrics:
+            values = ([_until_value(r.result, f, metric.column) for r in runs] for f in frames)
+            cells += [_cell(v, metric.digits, numbers) for v in values]
         rows.append([label, *cells])
     return header, rows
 
@@ -349,46 +355,49 @@ def until_comparison(
 def mpjpe_comparison(
     groups: dict[str, list[RunResult]], ms: tuple[int, ...], protocol, numbers: bool = False
 ) -> tuple[list[str], list[list]]:
-    """Rows (model, action) and (model, average) × the horizons: MPJPE in mm, mean ± std over seeds."""
+    """Rows (model, action) and (model, average) × the horizons of each tabled metric of the family (MPJPE in
+    mm), mean ± std over seeds; with more than one such metric, a column after the model names it."""
     first = next(iter(groups.values()))[0].result
     actions = [a for a in first["actions"] if all(a in r.result["actions"] for runs in groups.values() for r in runs)]
     _check_common(actions, groups)
     labels = dict(zip(protocol.report_ms, protocol.report_frames))
     frames = [labels[m] for m in ms if m in labels]
-    header = ["model", "action", *(str(m) for m in ms if m in labels)]
+    metrics = family_of(protocol).tabled()
+    named = len(metrics) > 1
+    header = ["model", *(["metric"] if named else []), "action", *(str(m) for m in ms if m in labels)]
     rows = []
     for label, runs in groups.items():
-        for action in actions:
+        for metric in metrics:
+            key, digits, lead = result_key(metric, protocol), metric.digits, [label, *([metric.label] if named else [])]
+            for action in actions:
+                cells = (_cell([r.result["actions"][action][key][f] for r in runs], digits, numbers) for f in frames)
+                rows.append([*lead, action, *cells])
+            # protocol: SPEC §7 — the average row is the mean over actions (of those every run scored).
+            average = [
+                [float(np.mean([r.result["actions"][a][key][f] for a in actions])) for f in frames] for r in runs
+            ]
             rows.append(
-                [
-                    label,
-                    action,
-                    *(_cell([r.result["actions"][action]["mpjpe"][f] for r in runs], 1, numbers) for f in frames),
-                ]
+                [*lead, "average", *(_cell([v[i] for v in average], digits, numbers) for i in range(len(frames)))]
             )
-        # protocol: SPEC §7 — the average row is the mean over actions (of those every run scored).
-        average = [
-            [float(np.mean([r.result["actions"][a]["mpjpe"][f] for a in actions])) for f in frames] for r in runs
-        ]
-        rows.append([label, "average", *(_cell([v[i] for v in average], 1, numbers) for i in range(len(frames)))])
     return header, rows
 
 
 def table_caption(protocol: str, header: list[str], rows: list[list]) -> str:
     """What a comparison table's values are (metric, unit, joints: the protocol's table title) and, for a
-    per-action table, how many of the benchmark's actions (``Protocol.actions``) its average covers,
+    per-action table, how many of the benchmark's actions (its dataset entry's ``actions``) its average covers,
     naming the skipped ones: ``MPJPE (mm, all 32 joints) per action; the average covers 11 of 15 actions
     (skipped: …)``."""
     proto = get_protocol(protocol)
-    caption = proto.table.title(proto)
+    caption = table_of(proto).title(proto)
     if "action" not in header:
         return caption
     column = header.index("action")
     covered = list(dict.fromkeys(row[column] for row in rows if row[column] != "average"))
-    if not proto.actions:
+    benchmark = get_dataset(proto.dataset).actions
+    if not benchmark:
         return f"{caption}; the average covers {len(covered)} actions"
-    skipped = [a for a in proto.actions if a not in covered]
-    caption += f"; the average covers {len(covered)} of {len(proto.actions)} actions"
+    skipped = [a for a in benchmark if a not in covered]
+    caption += f"; the average covers {len(covered)} of {len(benchmark)} actions"
     return caption + (f" (skipped: {', '.join(skipped)})" if skipped else "")
 
 
@@ -422,8 +431,8 @@ def write_report(
     markdown = [title or f"# posecast report · {protocol}", ""]
     if intro:
         markdown += [*intro, ""]
-    proto = get_protocol(protocol)
-    markdown += [*proto.table.legend, ""]
+    proto, family = get_protocol(protocol), family_of(protocol)
+    markdown += [*family.legend(table_of(proto)), ""]
     for layout, (header, rows) in tables.items():
         heading = f"## {layout} term" if layout in ("short", "long") else "## per action"
         caption = table_caption(protocol, header, rows)
@@ -432,10 +441,10 @@ def write_report(
         atomic_write_text(out / f"report-{layout}.csv", f"# {caption}\n{csv}")
         atomic_write_text(out / f"report-{layout}.tex", _latex(caption, render_table(header, rows, style="latex")))
     results = {label: runs[0].result for label, runs in groups.items()}  # curves: the first seed of each
-    if proto.family.pck:
+    if family.pck:
         save_figure(plot_pck(results), out / "pck.png")
         markdown += ["![PCK curves](pck.png)", ""]
-    save_figure(plot_error_curves(results, metrics=proto.family.curves), out / "errors.png")
+    save_figure(plot_error_curves(results, metrics=family.curves), out / "errors.png")
     markdown += ["![error versus horizon](errors.png)", ""]
     if appendix:
         markdown += [*appendix, ""]
@@ -467,19 +476,10 @@ def _csv(header: list[str], rows: list[list]) -> str:
     return "\n".join(lines) + "\n"
 
 
-#: how to read the tables of the "until" layout (AMASS)
+#: how to read the tables of the "until" layout (AMASS); a line for each metric follows (``Metric.legend``)
 UNTIL_LEGEND = (
     "How to read the tables (SPEC §4): every value is a **sum** of per-frame errors over the predicted frames "
     "until t ms (not a mean), so it grows with t; **lower is better**, except PCK.",
-    "",
-    "- **Euler**: Martinez et al.'s Euler-angle error, radians: the L2 norm over every Euler angle of the "
-    "local joint rotations whose ground truth varies.",
-    "- **Joint angle**: the angle of the rotation between predicted and true global joint rotations, radians, "
-    "mean over the major joints.",
-    "- **Positional**: the distance between predicted and true joint positions after forward kinematics, in "
-    "thigh units (one thigh bone long), mean over the major joints.",
-    "- **PCK (AUC)**: the share of joints closer than ρ to the truth, as the area under that curve over "
-    "ρ = 0.001–0.3 thigh units, between 0 and 1; the mean (not a sum) over the frames; **higher is better**.",
 )
 #: how to read the tables of the "per_action" layout (H3.6M, CMU)
 PER_ACTION_LEGEND = (

@@ -1,8 +1,9 @@
 """Score predictions of any model, from any codebase, with the exact protocols of SPEC §4–5, §7, §9.
 
-Two metric families (``Protocol.family``, :mod:`posecast.evaluation.families`): local rotations
+Two metric families (``resolve.family_of(protocol)``, :mod:`posecast.evaluation.families`): local rotations
 (:func:`score_rotations`) and joint positions in mm (:func:`score_positions`); :func:`score` takes flat
-arrays of either and lets the protocol's family parse and score them.
+arrays of either and lets the protocol's family parse and score them. Both iterate the family's metrics
+(``MetricFamily.metrics``): a metric added to a family is in every result.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import torch
 from posecast.data.rows import check_rotations, rows_to_rotations
 from posecast.errors import InputError, all_finite
 from posecast.evaluation.protocols import Protocol, get_protocol
+from posecast.evaluation.resolve import family_of
 from posecast.evaluation.window_export import check_windows
 from posecast.metrics import PCK_THRESHOLDS, euler_error_per_sample, mpjpe, per_frame_metrics, until
 from posecast.rotations import project_to_rotation
@@ -46,10 +48,13 @@ def score_rotations(
     if n == 0 or t == 0:
         raise InputError(f"nothing to score: {n} samples of {t} frames")
     check_rotations(target, "target")
+    metrics = list(family_of(protocol).metrics.values())
     horizons = tuple(h for h in protocol.horizons if h <= t)
     short = protocol.short_term_frames
     prefixes = (short,) if short is not None and t > short else ()
+    # the family's own metrics in one pass; a metric of its own computes itself
     frames = per_frame_metrics(pred, target, skeleton, euler_batch=protocol.euler_batch, euler_prefixes=prefixes)
+    frames.update({m.key: _own_values(m, pred, target, skeleton) for m in metrics if m.per_frame is not None})
     per_frame = {name: values.mean(0).numpy() for name, values in frames.items()}
     result: dict = {"protocol": protocol.name, "n_samples": int(n), "fps": protocol.fps}
     srnn = None
@@ -72,15 +77,10 @@ def score_rotations(
             mask_from = torch.cat([_full(seed.to(torch.float64), skeleton), full_target], dim=1)
         srnn = euler_error_per_sample(_full(projected, skeleton), full_target, mask_from=mask_from)  # (N, T)
         per_frame["euler"] = srnn.mean(0).numpy()
-    result["per_frame"] = {
-        "euler": per_frame["euler"].tolist(),
-        "joint_angle": per_frame["joint_angle"].tolist(),
-        "positional": per_frame["positional"].tolist(),
-        "pck": {str(rho): per_frame["pck"][:, i].tolist() for i, rho in enumerate(PCK_THRESHOLDS)},
-    }
+    result["per_frame"] = {m.key: _per_frame_json(per_frame[m.key], m) for m in metrics}
     table = {}
     for h in horizons:
-        row = until(per_frame, h, PCK_THRESHOLDS)
+        row = until(per_frame, h, PCK_THRESHOLDS, metrics=metrics)
         if prefixes and h <= short:
             # protocol: SPEC §5 — short-term values come from a 24-frame prediction's Euler mask.
             row["euler"] = float(np.sum(per_frame[f"euler@{short}"][:h]))
@@ -89,6 +89,23 @@ def score_rotations(
     if srnn is not None:
         result["srnn_euler"] = _per_action(srnn, actions, n)
     return result
+
+
+def _own_values(metric, pred: torch.Tensor, target: torch.Tensor, skeleton: Skeleton) -> torch.Tensor:
+    """(N, T) float64 values of a metric that computes itself (``Metric.per_frame``)."""
+    values = torch.as_tensor(metric.per_frame(pred, target, skeleton), dtype=torch.float64)
+    if values.shape != pred.shape[:2]:
+        raise ValueError(
+            f"metric {metric.key!r}: per_frame gave {tuple(values.shape)}, not (N, T) = {tuple(pred.shape[:2])}"
+        )
+    return values
+
+
+def _per_frame_json(values: np.ndarray, metric) -> list | dict:
+    """A metric's per-frame means as a result holds them: a list (T,), or per PCK threshold ``{rho: (T,)}``."""
+    if metric.aggregation == "auc":
+        return {str(rho): values[:, i].tolist() for i, rho in enumerate(PCK_THRESHOLDS)}
+    return values.tolist()
 
 
 def _full(rot: torch.Tensor, skeleton: Skeleton) -> torch.Tensor:
@@ -178,15 +195,21 @@ def score_positions(
         raise InputError(f"pred {tuple(pred.shape)} and target {tuple(target.shape)} differ in windows or frames")
     if n == 0 or t == 0:
         raise InputError(f"nothing to score: {n} samples of {t} frames")
-    all_joints, predicted = mpjpe(pred.to(torch.float64), target.to(torch.float64), skeleton)  # (N, T) each
+    pred, target = pred.to(torch.float64), target.to(torch.float64)
+    all_joints, predicted = mpjpe(pred, target, skeleton)  # (N, T) each
     if protocol.mpjpe_joints == "predicted":
         all_joints = predicted  # protocol: SPEC §10 — the published tables average the 18 predicted joints
-    key = f"mpjpe{len(skeleton.position_joints)}"
-    per_frame = {"mpjpe": all_joints, key: predicted}
-    by_action = _per_action(torch.stack([all_joints, predicted], -1), actions, n)  # name → (T, 2) lists
-    actions_out = {a: {"mpjpe": [v[0] for v in values], key: [v[1] for v in values]} for a, values in by_action.items()}
+    joint_pass = {"mpjpe": all_joints, "mpjpe{predicted}": predicted}  # the family's own metrics, keyed as entries
+    metrics = list(family_of(protocol).metrics.values())
+    per_frame = {
+        m.key_for(skeleton): joint_pass[m.key] if m.per_frame is None else _own_values(m, pred, target, skeleton)
+        for m in metrics
+    }
+    keys = list(per_frame)
+    by_action = _per_action(torch.stack(list(per_frame.values()), -1), actions, n)  # name → (T, M) lists
+    actions_out = {a: {k: [v[i] for v in values] for i, k in enumerate(keys)} for a, values in by_action.items()}
     # protocol: SPEC §7 — the table's average row is the mean over actions.
-    average = {m: np.mean([actions_out[a][m] for a in actions_out], axis=0).tolist() for m in ("mpjpe", key)}
+    average = {m: np.mean([actions_out[a][m] for a in actions_out], axis=0).tolist() for m in keys}
     frames = [f for f in protocol.report_frames if f < t]
     labels = dict(zip(protocol.report_frames, protocol.report_ms))
     return {
@@ -236,7 +259,7 @@ def score(
     skel = get_skeleton(skeleton or proto.skeleton) if isinstance(skeleton, (str, type(None))) else skeleton
     if not proto.accepts_skeleton(skel.name):
         raise InputError(f"protocol {proto.name} scores the {proto.skeleton} skeleton, not {skel.name}")
-    family = proto.family
+    family = family_of(proto)
     given = target
     pred = family.parse(pred, skeleton=skel, rep=rep, name="pred")
     target = family.parse(target, skeleton=skel, rep=rep, name="target")

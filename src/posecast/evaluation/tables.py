@@ -9,63 +9,73 @@ at the protocol's horizons.
 
 from __future__ import annotations
 
+from posecast.data.frames import ms_at_frame
 from posecast.evaluation.protocols import Protocol, get_protocol
+from posecast.evaluation.resolve import family_of, table_of
+from posecast.skeleton import get_skeleton
 
 __all__ = [
     "result_table",
     "render_table",
     "format_result",
-    "UNTIL_METRICS",
+    "result_key",
     "until_rows",
     "per_action_rows",
     "mpjpe_rows",
 ]
 
-#: the metrics of the "until" tables (SPEC §4): their row or column names and printed decimals
-UNTIL_METRICS = {
-    "euler": ("Euler", 2),
-    "joint_angle": ("Joint angle", 3),
-    "positional": ("Positional", 3),
-    "auc": ("PCK (AUC)", 2),
-}
+#: Martinez's per-action Euler error is printed with 3 decimals (SPEC §5, Table 6)
+PER_ACTION_DIGITS = 3
 
 
-def _ms(frames: float, fps: float) -> str:
-    return f"{round(frames * 1000 / fps):d}"
+def result_key(metric, protocol: Protocol) -> str:
+    """The key of ``metric`` in a result of ``protocol`` (``mpjpe{predicted}`` → ``mpjpe22`` on H3.6M)."""
+    return metric.key_for(get_skeleton(protocol.skeleton)) if "{" in metric.key else metric.key
 
 
 def result_table(result: dict) -> tuple[list[str], list[list[str]]]:
     """(header, rows) of strings for one scored result (the ``posecast score --json`` dict), in the
-    table of its protocol (``Protocol.table``)."""
+    table of its protocol (``resolve.table_of``)."""
     protocol = get_protocol(result["protocol"])
-    return protocol.table.rows(result, protocol)
+    return table_of(protocol).rows(result, protocol)
 
 
 def mpjpe_rows(result: dict, protocol: Protocol) -> tuple[list[str], list[list[str]]]:
-    """MPJPE per action and their average at the result's horizons."""
+    """Per action and their average at the result's horizons, each tabled metric of the family (MPJPE); with
+    more than one, a first column names the metric."""
     frames = result["report_frames"]
+    metrics = family_of(protocol).tabled()
     header = ["milliseconds", *(str(ms) for ms in result["horizons_ms"])]
-    rows = [[action, *(f"{values['mpjpe'][f]:.1f}" for f in frames)] for action, values in result["actions"].items()]
-    rows.append(["average", *(f"{result['average']['mpjpe'][f]:.1f}" for f in frames)])
-    return header, rows
+    rows = []
+    for metric in metrics:
+        key, digits = result_key(metric, protocol), metric.digits
+        block = [
+            [action, *(f"{values[key][f]:.{digits}f}" for f in frames)] for action, values in result["actions"].items()
+        ]
+        block.append(["average", *(f"{result['average'][key][f]:.{digits}f}" for f in frames)])
+        rows += [[metric.label, *row] for row in block] if len(metrics) > 1 else block
+    return (["metric", *header] if len(metrics) > 1 else header), rows
 
 
 def per_action_rows(result: dict, protocol: Protocol) -> tuple[list[str], list[list[str]]]:
     """The per-frame Euler error per action at the protocol's report frames."""
     labels = dict(zip(protocol.report_frames, protocol.report_ms))
-    frames = [f for f in protocol.report_frames if f < len(result["per_frame"]["euler"])]
+    frames = [f for f in protocol.report_frames if f < len(next(iter(result["srnn_euler"].values())))]
     header = ["milliseconds", *(str(labels[f]) for f in frames)]
-    rows = [[action, *(f"{values[f]:.3f}" for f in frames)] for action, values in result["srnn_euler"].items()]
+    rows = [
+        [action, *(f"{values[f]:.{PER_ACTION_DIGITS}f}" for f in frames)]
+        for action, values in result["srnn_euler"].items()
+    ]
     return header, rows
 
 
 def until_rows(result: dict, protocol: Protocol) -> tuple[list[str], list[list[str]]]:
-    """One row per metric, one column per horizon: the values until t."""
+    """One row per tabled metric of the family, one column per horizon: the values until t."""
     horizons = [int(h) for h in result["until"]]
-    header = ["milliseconds", *(_ms(h, protocol.fps) for h in horizons)]
+    header = ["milliseconds", *(str(ms_at_frame(h, protocol.fps)) for h in horizons)]
     rows = []
-    for metric, (label, digits) in UNTIL_METRICS.items():
-        rows.append([label, *(f"{result['until'][str(h)][metric]:.{digits}f}" for h in horizons)])
+    for metric in family_of(protocol).tabled():
+        rows.append([metric.label, *(f"{result['until'][str(h)][metric.column]:.{metric.digits}f}" for h in horizons)])
     return header, rows
 
 
@@ -95,7 +105,7 @@ def render_table(header: list[str], rows: list[list[str]], *, style: str = "text
 def format_result(result: dict, *, style: str = "text", title: str | None = None) -> str:
     """A titled table for one result."""
     protocol = get_protocol(result["protocol"])
-    what = protocol.table.title(protocol)
+    what = table_of(protocol).title(protocol)
     heading = title or f"{protocol.name} · {result['n_samples']} samples · {what}"
     table = render_table(*result_table(result), style=style)
     return f"{heading}\n{table}" if style == "text" else table

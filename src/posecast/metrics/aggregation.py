@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
+
+from posecast.metrics.entries import ROTATION_METRICS, Metric
 
 __all__ = ["until", "auc", "auc_threshold_count"]
 
@@ -28,20 +32,28 @@ def auc(pck_values, thresholds, t: int) -> float:
     return area / float(rho[-1] - rho[0])
 
 
-def until(per_frame: dict, t: int, thresholds) -> dict:
-    """Table values until frame ``t`` (1-based, inclusive) from per-frame means over samples.
+def until(per_frame: dict, t: int, thresholds, *, metrics: Iterable[Metric] | None = None) -> dict:
+    """Table values until frame ``t`` (1-based, inclusive) from per-frame means over samples: one value per
+    metric (default: the rotation family's, ``ROTATION_METRICS``), under its ``Metric.column``.
 
-    ``per_frame`` holds ``euler``, ``joint_angle``, ``positional`` arrays (T,) and ``pck`` (T, R).
-    Euler, joint angle and positional are **sums** over frames 1..t; PCK is the mean over those
-    frames, summarised as the AUC (SPEC §4).
+    ``per_frame`` holds each metric's values under its key: (T,), or (T, R) per PCK threshold for ``auc``.
+    A ``sum`` metric (Euler, joint angle, positional) is the **sum** over frames 1..t; an ``auc`` metric
+    (PCK) the mean over those frames, summarised as the AUC (SPEC §4).
     """
-    if t > len(per_frame["joint_angle"]):
-        raise ValueError(f"horizon {t} is beyond the {len(per_frame['joint_angle'])} scored frames")
-    # protocol: SPEC §4 — "until t" is a sum of per-frame values, not a mean.
-    row = {
-        name: float(np.sum(np.asarray(per_frame[name][:t], dtype=np.float64)))
-        for name in ("euler", "joint_angle", "positional")
-    }
-    pck_until = np.asarray(per_frame["pck"][:t], dtype=np.float64).mean(0)
-    row["auc"] = auc(pck_until, thresholds, t)
+    metrics = list(ROTATION_METRICS.values() if metrics is None else metrics)
+    frames = len(per_frame[metrics[0].key])
+    if t > frames:
+        raise ValueError(f"horizon {t} is beyond the {frames} scored frames")
+    row = {}
+    for metric in metrics:
+        values = np.asarray(per_frame[metric.key][:t], dtype=np.float64)
+        if metric.aggregation == "sum":
+            # protocol: SPEC §4 — "until t" is a sum of per-frame values, not a mean.
+            row[metric.column] = float(np.sum(values))
+        elif metric.aggregation == "auc":
+            row[metric.column] = auc(values.mean(0), thresholds, t)
+        else:
+            raise ValueError(
+                f"metric {metric.key!r}: an 'until t' table takes sums and AUCs, not {metric.aggregation!r}"
+            )
     return row

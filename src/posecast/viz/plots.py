@@ -4,9 +4,12 @@ horizon curves.
 Input: one evaluation result per run, in the JSON shape ``posecast score --json`` writes
 (``RUN/eval/<protocol>.json``)::
 
-    {"protocol": str, "n_samples": int,
-     "per_frame": {"euler": [T], "joint_angle": [T], "positional": [T], "pck": {"<rho>": [T]}},
-     "until": {"<t>": {...}}}
+    {"protocol": str, "n_samples": int, "fps": float,
+     "per_frame": {"<metric>": [T], ..., "pck": {"<rho>": [T]}}, ...}
+
+``per_frame`` holds one curve per metric of the protocol's metric family (a rotation result: ``euler``,
+``joint_angle``, ``positional``, ``pck``); the error curves draw the metrics they are given (the report
+passes the family's, ``MetricFamily.curves``), else every curve of the first result.
 
 Each run (``{label: result}``, in order) is drawn in its colour of :mod:`posecast.viz.colors`, the colour
 the renders and the viewer give the same list of models. Figures are built on
@@ -24,6 +27,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from posecast.data.frames import frame_times_ms, frames_at_ms
 from posecast.errors import InputError, require_file
 from posecast.metrics import auc_threshold_count
 from posecast.viz.colors import track_colors
@@ -99,7 +103,7 @@ def plot_pck(
     """PCK versus threshold ρ, one panel per horizon, one line per run (``{label: result}``).
 
     ``fps``: the frame rate of the target frames; by default each result's ``fps``.
-    A horizon of ``ms`` milliseconds is ``round(ms · fps / 1000)`` frames. ``limit_thresholds``:
+    A horizon of ``ms`` milliseconds is ``frames_at_ms(ms, fps)`` frames (at least 1). ``limit_thresholds``:
     use only the thresholds :func:`posecast.metrics.auc_threshold_count` gives for that horizon, as Fig. 8 does.
     """
     loaded = {label: load_result(r) for label, r in results.items()}
@@ -110,7 +114,7 @@ def plot_pck(
     colors = track_colors(list(loaded))  # each run in its colour of the renders and the viewer
     for ax, ms in zip(axes, horizons_ms):
         for label, result in loaded.items():
-            t = max(1, int(round(ms * _fps(result, fps) / 1000.0)))
+            t = max(1, frames_at_ms(ms, _fps(result, fps)))
             rho, pck = pck_until(result, t)
             if limit_thresholds:
                 rho, pck = rho[: auc_threshold_count(t)], pck[: auc_threshold_count(t)]
@@ -127,7 +131,7 @@ def plot_pck(
 def plot_error_curves(
     results: Mapping[str, Mapping | str | Path],
     *,
-    metrics: Mapping[str, str] | Sequence[str] = ("euler", "joint_angle", "positional"),
+    metrics: Mapping[str, str] | Sequence[str] | None = None,
     fps: float | None = None,
     cumulative: bool = False,
     panel_size: tuple[float, float] = (3.6, 3.0),
@@ -136,14 +140,18 @@ def plot_error_curves(
     """Error versus prediction horizon (ms), one panel per metric, one line per run.
 
     ``metrics``: per-frame metric names, or ``{name: axis label}`` (a protocol's metric family has them:
-    ``Protocol.family.curves``); a bare name labels its own axis.
+    ``resolve.family_of(protocol).curves``); a bare name labels its own axis. None: every per-frame curve
+    (a list, not PCK's per-threshold table) of the first result.
 
     ``cumulative``: plot the "until t" sums of SPEC §4 (the numbers of Tables 5 and 7) instead of
-    the per-frame values. Frame i (1-based) of the target sits at ``i · 1000 / fps`` ms.
+    the per-frame values. Frame i (1-based) of the target sits at ``frame_times_ms(i, fps)`` ms.
     """
     loaded = {label: load_result(r) for label, r in results.items()}
     if not loaded:
         raise InputError("plot_error_curves needs at least one result")
+    if metrics is None:
+        first = next(iter(loaded.values()))["per_frame"]
+        metrics = [name for name, values in first.items() if isinstance(values, list)]
     labels = dict(metrics) if isinstance(metrics, Mapping) else {metric: metric for metric in metrics}
     fig = _new_figure(len(labels), panel_size=panel_size, dpi=dpi)
     axes = fig.subplots(1, len(labels), squeeze=False)[0]
@@ -155,7 +163,7 @@ def plot_error_curves(
             values = np.asarray(result["per_frame"][metric], dtype=np.float64)  # (T,)
             if cumulative:
                 values = np.cumsum(values)  # protocol: SPEC §4 — "until t" = sum over frames 1..t
-            ms = np.arange(1, len(values) + 1) * 1000.0 / _fps(result, fps)
+            ms = frame_times_ms(np.arange(1, len(values) + 1), _fps(result, fps))  # (T,) exact, not rounded
             ax.plot(ms, values, label=label, color=colors[label])
         ax.set_xlabel("horizon (ms)")
         ax.set_ylabel(("sum of " if cumulative else "") + axis_label)

@@ -34,6 +34,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_hex, to_rgb
 from matplotlib.figure import Figure
 
+from posecast.data.frames import ms_at_frame
 from posecast.errors import InputError
 from posecast.skeleton import LEFT, RIGHT, Skeleton, joint_sides
 from posecast.viz.colors import GROUND_TRUTH, SEED_COLOR, tint, track_colors
@@ -302,7 +303,7 @@ def render_strip(
                 for label in labels:
                     scene.draw(scene.bones(ax, scene.colors[label]), scene.tracks[label][frame])
                 step = frame + (1 if scene.seed is not None else 0)  # time after the last seed frame, or since frame 0
-                caption = f"{step * 1000 / fps:.0f} ms" if fps else f"frame {step}"
+                caption = f"{ms_at_frame(step, fps)} ms" if fps else f"frame {step}"
             ax.text2D(0.5, 0.02, caption, transform=ax.transAxes, ha="center", fontsize=8)
             if c == 0:
                 ax.text2D(0.02, 0.95, " / ".join(labels), transform=ax.transAxes, fontsize=8, va="top")
@@ -373,7 +374,7 @@ def render_animation(
                     scene.set_color(lines, scene.colors[label])
                     scene.draw(lines, scene.tracks[label][i - num_seed])
             t = i - num_seed + (1 if num_seed else 0)  # after a seed: ms past its last frame; else since frame 0
-            caption.set_text(f"seed {i + 1}/{num_seed}" if i < num_seed else f"+{t * 1000 / fps:.0f} ms")
+            caption.set_text(f"seed {i + 1}/{num_seed}" if i < num_seed else f"+{ms_at_frame(t, fps)} ms")
         return []
 
     scene.legend(fig)
