@@ -65,7 +65,7 @@ def preset_value(preset: str, key: str, default=None):
 @functools.cache
 def _plain_preset(preset: str) -> dict:
     """A shipped preset's own keys, read once (libyaml's parser where it is installed: 20× faster)."""
-    import yaml
+    import yaml  # here: `posecast list` needs no YAML parser
 
     loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
     node = yaml.load(preset_path(preset).read_text(), Loader=loader)  # noqa: S506 (a safe loader)
@@ -76,7 +76,7 @@ def load_config(
     preset: str | os.PathLike | None = None, overrides: list[str] | tuple[str, ...] = ()
 ) -> ExperimentConfig:
     """Compose defaults ← preset (a name or a YAML path) ← ``key=value`` overrides."""
-    from posecast.training.config import ExperimentConfig
+    from posecast.training.config import ExperimentConfig  # here: it loads torch; `list presets` does not
 
     merged = OmegaConf.structured(ExperimentConfig)
     if preset is not None:
@@ -92,7 +92,7 @@ def apply_overrides(cfg: ExperimentConfig, overrides: list[str] | tuple[str, ...
 
 
 def _merge_overrides(merged: DictConfig, overrides) -> DictConfig:
-    from posecast.models.config import nested_keys
+    from posecast.models.config import nested_keys  # here: with the schema, on the first override
 
     for item in overrides:
         if "=" not in item:
@@ -115,7 +115,7 @@ def config_from_dict(data: dict) -> ExperimentConfig:
     """An :class:`ExperimentConfig` from its ``to_dict()`` form (as stored in a checkpoint); a model
     section in the flat layout of earlier versions is read through ``posecast.models.from_flat``."""
     from posecast.models.config import from_flat, is_flat
-    from posecast.training.config import ExperimentConfig
+    from posecast.training.config import ExperimentConfig  # here: it loads torch; `list presets` does not
 
     model = data.get("model")
     if isinstance(model, dict) and is_flat(model):

@@ -209,7 +209,7 @@ def exclusive_lock(lock_file: str | Path, *, what: str):
     next process locks it again. On a normal exit the file is removed (while still locked; a
     process that opened it meanwhile sees it is no longer the file at that path and starts over).
     """
-    import fcntl
+    import fcntl  # here, as every import of this module's functions: `import posecast` stays light
 
     lock_file = Path(lock_file)
     for _ in range(100):
@@ -254,7 +254,7 @@ def load_torch_file(
     Nothing in the file can run code (``weights_only``); an empty, truncated or foreign file, or
     one that is no dict (or whose ``format`` is not ``format``), is reported as such.
     """
-    import pickle
+    import pickle  # here: the torch files alone load torch
 
     import torch
 
@@ -295,7 +295,7 @@ def load_torch_file(
 
 def _torch_load_problem(path: Path, err: BaseException, what: str) -> str:
     """Why ``torch.load`` failed, without the C++ text of torch's zip reader (``inline_container.cc``)."""
-    import zipfile
+    import zipfile  # here: only a failed load reads the archive
 
     text = str(err)
     if isinstance(err, RuntimeError) and ("inline_container" in text or "PytorchStreamReader" in text):
@@ -312,7 +312,7 @@ def _torch_load_problem(path: Path, err: BaseException, what: str) -> str:
 def save_torch_file(path: str | Path, obj: dict) -> Path:
     """``torch.save`` ``obj`` to ``path`` atomically (see :func:`atomic_write_bytes`); :func:`load_torch_file`
     reads it back. The bytes are built in memory first, so a reader never sees half a checkpoint."""
-    import io
+    import io  # here: the torch files alone load torch
 
     import torch
 
@@ -340,7 +340,7 @@ def npz_problem(err: BaseException) -> str:
 def _mapped_members(path: Path) -> dict[str, np.ndarray]:
     """The uncompressed numeric arrays of an ``.npz`` (``np.savez``) mapped from the file copy-on-write instead
     of read: hundreds of MB of predictions then cost no copy. Members it cannot map are left to ``np.load``."""
-    import struct
+    import struct  # here: only npz archives are read this way
     import zipfile
 
     fmt = np.lib.format

@@ -68,7 +68,7 @@ def add_up_option(p: argparse.ArgumentParser, *, help: str) -> None:
 
 def add_clip_options(p: argparse.ArgumentParser) -> None:
     """What names a clip (``posecast.evaluation.clips.load_clip``), as render and export take it."""
-    from posecast.cli._help import motion_file_help, predictions_fps_help
+    from posecast.cli._help import motion_file_help, predictions_fps_help  # here: only the clip commands read them
     from posecast.rotations import REPRESENTATION_SIZES
     from posecast.skeleton import SKELETON_NAMES
 

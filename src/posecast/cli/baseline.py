@@ -23,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.api import baseline
+    from posecast.api import baseline  # here: --help loads no torch
 
     result = baseline(args.name, protocol=args.protocol, data=args.data, target_frames=args.target_frames)
     return show_result(result, json_path=args.json)

@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.demo import run_demo
+    from posecast.demo import run_demo  # here: --help loads no torch
     from posecast.training.trainer import TrainingDiverged
 
     progress = not args.no_progress and sys.stderr.isatty()

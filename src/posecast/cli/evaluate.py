@@ -39,7 +39,7 @@ def _run_result_file(args: argparse.Namespace) -> Path | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.evaluation.report import save_run_result
+    from posecast.evaluation.report import save_run_result  # here: --help loads no torch
     from posecast.evaluation.runner import evaluate_forecaster
     from posecast.forecaster import Forecaster
 

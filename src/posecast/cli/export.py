@@ -33,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.evaluation.clips import bvh_path, export_clip, load_clip
+    from posecast.evaluation.clips import bvh_path, export_clip, load_clip  # here: --help loads no torch
 
     bvh_path(args.out)  # before the work of the clip
     clip = load_clip(**clip_arguments(args))

@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _presets() -> str:
-    from posecast.config import list_presets, preset_path
+    from posecast.config import list_presets, preset_path  # here: each listing loads only what it lists
 
     names = list_presets()
     width = max(map(len, names))
@@ -65,7 +65,7 @@ def _presets() -> str:
 
 
 def _protocols() -> str:
-    from posecast.evaluation.protocols import PROTOCOLS
+    from posecast.evaluation.protocols import PROTOCOLS  # here: each listing loads only what it lists
 
     rows = [
         (p.name, p.skeleton or "store's", f"{p.fps:g}", f"{p.seed_frames} + {p.target_frames}", p.metric, p.description)
@@ -75,7 +75,7 @@ def _protocols() -> str:
 
 
 def _datasets() -> str:
-    from posecast.data.datasets import get_dataset, list_datasets
+    from posecast.data.datasets import get_dataset, list_datasets  # here: each listing loads only what it lists
 
     entries = [get_dataset(name) for name in list_datasets()]
     rows = [
@@ -114,7 +114,7 @@ def _first_comment(path) -> str:
 def _models() -> str:
     """Each backbone: learned or a baseline, its representations and its presets by dataset folder, read
     from the model files and the presets without importing torch (``models.manifest.known_models``)."""
-    from posecast.config import list_presets, preset_value
+    from posecast.config import list_presets, preset_value  # here: each listing loads only what it lists
     from posecast.models.manifest import known_models
 
     backbones = {name: preset_value(name, "model.backbone") for name in list_presets()}
@@ -140,7 +140,7 @@ def _parameters() -> str:
     "TF count" leaves out the second bias torch's LSTM/GRU cells carry: the authors' TensorFlow
     cells have one, so that column is the number SPEC §6 gives (RNN-SPL 6,295,303).
     """
-    import torch
+    import torch  # here: only --parameters builds models
 
     from posecast.config import list_presets, load_config
     from posecast.models import build_model, list_models, parameter_count

@@ -14,14 +14,14 @@ _WIDTH = 100  # the epilog's and description's line width (argparse does not wra
 
 def _takers(option: str) -> str:
     """``AMASS, BVH``: the registered datasets that take a ``prepare`` option (``Dataset.options``)."""
-    from posecast.data.datasets import get_dataset, list_datasets
+    from posecast.data.datasets import get_dataset, list_datasets  # here: `posecast --help` reads no dataset
 
     return ", ".join(name.upper() for name in list_datasets() if option in get_dataset(name).options)
 
 
 def _datasets_epilog(names: list[str]) -> str:
     """``which benchmark each DATASET prepares:`` and one indented paragraph a dataset (its description)."""
-    from posecast.data.datasets import get_dataset
+    from posecast.data.datasets import get_dataset  # here: `posecast --help` reads no dataset
 
     width = max(map(len, names)) + 4
     paragraphs = [
@@ -38,7 +38,7 @@ def _datasets_epilog(names: list[str]) -> str:
 
 
 def register(subparsers) -> None:
-    from posecast.data.datasets import get_dataset, list_datasets
+    from posecast.data.datasets import get_dataset, list_datasets  # here: `posecast --help` reads no dataset
     from posecast.data.formats.amass import AMASS_DEFAULT_SOURCE_FPS
     from posecast.data.formats.bvh_dataset import BVH_DEFAULT_FPS
 

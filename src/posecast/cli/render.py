@@ -36,7 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.evaluation.clips import load_clip, render_clip, render_path
+    from posecast.evaluation.clips import load_clip, render_clip, render_path  # here: --help loads no torch
 
     render_path(args.out)  # before the work of the clip
     clip = load_clip(**clip_arguments(args))

@@ -41,7 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.api import score_file
+    from posecast.api import score_file  # here: --help loads no torch
 
     result = score_file(args.pred, protocol=args.protocol, skeleton=args.skeleton, rep=args.rep, data=args.data)
     return show_result(result, json_path=args.json)

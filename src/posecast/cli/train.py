@@ -45,7 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.api import train
+    from posecast.api import train  # here: --help loads no torch
     from posecast.training.trainer import TrainingDiverged
 
     preset = next((item for item in args.spec if "=" not in item), None)
@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _print_test(run_dir: Path) -> None:
     """The run's test result (``RUN/eval/<protocol>.json`` of its config's protocol), as `posecast score` prints it."""
-    import yaml
+    import yaml  # here: --help loads neither yaml nor the evaluation
 
     from posecast.evaluation.report import load_run
     from posecast.evaluation.tables import format_result

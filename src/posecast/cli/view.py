@@ -62,7 +62,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from posecast.errors import InputError
-    from posecast.evaluation.viewer import view
+    from posecast.evaluation.viewer import view  # here: --help loads no torch
 
     if args.port is not None and not args.serve:
         raise InputError(f"--port {args.port}: only --serve uses a port; add --serve or leave --port out")

@@ -32,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from posecast.api import windows
+    from posecast.api import windows  # here: --help loads no torch
 
     result = windows(args.protocol, data=args.data, out=args.out, target_frames=args.target_frames)
     print(

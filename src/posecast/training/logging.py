@@ -45,7 +45,7 @@ class RunLogger:
         except OSError as err:
             raise InputError(f"{self.path}: cannot write the run log ({os_reason(err)})") from None
         if self.progress and _is_terminal(sys.stderr):
-            from tqdm.auto import tqdm
+            from tqdm.auto import tqdm  # here: only a progress bar loads tqdm
 
             desc = f"train ({_threads_phrase()})"  # what the command line chose (cli/_threads.py)
             self._bar = tqdm(total=self.total, initial=step, desc=desc, unit="step", dynamic_ncols=True)
@@ -166,7 +166,7 @@ def _tensorboard_writer(folder: Path):
 
 def _threads_phrase() -> str:
     """``2 torch threads``: the count the run computes with (the command line chose it from the idle cores)."""
-    import torch
+    import torch  # here: the logger's other lines need no torch
 
     n = torch.get_num_threads()
     return f"{n} torch thread{'s' if n != 1 else ''}"

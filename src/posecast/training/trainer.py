@@ -286,7 +286,7 @@ class Trainer:
     def _wrap(self, model: nn.Module) -> nn.Module:
         if not (self.dist.enabled and self.trainable):
             return model
-        from torch.nn.parallel import DistributedDataParallel
+        from torch.nn.parallel import DistributedDataParallel  # here: a distributed run alone needs it
 
         ids = [self.device.index] if self.device.type == "cuda" else None
         return DistributedDataParallel(model, device_ids=ids)

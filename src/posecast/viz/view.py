@@ -141,7 +141,7 @@ def files_view_set(
     up: str = "auto",
 ) -> ViewSet:
     """Predictions files of ``posecast score`` (one model each, same targets) or motion files (one window each)."""
-    from posecast.viz.inputs import is_predictions_file
+    from posecast.viz.inputs import is_predictions_file  # here: the file readers only where files are read
 
     if not paths:
         raise InputError("view: give at least one SOURCE")
@@ -205,7 +205,7 @@ def _read_predictions(path, *, skeleton: str, rep: str, fps: float | None):
 
 
 def _motions_view_set(paths, *, up) -> ViewSet:
-    from posecast.viz.inputs import motion_clip
+    from posecast.viz.inputs import motion_clip  # here: the file readers only where files are read
 
     windows, skel, fps = [], None, None
     for path in paths:
