@@ -1,10 +1,10 @@
 """Result tables in the paper's layout, as plain text, Markdown, CSV or LaTeX.
 
-The protocol's table (``Protocol.table``, its metric family's table of ``Protocol.layout``) decides;
-the rows of each are built here: ``until`` (AMASS, Tables 5 and 7): one row per metric, one column per
-horizon in ms, values "until t"; ``per_action`` (H3.6M Table 6, CMU): one row per action, the per-frame
-Euler error at 80…1000 ms; ``mpjpe`` (3D protocols): one row per action and their average, MPJPE in mm
-at the protocol's horizons.
+The protocol's table (``resolve.table_of(protocol)``, its metric family's table of ``Protocol.layout``)
+decides; the rows of each are built here, over the family's tabled metrics: ``until`` (AMASS, Tables 5
+and 7): one row per metric, one column per horizon in ms, values "until t"; ``per_action`` (H3.6M
+Table 6, CMU): one row per action, the per-frame Euler error at 80…1000 ms; ``mpjpe`` (3D protocols): one
+row per action and their average, MPJPE in mm at the protocol's horizons (a block per tabled metric).
 """
 
 from __future__ import annotations
