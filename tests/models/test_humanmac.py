@@ -12,9 +12,9 @@ import torch
 from posecast.errors import InputError
 from posecast.models import build_model, model_config, parameter_count
 from posecast.models import diffusion as dif
+from posecast.models.dct import dct_matrix
 from posecast.models.heads import SPLHead
 from posecast.models.humanmac import HumanMAC, HumanMACConfig, timestep_embedding
-from posecast.models.simlpe import dct_matrix
 
 SMALL = {"coefficients": 4, "blocks": 2, "width": 16, "ffn": 24, "heads": 2, "dropout": 0.0, "ddim_steps": 10}
 

@@ -1,10 +1,10 @@
 """Motion models: one interface (``MotionModel``), a registry of backbones, a registry of output heads.
 
 The first read of a registry (``list_models``, ``build_model``, ...) imports the built-in backbones
-(``zero_velocity``, ``constant_velocity``, ``rnn``, ``seq2seq``, ``quaternet``, ``simlpe``, ``ltd``, ``hisrep``, and
-the generative ``dlow`` and ``humanmac``) and heads (``dense``, ``linear``, ``spl``), whose files ``models.manifest``
-finds; each keeps its options dataclass beside it, composed under ``model.<name>`` by :func:`model_config_class`.
-Names load on first use (``posecast.lazy``).
+(``zero_velocity``, ``constant_velocity``, ``rnn``, ``seq2seq``, ``quaternet``, ``simlpe``, ``ltd``, ``hisrep``, the
+generative ``dlow`` and ``humanmac``, the imported ``stars``) and heads (``dense``, ``linear``, ``spl``) that
+``models.catalog`` lists; each keeps its options dataclass beside it, composed under ``model.<name>`` by
+:func:`model_config_class`. Names load on first use (``posecast.lazy``).
 """
 
 from posecast.lazy import lazy_exports
@@ -58,9 +58,11 @@ __all__, __getattr__, __dir__ = lazy_exports(
             "QuaterNet",
             "QuaterNetConfig",
         ),
+        "posecast.models.factory": ("build_model",),
         "posecast.models.registry": (
+            "Importer",
+            "ModelEntry",
             "baseline_model",
-            "build_model",
             "list_baselines",
             "list_models",
             "model_entry",

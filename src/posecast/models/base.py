@@ -52,7 +52,6 @@ class MotionModel(nn.Module):
     """
 
     default_loss: str = "mse"
-    model_name: str = ""  # set by ``register_model``
     #: True: ``sample`` draws different futures for different generator states (a generative model)
     stochastic: ClassVar[bool] = False
 

@@ -230,7 +230,12 @@ def dlow_loss(
     return total, {"kl": kl, "diversity": diversity, "recon": recon}
 
 
-@register_model("dlow", options=DLowConfig, representations=("xyz",))
+@register_model(
+    "dlow",
+    options=DLowConfig,
+    representations=("xyz",),
+    tiny={"nz": 4, "rnn": 6, "mlp": 8, "mlp_out": 5, "samples": 3, "map_mlp": 8, "map_mlp_out": 6},
+)
 class DLow(MotionModel):
     stochastic = True
     default_loss = "none"  # the objective is the model's own (extra_loss)

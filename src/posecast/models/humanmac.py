@@ -3,7 +3,7 @@ docs/models/humanmac.md): diffusion over the DCT coefficients of a whole window,
 completion, on root-relative joint positions (``xyz``, metres, D = 3·V values a frame).
 
 - Representation. The window (observation + future, T frames) through the orthonormal DCT-II over time
-  (``simlpe.dct_matrix``, posecast's one DCT), first n coefficients kept: x₀ ``(n, D)``, one token per
+  (``models.dct.dct_matrix``, posecast's one DCT), first n coefficients kept: x₀ ``(n, D)``, one token per
   coefficient. The condition c: the observation padded with its last frame to T frames, same DCT.
 - Denoiser. Tokens → Linear(D→W) + a learned position table (n × W, N(0, 1)); the timestep embedding
   (sinusoidal W, [cos, sin], frequencies exp(−ln 10⁴ · i/(W/2))) → Linear-SiLU-Linear; the condition enters
@@ -56,10 +56,10 @@ from torch import nn
 from posecast.errors import InputError
 from posecast.models import diffusion
 from posecast.models.base import ModelOutput, MotionModel, standard_normal
+from posecast.models.dct import dct_matrix
 from posecast.models.heads import HeadSpec, SPLHead, build_head
-from posecast.models.options import Options, fraction, positive, probability
+from posecast.models.options import Options, config_section, fraction, positive, probability
 from posecast.models.registry import register_model
-from posecast.models.simlpe import dct_matrix
 from posecast.skeleton import Skeleton
 
 __all__ = ["HumanMAC", "HumanMACConfig", "DiffusionTarget", "Axis", "Denoiser", "timestep_embedding"]
@@ -102,7 +102,7 @@ class HumanMACConfig(Options):
 
     def __post_init__(self):
         super().__post_init__()
-        s = self.section
+        s = config_section(self)
         if self.blocks % 2:
             raise InputError(f"{s}.blocks={self.blocks}: the long skips pair block i with block L−1−i; give an even L")
         if self.width % self.heads:
@@ -197,7 +197,22 @@ class Denoiser(nn.Module):
         return self.head(h)  # (R, n, D)
 
 
-@register_model("humanmac", options=HumanMACConfig, representations=("xyz",))
+@register_model(
+    "humanmac",
+    options=HumanMACConfig,
+    representations=("xyz",),
+    # 3 DCT coefficients of 7-frame windows, a 4-step sampler; x0, so that the SPL head fits too
+    tiny={
+        "coefficients": 3,
+        "blocks": 2,
+        "width": 8,
+        "ffn": 12,
+        "heads": 2,
+        "steps": 20,
+        "ddim_steps": 4,
+        "target": "x0",
+    },
+)
 class HumanMAC(MotionModel):
     stochastic = True
     default_loss = "none"  # the objective is the model's own (extra_loss)

@@ -29,7 +29,7 @@ posecast does not train STARS: its objective (best-of-50 and multimodal reconstr
 limb and joint-angle constraints, a normalising-flow pose prior) is not implemented, so :meth:`STARS.forward`
 and :meth:`STARS.check_config` refuse; :func:`read_released` / :func:`load_released` read the authors' weights.
 
-The DCT is ``posecast.models.simlpe.dct_matrix`` (the one orthonormal DCT-II of the GCN line and siMLPe).
+The DCT is ``posecast.models.dct.dct_matrix`` (the one orthonormal DCT-II of the GCN line and siMLPe).
 """
 
 from __future__ import annotations
@@ -47,10 +47,10 @@ from torch import nn
 from posecast.errors import InputError
 from posecast.fileio import load_restricted_pickle
 from posecast.models.base import ModelOutput, MotionModel
+from posecast.models.dct import dct_matrix
 from posecast.models.heads import HeadSpec
 from posecast.models.options import Options, fraction, non_negative, positive
 from posecast.models.registry import register_model
-from posecast.models.simlpe import dct_matrix
 from posecast.skeleton import Skeleton, get_skeleton
 
 __all__ = [
@@ -167,7 +167,12 @@ def _anchor(*shape: int) -> nn.Parameter:
     return nn.Parameter(torch.empty(*shape).uniform_(-1.0, 1.0))
 
 
-@register_model("stars", options=STARSConfig, representations=("xyz",))
+@register_model(
+    "stars",
+    options=STARSConfig,
+    representations=("xyz",),
+    tiny={"dct_n": 3, "t_his": 4, "t_pred": 5, "channels": [4, 3, 4, 3, 6, 3, 4], "latent_hidden": 2},
+)
 class STARS(MotionModel):
     """The STARS prediction network on root-relative joint positions in metres (no normalisation)."""
 
