@@ -18,6 +18,7 @@ __all__, __getattr__, __dir__ = lazy_exports(
         "posecast.training.early_stopping": ("EarlyStopping",),
         "posecast.training.experiment": (
             "build_trainer",
+            "kept_rng_state",
             "seed_everything",
             "train_experiment",
         ),

@@ -4,6 +4,11 @@
 After training, the best weights are tested with the config's protocol (``posecast.evaluation``)
 into ``RUN/eval/<protocol>.json``; ``test_fn`` replaces that test, ``evaluate=False`` skips it. A resume
 says its step (with ``progress``); resuming a finished run keeps its test result instead of testing again.
+
+Seeding: a run draws its initial weights, dropout masks and other torch/NumPy/Python randomness from the global
+generators, seeded from ``train.seed`` (a bit-exact resume restores them from the checkpoint).
+``train_experiment`` gives the caller's generator states back when it returns or fails, so training leaves
+the caller's random streams where they were; :func:`build_trainer` alone does not (it seeds them).
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ from posecast.forecaster import Forecaster
 from posecast.models import build_model, model_entry
 from posecast.runs import RunFolder
 from posecast.training.batches import TrainBatches
+from posecast.training.checkpoint import capture_rng_state, restore_rng_state
 from posecast.training.config import ExperimentConfig
 from posecast.training.distributed import DistInfo, setup_distributed, shard, teardown_distributed
 from posecast.training.losses import LOSSES
@@ -43,17 +49,29 @@ from posecast.training.sampler import WindowSampler
 from posecast.training.trainer import CHECKPOINT_FORMAT, FitResult, Trainer
 from posecast.training.validation import make_validator
 
-__all__ = ["train_experiment", "build_trainer", "seed_everything", "TestFn"]
+__all__ = ["train_experiment", "build_trainer", "seed_everything", "kept_rng_state", "TestFn"]
 
 #: ``test_fn(forecaster, store, protocol) -> dict`` in the ``posecast score --json`` shape.
 TestFn = Callable[[Forecaster, MotionStore, str], dict]
 
 
 def seed_everything(seed: int) -> None:
-    """Seed Python, NumPy and torch (all devices)."""
+    """Seed the global generators of Python, NumPy and torch (all devices): process-wide state, which
+    :func:`train_experiment` saves before and restores after (:func:`kept_rng_state`)."""
     random.seed(seed)
     np.random.seed(seed % 2**32)
     torch.manual_seed(seed)
+
+
+@contextlib.contextmanager
+def kept_rng_state():
+    """The global random states of Python, NumPy and torch (CPU and CUDA) as they were before the block, also
+    after a failure: what a run seeds inside stays inside."""
+    state = capture_rng_state()
+    try:
+        yield
+    finally:
+        restore_rng_state(state)
 
 
 def train_experiment(
@@ -65,7 +83,19 @@ def train_experiment(
     test_fn: TestFn | None = None,
     progress: bool = True,
 ) -> FitResult:
-    """Train ``cfg`` into ``run_dir`` (``resume``: continue its last checkpoint), then test the best weights."""
+    """Train ``cfg`` into ``run_dir`` (``resume``: continue its last checkpoint), then test the best weights.
+
+    The run seeds the global generators from ``cfg.train.seed``; the caller's states are restored after.
+    """
+    with kept_rng_state():
+        return _train_experiment(
+            cfg, run_dir=run_dir, resume=resume, evaluate=evaluate, test_fn=test_fn, progress=progress
+        )
+
+
+def _train_experiment(
+    cfg: ExperimentConfig, *, run_dir, resume: bool, evaluate: bool, test_fn: TestFn | None, progress: bool
+) -> FitResult:
     test_fn = (test_fn or evaluate_forecaster) if evaluate else None
     info, device = setup_distributed(cfg.train.device)
     created = not Path(run_dir).exists()
@@ -177,7 +207,8 @@ def build_trainer(
     write_config: bool = True,
 ) -> tuple[Trainer, Forecaster, MotionStore]:
     """Everything a run needs, built deterministically from ``cfg`` (the trainer not yet resumed);
-    ``write_config``: write ``config.yaml`` (``train_experiment`` writes it after the resume's checks)."""
+    ``write_config``: write ``config.yaml`` (``train_experiment`` writes it after the resume's checks).
+    Seeds the global generators (:func:`seed_everything`) and leaves them seeded."""
     run_dir, device = Path(run_dir), torch.device(device)
     if not cfg.data.store:
         raise InputError("no data store: set data.store (the CLI's --data) to a folder made by `posecast prepare`")
