@@ -1,8 +1,13 @@
-"""The Python API: the same functions the command line runs."""
+"""The Python API: the same functions the command line runs, and the front door ``posecast.<name>`` exports.
+
+Nothing here imports torch until a function needs it: the listings (``list_models``, ``list_protocols``,
+``list_datasets``, ``list_presets``) never do.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -18,14 +23,20 @@ if TYPE_CHECKING:  # each function imports what it needs: `posecast score` loads
 _REEXPORTED, __getattr__, __dir__ = lazy_exports(
     __name__,
     {
-        "posecast.data.datasets": ("get_dataset", "list_datasets"),
-        "posecast.data.prepare": ("prepare",),
+        "posecast.data.datasets": ("get_dataset",),
         "posecast.evaluation.clips": ("export_clip", "load_clip", "render_clip"),
-        "posecast.evaluation.scoring": ("score",),
     },
 )
 
 __all__ = [
+    "list_models",
+    "list_protocols",
+    "list_datasets",
+    "list_presets",
+    "create_model",
+    "load",
+    "score",
+    "prepare",
     "score_file",
     "windows",
     "baseline",
@@ -35,6 +46,119 @@ __all__ = [
     "IMPORTS",
     *_REEXPORTED,
 ]
+
+
+def list_models() -> list[str]:
+    """The registered model names, sorted: backbones and the parameter-free baselines (``zero_velocity``,
+    ``constant_velocity``); read from the model files without importing torch, and with any model registered
+    in this process (``posecast.models.register_model``)."""
+    from posecast.models.manifest import known_models
+
+    return list(known_models())
+
+
+def list_protocols() -> list[str]:
+    """The registered evaluation protocols (``amass-spl``, ``h36m-srnn``, ``h36m-3d-256``, …), in registration
+    order: what ``protocol=`` of :func:`evaluate`, :func:`score` and :func:`baseline` takes."""
+    from posecast.evaluation.protocols import list_protocols as registered
+
+    return registered()
+
+
+def list_datasets() -> list[str]:
+    """The registered datasets (``amass``, ``h36m``, ``cmu``, ``3dpw``, ``bvh``, ``synthetic``, …), sorted: what
+    :func:`prepare` converts from their raw folders (``posecast list datasets`` says what each reads)."""
+    from posecast.data.datasets import list_datasets as registered
+
+    return registered()
+
+
+def list_presets() -> list[str]:
+    """The experiment presets, ``<dataset>/<row>`` (``amass/rnn-spl``), sorted: what :func:`train` takes
+    (a YAML file works too)."""
+    from posecast.config import list_presets as shipped
+
+    return shipped()
+
+
+def create_model(
+    name: str,
+    *,
+    skeleton: str = "smpl",
+    rep: str = "rotmat",
+    head: str | None = None,
+    seed: int | None = None,
+    **options,
+):
+    """An untrained :class:`~posecast.models.base.MotionModel` (a ``torch.nn.Module``) of the registered model
+    ``name`` (:func:`list_models`) for the modelled joints of ``skeleton`` (a preset name or a ``Skeleton``) in
+    the representation ``rep`` (``rotmat``, ``quat``, ``expmap``, ``xyz``).
+
+    ``head``: a registered output head (``posecast.models.list_heads()``; None: the config's default);
+    ``options``: sections of the model config by name, e.g. ``rnn={"hidden": 64}, spl={"hidden": 32}`` (the
+    ``model.<name>`` keys of a preset). ``seed``: initialise the weights from this seed without moving torch's
+    global random state; None draws them from it, as any ``nn.Module`` does.
+    """
+    import torch
+
+    from posecast.models import build_model, model_config
+
+    cfg = model_config(backbone=name, **({} if head is None else {"head": head}), **options)
+    if seed is None:
+        return build_model(cfg, skeleton=skeleton, rep=rep)
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        return build_model(cfg, skeleton=skeleton, rep=rep)
+
+
+def load(run: str | Path, *, map_location="cpu") -> Forecaster:
+    """The :class:`~posecast.forecaster.Forecaster` of a run folder (its best checkpoint, else its last) or of a
+    checkpoint file: the network with its normalizer, skeleton and representation, ready to ``predict``."""
+    from posecast.forecaster import Forecaster
+
+    return Forecaster.load(run, map_location=map_location)
+
+
+def score(
+    pred,
+    target,
+    *,
+    protocol: str,
+    skeleton=None,
+    rep: str | None = "rotmat",
+    actions=None,
+    seed=None,
+    fingerprint: str | None = None,
+    data=None,
+) -> dict:
+    """Score predictions of any codebase: ``pred`` and ``target`` flat arrays (N, T, F) of rotations (``rep``:
+    ``rotmat``, ``quat``, ``expmap``; None infers it) or, for the 3D protocols, joint positions in mm, with the
+    protocol ``protocol`` (:func:`list_protocols`); ``actions`` (N,) names each window's action. Returns the
+    ``posecast score --json`` dict. The other arguments are those of :func:`posecast.evaluation.scoring.score`
+    (``seed`` rows, a ``fingerprint`` of ``posecast windows`` or ``data`` to check the targets against)."""
+    from posecast.evaluation.scoring import score as score_arrays
+
+    return score_arrays(
+        pred,
+        target,
+        protocol=protocol,
+        skeleton=skeleton,
+        rep=rep,
+        actions=actions,
+        seed=seed,
+        fingerprint=fingerprint,
+        data=data,
+    )
+
+
+def prepare(dataset: str, *, raw: str | Path, out: str | Path, progress: bool = True, **options):
+    """Convert the raw folder ``raw`` of a registered ``dataset`` (:func:`list_datasets`) into the memory-mapped
+    store ``out`` that :func:`train` and :func:`evaluate` read, atomically (a bad file leaves ``out`` as it
+    was); ``posecast prepare``. ``options``: the dataset's own (``splits``, ``seed``, ``source_fps``,
+    ``train_sets``, … as :func:`posecast.data.prepare.prepare` lists them). Returns what was converted."""
+    from posecast.data.prepare import prepare as prepare_store
+
+    return prepare_store(dataset, raw=raw, out=out, progress=progress, **options)
 
 
 def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, rep: str = "rotmat", data=None) -> dict:
@@ -107,6 +231,8 @@ def train(
     (``posecast.training.resume.MAY_CHANGE_ON_RESUME``, e.g. ``train.max_steps=…``).
     Returns a ``FitResult``: ``step`` (steps trained), ``best_score`` and ``best_step`` (the best
     validation, whose weights the run's best checkpoint holds and the test scored), ``stopped_early``.
+    The run draws its randomness from the global generators seeded with ``train.seed``; the caller's
+    Python, NumPy and torch random states are the same after the call as before it.
     """
     from posecast.config import apply_overrides, config_from_dict, load_config
     from posecast.training.experiment import train_experiment
@@ -128,12 +254,24 @@ def train(
     return train_experiment(cfg, run_dir=out, resume=resume, evaluate=evaluate, progress=progress)
 
 
-def evaluate(checkpoint: str | Path, *, protocol: str, data, target_frames: int | None = None) -> dict:
-    """Score a checkpoint (or run folder) with a protocol; ``posecast evaluate``."""
+def evaluate(
+    forecaster_or_run: Forecaster | str | Path, *, protocol: str, data, target_frames: int | None = None
+) -> dict:
+    """Score a :class:`~posecast.forecaster.Forecaster`, or a checkpoint or run folder (read by :func:`load`),
+    on the test windows of ``protocol`` (:func:`list_protocols`) from ``data`` (a prepared store, a raw
+    H3.6M or CMU folder, or ``"synthetic"``); ``posecast evaluate``. Returns the ``posecast score --json``
+    dict (``until``, ``per_frame``, … in the protocol's units)."""
     from posecast.evaluation.runner import evaluate_forecaster
     from posecast.forecaster import Forecaster
 
-    forecaster = Forecaster.load(checkpoint)
+    if isinstance(forecaster_or_run, Forecaster):
+        forecaster = forecaster_or_run
+    elif isinstance(forecaster_or_run, (str, os.PathLike)):
+        forecaster = Forecaster.load(forecaster_or_run)
+    else:
+        raise TypeError(
+            f"evaluate takes a Forecaster or the path of a run or checkpoint, not {type(forecaster_or_run).__name__}"
+        )
     return evaluate_forecaster(forecaster, data, protocol, target_frames=target_frames)
 
 
