@@ -1,9 +1,13 @@
 """The CLI's error policy: failures caused by input or environment are one line and exit 2; a bug in
-posecast keeps its traceback."""
+posecast keeps its traceback; Ctrl-C is one line and exit 130 wherever it lands; ``main`` leaves the process's
+state (warning format, torch threads) as it found it."""
 
 from __future__ import annotations
 
 import errno
+import subprocess
+import sys
+import warnings
 
 import pytest
 
@@ -58,3 +62,88 @@ def test_usage_errors_are_one_line(capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("posecast score: error: argument --protocol")
     assert cli.main(["list", "--help"]) == 0
+
+
+def _state():
+    import torch
+
+    return warnings.formatwarning, warnings.showwarning, list(warnings.filters), torch.get_num_threads()
+
+
+@pytest.mark.parametrize(
+    "argv", [["list", "protocols"], ["score", "--protocol", "amass-spl", "--pred", "missing.npz"], ["score", "--help"]]
+)
+def test_main_leaves_the_process_as_it_found_it(argv, capsys):
+    """A caller that runs commands in-process keeps its warning format, filters and torch thread count."""
+    before = _state()
+    cli.main(argv)
+    assert _state() == before
+    assert "posecast: warning" not in warnings.formatwarning("x", UserWarning, "f.py", 1)
+
+
+def test_main_formats_warnings_as_one_line_while_a_command_runs(monkeypatch, capsys):
+    from posecast.cli import list_cmd
+
+    seen = {}
+    monkeypatch.setattr(
+        list_cmd, "run", lambda args: seen.update(text=warnings.formatwarning("m", UserWarning, "f", 1))
+    )
+    assert cli.main(["list", "models"]) == 0
+    assert seen["text"] == "posecast: warning: m\n"
+
+
+def _interrupt(*args, **kwargs):
+    raise KeyboardInterrupt
+
+
+#: where Ctrl-C lands → how the test makes it land there
+INTERRUPTS = {
+    "importing-the-command": lambda mp: mp.setattr(cli.importlib, "import_module", _interrupt),
+    "loading-torch-for-the-thread-count": lambda mp: mp.setattr(cli, "choose_threads", _interrupt),
+    "running-the-command": lambda mp: _failing(mp, KeyboardInterrupt()),
+}
+
+
+@pytest.mark.parametrize("where", INTERRUPTS)
+def test_ctrl_c_is_one_line_and_exit_130_wherever_it_lands(where, monkeypatch, capsys):
+    """Exit 130 (128 + SIGINT) is what a shell reports for a process that SIGINT ended; no traceback."""
+    before = _state()
+    INTERRUPTS[where](monkeypatch)
+    argv = ["score", "--protocol", "amass-spl", "--pred", "p.npz"] if "torch" in where else ["list", "models"]
+    assert cli.main(argv) == 130
+    err = capsys.readouterr().err
+    assert err.splitlines() == [f"posecast {argv[0]}: interrupted"], err
+    monkeypatch.undo()
+    assert _state() == before
+
+
+def test_ctrl_c_while_the_command_line_itself_imports(tmp_path):
+    """``python -m posecast`` and the ``posecast`` script (``posecast.__main__:run``): Ctrl-C before ``main`` runs."""
+    code = (
+        "import sys\n"
+        "class Stop:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name == 'posecast.cli':\n"
+        "            raise KeyboardInterrupt\n"
+        "sys.meta_path.insert(0, Stop())\n"
+        "sys.argv = ['posecast', 'list', 'models']\n"
+        "import runpy\n"
+        "runpy.run_module('posecast', run_name='__main__')\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == 130 and proc.stderr == "posecast: interrupted\n", proc.stderr
+    script = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            code.replace(
+                "runpy.run_module('posecast', run_name='__main__')",
+                "from posecast.__main__ import run; sys.exit(run())",
+            ),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert script.returncode == 130 and script.stderr == "posecast: interrupted\n", script.stderr

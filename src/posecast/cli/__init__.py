@@ -14,7 +14,7 @@ from posecast.cli._threads import add_threads_option, announce, choose_threads, 
 from posecast.errors import InputError
 from posecast.fileio import os_reason
 
-__all__ = ["main"]
+__all__ = ["main", "interrupted"]
 
 # One entry per sub-command module in this package; each defines register(subparsers), which adds
 # its parser and sets ``func(args) -> int``.
@@ -184,8 +184,36 @@ def _fail(command: str, message: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run one command. Bad input or a failing environment: one line on stderr, exit code 2."""
+    """Run one command. Bad input or a failing environment: one line on stderr, exit code 2; Ctrl-C at any
+    point (importing the command's modules included): ``posecast: interrupted``, exit code 130 (128 + SIGINT,
+    what a shell reports for a process that SIGINT ended). The process's state is as before the call: the
+    warning format the command sets and the torch thread count it chooses are restored when it returns."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        with _one_line_warnings():
+            return _main(argv)
+    except KeyboardInterrupt:
+        return interrupted(_command_in(argv))
+
+
+def interrupted(command: str | None = None) -> int:
+    """Ctrl-C: one stderr line, exit code 130 (128 + SIGINT, as a shell reports a process SIGINT ended)."""
+    print(f"posecast{f' {command}' if command else ''}: interrupted", file=sys.stderr)
+    return 130
+
+
+@contextlib.contextmanager
+def _one_line_warnings():
+    """Warnings as one ``posecast: warning: …`` line while a command runs; the caller's format after it."""
+    before = warnings.formatwarning
+    warnings.formatwarning = _one_line_warning
+    try:
+        yield
+    finally:
+        warnings.formatwarning = before
+
+
+def _main(argv: list[str]) -> int:
     parser = build_parser(_command_in(argv))
     try:
         args, extras = parser.parse_known_args(argv)
@@ -196,7 +224,6 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:  # bare `posecast`: what it can do
         parser.print_help()
         return 0
-    warnings.formatwarning = _one_line_warning
     created: list[Path] = []
     try:
         created = _check_outputs(args)
@@ -248,5 +275,4 @@ def _run(args: argparse.Namespace) -> int:
             args.command, f"out of memory (an input or a config is too large for this machine): {detail[:160]}"
         )
     except KeyboardInterrupt:
-        print(f"posecast {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return interrupted(args.command)
