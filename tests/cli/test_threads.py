@@ -12,6 +12,7 @@ import torch
 
 from posecast.cli import _WITHOUT_TORCH, COMMAND_MODULES, build_parser, command_name, main
 from posecast.cli._threads import ENV_VAR, choose_threads, command_threads, idle_cores
+from posecast.errors import InputError
 from posecast.evaluation import score
 from posecast.metrics import per_frame_metrics
 from posecast.skeleton import get_skeleton
@@ -102,11 +103,28 @@ def test_torchs_own_lower_setting_is_kept_and_said(two_cores, monkeypatch):
 
 def test_an_explicit_count_wins_and_says_where_it_came_from(two_cores, monkeypatch):
     two_cores(1e6)  # busy: the idle rule would say 1
-    assert choose_threads(3).line() == "posecast: 3 torch threads (--threads 3)"
+    assert choose_threads(2).line() == "posecast: 2 torch threads (--threads 2)"
     monkeypatch.setenv(ENV_VAR, "2")
     assert choose_threads().line() == f"posecast: 2 torch threads ({ENV_VAR}=2)"
     assert choose_threads(fixed=1).threads == 2  # the user's variable over a command's own setting
-    assert choose_threads(4).threads == 4  # the option over the variable
+    assert choose_threads(1).threads == 1  # the option over the variable
+
+
+@pytest.mark.parametrize("count", ["3", "100000", "9" * 20])
+def test_an_explicit_count_above_the_cores_is_refused(two_cores, monkeypatch, count):
+    """More threads than cores only wait for each other, and 100000 crashed torch's thread pool."""
+    with pytest.raises(InputError, match=f"--threads {count}: more torch threads than the 2 cores"):
+        choose_threads(int(count))
+    monkeypatch.setenv(ENV_VAR, count)
+    with pytest.raises(InputError, match=f"{ENV_VAR}={count}: more torch threads than the 2 cores"):
+        choose_threads()
+
+
+@pytest.mark.parametrize("text", ["²", "١", "2.5", "-1", "0", "two"])
+def test_a_variable_that_is_no_whole_ascii_number_is_refused(two_cores, monkeypatch, text):
+    monkeypatch.setenv(ENV_VAR, text)
+    with pytest.raises(InputError, match="expected a whole number of threads"):
+        choose_threads()
 
 
 def _score_file(tmp_path):

@@ -4,9 +4,10 @@ change it.
 On cores that other processes keep busy, a parallel region waits for its slowest thread to be
 scheduled again: two threads on two shared cores ran the AMASS scoring 1.4–6× slower than one, and
 training 4× slower (benchmarks/RESULTS.md). So a command runs with as many intra-op threads as there are
-idle cores, unless ``--threads N`` or ``POSECAST_THREADS`` says otherwise. When the command has done its
-work it prints one line on stderr, ``posecast: 1 torch thread (1 of 2 cores idle, load 1.2)``: after the
-work, so that a refused input still ends in its one error line.
+idle cores, unless ``--threads N`` or ``POSECAST_THREADS`` says otherwise (at most one a core this process
+may run on: a larger count is refused). When the command has done its work it prints one line on stderr,
+``posecast: 1 torch thread (1 of 2 cores idle, load 1.2)``: after the work, so that a refused input still
+ends in its one error line.
 """
 
 from __future__ import annotations
@@ -70,16 +71,31 @@ def _from_env() -> int | None:
     text = os.environ.get(ENV_VAR, "").strip()
     if not text:
         return None
-    if not text.isdigit() or int(text) < 1:
+    # ASCII digits only: str.isdigit() also accepts "²" and other digits int() cannot read
+    if not (text.isascii() and text.isdigit()) or int(text) < 1:
         raise InputError(f"environment variable {ENV_VAR}={text!r}: expected a whole number of threads, at least 1")
-    return int(text)
+    return _at_most_the_cores(int(text), f"environment variable {ENV_VAR}={text}")
+
+
+def _at_most_the_cores(count: int, where: str) -> int:
+    """An explicit thread count, refused above the cores this process may run on: more threads than cores only
+    wait for each other (see the module's note), and a count in the thousands makes torch's thread pool crash
+    the process (100000: a segmentation fault)."""
+    cores = _load_and_cores()[1]
+    if count > cores:
+        raise InputError(
+            f"{where}: more torch threads than the {cores} core{'s' if cores != 1 else ''} this process may run "
+            f"on; give at most {cores}"
+        )
+    return count
 
 
 def choose_threads(option: int | None = None, *, fixed: int | None = None) -> ThreadChoice:
     """``--threads`` (``option``), else ``POSECAST_THREADS``, else the command's own count (``fixed``),
-    else one per idle core, never more than torch's setting (``OMP_NUM_THREADS`` may have lowered it)."""
+    else one per idle core, never more than torch's setting (``OMP_NUM_THREADS`` may have lowered it).
+    An explicit count above the cores this process may run on is an :class:`InputError`."""
     if option is not None:
-        return ThreadChoice(option, f"--threads {option}")
+        return ThreadChoice(_at_most_the_cores(option, f"--threads {option}"), f"--threads {option}")
     env = _from_env()
     if env is not None:
         return ThreadChoice(env, f"{ENV_VAR}={env}")
