@@ -154,7 +154,11 @@ def check_writable(path: str | Path, *, folder: bool = False, what: str = "outpu
     Raises :class:`InputError` naming the path and the reason; returns ``path``.
     """
     path = Path(path)
-    if path.exists() or path.is_symlink():
+    try:
+        exists = path.exists() or path.is_symlink()
+    except OSError as err:  # a name longer than the file system allows (ENAMETOOLONG), a loop of links
+        raise InputError(f"{path}: cannot write the {what} ({os_reason(err)})") from None
+    if exists:
         if folder and not path.is_dir():
             raise InputError(f"{path}: the {what} must be a folder, but a file of that name exists")
         if not folder and path.is_dir():
@@ -365,8 +369,27 @@ def _mapped_members(path: Path) -> dict[str, np.ndarray]:
                 continue
             order = "F" if fortran else "C"
             member = np.memmap(path, dtype=dtype, mode="c", offset=f.tell(), shape=shape, order=order)
+            _check_crc(path, info, start)  # what reading the member through zipfile would have checked
             mapped[info.filename[:-4]] = member.view(np.ndarray)  # a plain array; its base keeps the map
     return mapped
+
+
+def _check_crc(path: Path, info, start: int) -> None:
+    """A stored member's bytes against the CRC-32 the archive records for them: a member that is mapped rather
+    than read skips zipfile's check, and a flipped byte would be scored as a number. Read through a map in
+    pieces (no copy of the member); the pages stay in the cache for the arrays that use them."""
+    import mmap
+    import zlib
+
+    crc, piece = 0, 1 << 24
+    with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as view:
+        for at in range(start, start + info.file_size, piece):
+            crc = zlib.crc32(view[at : min(at + piece, start + info.file_size)], crc)
+    if crc != info.CRC:
+        raise InputError(
+            f"{path}: damaged: member {info.filename!r} fails its CRC-32 check (its bytes are not the ones "
+            "written); nothing of it is used"
+        )
 
 
 def load_npz(path: str | Path) -> dict[str, np.ndarray]:

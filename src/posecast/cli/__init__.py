@@ -160,10 +160,19 @@ def _refuse_overwriting_inputs(args: argparse.Namespace) -> None:
         for key, value in vars(args).items():
             values = value if isinstance(value, list) else [value]
             for item in values:
-                if key in ("json", "out", "resume") or not isinstance(item, str) or not item or not Path(item).exists():
+                if key in ("json", "out", "resume") or not isinstance(item, str) or not item or not _exists(item):
                     continue
                 if Path(item).resolve() == target:
                     raise InputError(f"{out}: --{name} names an input of this command ({key}); choose another output")
+
+
+def _exists(text: str) -> bool:
+    """Whether an argument names an existing file or folder; any argument may be no path at all (a ``--label``
+    longer than a file name may be: the OS then refuses to look it up)."""
+    try:
+        return Path(text).exists()
+    except OSError:
+        return False
 
 
 def _remove_empty_folders(folders: list[Path]) -> None:

@@ -150,6 +150,17 @@ def expected_windows(protocol: str | Protocol) -> int | None:
     return None
 
 
+def _fingerprint_parts(given: str) -> tuple[str, str]:
+    """The protocol and window count of a :func:`window_fingerprint`; any other text is an :class:`InputError`."""
+    parts = given.split(":")
+    if len(parts) != 3 or not all(parts) or not parts[1].isascii() or not parts[1].isdigit():
+        shown = given if len(given) <= 40 else given[:40] + "…"
+        raise InputError(
+            f"'fingerprint' {shown!r}: not a window fingerprint (PROTOCOL:N:SHA256, as `posecast windows` writes it)"
+        )
+    return parts[0], parts[1]
+
+
 def check_windows(
     target, actions, *, protocol: str | Protocol, skeleton=None, rep: str | None = None, fingerprint=None, data=None
 ) -> str | None:
@@ -168,13 +179,13 @@ def check_windows(
     how = None
     if fingerprint is not None:
         given = str(np.asarray(fingerprint))
-        name = given.split(":", 1)[0]
+        name, count = _fingerprint_parts(given)
         if name != proto.name:
             raise InputError(f"'fingerprint': the windows were exported for protocol {name}, not {proto.name}")
         if window_fingerprint(proto.name, target, actions) != given:
             raise InputError(
                 f"'target' (and 'actions') are not the windows whose 'fingerprint' the file carries "
-                f"({given.split(':')[1]} windows of {proto.name}): keep them as `posecast windows` wrote them"
+                f"({count} windows of {proto.name}): keep them as `posecast windows` wrote them"
             )
         how = "fingerprint"
     if data is not None:

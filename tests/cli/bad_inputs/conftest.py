@@ -130,9 +130,17 @@ def check_bad_input(w, tmp_path, capsys, monkeypatch):
     def check(case: Case) -> None:
         d, argv, before = prepared(case, w, tmp_path)
         capsys.readouterr()
+        for name, value in case.env:
+            monkeypatch.setenv(name, value)
         if case.disk_full:
-            # every flush to disk fails as on a full disk (what atomic writes and the store writer call last)
+            # from the n-th flush to disk on, every one fails as on a full disk (what atomic writes and the
+            # store writer call last): True the first, 3 after two files were written whole
+            flushes, real = [0], os.fsync
+
             def full(fd):
+                flushes[0] += 1
+                if flushes[0] < int(case.disk_full):
+                    return real(fd)
                 raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
             monkeypatch.setattr(os, "fsync", full)

@@ -36,7 +36,8 @@ class Case:
     where: str  # the file, key or argument the error line names
     reason: str  # a phrase of the problem the error line states
     setup: Callable | None = None  # (w, d) -> anything; makes the bad input in d
-    disk_full: bool = False  # every write of the command fails with ENOSPC
+    disk_full: bool | int = False  # the n-th flush to disk (True: the first) and every later one fail with ENOSPC
+    env: tuple[tuple[str, str], ...] = ()  # environment variables set while the command runs
 
 
 def s(*parts) -> list[str]:

@@ -57,6 +57,25 @@ POSITIONS_DAMAGE = {
 }
 
 
+def _flipped_byte(w, d):
+    """A predictions file whose stored ``pred`` has one byte flipped after it was written: its CRC-32 fails
+    (a member mapped from the file skipped zipfile's check, and the flipped number was scored)."""
+    np.savez(d / "bad.npz", pred=rotmats(2, 6), target=rotmats(2, 6, seed=1))
+    data = bytearray((d / "bad.npz").read_bytes())
+    data[data.find(b"pred.npy") + 300] ^= 0x01
+    (d / "bad.npz").write_bytes(bytes(data))
+
+
+#: text of POSECAST_THREADS → the problem (the same counts as --threads; 100000 crashed torch's thread pool)
+THREAD_COUNTS = {
+    "superscript": ("²", "expected a whole number of threads"),
+    "twenty-digits": ("9" * 20, "more torch threads than the"),
+    "hundred-thousand": ("100000", "more torch threads than the"),
+}
+
+LONG_NAME = "x" * 300  # longer than a file name may be (255 bytes)
+
+
 def _score(w, d, predictions):
     return s("score", "--protocol", "amass-spl", "--pred", predictions, "--json", existing(d, "out.json"))
 
@@ -114,6 +133,38 @@ CASES = [
         ),
     ),
     Case(
+        "score-fingerprint-without-separator",
+        lambda w, d: _score(w, d, d / "bad.npz"),
+        "'fingerprint' 'amass-spl'",
+        "not a window fingerprint",
+        setup=lambda w, d: np.savez(
+            d / "bad.npz", pred=rotmats(2, 6), target=rotmats(2, 6), fingerprint=np.array("amass-spl")
+        ),
+    ),
+    Case(
+        "score-predictions-crc-mismatch",
+        lambda w, d: _score(w, d, d / "bad.npz"),
+        "bad.npz",
+        "member 'pred.npy' fails its CRC-32 check",
+        setup=_flipped_byte,
+    ),
+    Case(
+        "score-json-name-too-long",
+        lambda w, d: s("score", "--protocol", "amass-spl", "--pred", w.preds, "--json", d / f"{LONG_NAME}.json"),
+        "--json file",
+        "File name too long",
+    ),
+    *(
+        Case(
+            f"score-threads-variable-{kind}",
+            lambda w, d: s("score", "--protocol", "amass-spl", "--pred", w.preds),
+            f"POSECAST_THREADS={text}" if kind != "superscript" else "POSECAST_THREADS='²'",
+            reason,
+            env=(("POSECAST_THREADS", text),),
+        )
+        for kind, (text, reason) in THREAD_COUNTS.items()
+    ),
+    Case(
         "score-fingerprint-numbers",
         lambda w, d: _score(w, d, d / "bad.npz"),
         "'fingerprint'",
@@ -164,6 +215,21 @@ CASES = [
                 ["score", "--protocol", "amass-spl", "--pred", "PREDS", "--threads", "0"],
                 "--threads",
                 "at least 1",
+            ),
+            "threads-superscript": (
+                ["score", "--protocol", "amass-spl", "--pred", "PREDS", "--threads", "²"],
+                "--threads",
+                "expected an integer",
+            ),
+            "threads-twenty-digits": (
+                ["score", "--protocol", "amass-spl", "--pred", "PREDS", "--threads", "9" * 20],
+                f"--threads {'9' * 20}",
+                "more torch threads than the",
+            ),
+            "threads-hundred-thousand": (
+                ["score", "--protocol", "amass-spl", "--pred", "PREDS", "--threads", "100000"],
+                "--threads 100000",
+                "more torch threads than the",
             ),
         },
     ),
