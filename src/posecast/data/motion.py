@@ -8,7 +8,21 @@ import numpy as np
 
 from posecast.errors import InputError
 
-__all__ = ["Motion"]
+__all__ = ["CAPTURE_FPS", "Motion", "capture_fps_problem"]
+
+#: The frame rates (Hz) a motion file may claim. Capture systems record at 25-30 Hz (video and depth cameras)
+#: up to a few thousand Hz (optical systems in their windowed high-speed modes); the datasets posecast reads
+#: record at 25-250 Hz. A rate outside [1, 10000] Hz is a damaged field, not a capture: a ``mocap_framerate``
+#: of 1e12 would make a 600-frame file last under a nanosecond and resample it to one frame.
+CAPTURE_FPS = (1.0, 10_000.0)
+
+
+def capture_fps_problem(fps: float) -> str | None:
+    """Why ``fps`` cannot be a capture's frame rate (:data:`CAPTURE_FPS`), or None where it can be."""
+    low, high = CAPTURE_FPS
+    if np.isfinite(fps) and low <= fps <= high:
+        return None
+    return f"invalid frame rate {fps:g} Hz: capture systems record at {low:g}-{high:g} Hz"
 
 
 @dataclass

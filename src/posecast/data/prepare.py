@@ -37,6 +37,7 @@ from pathlib import Path, PurePosixPath
 from tqdm import tqdm
 
 from posecast.data.datasets import PREPARE_OPTIONS, SET_OPTIONS, Dataset, get_dataset, list_datasets
+from posecast.data.motion import capture_fps_problem
 from posecast.data.splits import SplitLists, carve_validation, hash_split
 from posecast.data.store import StoreWriter, source_fields
 from posecast.errors import InputError
@@ -226,6 +227,8 @@ def prepare(
     _check_options(entry, given)
     if source_fps is not None and not (math.isfinite(source_fps) and source_fps > 0):
         raise InputError(f"--source-fps must be a positive number, got {source_fps}")
+    if source_fps is not None and capture_fps_problem(source_fps) is not None:
+        raise InputError(f"--source-fps {source_fps:g}: {capture_fps_problem(source_fps)}")
     if entry.reader is None:
         raise InputError(f"{entry.name} has no raw files to prepare: it is generated ({entry.description})")
     by_set = subset_splits(entry, given)

@@ -336,6 +336,9 @@ AMASS_DAMAGE = {
     "framerate-string": ({"mocap_framerate": np.array("fast")}, "mocap_framerate", "expected numbers"),
     "framerate-2d": ({"mocap_framerate": np.ones((2, 2))}, "mocap_framerate", "must be one number"),
     "framerate-zero": ({"mocap_framerate": np.array(0.0)}, "bad_poses.npz", "invalid frame rate"),
+    # 1e12 Hz made the 400 frames last under a nanosecond: one frame at 60 fps, dropped as short without a word
+    "framerate-huge": ({"mocap_framerate": np.array(1e12)}, "mocap_framerate", "capture systems record at 1-10000 Hz"),
+    "framerate-tiny": ({"mocap_framerate": np.array(1e-3)}, "mocap_framerate", "invalid frame rate 0.001 Hz"),
     "betas-string": ({"betas": np.array(["tall", "thin"])}, "betas", "expected numbers"),
     "poses-string": ({"poses": np.full((400, 156), "0")}, "poses", "expected numbers"),
     "poses-integer": ({"poses": np.zeros((400, 156), np.int64)}, "poses", "expected floating-point"),
@@ -390,6 +393,10 @@ def bad_bvh(kind: str) -> Callable:
             write(path, b"")
         elif kind == "truncated":
             truncated(w.bvh, path)
+        elif kind == "frame-time-tiny":  # 1e12 frames a second
+            text = w.bvh.read_text()
+            line = next(x for x in text.splitlines() if x.startswith("Frame Time:"))
+            write(path, text.replace(line, "Frame Time: 0.000000000001"))
         return path
 
     return make
@@ -401,6 +408,7 @@ BVH_DAMAGE = {
     "binary": "can't decode",
     "empty": "unexpected end of file",
     "truncated": "frame lines follow",
+    "frame-time-tiny": "capture systems record at 1-10000 Hz",
 }
 
 

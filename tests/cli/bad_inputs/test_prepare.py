@@ -43,6 +43,14 @@ class _RunsCode:
         return os.system, ("echo ran",)
 
 
+def _nested(depth: int) -> list:
+    """A (1, …, 1, 72) pose list ``depth`` levels deep: more axes than numpy's 64."""
+    poses = [[0.0] * 72]
+    for _ in range(depth):
+        poses = [poses]
+    return poses
+
+
 def _3dpw_pickle(content):
     """A 3DPW folder whose one test file pickles ``content``."""
     return lambda w, d: write(d / "raw" / "test" / "seq.pkl", pickle.dumps(content, protocol=2))
@@ -109,6 +117,16 @@ CASES = [
         "seq.pkl",
         "refused to load: the pickle names posix.system",
         setup=_3dpw_pickle({"poses_60Hz": [_RunsCode()]}),
+    ),
+    *(
+        Case(
+            f"prepare-3dpw-poses-{kind}",
+            lambda w, d: s("prepare", "3dpw", "--raw", d / "raw", "--out", d / "store"),
+            "seq.pkl: 'poses_60Hz'[0]",
+            "is not a (T, 72) array of numbers",
+            setup=_3dpw_pickle({"poses_60Hz": [poses]}),
+        )
+        for kind, poses in (("nested-deeper-than-numpy", _nested(70)), ("ragged", [[0.0] * 72, [0.0] * 3]))
     ),
     Case(
         "prepare-3dpw-no-poses",
@@ -206,6 +224,12 @@ CASES = [
                 lambda w, d: s("prepare", "amass", "--raw", w.amass, "--out", d / "s", "--source-fps", "0"),
                 "--source-fps",
                 "must be positive",
+            ),
+            (
+                "prepare-amass-source-fps-huge",
+                lambda w, d: s("prepare", "amass", "--raw", w.amass, "--out", d / "s", "--source-fps", "1e12"),
+                "--source-fps 1e+12",
+                "capture systems record at 1-10000 Hz",
             ),
         ]
     ),

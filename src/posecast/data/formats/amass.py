@@ -30,7 +30,7 @@ import numpy as np
 
 from posecast.data.datasets import Dataset, Layout, register_dataset
 from posecast.data.formats._common import NPZ_SUFFIXES, TEXT_SUFFIXES, check_finite, read_table
-from posecast.data.motion import Motion
+from posecast.data.motion import Motion, capture_fps_problem
 from posecast.data.resampling import resample_motion
 from posecast.errors import InputError, require_file
 from posecast.fileio import npz_problem
@@ -150,8 +150,10 @@ def _read_poses(path: str | Path, fps: float | None) -> tuple[np.ndarray, dict, 
     else:
         poses, fields = read_table(path, columns=66, key="poses"), {}
     source_fps = fps if fps is not None else fields.get("fps", AMASS_DEFAULT_SOURCE_FPS)
-    if not np.isfinite(source_fps) or source_fps <= 0:
-        raise InputError(f"{path}: invalid frame rate {source_fps}")
+    problem = capture_fps_problem(source_fps)
+    if problem is not None:
+        given = "the source rate given" if fps is not None else "mocap_framerate"
+        raise InputError(f"{path}: {given}: {problem}")
     return poses, fields, float(source_fps)
 
 

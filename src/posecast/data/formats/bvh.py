@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from posecast.data.motion import Motion
+from posecast.data.motion import Motion, capture_fps_problem
 from posecast.errors import InputError, require_file
 from posecast.fileio import atomic_write_text
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
@@ -374,6 +374,9 @@ def _read_motion(src: _Lines, joints: list[_Joint]) -> tuple[float, np.ndarray]:
         raise src.error(f"Frame Time is not a number: {words[2]!r}", line) from None
     if not (math.isfinite(frame_time) and frame_time > 0):
         raise src.error(f"Frame Time must be positive, got {words[2]}", line)
+    problem = capture_fps_problem(1.0 / frame_time)
+    if problem is not None:
+        raise src.error(f"Frame Time {words[2]} s: {problem}", line)
     width = sum(len(j.channels) for j in joints)
     rows = src.items[src.pos :]
     if len(rows) != num_frames:

@@ -82,7 +82,11 @@ def read_3dpw(path: str | Path) -> list[Motion]:
         raise InputError(f"{path}: 'poses_60Hz' must be a non-empty list of (T, 72) arrays, one a person")
     motions = []
     for k, poses in enumerate(people):
-        poses = np.asarray(poses)
+        try:
+            poses = np.asarray(poses)
+        except (ValueError, TypeError, RecursionError) as err:  # ragged, or nested deeper than numpy's 64 axes
+            reason = " ".join(str(err).split()) or type(err).__name__
+            raise InputError(f"{path}: 'poses_60Hz'[{k}] is not a (T, 72) array of numbers ({reason})") from None
         if poses.ndim != 2 or poses.shape[1] != 72 or poses.shape[0] == 0 or poses.dtype.kind != "f":
             raise InputError(
                 f"{path}: 'poses_60Hz'[{k}] must be a (T, 72) float array, got {poses.dtype} {poses.shape}"
