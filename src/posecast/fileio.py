@@ -24,6 +24,7 @@ __all__ = [
     "TEMP_SUFFIX",
     "LockedError",
     "WriteError",
+    "atomic_folder",
     "atomic_output",
     "atomic_write_bytes",
     "atomic_write_text",
@@ -127,6 +128,48 @@ def atomic_output(path: str | Path):
         raise WriteError(f"{path}: cannot write ({os_reason(err)})") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+@contextmanager
+def atomic_folder(path: str | Path):
+    """For writers of several files that belong together (a report): yield an empty temporary folder, written
+    whole into ``path`` on success or not at all.
+
+    A new ``path`` is the temporary folder (its sibling) renamed into place; an existing folder gets each file
+    replaced (``os.replace``, which needs no space, so a full disk fails while ``path`` is still as it was;
+    its other files stay). On any failure the temporary folder goes and ``path`` is unchanged; a
+    :class:`WriteError` names the file under ``path`` that could not be written.
+    """
+    path = Path(path)
+    existed = path.is_dir()
+    try:
+        (path if existed else path.parent).mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=TEMP_SUFFIX, dir=path if existed else path.parent))
+        os.chmod(tmp, 0o777 & ~current_umask())  # mkdtemp makes it private; the result is an ordinary folder
+    except OSError as err:
+        raise WriteError(f"{path}: cannot write ({os_reason(err)})") from None
+    try:
+        yield tmp
+        if not existed:
+            os.rename(tmp, path)
+            return
+        items = sorted(tmp.iterdir())
+        for item in items:  # before the first replace: a folder where a file goes would stop it halfway
+            if (path / item.name).is_dir() and not item.is_dir():
+                raise WriteError(f"{path / item.name}: cannot write: a folder of that name exists")
+        for item in items:
+            os.replace(item, path / item.name)
+        tmp.rmdir()
+    except OSError as err:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise WriteError(
+            str(err).replace(str(tmp), str(path))
+            if isinstance(err, WriteError)
+            else f"{path}: cannot write ({os_reason(err)})"
+        ) from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
         raise
 
 

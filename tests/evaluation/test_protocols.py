@@ -298,7 +298,7 @@ def test_report_3d_layout_averages_seeds_per_action(tmp_path, capsys):
     assert header == ["model", "action", "80", "160", "320", "400", "560", "720", "880", "1000"]
     assert [r[1] for r in rows] == ["walking", "eating", "average"]
     values = [paths[0][1]["actions"]["walking"]["mpjpe"][1], paths[1][1]["actions"]["walking"]["mpjpe"][1]]
-    assert rows[0][2] == f"{np.mean(values):.1f} ± {np.std(values):.1f}"  # mean ± std over the two seeds
+    assert rows[0][2] == f"{np.mean(values):.1f} ± {np.std(values, ddof=1):.1f}"  # mean ± sample std over the seeds
     assert main(["report", *(str(p) for p, _ in paths), "--out", str(tmp_path / "report")]) == 0
     assert "average" in (tmp_path / "report" / "report.md").read_text()
     with pytest.raises(InputError, match="does not fit"):

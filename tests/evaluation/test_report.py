@@ -1,3 +1,4 @@
+import csv
 import json
 
 import numpy as np
@@ -32,12 +33,12 @@ def test_seeds_of_a_preset_give_mean_and_std(tmp_path):
         load_run(_write_run(tmp_path / "c", "amass/rnn", 0, c)),
     ]
     groups = group_runs(runs)
-    assert list(groups) == ["amass/rnn-spl", "amass/rnn"]
+    assert list(groups) == ["amass/rnn-spl (seeds 0, 1)", "amass/rnn (seed 0)"]
     header, rows = comparison_table(groups, layout="long")
     assert header[:4] == ["model", "Euler 600", "Euler 800", "Euler 1000"]
     ja = [a["until"]["60"]["joint_angle"], b["until"]["60"]["joint_angle"]]
     col = header.index("Joint angle 1000")
-    assert rows[0][col] == f"{np.mean(ja):.3f} ± {np.std(ja):.3f}"
+    assert rows[0][col] == f"{np.mean(ja):.3f} ± {np.std(ja, ddof=1):.3f}"  # the sample std (n − 1)
     assert rows[1][col] == f"{c['until']['60']['joint_angle']:.3f}"
     short_header, _ = comparison_table(groups, layout="short")
     assert "PCK (AUC) 400" in short_header
@@ -65,7 +66,7 @@ def test_report_cli_writes_markdown_csv_latex_and_curves(tmp_path, capsys):
     for name in ("report.md", "report-long.csv", "report-short.tex", "pck.png", "errors.png"):
         assert (out / name).is_file(), name
     md = (out / "report.md").read_text()
-    assert "| amass/rnn-spl |" in md and "PCK (AUC) 1000" in md
+    assert "| amass/rnn-spl (seed 0) |" in md and "PCK (AUC) 1000" in md
     assert r"\begin{tabular}" in (out / "report-long.tex").read_text()
     assert main(["report", str(tmp_path / "missing")]) == 2
 
@@ -112,13 +113,17 @@ def test_csv_has_mean_and_std_columns_and_paths_print_clean(tmp_path, capsys):
     assert main(["report", *map(str, runs), str(single), "--out", f"{out}/"]) == 0
     assert f"wrote {out}/report.md" in capsys.readouterr().out and "//" not in str(out)
     caption, *lines = (out / "report-long.csv").read_text().splitlines()
-    assert caption == "# values until t (sums; PCK as AUC)"
-    header = lines[0].split(",")
+    assert (
+        caption
+        == "# values until t (sums; PCK as AUC); mean ± sample standard deviation (n − 1) over the seeds a row names"
+    )
+    header, *rows = csv.reader(lines)  # the labels hold commas ("seeds 0, 1"): quoted
     assert header[:3] == ["model", "Euler 600 mean", "Euler 600 std"] and "±" not in "".join(lines)
-    spl, rnn = (dict(zip(header, line.split(","))) for line in lines[1:])
+    spl, rnn = (dict(zip(header, row)) for row in rows)
+    assert spl["model"] == "amass/rnn-spl (seeds 0, 1)"
     ja = [a["until"]["60"]["joint_angle"], b["until"]["60"]["joint_angle"]]
     assert float(spl["Joint angle 1000 mean"]) == pytest.approx(np.mean(ja))
-    assert float(spl["Joint angle 1000 std"]) == pytest.approx(np.std(ja))
+    assert float(spl["Joint angle 1000 std"]) == pytest.approx(np.std(ja, ddof=1))
     assert rnn["Joint angle 1000 std"] == ""  # one run: no std
     md = (out / "report.md").read_text()
     assert "**sum**" in md and "radians" in md and "lower is better" in md and "thigh units" in md

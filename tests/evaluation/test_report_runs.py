@@ -71,8 +71,8 @@ def test_runs_that_differ_in_lr_are_rows_of_their_own(tmp_path):
         load_run(_run(tmp_path / "b", _config(seed=0, lr=3e-3), b)),
     ]
     groups = group_runs(runs)
-    assert list(groups) == ["amass/simlpe-cpu lr=0.0003", "amass/simlpe-cpu lr=0.003"]
-    assert _ja(groups, "amass/simlpe-cpu lr=0.003") == f"{b['until']['60']['joint_angle']:.3f}"  # no ±: one run
+    assert list(groups) == ["amass/simlpe-cpu lr=0.0003 (seed 0)", "amass/simlpe-cpu lr=0.003 (seed 0)"]
+    assert _ja(groups, "amass/simlpe-cpu lr=0.003 (seed 0)") == f"{b['until']['60']['joint_angle']:.3f}"  # one run
     assert repeated_seeds(groups) == []
 
 
@@ -86,9 +86,9 @@ def test_seeds_group_across_keys_that_do_not_change_results(tmp_path, key):
         load_run(_run(tmp_path / "b", _config(seed=1, **{f"{section}__{name}": other}), b)),
     ]
     groups = group_runs(runs)
-    assert list(groups) == ["amass/simlpe-cpu"]
+    assert list(groups) == ["amass/simlpe-cpu (seeds 0, 1)"]
     ja = [a["until"]["60"]["joint_angle"], b["until"]["60"]["joint_angle"]]
-    assert _ja(groups, "amass/simlpe-cpu") == f"{np.mean(ja):.3f} ± {np.std(ja):.3f}"
+    assert _ja(groups, "amass/simlpe-cpu (seeds 0, 1)") == f"{np.mean(ja):.3f} ± {np.std(ja, ddof=1):.3f}"
 
 
 def test_labels_name_every_differing_key_and_spell_out_ambiguous_ones(tmp_path):
@@ -99,22 +99,27 @@ def test_labels_name_every_differing_key_and_spell_out_ambiguous_ones(tmp_path):
     wide["model"]["spl"]["hidden"] = 16  # two keys named "hidden": their full names
     groups = group_runs([load_run(_run(tmp_path / "a", base, r)), load_run(_run(tmp_path / "b", wide, r))])
     assert list(groups) == [
-        "amass/simlpe-cpu model.rnn.hidden=64 model.spl.hidden=8 train.lr=0.0003",
-        "amass/simlpe-cpu model.rnn.hidden=128 model.spl.hidden=16 train.lr=0.001",
+        "amass/simlpe-cpu model.rnn.hidden=64 model.spl.hidden=8 train.lr=0.0003 (seed 0)",
+        "amass/simlpe-cpu model.rnn.hidden=128 model.spl.hidden=16 train.lr=0.001 (seed 0)",
     ]
 
 
-def test_same_config_and_seed_is_flagged_in_the_table_and_a_warning(tmp_path, capsys):
-    r0, r1 = _amass_result(0.1, 0), _amass_result(0.1, 1)
-    folders = [_run(tmp_path / name, _config(seed=5), r) for name, r in (("a", r0), ("b", r1))]
+def test_same_config_and_seed_is_counted_once_flagged_in_the_table_and_a_warning(tmp_path, capsys):
+    r0, r1, r2 = _amass_result(0.1, 0), _amass_result(0.5, 1), _amass_result(0.2, 2)
+    configs = (("a", 5, r0), ("b", 5, r1), ("c", 6, r2))
+    folders = [_run(tmp_path / name, _config(seed=seed), r) for name, seed, r in configs]
     groups = group_runs([load_run(f) for f in folders])
-    assert list(groups) == ["amass/simlpe-cpu [seed 5 ×2]"]
+    label = "amass/simlpe-cpu (seeds 5, 6) [seed 5 ×2, counted once]"
+    assert list(groups) == [label]
+    # the repeat of seed 5 (b) is not a third seed: the mean and the std are those of a and c
+    ja = [r0["until"]["60"]["joint_angle"], r2["until"]["60"]["joint_angle"]]
+    assert _ja(groups, label) == f"{np.mean(ja):.3f} ± {np.std(ja, ddof=1):.3f}"
     (line,) = repeated_seeds(groups)
-    assert str(folders[0]) in line and str(folders[1]) in line and "seed 5" in line
+    assert str(folders[0]) in line and str(folders[1]) in line and "seed 5" in line and "counted once" in line
     assert main(["report", *map(str, folders)]) == 0
     captured = capsys.readouterr()
     assert "warning" in captured.err and "a repeat, not another seed" in captured.err
-    assert "amass/simlpe-cpu [seed 5 ×2]" in captured.out
+    assert label in captured.out
 
 
 def test_label_names_a_run_and_refuses_one_name_for_different_configs(tmp_path, capsys):
@@ -124,7 +129,8 @@ def test_label_names_a_run_and_refuses_one_name_for_different_configs(tmp_path, 
     assert main(["report", str(a), str(b), "--label", f"{b}=big lr"]) == 0
     out = capsys.readouterr().out
     rows = [line.split("  ")[0] for line in out.splitlines() if line.startswith(("amass/", "big"))]
-    assert rows[:2] == ["amass/simlpe-cpu", "big lr"]  # the other run alone under its preset: nothing to tell apart
+    # the other run alone under its preset: nothing to tell apart; the seeds follow the user's label too
+    assert rows[:2] == ["amass/simlpe-cpu (seed 0)", "big lr (seed 0)"]
     with pytest.raises(InputError, match="names runs whose configs differ .*train.lr"):
         group_runs([load_run(a, label="mine"), load_run(b, label="mine")])
     assert main(["report", str(a), "--label", "nothing=x"]) == 2
@@ -137,7 +143,7 @@ def test_result_files_without_a_config_keep_grouping_by_preset(tmp_path):
     for seed, r in enumerate((r0, r1)):
         files.append(tmp_path / f"{seed}.json")
         files[-1].write_text(json.dumps({**r, "preset": "amass/rnn", "seed": seed}))
-    assert list(group_runs([load_run(f) for f in files])) == ["amass/rnn"]
+    assert list(group_runs([load_run(f) for f in files])) == ["amass/rnn (seeds 0, 1)"]
     # a run's own eval file finds the run's config
     run = _run(tmp_path / "run", _config(), r0)
     assert load_run(run / "eval" / "amass-spl.json").config["train.lr"] == 3e-4
@@ -198,3 +204,19 @@ def test_runs_without_a_common_action_are_refused(tmp_path):
     b = _h36m_3d_run(tmp_path / "b", ["eating"], 1)
     with pytest.raises(InputError, match="no action in common"):
         comparison_table(group_runs([load_run(a), load_run(b)]), layout="3d")
+
+
+def test_a_rows_curves_are_the_mean_over_its_seeds(tmp_path):
+    """The figures draw what the table's means are of, not the first seed alone."""
+    from posecast.evaluation.report import _mean_curves
+
+    a, b = _amass_result(0.1, 0), _amass_result(0.5, 1)
+    runs = [load_run(_run(tmp_path / "a", _config(seed=0), a)), load_run(_run(tmp_path / "b", _config(seed=1), b))]
+    ((label, members),) = group_runs(runs).items()
+    curves = _mean_curves(members)["per_frame"]
+    for metric in ("euler", "joint_angle", "positional"):
+        expected = (np.array(a["per_frame"][metric]) + np.array(b["per_frame"][metric])) / 2
+        np.testing.assert_allclose(curves[metric], expected, rtol=1e-12)
+    rho = next(iter(a["per_frame"]["pck"]))
+    expected = (np.array(a["per_frame"]["pck"][rho]) + np.array(b["per_frame"]["pck"][rho])) / 2
+    np.testing.assert_allclose(curves["pck"][rho], expected, rtol=1e-12)

@@ -28,8 +28,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="compare runs in the paper's layout",
         description="Compare runs (folders with eval/<protocol>.json, or result JSON files). Runs whose "
         f"config.yaml files agree but for {SEED_KEY} (and {', '.join(NOT_RESULT_KEYS)}, which do not change "
-        "results) are seeds of one row (mean ± std); other runs get a row each, labelled by the keys that differ "
-        "(lr=0.003); runs of one config with the same seed are marked [seed S ×2]. Layouts: long = Table 5 "
+        "results) are seeds of one row (mean ± sample standard deviation); other runs get a row each, labelled by "
+        "the keys that differ (lr=0.003), then by their seeds (seeds 1, 2); runs of one config with the same seed "
+        "count once and are marked [seed S ×2, counted once]. Layouts: long = Table 5 "
         "(600/800/1000 ms), short = Table 7 (100–400 ms), h36m = Table 6 (per action, 80–400 ms), 3d = the "
         "3D-joint papers' MPJPE per action and their average at 80–1000 ms.",
     )

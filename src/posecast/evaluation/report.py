@@ -1,14 +1,16 @@
 """Compare runs in the paper's layouts: Table 5 (long term), Table 7 (short term), Table 6 (H3.6M).
 
 Runs whose resolved configs (``RUN/config.yaml``) are equal but for the seed and the keys that do not
-change results (:data:`NOT_RESULT_KEYS`) are seeds of one experiment: averaged and shown as mean ± std, as
-the paper's ablation tables average several runs. Any other runs get a row each, labelled by the keys
-in which they differ (``simlpe-cpu lr=0.003``); runs of one config that repeat a seed are marked.
+change results (:data:`NOT_RESULT_KEYS`) are seeds of one experiment: averaged and shown as mean ± the sample
+standard deviation (n − 1; the captions say so), as the paper's ablation tables average several runs. Any
+other runs get a row each, labelled by the keys in which they differ (``simlpe-cpu lr=0.003``); a row names
+its seeds, and runs of one config that repeat a seed are counted once and marked.
 Run results are written here too (:func:`save_run_result`), beside the reading of them.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -19,8 +21,8 @@ import yaml
 
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
-from posecast.evaluation.tables import UNTIL_METRICS, render_table
-from posecast.fileio import atomic_write_text, write_json
+from posecast.evaluation.tables import UNTIL_METRICS, csv_text, latex_text, render_table
+from posecast.fileio import atomic_folder, atomic_write_text, write_json
 from posecast.runs import RunFolder
 
 __all__ = [
@@ -29,6 +31,7 @@ __all__ = [
     "save_run_result",
     "group_runs",
     "repeated_seeds",
+    "STD_NOTE",
     "table_caption",
     "NOT_RESULT_KEYS",
     "SEED_KEY",
@@ -71,6 +74,7 @@ class RunResult:
     path: Path
     config: Mapping[str, object] | None = None
     named: bool = False
+    repeats: tuple[Path, ...] = ()  # other runs of this config and seed: counted once, as this one
 
 
 def save_run_result(run_dir: str | Path, result: dict, *, preset: str, seed: int | None) -> Path:
@@ -185,9 +189,11 @@ def group_runs(runs: list[RunResult]) -> dict[str, list[RunResult]]:
 
     Runs are seeds of one another where their labels' base (the preset) and their configs agree on every key
     but :data:`SEED_KEY` and :data:`NOT_RESULT_KEYS`; runs without a ``config.yaml`` (result files) group by
-    label alone. Groups of one base are labelled by what sets them apart (``simlpe-cpu lr=0.003``); a
-    group whose runs repeat a seed gets ``[seed S twice]`` (:func:`repeated_seeds` names the runs).
-    A user's label (``RunResult.named``) is kept as it is; one label for runs of different configs is an error.
+    label alone. Groups of one base are labelled by what sets them apart (``simlpe-cpu lr=0.003``), then by
+    the seeds they hold (``(seeds 1, 2, 3)``). A seed that several runs of a group repeat is counted once: the
+    group keeps the first of them, whose ``repeats`` name the others, and its label says ``[seed S ×2, counted
+    once]`` (:func:`repeated_seeds` names the runs). A user's label (``RunResult.named``) is kept as it is (the
+    seeds follow it); one label for runs of different configs is an error.
     """
     protocols = {r.result["protocol"] for r in runs}
     if len(protocols) > 1:
@@ -200,9 +206,28 @@ def group_runs(runs: list[RunResult]) -> dict[str, list[RunResult]]:
     labels = _labels(by_key)
     groups: dict[str, list[RunResult]] = {}
     for key, members in by_key.items():
-        label = labels[key] + "".join(f" [seed {seed} ×{count}]" for seed, count in _repeats(members).items())
+        repeats = _repeats(members)
+        members = _one_run_a_seed(members)
+        seeds = [str(r.seed) for r in members if r.seed is not None]
+        label = labels[key] + (f" (seed{'s' if len(seeds) > 1 else ''} {', '.join(seeds)})" if seeds else "")
+        label += "".join(f" [seed {seed} ×{count}, counted once]" for seed, count in repeats.items())
         groups[label] = members
     return groups
+
+
+def _one_run_a_seed(runs: list[RunResult]) -> list[RunResult]:
+    """The first run of each seed, which keeps the paths of the others (``repeats``); runs without a seed all stay."""
+    first: dict[int, int] = {}
+    kept: list[RunResult] = []
+    for run in runs:
+        if run.seed is None or run.seed not in first:
+            if run.seed is not None:
+                first[run.seed] = len(kept)
+            kept.append(run)
+        else:
+            i = first[run.seed]
+            kept[i] = dataclasses.replace(kept[i], repeats=(*kept[i].repeats, run.path))
+    return kept
 
 
 def _comparable(config: Mapping | None) -> tuple | None:
@@ -263,20 +288,29 @@ def repeated_seeds(groups: dict[str, list[RunResult]]) -> list[str]:
     repeat (the same numbers, or nondeterminism), not a second seed."""
     lines = []
     for label, runs in groups.items():
-        for seed in _repeats(runs):
-            paths = ", ".join(str(r.path) for r in runs if r.seed == seed)
-            lines.append(f"{label}: {paths} have the same config and seed {seed}: a repeat, not another seed")
+        for run in runs:
+            if run.repeats:
+                paths = ", ".join(str(p) for p in (run.path, *run.repeats))
+                lines.append(
+                    f"{label}: {paths} have the same config and seed {run.seed}: a repeat, not another seed "
+                    "(counted once)"
+                )
     return lines
+
+
+#: what a "mean ± std" cell shows, as the captions say it
+STD_NOTE = "mean ± sample standard deviation (n − 1) over the seeds a row names"
 
 
 def _cell(values: list[float], digits: int, numbers: bool = False):
     """``"mean ± std"`` over seeds (the mean alone for one run); with ``numbers``, ``(mean, std or None)``."""
     mean = float(np.mean(values))
+    std = float(np.std(values, ddof=1)) if len(values) > 1 else None  # the sample std (STD_NOTE)
     if numbers:
-        return mean, (float(np.std(values)) if len(values) > 1 else None)
-    if len(values) == 1:
+        return mean, std
+    if std is None:
         return f"{mean:.{digits}f}"
-    return f"{mean:.{digits}f} ± {float(np.std(values)):.{digits}f}"
+    return f"{mean:.{digits}f} ± {std:.{digits}f}"
 
 
 def _until_value(result: dict, frames: int, metric: str) -> float:
@@ -381,6 +415,8 @@ def table_caption(protocol: str, header: list[str], rows: list[list]) -> str:
     (skipped: …)``."""
     proto = get_protocol(protocol)
     caption = proto.table.title(proto)
+    if any(" ± " in cell for row in rows for cell in row if isinstance(cell, str)):
+        caption += f"; {STD_NOTE}"
     if "action" not in header:
         return caption
     column = header.index("action")
@@ -414,11 +450,17 @@ def write_report(
     table carries its :func:`table_caption` (the Markdown line above it, the LaTeX ``\\caption``).
 
     ``tables``: ``{layout: comparison_table(...)}``. ``intro`` and ``appendix`` are Markdown lines put
-    under the title and after the figures (``posecast demo`` says there what it trained).
+    under the title and after the figures (``posecast demo`` says there what it trained). The files are
+    written whole or not at all (``fileio.atomic_folder``: a full disk leaves ``out`` as it was).
     """
+    with atomic_folder(out) as folder:
+        _write_report_files(folder, groups, tables, protocol=protocol, title=title, intro=intro, appendix=appendix)
+    return Path(out) / "report.md"
+
+
+def _write_report_files(out: Path, groups, tables, *, protocol: str, title, intro, appendix) -> None:
     from posecast.viz.plots import plot_error_curves, plot_pck, save_figure  # matplotlib only when writing
 
-    out = Path(out)
     markdown = [title or f"# posecast report · {protocol}", ""]
     if intro:
         markdown += [*intro, ""]
@@ -431,21 +473,43 @@ def write_report(
         csv = _csv(*comparison_table(groups, layout=layout, numbers=True))
         atomic_write_text(out / f"report-{layout}.csv", f"# {caption}\n{csv}")
         atomic_write_text(out / f"report-{layout}.tex", _latex(caption, render_table(header, rows, style="latex")))
-    results = {label: runs[0].result for label, runs in groups.items()}  # curves: the first seed of each
+    results = {label: _mean_curves(runs) for label, runs in groups.items()}  # the curves of the tables' means
     if proto.family.pck:
         save_figure(plot_pck(results), out / "pck.png")
         markdown += ["![PCK curves](pck.png)", ""]
     save_figure(plot_error_curves(results, metrics=proto.family.curves), out / "errors.png")
     markdown += ["![error versus horizon](errors.png)", ""]
+    if any(len(runs) > 1 for runs in groups.values()):
+        markdown += ["The curves of a row of several seeds are the mean over its seeds.", ""]
     if appendix:
         markdown += [*appendix, ""]
     atomic_write_text(out / "report.md", "\n".join(markdown))
-    return out / "report.md"
+
+
+def _mean_curves(runs: list[RunResult]) -> dict:
+    """The first run's result with its per-frame curves replaced by the mean over ``runs`` (the seeds of a row,
+    as the table averages them); curves of different lengths are not averaged (the first run's stay)."""
+    first = runs[0].result
+    if len(runs) == 1:
+        return first
+
+    def mean(values: list):
+        if all(isinstance(v, dict) for v in values):
+            keys = values[0].keys()
+            if all(v.keys() == keys for v in values):
+                return {k: mean([v[k] for v in values]) for k in keys}
+            return values[0]
+        try:
+            return np.mean(np.asarray(values, dtype=np.float64), axis=0).tolist()
+        except ValueError:  # ragged: another number of frames
+            return values[0]
+
+    return {**first, "per_frame": mean([r.result["per_frame"] for r in runs])}
 
 
 def _latex(caption: str, tabular: str) -> str:
     """The tabular in a table with the caption (what the values are, which actions the average covers)."""
-    text = caption.replace("_", r"\_").replace("%", r"\%")
+    text = latex_text(caption)
     return "\n".join([r"\begin{table}", r"\centering", rf"\caption{{{text}}}", tabular.rstrip(), r"\end{table}"]) + "\n"
 
 
@@ -455,7 +519,7 @@ def _csv(header: list[str], rows: list[list]) -> str:
     names = [
         part for i, name in enumerate(header) for part in ((f"{name} mean", f"{name} std") if i in values else (name,))
     ]
-    lines = [",".join(names)]
+    lines = [names]
     for row in rows:
         cells = []
         for cell in row:
@@ -463,8 +527,8 @@ def _csv(header: list[str], rows: list[list]) -> str:
                 cells += [repr(cell[0]), "" if cell[1] is None else repr(cell[1])]
             else:
                 cells.append(str(cell))
-        lines.append(",".join(cells))
-    return "\n".join(lines) + "\n"
+        lines.append(cells)
+    return csv_text(lines)  # quoted where a label holds a comma, a quote or a line break
 
 
 #: how to read the tables of the "until" layout (AMASS)

@@ -9,11 +9,17 @@ at the protocol's horizons.
 
 from __future__ import annotations
 
+import csv
+import io
+
 from posecast.evaluation.protocols import Protocol, get_protocol
 
 __all__ = [
     "result_table",
     "render_table",
+    "csv_text",
+    "latex_text",
+    "markdown_cell",
     "format_result",
     "UNTIL_METRICS",
     "until_rows",
@@ -69,24 +75,64 @@ def until_rows(result: dict, protocol: Protocol) -> tuple[list[str], list[list[s
     return header, rows
 
 
+#: LaTeX's special characters in text (and a line break, which would end the row)
+_LATEX = {
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+    "±": r"$\pm$",
+}
+
+
+def _one_line(text: str) -> str:
+    """A cell on one line: a label's line breaks would end a Markdown or LaTeX row (and misalign a text table)."""
+    return " ".join(str(text).splitlines())
+
+
+def latex_text(text: str) -> str:
+    r"""``text`` as LaTeX prints it literally (labels and captions: ``a_b & 5%`` → ``a\_b \& 5\%``)."""
+    return "".join(_LATEX.get(c, c) for c in _one_line(text))
+
+
+def markdown_cell(text: str) -> str:
+    """``text`` as one Markdown table cell: a ``|`` would end the cell, a line break the row."""
+    return _one_line(text).replace("\\", "\\\\").replace("|", "\\|")
+
+
+def csv_text(rows: list[list]) -> str:
+    """Rows as CSV through the ``csv`` module: cells holding a comma, a quote or a line break are quoted."""
+    buffer = io.StringIO()
+    csv.writer(buffer, lineterminator="\n").writerows(rows)
+    return buffer.getvalue()
+
+
 def render_table(header: list[str], rows: list[list[str]], *, style: str = "text") -> str:
-    """Render a table as ``text`` (aligned columns), ``markdown``, ``csv`` or ``latex``."""
+    """Render a table as ``text`` (aligned columns), ``markdown``, ``csv`` or ``latex``; each format escapes what
+    it must in the cells (labels may hold ``|``, ``&``, ``%``, ``#``, ``"``, ``,`` or a line break)."""
     if style == "csv":
-        return "\n".join(",".join(cells) for cells in [header, *rows]) + "\n"
+        return csv_text([header, *rows])
     if style == "markdown":
-        lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-        lines += ["| " + " | ".join(cells) + " |" for cells in rows]
+        lines = ["| " + " | ".join(map(markdown_cell, header)) + " |", "|" + "---|" * len(header)]
+        lines += ["| " + " | ".join(map(markdown_cell, cells)) + " |" for cells in rows]
         return "\n".join(lines) + "\n"
     if style == "latex":
 
         def tex(cells):
-            return " & ".join(c.replace("_", r"\_").replace("±", r"$\pm$") for c in cells) + r" \\"
+            return " & ".join(map(latex_text, cells)) + r" \\"
 
         body = [r"\begin{tabular}{l" + "r" * (len(header) - 1) + "}", r"\toprule", tex(header), r"\midrule"]
         body += [tex(cells) for cells in rows] + [r"\bottomrule", r"\end{tabular}"]
         return "\n".join(body) + "\n"
     if style != "text":
         raise ValueError(f"unknown table style {style!r}")
+    header, rows = [_one_line(c) for c in header], [[_one_line(c) for c in r] for r in rows]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
     fmt = lambda cells: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
     return "\n".join([fmt(header), *(fmt(r) for r in rows)]) + "\n"

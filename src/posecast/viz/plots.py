@@ -17,6 +17,7 @@ and no global figure state is touched.
 from __future__ import annotations
 
 import json
+import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -120,7 +121,7 @@ def plot_pck(
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel("PCK")
     axes[0].set_ylim(0.0, 1.02)
-    axes[-1].legend(loc="lower right", fontsize="small")
+    _legend(fig, axes[0])
     return fig
 
 
@@ -160,8 +161,25 @@ def plot_error_curves(
         ax.set_xlabel("horizon (ms)")
         ax.set_ylabel(("sum of " if cumulative else "") + axis_label)
         ax.grid(True, alpha=0.3)
-    axes[-1].legend(loc="upper left", fontsize="small")
+    _legend(fig, axes[0])
     return fig
+
+
+#: characters a legend line holds before a label wraps
+_LEGEND_WIDTH = 40
+
+
+def _legend(fig: Figure, ax) -> None:
+    """One legend for the figure, under its panels: labels wrapped at :data:`_LEGEND_WIDTH` characters, as many
+    columns as the figure's width holds, and the figure taller by the legend's lines, so that a long label
+    (a run's differing keys and seeds) neither covers the curves nor runs off the figure."""
+    handles, labels = ax.get_legend_handles_labels()
+    wrapped = [textwrap.fill(label, _LEGEND_WIDTH, break_long_words=True) for label in labels]
+    columns = max(1, min(len(wrapped), int(fig.get_figwidth() // 3.4)))  # ~3.4 in holds 40 small characters
+    rows = [wrapped[i : i + columns] for i in range(0, len(wrapped), columns)]
+    lines = sum(max(label.count("\n") + 1 for label in row) for row in rows)
+    fig.set_figheight(fig.get_figheight() + 0.2 * lines + 0.2)
+    fig.legend(handles, wrapped, loc="outside lower center", ncols=columns, fontsize="small", frameon=False)
 
 
 def save_figure(fig: Figure, path: str | Path) -> Path:

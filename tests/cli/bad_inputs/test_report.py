@@ -65,8 +65,37 @@ CONFIGS = {
     "config-binary": (b"\xff\xfe\x00a", "config.yaml", "not a readable run config"),
 }
 
+
+def _old_report(w, d):
+    """An --out folder that holds an earlier report (and a file of the user's): both must survive a failure."""
+    write(d / "out" / "report.md", "# the earlier report\n")
+    write(d / "out" / "notes.txt", "mine\n")
+
+
 CASES = [
     *folder_output_cases("report", lambda w, o: s("report", w.result, "--out", o)),
+    # the disk fills after two files of the report were written whole: no partial report, none replaced
+    Case(
+        "report-disk-full-midway",
+        lambda w, d: s("report", w.result, "--out", d / "out"),
+        "out/report-long.csv",
+        "No space left on device",
+        disk_full=3,
+    ),
+    Case(
+        "report-disk-full-midway-over-an-earlier-report",
+        lambda w, d: s("report", w.result, "--out", d / "out"),
+        "out/report-long.csv",
+        "No space left on device",
+        setup=_old_report,
+        disk_full=3,
+    ),
+    Case(
+        "report-out-name-too-long",
+        lambda w, d: s("report", w.result, "--out", d / ("x" * 300)),
+        "--out folder",
+        "File name too long",
+    ),
     *(
         Case(
             f"report-result-{kind}",
