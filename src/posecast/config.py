@@ -144,6 +144,8 @@ def _read_preset(preset: str | os.PathLike, seen: tuple[str, ...] = ()) -> DictC
         raise InputError(f"{path}: not a YAML config ({str(err).splitlines()[0]})") from err
     if not isinstance(node, DictConfig):
         raise InputError(f"{path}: a config must be a YAML mapping")
+    if not node:  # OmegaConf reads an empty file (or one of comments, or `{}`) as no keys: the defaults, silently
+        raise InputError(f"{path}: the config file is empty (no keys); give a preset's keys, or `base: PRESET`")
     base = node.pop(_BASE_KEY, None)
     if base is None:
         return node

@@ -33,6 +33,7 @@ __all__ = [
     "current_umask",
     "exclusive_lock",
     "load_npz",
+    "lock_holder",
     "npz_problem",
     "load_torch_file",
     "os_reason",
@@ -245,6 +246,27 @@ def clean_temp_files(
             except OSError:
                 pass  # another cleaner got there first, or it is not ours to remove
     return removed
+
+
+def lock_holder(lock_file: str | Path) -> str | None:
+    """Who holds :func:`exclusive_lock` on ``lock_file`` now, without taking it: ``"pid N"`` (or ``"a process"``
+    where the file names none), or None where no process holds it (no file, or one a dead process left)."""
+    import fcntl
+
+    try:
+        fd = os.open(lock_file, os.O_RDONLY)
+    except OSError:  # no lock file: nobody holds it (a holder's file may be unreadable: then it is no posecast's)
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode(errors="replace").strip()
+        return f"pid {holder}" if holder.isdigit() else "a process"
+    except OSError:
+        return None
+    finally:
+        os.close(fd)  # also releases the shared lock taken for the look
+    return None
 
 
 @contextmanager

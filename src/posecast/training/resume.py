@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 
 from posecast.errors import InputError
-from posecast.fileio import load_torch_file
+from posecast.fileio import LockedError, load_torch_file, lock_holder
 from posecast.runs import RunFolder
 from posecast.training.config import ExperimentConfig
 from posecast.training.trainer import CHECKPOINT_FORMAT
@@ -23,9 +23,24 @@ MAY_CHANGE_ON_RESUME = frozenset(
 
 
 def stored_config(run_dir: str | os.PathLike) -> dict:
-    """The config (as a dict) that ``run_dir``'s last checkpoint was trained with; nothing to resume: an InputError."""
-    last = RunFolder(run_dir).last
+    """The config (as a dict) that ``run_dir``'s last checkpoint was trained with. Nothing to resume is an
+    :class:`InputError` that says why: another process trains the run now (its ``.lock`` is held), the run was
+    interrupted before its first checkpoint (a ``config.yaml`` or ``log.jsonl`` but no ``last.pt``), or the
+    folder holds no run."""
+    run = RunFolder(run_dir)
+    holder = lock_holder(run.lock)
+    if holder is not None:
+        raise LockedError(
+            f"{run.path}: another posecast process ({holder}) is training this run now; wait for it to finish, "
+            f"then resume (lock file {run.lock})"
+        )
+    last = run.last
     if not last.is_file():
+        if run.config.is_file() or run.log.is_file():
+            raise InputError(
+                f"{run.path}: the run was interrupted before its first checkpoint (no {last.relative_to(run.path)}): "
+                f"nothing to resume; train it afresh into this folder (--out {run.path})"
+            )
         raise InputError(f"{last}: nothing to resume (give the run folder: --resume RUN)")
     ckpt = load_torch_file(last, format=CHECKPOINT_FORMAT)
     if not isinstance(ckpt.get("config"), dict):

@@ -156,9 +156,35 @@ YAMLS = {
     "base-number": ("base: 7\n", "'base'", "a preset name or YAML file"),
     "binary": (b"\xff\xfe\x00garbage", "cfg.yaml", "not a YAML config"),
     "unknown-base": ("base: nope/nothing\n", "nope/nothing", "unknown preset"),
+    # read as no keys, these trained the defaults without a word
+    "empty": ("", "cfg.yaml", "the config file is empty"),
+    "comments-only": ("# a config to fill in\n\n", "cfg.yaml", "the config file is empty"),
+    "empty-mapping": ("{}\n", "cfg.yaml", "the config file is empty"),
 }
 
 _RESUME = ("train", "--resume")
+
+#: lock files held open for the rest of the session by the case that plays another training process
+_HELD: list[int] = []
+
+
+def _interrupted_before_the_first_checkpoint(w, d):
+    """What a run killed before its first last.pt leaves: its config and the first lines of its log."""
+    write(d / "run" / "config.yaml", (w.run / "config.yaml").read_text())
+    write(d / "run" / "log.jsonl", '{"step": 1, "loss": 0.5}\n')
+
+
+def _trained_by_another_process(w, d):
+    """A run whose lock another process holds (here another open file of this one: flock sees two holders)
+    while it trains, before its first checkpoint: resuming it must say so, not "nothing to resume"."""
+    import fcntl
+    import os
+
+    _interrupted_before_the_first_checkpoint(w, d)
+    fd = os.open(d / "run" / ".lock", os.O_RDWR | os.O_CREAT)
+    os.pwrite(fd, b"4242\n", 0)
+    fcntl.flock(fd, fcntl.LOCK_EX)
+    _HELD.append(fd)
 
 
 CASES = [
@@ -197,6 +223,20 @@ CASES = [
             setup=_resume_with(kind),
         )
         for kind, reason in RESUME_DAMAGE.items()
+    ),
+    Case(
+        "train-resume-interrupted-before-the-first-checkpoint",
+        lambda w, d: s(*_RESUME, d / "run", "--no-progress", "--no-eval"),
+        "run: the run was interrupted before its first checkpoint",
+        "nothing to resume",
+        setup=_interrupted_before_the_first_checkpoint,
+    ),
+    Case(
+        "train-resume-while-another-process-trains",
+        lambda w, d: s(*_RESUME, d / "run", "--no-progress", "--no-eval"),
+        "run: another posecast process (pid 4242)",
+        "is training this run now",
+        setup=_trained_by_another_process,
     ),
     Case(
         "train-resume-nan-in-last",
