@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import socket
 import time
@@ -10,6 +11,7 @@ import pytest
 import torch
 import torch.multiprocessing as mp
 
+from posecast.config import load_config
 from posecast.fileio import load_torch_file
 from posecast.training.distributed import DistInfo, shard
 
@@ -63,6 +65,22 @@ def test_two_processes_match_one(tiny_config, tmp_path):
     for key in b["model"]:
         torch.testing.assert_close(a["model"][key], b["model"][key], rtol=0, atol=1e-5, msg=key)
     assert len(a["train"]["rng"]) == 2  # every rank's random state, for a resume
+    # the run says it was distributed, and how the batch was split: config.yaml and log.jsonl
+    batch = cfg.data.batch_size
+    config = (tmp_path / "ddp" / "config.yaml").read_text()
+    assert config.startswith(
+        f"# trained by 2 processes (torchrun, backend gloo): data.batch_size {batch} is the global batch, "
+        f"{batch // 2} windows a process\n"
+    )
+    assert load_config(tmp_path / "ddp" / "config.yaml").to_dict() == cfg.to_dict()  # still a config train takes
+    first = json.loads((tmp_path / "ddp" / "log.jsonl").read_text().splitlines()[0])
+    assert first == {
+        "step": 0,
+        "distributed": {"world_size": 2, "backend": "gloo", "batch_size": batch, "batch_per_process": batch // 2},
+        "time": first["time"],
+    }
+    single_log = (tmp_path / "one" / "log.jsonl").read_text()
+    assert "distributed" not in single_log and not (tmp_path / "one" / "config.yaml").read_text().startswith("#")
 
 
 def _worker_single(cfg, run_dir):

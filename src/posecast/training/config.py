@@ -65,6 +65,10 @@ class DataConfig(Options):
         once an epoch in a shuffled order, the last incomplete batch dropped: siMLPe's loader).
     time_reversal: probability that a training window (seed and target together) is reversed in
         time (siMLPe: 0.5).
+    batch_size: the global batch, windows a training step: under ``torchrun`` with N processes each trains
+        on its ``batch_size / N`` of them (N must divide it) and the gradients are averaged, so the step
+        is the one a single process takes with ``batch_size`` (a distributed run's ``config.yaml`` and
+        ``log.jsonl`` say N, the backend and the rows a process).
     """
 
     section: ClassVar[str] = "data"

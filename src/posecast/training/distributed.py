@@ -9,6 +9,7 @@ samples one process would.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass
 
@@ -25,6 +26,16 @@ class DistInfo:
     rank: int = 0
     world_size: int = 1
     local_rank: int = 0
+    backend: str | None = None  # "gloo" (CPU) or "nccl" (GPU) once the process group is joined
+
+    def describe(self, batch_size: int) -> dict:
+        """What a distributed run's log says of it: processes, backend, the global batch and each process's rows."""
+        return {
+            "world_size": self.world_size,
+            "backend": self.backend,
+            "batch_size": batch_size,
+            "batch_per_process": batch_size // self.world_size,
+        }
 
     @property
     def enabled(self) -> bool:
@@ -59,6 +70,8 @@ def setup_distributed(device_name: str = "auto") -> tuple[DistInfo, torch.device
         if device.type == "cuda":
             torch.cuda.set_device(device)
         dist.init_process_group("nccl" if device.type == "cuda" else "gloo")
+    if info.enabled:
+        info = dataclasses.replace(info, backend=str(dist.get_backend()))
     return info, device
 
 

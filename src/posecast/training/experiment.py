@@ -114,7 +114,7 @@ def _train_experiment(
                 if info.is_main and progress:
                     _say_resume(trainer, run_dir)
             if info.is_main:
-                _write_config(cfg, Path(run_dir))
+                _write_config(cfg, Path(run_dir), dist=info)
             fit = trainer.fit()
             if test_fn is not None and info.is_main:
                 _test(trainer, forecaster, store, cfg, test_fn=test_fn, run_dir=Path(run_dir))
@@ -234,7 +234,7 @@ def build_trainer(
     loss_fn = functools.partial(LOSSES[loss_name], joint_size=model.joint_size)
     payload = {"config": cfg.to_dict(), "forecaster": forecaster.payload()}
     if dist.is_main and write_config:
-        _write_config(cfg, run_dir)
+        _write_config(cfg, run_dir, dist=dist)
     trainer = Trainer(
         model,
         batches=batches,
@@ -246,6 +246,7 @@ def build_trainer(
         dist=dist,
         device=device,
         progress=progress,
+        header={"distributed": dist.describe(cfg.data.batch_size)} if dist.enabled else None,
     )
     return trainer, forecaster, store
 
@@ -344,5 +345,14 @@ def _validate_fn(cfg: ExperimentConfig, store: MotionStore, forecaster: Forecast
     return validate
 
 
-def _write_config(cfg: ExperimentConfig, run_dir: Path) -> None:
-    atomic_write_text(RunFolder(run_dir).config, cfg.to_yaml())
+def _write_config(cfg: ExperimentConfig, run_dir: Path, *, dist: DistInfo = DistInfo()) -> None:
+    """``config.yaml``; a distributed run's starts with a comment of how it ran (YAML readers skip it: the
+    file stays a config that ``posecast train`` takes)."""
+    note = ""
+    if dist.enabled:
+        per = cfg.data.batch_size // dist.world_size
+        note = (
+            f"# trained by {dist.world_size} processes (torchrun, backend {dist.backend}): data.batch_size "
+            f"{cfg.data.batch_size} is the global batch, {per} windows a process\n"
+        )
+    atomic_write_text(RunFolder(run_dir).config, note + cfg.to_yaml())

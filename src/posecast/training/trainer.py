@@ -81,6 +81,7 @@ class Trainer:
         dist: DistInfo = DistInfo(),
         device: torch.device | str = "cpu",
         progress: bool = True,
+        header: dict | None = None,
     ):
         self.model, self.batches, self.cfg = model, batches, config
         self.run, self.loss_fn, self.validate_fn = RunFolder(run_dir), loss_fn, validate_fn
@@ -100,6 +101,7 @@ class Trainer:
         self.stopper = EarlyStopping(patience=config.patience, min_improvement=config.min_improvement)
         self.step, self.finished, self.last_score, self.last_validated = 0, False, math.nan, -1
         self.resumed_finished = False  # resumed a run that had already finished: nothing new to log
+        self.header = header  # logged when training starts (a distributed run: its processes and backend)
         metric = getattr(validate_fn, "metric", "validation score")  # what the score measures, for progress lines
         self.log = RunLogger(
             self.run.path, enabled=dist.is_main, progress=progress, total=config.max_steps, metric=metric
@@ -114,6 +116,8 @@ class Trainer:
         """Train until ``max_steps`` or early stopping, then load the best validated weights."""
         self.log.open(self.step)
         try:
+            if self.header:
+                self.log.event({"step": self.step, **self.header})
             if not self.finished:
                 self._loop()
                 if not self.stopper.should_stop and self.last_validated != self.step:
