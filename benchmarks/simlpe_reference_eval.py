@@ -161,6 +161,12 @@ def main() -> None:
     parser.add_argument("--weights", type=Path, required=True)
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
+    if not (args.raw / "S5").is_dir():
+        parser.error(
+            f"--raw {args.raw}: no S5 folder (give the h36m_expmap folder, e.g. ../shared/datasets/h36m_expmap)"
+        )
+    if not args.weights.is_file():
+        parser.error(f"--weights {args.weights}: no such file (siMLPe's h36m_model_40000.pth)")
     result = evaluate(args.raw, args.weights)
     print(f"{'ms':<16}" + "".join(f"{ms:>7}" for ms in HORIZONS))
     for action, row in result.items():
