@@ -139,7 +139,8 @@ def test_two_resumes_at_once_do_not_duplicate_log_lines(store, tmp_path):
         second = _posecast("train", "--resume", str(run), "train.max_steps=6", "--no-progress", "--no-eval")
         _, err = second.communicate(timeout=120)
         assert first.poll() is None, f"the first process ended: {first.communicate()}"
-        assert second.returncode == 2 and "in use" in _one_error_line(err), err
+        assert second.returncode == 2 and "another posecast process" in _one_error_line(err), err
+        assert "is training this run now" in err, err
     finally:
         first.send_signal(signal.SIGKILL)
         first.wait()
