@@ -127,6 +127,8 @@ def test_a_non_empty_folder_is_refused_without_force(tiny_demo, capsys):
     assert _eval(out, "rnn-spl") == before
 
 
+# the whole tiny demo a second time: 14–37 s on a shared 2-core machine: slow, run by CI's slow step (.ci/run)
+@pytest.mark.slow
 def test_force_rerun_is_deterministic_and_leaves_other_files(tiny_demo):
     out, _ = tiny_demo
     before = {run: _eval(out, run) for run in RUNS}

@@ -99,6 +99,8 @@ def store(tmp_path_factory):
 # --------------------------------------------------------------------------- locks, two processes at once
 
 
+# a `posecast train` process racing this one: 7–17 s on a shared 2-core machine: slow, run by CI's slow step (.ci/run)
+@pytest.mark.slow
 def test_two_trains_on_one_run_folder(store, tmp_path, capsys):
     run = tmp_path / "run"
     # the first process trains "forever" and never checkpoints; it is killed below
@@ -128,6 +130,8 @@ def test_two_trains_on_one_run_folder(store, tmp_path, capsys):
     assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["best.pt", "last.pt"]
 
 
+# two `posecast train --resume` processes: 6–17 s on a shared 2-core machine: slow, run by CI's slow step (.ci/run)
+@pytest.mark.slow
 def test_two_resumes_at_once_do_not_duplicate_log_lines(store, tmp_path):
     run = tmp_path / "run"
     # patience=0: validating every 2 steps, early stopping would end the first process within a second

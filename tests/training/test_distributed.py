@@ -37,6 +37,8 @@ def test_shards_are_disjoint_and_cover_the_batch():
     assert [list(range(8))[s] for s in rows] == [[0, 1], [2, 3], [4, 5], [6, 7]]
 
 
+# two spawned torch processes and a third run: 11–29 s on a shared 2-core machine: slow, run by CI's slow step (.ci/run)
+@pytest.mark.slow
 def test_two_processes_match_one(tiny_config, tmp_path):
     # No dropout: each rank draws its own masks, so only deterministic models can match exactly.
     cfg = tiny_config(
