@@ -54,7 +54,7 @@ def list_models() -> list[str]:
     in this process (``posecast.models.register_model``)."""
     from posecast.models.manifest import known_models
 
-    return list(known_models())
+    return sorted(known_models())
 
 
 def list_protocols() -> list[str]:
@@ -66,8 +66,9 @@ def list_protocols() -> list[str]:
 
 
 def list_datasets() -> list[str]:
-    """The registered datasets (``amass``, ``h36m``, ``cmu``, ``3dpw``, ``bvh``, ``synthetic``, …), sorted: what
-    :func:`prepare` converts from their raw folders (``posecast list datasets`` says what each reads)."""
+    """The registered datasets (``amass``, ``h36m``, ``cmu``, ``3dpw``, ``bvh``, …), sorted: what :func:`prepare`
+    converts from their raw folders (``posecast list datasets`` says what each reads); ``synthetic`` is generated,
+    not prepared (``data="synthetic"`` of :func:`evaluate`)."""
     from posecast.data.datasets import list_datasets as registered
 
     return registered()

@@ -434,22 +434,23 @@ def _mapped_members(path: Path) -> dict[str, np.ndarray]:
                 continue
             order = "F" if fortran else "C"
             member = np.memmap(path, dtype=dtype, mode="c", offset=f.tell(), shape=shape, order=order)
-            _check_crc(path, info, start)  # what reading the member through zipfile would have checked
+            _check_crc(f, path, info, start)  # what reading the member through zipfile would have checked
             mapped[info.filename[:-4]] = member.view(np.ndarray)  # a plain array; its base keeps the map
     return mapped
 
 
-def _check_crc(path: Path, info, start: int) -> None:
-    """A stored member's bytes against the CRC-32 the archive records for them: a member that is mapped rather
-    than read skips zipfile's check, and a flipped byte would be scored as a number. Read through a map in
-    pieces (no copy of the member); the pages stay in the cache for the arrays that use them."""
+def _check_crc(f, path: Path, info, start: int) -> None:
+    """A stored member's bytes (from ``start`` in the open file ``f``) against the CRC-32 the archive records for
+    them: a member that is mapped rather than read skips zipfile's check, and a flipped byte would be scored as
+    a number. Read through a map in 16 MB pieces, never the whole member at once; the pages stay in the cache
+    for the arrays that use them (about 1 GB/s: 0.1 s for 100 MB)."""
     import mmap
     import zlib
 
-    crc, piece = 0, 1 << 24
-    with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as view:
-        for at in range(start, start + info.file_size, piece):
-            crc = zlib.crc32(view[at : min(at + piece, start + info.file_size)], crc)
+    crc, piece, end = 0, 1 << 24, start + info.file_size
+    with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as view:
+        for at in range(start, end, piece):
+            crc = zlib.crc32(view[at : min(at + piece, end)], crc)
     if crc != info.CRC:
         raise InputError(
             f"{path}: damaged: member {info.filename!r} fails its CRC-32 check (its bytes are not the ones "

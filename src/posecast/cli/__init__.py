@@ -194,7 +194,7 @@ def _fail(command: str, message: str) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command. Bad input or a failing environment: one line on stderr, exit code 2; Ctrl-C at any
-    point (importing the command's modules included): ``posecast: interrupted``, exit code 130 (128 + SIGINT,
+    point (importing the command's modules included): ``posecast CMD: interrupted``, exit code 130 (128 + SIGINT,
     what a shell reports for a process that SIGINT ended). The process's state is as before the call: the
     warning format the command sets and the torch thread count it chooses are restored when it returns."""
     argv = sys.argv[1:] if argv is None else list(argv)
