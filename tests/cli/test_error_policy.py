@@ -5,8 +5,10 @@ state (warning format, torch threads) as it found it."""
 from __future__ import annotations
 
 import errno
+import signal
 import subprocess
 import sys
+import time
 import warnings
 
 import pytest
@@ -147,3 +149,21 @@ def test_ctrl_c_while_the_command_line_itself_imports(tmp_path):
         cwd=tmp_path,
     )
     assert script.returncode == 130 and script.stderr == "posecast: interrupted\n", script.stderr
+
+
+def test_ctrl_c_in_a_real_process_while_it_starts(tmp_path):
+    """SIGINT a second after start (loading torch, or already working): exit 130 and one line, as a shell sees it."""
+    argv = [sys.executable, "-m", "posecast", "baseline", "zero-velocity", "--protocol", "amass-spl"]
+    proc = subprocess.Popen(
+        [*argv, "--data", "synthetic"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    time.sleep(1.0)
+    if proc.poll() is not None:
+        pytest.skip("the command ended before the signal")
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    text = err.decode()
+    # 130, or ended by SIGINT itself (CPython does that where the interrupt landed inside an extension's own run
+    # of Python code, torch's import): a shell reports both as 130
+    assert proc.returncode in (130, -signal.SIGINT) and "Traceback" not in text, (proc.returncode, text)
+    assert text.splitlines() == ["posecast baseline: interrupted"], text
