@@ -28,6 +28,7 @@ __all__ = [
     "TEMP_SUFFIX",
     "LockedError",
     "WriteError",
+    "atomic_folder",
     "atomic_output",
     "atomic_write_bytes",
     "atomic_write_text",
@@ -39,6 +40,7 @@ __all__ = [
     "load_npz_pickle",
     "load_numpy_pickle",
     "load_restricted_pickle",
+    "lock_holder",
     "npz_problem",
     "numpy_pickle_globals",
     "RestrictedUnpickler",
@@ -139,6 +141,48 @@ def atomic_output(path: str | Path):
         raise
 
 
+@contextmanager
+def atomic_folder(path: str | Path):
+    """For writers of several files that belong together (a report): yield an empty temporary folder, written
+    whole into ``path`` on success or not at all.
+
+    A new ``path`` is the temporary folder (its sibling) renamed into place; an existing folder gets each file
+    replaced (``os.replace``, which needs no space, so a full disk fails while ``path`` is still as it was;
+    its other files stay). On any failure the temporary folder goes and ``path`` is unchanged; a
+    :class:`WriteError` names the file under ``path`` that could not be written.
+    """
+    path = Path(path)
+    existed = path.is_dir()
+    try:
+        (path if existed else path.parent).mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=TEMP_SUFFIX, dir=path if existed else path.parent))
+        os.chmod(tmp, 0o777 & ~current_umask())  # mkdtemp makes it private; the result is an ordinary folder
+    except OSError as err:
+        raise WriteError(f"{path}: cannot write ({os_reason(err)})") from None
+    try:
+        yield tmp
+        if not existed:
+            os.rename(tmp, path)
+            return
+        items = sorted(tmp.iterdir())
+        for item in items:  # before the first replace: a folder where a file goes would stop it halfway
+            if (path / item.name).is_dir() and not item.is_dir():
+                raise WriteError(f"{path / item.name}: cannot write: a folder of that name exists")
+        for item in items:
+            os.replace(item, path / item.name)
+        tmp.rmdir()
+    except OSError as err:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise WriteError(
+            str(err).replace(str(tmp), str(path))
+            if isinstance(err, WriteError)
+            else f"{path}: cannot write ({os_reason(err)})"
+        ) from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
 def atomic_write_text(path: str | Path, text: str) -> None:
     atomic_write_bytes(path, text.encode())
 
@@ -163,7 +207,11 @@ def check_writable(path: str | Path, *, folder: bool = False, what: str = "outpu
     Raises :class:`InputError` naming the path and the reason; returns ``path``.
     """
     path = Path(path)
-    if path.exists() or path.is_symlink():
+    try:
+        exists = path.exists() or path.is_symlink()
+    except OSError as err:  # a name longer than the file system allows (ENAMETOOLONG), a loop of links
+        raise InputError(f"{path}: cannot write the {what} ({os_reason(err)})") from None
+    if exists:
         if folder and not path.is_dir():
             raise InputError(f"{path}: the {what} must be a folder, but a file of that name exists")
         if not folder and path.is_dir():
@@ -207,6 +255,27 @@ def clean_temp_files(
             except OSError:
                 pass  # another cleaner got there first, or it is not ours to remove
     return removed
+
+
+def lock_holder(lock_file: str | Path) -> str | None:
+    """Who holds :func:`exclusive_lock` on ``lock_file`` now, without taking it: ``"pid N"`` (or ``"a process"``
+    where the file names none), or None where no process holds it (no file, or one a dead process left)."""
+    import fcntl
+
+    try:
+        fd = os.open(lock_file, os.O_RDONLY)
+    except OSError:  # no lock file: nobody holds it (a holder's file may be unreadable: then it is no posecast's)
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode(errors="replace").strip()
+        return f"pid {holder}" if holder.isdigit() else "a process"
+    except OSError:
+        return None
+    finally:
+        os.close(fd)  # also releases the shared lock taken for the look
+    return None
 
 
 @contextmanager
@@ -374,8 +443,28 @@ def _mapped_members(path: Path) -> dict[str, np.ndarray]:
                 continue
             order = "F" if fortran else "C"
             member = np.memmap(path, dtype=dtype, mode="c", offset=f.tell(), shape=shape, order=order)
+            _check_crc(f, path, info, start)  # what reading the member through zipfile would have checked
             mapped[info.filename[:-4]] = member.view(np.ndarray)  # a plain array; its base keeps the map
     return mapped
+
+
+def _check_crc(f, path: Path, info, start: int) -> None:
+    """A stored member's bytes (from ``start`` in the open file ``f``) against the CRC-32 the archive records for
+    them: a member that is mapped rather than read skips zipfile's check, and a flipped byte would be scored as
+    a number. Read through a map in 16 MB pieces, never the whole member at once; the pages stay in the cache
+    for the arrays that use them (about 1 GB/s: 0.1 s for 100 MB)."""
+    import mmap
+    import zlib
+
+    crc, piece, end = 0, 1 << 24, start + info.file_size
+    with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as view:
+        for at in range(start, end, piece):
+            crc = zlib.crc32(view[at : min(at + piece, end)], crc)
+    if crc != info.CRC:
+        raise InputError(
+            f"{path}: damaged: member {info.filename!r} fails its CRC-32 check (its bytes are not the ones "
+            "written); nothing of it is used"
+        )
 
 
 def load_npz(path: str | Path) -> dict[str, np.ndarray]:

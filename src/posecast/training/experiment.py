@@ -4,6 +4,11 @@
 After training, the best weights are tested with the config's protocol (``posecast.evaluation``)
 into ``RUN/eval/<protocol>.json``; ``test_fn`` replaces that test, ``evaluate=False`` skips it. A resume
 says its step (with ``progress``); resuming a finished run keeps its test result instead of testing again.
+
+Seeding: a run draws its initial weights, dropout masks and other torch/NumPy/Python randomness from the global
+generators, seeded from ``train.seed`` (a bit-exact resume restores them from the checkpoint).
+``train_experiment`` gives the caller's generator states back when it returns or fails, so training leaves
+the caller's random streams where they were; :func:`build_trainer` alone does not (it seeds them).
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from posecast.forecaster import Forecaster
 from posecast.models import build_model, model_entry
 from posecast.runs import RunFolder
 from posecast.training.batches import TrainBatches
+from posecast.training.checkpoint import capture_rng_state, restore_rng_state
 from posecast.training.config import ExperimentConfig
 from posecast.training.distributed import DistInfo, setup_distributed, shard, teardown_distributed
 from posecast.training.losses import LOSSES
@@ -44,17 +50,29 @@ from posecast.training.sampler import WindowSampler
 from posecast.training.trainer import CHECKPOINT_FORMAT, FitResult, Trainer
 from posecast.training.validation import make_validator
 
-__all__ = ["train_experiment", "build_trainer", "seed_everything", "TestFn"]
+__all__ = ["train_experiment", "build_trainer", "seed_everything", "kept_rng_state", "TestFn"]
 
 #: ``test_fn(forecaster, store, protocol) -> dict`` in the ``posecast score --json`` shape.
 TestFn = Callable[[Forecaster, MotionStore, str], dict]
 
 
 def seed_everything(seed: int) -> None:
-    """Seed Python, NumPy and torch (all devices)."""
+    """Seed the global generators of Python, NumPy and torch (all devices): process-wide state, which
+    :func:`train_experiment` saves before and restores after (:func:`kept_rng_state`)."""
     random.seed(seed)
     np.random.seed(seed % 2**32)
     torch.manual_seed(seed)
+
+
+@contextlib.contextmanager
+def kept_rng_state():
+    """The global random states of Python, NumPy and torch (CPU and CUDA) as they were before the block, also
+    after a failure: what a run seeds inside stays inside."""
+    state = capture_rng_state()
+    try:
+        yield
+    finally:
+        restore_rng_state(state)
 
 
 def train_experiment(
@@ -66,7 +84,19 @@ def train_experiment(
     test_fn: TestFn | None = None,
     progress: bool = True,
 ) -> FitResult:
-    """Train ``cfg`` into ``run_dir`` (``resume``: continue its last checkpoint), then test the best weights."""
+    """Train ``cfg`` into ``run_dir`` (``resume``: continue its last checkpoint), then test the best weights.
+
+    The run seeds the global generators from ``cfg.train.seed``; the caller's states are restored after.
+    """
+    with kept_rng_state():
+        return _train_experiment(
+            cfg, run_dir=run_dir, resume=resume, evaluate=evaluate, test_fn=test_fn, progress=progress
+        )
+
+
+def _train_experiment(
+    cfg: ExperimentConfig, *, run_dir, resume: bool, evaluate: bool, test_fn: TestFn | None, progress: bool
+) -> FitResult:
     test_fn = (test_fn or evaluate_forecaster) if evaluate else None
     info, device = setup_distributed(cfg.train.device)
     created = not Path(run_dir).exists()
@@ -85,7 +115,7 @@ def train_experiment(
                 if info.is_main and progress:
                     _say_resume(trainer, run_dir)
             if info.is_main:
-                _write_config(cfg, Path(run_dir))
+                _write_config(cfg, Path(run_dir), dist=info)
             fit = trainer.fit()
             if test_fn is not None and info.is_main:
                 _test(trainer, forecaster, store, cfg, test_fn=test_fn, run_dir=Path(run_dir))
@@ -178,7 +208,8 @@ def build_trainer(
     write_config: bool = True,
 ) -> tuple[Trainer, Forecaster, MotionStore]:
     """Everything a run needs, built deterministically from ``cfg`` (the trainer not yet resumed);
-    ``write_config``: write ``config.yaml`` (``train_experiment`` writes it after the resume's checks)."""
+    ``write_config``: write ``config.yaml`` (``train_experiment`` writes it after the resume's checks).
+    Seeds the global generators (:func:`seed_everything`) and leaves them seeded."""
     run_dir, device = Path(run_dir), torch.device(device)
     if not cfg.data.store:
         raise InputError("no data store: set data.store (the CLI's --data) to a folder made by `posecast prepare`")
@@ -204,7 +235,7 @@ def build_trainer(
     loss_fn = functools.partial(LOSSES[loss_name], joint_size=model.joint_size)
     payload = {"config": cfg.to_dict(), "forecaster": forecaster.payload()}
     if dist.is_main and write_config:
-        _write_config(cfg, run_dir)
+        _write_config(cfg, run_dir, dist=dist)
     trainer = Trainer(
         model,
         batches=batches,
@@ -216,6 +247,7 @@ def build_trainer(
         dist=dist,
         device=device,
         progress=progress,
+        header={"distributed": dist.describe(cfg.data.batch_size)} if dist.enabled else None,
     )
     return trainer, forecaster, store
 
@@ -315,5 +347,14 @@ def _validate_fn(cfg: ExperimentConfig, store: MotionStore, forecaster: Forecast
     return validate
 
 
-def _write_config(cfg: ExperimentConfig, run_dir: Path) -> None:
-    atomic_write_text(RunFolder(run_dir).config, cfg.to_yaml())
+def _write_config(cfg: ExperimentConfig, run_dir: Path, *, dist: DistInfo = DistInfo()) -> None:
+    """``config.yaml``; a distributed run's starts with a comment of how it ran (YAML readers skip it: the
+    file stays a config that ``posecast train`` takes)."""
+    note = ""
+    if dist.enabled:
+        per = cfg.data.batch_size // dist.world_size
+        note = (
+            f"# trained by {dist.world_size} processes (torchrun, backend {dist.backend}): data.batch_size "
+            f"{cfg.data.batch_size} is the global batch, {per} windows a process\n"
+        )
+    atomic_write_text(RunFolder(run_dir).config, note + cfg.to_yaml())
