@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from posecast.training.sampler import WindowSampler
+from posecast.training.sampler import WINDOW_MODES, WindowSampler
 
 
 def test_per_sequence_pass_visits_every_sequence_once():
@@ -13,7 +13,7 @@ def test_per_sequence_pass_visits_every_sequence_once():
     assert sampler.steps_per_epoch() == 1
 
 
-@pytest.mark.parametrize("mode", ["per-sequence", "uniform", "all"])
+@pytest.mark.parametrize("mode", WINDOW_MODES)
 def test_state_continues_the_stream(mode):
     sampler = WindowSampler([100, 80, 64, 90], window=32, batch_size=3, seed=7, mode=mode)
     sampler.next_batch()
@@ -74,3 +74,38 @@ def test_time_reversal_draws_from_the_same_stream():
     off = WindowSampler([100, 80], window=30, batch_size=4, seed=5, mode="uniform", time_reversal=0.0)
     assert not off.draw_reversed(4).any()
     np.testing.assert_array_equal(plain.next_batch()[1], off.next_batch()[1])
+
+
+def test_independent_draws_a_uniform_subject_then_sequence_then_start_before_the_last_window():
+    # subject a: sequences 0 (40 frames) and 1 (30); subject b: sequence 2 (100); 3 (20) holds no 20-frame
+    # start before its end, DLow's exclusive bound randint(L − window)
+    lengths, groups = [40, 30, 100, 20], ["a", "a", "b", "b"]
+    sampler = WindowSampler(lengths, window=20, batch_size=200_000, seed=3, mode="independent", groups=groups)
+    seqs, starts = sampler.next_batch()
+    share = np.bincount(seqs, minlength=4) / len(seqs)
+    np.testing.assert_allclose(share, [0.25, 0.25, 0.5, 0.0], atol=0.005)  # a subject, then one of its sequences
+    for seq, length in ((0, 40), (1, 30), (2, 100)):
+        counts = np.bincount(starts[seqs == seq], minlength=length - 20)
+        assert len(counts) == length - 20  # starts 0 … L − 21: the window ending on the last frame never
+        np.testing.assert_allclose(counts / counts.sum(), 1 / (length - 20), atol=0.01)
+    with pytest.raises(ValueError, match="more than 20 frames"):
+        WindowSampler([20, 20], window=20, batch_size=2, seed=0, mode="independent")
+
+
+def test_independent_is_deterministic_under_the_seed_and_resumes():
+    make = lambda seed: WindowSampler(  # noqa: E731
+        [90, 80, 120, 75], window=75, batch_size=8, seed=seed, mode="independent", groups=[1, 1, 2, 3]
+    )
+    first, again, other = make(5), make(5), make(6)
+    for _ in range(3):
+        a, b = first.next_batch(), again.next_batch()
+        np.testing.assert_array_equal(a[0], b[0])
+        np.testing.assert_array_equal(a[1], b[1])
+    assert not np.array_equal(make(5).next_batch()[1], other.next_batch()[1])
+    state = first.state_dict()
+    expected = [first.next_batch() for _ in range(3)]
+    resumed = make(99)
+    resumed.load_state_dict(state)
+    for (s1, t1), (s2, t2) in zip(expected, (resumed.next_batch() for _ in range(3))):
+        np.testing.assert_array_equal(s1, s2)
+        np.testing.assert_array_equal(t1, t2)

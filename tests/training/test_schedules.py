@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from posecast.training.schedules import learning_rate, per_epoch, piecewise, staircase
+from posecast.training.schedules import learning_rate, linear_after, per_epoch, piecewise, staircase
 
 
 def test_staircase_holds_then_steps():
@@ -36,3 +36,19 @@ def test_piecewise_is_iteration_based():
     assert learning_rate(3, 0, base=1.0, mode="piecewise", rate=0.9, every=1, milestones=[2], values=[0.1]) == 0.1
     with pytest.raises(ValueError, match="one value per milestone"):
         piecewise(0, base=1.0, milestones=[1, 2], values=[0.1])
+
+
+def test_linear_is_dlows_lambda_rule_epoch_by_epoch():
+    # DLow (both stages): 1 − max(0, e − 100) / (500 − 100 + 1) at epoch e, counted from 0
+    for epoch in (0, 1, 99, 100, 101, 250, 499):
+        expected = 1e-3 * (1.0 - max(0, epoch - 100) / 401)
+        assert linear_after(epoch, base=1e-3, constant=100, epochs=500) == pytest.approx(expected, rel=1e-12)
+    assert linear_after(499, base=1.0, constant=100, epochs=500) == pytest.approx(2 / 401)  # the last epoch
+    assert linear_after(10**6, base=1.0, constant=100, epochs=500) == pytest.approx(1 / 401)  # never below zero
+    by_steps = [
+        learning_rate(s, s // 15, base=1.0, mode="linear", rate=1, every=1, constant_epochs=2, epochs=4)
+        for s in range(0, 90, 15)
+    ]  # epochs of 15 steps
+    assert by_steps == pytest.approx([1.0, 1.0, 1.0, 1 - 1 / 3, 1 - 2 / 3, 1 - 2 / 3])
+    with pytest.raises(ValueError, match="constant <= epochs"):
+        linear_after(0, base=1.0, constant=5, epochs=4)

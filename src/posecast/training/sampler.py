@@ -8,7 +8,7 @@ import numpy as np
 
 __all__ = ["WindowSampler", "WINDOW_MODES"]
 
-WINDOW_MODES = ("per-sequence", "uniform", "all")
+WINDOW_MODES = ("per-sequence", "uniform", "all", "independent")
 
 
 class WindowSampler:
@@ -18,7 +18,11 @@ class WindowSampler:
     window from each (SPL's input pipeline, so one pass is one epoch); ``mode="uniform"`` draws
     every window uniformly from all valid start frames of all sequences; ``mode="all"`` takes every
     window (stride 1) once a pass, in an order shuffled anew each pass, and drops a pass's last
-    incomplete batch (siMLPe's ``DataLoader(shuffle=True, drop_last=True)``; a pass is an epoch).
+    incomplete batch (siMLPe's ``DataLoader(shuffle=True, drop_last=True)``; a pass is an epoch);
+    ``mode="independent"`` draws each window on its own, in three uniform draws: a subject (``groups``,
+    one label a sequence; None: every sequence its own), one of that subject's sequences, and a start in
+    ``[0, L − window)`` — the upper bound exclusive, so a sequence's last window is never drawn and a
+    sequence of exactly ``window`` frames none (DLow's ``Dataset.sample``, which HumanMAC copies).
     Sequences shorter than ``window`` are left out. The whole stream follows one NumPy generator
     seeded with ``seed`` (the ``"all"`` permutations one generator a pass, from ``(seed, pass)``, so
     the state stays small), so :meth:`state_dict` / :meth:`load_state_dict` continue it exactly.
@@ -35,14 +39,18 @@ class WindowSampler:
         seed: int,
         mode: str = "per-sequence",
         time_reversal: float = 0.0,
+        groups: Sequence | None = None,
     ):
         if mode not in WINDOW_MODES:
             raise ValueError(f"unknown window mode {mode!r}; expected one of {list(WINDOW_MODES)}")
         lengths = np.asarray(lengths, dtype=np.int64)
-        self.ids = np.flatnonzero(lengths >= window)
+        # protocol: docs/models/dlow.md — DLow draws starts randint(L − window): the last window never, L = window none
+        exclusive = mode == "independent"
+        self.ids = np.flatnonzero(lengths > window if exclusive else lengths >= window)
         if len(self.ids) == 0:
-            raise ValueError(f"no training sequence has the {window} frames a window needs")
-        self.room = lengths[self.ids] - window + 1  # valid start frames per kept sequence
+            more = "more than " if exclusive else ""
+            raise ValueError(f"no training sequence has the {more}{window} frames a window needs")
+        self.room = lengths[self.ids] - window + (0 if exclusive else 1)  # valid start frames per kept sequence
         self.window, self.batch_size, self.mode = window, batch_size, mode
         self.seed, self.time_reversal = seed, float(time_reversal)
         self.rng = np.random.Generator(np.random.PCG64(seed))
@@ -50,6 +58,14 @@ class WindowSampler:
         self._cursor = 0
         self._pass = -1  # "all": the pass whose permutation ``_order`` holds
         self._cumulative = np.cumsum(self.room)  # windows before and in each kept sequence
+        # "independent": the kept sequences grouped by subject, each group's positions in self.ids
+        labels = np.arange(len(lengths)) if groups is None else np.asarray(groups, dtype=object)
+        if len(labels) != len(lengths):
+            raise ValueError(f"{len(labels)} groups for {len(lengths)} sequences")
+        _, group = np.unique(labels[self.ids].astype(str), return_inverse=True)
+        self._members = np.argsort(group, kind="stable")  # kept positions, group by group
+        self._group_size = np.bincount(group)
+        self._group_first = np.cumsum(self._group_size) - self._group_size
 
     @property
     def num_sequences(self) -> int:
@@ -68,6 +84,8 @@ class WindowSampler:
 
     def next_batch(self) -> tuple[np.ndarray, np.ndarray]:
         """``(sequence ids (B,), start frames (B,))`` of the next batch."""
+        if self.mode == "independent":
+            return self._independent(self.batch_size)
         if self.mode in ("uniform", "all"):
             cumulative = self._cumulative
             if self.mode == "uniform":
@@ -79,6 +97,14 @@ class WindowSampler:
         else:
             pick = self._take(self.batch_size)
             starts = (self.rng.random(self.batch_size) * self.room[pick]).astype(np.int64)
+        return self.ids[pick], starts
+
+    def _independent(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """``n`` windows, each a uniform group, a uniform sequence of it, a uniform start (three draws a batch)."""
+        group = self.rng.integers(0, len(self._group_size), size=n)  # (n,)
+        within = self.rng.integers(0, self._group_size[group])  # (n,) a sequence of each window's group
+        pick = self._members[self._group_first[group] + within]  # positions in self.ids
+        starts = self.rng.integers(0, self.room[pick])  # (n,) in [0, L − window)
         return self.ids[pick], starts
 
     def draw_reversed(self, n: int) -> np.ndarray:

@@ -9,9 +9,9 @@ import bisect
 import math
 from collections.abc import Sequence
 
-__all__ = ["DECAY_MODES", "staircase", "per_epoch", "piecewise", "learning_rate"]
+__all__ = ["DECAY_MODES", "staircase", "per_epoch", "piecewise", "linear_after", "learning_rate"]
 
-DECAY_MODES = ("staircase", "epoch", "piecewise", "none")
+DECAY_MODES = ("staircase", "epoch", "piecewise", "linear", "none")
 
 
 def staircase(step: int, *, base: float, rate: float, every: int) -> float:
@@ -37,6 +37,20 @@ def piecewise(step: int, *, base: float, milestones: Sequence[int], values: Sequ
     return base if piece == 0 else float(values[piece - 1])
 
 
+def linear_after(epoch: int, *, base: float, constant: int, epochs: int) -> float:
+    """``base`` for the first ``constant`` epochs, then down in a straight line (DLow's schedule, both stages):
+
+        base · (1 − max(0, e − constant) / (epochs − constant + 1))
+
+    at epoch e (counted from 0), so the last epoch ``epochs − 1`` trains at ``base · 2 / (epochs − constant + 1)``
+    (DLow: 100 of 500 epochs constant, factor 1 − max(0, e − 100)/401). Past ``epochs`` the rate stays at the
+    value of epoch ``epochs`` rather than reaching zero and turning negative.
+    """
+    if epochs < 1 or not 0 <= constant <= epochs:
+        raise ValueError(f"linear decay needs 0 <= constant <= epochs and epochs >= 1, got {constant} and {epochs}")
+    return base * (1.0 - max(0, min(epoch, epochs) - constant) / (epochs - constant + 1))
+
+
 def learning_rate(
     step: int,
     epoch: int,
@@ -47,8 +61,12 @@ def learning_rate(
     every: int,
     milestones: Sequence[int] = (),
     values: Sequence[float] = (),
+    constant_epochs: int = 0,
+    epochs: int = 0,
 ) -> float:
     """The learning rate at ``step`` (counted from 0) within ``epoch`` for a decay ``mode``."""
+    if mode == "linear":
+        return linear_after(epoch, base=base, constant=constant_epochs, epochs=epochs)
     if mode == "piecewise":
         return piecewise(step, base=base, milestones=milestones, values=values)
     if mode == "staircase":
