@@ -50,7 +50,10 @@ def test_preset_loads_and_builds_its_model(name):
         == model.num_joints * {"rotmat": 9, "quat": 4, "expmap": 3, "xyz": 3}[cfg.data.representation]
     )
     assert model.num_joints == len(skeleton.modelled_joints(cfg.data.representation))
-    assert get_protocol(cfg.eval.protocol).accepts_skeleton(skeleton.name) or cfg.data.dataset == "synthetic"
+    if cfg.eval.has_protocol:  # "none": the stochastic presets, validated without a protocol for now
+        assert get_protocol(cfg.eval.protocol).accepts_skeleton(skeleton.name) or cfg.data.dataset == "synthetic"
+    else:
+        assert cfg.data.representation == "xyz"
 
 
 @pytest.mark.parametrize(
@@ -172,7 +175,7 @@ def test_override_changes_the_value():
         ("data.normalization=minmax", "'data.normalization': Invalid value 'minmax', expected one of ["),
         ("model.rnn.hidden=0", "model.rnn.hidden must be positive, got 0"),
         ("train.lr=nan", "train.lr must be a finite number"),
-        ("eval.protocol=nope", "eval.protocol='nope'; expected one of ['amass-spl'"),
+        ("eval.protocol=missing", "eval.protocol='missing'; expected one of ['amass-spl'"),
         ("train.lr", "expected key=value"),
     ],
 )

@@ -57,5 +57,5 @@ def test_a_protocol_registered_after_import_trains_evaluates_and_views(late_prot
 
 
 def test_an_unknown_protocol_names_the_registered_ones():
-    with pytest.raises(InputError, match=r"eval.protocol='nope'; expected one of \['amass-spl'"):
-        load_config("synthetic/rnn-spl", ["eval.protocol=nope"])
+    with pytest.raises(InputError, match=r"eval.protocol='missing'; expected one of \['amass-spl'"):
+        load_config("synthetic/rnn-spl", ["eval.protocol=missing"])

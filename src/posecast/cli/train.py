@@ -90,5 +90,8 @@ def _print_test(run_dir: Path) -> None:
 
     run = RunFolder(run_dir)
     protocol = yaml.safe_load(run.config.read_text())["eval"]["protocol"]
+    if protocol == "none":  # training.config.NO_PROTOCOL (not imported: it loads the model registry)
+        print("no test: eval.protocol=none (the run validated with the built-in best-of-K ADE)")
+        return
     table = format_result(load_run(run_dir, protocol=protocol).result)
     print(f"test of the best weights ({run.eval(protocol)}):\n{table}", end="")

@@ -7,7 +7,7 @@ Stochastic models (``stochastic = True``) draw ``K`` futures a seed with :meth:`
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import TYPE_CHECKING, ClassVar, NamedTuple
@@ -91,6 +91,24 @@ class MotionModel(nn.Module):
         ``num_samples`` asks (a metric over samples then sees one future, APD 0).
         """
         return self.predict(seed, num_frames).unsqueeze(1)  # (B, 1, T, N)
+
+    def start_from(self, state: Mapping[str, torch.Tensor] | None, *, source: str) -> None:
+        """Called once at the start of a fresh training run with the weights ``train.init_from`` names (None
+        where it names none): by default the whole model starts from them (a fine-tuning run). A model
+        trained in stages overrides it (DLow's second stage takes the first stage's VAE). Keys or shapes
+        that do not fit are an :class:`InputError` naming ``source``."""
+        if state is None:
+            return
+        own = self.state_dict()
+        missing, extra = sorted(set(own) - set(state)), sorted(set(state) - set(own))
+        if missing or extra:
+            raise InputError(f"{source}: not weights of this model (missing {missing[:3]}, unexpected {extra[:3]})")
+        for name, tensor in own.items():
+            if state[name].shape != tensor.shape:
+                raise InputError(
+                    f"{source}: {name} has shape {tuple(state[name].shape)}, this model needs {tuple(tensor.shape)}"
+                )
+        self.load_state_dict(state)
 
     def on_epoch_end(self) -> None:
         """Called by the trainer after every epoch (QuaterNet decays its teacher-forcing ratio)."""

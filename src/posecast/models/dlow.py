@@ -276,6 +276,19 @@ class DLow(MotionModel):
                 )
         self.vae.load_state_dict(vae)
 
+    def start_from(self, state: Mapping[str, torch.Tensor] | None, *, source: str) -> None:
+        """The start of a fresh run (``train.init_from``): stage ``dlow`` needs the trained VAE of stage 1 (a
+        ``dlow`` checkpoint's ``vae.*`` weights, :meth:`load_vae`); stage ``vae`` starts from whole weights,
+        if any (:meth:`MotionModel.start_from`)."""
+        if self.mapping is None:
+            return super().start_from(state, source=source)
+        if state is None:
+            raise InputError(
+                "model.dlow.stage=dlow trains the mapping on a trained VAE: name the stage-1 run with "
+                "train.init_from=RUN (a run folder or checkpoint of model.dlow.stage=vae)"
+            )
+        self.load_vae(state, source=source)
+
     # --- training ---------------------------------------------------------------------------------
     def forward(self, seed: torch.Tensor, target: torch.Tensor) -> ModelOutput:
         """Stage ``vae``: the reconstruction and L_vae. Stage ``dlow``: the future closest to the target

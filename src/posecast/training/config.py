@@ -37,7 +37,11 @@ __all__ = [
     "Decay",
     "Loss",
     "Device",
+    "NO_PROTOCOL",
 ]
+
+#: ``eval.protocol`` of a run without a test protocol (validated by the built-in criterion, not tested)
+NO_PROTOCOL = "none"
 
 # The choices, derived from the code that implements them (a new one needs no second list here);
 # the schema validates them. The protocol is asked of its registry when a config is checked.
@@ -61,8 +65,10 @@ class DataConfig(Options):
         the training sequences (H3.6M 3D: subjects 1, 6, 7, 8, 9).
     seed_frames, target_frames: window = seed + target (AMASS 120 + 24 at 60 fps, H3.6M 50 + 25 at 25 fps).
     windows: ``"per-sequence"`` (one random window from each sequence of a shuffled pass, an epoch),
-        ``"uniform"`` (uniform over all windows of all sequences) or ``"all"`` (every window, stride 1,
-        once an epoch in a shuffled order, the last incomplete batch dropped: siMLPe's loader).
+        ``"uniform"`` (uniform over all windows of all sequences), ``"all"`` (every window, stride 1,
+        once an epoch in a shuffled order, the last incomplete batch dropped: siMLPe's loader) or
+        ``"independent"`` (each window on its own: a uniform subject, a uniform sequence of it, a uniform
+        start before its last window; DLow's and HumanMAC's loader).
     time_reversal: probability that a training window (seed and target together) is reversed in
         time (siMLPe: 0.5).
     batch_size: the global batch, windows a training step: under ``torchrun`` with N processes each trains
@@ -96,8 +102,20 @@ class TrainConfig(Options):
     lr, decay, decay_rate, decay_every: Adam's learning rate ``lr · rate^floor(step/every)``
         (``"staircase"``) or ``lr · rate^epoch`` (``"epoch"``) or constant (``"none"``), or
         ``"piecewise"``: ``lr`` until step ``lr_milestones[0]``, then ``lr_values[i]`` from step
-        ``lr_milestones[i]`` on (siMLPe: 3e-4, then 1e-5 from step 30,000).
-    weight_decay: Adam's L2 penalty (``torch.optim.Adam(weight_decay=...)``, as siMLPe; 0 = none).
+        ``lr_milestones[i]`` on (siMLPe: 3e-4, then 1e-5 from step 30,000), or ``"linear"``: ``lr`` for
+        ``lr_constant_epochs`` epochs, then ``lr · (1 − (e − c)/(lr_epochs − c + 1))`` at epoch e (DLow's:
+        100 of 500 epochs constant).
+    weight_decay: Adam's L2 penalty (``torch.optim.Adam(weight_decay=...)``, as siMLPe; 0 = none). Adam
+        updates the parameters that require gradients (DLow's second stage freezes its VAE).
+    ema, ema_start: an exponential moving average of the weights, ``w̄ ← ema · w̄ + (1 − ema) · w`` after
+        every optimiser step, a plain copy for the first ``ema_start`` steps (HumanMAC: 0.995, 2,000);
+        the average is what validation scores, what the checkpoints give a forecaster and what the test
+        scores (0 = off).
+    init_from: a checkpoint or run folder whose weights a fresh run starts from (the model's
+        ``start_from``: whole weights, or DLow's stage-1 VAE under its mapping); not read on resume.
+    restore_best: the run's weights are its best validated ones (``best.pt``, restored at the end); false:
+        validation only watches, no ``best.pt`` is written and the run's weights are its last (the
+        stochastic benchmark validates on its test split, and its authors keep their last epoch).
     clip: global gradient-norm clip (0 = none).
     max_steps: the most optimiser steps; validate_every, checkpoint_every: in steps (0 = only at the end).
     patience, min_improvement: early stopping (0 = never stop early); the counter resets only on a
@@ -119,6 +137,8 @@ class TrainConfig(Options):
     decay_every: int = positive(1000)
     lr_milestones: list[int] = field(default_factory=list)
     lr_values: list[float] = field(default_factory=list)
+    lr_constant_epochs: int = non_negative(0)
+    lr_epochs: int = non_negative(0)
     weight_decay: float = non_negative(0.0)
     clip: float = non_negative(1.0)  # 0 = no clipping
     max_steps: int = non_negative(500_000)
@@ -131,10 +151,19 @@ class TrainConfig(Options):
     seed: int = non_negative(1234)
     num_workers: int = non_negative(0)
     device: Device = "auto"
+    ema: float = ranged(0.0, low=0.0, high=1.0, high_open=True)  # 0 = no average
+    ema_start: int = non_negative(0)
+    init_from: str = ""
+    restore_best: bool = True
 
     def __post_init__(self):
         super().__post_init__()
         self._check_piecewise()
+        if self.decay == "linear" and not (self.lr_epochs >= 1 and self.lr_constant_epochs <= self.lr_epochs):
+            raise InputError(
+                f"train.decay=linear needs train.lr_epochs >= 1 and train.lr_constant_epochs <= it, got "
+                f"{self.lr_epochs} and {self.lr_constant_epochs} (DLow: 500 and 100)"
+            )
 
     def _check_piecewise(self) -> None:
         milestones, values = list(self.lr_milestones), list(self.lr_values)
@@ -159,17 +188,32 @@ class EvalConfig(Options):
     from it (``Protocol.validation``: AMASS the joint-angle sum over the centre validation windows;
     H3.6M and CMU the mean Euler error; 3D protocols the mean MPJPE), on its validation split.
 
+    ``protocol: none`` (:data:`NO_PROTOCOL`): no protocol — a positions (``xyz``) model trains on the store's
+    train split, validates with the built-in best-of-K ADE (``posecast.training.validation``) and is not
+    tested (the stochastic presets, until the stochastic protocols are registered).
+
     validation_frames: target frames scored at validation (0 = the protocol's: AMASS 24 = 400 ms,
-    the others all their target frames).
+    the others all their target frames; without a protocol, ``data.target_frames``).
+    samples: K, the futures a stochastic model draws a window at validation without a protocol (a
+        deterministic model draws one).
+    validation_windows: windows scored at validation without a protocol, spread evenly over the
+        validation split (0 = all).
     """
 
     section: ClassVar[str] = "eval"
     protocol: str = "amass-spl"
     validation_frames: int = non_negative(0)  # 0 = the protocol's
+    samples: int = positive(50)
+    validation_windows: int = non_negative(0)  # 0 = all
 
     def __post_init__(self):
         super().__post_init__()
-        check_choice("eval.protocol", self.protocol, list_protocols())  # asked now: one registered later trains too
+        # asked now: one registered later trains too
+        check_choice("eval.protocol", self.protocol, [*list_protocols(), NO_PROTOCOL])
+
+    @property
+    def has_protocol(self) -> bool:
+        return self.protocol != NO_PROTOCOL
 
 
 @dataclass(frozen=True)

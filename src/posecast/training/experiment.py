@@ -4,6 +4,9 @@
 After training, the best weights are tested with the config's protocol (``posecast.evaluation``)
 into ``RUN/eval/<protocol>.json``; ``test_fn`` replaces that test, ``evaluate=False`` skips it. A resume
 says its step (with ``progress``); resuming a finished run keeps its test result instead of testing again.
+A run without a protocol (``eval.protocol: none``: a positions model on the store's own splits) validates
+with the built-in best-of-K ADE (:func:`~posecast.training.validation.make_sample_validator`) and is not
+tested. A fresh run with ``train.init_from`` starts from that checkpoint's weights (``MotionModel.start_from``).
 
 Seeding: a run draws its initial weights, dropout masks and other torch/NumPy/Python randomness from the global
 generators, seeded from ``train.seed`` (a bit-exact resume restores them from the checkpoint).
@@ -39,16 +42,16 @@ from posecast.fileio import (
     load_torch_file,
 )
 from posecast.forecaster import Forecaster
-from posecast.models import build_model, model_entry
+from posecast.models import build_model, check_finite_weights, model_entry
 from posecast.runs import RunFolder
 from posecast.training.batches import TrainBatches
 from posecast.training.checkpoint import capture_rng_state, restore_rng_state
-from posecast.training.config import ExperimentConfig
+from posecast.training.config import NO_PROTOCOL, ExperimentConfig
 from posecast.training.distributed import DistInfo, setup_distributed, shard, teardown_distributed
 from posecast.training.losses import LOSSES
 from posecast.training.sampler import WindowSampler
 from posecast.training.trainer import CHECKPOINT_FORMAT, FitResult, Trainer
-from posecast.training.validation import make_validator
+from posecast.training.validation import make_sample_validator, make_validator
 
 __all__ = ["train_experiment", "build_trainer", "seed_everything", "kept_rng_state", "TestFn"]
 
@@ -142,6 +145,8 @@ def _say_resume(trainer: Trainer, run_dir) -> None:
 def _test(trainer: Trainer, forecaster, store, cfg: ExperimentConfig, *, test_fn: TestFn, run_dir: Path) -> None:
     """Test the best weights into ``RUN/eval/<protocol>.json``; a resumed run that had finished already keeps
     the result it has (``posecast train`` prints it)."""
+    if not cfg.eval.has_protocol:
+        return  # nothing to test on (posecast train says so)
     if trainer.resumed_finished and RunFolder(run_dir).eval(cfg.eval.protocol).is_file():
         return
     save_run_result(run_dir, test_fn(forecaster, store, cfg.eval.protocol), preset=cfg.name, seed=cfg.train.seed)
@@ -220,6 +225,11 @@ def build_trainer(
     seed_everything(cfg.train.seed)
     normalizer = _normalizer(cfg, store, run_dir=run_dir, resume=resume)
     model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation).to(device)
+    if not resume:  # a resumed run's checkpoint holds every weight already
+        init, source = _init_weights(cfg.train.init_from, map_location=device)
+        model.start_from(init, source=source)
+        if init is not None:
+            check_finite_weights(model, source=source)
     if model.is_trainable and cfg.train.max_steps < 1:
         raise InputError(
             f"train.max_steps={cfg.train.max_steps}: model {cfg.model.backbone!r} has weights to train; "
@@ -252,25 +262,59 @@ def build_trainer(
     return trainer, forecaster, store
 
 
+def _init_weights(init_from: str, *, map_location) -> tuple[dict | None, str]:
+    """The model weights ``train.init_from`` names (a checkpoint, or a run folder: its best, else last one),
+    or None where it names none, and the file they come from. A missing or foreign file is one line naming it."""
+    if not init_from:
+        return None, "train.init_from"
+    path = Path(init_from)
+    if path.is_dir():
+        try:
+            path = RunFolder(path).best_or_last()
+        except InputError as err:
+            raise InputError(f"train.init_from={init_from}: {err}") from None
+    elif not path.is_file():
+        raise InputError(f"train.init_from={init_from}: no such checkpoint or run folder")
+    ckpt = load_torch_file(path, what="checkpoint", format=CHECKPOINT_FORMAT, map_location=map_location)
+    if not isinstance(ckpt.get("model"), dict):
+        raise InputError(f"{path}: not a posecast checkpoint (no 'model' weights); train.init_from names it")
+    return ckpt["model"], str(path)
+
+
 def _check_config(cfg: ExperimentConfig) -> None:
     """Fail before the run writes anything when the config cannot work (the model's and the protocol's needs)."""
+    model_entry(cfg.model.backbone).cls.check_config(cfg.model.options, seed_frames=cfg.data.seed_frames)
+    if not cfg.eval.has_protocol:
+        if cfg.data.representation != "xyz":
+            raise InputError(
+                f"eval.protocol={NO_PROTOCOL}: only a positions model (data.representation=xyz) validates without a "
+                f"protocol; name one (posecast list protocols)"
+            )
+        return
     protocol = get_protocol(cfg.eval.protocol)
     if cfg.data.representation == "xyz" and family_of(protocol).representation != "xyz":
         raise InputError(
             f"data.representation=xyz: a positions model cannot be scored with the rotation protocol "
             f"{protocol.name} (eval.protocol); choose a positions protocol or a rotation representation"
         )
-    model_entry(cfg.model.backbone).cls.check_config(cfg.model.options, seed_frames=cfg.data.seed_frames)
 
 
 def _check_store(cfg: ExperimentConfig, store: MotionStore) -> None:
     """Fail before training, not after it, when the store does not fit the config."""
-    store.require_expmap("training (its features, normalizer and windows)")
+    if not store.holds_positions:
+        pass  # exp-maps give every representation
+    elif cfg.data.representation != "xyz":  # positions give xyz features only (data.features.pose_features)
+        raise InputError(
+            f"{store.path}: holds joint positions in metres (a `posecast prepare {store.dataset}` store), which train "
+            f"data.representation=xyz only, not {cfg.data.representation}"
+        )
     if store.dataset != cfg.data.dataset:
         raise InputError(
             f"{store.path}: a {store.dataset!r} store, but {cfg.name or 'the config'} is for "
             f"{cfg.data.dataset!r} (override data.dataset={store.dataset} if that is intended)"
         )
+    if not cfg.eval.has_protocol:
+        return
     protocol = get_protocol(cfg.eval.protocol)
     if not protocol.accepts_skeleton(store.skeleton):
         raise InputError(
@@ -292,6 +336,12 @@ def _normalizer(cfg: ExperimentConfig, store: MotionStore, *, run_dir: Path, res
 
 
 def _training_records(cfg: ExperimentConfig, store: MotionStore) -> list:
+    """The training sequences: the protocol's (H3.6M 3D: subjects 1, 6, 7, 8, 9), else the store's train split."""
+    if not cfg.eval.has_protocol:
+        records = store.sequences("train")
+        if not records:
+            raise InputError(f"{store.path}: the store has no training sequences")
+        return records
     records = protocol_records(store, cfg.eval.protocol, "train")
     if not records:
         subjects = get_protocol(cfg.eval.protocol).split_subjects("train")
@@ -315,6 +365,7 @@ def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer,
             seed=cfg.train.seed,
             mode=d.windows,
             time_reversal=d.time_reversal,
+            groups=[str(r.subject) for r in records],  # "independent": a uniform subject first
         )
         rows = shard(d.batch_size, dist)
     except ValueError as err:
@@ -335,10 +386,22 @@ def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer,
 
 
 def _validate_fn(cfg: ExperimentConfig, store: MotionStore, forecaster: Forecaster):
-    try:
-        validator = make_validator(store, protocol=cfg.eval.protocol, frames=cfg.eval.validation_frames or None)
-    except InputError as err:  # name the config key, not the CLI option the message may speak of
-        raise InputError(f"eval.validation_frames={cfg.eval.validation_frames}: {err}") from None
+    """The validation of the run: the protocol's (its family's predictions, scores and criterion; a stochastic
+    family's too), or without a protocol the built-in best-of-K ADE on the store's validation split."""
+    if not cfg.eval.has_protocol:
+        validator = make_sample_validator(
+            store,
+            records=store.sequences("validation"),
+            seed_frames=cfg.data.seed_frames,
+            target_frames=cfg.eval.validation_frames or cfg.data.target_frames,
+            samples=cfg.eval.samples,
+            windows=cfg.eval.validation_windows,
+        )
+    else:
+        try:
+            validator = make_validator(store, protocol=cfg.eval.protocol, frames=cfg.eval.validation_frames or None)
+        except InputError as err:  # name the config key, not the CLI option the message may speak of
+            raise InputError(f"eval.validation_frames={cfg.eval.validation_frames}: {err}") from None
 
     def validate(model) -> float:
         return validator(forecaster)

@@ -53,7 +53,11 @@ class RunLogger:
             self._lines, self._first_step, self._t_first = True, step, time.perf_counter()
         self._tb = _tensorboard_writer(self.run.tensorboard)
 
-    def step(self, step: int, *, loss: float, lr: float, grad_norm: float, epoch: int, every: int) -> None:
+    def step(
+        self, step: int, *, loss: float, lr: float, grad_norm: float, epoch: int, every: int, terms: dict | None = None
+    ) -> None:
+        """One training step; every ``every`` steps a line of ``log.jsonl`` (``terms``: the loss's parts that
+        the model reports, ``MotionModel.loss_terms``, logged as ``"terms"``)."""
         if not self.enabled:
             return
         if self._bar is not None:
@@ -64,8 +68,12 @@ class RunLogger:
         self._refresh()
         if self._lines:
             print(self._progress_line(step, loss=loss, lr=lr), file=sys.stderr, flush=True)
-        self.event({"step": step, "epoch": epoch, "loss": loss, "lr": lr, "grad_norm": grad_norm})
-        self._scalars(step, {"train/loss": loss, "train/lr": lr, "train/grad_norm": grad_norm})
+        record = {"step": step, "epoch": epoch, "loss": loss, "lr": lr, "grad_norm": grad_norm}
+        if terms:
+            record["terms"] = {name: float(value) for name, value in terms.items()}
+        self.event(record)
+        scalars = {"train/loss": loss, "train/lr": lr, "train/grad_norm": grad_norm}
+        self._scalars(step, {**scalars, **{f"train/{name}": value for name, value in record.get("terms", {}).items()}})
 
     def validation(self, step: int, *, score: float, best: float, bad_rounds: int) -> None:
         if not self.enabled:

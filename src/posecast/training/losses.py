@@ -8,7 +8,15 @@ import torch
 
 from posecast.rotations import quat_to_euler_zyx, wrap_angle
 
-__all__ = ["joint_wise_loss", "mse_loss", "euler_loss", "position_loss", "position_velocity_loss", "LOSSES"]
+__all__ = [
+    "joint_wise_loss",
+    "mse_loss",
+    "euler_loss",
+    "position_loss",
+    "position_velocity_loss",
+    "no_loss",
+    "LOSSES",
+]
 
 
 def joint_wise_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int) -> torch.Tensor:
@@ -52,10 +60,18 @@ def position_velocity_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_si
     return loss
 
 
+def no_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int | None = None) -> torch.Tensor:
+    """Zero: the objective of a model whose ``extra_loss`` is its whole loss (a VAE, DLow's mapping, a
+    diffusion model), which sets ``default_loss = "none"``. ``pred`` need not be frames (HumanMAC's is its
+    denoiser's output over DCT coefficients); it is not read."""
+    return torch.zeros((), dtype=pred.dtype, device=pred.device)
+
+
 LOSSES: dict[str, Callable[..., torch.Tensor]] = {
     "joint_wise": joint_wise_loss,
     "mse": mse_loss,
     "euler": euler_loss,
     "position": position_loss,
     "position_velocity": position_velocity_loss,
+    "none": no_loss,
 }

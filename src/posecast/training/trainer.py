@@ -2,14 +2,19 @@
 
 The trainer knows nothing of datasets or model names. It reads batches from a *batch source*
 (``next_batch() -> (seed, target)`` and ``state_dict``/``load_state_dict``), calls the model's
-``forward(seed, target) -> ModelOutput`` and minimises ``loss_fn(pred, target) + extra_loss``.
+``forward(seed, target) -> ModelOutput`` and minimises ``loss_fn(pred, target) + extra_loss`` (``pred`` need
+not be frames: only the loss reads it); a model's ``loss_terms`` (a dict of floats) are logged beside the loss.
 Everything a bit-exact resume needs (weights, optimiser, step, random states, sampler position,
-early-stopping state) goes into the run's last checkpoint; the best validation into its best one
-(``posecast.runs.RunFolder``).
+early-stopping state, the weights' moving average) goes into the run's last checkpoint; the best validation
+into its best one (``posecast.runs.RunFolder``). With ``train.ema`` the average of the weights
+(:class:`~posecast.training.ema.WeightAverage`) is the model: it is validated, its weights are every
+checkpoint's ``"model"`` (what a forecaster loads) and the trained ones ride in the last checkpoint's
+``"train"`` section.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -28,6 +33,7 @@ from posecast.training.checkpoint import capture_rng_state, restore_rng_state
 from posecast.training.config import TrainConfig
 from posecast.training.distributed import DistInfo, broadcast_float
 from posecast.training.early_stopping import EarlyStopping
+from posecast.training.ema import WeightAverage
 from posecast.training.logging import RunLogger
 from posecast.training.schedules import learning_rate
 
@@ -90,11 +96,15 @@ class Trainer:
         own = getattr(batches, "steps_per_epoch", None)
         self.steps_per_epoch = max(1, int(config.steps_per_epoch or steps_per_epoch or (own() if own else 1)))
         self.payload, self.dist, self.device = dict(payload or {}), dist, torch.device(device)
-        self.trainable = any(p.requires_grad for p in model.parameters())
+        trained = [p for p in model.parameters() if p.requires_grad]  # DLow's second stage freezes its VAE
+        self.trainable = bool(trained)
         # default betas; weight_decay is Adam's L2 term (torch.optim.Adam, as siMLPe uses it), not AdamW's
         self.optimizer = (
-            torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
-            if self.trainable
+            torch.optim.Adam(trained, lr=config.lr, weight_decay=config.weight_decay) if self.trainable else None
+        )
+        self.ema = (
+            WeightAverage(model, decay=config.ema, start=config.ema_start)
+            if config.ema > 0 and self.trainable
             else None
         )
         self.net = self._wrap(model)
@@ -150,6 +160,9 @@ class Trainer:
             if self.optimizer is not None:
                 self.optimizer.load_state_dict(state["optimizer"])
             self.batches.load_state_dict(state["batches"])
+            if self.ema is not None:  # "model" holds the average, "train" the trained weights
+                self.model.load_state_dict(state["model"])
+                self.ema.load_state_dict({"updates": state["ema_updates"], "weights": ckpt["model"]})
             self.stopper.load_state_dict(state["early_stopping"])
             self.step = int(state["step"])
             # a finished run goes on where max_steps was raised since (and it did not stop early)
@@ -182,10 +195,15 @@ class Trainer:
         if not (math.isfinite(value) and math.isfinite(norm)):
             self._diverged(value, norm)
         self.optimizer.step()
+        if self.ema is not None:
+            self.ema.update(self.model)
         self.step += 1
         if self.step % self.steps_per_epoch == 0:
             getattr(self.model, "on_epoch_end", lambda: None)()
-        self.log.step(self.step, loss=value, lr=lr, grad_norm=norm, epoch=self.epoch, every=self.cfg.log_every)
+        terms = getattr(self.model, "loss_terms", None)  # this rank's terms of the step, for the log
+        self.log.step(
+            self.step, loss=value, lr=lr, grad_norm=norm, epoch=self.epoch, every=self.cfg.log_every, terms=terms
+        )
 
     def _lr(self) -> float:
         c = self.cfg
@@ -198,6 +216,8 @@ class Trainer:
             every=c.decay_every,
             milestones=c.lr_milestones,
             values=c.lr_values,
+            constant_epochs=c.lr_constant_epochs,
+            epochs=c.lr_epochs,
         )
 
     def _mean_over_ranks(self, loss: torch.Tensor) -> float:
@@ -218,17 +238,23 @@ class Trainer:
             return
         score = math.nan
         if self.dist.is_main:
-            self.model.eval()
-            with torch.no_grad():
-                score = float(self.validate_fn(self.model))
+            with self._model_weights():
+                self.model.eval()
+                with torch.no_grad():
+                    score = float(self.validate_fn(self.model))
         score = broadcast_float(score, self.dist, device=self.device)
         if not math.isfinite(score):
             self._invalid_score(score)
         self.last_score, self.last_validated = score, self.step
         improved = self.stopper.update(score, step=self.step)
         self.log.validation(self.step, score=score, best=self.stopper.best, bad_rounds=self.stopper.bad_rounds)
-        if improved:
+        if improved and self.cfg.restore_best:
             self._save(self.run.best, with_train_state=False)
+
+    def _model_weights(self):
+        """The model as the run gives it (validated, saved, tested) inside the block: the weights' average
+        where ``train.ema`` is on, else the trained weights themselves."""
+        return self.ema.applied(self.model) if self.ema is not None else contextlib.nullcontext(self.model)
 
     def _kept(self) -> str:
         last = self.run.last
@@ -251,7 +277,7 @@ class Trainer:
         ckpt = {
             "format": CHECKPOINT_FORMAT,
             **self.payload,
-            "model": self.model.state_dict(),
+            "model": self.model.state_dict() if self.ema is None else self.ema.weights(),
             "step": self.step,
             "score": self.last_score,
         }
@@ -266,6 +292,8 @@ class Trainer:
                 "early_stopping": self.stopper.state_dict(),
                 "rng": rng,
             }
+            if self.ema is not None:  # the trained weights beside their average ("model")
+                ckpt["train"].update(model=self.model.state_dict(), ema_updates=self.ema.updates)
         save_torch_file(path, ckpt)
 
     def _gather_rng(self) -> list[dict]:
@@ -281,11 +309,13 @@ class Trainer:
         # Only rank 0 goes on to test the model, and only it can be sure to see the files it
         # wrote (the other ranks may run on other nodes).
         best = self.run.best
-        if self.dist.is_main and self.validate_fn is not None and best.is_file():
+        if self.dist.is_main and self.validate_fn is not None and self.cfg.restore_best and best.is_file():
             self.model.load_state_dict(load_torch_file(best, format=CHECKPOINT_FORMAT)["model"])
             if self.resumed_finished:
                 return  # this run logged its restored_best line when it finished
             self.log.event({"step": self.step, "restored_best": self.stopper.best_step, "best": self.stopper.best})
+        elif self.ema is not None:  # the run's weights are the last average: the test scores those
+            self.model.load_state_dict(self.ema.weights())
 
     def _wrap(self, model: nn.Module) -> nn.Module:
         if not (self.dist.enabled and self.trainable):

@@ -130,6 +130,14 @@ OVERRIDES = {
 }
 
 
+#: what ``train.init_from`` says of each damaged checkpoint (it reads the weights alone: a checkpoint that lacks
+#: only its normalizer starts a run well)
+INIT_DAMAGE = {
+    **{kind: reason for kind, reason in CHECKPOINT_DAMAGE.items() if kind != "missing-entries"},
+    "wrong-shapes": "this model needs",
+}
+
+
 def _damaged_log(w, d):
     """A copy of the good run whose log has a line that is no JSON (not the last: that one a full disk may tear)."""
     shutil.copytree(w.run, d / "run")
@@ -285,6 +293,28 @@ CASES = [
                 "finds no CUDA device",
             )
         ]
+    ),
+    *(
+        Case(
+            f"train-init-from-checkpoint-{kind}",
+            lambda w, d: _train("train.init_from=" + str(d / "bad.pt"), "--data", w.store, "--out", d / "run"),
+            "bad.pt",
+            reason,
+            setup=bad_checkpoint(kind),
+        )
+        for kind, reason in INIT_DAMAGE.items()
+    ),
+    Case(
+        "train-init-from-missing",
+        lambda w, d: _train("train.init_from=" + str(d / "none.pt"), "--data", w.store, "--out", d / "run"),
+        "none.pt",
+        "no such checkpoint or run folder",
+    ),
+    Case(
+        "train-init-from-run-folder-without-checkpoints",
+        lambda w, d: _train("train.init_from=" + str(folder(d / "old")), "--data", w.store, "--out", d / "run"),
+        "old",
+        "no checkpoints/best.pt",
     ),
     Case(
         "train-resume-damaged-log",
