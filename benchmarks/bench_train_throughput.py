@@ -183,5 +183,104 @@ def main() -> None:
     )
 
 
+# --------------------------------------------------------------------------- the generative models (DLow, HumanMAC)
+# python benchmarks/bench_train_throughput.py generative [--presets humaneva/dlow-vae ...] [--steps 5] [--repeats 2]
+#     [--threads 1] [--device cpu] [--json benchmarks/out/train_throughput_generative.json]
+# Full training steps of each generative preset on random batches of its shape on its dataset's skeleton (HumanEva-I
+# 42 values a frame, Human3.6M 48): the model's own objective (extra_loss, the loss "none"), backward, the preset's
+# clip, Adam over the trainable parameters (DLow's stage 2: the mapping), the weights' average where train.ema is on.
+# Step seconds are CPU seconds of the process (time.process_time: all threads, on shared cores much steadier than
+# wall time), the best of --repeats rounds; the projection is step × train.max_steps (validation not included).
+
+GENERATIVE_PRESETS = (
+    "humaneva/dlow-vae",
+    "humaneva/dlow",
+    "humaneva/dlow-cpu",
+    "humaneva/dlow-vae-spl-cpu",
+    "humaneva/dlow-spl-cpu",
+    "humaneva/humanmac",
+    "humaneva/humanmac-cpu",
+    "humaneva/humanmac-x0-cpu",
+    "humaneva/humanmac-spl-cpu",
+)
+
+
+def bench_generative(preset: str, *, steps: int, repeats: int, device: torch.device) -> dict:
+    from posecast.data.datasets import get_dataset
+    from posecast.training.ema import WeightAverage
+
+    cfg = load_config(preset)
+    skeleton = get_dataset(cfg.data.dataset).skeleton
+    model = build_model(cfg.model, skeleton=skeleton, rep=cfg.data.representation).to(device).train()
+    batch, size = cfg.data.batch_size, model.feature_size
+    seed = 0.3 * torch.randn(batch, cfg.data.seed_frames, size, device=device)  # (B, Ts, D) metres
+    target = 0.3 * torch.randn(batch, cfg.data.target_frames, size, device=device)
+    trained = [p for p in model.parameters() if p.requires_grad]
+    optimizer = torch.optim.Adam(trained, lr=cfg.train.lr)
+    ema = WeightAverage(model, decay=cfg.train.ema) if cfg.train.ema > 0 else None  # averaging from the first step
+
+    def step() -> None:
+        loss = model(seed, target).extra_loss  # the loss "none": the model's objective is all of it
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if cfg.train.clip > 0:
+            torch.nn.utils.clip_grad_norm_(trained, cfg.train.clip)
+        optimizer.step()
+        if ema is not None:
+            ema.update(model)
+
+    step()  # warm-up
+    cpu = wall = float("inf")
+    for _ in range(repeats):
+        _sync(device)
+        c0, w0 = time.process_time(), time.perf_counter()
+        for _ in range(steps):
+            step()
+        _sync(device)
+        cpu, wall = min(cpu, (time.process_time() - c0) / steps), min(wall, (time.perf_counter() - w0) / steps)
+    return {
+        "preset": preset,
+        "batch": batch,
+        "trained_parameters": sum(p.numel() for p in trained),
+        "step_cpu_s": cpu,
+        "step_wall_s": wall,
+        "samples_per_cpu_s": batch / cpu,
+        "max_steps": cfg.train.max_steps,
+        "projected_cpu_h": cpu * cfg.train.max_steps / 3600,
+    }
+
+
+def generative_main(argv: list[str]) -> None:
+    parser = argparse.ArgumentParser(description="training throughput of the generative presets")
+    parser.add_argument("--presets", nargs="+", default=list(GENERATIVE_PRESETS))
+    parser.add_argument("--steps", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--json", default="benchmarks/out/train_throughput_generative.json")
+    args = parser.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    device = torch.device(args.device)
+    rows = [bench_generative(p, steps=args.steps, repeats=args.repeats, device=device) for p in args.presets]
+    print(f"device {device}, {torch.get_num_threads()} threads")
+    print(
+        f"{'preset':<28} {'batch':>5} {'trained':>10} {'step cpu s':>10} {'wall s':>7} {'samples/s':>9} "
+        f"{'steps':>7} {'projected':>10}"
+    )
+    for r in rows:
+        print(
+            f"{r['preset']:<28} {r['batch']:>5} {r['trained_parameters']:>10,} {r['step_cpu_s']:>10.3f} "
+            f"{r['step_wall_s']:>7.3f} {r['samples_per_cpu_s']:>9.1f} {r['max_steps']:>7,} "
+            f"{r['projected_cpu_h']:>9.2f}h"
+        )
+    out = Path(args.json)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"device": str(device), "threads": torch.get_num_threads(), "results": rows}, indent=1))
+
+
 if __name__ == "__main__":
-    main()
+    import sys
+
+    generative_main(sys.argv[2:]) if sys.argv[1:2] == ["generative"] else main()
