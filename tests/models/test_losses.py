@@ -13,6 +13,7 @@ from posecast.training.losses import (
     euler_loss,
     joint_wise_loss,
     mse_loss,
+    no_loss,
     position_loss,
     position_velocity_loss,
 )
@@ -72,7 +73,15 @@ def test_losses_by_name():
         "euler": euler_loss,
         "position": position_loss,
         "position_velocity": position_velocity_loss,
+        "none": no_loss,
     } == LOSSES
+
+
+def test_the_loss_none_is_zero_whatever_pred_holds():
+    """A model whose extra_loss is its whole objective (HumanMAC's pred: DCT coefficients, not frames)."""
+    pred = torch.randn(4, 10, 42, requires_grad=True)
+    loss = no_loss(pred, torch.randn(4, 10, 42), joint_size=3)
+    assert loss.shape == () and float(loss) == 0.0 and loss.dtype == pred.dtype
 
 
 def test_position_loss_is_the_mean_joint_distance():

@@ -301,9 +301,7 @@ def _check_config(cfg: ExperimentConfig) -> None:
 
 def _check_store(cfg: ExperimentConfig, store: MotionStore) -> None:
     """Fail before training, not after it, when the store does not fit the config."""
-    if not store.holds_positions:
-        pass  # exp-maps give every representation
-    elif cfg.data.representation != "xyz":  # positions give xyz features only (data.features.pose_features)
+    if store.holds_positions and cfg.data.representation != "xyz":  # data.features.pose_features: xyz only
         raise InputError(
             f"{store.path}: holds joint positions in metres (a `posecast prepare {store.dataset}` store), which train "
             f"data.representation=xyz only, not {cfg.data.representation}"
