@@ -1,6 +1,7 @@
 """The README and docs/ stay true to the repository: every relative link reaches a file (and its heading, where an
 anchor is given), and every `posecast ...` command shown in a code block is a real sub-command whose options,
-choices, protocols and presets exist."""
+choices, protocols and presets exist. The code's pointers into docs/ (`# protocol:` comments, docstrings, help
+texts, presets) reach a page and its heading, and nothing in src/ cites a file the repository does not hold."""
 
 from __future__ import annotations
 
@@ -184,3 +185,62 @@ def test_a_shown_command_exists_with_its_options(page, command):
         assert first in positionals[0].choices, f"posecast {name} {first}: expected one of {positionals[0].choices}"
     if name == "train" and words and "/" in words[0] and not words[0].endswith((".yaml", ".yml")):
         assert words[0] in list_presets(), f"posecast train {words[0]}: not a preset (posecast list presets)"
+
+
+# --- pointers from the code into docs/ -----------------------------------------------------------------------
+
+SOURCE = ROOT / "src" / "posecast"
+_SOURCE_SUFFIXES = (".py", ".yaml", ".json", ".html", ".js")
+_VENDORED = SOURCE / "viz" / "assets" / "vendor"  # three.js, as released: not ours to edit
+_OUTSIDE_SPEC = re.compile(r"SPEC\s*§|SPEC\.md")
+_PROTOCOL_COMMENT = re.compile(r"#:?\s*protocol:(.*)$")
+_DOCS_POINTER = re.compile(r"docs/([\w./-]+?\.md)(?:#([\w-]+))?")
+
+
+def _source_lines() -> list[tuple[str, int, str]]:
+    found = []
+    for path in sorted(SOURCE.rglob("*")):
+        if path.suffix in _SOURCE_SUFFIXES and path.is_file() and not path.is_relative_to(_VENDORED):
+            rel = str(path.relative_to(ROOT))
+            found += [(rel, n, line) for n, line in enumerate(path.read_text().splitlines(), 1)]
+    return found
+
+
+def _pointer_problem(page: str, anchor: str | None) -> str | None:
+    file = ROOT / "docs" / page
+    if not file.exists():
+        return f"docs/{page} does not exist"
+    if anchor and anchor not in _anchors(file):
+        return f"docs/{page} has no heading #{anchor}"
+    return None
+
+
+def test_the_code_cites_no_file_outside_the_repository():
+    """The engineers' specification is not shipped: code and presets point at docs/ pages instead."""
+    cited = [f"{rel}:{n}: {line.strip()[:100]}" for rel, n, line in _source_lines() if _OUTSIDE_SPEC.search(line)]
+    assert not cited, "cite the docs page that explains the rule instead:\n  " + "\n  ".join(cited)
+
+
+def test_every_protocol_comment_names_a_docs_page_that_has_its_heading():
+    """A `# protocol:` comment marks a deliberate oddity; the page (and anchor) it names must explain it."""
+    bad = []
+    for rel, n, line in _source_lines():
+        match = _PROTOCOL_COMMENT.search(line)
+        if not match:
+            continue
+        pointers = _DOCS_POINTER.findall(match.group(1))
+        if not pointers:
+            bad.append(f"{rel}:{n}: names no docs/<page>.md")
+        bad += [f"{rel}:{n}: {why}" for page, anchor in pointers if (why := _pointer_problem(page, anchor))]
+    assert not bad, "\n  ".join(["broken `# protocol:` comments:", *bad])
+
+
+def test_every_docs_pointer_in_the_code_reaches_a_page_and_its_heading():
+    """Docstrings, help texts and presets that say docs/<page>.md#anchor point at something that exists."""
+    bad = [
+        f"{rel}:{n}: {why}"
+        for rel, n, line in _source_lines()
+        for page, anchor in _DOCS_POINTER.findall(line)
+        if (why := _pointer_problem(page, anchor))
+    ]
+    assert not bad, "\n  ".join(["broken docs pointers:", *bad])

@@ -124,7 +124,7 @@ class Forecaster(nn.Module):
         self, seed_expmap, num_frames: int, *, batch_size: int = 256, joints: str = "all"
     ) -> torch.Tensor | np.ndarray:
         """Seed exp-maps (N, Ts, J, 3) → positions in mm, root at the origin: a positions model's output, or
-        forward kinematics of a rotation model's (SPEC §7).
+        forward kinematics of a rotation model's (docs/protocols/mpjpe.md#positions).
 
         ``joints="all"``: (N, num_frames, J, 3), every joint of the skeleton as the 3D protocols score it
         (H3.6M 32, CMU 38): the joints a positions model does not predict at their rest positions (the
@@ -137,7 +137,7 @@ class Forecaster(nn.Module):
         features, skel = self._features(seed_expmap, num_frames, batch_size), self.skeleton
         if joints == "predicted":
             return _like(features_to_positions(features, skel, self.rep), seed_expmap)
-        if self.rep != "xyz":  # forward kinematics gives every joint (SPEC §7)
+        if self.rep != "xyz":  # forward kinematics gives every joint (docs/protocols/mpjpe.md#positions)
             local = skel.full_from_major(from_features(features, skel, self.rep).to(torch.float64))
             return _like(skel.positions_mm(local), seed_expmap)
         # the joints a positions model leaves out hang from the root alone: at rest once its rotation is removed

@@ -110,7 +110,7 @@ def test_list_presets_keeps_whole_sentences(capsys):
     assert main(["list", "presets"]) == 0
     lines = capsys.readouterr().out.splitlines()
     row = next(line for line in lines if line.startswith("amass/quaternet-spl"))
-    assert row.rstrip().endswith("(SPEC §6).")
+    assert row.rstrip().endswith("(docs/models/spl.md#quaternet).")
 
 
 def test_progress_lines_where_stderr_is_not_a_terminal(tmp_path, capsys):

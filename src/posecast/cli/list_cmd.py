@@ -138,7 +138,8 @@ def _parameters() -> str:
     of its presets on other datasets where it has no AMASS one (siMLPe: H3.6M's 22 position joints).
 
     "TF count" leaves out the second bias torch's LSTM/GRU cells carry: the authors' TensorFlow
-    cells have one, so that column is the number SPEC §6 gives (RNN-SPL 6,295,303).
+    cells have one, so that column is the number the SPL authors give (RNN-SPL
+    6,295,303; docs/models/spl.md#parameter-counts).
     """
     import torch  # here: only --parameters builds models
 

@@ -117,7 +117,7 @@ def register(subparsers) -> None:
             metavar="A,B,...",
             help=f"{_takers(split + '_sets')}: the sub-datasets (top folders under --raw) of the {split} split"
             + (
-                " (amass-3d's default: the papers' lists, SPEC §10; amass's: --splits, else its split of SPEC §1; "
+                " (amass-3d's default: the papers' lists; amass's: --splits, else its own deterministic split; "
                 "giving any of the three --*-sets leaves the others empty, and none goes with --splits)"
                 if split == "train"
                 else " (as --train-sets)"

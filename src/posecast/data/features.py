@@ -5,8 +5,9 @@
 ``features_to_positions`` (B, T, K·D) → (B, T, P, 3) positions in mm of the position joints.
 D is 9 (``rotmat``, row-major), 4 (``quat``, w first), 3 (``expmap``) or 3 (``xyz``: positions in
 **metres**, root at the origin, of ``Skeleton.position_joints``, the input siMLPe and the 3D-joint
-papers use, SPEC §7–8). The modelled joints are the major joints for rotations, the position
-joints for ``xyz``. Any leading shape works in place of B; the time axis is the one before the joints.
+papers use: docs/representations.md#the-representations). The modelled joints are the major joints for
+rotations, the position joints for ``xyz``. Any leading shape works in place of B; the time axis is the one
+before the joints.
 
 The dataset's flat rows (Martinez's 99 H3.6M columns, the CMU 117) are read by :mod:`posecast.data.rows`.
 """
@@ -49,7 +50,8 @@ def to_features(expmap: torch.Tensor, skeleton: Skeleton | str, rep: str) -> tor
     """(..., T, J, 3) local exp-maps of all joints → (..., T, K·D) of the major joints in ``rep``.
 
     ``expmap`` passes through unchanged (Martinez's models read the raw exp-maps); quaternions
-    are made sign-continuous along T (SPEC §2), so a sequence must be given whole, not frame by frame.
+    are made sign-continuous along T (docs/representations.md#the-representations), so a sequence must be given whole,
+    not frame by frame.
     """
     skel = _skeleton(skeleton)
     _rep_size(rep)  # an unknown representation fails here
@@ -65,7 +67,8 @@ def to_features(expmap: torch.Tensor, skeleton: Skeleton | str, rep: str) -> tor
     major = expmap[..., list(skel.major_joints), :]  # (..., T, K, 3)
     x = convert(major, "expmap", rep)  # (..., T, K, D)
     if rep == "quat":
-        x = quat_continuous(x, dim=-3)  # protocol: SPEC §2 — sign-continuous along time
+        # protocol: docs/representations.md#the-representations — sign-continuous along time
+        x = quat_continuous(x, dim=-3)
     return x.flatten(-2)
 
 
@@ -87,7 +90,7 @@ def from_features(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -> torch.
     """(..., K·D) flat features → (..., K, 3, 3) local rotation matrices of the major joints.
 
     Quaternions are normalized first; rotation matrices are returned as predicted, not projected
-    (the metrics project predictions by SVD themselves, SPEC §4).
+    (the metrics project predictions by SVD themselves, docs/protocols/rotation.md#the-metrics).
     """
     skel = _skeleton(skeleton)
     d = _rep_size(rep)
@@ -107,8 +110,8 @@ def features_to_positions(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -
     """(..., K·D) flat features → (..., P, 3) positions in mm of ``skeleton.position_joints``.
 
     ``xyz`` features are metres already; rotations go through forward kinematics with the other
-    joints at the identity and the root rotation removed (SPEC §7: a rotation model's predictions
-    become positions by the same FK as the ground truth).
+    joints at the identity and the root rotation removed (docs/protocols/mpjpe.md#positions: a rotation model's
+    predictions become positions by the same FK as the ground truth).
     """
     skel = _skeleton(skeleton)
     if rep == "xyz":

@@ -1,10 +1,10 @@
-"""Per-channel normalization of the flat feature vector (SPEC §2).
+"""Per-channel normalization of the flat feature vector (docs/representations.md#normalization).
 
 ``mode="variance"``: ``(x − mean) / var`` — SPL divides by the *variance*, not the standard
 deviation, a quirk its authors kept because it trained better on AMASS (the paper's setting).
 ``mode="std"``: ``(x − mean) / std``. ``mode="none"``: identity (QuaterNet).
 
-Channels whose variance is below ``VARIANCE_FLOOR`` (1e-4) get scale 1. SPEC §2 states this for
+Channels whose variance is below ``VARIANCE_FLOOR`` (1e-4) get scale 1. SPL's code does this for
 H3.6M (whose exp-map release has constant zero channels); it is applied to every dataset since
 it only touches near-constant channels, where dividing by a tiny number would blow noise up.
 Statistics are population moments (ddof 0) over all training frames, accumulated in float64.
@@ -101,10 +101,12 @@ class Normalizer:
         if self.mode == "none":
             self.mean, self.scale = np.zeros(channels), np.ones(channels)
         else:
-            # protocol: SPEC §2 — SPL divides by the variance; "std" is the conventional choice.
+            # protocol: docs/representations.md#normalization — SPL divides by the variance; "std" is the
+            # conventional choice.
             scale = var if self.mode == "variance" else np.sqrt(var)
             self.mean = self._moments.mean
-            self.scale = np.where(var < VARIANCE_FLOOR, 1.0, scale)  # protocol: SPEC §2 — near-constant channels
+            # protocol: docs/representations.md#normalization — near-constant channels get scale 1
+            self.scale = np.where(var < VARIANCE_FLOOR, 1.0, scale)
         self._moments = None
         return self
 
@@ -135,7 +137,7 @@ class Normalizer:
 
     # --- saving --------------------------------------------------------------------------
     def state_dict(self) -> dict:
-        """``{"mode", "mean", "scale"}`` with float64 tensors (saved with the model, SPEC §2)."""
+        """``{"mode", "mean", "scale"}`` with float64 tensors, saved with the model."""
         if self.mean is None:
             raise RuntimeError("Normalizer is not fitted")
         return {

@@ -2,7 +2,7 @@
 
 What each dataset's files are, how they split and at what rate they are stored is its entry in
 :mod:`posecast.data.datasets` (``posecast list datasets``); this module runs one entry's reader over
-every motion file of a folder (SPEC §1):
+every motion file of a folder (docs/datasets.md):
 
 - a fixed split read from the file (``Dataset.split``: H3.6M's subjects, CMU's ``train/`` and
   ``test/`` folders, whose validation reuses test through ``split_aliases``); otherwise
@@ -126,7 +126,8 @@ def _names(value) -> tuple[str, ...]:
 def subset_splits(entry: Dataset, given: dict) -> dict[str, str] | None:
     """``{sub-dataset: split}``, the split of each file by its top folder: the user's
     ``--train-sets/--validation-sets/--test-sets`` where any is given (the others then empty), else the
-    entry's ``Dataset.subsets`` (amass-3d: the papers' lists); None where neither is (amass: SPEC §1's split)."""
+    entry's ``Dataset.subsets`` (amass-3d: the papers' lists); None where neither is (amass: its hash split,
+    docs/datasets.md#amass)."""
     user = {SET_OPTIONS[k]: _names(v) for k, v in given.items() if k in SET_OPTIONS and v is not None}
     if user and given.get("splits") is not None:
         flags = ", ".join("--" + k.replace("_", "-") for k in SET_OPTIONS if given.get(k) is not None)
@@ -187,7 +188,9 @@ def _check_options(entry: Dataset, given: dict) -> None:
         if value is None or option in entry.options:
             continue
         takers = [name for name in list_datasets() if option in get_dataset(name).options]
-        why = "has fixed splits (SPEC §1)" if entry.split is not None and option == "splits" else "does not take it"
+        why = (
+            "has the benchmark's fixed splits" if entry.split is not None and option == "splits" else "does not take it"
+        )
         flag = "--" + option.replace("_", "-")
         raise InputError(f"{flag} is for {' and '.join(takers) or 'no dataset'} only; {entry.name} {why}")
 
@@ -215,8 +218,8 @@ def prepare(
     rate for files that store none (default 120). BVH only: ``fps`` the store's rate (default 60),
     ``major_joints`` joint names (default all but the root), ``unit_joint`` the knee joint whose
     OFFSET is the thigh unit (default: found by name). ``train_sets`` … ``test_sets`` (amass-3d, amass): the
-    sub-datasets (top folders, ``"A,B"`` or a list) of each split, replacing amass-3d's papers' lists (SPEC §10)
-    or amass's split of SPEC §1 (not together with ``splits``).
+    sub-datasets (top folders, ``"A,B"`` or a list) of each split, replacing amass-3d's papers' lists
+    (docs/datasets.md#amass-3d) or amass's hash split (docs/datasets.md#amass; not together with ``splits``).
     CMU only: ``include`` actions outside the benchmark to keep (``walking_extra``; Li et al. and LTD train
     without it). An option the dataset does not take (``Dataset.options``), or any bad file, aborts the run
     with an :class:`InputError`; ``out`` is then untouched.

@@ -1,6 +1,6 @@
 """Change the frame rate of a motion: striding for integer ratios, slerp otherwise.
 
-AMASS is recorded at 60–250 Hz; the SPL protocol works at 60 fps (SPEC §1). Most sources are an
+AMASS is recorded at 60–250 Hz; the SPL protocol works at 60 fps (docs/datasets.md#amass). Most sources are an
 integer multiple of 60 (120 Hz: keep every 2nd frame), and frame rates stored as e.g. 120.00005
 count as integer (ratio within ``INTEGER_TOLERANCE``). Other ratios (100 Hz, 59.94 Hz) are
 interpolated: rotations by spherical linear interpolation between the two neighbouring source

@@ -78,10 +78,10 @@ def rows_to_rotations(
     """Rows (..., F) → local rotation matrices (..., K or J, 3, 3) of the major or of every joint.
 
     ``rep=None`` infers the representation from F (:func:`infer_rep`). Quaternions are normalized;
-    rotation matrices are returned as given (the metrics project predictions, SPEC §4) and keep a
-    float32 input's dtype (a whole float64 copy would double the memory); the other representations
-    are converted in float64. ``truth``: the rows are ground truth, so rotation-matrix rows must be
-    rotations (:func:`check_rotations`).
+    rotation matrices are returned as given (the metrics project predictions: docs/protocols/rotation.md#the-metrics)
+    and keep a float32 input's dtype (a whole float64 copy would double the memory); the other representations are
+    converted in float64. ``truth``: the rows are ground truth, so rotation-matrix rows must be rotations
+    (:func:`check_rotations`).
     """
     if rep is not None and rep not in REPRESENTATION_SIZES:
         raise InputError(f"unknown representation {rep!r}; expected one of {', '.join(REPRESENTATION_SIZES)}")

@@ -27,7 +27,7 @@ length and the file it was measured on). :meth:`MotionStore.skeleton_object` bui
 store. Older stores without these keys read as before (format version 1 still).
 
 ``split_aliases`` maps a split that has no sequences of its own to the one it reuses: H3.6M
-validates on its test subject 5 (SPEC §1), so it holds ``{"validation": "test"}``.
+validates on its test subject 5 (docs/datasets.md#h36m), so it holds ``{"validation": "test"}``.
 
 Writing is atomic: :class:`StoreWriter` fills a temporary sibling folder and renames it into
 place on :meth:`~StoreWriter.commit`; an error or an exception leaves any existing store intact.

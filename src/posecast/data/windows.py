@@ -25,10 +25,10 @@ __all__ = [
     "dlow_windows",
 ]
 
-AMASS_WINDOW = 180  # protocol: SPEC §5 — 120 seed + up to 60 target frames at 60 fps
+AMASS_WINDOW = 180  # protocol: docs/protocols/rotation.md#amass-spl — 120 seed + up to 60 target frames at 60 fps
 AMASS_STRIDE = 120
 AMASS_VALIDATION_WINDOW = 144  # 120 seed + 24 target
-SRNN_SEED = 1234567890  # protocol: SPEC §5 — Martinez's find_indices_srnn
+SRNN_SEED = 1234567890  # protocol: docs/protocols/rotation.md#h36m-srnn — Martinez's find_indices_srnn
 SRNN_SEED_FRAMES = 50
 SRNN_TARGET_FRAMES = 25
 _SRNN_MARGIN = 150  # Martinez: prefix 50 + suffix 100 frames kept clear at the end
@@ -50,7 +50,7 @@ def amass_test_windows(
     Returns ``(seq_ids, starts)`` (N,) int64, sequence-major. A sequence of length L gives
     ``max((L − window) // stride + 1, 0)`` windows.
     """
-    # protocol: SPEC §5 — test sequences cut into 180-frame windows with stride 120.
+    # protocol: docs/protocols/rotation.md#amass-spl — test sequences cut into 180-frame windows with stride 120.
     lengths = _lengths(lengths)
     counts = np.where(lengths >= window, (lengths - window) // stride + 1, 0)
     seq_ids = np.repeat(np.arange(len(lengths), dtype=np.int64), counts)
@@ -64,7 +64,8 @@ def amass_validation_windows(lengths, *, window: int = AMASS_VALIDATION_WINDOW) 
 
     Sequences shorter than ``window`` cannot hold one and are left out.
     """
-    # protocol: SPEC §5 — validation: one window per sequence starting at max(L//2 − 72, 0).
+    # protocol: docs/protocols/rotation.md#amass-spl — validation: one window per sequence, starting at
+    # max(L//2 − 72, 0).
     lengths = _lengths(lengths)
     keep = np.flatnonzero(lengths >= window)
     starts = np.maximum(lengths[keep] // 2 - window // 2, 0)
@@ -96,7 +97,7 @@ def srnn_windows(T1: int, T2: int, *, rounds: int = 4) -> tuple[np.ndarray, np.n
     is ``x25[start : start + 75]``: 50 seed then 25 target frames. ``rounds=4`` is the 8-sample
     protocol, ``rounds=128`` the 256-sample sampler (the same draws continued).
     """
-    # protocol: SPEC §5 — a fresh RandomState(1234567890) per action; each round draws
+    # protocol: docs/protocols/rotation.md#h36m-srnn — a fresh RandomState(1234567890) per action; each round draws
     # randint(16, T1 − 150) for subaction 1 and then randint(16, T2 − 150) for subaction 2.
     # The draws are sequential by nature (one RNG stream), a loop over 2·rounds scalars.
     for sub, length in ((1, T1), (2, T2)):
@@ -114,7 +115,7 @@ def srnn_windows(T1: int, T2: int, *, rounds: int = 4) -> tuple[np.ndarray, np.n
     return subactions, starts
 
 
-_CMU_WINDOW = 75  # protocol: SPEC §9 — 50 seed + 25 target frames after each draw
+_CMU_WINDOW = 75  # protocol: docs/protocols/rotation.md#cmu-euler-8 — 50 seed + 25 target frames after each draw
 
 
 def cmu_windows(length: int, *, draws: int = 8, name: str = "sequence") -> np.ndarray:
@@ -122,7 +123,8 @@ def cmu_windows(length: int, *, draws: int = 8, name: str = "sequence") -> np.nd
 
     The window is ``x[start : start + 75]``: 50 seed then 25 target frames.
     """
-    # protocol: SPEC §9 — a fresh RandomState(1234567890) per test file; draws randint(0, N − 75).
+    # protocol: docs/protocols/rotation.md#cmu-euler-8 — a fresh RandomState(1234567890) per test file; it draws
+    # randint(0, N − 75).
     if length <= _CMU_WINDOW:
         raise InputError(f"{name} has {length} frames at 60 Hz; the CMU windows need more than {_CMU_WINDOW}")
     rng = np.random.RandomState(SRNN_SEED)

@@ -104,7 +104,7 @@ def checkpoint_clip(
         )
 
     seed_rot, truth = as_modelled(seed), as_modelled(target)
-    if forecaster.rep == "xyz":  # a positions model (siMLPe): its joints where it puts them, the rest as SPEC §7
+    if forecaster.rep == "xyz":  # a positions model (siMLPe): its joints where it puts them, the rest from the truth
         from posecast.metrics import complete_positions  # here: `export` needs no metrics and no matplotlib
         from posecast.viz.render import positions_from_rotations
 

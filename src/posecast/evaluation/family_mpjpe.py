@@ -1,4 +1,4 @@
-"""The ``mpjpe`` metric family (SPEC §7, §9): MPJPE of joint positions in mm, root position and rotation
+"""The ``mpjpe`` metric family (docs/protocols/mpjpe.md): MPJPE of joint positions in mm, root position and rotation
 removed, one row per action and their average. The registry imports this module on its first read.
 """
 
@@ -27,8 +27,8 @@ if TYPE_CHECKING:  # the score path loads no model code
 __all__ = ["MPJPE", "MPJPE_METRICS"]
 
 
-# protocol: SPEC §7, §9, §10 — the headline MPJPE (over all joints, or the predicted ones where the protocol
-# says so: Protocol.mpjpe_joints) and the MPJPE over the predicted joints, both computed by metrics.mpjpe.
+# protocol: docs/protocols/mpjpe.md#mpjpe — the headline MPJPE (over all joints, or the predicted ones where
+# the protocol says so: Protocol.mpjpe_joints) and the MPJPE over the predicted joints, both computed by metrics.mpjpe.
 #: the mpjpe family's metrics
 MPJPE_METRICS = metric_registry(
     "mpjpe metric",
@@ -44,7 +44,8 @@ def _predict_positions(forecaster: Forecaster, samples: ProtocolSamples) -> torc
 
 def _score_position_windows(pred: torch.Tensor, samples: ProtocolSamples) -> dict:
     skeleton = samples.scoring_skeleton()
-    # protocol: SPEC §7, §9 — ground truth by FK of every joint in mm, root position and rotation removed.
+    # protocol: docs/protocols/mpjpe.md#positions — ground truth by FK of every joint in mm, root position and
+    # rotation removed.
     target = expmap_positions_mm(samples.target, skeleton)
     return score_positions(pred, target, protocol=samples.protocol, skeleton=skeleton, actions=samples.actions)
 
@@ -54,7 +55,7 @@ def _parse_positions(x, *, skeleton: Skeleton, rep: str | None, name: str) -> to
 
 
 def _positions_mm(expmap: np.ndarray, skeleton: Skeleton) -> np.ndarray:
-    """Positions in mm as the MPJPE protocols score them (SPEC §7)."""
+    """Positions in mm as the MPJPE protocols score them (docs/protocols/mpjpe.md#positions)."""
     return expmap_positions_mm(expmap, skeleton).numpy()
 
 
@@ -63,7 +64,7 @@ def _score_positions(pred: torch.Tensor, target: torch.Tensor, *, seed=None, **w
 
 
 def _positions_view(pred: torch.Tensor, truth: np.ndarray, skeleton: Skeleton) -> np.ndarray:
-    # drawn as scored: the truth's unpredicted joints, the twins copied (SPEC §7, §9)
+    # drawn as scored: the truth's unpredicted joints, the twins copied (docs/protocols/mpjpe.md#mpjpe)
     return complete_positions(pred, torch.from_numpy(truth), skeleton).numpy()
 
 
@@ -75,11 +76,11 @@ def _mpjpe_title(protocol: Protocol) -> str:
     return f"MPJPE ({unit}, all {skeleton.num_joints} joints) per action"
 
 
-# protocol: SPEC §7, §9 — MPJPE of joint positions in mm, one row per action and their average.
+# protocol: docs/protocols/mpjpe.md#mpjpe — MPJPE of joint positions in mm, one row per action and their average.
 MPJPE = register_family(
     MetricFamily(
         name="mpjpe",
-        description="MPJPE of joint positions in mm, root position and rotation removed (SPEC §7, §9)",
+        description="MPJPE of joint positions in mm, root position and rotation removed (see docs/protocols/mpjpe.md)",
         representation="xyz",
         unit="mm",
         metrics=MPJPE_METRICS,
@@ -95,7 +96,7 @@ MPJPE = register_family(
             truth=_positions_mm,
             prediction=_positions_view,
             units="mm",
-            metric="MPJPE (SPEC §7): joint distance in mm, root position and rotation removed",
+            metric="MPJPE: joint distance in mm, root position and rotation removed",
             error_joints=lambda skeleton: tuple(skeleton.position_joints),
         ),
     )

@@ -1,5 +1,6 @@
-"""The ``rotation`` metric family (SPEC §4): Euler, joint-angle, positional error and PCK of local rotations,
-with the "until t" tables of AMASS (SPEC §5, Tables 5, 7) and the per-action Euler table of H3.6M and CMU.
+"""The ``rotation`` metric family (docs/protocols/rotation.md): Euler, joint-angle, positional error and PCK of
+local rotations, with the "until t" tables of AMASS (the SPL paper's Tables 5, 7) and the per-action Euler table of
+H3.6M and CMU.
 
 Its metrics are :data:`posecast.metrics.entries.ROTATION_METRICS`; the registry imports this module on its
 first read.
@@ -67,13 +68,14 @@ def _modelled_positions(expmap: np.ndarray, skeleton: Skeleton) -> np.ndarray:
 
 
 def _expmap_rows(expmap: np.ndarray, skeleton: Skeleton) -> np.ndarray:
-    """Exp-map rows (N, T, K·3) of the major joints: what the rotation metrics score (SPEC §4)."""
+    """Exp-map rows (N, T, K·3) of the major joints: what the rotation metrics score
+    (docs/protocols/rotation.md#the-metrics)."""
     major = np.ascontiguousarray(expmap[..., list(skeleton.major_joints), :], dtype=np.float32)
     return major.reshape(*major.shape[:-2], -1)
 
 
 def _rotation_view(pred: torch.Tensor, truth: np.ndarray, skeleton: Skeleton) -> np.ndarray:
-    # projected as the metrics project it (SPEC §4): raw matrices need not be rotations
+    # projected as the metrics project it (docs/protocols/rotation.md#the-metrics): raw matrices need not be rotations
     return positions_of(skeleton.full_from_major(project_to_rotation(pred)), skeleton)
 
 
@@ -94,11 +96,11 @@ _PER_ACTION = Table(
     metric_legends=False,
 )
 
-# protocol: SPEC §4 — the rotation metrics (with the tables of SPEC §5), scored on local rotations.
+# protocol: docs/protocols/rotation.md — the rotation metrics and their tables, scored on local rotations.
 ROTATION = register_family(
     MetricFamily(
         name="rotation",
-        description="Euler, joint-angle, positional error and PCK of local rotations (SPEC §4)",
+        description="Euler, joint-angle, positional error and PCK of local rotations (see docs/protocols/rotation.md)",
         representation="rotmat",
         unit="rad",
         metrics=ROTATION_METRICS,
@@ -108,7 +110,8 @@ ROTATION = register_family(
         score=score_rotations,
         tables={"until": _UNTIL, "per_action": _PER_ACTION},
         criteria={
-            # protocol: SPEC §4 — "until t" sums per-frame means (AMASS: the first frames' joint angle, SPEC §6)
+            # protocol: docs/protocols/rotation.md#amass-spl — AMASS validates on the joint-angle sum over the
+            # target frames
             "joint_angle_sum": lambda per_frame: float(np.sum(per_frame["joint_angle"])),
             "euler_mean": lambda per_frame: float(np.mean(per_frame["euler"])),
         },

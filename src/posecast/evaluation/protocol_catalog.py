@@ -29,7 +29,7 @@ _PER_ACTION_EULER = dict(
     metric="rotation", layout="per_action", validation="euler_mean", horizons=(2, 4, 8, 10, 14, 25)
 )
 _PER_ACTION_MPJPE = dict(metric="mpjpe", layout="mpjpe", validation="mpjpe_mean")
-_H36M_FRAMES = (1, 3, 7, 9, 13, 24)  # protocol: SPEC §5 — 80, 160, 320, 400, 560, 1000 ms
+_H36M_FRAMES = (1, 3, 7, 9, 13, 24)  # protocol: docs/protocols/rotation.md#h36m-srnn — 80, 160, 320, 400, 560, 1000 ms
 _H36M = dict(dataset="h36m", skeleton="h36m", fps=25.0, sampler="srnn", target_frames=25)
 _H36M_SRNN = dict(
     _H36M,
@@ -44,10 +44,11 @@ _H36M_3D = dict(
     **_PER_ACTION_MPJPE,
     validation_rounds=4,
     report_frames=(1, 3, 7, 9, 13, 17, 21, 24),  # 80, 160, 320, 400, 560, 720, 880, 1000 ms
-    # protocol: SPEC §7 — train on 1, 6, 7, 8, 9; validate on 11 (HisRepItself); test on 5.
+    # protocol: docs/protocols/mpjpe.md#splits — train on 1, 6, 7, 8, 9; validate on 11 (HisRepItself); test on 5.
     subjects={"train": (1, 6, 7, 8, 9), "validation": (11,), "test": (5,)},
 )
-# protocol: SPEC §9 — 60 Hz frames, but the published labels are H3.6M's 25 fps ones; kept as printed.
+# protocol: docs/protocols/rotation.md#cmu-euler-8 — 60 Hz frames, but the published labels are H3.6M's
+# 25 fps ones; kept as printed.
 _CMU = dict(
     dataset="cmu",
     skeleton="cmu",
@@ -58,9 +59,10 @@ _CMU = dict(
     report_frames=_H36M_FRAMES,
     report_labels_ms=(80, 160, 320, 400, 560, 1000),
 )
-# protocol: SPEC §10 — HisRepItself's and siMLPe's AMASS / 3DPW windows: 50 + 25 frames starting every 5th
-# frame of every test sequence, at "30 fps" (int(rate // 25) strides); MPJPE over joints 4..21 of smpl_p3d0;
-# the printed labels are H3.6M's 25 fps ones (frame 2 is 67 ms at 30 fps, printed 80), as the papers print them.
+# protocol: docs/protocols/mpjpe.md#amass-3d-and-3dpw-3d — HisRepItself's and siMLPe's AMASS / 3DPW windows:
+# 50 + 25 frames starting every 5th frame of every test sequence, at "30 fps" (int(rate // 25) strides); MPJPE over
+# joints 4..21 of smpl_p3d0; the printed labels are H3.6M's 25 fps ones (frame 2 is 67 ms at 30 fps, printed 80),
+# as the papers print them.
 _3D_30FPS = dict(
     skeleton="smpl_p3d0",
     fps=30.0,
@@ -77,8 +79,9 @@ _3D_30FPS = dict(
 #: the built-in protocols, in the order `posecast list` shows them: each a name, a description and
 #: what sets it apart from the shared settings of its dataset above.
 BUILT_IN = (
-    # protocol: SPEC §5 — 120 seed frames at 60 fps; 24 target frames short term, 60 long term; the Euler
-    # mask per batch of 256 windows; short-term values (t ≤ 24) use the mask of a 24-frame prediction.
+    # protocol: docs/protocols/rotation.md#amass-spl — 120 seed frames at 60 fps; 24 target frames short term,
+    # 60 long term; the Euler mask per batch of 256 windows; short-term values (t ≤ 24) use the mask of a 24-frame
+    # prediction.
     Protocol(
         name="amass-spl", description="SPL's AMASS protocol (Tables 5, 7)", dataset="amass", skeleton="smpl", **_AMASS
     ),
@@ -91,11 +94,13 @@ BUILT_IN = (
         skeleton=None,
         **_AMASS,
     ),
-    # protocol: SPEC §5 — Martinez's 8 windows per action of subject 5 (validation: the same, SPEC §1).
+    # protocol: docs/protocols/rotation.md#h36m-srnn — Martinez's 8 windows per action of subject 5; validation
+    # uses the same.
     Protocol(name="h36m-srnn", description="Martinez's 8 SRNN windows per action (Table 6)", rounds=4, **_H36M_SRNN),
-    # protocol: SPEC §5 — the same draws continued for 128 rounds: 256 windows per action.
+    # protocol: docs/protocols/rotation.md#h36m-256 — the same draws continued for 128 rounds: 256 windows per action.
     Protocol(name="h36m-256", description="the SRNN draws continued: 256 windows per action", rounds=128, **_H36M_SRNN),
-    # protocol: SPEC §7 — the windows of h36m-256 with 50 input frames (HisRepItself, siMLPe).
+    # protocol: docs/protocols/mpjpe.md#h36m-3d-256-and-h36m-3d-8 — the windows of h36m-256 with 50 input
+    # frames (HisRepItself, siMLPe).
     Protocol(
         name="h36m-3d-256",
         description="MPJPE (mm), 256 windows per action, 50 input frames",
@@ -103,7 +108,8 @@ BUILT_IN = (
         seed_frames=50,
         **_H36M_3D,
     ),
-    # protocol: SPEC §7 — the target frames of h36m-srnn with 10 input frames (LTD).
+    # protocol: docs/protocols/mpjpe.md#h36m-3d-256-and-h36m-3d-8 — the target frames of h36m-srnn with
+    # 10 input frames (LTD).
     Protocol(
         name="h36m-3d-8",
         description="MPJPE (mm), the 8 SRNN windows per action, 10 input frames",
@@ -111,7 +117,8 @@ BUILT_IN = (
         seed_frames=10,
         **_H36M_3D,
     ),
-    # protocol: SPEC §9 — Li et al.'s Euler error, 8 windows per test file, 50 seed frames.
+    # protocol: docs/protocols/rotation.md#cmu-euler-8 — Li et al.'s Euler error, 8 windows per test file,
+    # 50 seed frames.
     Protocol(
         name="cmu-euler-8",
         description="CMU-Mocap Euler error (Li et al.), 8 windows per action",
@@ -120,7 +127,7 @@ BUILT_IN = (
         **_PER_ACTION_EULER,
         **_CMU,
     ),
-    # protocol: SPEC §9 — LTD's MPJPE on the same windows, 10 input frames.
+    # protocol: docs/protocols/mpjpe.md#cmu-3d-8 — LTD's MPJPE on the same windows, 10 input frames.
     Protocol(
         name="cmu-3d-8",
         description="CMU-Mocap MPJPE (LTD units), 8 windows per action, 10 input frames",
@@ -128,14 +135,16 @@ BUILT_IN = (
         **_PER_ACTION_MPJPE,
         **_CMU,
     ),
-    # protocol: SPEC §10 — test on the store's test split (BMLrub by default: `posecast prepare amass-3d`).
+    # protocol: docs/protocols/mpjpe.md#amass-3d-and-3dpw-3d — test on the store's test split
+    # (BMLrub by default: `posecast prepare amass-3d`).
     Protocol(
         name="amass-3d",
         description="AMASS MPJPE (mm, 18 joints), windows every 5 frames (HisRepItself, siMLPe)",
         dataset="amass-3d",
         **_3D_30FPS,
     ),
-    # protocol: SPEC §10 — 3DPW's test sequences, every person (`posecast prepare 3dpw`); a model of amass-3d.
+    # protocol: docs/protocols/mpjpe.md#amass-3d-and-3dpw-3d — 3DPW's test sequences, every person
+    # (`posecast prepare 3dpw`), scored with a model of amass-3d.
     Protocol(
         name="3dpw-3d",
         description="3DPW MPJPE (mm, 18 joints), windows every 5 frames, models trained on AMASS",

@@ -41,7 +41,7 @@ class Protocol:
         then the target.
     subjects: H3.6M subjects of each split (``{"test": (5,), ...}``); None: the store's own splits.
     metric: the name of its metric family (:data:`posecast.evaluation.families.FAMILIES`: ``"rotation"``,
-        the metrics of SPEC §4; ``"mpjpe"``, MPJPE in mm of SPEC §7, §9).
+        the metrics of docs/protocols/rotation.md; ``"mpjpe"``, MPJPE in mm, docs/protocols/mpjpe.md).
     euler: the Euler error's mask — ``"spl"`` (per batch of ``euler_batch`` windows), ``"martinez"``
         (full skeleton, per window over its target frames), ``"li"`` (full skeleton, per window over seed
         and target frames).
@@ -51,8 +51,9 @@ class Protocol:
     layout: one of the family's tables — rotation: ``"until"`` (Tables 5 and 7), ``"per_action"``
         (Table 6); mpjpe: ``"mpjpe"`` (actions × horizons).
     shift: the ``shift`` sampler's step between window starts.
-    mpjpe_joints: what the headline MPJPE averages over, ``"all"`` joints of the skeleton (SPEC §7, §9) or
-        the ``"predicted"`` ones (SPEC §10: joints 4..21 of ``smpl_p3d0``).
+    mpjpe_joints: what the headline MPJPE averages over, ``"all"`` joints of the skeleton
+        (docs/protocols/mpjpe.md#mpjpe) or the ``"predicted"`` ones (joints 4..21 of ``smpl_p3d0``,
+        docs/protocols/mpjpe.md#amass-3d-and-3dpw-3d).
     validation: one of the family's criteria, what early stopping watches on the validation split, lower
         is better — ``"joint_angle_sum"`` over the first ``validation_frames`` frames, ``"euler_mean"``
         or ``"mpjpe_mean"`` over all target frames; validation_rounds: SRNN rounds at validation (0: as test).
@@ -100,7 +101,8 @@ class Protocol:
     @property
     def report_ms(self) -> tuple[int, ...]:
         """The labels (ms) of :attr:`report_frames`."""
-        # protocol: SPEC §5 — 0-based target frame i is (i + 1) frames after the seed.
+        # protocol: docs/protocols/rotation.md#tables-sums-until-t-and-the-auc — 0-based target frame i is
+        # (i + 1) frames after the seed.
         return self.report_labels_ms or tuple(ms_at_frame(f + 1, self.fps) for f in self.report_frames)
 
     def split_subjects(self, split: str) -> tuple[int, ...] | None:

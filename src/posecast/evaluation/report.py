@@ -54,7 +54,7 @@ LAYOUTS = {
     "long": (600, 800, 1000),  # Table 5
     "short": (100, 200, 300, 400),  # Table 7 and the paper's Table 2
     "h36m": (80, 160, 320, 400),  # Table 6
-    "3d": (80, 160, 320, 400, 560, 720, 880, 1000),  # the 3D-joint papers (SPEC §7, §9): MPJPE per action
+    "3d": (80, 160, 320, 400, 560, 720, 880, 1000),  # the 3D-joint papers: docs/protocols/mpjpe.md#horizons-and-labels
 }
 #: (a protocol's table says which of them it prints: ``resolve.table_of(protocol).report_layouts``)
 
@@ -347,7 +347,8 @@ def per_action_comparison(
     """Rows (model, action) × the horizons: the per-frame Euler error, mean ± std over seeds."""
     first = next(iter(groups.values()))[0].result
     frames = [frames_at_ms(m, protocol.fps) for m in ms]
-    # protocol: SPEC §9 — CMU prints H3.6M's labels at 60 Hz frames: take the protocol's own frame of each label
+    # protocol: docs/protocols/rotation.md#cmu-euler-8 — CMU prints H3.6M's labels at 60 Hz frames: take the
+    # protocol's own frame of each label
     labels = dict(zip(protocol.report_ms, protocol.report_frames))
     frames = [labels[m] + 1 if m in labels else f for m, f in zip(ms, frames)]
     # only actions every run scored: a run that skipped an action (missing files) has no value for it
@@ -358,7 +359,7 @@ def per_action_comparison(
     header = ["model", "action", *(str(m) for m in ms)]
     rows = []
     for label, runs in groups.items():
-        # protocol: SPEC §5 — H3.6M numbers are per frame: target frame f is index f − 1.
+        # protocol: docs/protocols/rotation.md#h36m-srnn — H3.6M numbers are per frame: target frame f is index f − 1.
         values = np.array([[[r.result["srnn_euler"][a][f - 1] for f in frames] for a in actions] for r in runs])
         digits = PER_ACTION_DIGITS
         for i, a in enumerate(actions):
@@ -406,7 +407,8 @@ def mpjpe_comparison(
             for action in actions:
                 cells = (_cell([r.result["actions"][action][key][f] for r in runs], digits, numbers) for f in frames)
                 rows.append([*lead, action, *cells])
-            # protocol: SPEC §7 — the average row is the mean over actions (of those every run scored).
+            # protocol: docs/protocols/mpjpe.md#mpjpe — the average row is the mean over actions (of those every
+            # run scored).
             average = [
                 [float(np.mean([r.result["actions"][a][key][f] for a in actions])) for f in frames] for r in runs
             ]
@@ -542,12 +544,12 @@ def _csv(header: list[str], rows: list[list]) -> str:
 
 #: how to read the tables of the "until" layout (AMASS); a line for each metric follows (``Metric.legend``)
 UNTIL_LEGEND = (
-    "How to read the tables (SPEC §4): every value is a **sum** of per-frame errors over the predicted frames "
-    "until t ms (not a mean), so it grows with t; **lower is better**, except PCK.",
+    "How to read the tables (see docs/protocols/rotation.md): every value is a **sum** of per-frame errors over "
+    "the predicted frames until t ms (not a mean), so it grows with t; **lower is better**, except PCK.",
 )
 #: how to read the tables of the "per_action" layout (H3.6M, CMU)
 PER_ACTION_LEGEND = (
-    "How to read the tables (SPEC §5): Martinez et al.'s Euler-angle error in radians (the L2 norm over every "
-    "Euler angle of the local joint rotations whose ground truth varies) **at** each horizon (one frame, not "
-    "a sum), mean over the windows of an action; **lower is better**.",
+    "How to read the tables (see docs/protocols/rotation.md): Martinez et al.'s Euler-angle error in "
+    "radians (the L2 norm over every Euler angle of the local joint rotations whose ground truth varies) "
+    "**at** each horizon (one frame, not a sum), mean over the windows of an action; **lower is better**.",
 )

@@ -150,10 +150,11 @@ def _amass_samples(store: MotionStore, proto: Protocol, split: str, target_frame
     lengths = np.array([r.length for r in records])
     window = proto.seed_frames + target_frames
     if split == "test":
-        # protocol: SPEC §5 — windows of seed + 60 frames (180) with stride 120 over every test sequence.
+        # protocol: docs/protocols/rotation.md#amass-spl — windows of seed + 60 frames (180) with stride 120 over
+        # every test sequence.
         local, starts = amass_test_windows(lengths)
     else:
-        # protocol: SPEC §5 — validation: one centred window per sequence.
+        # protocol: docs/protocols/rotation.md#amass-spl — validation: one centred window per sequence.
         local, starts = amass_validation_windows(lengths, window=window)
         if len(local) == 0:
             raise InputError(f"{store.path}: no {split} sequence has the {window} frames a validation window needs")
@@ -177,7 +178,8 @@ def _shift_samples(store: MotionStore, proto: Protocol, split: str, target_frame
     if not records:
         raise InputError(f"{store.path}: the store has no {split} sequences")
     full = proto.seed_frames + proto.target_frames
-    # protocol: SPEC §10 — valid_frames = arange(0, T − 75 + 1, 5) per sequence (HisRepItself's shift_step)
+    # protocol: docs/protocols/mpjpe.md#amass-3d-and-3dpw-3d — valid_frames = arange(0, T − 75 + 1, 5) per
+    # sequence (HisRepItself's shift_step)
     local, starts = amass_test_windows([r.length for r in records], window=full, stride=proto.shift)
     if len(local) == 0:
         raise InputError(f"{store.path}: no {split} sequence has the {full} frames of a {proto.name} window")
@@ -211,7 +213,7 @@ def _h36m_pair(data, subject: int, action: str, entry: Dataset) -> tuple[dict[in
             else:
                 missing.append(f"{data.path}: S{subject}/{action}_{sub}")
         else:
-            # 25 fps, protocol: SPEC §1
+            # protocol: docs/datasets.md#h36m — 25 fps
             frames, where = _raw_sequence(data, entry, split=None, subject=subject, action=action, subaction=sub)
             if frames is None:
                 missing.append(where)
@@ -221,8 +223,8 @@ def _h36m_pair(data, subject: int, action: str, entry: Dataset) -> tuple[dict[in
 
 
 def _window_frames(proto: Protocol, target_frames: int) -> np.ndarray:
-    # protocol: SPEC §7, §9 — frames [draw + 50 − I, draw + 50 + T): the target always starts 50
-    # frames after the draw; a protocol with fewer input frames I takes the last ones.
+    # protocol: docs/protocols/mpjpe.md#h36m-3d-256-and-h36m-3d-8 — frames [draw + 50 − I, draw + 50 + T): the target
+    # always starts 50 frames after the draw; a protocol with fewer input frames I takes the last ones.
     return np.arange(_SRNN_SEED - proto.seed_frames, _SRNN_SEED + target_frames)
 
 
@@ -267,11 +269,12 @@ def _srnn_samples(data, proto: Protocol, split: str, target_frames: int) -> Prot
 
 
 def _cmu_test_file(data, action: str, split: str, entry: Dataset) -> tuple[np.ndarray | None, str]:
-    """The 60 Hz exp-maps (T, 38, 3) of ``{action}_1`` of the split (SPEC §9: one test file per action)."""
+    """The 60 Hz exp-maps (T, 38, 3) of ``{action}_1`` of the split (one test file per action:
+    docs/protocols/rotation.md#cmu-euler-8)."""
     if isinstance(data, MotionStore):
         recs = [r for r in data.sequences(split) if r.action == action and r.name.split("/")[-1] == f"{action}_1"]
         return (np.asarray(data.poses(recs[0])) if recs else None), f"{data.path}: {split} {action}/{action}_1"
-    folder = entry.split_aliases.get(split, split)  # protocol: SPEC §1 — a raw folder validates on its test files
+    folder = entry.split_aliases.get(split, split)  # protocol: docs/datasets.md#cmu — validation reads test files
     return _raw_sequence(data, entry, split=folder, subject=None, action=action, subaction=1)
 
 
@@ -319,9 +322,9 @@ def _srnn_expected(proto: Protocol) -> int:
     return len(get_dataset(proto.dataset).actions) * len(srnn_windows(long_enough, long_enough, rounds=proto.rounds)[1])
 
 
-# protocol: SPEC §5, §9, §10 — the built-in samplers. AMASS windows are 180 frames (120 seed + at most 60
-# target); Martinez's SRNN draws keep 150 frames clear after the draw (50 seed + at most 100 target); a CMU
-# draw leaves 75 frames (50 + 25); the shift windows are the protocol's seed + target frames.
+# protocol: docs/protocols/rotation.md, docs/protocols/mpjpe.md — the built-in samplers. AMASS windows are 180 frames
+# (120 seed + at most 60 target); Martinez's SRNN draws keep 150 frames clear after the draw (50 seed + at most 100
+# target); a CMU draw leaves 75 frames (50 + 25); the shift windows are the protocol's seed + target frames.
 for _sampler in (
     Sampler(
         "amass",

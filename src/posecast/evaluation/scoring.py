@@ -1,4 +1,4 @@
-"""Score predictions of any model, from any codebase, with the exact protocols of SPEC §4–5, §7, §9.
+"""Score predictions of any model, from any codebase, with the exact protocols of docs/protocols/.
 
 Two metric families (``resolve.family_of(protocol)``, :mod:`posecast.evaluation.families`): local rotations
 (:func:`score_rotations`) and joint positions in mm (:func:`score_positions`); :func:`score` takes flat
@@ -40,7 +40,8 @@ def score_rotations(
 ) -> dict:
     """Score local rotations (N, T, K or J, 3, 3); returns the ``posecast score --json`` dict.
 
-    ``seed``: the true seed rotations (N, Ts, K or J, 3, 3), which CMU's Euler mask also spans (SPEC §9).
+    ``seed``: the true seed rotations (N, Ts, K or J, 3, 3), which CMU's Euler mask also spans
+    (docs/protocols/rotation.md#cmu-euler-8).
     """
     if pred.shape != target.shape:
         raise InputError(f"pred {tuple(pred.shape)} and target {tuple(target.shape)} differ in shape")
@@ -59,9 +60,12 @@ def score_rotations(
     result: dict = {"protocol": protocol.name, "n_samples": int(n), "fps": protocol.fps}
     srnn = None
     if protocol.euler in ("martinez", "li"):
-        # protocol: SPEC §5 — H3.6M's Euler error is Martinez's: full skeleton, per-sample mask;
-        # protocol: SPEC §9 — CMU's (Li et al.) masks over the window's seed and target frames;
-        # protocol: SPEC §4 — on predictions projected to the nearest rotation, as every metric.
+        # protocol: docs/protocols/rotation.md#h36m-srnn — H3.6M's Euler error is Martinez's: full skeleton,
+        # a mask per sample.
+        # protocol: docs/protocols/rotation.md#cmu-euler-8 — CMU's (Li et al.) masks over the window's seed and
+        # target frames.
+        # protocol: docs/protocols/rotation.md#the-metrics — on predictions projected to the nearest rotation,
+        # as for every metric.
         projected = project_to_rotation(pred.to(torch.float64))
         full_target = _full(target.to(torch.float64), skeleton)
         mask_from = None
@@ -82,7 +86,8 @@ def score_rotations(
     for h in horizons:
         row = until(per_frame, h, PCK_THRESHOLDS, metrics=metrics)
         if prefixes and h <= short:
-            # protocol: SPEC §5 — short-term values come from a 24-frame prediction's Euler mask.
+            # protocol: docs/protocols/rotation.md#amass-spl — short-term values come from a 24-frame
+            # prediction's Euler mask.
             row["euler"] = float(np.sum(per_frame[f"euler@{short}"][:h]))
         table[str(h)] = row
     result["until"] = table
@@ -198,7 +203,8 @@ def score_positions(
     pred, target = pred.to(torch.float64), target.to(torch.float64)
     all_joints, predicted = mpjpe(pred, target, skeleton)  # (N, T) each
     if protocol.mpjpe_joints == "predicted":
-        all_joints = predicted  # protocol: SPEC §10 — the published tables average the 18 predicted joints
+        # protocol: docs/protocols/mpjpe.md#amass-3d-and-3dpw-3d — the published tables average the 18 predicted joints
+        all_joints = predicted
     joint_pass = {"mpjpe": all_joints, "mpjpe{predicted}": predicted}  # the family's own metrics, keyed as entries
     metrics = list(family_of(protocol).metrics.values())
     per_frame = {
@@ -208,7 +214,7 @@ def score_positions(
     keys = list(per_frame)
     by_action = _per_action(torch.stack(list(per_frame.values()), -1), actions, n)  # name → (T, M) lists
     actions_out = {a: {k: [v[i] for v in values] for i, k in enumerate(keys)} for a, values in by_action.items()}
-    # protocol: SPEC §7 — the table's average row is the mean over actions.
+    # protocol: docs/protocols/mpjpe.md#mpjpe — the table's average row is the mean over actions.
     average = {m: np.mean([actions_out[a][m] for a in actions_out], axis=0).tolist() for m in keys}
     frames = [f for f in protocol.report_frames if f < t]
     labels = dict(zip(protocol.report_frames, protocol.report_ms))
@@ -245,8 +251,8 @@ def score(
     ``mpjpe``) take positions in mm (``rep`` is ignored) and return :func:`score_positions`' dict.
     ``rep=None`` infers the representation from the number of values a frame
     (:func:`~posecast.data.rows.infer_rep`). ``seed``: the true seed rows (N, Ts, F) in the target's
-    layout, which CMU's Euler mask spans (``cmu-euler-8``, SPEC §9). ``fingerprint`` (of ``posecast windows``)
-    or ``data`` (a store to cut the windows from) check that the targets are the protocol's
+    layout, which CMU's Euler mask spans (docs/protocols/rotation.md#cmu-euler-8). ``fingerprint`` (of
+    ``posecast windows``) or ``data`` (a store to cut the windows from) check that the targets are the protocol's
     (:func:`~posecast.evaluation.window_export.check_windows`; without them, a count of windows other
     than the protocol's is a warning).
     """

@@ -30,7 +30,7 @@ __all__ = [
     "mpjpe_rows",
 ]
 
-#: Martinez's per-action Euler error is printed with 3 decimals (SPEC §5, Table 6)
+#: Martinez's per-action Euler error is printed with 3 decimals (the SPL paper's Table 6)
 PER_ACTION_DIGITS = 3
 
 

@@ -1,4 +1,4 @@
-"""Metrics of the SPL evaluation (SPEC §4): Euler, joint angle, positional, PCK and their tables."""
+"""Metrics of the SPL evaluation (docs/protocols/rotation.md): Euler, joint angle, positional, PCK and their tables."""
 
 from posecast.lazy import lazy_exports
 

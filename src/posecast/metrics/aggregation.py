@@ -13,7 +13,8 @@ __all__ = ["until", "auc", "auc_threshold_count"]
 
 def auc_threshold_count(t: int) -> int:
     """How many PCK thresholds the AUC uses until frame ``t`` (fewer for short horizons, against saturation)."""
-    # protocol: SPEC §4 — k = 6 for t < 6, 7 for t < 12, 8 for t < 18, 9 otherwise.
+    # protocol: docs/protocols/rotation.md#tables-sums-until-t-and-the-auc — k = 6 for t < 6, 7 for t < 12,
+    # 8 for t < 18, 9 otherwise.
     if t < 6:
         return 6
     if t < 12:
@@ -38,7 +39,8 @@ def until(per_frame: dict, t: int, thresholds, *, metrics: Iterable[Metric] | No
 
     ``per_frame`` holds each metric's values under its key: (T,), or (T, R) per PCK threshold for ``auc``.
     A ``sum`` metric (Euler, joint angle, positional) is the **sum** over frames 1..t; an ``auc`` metric
-    (PCK) the mean over those frames, summarised as the AUC (SPEC §4).
+    (PCK) the mean over those frames, summarised as the AUC
+    (docs/protocols/rotation.md#tables-sums-until-t-and-the-auc).
     """
     metrics = list(ROTATION_METRICS.values() if metrics is None else metrics)
     frames = len(per_frame[metrics[0].key])
@@ -48,7 +50,8 @@ def until(per_frame: dict, t: int, thresholds, *, metrics: Iterable[Metric] | No
     for metric in metrics:
         values = np.asarray(per_frame[metric.key][:t], dtype=np.float64)
         if metric.aggregation == "sum":
-            # protocol: SPEC §4 — "until t" is a sum of per-frame values, not a mean.
+            # protocol: docs/protocols/rotation.md#tables-sums-until-t-and-the-auc — "until t" is a sum of
+            # per-frame values, not a mean.
             row[metric.column] = float(np.sum(values))
         elif metric.aggregation == "auc":
             row[metric.column] = auc(values.mean(0), thresholds, t)

@@ -74,7 +74,8 @@ def metric_registry(kind: str, *metrics: Metric) -> Registry[Metric]:
     return Registry(kind, {metric.key: metric for metric in metrics})
 
 
-# protocol: SPEC §4 — the four metrics of the SPL evaluation, in the order of its tables (Tables 5, 7).
+# protocol: docs/protocols/rotation.md#the-metrics — the four metrics of the SPL evaluation, in the order of its
+# Tables 5 and 7.
 #: the rotation family's metrics (``posecast.evaluation.families.FAMILIES["rotation"].metrics``)
 ROTATION_METRICS = metric_registry(
     "rotation metric",

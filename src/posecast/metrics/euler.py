@@ -14,7 +14,7 @@ __all__ = [
     "STD_THRESHOLD",
 ]
 
-#: dimensions whose ground-truth std is at most this are not scored (SPEC §4, §5).
+#: dimensions whose ground-truth std is at most this are not scored (docs/protocols/rotation.md#the-metrics).
 STD_THRESHOLD = 1e-4
 
 
@@ -56,8 +56,8 @@ def euler_error_from_difference(
     """:func:`euler_error_from_angles` from ``pred_e − target_e`` (N, T, J·3) and ``target_e``: a caller
     that keeps only the difference holds one array fewer."""
     n, t = diff.shape[:2]
-    # protocol: SPEC §4 — the mask is per evaluation batch of `batch_size` samples (256 in SPL's
-    # evaluation), std over all of that batch's frames, population std as numpy computes it.
+    # protocol: docs/protocols/rotation.md#amass-spl — the mask is per evaluation batch of `batch_size` samples (256 in
+    # SPL's evaluation), std over all of that batch's frames, population std as numpy computes it.
     size = n if batch_size is None else batch_size
     batch_of = torch.arange(n, device=target_e.device) // size  # (N,)
     num_batches = int(batch_of[-1]) + 1 if n else 0
@@ -77,18 +77,19 @@ def euler_error_per_sample(
     """H3.6M SRNN-protocol Euler error: (N, T, J, 3, 3) local rotations → (N, T).
 
     As Martinez's evaluation: the root's three angles are zeroed, and per sample the dimensions
-    whose target std over that sample's frames exceeds 1e-4 are kept (SPEC §5). ``mask_from``
-    (N, W, J, 3, 3): take the std over these true frames instead (CMU: seed and target, SPEC §9).
+    whose target std over that sample's frames exceeds 1e-4 are kept (docs/protocols/rotation.md#h36m-srnn).
+    ``mask_from`` (N, W, J, 3, 3): take the std over these true frames instead (CMU: seed and target,
+    docs/protocols/rotation.md#cmu-euler-8).
     """
     pred_e = rotmat_to_euler_martinez(pred).flatten(2)  # (N, T, J·3)
     target_e = rotmat_to_euler_martinez(target).flatten(2)
     if ignore_root:
-        # protocol: SPEC §5 — root rotation dims 0–2 are zeroed in both before the mask.
+        # protocol: docs/protocols/rotation.md#h36m-srnn — root rotation dims 0–2 are zeroed in both before the mask.
         pred_e = pred_e.clone()
         target_e = target_e.clone()
         pred_e[..., :3] = 0
         target_e[..., :3] = 0
-    # protocol: SPEC §5 — the mask is per sample, over its target frames (SPEC §9: CMU's over all 75).
+    # protocol: docs/protocols/rotation.md#h36m-srnn — the mask is per sample, over its target frames (CMU's: all 75).
     source = target_e if mask_from is None else rotmat_to_euler_martinez(mask_from).flatten(2)
     keep = (source.std(dim=1, unbiased=False, keepdim=True) > STD_THRESHOLD).to(target_e.dtype)  # (N, 1, J·3)
     if ignore_root:

@@ -9,7 +9,7 @@ from posecast.skeleton import Skeleton
 
 __all__ = ["joint_angle_error", "positional_error", "joint_distances", "pck", "PCK_THRESHOLDS"]
 
-#: PCK thresholds ρ in thigh units (SPEC §4).
+#: PCK thresholds ρ in thigh units (docs/protocols/rotation.md#the-metrics).
 PCK_THRESHOLDS = (0.001, 0.005, 0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3)
 
 
@@ -37,9 +37,9 @@ def positional_error(distances: torch.Tensor) -> torch.Tensor:
 def pck(distances: torch.Tensor, thresholds=PCK_THRESHOLDS) -> torch.Tensor:
     """(N, T, K) joint distances → (N, T, len(thresholds)) fraction of joints within each threshold.
 
-    Computed in float32 as the original evaluation does (SPEC §4).
+    Computed in float32 as the original evaluation does (docs/protocols/rotation.md#the-metrics).
     """
-    # protocol: SPEC §4 — float32 distances against float32 thresholds.
+    # protocol: docs/protocols/rotation.md#the-metrics — float32 distances against float32 thresholds.
     rho = torch.tensor(thresholds, dtype=torch.float32, device=distances.device)
     within = distances.to(torch.float32)[..., None] <= rho  # (N, T, K, R)
     return within.to(torch.float32).mean(-2)

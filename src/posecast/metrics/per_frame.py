@@ -20,7 +20,7 @@ PIECE = 16
 
 
 def full_rotations(rot: torch.Tensor, skeleton: Skeleton) -> torch.Tensor:
-    """(N, T, K or J, 3, 3) → (N, T, J, 3, 3): non-major joints and the root set to the identity (SPEC §3)."""
+    """(N, T, K or J, 3, 3) → (N, T, J, 3, 3): non-major joints and the root set to the identity."""
     if rot.shape[-3] == skeleton.num_major:
         full = skeleton.full_from_major(rot)
     elif rot.shape[-3] == skeleton.num_joints:
@@ -30,7 +30,7 @@ def full_rotations(rot: torch.Tensor, skeleton: Skeleton) -> torch.Tensor:
             f"skeleton {skeleton.name!r} has {skeleton.num_major} major of {skeleton.num_joints} joints, "
             f"got {rot.shape[-3]} joints"
         )
-    # protocol: SPEC §3 — for every metric the root rotation is the identity.
+    # protocol: docs/protocols/rotation.md#the-metrics — for every metric the root rotation is the identity.
     full[..., 0, :, :] = torch.eye(3, dtype=full.dtype, device=full.device)
     return full
 
@@ -101,7 +101,8 @@ def _score_batch(plan, pred, target, parts, euler_prefixes, thresholds) -> None:
     for begin in range(0, n, piece):
         rows = slice(begin, begin + piece)
         b = len(range(n)[rows])
-        # protocol: SPEC §4 — predictions (not targets) are projected to the nearest rotation first.
+        # protocol: docs/protocols/rotation.md#the-metrics — predictions (not targets) are projected to the
+        # nearest rotation first.
         p = plan.components(pred[rows])
         p = plan.identity_root(project_components(p.reshape(9, -1)).view(p.shape))
         g = plan.identity_root(plan.components(target[rows]))
@@ -122,9 +123,9 @@ class _MajorTree:
     """Global rotations and positions of the major joints alone, for the metrics.
 
     The protocol sets every other joint's local rotation (and the root's) to the identity
-    (SPEC §3), so a major joint's global rotation is its nearest major ancestor's composed with
-    its own local one, and a bone below a non-major joint is turned by that joint's nearest major
-    ancestor. The values equal those of the full tree (:func:`full_rotations`, ``local_to_global``,
+    (docs/skeletons.md#composition-and-forward-kinematics), so a major joint's global rotation is its nearest major
+    ancestor's composed with its own local one, and a bone below a non-major joint is turned by that joint's nearest
+    major ancestor. The values equal those of the full tree (:func:`full_rotations`, ``local_to_global``,
     ``positions_from_global``) with about K/J of the work.
 
     Rotations are held component-first, (3, 3, K, M) for M = samples × frames: each entry of the
@@ -157,7 +158,7 @@ class _MajorTree:
             self.rot_levels.append((level, ups))
 
         slot = {major[k]: s for s, k in enumerate(order)}  # joint → its slot
-        self.root_slot = slot.get(0)  # protocol: SPEC §3 — the root rotation is the identity
+        self.root_slot = slot.get(0)  # protocol: docs/protocols/rotation.md#the-metrics — the root is the identity
 
         def source(j: int) -> int:  # slot whose global rotation joint j's bone turns with; -1: the identity
             while j >= 0 and j not in slot:
@@ -200,7 +201,7 @@ class _MajorTree:
         return values.permute(2, 1, 0).reshape(b, t, -1)
 
     def identity_root(self, rot: torch.Tensor) -> torch.Tensor:
-        """The root's rotation (when it is a major joint) set to the identity (SPEC §3), in place."""
+        """The root's rotation (when it is a major joint) set to the identity, in place."""
         if self.root_slot is not None:
             rot[:, :, self.root_slot] = 0.0
             rot[0, 0, self.root_slot] = rot[1, 1, self.root_slot] = rot[2, 2, self.root_slot] = 1.0

@@ -1,4 +1,4 @@
-"""MPJPE of the 3D-joint protocols (SPEC §7, §9), and the one completion of a positions prediction
+"""MPJPE of the 3D-joint protocols (docs/protocols/mpjpe.md#mpjpe), and the one completion of a positions prediction
 from the truth that scoring, ``render`` and ``view`` share."""
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ def complete_positions(pred: torch.Tensor, truth: torch.Tensor, skeleton: Skelet
     are ignored). ``truth`` (..., J, 3), or (..., P, 3) of the position joints only: the other
     joints are then unknown and set to the origin, the same in every completion of that truth, so
     they score 0. The predicted joints are written into a copy of the truth and the coinciding
-    joints copied from their twins (SPEC §7, §9).
+    joints copied from their twins (docs/protocols/mpjpe.md#mpjpe).
     """
     joints = list(skeleton.position_joints)
     counts = (len(joints), skeleton.num_joints)
@@ -31,7 +31,7 @@ def complete_positions(pred: torch.Tensor, truth: torch.Tensor, skeleton: Skelet
         full = truth.clone()
     else:
         full = truth.new_zeros(*truth.shape[:-2], skeleton.num_joints, 3)
-    # protocol: SPEC §7, §9 — predictions into a copy of the 32 (38) true joints; twins copied.
+    # protocol: docs/protocols/mpjpe.md#mpjpe — predictions into a copy of the 32 (38) true joints; twins copied.
     full[..., joints, :] = pred.to(full.dtype)
     if skeleton.coinciding:
         dst, src = zip(*skeleton.coinciding)

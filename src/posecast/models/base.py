@@ -201,8 +201,8 @@ def parameter_count(model: nn.Module, *, one_rnn_bias: bool = False) -> int:
     """The number of parameters of ``model``.
 
     ``one_rnn_bias``: leave out the second bias (``bias_hh_l*``) torch's LSTM/GRU layers carry. The
-    authors' TensorFlow cells have one bias vector, so this is the count SPEC §6 states
-    (RNN-SPL 6,295,303 where torch counts 6,299,399).
+    authors' TensorFlow cells have one bias vector, so this is the count the SPL authors state
+    (RNN-SPL 6,295,303 where torch counts 6,299,399; docs/models/spl.md#parameter-counts).
     """
     total = sum(p.numel() for p in model.parameters())
     if one_rnn_bias:

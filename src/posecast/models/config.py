@@ -21,7 +21,7 @@ from posecast.models.registry import list_models, model_entry
 
 __all__ = ["ModelConfig", "model_config", "model_config_class", "from_flat", "is_flat", "nested_keys"]
 
-_DEFAULT_BACKBONE, _DEFAULT_HEAD = "rnn", "spl"  # RNN-SPL on AMASS (SPEC §6, Table 4)
+_DEFAULT_BACKBONE, _DEFAULT_HEAD = "rnn", "spl"  # RNN-SPL on AMASS (the SPL paper's appendix Table 4)
 
 
 @dataclasses.dataclass(frozen=True)

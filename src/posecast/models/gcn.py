@@ -1,4 +1,4 @@
-"""The graph network LTD and HisRepItself share (Mao et al. 2019, 2020; SPEC §11).
+"""The graph network LTD and HisRepItself share (Mao et al. 2019, 2020; docs/models/gcn.md#the-graph-network).
 
 Nodes are the ``node_n`` coordinates of the modelled joints (H3.6M: 22 joints × xyz = 66), each with a
 feature vector (DCT coefficients of its trajectory). Shapes are ``(B, node_n, F)``.

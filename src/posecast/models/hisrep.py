@@ -1,5 +1,5 @@
 """HisRepItself (Mao et al., *History Repeats Itself: Human Motion Prediction via Motion Attention*,
-ECCV 2020; SPEC §11).
+ECCV 2020; docs/models/gcn.md#hisrepitself).
 
 On the flat positions of the modelled joints (``xyz``, N = node_n, H3.6M 66) in the authors' mm
 (``scale`` × posecast's metres). With history length T (50), kernel M (10), O frames a roll-out (10),

@@ -1,4 +1,4 @@
-"""LTD (Mao et al., *Learning Trajectory Dependencies for Human Motion Prediction*, ICCV 2019; SPEC §11).
+"""LTD (Mao et al., *Learning Trajectory Dependencies for Human Motion Prediction*, ICCV 2019; docs/models/gcn.md#ltd).
 
 On the flat positions of the modelled joints (``xyz``; N = 3 × position joints = node_n, H3.6M 66), in the
 authors' unit (``scale``: posecast's metres × 1000 = mm; BatchNorm and the loss are scale-sensitive):

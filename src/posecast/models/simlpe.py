@@ -1,4 +1,4 @@
-"""siMLPe (Guo et al., *Back to MLP: A Simple Baseline for Human Motion Prediction*, WACV 2023; SPEC §8).
+"""siMLPe (Guo et al., *Back to MLP: A Simple Baseline for Human Motion Prediction*, WACV 2023; docs/models/simlpe.md).
 
 One roll-out maps the last S = 50 frames of the flat pose vector (H3.6M: the 22 position joints in
 metres, 66 values) to the next 10:
@@ -12,7 +12,7 @@ metres, 66 values) to the next 10:
 - A block: ``FC_t`` = ``Linear(S, S)`` along the coefficient axis, then a layer norm over the C
   channels of each coefficient row (ε 1e-5, learned scale and shift of shape C), added to its input.
 - No residual around the whole stack: an early ``model.py`` of siMLPe added the stack's input to
-  its output once more (``h₀ + blocks(h₀)``); the released code (``motion_mlp``) does not, nor SPEC §8,
+  its output once more (``h₀ + blocks(h₀)``); the released code (``motion_mlp``) does not, nor does the paper,
   and only without it do the released weights give siMLPe's published errors (h36m-3d-256, 80 ms:
   walking 9.7 mm, not 14.5; benchmarks/RESULTS.md).
 - Initialisation: ``FC_t`` and ``fc_out`` Xavier-uniform with gain 1e-8, zero bias, so the network
@@ -71,7 +71,7 @@ class SiMLPeHeadOn(StrEnum):
 @dataclass(frozen=True)
 class SiMLPeConfig(Options):
     """frames: input frames (the DCT length); blocks: MLP blocks; out: frames a roll-out predicts
-    (SPEC §8: 50, 48, 10); head_on: where the output layer runs."""
+    (siMLPe's: 50, 48, 10); head_on: where the output layer runs."""
 
     frames: int = positive(50)
     blocks: int = non_negative(48)
@@ -127,7 +127,7 @@ class SiMLPe(MotionModel):
         frames, channels = options.frames, self.feature_size
         self.frames, self.out_frames, self.head_on = frames, options.out, options.head_on
         if rep == "xyz":
-            self.default_loss = "position_velocity"  # siMLPe's objective (SPEC §8)
+            self.default_loss = "position_velocity"  # siMLPe's objective (docs/models/simlpe.md#presets)
         dct = dct_matrix(frames)
         self.register_buffer("dct", dct.float(), persistent=False)  # (S, S)
         self.register_buffer("idct", dct.T[: options.out].contiguous().float(), persistent=False)  # (O, S)

@@ -77,7 +77,7 @@ def quat_continuous(quat: torch.Tensor, dim: int = -3) -> torch.Tensor:
     """Make a quaternion sequence sign-continuous along the time axis ``dim``.
 
     Each frame takes the sign whose dot product with the (already fixed) previous frame is
-    positive (SPEC §2). Default layout (..., T, J, 4): time is axis -3.
+    positive (docs/representations.md#the-representations). Default layout (..., T, J, 4): time is axis -3.
     A frame's sign flips when the dot products with the previous frame are negative an odd
     number of times up to it, so one cumulative product fixes the whole sequence.
     """

@@ -25,13 +25,13 @@ __all__ = [
 
 
 def project_to_rotation(matrix: torch.Tensor, *, max_iterations: int = 30) -> torch.Tensor:
-    """Nearest rotation ``U diag(1, 1, det(UVᵀ)) Vᵀ`` of (..., 3, 3) matrices (SPEC §4).
+    """Nearest rotation ``U diag(1, 1, det(UVᵀ)) Vᵀ`` of (..., 3, 3) matrices (docs/protocols/rotation.md#the-metrics).
 
     Where ``det M > 0`` the answer is the orthogonal polar factor ``UVᵀ``, which Newton's iteration
     ``R ← (R + R⁻ᵀ) / 2`` reaches to machine precision in a few steps, several times faster than
     a batched SVD. Matrices with ``det M ≤ 0`` or that did not converge go through the SVD.
     """
-    # protocol: SPEC §4 — predictions (never targets) are projected before any metric.
+    # protocol: docs/protocols/rotation.md#the-metrics — predictions (never targets) are projected before any metric.
     if matrix.numel() == 0:
         return matrix.clone()
     # Component-major layout (9, M): each entry of the 3×3 blocks is one contiguous vector, so the
@@ -106,7 +106,7 @@ def rotmat_to_euler_martinez(rotmat: torch.Tensor) -> torch.Tensor:
     """(..., 3, 3) → (..., 3) Euler angles ``(e1, e2, e3)`` exactly as Martinez's ``rotmat2euler``.
 
     Gimbal lock (``R[0,2] = ±1`` exactly) follows the original's special case: ``e3 = 0``,
-    ``e2 = -π/2`` for +1 and ``+π/2`` for −1, ``e1 = atan2(R[0,1], R[0,2])`` (SPEC §4).
+    ``e2 = -π/2`` for +1 and ``+π/2`` for −1, ``e1 = atan2(R[0,1], R[0,2])`` (docs/protocols/rotation.md#the-metrics).
     """
     return euler_martinez_components(rotmat.movedim((-2, -1), (0, 1))).movedim(0, -1)
 
@@ -115,8 +115,8 @@ def euler_martinez_components(r: torch.Tensor) -> torch.Tensor:
     """:func:`rotmat_to_euler_martinez` of rotations given component-first, (3, 3, ...) → (3, ...)."""
     r02 = r[0, 2]
     locked = (r02 == 1) | (r02 == -1)
-    # protocol: SPEC §4 — the regular branch divides by cos(e2) as the original does; at the
-    # lock the division is by zero, so it is evaluated on a safe stand-in and replaced below.
+    # protocol: docs/protocols/rotation.md#the-metrics — the regular branch divides by cos(e2) as the original does; at
+    # the lock the division is by zero, so it is evaluated on a safe stand-in and replaced below.
     safe_r02 = torch.where(locked, torch.zeros_like(r02), r02)
     e2 = -torch.asin(safe_r02)
     cos_e2 = torch.cos(e2)
@@ -134,7 +134,7 @@ def geodesic_angle(rot_a: torch.Tensor, rot_b: torch.Tensor) -> torch.Tensor:
     """Angle (rad) of ``rot_a rot_bᵀ`` for (..., 3, 3) rotations → (...).
 
     Follows OpenCV's ``Rodrigues``: ``acos`` of the clamped cosine, and exactly 0 where the sine
-    term is below 1e-5 and the cosine is positive (SPEC §4).
+    term is below 1e-5 and the cosine is positive (docs/protocols/rotation.md#the-metrics).
     """
     return geodesic_angle_components(rot_a.movedim((-2, -1), (0, 1)), rot_b.movedim((-2, -1), (0, 1)))
 
@@ -147,7 +147,7 @@ def geodesic_angle_components(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     axis = torch.stack([d[2, 1] - d[1, 2], d[0, 2] - d[2, 0], d[1, 0] - d[0, 1]])
     sin = 0.5 * axis.square().sum(0).sqrt()
     angle = torch.acos(cos)
-    # protocol: SPEC §4 — OpenCV returns a zero vector for tiny rotations.
+    # protocol: docs/protocols/rotation.md#the-metrics — OpenCV returns a zero vector for tiny rotations.
     return torch.where((sin < 1e-5) & (cos > 0), torch.zeros_like(angle), angle)
 
 

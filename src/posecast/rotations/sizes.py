@@ -2,5 +2,5 @@
 
 __all__ = ["REPRESENTATION_SIZES"]
 
-#: values a joint takes in each representation (SPEC §2).
+#: values a joint takes in each representation (docs/representations.md#the-representations).
 REPRESENTATION_SIZES = {"rotmat": 9, "quat": 4, "expmap": 3}

@@ -43,12 +43,13 @@ class Skeleton:
     ``composition`` says how a joint's global rotation is built (skeletons.json):
     ``"right"``: ``G_j = G_parent @ R_j`` and ``p_j = p_parent + G_parent @ offset_j`` (SMPL);
     ``"left"`` (row vectors): ``G_j = R_j @ G_parent`` and ``p_j = p_parent + offset_jᵀ @ G_parent`` (H3.6M).
-    Offsets are in thigh units. The root sits at the origin for every metric (SPEC §3).
+    Offsets are in thigh units. The root sits at the origin for every metric
+    (docs/skeletons.md#composition-and-forward-kinematics).
 
-    The 3D-joint protocols (SPEC §7, §9) add: ``position_joints``, the joints a positions model
-    predicts (default: every joint but the root); ``coinciding``, ``(joint, twin)`` pairs whose
-    positions are copied from the twin before MPJPE; ``mm_per_unit``, millimetres in one offset unit
-    (the thigh length; 1.0 where unknown, e.g. BVH stores).
+    The 3D-joint protocols (docs/protocols/mpjpe.md#predicted-joints) add: ``position_joints``, the joints a positions
+    model predicts (default: every joint but the root); ``coinciding``, ``(joint, twin)`` pairs whose positions are
+    copied from the twin before MPJPE; ``mm_per_unit``, millimetres in one offset unit (the thigh length; 1.0 where
+    unknown, e.g. BVH stores).
 
     A skeleton of some joints of another preset names it: ``subset_of`` (its name) and ``subset_joints``
     (joint k is joint ``subset_joints[k]`` of it; H3.6M's 17 positions joints of the 32-joint tree).
@@ -202,12 +203,13 @@ class Skeleton:
         return self._scatter(levels, axis=-3)
 
     def forward_kinematics(self, local: torch.Tensor) -> torch.Tensor:
-        """(..., J, 3, 3) local rotations → (..., J, 3) joint positions, root at the origin (SPEC §3)."""
+        """(..., J, 3, 3) local rotations → (..., J, 3) joint positions, root at the origin."""
         return self.positions_from_global(self.local_to_global(local))
 
     def positions_mm(self, local: torch.Tensor) -> torch.Tensor:
         """(..., J, 3, 3) local rotations of every joint → (..., J, 3) positions in mm, root at the
-        origin; the root's own rotation is not applied (SPEC §7, §9: root position and rotation removed)."""
+        origin; the root's own rotation is not applied (root position and rotation removed:
+        docs/protocols/mpjpe.md#positions)."""
         import torch
 
         local = local.clone()
@@ -274,7 +276,8 @@ def skeletons_from_json(data: Mapping) -> dict[str, Skeleton]:
             offsets=tuple(map(tuple, (offsets / thigh).tolist())),
             major_joints=tuple(spec["major_joints"]),
             composition=spec["composition"],
-            # protocol: SPEC §7, §9 — the joints a positions model predicts, and end sites that coincide with a twin
+            # protocol: docs/protocols/mpjpe.md#predicted-joints — the joints a positions model predicts, and
+            # end sites that coincide with a twin
             position_joints=tuple(spec.get("used_joints_3d", ())),
             coinciding=_pairs(spec.get("coinciding_joints", {})),
             mm_per_unit=thigh * float(units["mm_per_value"]),

@@ -4,7 +4,7 @@ Frozen dataclasses, so that OmegaConf can use them as a structured schema (``pos
 composes them with the model section, ``posecast.models.model_config_class``, and applies presets
 and overrides). Choices are Enum fields (OmegaConf names the key and the allowed values; a checked
 field holds the plain string), ranges the field rules of ``posecast.models.options``.
-The defaults are RNN-SPL on AMASS (SPEC §6, appendix Table 4).
+The defaults are RNN-SPL on AMASS (the SPL paper's appendix Table 4; docs/models/spl.md#training-recipe).
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ class DataConfig(Options):
     store: a folder made by ``posecast prepare`` (the CLI's ``--data`` sets it).
     dataset: a registered dataset (``posecast list datasets``), for the reader of the config (the store
         itself says its skeleton and frame rate).
-    representation / normalization: SPEC §2 (``"xyz"``: joint positions in metres, SPEC §7);
+    representation / normalization: docs/representations.md (``"xyz"``: joint positions in metres);
         ``"variance"`` divides by the variance (SPL's quirk). The protocol (``eval.protocol``) picks
         the training sequences (H3.6M 3D: subjects 1, 6, 7, 8, 9).
     seed_frames, target_frames: window = seed + target (AMASS 120 + 24 at 60 fps, H3.6M 50 + 25 at 25 fps).
@@ -89,7 +89,7 @@ class DataConfig(Options):
 
 @dataclass(frozen=True)
 class TrainConfig(Options):
-    """How the model is optimised (SPEC §6).
+    """How the model is optimised (docs/models/spl.md#training-recipe).
 
     loss: a name from ``posecast.training.losses.LOSSES``, or ``"auto"`` for the model's
         ``default_loss``; the model's ``extra_loss`` is always added.

@@ -16,7 +16,7 @@ class EarlyStopping:
     restore), but the patience counter resets only when the score improves on the previous best
     by more than ``min_improvement`` (relative). Any other validation counts one against the
     patience; after ``patience`` such validations in a row, ``should_stop`` is true.
-    # protocol: SPEC §6 — "the patience counter resets only on an improvement of more than 1%".
+    # protocol: docs/training.md#the-trainer — "the patience counter resets only on an improvement of more than 1%".
     """
 
     patience: int = 20

@@ -304,7 +304,8 @@ def _training_records(cfg: ExperimentConfig, store: MotionStore) -> list:
 
 def _batches(cfg: ExperimentConfig, store: MotionStore, *, skeleton, normalizer, dist: DistInfo):
     d = cfg.data
-    # The protocol picks the training sequences: H3.6M 3D trains on subjects 1, 6, 7, 8, 9 (SPEC §7).
+    # The protocol picks the training sequences: H3.6M 3D trains on subjects 1, 6, 7, 8, 9
+    # (docs/protocols/mpjpe.md#splits).
     records = _training_records(cfg, store)
     window = d.seed_frames + d.target_frames
     try:

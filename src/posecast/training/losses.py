@@ -12,7 +12,8 @@ __all__ = ["joint_wise_loss", "mse_loss", "euler_loss", "position_loss", "positi
 
 
 def joint_wise_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int) -> torch.Tensor:
-    """SPL's joint-wise loss: mean over batch and time of the sum over joints of each joint's L2 error (SPEC §6)."""
+    """SPL's joint-wise loss: mean over batch and time of the sum over joints of each joint's L2 error
+    (docs/models/spl.md#the-spl-head)."""
     error = (pred - target).unflatten(-1, (-1, joint_size))  # (B, T, K, M)
     return torch.linalg.vector_norm(error, dim=-1).sum(-1).mean()
 
@@ -33,16 +34,16 @@ def euler_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int = 4)
 
 
 def position_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int = 3) -> torch.Tensor:
-    """LTD's and HisRepItself's objective (SPEC §11): mean over joints and frames of the L2 distance."""
+    """LTD's and HisRepItself's objective (docs/models/gcn.md#ltd): mean over joints and frames of the L2 distance."""
     if joint_size != 3:
         raise ValueError(f"position_loss needs 3D positions (joint_size 3), got joint_size {joint_size}")
     return torch.linalg.vector_norm(pred.unflatten(-1, (-1, 3)) - target.unflatten(-1, (-1, 3)), dim=-1).mean()
 
 
 def position_velocity_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int = 3) -> torch.Tensor:
-    """siMLPe's objective on joint positions (SPEC §8): mean over joints and frames of the L2 distance,
-    plus the same on the frame-to-frame differences of the predicted frames (in the features' unit:
-    metres for ``xyz`` without normalization)."""
+    """siMLPe's objective on joint positions (docs/models/simlpe.md#presets): mean over joints and frames of the L2
+    distance, plus the same on the frame-to-frame differences of the predicted frames (in the features' unit: metres for
+    ``xyz`` without normalization)."""
     if joint_size != 3:
         raise ValueError(f"position_velocity_loss needs 3D positions (joint_size 3), got joint_size {joint_size}")
     pred, target = pred.unflatten(-1, (-1, 3)), target.unflatten(-1, (-1, 3))  # (B, T, K, 3)

@@ -15,7 +15,7 @@ DECAY_MODES = ("staircase", "epoch", "piecewise", "none")
 
 
 def staircase(step: int, *, base: float, rate: float, every: int) -> float:
-    """``base · rate^floor(step / every)``, the exponential staircase decay of SPEC §6."""
+    """``base · rate^floor(step / every)``, SPL's exponential staircase decay (docs/models/spl.md#training-recipe)."""
     if every <= 0:
         raise ValueError(f"staircase decay needs every > 0, got {every}")
     return base * rate ** math.floor(step / every)
@@ -29,7 +29,7 @@ def per_epoch(epoch: int, *, base: float, rate: float) -> float:
 def piecewise(step: int, *, base: float, milestones: Sequence[int], values: Sequence[float]) -> float:
     """``base`` before ``milestones[0]``, then ``values[i]`` from step ``milestones[i]`` on (iteration-based).
 
-    siMLPe on H3.6M (SPEC §8): ``base=3e-4, milestones=[30000], values=[1e-5]``.
+    siMLPe on H3.6M (docs/models/simlpe.md#presets): ``base=3e-4, milestones=[30000], values=[1e-5]``.
     """
     if len(milestones) != len(values):
         raise ValueError(f"piecewise decay needs one value per milestone, got {len(milestones)} and {len(values)}")

@@ -3,7 +3,7 @@ scored by the same code as the test (``posecast.evaluation``), reduced by the pr
 (``resolve.criterion_of(protocol)``, one of its metric family's):
 
 - ``joint_angle_sum`` (AMASS): the sum over the first ``frames`` target frames of the mean
-  joint-angle error, one centred window per validation sequence (SPEC §5, §6).
+  joint-angle error, one centred window per validation sequence (docs/protocols/rotation.md#amass-spl).
 - ``euler_mean`` (H3.6M, CMU): the mean over windows and target frames of the per-window Euler error.
 - ``mpjpe_mean`` (3D protocols): the mean MPJPE (mm, all joints) over windows and target frames.
 

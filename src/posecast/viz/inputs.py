@@ -162,7 +162,8 @@ def drawn_rotations(x, *, skeleton: Skeleton, rep: str | None, name: str, where:
     joint, as ``posecast score`` reads them (:func:`~posecast.data.rows.rows_to_rotations`).
 
     The target and seed must be rotations; the prediction is drawn projected to the nearest
-    rotations, as the metrics see it (SPEC §4). ``rep=None`` infers the representation from F.
+    rotations, as the metrics see it (docs/protocols/rotation.md#the-metrics). ``rep=None`` infers the
+    representation from F.
     """
     try:
         rot = rows_to_rotations(x, skeleton=skeleton, rep=rep, name=name, truth=name != "pred").to(torch.float64)

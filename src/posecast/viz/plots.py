@@ -74,7 +74,8 @@ def pck_until(result: Mapping, t: int) -> tuple[np.ndarray, np.ndarray]:
     values = np.asarray([pck[k] for k in thresholds], dtype=np.float64)  # (R, T)
     if t < 1 or t > values.shape[1]:
         raise InputError(f"horizon of {t} frames is outside the {values.shape[1]} scored frames")
-    # protocol: SPEC §4 — the "until t" PCK is the mean (not the sum) of the per-frame values.
+    # protocol: docs/protocols/rotation.md#tables-sums-until-t-and-the-auc — the "until t" PCK is the mean
+    # (not the sum) of the per-frame values.
     return np.asarray([float(k) for k in thresholds]), values[:, :t].mean(axis=1)
 
 
@@ -144,7 +145,7 @@ def plot_error_curves(
     ``resolve.family_of(protocol).curves``); a bare name labels its own axis. None: every per-frame curve
     (a list, not PCK's per-threshold table) of the first result.
 
-    ``cumulative``: plot the "until t" sums of SPEC §4 (the numbers of Tables 5 and 7) instead of
+    ``cumulative``: plot the "until t" sums (the numbers of the SPL paper's Tables 5 and 7) instead of
     the per-frame values. Frame i (1-based) of the target sits at ``frame_times_ms(i, fps)`` ms.
     """
     loaded = {label: load_result(r) for label, r in results.items()}
@@ -163,7 +164,8 @@ def plot_error_curves(
                 raise InputError(f"result {label!r} has no per-frame {metric!r} values")
             values = np.asarray(result["per_frame"][metric], dtype=np.float64)  # (T,)
             if cumulative:
-                values = np.cumsum(values)  # protocol: SPEC §4 — "until t" = sum over frames 1..t
+                # protocol: docs/protocols/rotation.md#tables-sums-until-t-and-the-auc — "until t" = sum over 1..t
+                values = np.cumsum(values)
             ms = frame_times_ms(np.arange(1, len(values) + 1), _fps(result, fps))  # (T,) exact, not rounded
             ax.plot(ms, values, label=label, color=colors[label])
         ax.set_xlabel("horizon (ms)")

@@ -51,8 +51,9 @@ __all__ = [
     "POSITIONAL_METRIC",
 ]
 
-#: what the window errors and joint colours measure (the ``positional`` metric of SPEC §4, per frame)
-POSITIONAL_METRIC = "positional error (SPEC §4): joint distance after forward kinematics, root at the origin"
+#: what the window errors and joint colours measure (the ``positional`` metric of
+#: docs/protocols/rotation.md#the-metrics, per frame)
+POSITIONAL_METRIC = "positional error: joint distance after forward kinematics, root at the origin"
 #: largest int16 value of the quantization (positions beyond it are clipped)
 _QMAX = 32000
 #: the colour scale of the per-joint errors ends at this quantile of all of them, so that one
@@ -76,7 +77,7 @@ class ViewSet:
     """Everything the page shows: windows of positions (y up) on ``skeleton`` at ``fps``, and their names.
 
     ``error_joints``: the joints a window's error averages over (default: the major joints, as the
-    positional metric of SPEC §4; the position joints for MPJPE).
+    positional metric of docs/protocols/rotation.md#the-metrics; the position joints for MPJPE).
     """
 
     skeleton: Skeleton

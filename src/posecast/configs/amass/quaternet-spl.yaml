@@ -1,5 +1,5 @@
 # QuaterNet-SPL on AMASS (Table 5): quaternions without normalization, two GRU 1000, sparse SPL 128,
-# Euler loss, learning rate and teacher forcing decayed once an epoch, gradient clip 0.1 (SPEC §6).
+# Euler loss, learning rate and teacher forcing decayed once an epoch, gradient clip 0.1 (docs/models/spl.md#quaternet).
 model:
   backbone: quaternet
   head: spl
@@ -17,7 +17,7 @@ model:
 data:
   dataset: amass
   representation: quat
-  normalization: none       # protocol: SPEC §2, QuaterNet uses no normalization
+  normalization: none       # protocol: docs/representations.md#normalization — QuaterNet uses no normalization
   seed_frames: 120
   target_frames: 24
   batch_size: 64

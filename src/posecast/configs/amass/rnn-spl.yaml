@@ -15,7 +15,7 @@ model:
 data:
   dataset: amass
   representation: rotmat
-  normalization: variance   # protocol: SPEC §2, SPL divides by the variance
+  normalization: variance   # protocol: docs/representations.md#normalization — SPL divides by the variance
   seed_frames: 120          # 2 s at 60 fps
   target_frames: 24         # 400 ms
   batch_size: 64

@@ -15,7 +15,7 @@ model:
 data:
   dataset: amass
   representation: expmap
-  normalization: variance   # protocol: SPEC §2
+  normalization: variance   # protocol: docs/representations.md#normalization
   seed_frames: 120
   target_frames: 24
   batch_size: 64

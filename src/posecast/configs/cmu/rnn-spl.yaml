@@ -1,4 +1,4 @@
-# RNN-SPL on CMU-Mocap (Li et al.'s split, SPEC §9): h36m/rnn-spl's model on the 26 CMU joints that move,
+# RNN-SPL on CMU-Mocap (Li et al.'s split, cmu-euler-8): h36m/rnn-spl's model on the 26 CMU joints that move,
 # 50 seed + 25 target frames at 60 Hz, scored with Li et al.'s Euler error.
 base: h36m/rnn-spl
 data:

@@ -1,4 +1,4 @@
-# RNN-SPL on CMU-Mocap 3D joints (SPEC §9, LTD's protocol): the 25 position joints in metres of LTD units.
+# RNN-SPL on CMU-Mocap 3D joints (cmu-3d-8, LTD's protocol): the 25 position joints in metres of LTD units.
 base: cmu/rnn-spl
 data:
   representation: xyz

@@ -16,7 +16,7 @@ model:
 data:
   dataset: synthetic
   representation: rotmat
-  normalization: std        # the paper's variance quirk (SPEC §2) learns slowly on this small data
+  normalization: std        # the paper's variance quirk (docs/representations.md) learns slowly on small data
   seed_frames: 120
   target_frames: 60
   batch_size: 16

@@ -1,5 +1,5 @@
 # QuaterNet-SPL on H3.6M: quaternions without normalization, two GRU 1000, sparse SPL 128,
-# Euler loss, learning rate and teacher forcing decayed once an epoch, gradient clip 0.1 (SPEC §6).
+# Euler loss, learning rate and teacher forcing decayed once an epoch, gradient clip 0.1 (docs/models/spl.md#quaternet).
 # The per-epoch rates are Pavllo et al.'s H3.6M ones (lr ×0.999, teacher forcing ×0.995), not the
 # 0.96 / 0.98 the SPL authors tuned on AMASS (appendix §8.1): an epoch is one window from each
 # training sequence (as in Pavllo's code), 3 steps for H3.6M's 180 sequences against AMASS's 123,
@@ -21,7 +21,7 @@ model:
 data:
   dataset: h36m
   representation: quat
-  normalization: none       # protocol: SPEC §2
+  normalization: none       # protocol: docs/representations.md#normalization
   seed_frames: 50
   target_frames: 25
   batch_size: 64

@@ -15,7 +15,7 @@ model:
 data:
   dataset: h36m
   representation: rotmat
-  normalization: variance   # protocol: SPEC §2 (channels with variance < 1e-4 get 1)
+  normalization: variance   # protocol: docs/representations.md#normalization (channels with variance < 1e-4 get 1)
   seed_frames: 50           # 2 s at 25 fps
   target_frames: 25         # 1 s
   batch_size: 64

@@ -15,7 +15,7 @@ model:
 data:
   dataset: h36m
   representation: expmap
-  normalization: variance   # protocol: SPEC §2
+  normalization: variance   # protocol: docs/representations.md#normalization
   seed_frames: 50
   target_frames: 25
   batch_size: 64

@@ -1,4 +1,4 @@
-# HisRepItself on H3.6M 3D joints (SPEC §11): motion attention over 50 frames + the graph network; 3,415,952 parameters.
+# HisRepItself on H3.6M 3D joints (h36m-3d-256): motion attention over 50 frames + the graph network; 3,415,952 parameters.
 # Epochs as steps: 60-frame windows every 5 frames of subjects 1, 6, 7, 8, 9 (28,653) in batches of 32 = 895 steps.
 model:
   backbone: hisrep

@@ -1,4 +1,4 @@
-# LTD on H3.6M 3D joints (SPEC §11): 10 seed frames padded to 35, DCT of 35, a 12-stage graph network; 2,555,275 parameters.
+# LTD on H3.6M 3D joints (h36m-3d-8): 10 seed frames padded to 35, DCT of 35, a 12-stage graph network; 2,555,275 parameters.
 # Epochs as steps: every 35-frame window of subjects 1, 6, 7, 8, 9 (146,373 at 25 fps) in batches of 16 = 9,148 steps.
 model:
   backbone: ltd

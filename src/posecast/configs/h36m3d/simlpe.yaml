@@ -1,4 +1,4 @@
-# siMLPe on H3.6M 3D joints (SPEC §8): DCT over 50 frames, 48 MLP blocks, 3 roll-outs of 10; 137,580 parameters.
+# siMLPe on H3.6M 3D joints (h36m-3d-256): DCT over 50 frames, 48 MLP blocks, 3 roll-outs of 10; 137,580 parameters.
 model:
   backbone: simlpe
   head: linear                  # fc_out: Linear(66, 66) on each DCT coefficient row
@@ -9,7 +9,7 @@ model:
     head_on: coefficients
 data:
   dataset: h36m
-  representation: xyz           # the 22 position joints in metres, root at the origin (SPEC §7)
+  representation: xyz           # the 22 position joints in metres, root at the origin (docs/representations.md)
   normalization: none
   seed_frames: 50
   target_frames: 10             # one roll-out in training; the protocol asks for 25 (3 roll-outs)

@@ -13,11 +13,11 @@ Accepted files, field by field
 
 SMPL joint j is ``poses[:, 3j : 3j+3]``. The body is joints 0–21; SMPL's hand joints 22 and 23
 are set to zero (identity), which is what the SPL protocol assumes for non-modelled joints.
-The result is resampled to 60 fps (``posecast.data.resampling``; SPEC §1).
+The result is resampled to 60 fps (``posecast.data.resampling``; docs/datasets.md#amass).
 
-Two dataset entries: ``amass`` (SPL's protocol, 60 fps, SMPL) and ``amass-3d`` (the 3D-joint protocols of
-SPEC §10: every ``int(rate // 25)``-th frame of the 22 body joints on ``smpl_p3d0``, files split by the
-sub-dataset folder they sit in, e.g. ``raw/ACCAD/...``, the papers' lists by default). ``amass`` splits by
+Two dataset entries: ``amass`` (SPL's protocol, 60 fps, SMPL) and ``amass-3d`` (the 3D-joint protocols,
+docs/datasets.md#amass-3d: every ``int(rate // 25)``-th frame of the 22 body joints on ``smpl_p3d0``, files split
+by the sub-dataset folder they sit in, e.g. ``raw/ACCAD/...``, the papers' lists by default). ``amass`` splits by
 sub-dataset too where the user lists them (``--train-sets`` ...; the same code, ``prepare.subset_splits``).
 Each sequence's record keeps the file's rate (``source_fps``), raw length and stride.
 """
@@ -51,15 +51,16 @@ __all__ = [
     "read_amass_3d",
 ]
 
-AMASS_FPS = 60.0  # SPEC §1: the protocol's frame rate
+AMASS_FPS = 60.0  # the SPL protocol's frame rate (docs/datasets.md#amass)
 AMASS_DEFAULT_SOURCE_FPS = 120.0  # ACCAD's capture rate, for files that do not store one
-AMASS_MIN_FRAMES = 180  # protocol: SPEC §1 — SPL drops AMASS sequences shorter than 180 frames at 60 fps
+AMASS_MIN_FRAMES = 180  # protocol: docs/datasets.md#amass — SPL drops AMASS sequences shorter than 180 frames at 60 fps
 SMPL_NUM_JOINTS = 24
 BODY_JOINTS = 22  # SMPL joints 0–21
 _POSE_WIDTHS = (66, 72, 156, 165)  # body only, SMPL, SMPL-H, SMPL-X
-AMASS_3D_FPS = 30.0  # protocol: SPEC §10 — 120 Hz strided by int(120 // 25) = 4
-AMASS_3D_MIN_SOURCE_FRAMES = 75  # protocol: SPEC §10 — 50 + 25, checked on the raw length
-#: protocol: SPEC §10 — HisRepItself's amass_splits (siMLPe's too), with AMASS's later names of the same sets
+AMASS_3D_FPS = 30.0  # protocol: docs/datasets.md#amass-3d — 120 Hz strided by int(120 // 25) = 4
+AMASS_3D_MIN_SOURCE_FRAMES = 75  # protocol: docs/datasets.md#amass-3d — 50 + 25, checked on the raw length
+#: protocol: docs/datasets.md#amass-3d — HisRepItself's amass_splits (siMLPe's too), with AMASS's later
+#: names of the same sets
 AMASS_3D_SUBSETS = {
     "train": (
         "ACCAD",
@@ -175,12 +176,14 @@ def read_amass(path: str | Path, *, fps: float | None = None, target_fps: float 
 
 def amass_3d_stride(source_fps: float) -> int:
     """Keep every n-th frame: ``int(rate // 25)`` (120 Hz → 4, i.e. 30 fps; 100 Hz → 4, 25 fps; 60 Hz → 2)."""
-    # protocol: SPEC §10 — HisRepItself's and siMLPe's loaders stride by int(mocap_framerate // 25), not to 25 fps
+    # protocol: docs/datasets.md#amass-3d — HisRepItself's and siMLPe's loaders stride by
+    # int(mocap_framerate // 25), not to 25 fps
     return max(int(source_fps // 25), 1)
 
 
 def read_amass_3d(path: str | Path, *, fps: float | None = None) -> Motion:
-    """Read an AMASS file as the 3D-joint protocols do (SPEC §10) → :class:`Motion` (T', 22, 3) on ``smpl_p3d0``.
+    """Read an AMASS file as the 3D-joint protocols do → :class:`Motion` (T', 22, 3) on ``smpl_p3d0``
+    (docs/datasets.md#amass-3d).
 
     Every :func:`amass_3d_stride`-th frame of the 22 body joints; ``fps`` as :func:`read_amass`.
     ``meta["source_frames"]`` is the raw length (the protocol skips files shorter than 75 raw frames).
@@ -190,7 +193,8 @@ def read_amass_3d(path: str | Path, *, fps: float | None = None) -> Motion:
     body = poses[::stride, : 3 * BODY_JOINTS].reshape(-1, BODY_JOINTS, 3)
     trans = fields.get("trans")
     meta = {"source": str(path), "source_fps": source_fps, "source_frames": int(len(poses)), "stride": stride}
-    # protocol: SPEC §10 — the store is labelled 30 fps whatever the stride gives (a 100 Hz file is 25 fps)
+    # protocol: docs/datasets.md#amass-3d — the store is labelled 30 fps whatever the stride gives
+    # (a 100 Hz file is 25 fps)
     return Motion(
         expmap=body, trans=None if trans is None else trans[::stride], fps=AMASS_3D_FPS, skeleton="smpl_p3d0", meta=meta
     )
@@ -232,11 +236,11 @@ AMASS_3D = register_dataset(
         source_fps=None,
         suffixes=(*TEXT_SUFFIXES, *NPZ_SUFFIXES),  # amass's files: view/render detect them as amass
         record=lambda motion: {"subject": Path(motion.meta["source"]).parent.name},
-        # protocol: SPEC §10 — files shorter than 75 raw frames are skipped (before the stride)
+        # protocol: docs/datasets.md#amass-3d — files shorter than 75 raw frames are skipped (before the stride)
         min_source_frames=AMASS_3D_MIN_SOURCE_FRAMES,
         subsets=AMASS_3D_SUBSETS,
         options=("source_fps", "train_sets", "validation_sets", "test_sets"),
         description="AMASS for the 3D-joint protocols amass-3d/3dpw-3d of HisRepItself/siMLPe (smpl_p3d0, "
-        "int(rate // 25) strides, SPEC §10): splits by sub-dataset, the papers' lists by default",
+        "int(rate // 25) strides): splits by sub-dataset, the papers' lists by default",
     )
 )

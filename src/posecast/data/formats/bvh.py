@@ -29,10 +29,11 @@ BVH datasets (``posecast prepare bvh``)
 ---------------------------------------
 :func:`dataset_skeleton` turns a file's hierarchy into the skeleton a store records: offsets in
 *thigh units* (divided by the length of the first leg bone, hip → knee: the OFFSET of the knee
-joint, found by :func:`thigh_unit`), the root offset zeroed (metrics place the root at the origin,
-SPEC §3), right composition, and as major joints every joint but the root (each BVH joint has
-rotation channels; End Sites have none) or a given list. :func:`hierarchy_difference` says where
-two files' hierarchies differ, so a dataset whose files do not share one skeleton is refused.
+joint, found by :func:`thigh_unit`), the root offset zeroed (metrics place the root at the origin:
+docs/skeletons.md#composition-and-forward-kinematics), right composition, and as major joints every joint
+but the root (each BVH joint has rotation channels; End Sites have none) or a given list.
+:func:`hierarchy_difference` says where two files' hierarchies differ, so a dataset whose files do not
+share one skeleton is refused.
 """
 
 from __future__ import annotations
@@ -533,7 +534,8 @@ def dataset_skeleton(
     knee, unit = thigh_unit(motion, knee=knee)
     skel = motion.to_skeleton(unit=unit, name=name)
     offsets = [list(o) for o in skel.offsets]
-    offsets[0] = [0.0, 0.0, 0.0]  # protocol: SPEC §3 — the root sits at the origin
+    # protocol: docs/skeletons.md#composition-and-forward-kinematics — the root sits at the origin
+    offsets[0] = [0.0, 0.0, 0.0]
     majors = _major_indices(skel, major_joints, where=where)
     skel = replace(skel, offsets=tuple(map(tuple, offsets)), major_joints=majors)
     return skel, {"unit_joint": knee, "unit_length": unit}
@@ -552,7 +554,7 @@ def _major_indices(skel: Skeleton, names: list[str] | tuple[str, ...] | None, *,
     if 0 in index:
         raise InputError(
             f"{where}: the root {skel.joint_names[0]!r} cannot be a major joint "
-            "(metrics set it to the identity, SPEC §3)"
+            "(every metric sets the root's rotation to the identity)"
         )
     if not index:
         raise InputError(f"{where}: no major joints given")

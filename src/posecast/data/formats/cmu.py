@@ -34,7 +34,8 @@ __all__ = [
     "read_cmu",
 ]
 
-#: the 8 benchmark actions of Li et al.'s split (SPEC §9), one test file ``{action}_1`` each.
+#: the 8 benchmark actions of Li et al.'s split, one test file ``{action}_1`` each
+#: (docs/protocols/rotation.md#cmu-euler-8).
 CMU_ACTIONS = (
     "basketball",
     "basketball_signal",
@@ -47,7 +48,7 @@ CMU_ACTIONS = (
 )
 
 CMU_FPS = 120.0
-CMU_STRIDE = 2  # protocol: SPEC §1 — the benchmark loaders keep frames range(0, T, 2): 60 Hz
+CMU_STRIDE = 2  # protocol: docs/datasets.md#cmu — the benchmark loaders keep frames range(0, T, 2): 60 Hz
 CMU_COLUMNS = 117
 CMU_NUM_JOINTS = 38
 
@@ -103,10 +104,10 @@ CMU = register_dataset(
         fps=CMU_FPS / CMU_STRIDE,
         source_fps=CMU_FPS,
         layouts=(Layout(CMU_COLUMNS, key="expmap"),),
-        split_aliases={"validation": "test"},  # protocol: SPEC §1 — validation reuses test, as for H3.6M
+        split_aliases={"validation": "test"},  # protocol: docs/datasets.md#cmu — validation reuses test, as for H3.6M
         split=_split,
         record=lambda motion: {key: motion.meta[key] for key in ("action", "subaction")},
-        # protocol: SPEC §9 — Li et al. and LTD train on the 8 actions; walking_extra only with --include
+        # protocol: docs/datasets.md#cmu — Li et al. and LTD train on the 8 actions; walking_extra only with --include
         actions=CMU_ACTIONS,
         options=("include",),
         raw_files=cmu_raw_files,

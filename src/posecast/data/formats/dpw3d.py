@@ -6,7 +6,7 @@ Each file is a Python-2 pickle (strings decoded as latin-1) of a dict whose ``po
 names (``os.system``, ``builtins.eval``, ...) is refused with an :class:`InputError` naming the file, before it runs.
 
 Every person becomes one sequence on ``smpl_p3d0``: the first 22 of the 24 SMPL joints, every 2nd frame
-(``int(60 // 25)``: 30 fps; SPEC §10). The split is the top folder (``train``, ``validation``, ``test``).
+(``int(60 // 25)``: 30 fps; docs/datasets.md#3dpw). The split is the top folder (``train``, ``validation``, ``test``).
 """
 
 from __future__ import annotations
@@ -23,9 +23,9 @@ from posecast.fileio import load_numpy_pickle
 
 __all__ = ["DPW3D", "DPW3D_FPS", "read_3dpw"]
 
-DPW3D_FPS = 30.0  # protocol: SPEC §10 — 60 Hz strided by int(60 // 25) = 2
+DPW3D_FPS = 30.0  # protocol: docs/datasets.md#3dpw — 60 Hz strided by int(60 // 25) = 2
 _SOURCE_FPS = 60.0
-_BODY_JOINTS = 22  # protocol: SPEC §10 — 3DPW drops the last 2 of its 24 SMPL joints
+_BODY_JOINTS = 22  # protocol: docs/datasets.md#3dpw — 3DPW drops the last 2 of its 24 SMPL joints
 _SPLITS = {"train": "train", "validation": "validation", "val": "validation", "test": "test"}
 
 
@@ -50,7 +50,7 @@ def read_3dpw(path: str | Path) -> list[Motion]:
                 f"{path}: 'poses_60Hz'[{k}] must be a (T, 72) float array, got {poses.dtype} {poses.shape}"
             )
         check_finite(poses, where=f"{path} (person {k})")
-        stride = int(_SOURCE_FPS // 25)  # protocol: SPEC §10 — every 2nd frame: 30 fps
+        stride = int(_SOURCE_FPS // 25)  # protocol: docs/datasets.md#3dpw — every 2nd frame: 30 fps
         body = poses[::stride].reshape(-1, 24, 3)[:, :_BODY_JOINTS]
         meta = {
             "source": str(path),

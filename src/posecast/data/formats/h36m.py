@@ -40,7 +40,7 @@ __all__ = [
     "read_h36m",
 ]
 
-#: the 15 actions (SPEC §1), in the order of Martinez's code.
+#: the 15 actions (docs/datasets.md#h36m), in the order of Martinez's code.
 H36M_ACTIONS = (
     "walking",
     "eating",
@@ -59,11 +59,11 @@ H36M_ACTIONS = (
     "walkingtogether",
 )
 H36M_FPS = 50.0
-H36M_STRIDE = 2  # protocol: SPEC §1 — 25 fps: the even frames of the 50 fps file (Martinez keeps x[::2])
+H36M_STRIDE = 2  # protocol: docs/datasets.md#h36m — 25 fps: the even frames of the 50 fps file (Martinez keeps x[::2])
 H36M_COLUMNS = 99
 H36M_NUM_JOINTS = 32
-H36M_TRAIN_SUBJECTS = (1, 6, 7, 8, 9, 11)  # SPEC §1
-H36M_TEST_SUBJECTS = (5,)  # SPEC §1: test and validation
+H36M_TRAIN_SUBJECTS = (1, 6, 7, 8, 9, 11)  # docs/datasets.md#h36m
+H36M_TEST_SUBJECTS = (5,)  # test and validation (docs/datasets.md#h36m)
 
 _RAW_SUFFIXES = (".txt", ".npz")  # the release's text, then the development copy's archive
 _NAME = re.compile(r"^(?P<action>[a-z]+)_(?P<sub>\d+)$")
@@ -74,7 +74,7 @@ def parse_h36m_name(path: str | Path) -> dict:
     """``.../S5/walking_1.txt`` → ``{"subject": 5, "action": "walking", "subaction": 1, "name": "S5/walking_1"}``.
 
     Raises :class:`InputError` for a name outside the ``S{subject}/{action}_{sub}`` pattern or an
-    action that is not one of the 15 of SPEC §1.
+    action that is not one of the benchmark's 15 (docs/datasets.md#h36m).
     """
     path = Path(path)
     subject = _SUBJECT.match(path.parent.name)
@@ -127,7 +127,10 @@ def _split(motion: Motion, rel: str, seed: int) -> str:
         return "train"
     if subject in H36M_TEST_SUBJECTS:
         return "test"
-    raise InputError(f"{motion.meta['source']}: subject S{subject} is neither a train nor the test subject of SPEC §1")
+    raise InputError(
+        f"{motion.meta['source']}: subject S{subject} is neither a training subject of the benchmark "
+        f"(S{', S'.join(map(str, H36M_TRAIN_SUBJECTS))}) nor its test subject (S5)"
+    )
 
 
 def _record(motion: Motion) -> dict:
@@ -141,10 +144,10 @@ H36M = register_dataset(
         layouts=(Layout(H36M_COLUMNS, key="expmap"),),
         reader=read_h36m,
         source_fps=H36M_FPS,
-        fps=H36M_FPS / H36M_STRIDE,  # protocol: SPEC §1 — the even frames
+        fps=H36M_FPS / H36M_STRIDE,  # protocol: docs/datasets.md#h36m — the even frames
         skeleton="h36m",
         split=_split,
-        split_aliases={"validation": "test"},  # protocol: SPEC §1 — subject 5 tests and validates
+        split_aliases={"validation": "test"},  # protocol: docs/datasets.md#h36m — subject 5 tests and validates
         record=_record,
         actions=H36M_ACTIONS,
         raw_files=h36m_raw_files,

@@ -26,7 +26,8 @@ class DenseHead(nn.Module):
     """Context ``(..., C)`` → ``(..., N)`` through ``Linear(hidden)-ReLU-Linear(N)``.
 
     With biases on both layers: RNN = 34,816 (input layer) + 5,246,976 (LSTM, one bias) +
-    984,000 (Linear 1024→960) + 129,735 (Linear 960→135) = 6,395,527, the authors' count (SPEC §6).
+    984,000 (Linear 1024→960) + 129,735 (Linear 960→135) = 6,395,527, the authors' count
+    (docs/models/spl.md#parameter-counts).
     """
 
     def __init__(self, context_size: int, out_size: int, *, hidden: int = 960):
