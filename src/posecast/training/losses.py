@@ -13,7 +13,7 @@ __all__ = ["joint_wise_loss", "mse_loss", "euler_loss", "position_loss", "positi
 
 def joint_wise_loss(pred: torch.Tensor, target: torch.Tensor, *, joint_size: int) -> torch.Tensor:
     """SPL's joint-wise loss: mean over batch and time of the sum over joints of each joint's L2 error
-    (docs/models/spl.md#the-spl-head)."""
+    (docs/models/spl.md#training-recipe)."""
     error = (pred - target).unflatten(-1, (-1, joint_size))  # (B, T, K, M)
     return torch.linalg.vector_norm(error, dim=-1).sum(-1).mean()
 
