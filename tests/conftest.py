@@ -89,7 +89,8 @@ def small_cmu_store(small_cmu, tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def small_amass3d_store(tmp_path_factory) -> Path:
-    """An ``amass-3d`` store of smooth 120 Hz files: ACCAD trains, SFU validates, BMLrub tests (SPEC §10's lists)."""
+    """An ``amass-3d`` store of smooth 120 Hz files: ACCAD trains, SFU validates, BMLrub tests (the papers' lists,
+    docs/datasets.md#amass-3d)."""
     raw = tmp_path_factory.mktemp("amass3d-raw")
     rng = np.random.default_rng(10)
     for k, subset in enumerate(("ACCAD", "ACCAD", "SFU", "BMLrub", "BMLrub")):
@@ -119,9 +120,9 @@ def small_3dpw_store(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def fk_by_hand():
-    """``fk(expmap (T, J, 3), skeleton_name) -> (T, J, 3)`` for every preset: SPEC §7 / §9 written out joint by
-    joint from skeletons.json — the root's rotation and position removed, the dataset's own offsets (H3.6M mm,
-    CMU LTD units, SMPL's rest joints in m as mm), composed as the preset's ``composition`` says."""
+    """``fk(expmap (T, J, 3), skeleton_name) -> (T, J, 3)`` for every preset: docs/protocols/mpjpe.md#positions
+    written out joint by joint from skeletons.json — the root's rotation and position removed, the dataset's own
+    offsets (H3.6M mm, CMU LTD units, SMPL's rest joints in m as mm), composed as the preset's ``composition`` says."""
     import json
     from importlib import resources
 

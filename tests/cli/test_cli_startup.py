@@ -1,4 +1,4 @@
-"""Issue #9 C5, C6, C9: instant --help and list, --version, bare posecast, overrides anywhere, progress lines."""
+"""Instant --help and list, --version, bare posecast, overrides anywhere, progress lines."""
 
 import argparse
 import importlib

@@ -189,7 +189,7 @@ def test_the_command_line_runs_a_command_on_the_idle_cores(monkeypatch, tmp_path
         argv = ["score", "--pred", str(tmp_path / "p.npz"), "--protocol", "amass-spl"]
         assert _seen_threads(monkeypatch, "score", argv) == 1
         train = ["train", "demo/rnn", "--data", str(tmp_path), "--out", str(tmp_path / "run")]
-        assert _seen_threads(monkeypatch, "train", train) == 1  # training too (issue #14 D)
+        assert _seen_threads(monkeypatch, "train", train) == 1  # training too
         assert torch.get_num_threads() == 2  # restored for the caller of main
         assert _seen_threads(monkeypatch, "demo", ["demo", "--out", str(tmp_path / "d")]) == 1  # fixed
     finally:

@@ -1,5 +1,6 @@
-"""AMASS and 3DPW 3D-joint benchmarks (SPEC §10): splits by sub-dataset, int(rate // 25) strides, the raw-length
-skip, windows of 50 + 25 every 5 frames, MPJPE over joints 4..21 of smpl_p3d0, against computations written out here."""
+"""AMASS and 3DPW 3D-joint benchmarks (docs/datasets.md#amass-3d): splits by sub-dataset, int(rate // 25) strides,
+the raw-length skip, windows of 50 + 25 every 5 frames, MPJPE over joints 4..21 of smpl_p3d0, against computations
+written out here."""
 
 import json
 from pathlib import Path
@@ -19,13 +20,16 @@ from posecast.evaluation.samples import protocol_samples
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import get_skeleton
 
-SPEC_SKELETONS = Path(__file__).resolve().parents[2].parent / "shared" / "spec" / "skeletons.json"
+#: an independent copy of the published skeleton constants, kept beside the repository (not in it): where it is
+#: present, the presets are checked against it
+REFERENCE_SKELETONS = Path(__file__).resolve().parents[2].parent / "shared" / "spec" / "skeletons.json"
 PACKAGE_SKELETONS = Path(__file__).resolve().parents[2] / "src" / "posecast" / "skeleton" / "skeletons.json"
 ACCAD = Path(__file__).resolve().parents[2].parent / "shared" / "datasets" / "amass_accad_body66"
 
 
 def _p3d0() -> dict:
-    return json.loads((SPEC_SKELETONS if SPEC_SKELETONS.exists() else PACKAGE_SKELETONS).read_text())["smpl_p3d0"]
+    source = REFERENCE_SKELETONS if REFERENCE_SKELETONS.exists() else PACKAGE_SKELETONS
+    return json.loads(source.read_text())["smpl_p3d0"]
 
 
 def ang2joint_mm(expmap: np.ndarray) -> np.ndarray:
@@ -119,7 +123,7 @@ def test_user_lists_assign_sub_datasets_and_validate_on_test(amass_raw, tmp_path
         prepare("h36m", raw=raw, out=tmp_path / "other", train_sets="ACCAD", progress=False)
 
 
-#: per dataset: the store's joints, the strides of a 120 Hz and a 60 Hz file (SPEC §1: to 60 fps; §10: rate // 25)
+#: per dataset: the store's joints, the strides of a 120 Hz and a 60 Hz file (amass: to 60 fps; amass-3d: rate // 25)
 SUB_DATASET_STORES = {"amass": (24, 2, 1), "amass-3d": (22, 4, 2)}
 
 
@@ -171,7 +175,8 @@ def test_the_default_split_of_amass_is_spl_s_and_of_amass_3d_the_papers_lists(tw
     prepare("amass-3d", raw=raw, out=tmp_path / "3d", progress=False)
     by_split = {s: [r.name for r in MotionStore.open(tmp_path / "3d").sequences(s)] for s in ("train", "test")}
     assert by_split == {"train": ["ACCAD/s1/a_poses"], "test": ["BMLrub/s2/a_poses", "BMLrub/s2/b_poses"]}
-    prepare("amass", raw=raw, out=tmp_path / "spl", progress=False)  # SPEC §1: no lists, no split folders: the hash
+    # docs/datasets.md#amass: no lists, no split folders: the hash split
+    prepare("amass", raw=raw, out=tmp_path / "spl", progress=False)
     store = MotionStore.open(tmp_path / "spl")
     assert {r.name: r.split for r in store.records} == {
         name: hash_split(name + ".npz", seed=0)

@@ -1,4 +1,4 @@
-"""Issue #14 B9: ``prepare cmu`` keeps walking_extra out of the store unless ``--include`` names it."""
+"""``prepare cmu`` keeps walking_extra out of the store unless ``--include`` names it."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""3DPW: Python-2 pickles read with an unpickler that builds numpy arrays only (SPEC §10)."""
+"""3DPW: Python-2 pickles read with an unpickler that builds numpy arrays only (docs/datasets.md#3dpw)."""
 
 import os
 import pickle

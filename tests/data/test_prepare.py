@@ -19,7 +19,7 @@ def test_prepare_h36m_cli(tiny_h36m, tmp_path, capsys):
     store = MotionStore.open(out)
     assert store.fps == 25.0 and store.skeleton == "h36m" and store.num_joints == 32
     assert {r.subject for r in store.sequences("train")} == {1} and {r.subject for r in store.sequences("test")} == {5}
-    assert store.sequences("validation") == store.sequences("test")  # SPEC §1: subject 5 for both
+    assert store.sequences("validation") == store.sequences("test")  # docs/datasets.md#h36m: subject 5 for both
     rec = next(r for r in store.sequences() if r.name == "S5/walking_2")
     assert (rec.action, rec.subaction, rec.source) == ("walking", 2, "S5/walking_2.npz")
     motion = read_h36m(tiny_h36m / "S5" / "walking_2.npz")

@@ -271,7 +271,7 @@ def _folders(tmp_path, layout: dict[str, list[str]]):
 
 
 def test_a_validation_folder_gives_the_validation_split(tmp_path):
-    """Issue #9 C3: train/, validation/ and test/ folders; validation/ was ignored."""
+    """train/, validation/ and test/ folders give the three splits; validation/ is not ignored."""
     raw = _folders(tmp_path, {"train": ["a", "b"], "validation": ["c"], "test": ["d"]})
     prepare("bvh", raw=raw, out=tmp_path / "store")
     store = MotionStore.open(tmp_path / "store")

@@ -102,7 +102,8 @@ def _synthetic_frames() -> np.ndarray:
 
 
 def test_no_joint_is_parked_at_the_euler_singularity():
-    """Issue #9 C1: the running elbows sat at the middle angle ≈ π/2, where Martinez's Euler error wraps."""
+    """No joint of the synthetic motion sits near the middle angle ≈ π/2, where Martinez's Euler error wraps
+    (the running elbows once did), so Euler and joint-angle errors agree as on real data."""
     frames = _synthetic_frames()
     assert _euler_singularity_share(frames) < 0.05  # ACCAD: 0.039 (the next test)
     # Euler and joint angle then tell the same story: ACCAD gives 2.6 for the same perturbation

@@ -102,7 +102,8 @@ def test_h36m_keeps_17_joints_in_order_and_the_protocol_subjects(tmp_path):
         ("S1/Directions", "train"),
         ("S1/TakingPhoto 1", "train"),
     ]
-    kept = [0, 1, 2, 3, 6, 7, 8, 12, 13, 14, 15, 17, 18, 19, 25, 26, 27]  # protocol: SPEC's 17 joints, this order
+    # protocol: docs/datasets.md#human36m-positions — the 17 joints kept, in this order
+    kept = [0, 1, 2, 3, 6, 7, 8, 12, 13, 14, 15, 17, 18, 19, 25, 26, 27]
     assert_close(np.array(store.poses(1)), data["S1"]["Directions"][:, kept])
     lines = "\n".join(report.lines())
     assert "subjects outside the protocol's splits: S2 (1)" in lines and "dropped 1 sequences" in lines

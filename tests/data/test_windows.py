@@ -1,4 +1,4 @@
-"""Window index arrays, hand-checked, and the SRNN draws re-run as SPEC §5 spells them."""
+"""Window index arrays, hand-checked, and the SRNN draws re-run as docs/protocols/rotation.md#h36m-srnn spells them."""
 
 from __future__ import annotations
 
@@ -101,7 +101,8 @@ def test_srnn_on_s5_walking_lengths(h36m_dir):
 
 @pytest.mark.data
 def test_srnn_zero_velocity_walking_reproduces_spec(h36m_dir):
-    """Reader, x[::2], SRNN draws and the x25[s : s+75] window together give SPEC §5's 0.39 0.68 0.99 1.15."""
+    """Reader, x[::2], SRNN draws and the x25[s : s+75] window give Martinez's published
+    0.39 0.68 0.99 1.15."""
     import torch
 
     from posecast.data.formats import read_h36m_rows

@@ -62,7 +62,8 @@ def test_a_second_family_of_a_name_is_refused():
 @pytest.mark.parametrize(
     "family, criterion, expected",
     [
-        ("rotation", "joint_angle_sum", 1.0 + 2.0 + 6.0),  # protocol: SPEC §4 — "until t" sums per-frame means
+        # protocol: docs/protocols/rotation.md#tables-sums-until-t-and-the-auc — "until t" sums per-frame means
+        ("rotation", "joint_angle_sum", 1.0 + 2.0 + 6.0),
         ("rotation", "euler_mean", (3.0 + 5.0 + 10.0) / 3),
         ("mpjpe", "mpjpe_mean", (20.0 + 40.0 + 90.0) / 3),
     ],

@@ -1,4 +1,5 @@
-"""The 3D-joint protocols on the real H3.6M and CMU copies, against SPEC §7 / §9 written out by hand."""
+"""The 3D-joint protocols on the real H3.6M and CMU copies, against the rules of
+docs/protocols/mpjpe.md written out by hand."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Golden numbers on real H3.6M data: Martinez's zero-velocity baseline (SPEC §5)."""
+"""Golden numbers on real H3.6M data: Martinez's zero-velocity baseline as published
+(docs/protocols/rotation.md#golden-numbers)."""
 
 import json
 

@@ -110,7 +110,8 @@ def test_a_new_protocol_is_one_entry(request):
 
 
 def _srnn_starts(t1: int, t2: int, rounds: int) -> list[tuple[int, int]]:
-    # SPEC §5 written out: a fresh RandomState per action, randint(16, T − 150) alternating subactions.
+    # docs/protocols/rotation.md#h36m-srnn written out: a fresh RandomState per action, randint(16, T − 150)
+    # alternating subactions.
     rng = np.random.RandomState(1234567890)
     out = []
     for _ in range(rounds):
@@ -128,7 +129,8 @@ def test_h36m_3d_windows_by_hand(request, small_h36m, name, rounds, inputs):
     assert samples.seed.shape[0] == 2 * (2 * rounds)
     for n, (sub, i) in enumerate(draws[:: 37 if rounds > 4 else 1]):  # a spread of windows
         k = n * (37 if rounds > 4 else 1)
-        # protocol: SPEC §7 — the target is always frames i + 50 … i + 74; the input the I frames before.
+        # protocol: docs/protocols/mpjpe.md#h36m-3d-256-and-h36m-3d-8 — the target is always frames i + 50 … i + 74;
+        # the input the I frames before.
         np.testing.assert_array_equal(samples.target[k], walking[sub][i + 50 : i + 75])
         np.testing.assert_array_equal(samples.seed[k], walking[sub][i + 50 - inputs : i + 50])
 
@@ -150,8 +152,10 @@ def test_h36m_3d_splits_by_subject(request, small_h36m):
 def test_cmu_windows_by_hand(request, small_cmu, name, inputs):
     samples = _samples(request, name)
     assert list(dict.fromkeys(samples.actions)) == ["running", "walking"]
-    walking = read_cmu(small_cmu / "test" / "walking" / "walking_1.txt").expmap  # every 2nd frame (SPEC §9)
-    rng = np.random.RandomState(1234567890)  # protocol: SPEC §9 — fresh per test file
+    walking = read_cmu(
+        small_cmu / "test" / "walking" / "walking_1.txt"
+    ).expmap  # every 2nd frame (docs/datasets.md#cmu)
+    rng = np.random.RandomState(1234567890)  # protocol: docs/protocols/rotation.md#cmu-euler-8 — fresh per test file
     starts = [rng.randint(0, len(walking) - 75) for _ in range(8)]
     for k, idx in enumerate(starts):
         np.testing.assert_array_equal(samples.target[8 + k], walking[idx + 50 : idx + 75])

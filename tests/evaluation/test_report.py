@@ -105,7 +105,7 @@ def test_h36m_table_keeps_only_actions_every_run_scored(tmp_path):
 
 
 def test_csv_has_mean_and_std_columns_and_paths_print_clean(tmp_path, capsys):
-    """Issue #9 C8: CSV cells are numbers (no "x ± y" strings); `--out DIR/` prints DIR/report.md."""
+    """CSV cells are numbers (no "x ± y" strings); `--out DIR/` prints DIR/report.md."""
     a, b = _result(0.1, 0), _result(0.1, 1)
     runs = [_write_run(tmp_path / "a", "amass/rnn-spl", 0, a), _write_run(tmp_path / "b", "amass/rnn-spl", 1, b)]
     single = _write_run(tmp_path / "c", "amass/rnn", 0, _result(0.3, 2))

@@ -65,7 +65,7 @@ def _ja(groups, label: str) -> str:
 
 
 def test_runs_that_differ_in_lr_are_rows_of_their_own(tmp_path):
-    """Issue 14 A1: lr=3e-4 and lr=3e-3 were averaged into one "mean ± std" row."""
+    """Runs whose configs differ (lr=3e-4, lr=3e-3) are rows of their own, never averaged into one "mean ± std"."""
     a, b = _amass_result(0.1, 0), _amass_result(0.5, 1)
     runs = [
         load_run(_run(tmp_path / "a", _config(seed=0, lr=3e-4), a)),
@@ -161,7 +161,7 @@ def _h36m_3d_run(folder, actions: list[str], seed: int):
 
 
 def test_3d_report_states_metric_unit_joints_and_the_actions_its_average_covers(tmp_path):
-    """Issue 14 A3: an 11-action average must say so in the table itself (md, CSV, LaTeX, the printed table)."""
+    """An 11-action average says so in the table itself (md, CSV, LaTeX, the printed table)."""
     actions = list(H36M_ACTIONS[:11])
     run = _h36m_3d_run(tmp_path / "run", actions, 0)
     assert main(["report", str(run), "--out", str(tmp_path / "rep")]) == 0

@@ -1,4 +1,4 @@
-"""Issue #9 C2: `posecast score` infers the representation from the values a frame."""
+"""`posecast score` infers the representation from the values a frame."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Issue #13: every layout ``score`` accepts, for every registered protocol, gives the same numbers.
+"""Every layout ``score`` accepts, for every registered protocol, gives the same numbers.
 
 pred == target scores 0 (PCK and its AUC 1), and the same noisy predictions in any two layouts
 score the same to 1e-6. The data are built from each protocol's skeleton (``bvh-spl``, which scores

@@ -130,7 +130,7 @@ def test_zero_velocity_on_a_synthetic_store(tmp_path):
 
 def test_h36m_euler_projects_predictions_first():
     # rotation-matrix predictions slightly off SO(3) (as a network writes them): |R[0,2]| may
-    # exceed 1, which gives NaN Euler angles unless the prediction is projected (SPEC §4)
+    # exceed 1, which gives NaN Euler angles unless the prediction is projected (docs/protocols/rotation.md#the-metrics)
     gen = torch.Generator().manual_seed(5)
     target = roma.random_rotmat((8, 25, 21), dtype=torch.float64)
     pred = target @ roma.rotvec_to_rotmat(0.05 * torch.randn(8, 25, 21, 3, generator=gen, dtype=torch.float64))

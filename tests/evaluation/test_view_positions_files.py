@@ -1,4 +1,4 @@
-"""Issue #14 B7: ``view`` reads the positions files that ``score`` takes, completed as they are scored."""
+"""``view`` reads the positions files that ``score`` takes, completed as they are scored."""
 
 from __future__ import annotations
 

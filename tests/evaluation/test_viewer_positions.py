@@ -1,4 +1,4 @@
-"""Issue #13: ``posecast view`` draws a positions prediction as the 3D protocols score it — completed
+"""``posecast view`` draws a positions prediction as the 3D protocols score it — completed
 from the truth with the twin joints copied (``metrics.complete_positions``)."""
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ def test_the_view_draws_what_mpjpe_scores(name, request):
     truth = np.stack([w.truth for w in view.windows])
     for dst, src in skel.coinciding:
         np.testing.assert_array_equal(pred[..., dst, :], pred[..., src, :])  # the twins copied, as scoring does
-    joints = list(skel.position_joints) if proto.mpjpe_joints == "predicted" else slice(None)  # SPEC §10: 18 of 22
+    joints = list(skel.position_joints) if proto.mpjpe_joints == "predicted" else slice(None)  # amass-3d: 18 of 22
     per_frame = np.linalg.norm(pred - truth, axis=-1)[..., joints].mean(-1).mean(0)  # over the joints, then windows
     expected = evaluate_samples(forecaster, samples)["per_frame"]["mpjpe"]
     np.testing.assert_allclose(per_frame, expected, rtol=1e-9, atol=1e-9)

@@ -1,4 +1,4 @@
-"""Issue #14 B6: the windows a protocol scores, exported for outside code, and score's check of them."""
+"""The windows a protocol scores, exported for outside code, and score's check of them."""
 
 from __future__ import annotations
 

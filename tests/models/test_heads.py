@@ -44,7 +44,8 @@ def test_spl_inputs_follow_the_smpl_chain():
     dense = spl_inputs(parents, variant="dense")
     assert sparse == tuple((p,) if p >= 0 else () for p in parents)
     assert dense[13] == (11, 8, 6, 5, 2)  # nearest first, up to the spine root
-    assert sum(len(row) for row in dense) == 36  # the lead's parameter arithmetic (SPEC §6)
+    # the arithmetic behind the authors' count (docs/models/spl.md#parameter-counts)
+    assert sum(len(row) for row in dense) == 36
     assert spl_inputs(parents, variant="indep") == ((),) * 15
 
 

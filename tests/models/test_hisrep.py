@@ -1,4 +1,5 @@
-"""HisRepItself (SPEC §11): attention + graph network written out from the spec, roll-outs, parameter count."""
+"""HisRepItself (docs/models/gcn.md#hisrepitself): attention + graph network written out from that page, roll-outs,
+parameter count."""
 
 from __future__ import annotations
 
@@ -30,8 +31,9 @@ def conv_relu_twice(state: dict, name: str, x: np.ndarray) -> np.ndarray:
 
 
 def reference_hisrep(state: dict, seed: np.ndarray, num_frames: int, *, input_frames, out, kernel, dct_n, stages, **_):
-    """SPEC §11, each roll-out from scratch: keys of every kernel-frame sub-sequence of the first T − O frames of
-    the history so far, values the DCT of every (kernel + O)-frame sub-sequence, the history grown by O frames."""
+    """docs/models/gcn.md#hisrepitself, each roll-out from scratch: keys of every kernel-frame sub-sequence of the
+    first T − O frames of the history so far, values the DCT of every (kernel + O)-frame sub-sequence, the history
+    grown by O frames."""
     history = seed[:, -input_frames:] * 1000.0
     length = kernel + out
     d = dct_rows(length)[:dct_n]

@@ -86,7 +86,7 @@ def test_position_loss_is_the_mean_joint_distance():
 
 def test_position_velocity_loss_by_hand():
     # one joint, two frames: errors (3, 4, 0) and (0, 0, 0) → distances 5 and 0; velocity error
-    # (−3, −4, 0) → 5. Mean distance 2.5 + mean velocity distance 5 (siMLPe, SPEC §8).
+    # (−3, −4, 0) → 5. Mean distance 2.5 + mean velocity distance 5 (siMLPe's objective, docs/models/simlpe.md#presets).
     pred = torch.tensor([[[3.0, 4.0, 0.0], [1.0, 1.0, 1.0]]])
     target = torch.tensor([[[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]])
     torch.testing.assert_close(position_velocity_loss(pred, target, joint_size=3), torch.tensor(7.5))

@@ -1,4 +1,5 @@
-"""LTD (SPEC §11): a forward pass written out from the spec, the paper's parameter count, the training pair."""
+"""LTD (docs/models/gcn.md#ltd): a forward pass written out from that page, the paper's parameter count, the training
+pair."""
 
 from __future__ import annotations
 
@@ -38,7 +39,8 @@ def dct_rows(n: int) -> np.ndarray:
 
 
 def reference_gcn(state: dict, x: np.ndarray, *, stages: int, prefix: str = "gcn.") -> np.ndarray:
-    """SPEC §11's graph network in eval mode on (B, node_n, F) numpy, from a state_dict."""
+    """The graph network of docs/models/gcn.md#the-graph-network in eval mode on (B, node_n, F) numpy, from a
+    state_dict."""
     p = {k: v.double().numpy() for k, v in state.items() if k.startswith(prefix)}
 
     def gc(name, h):
@@ -59,7 +61,7 @@ def reference_gcn(state: dict, x: np.ndarray, *, stages: int, prefix: str = "gcn
 
 
 def reference_ltd(state: dict, seed: np.ndarray, *, input_frames, output_frames, dct_n, stages, **_) -> np.ndarray:
-    """seed (B, Ts, N) in metres → all I + O frames (B, L, N) in mm, as SPEC §11 describes LTD."""
+    """seed (B, Ts, N) in metres → all I + O frames (B, L, N) in mm, as docs/models/gcn.md#ltd describes LTD."""
     x = seed[:, -input_frames:] * 1000.0
     padded = x[:, list(range(input_frames)) + [input_frames - 1] * output_frames]  # the last frame repeated
     d = dct_rows(input_frames + output_frames)[:dct_n]

@@ -352,7 +352,8 @@ def test_baselines_include_the_command_line_names():
         baseline_model("rnn")
 
 
-# The flat layout of posecast ≤ issue 12, as checkpoints and run configs stored it (hand-written).
+# The flat layout of earlier posecast versions (one ModelConfig for every backbone), as checkpoints and run configs
+# stored it (hand-written).
 FLAT = {
     "backbone": "seq2seq",
     "cell": "gru",

@@ -1,4 +1,5 @@
-"""Parameter counts of the authors' AMASS models (SPEC §6), allowing for torch RNNs' second bias."""
+"""Parameter counts of the authors' AMASS models (docs/models/spl.md#parameter-counts), allowing for torch RNNs'
+second bias."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import torch
 from posecast.config import load_config
 from posecast.models import build_model, parameter_count
 
-# preset → the count SPEC §6 gives (TensorFlow cells: one bias vector)
+# preset → the count the SPL authors give (TensorFlow cells: one bias vector)
 AUTHORS = {
     "amass/rnn-spl": 6_295_303,
     "amass/rnn": 6_395_527,

@@ -1,4 +1,4 @@
-"""siMLPe (SPEC §8): parameter count, roll-outs, the identity start, and the forward pass against a
+"""siMLPe (docs/models/simlpe.md): parameter count, roll-outs, the identity start, and the forward pass against a
 reference written here from siMLPe's equations on its own (released) parameter names."""
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def test_parameter_count_is_the_released_models():
     with torch.device("meta"):
         model = build_model(cfg.model, skeleton="h36m", rep=cfg.data.representation)
     assert model.feature_size == 66
-    assert parameter_count(model) == 137_580  # SPEC §8, ../shared/checkpoints/README.md
+    assert parameter_count(model) == 137_580  # the authors' count: docs/models/simlpe.md#the-network
 
 
 def test_dct_is_orthonormal_and_the_dct_ii_formula():

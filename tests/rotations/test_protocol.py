@@ -17,7 +17,7 @@ from posecast.rotations import (
 
 
 def _martinez_reference(r: np.ndarray) -> np.ndarray:
-    """Martinez's rotmat2euler, written out scalar by scalar from SPEC §4."""
+    """Martinez's rotmat2euler, written out scalar by scalar from docs/protocols/rotation.md#the-metrics."""
     if r[0, 2] in (1.0, -1.0):
         e3 = 0.0
         delta = math.atan2(r[0, 1], r[0, 2])

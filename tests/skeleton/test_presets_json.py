@@ -78,7 +78,7 @@ def test_skeleton_names_are_the_json_entries_in_order():
 
 @pytest.mark.parametrize("name", SKELETON_NAMES)
 def test_presets_keep_their_numbers(name):
-    """The thigh lengths of SPEC §3, §7, §9 (mm), and the stored offsets over them."""
+    """The thigh lengths of docs/skeletons.md#units (mm), and the stored offsets over them."""
     mm = {"smpl": 365.5595576006, "h36m": 442.894413, "cmu": 531.5601012362, "smpl_p3d0": 390.4337734121}
     mm |= {"humaneva15": 410.0, "h36m17": 443.0}  # nominal drawing poses: thighs of 41 cm and 443 mm
     skel, spec = get_skeleton(name), package_json()[name]

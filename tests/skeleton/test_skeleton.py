@@ -12,7 +12,9 @@ from posecast.errors import InputError
 from posecast.rotations import expmap_to_rotmat
 from posecast.skeleton import SKELETON_NAMES, Skeleton, get_skeleton
 
-SPEC_SKELETONS = Path(__file__).resolve().parents[2].parent / "shared" / "spec" / "skeletons.json"
+#: an independent copy of the published skeleton constants, kept beside the repository (not in it): where it is
+#: present, the presets are checked against it
+REFERENCE_SKELETONS = Path(__file__).resolve().parents[2].parent / "shared" / "spec" / "skeletons.json"
 
 
 def _naive_fk(skel: Skeleton, local: torch.Tensor):
@@ -55,8 +57,8 @@ def test_smpl_offsets_are_in_thigh_units():
     smpl = get_skeleton("smpl")
     assert np.linalg.norm(smpl.offsets[4]) == pytest.approx(1.0)  # l_knee − l_hip: one thigh
     assert smpl.offsets[0] == (0.0, 0.0, 0.0)
-    if SPEC_SKELETONS.exists():
-        rest = np.asarray(json.loads(SPEC_SKELETONS.read_text())["smpl"]["rest_joint_locations_m"])
+    if REFERENCE_SKELETONS.exists():
+        rest = np.asarray(json.loads(REFERENCE_SKELETONS.read_text())["smpl"]["rest_joint_locations_m"])
         assert np.linalg.norm(rest[4] - rest[1]) == pytest.approx(0.365560, abs=1e-6)
 
 
@@ -129,7 +131,7 @@ def test_cmu_preset_and_positions_in_mm():
         rest[j] = rest[p] + offsets[j] if p >= 0 else 0
     positions = cmu.positions_mm(torch.eye(3, dtype=torch.float64).expand(38, 3, 3))
     np.testing.assert_allclose(positions.numpy(), rest, atol=1e-9)
-    # the root's own rotation is never applied (SPEC §9): turning it moves nothing
+    # the root's own rotation is never applied (docs/protocols/mpjpe.md#positions): turning it moves nothing
     turned = torch.eye(3, dtype=torch.float64).repeat(38, 1, 1)
     turned[0] = torch.tensor([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]], dtype=torch.float64)
     np.testing.assert_allclose(cmu.positions_mm(turned).numpy(), rest, atol=1e-9)

@@ -86,7 +86,7 @@ def test_bad_override_is_a_clean_error(synthetic_store, tmp_path, capsys):
 def test_list(what, expect, capsys):
     assert main(["list", *what.split()]) == 0
     out = capsys.readouterr().out
-    assert all(e in out for e in expect)  # models: torch's count and SPEC §6's (one RNN bias)
+    assert all(e in out for e in expect)  # models: torch's count and the SPL authors' (one RNN bias)
 
 
 @pytest.mark.slow

@@ -106,7 +106,7 @@ def test_quaternet_training_settings():
     assert cfg.model.quaternet.teacher_forcing_decay == 0.98
 
 
-# Training sequences of each dataset's split (SPEC §1): SPL's AMASS list; H3.6M subjects 1, 6, 7, 8, 9, 11
+# Training sequences of each dataset's split (docs/datasets.md): SPL's AMASS list; H3.6M subjects 1, 6, 7, 8, 9, 11
 # × 15 actions × 2 subactions. With the trainer's epoch (one window a sequence) they fix the epoch length.
 TRAIN_SEQUENCES = {"amass": 7865, "h36m": 180}
 

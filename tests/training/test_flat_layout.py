@@ -10,8 +10,8 @@ from posecast.data.normalization import Normalizer
 from posecast.forecaster import Forecaster
 from posecast.models import build_model, model_config
 
-# What posecast ≤ issue 12 stored for synthetic/rnn-spl with model.hidden=16 model.embed=8 model.spl_hidden=4
-# (hand-written: the flat ModelConfig fields of that version).
+# What earlier posecast versions (one flat ModelConfig for every backbone) stored for synthetic/rnn-spl with
+# model.hidden=16 model.embed=8 model.spl_hidden=4 (hand-written: the flat ModelConfig fields of that version).
 FLAT = {
     "backbone": "rnn",
     "cell": "gru",

@@ -1,4 +1,4 @@
-"""Issue #9 C4: Forecaster.predict takes the dataset's raw rows and can return projected rotations."""
+"""Forecaster.predict takes the dataset's raw rows and can return projected rotations."""
 
 import pytest
 import torch

@@ -1,4 +1,4 @@
-"""Issue #14 B8: numpy in gives numpy out; predict_positions returns every joint, or the predicted ones."""
+"""Numpy in gives numpy out; predict_positions returns every joint, or the predicted ones."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""What ``posecast train`` says as it goes (issue 14 A4) and what ``evaluate`` leaves in the run (A2)."""
+"""What ``posecast train`` says as it goes, and what ``evaluate`` leaves in the run."""
 
 from __future__ import annotations
 
@@ -66,7 +66,8 @@ def test_resume_says_its_step_and_a_finished_run_is_not_tested_again(trained, mo
 
 
 def test_evaluate_writes_the_runs_result_and_keeps_other_protocols(trained, synthetic_store, capsys):
-    """Issue 14 A2: `report` on a re-evaluated (or imported) run said "run posecast evaluate first"."""
+    """`evaluate` writes the run's result, so `report` of a re-evaluated (or imported) run finds it; other protocols'
+    results stay."""
     run, _ = trained
     trained_result = json.loads((run / "eval" / "amass-spl.json").read_text())
     (run / "eval" / "amass-spl.json").unlink()

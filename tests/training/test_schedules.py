@@ -28,7 +28,7 @@ def test_unknown_mode_raises():
 
 
 def test_piecewise_is_iteration_based():
-    # siMLPe (SPEC §8): 3e-4 for the first 30,000 steps (0 … 29,999), then 1e-5
+    # siMLPe's recipe (docs/models/simlpe.md#presets): 3e-4 for the first 30,000 steps (0 … 29,999), then 1e-5
     lr = functools.partial(piecewise, base=3e-4, milestones=[30000], values=[1e-5])
     assert [lr(s) for s in (0, 29_999, 30_000, 39_999)] == [3e-4, 3e-4, 1e-5, 1e-5]
     three = functools.partial(piecewise, base=1.0, milestones=[2, 5], values=[0.5, 0.25])

@@ -1,5 +1,5 @@
-"""siMLPe's training recipe (SPEC §8) in the trainer: every h36m3d/simlpe* preset trains a few steps
-on a small H3.6M store; piecewise lr, Adam's weight decay, all windows with time reversal; a fixed
+"""siMLPe's training recipe (docs/models/simlpe.md#presets) in the trainer: every h36m3d/simlpe* preset trains a
+few steps on a small H3.6M store; piecewise lr, Adam's weight decay, all windows with time reversal; a fixed
 seed gives the same numbers and a resumed run the same weights."""
 
 from __future__ import annotations

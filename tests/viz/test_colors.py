@@ -1,4 +1,4 @@
-"""One palette (issue 14 A5): a model keeps its colour across the report's curves, the renders and the viewer,
+"""One palette: a model keeps its colour across the report's curves, the renders and the viewer,
 and the ground truth has a colour of its own."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Issue #13: a predictions file of the dataset's raw exp-map rows (H3.6M 99, CMU 117, …) renders,
+"""A predictions file of the dataset's raw exp-map rows (H3.6M 99, CMU 117, …) renders,
 exports and views as it scores — each path draws the rotations ``posecast score`` uses."""
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ def test_raw_rows_render_export_and_view_as_they_score(tmp_path, monkeypatch, na
     protocol = default_protocol(name).name
     assert main(["score", "--protocol", protocol, "--pred", str(path), "--json", str(tmp_path / "s.json")]) == 0
     (score_pred, score_target), options = scored[0]
-    # what the metrics see (SPEC §4): the prediction projected to rotations
+    # what the metrics see (docs/protocols/rotation.md#the-metrics): the prediction projected to rotations
     used = {
         "prediction": project_to_rotation(score_pred[_SAMPLE]),
         "ground truth": score_target[_SAMPLE],

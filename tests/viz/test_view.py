@@ -243,7 +243,7 @@ BAD = [
     ("pickled motion file", lambda t, v, m: _view(str(_pickled_motion(t)))(t), "pickled Python objects"),
     ("nothing to view", lambda t, v, m: _view()(t), "at least one SOURCE"),
     ("predictions without target", lambda t, v, m: _view(str(_no_target(t)), "--skeleton", "smpl")(t), "target"),
-    # positions files (issue #14 B7): read as `score` reads them, so refused as it refuses them
+    # positions files: read as `score` reads them, so refused as it refuses them
     *[
         (f"positions {kind}", lambda t, v, m, k=kind: _view(str(_positions(t, k)), "--skeleton", "h36m")(t), message)
         for kind, message in {
@@ -342,7 +342,7 @@ def test_serve_gives_the_page_on_localhost(tmp_path):
 
 @pytest.mark.data
 def test_h36m_page_of_256_windows_and_3_models_is_small(tmp_path, h36m_dir):
-    """The issue's budget: 256 H3.6M windows × 3 models under ~20 MB; MPJPE windows in mm as scored."""
+    """A page stays small: 256 H3.6M windows × 3 models under ~20 MB; MPJPE windows in mm as scored."""
     import warnings
 
     from posecast.evaluation.runner import baseline_forecaster, evaluate_samples

@@ -518,7 +518,7 @@ def damaged_spec(change: Callable) -> Callable:
 
 
 #: kind → (change, the problem); the line names index.json
-SPEC_DAMAGE = {
+SKELETON_DAMAGE = {
     "not-a-mapping": (lambda spec, index: index.update(skeleton_spec="x"), "skeleton definition lacks"),
     "parent-cycle": (
         lambda spec, index: spec.update(parents=[1, 0, *spec["parents"][2:]]),
@@ -544,7 +544,7 @@ def spec_cases(command: str, argv: Callable) -> list[Case]:
     """``argv(w, d)`` reads the BVH store ``d/store``: every damage of its skeleton definition."""
     return [
         Case(f"{command}-bvh-store-spec-{kind}", argv, "index.json", reason, setup=damaged_spec(change))
-        for kind, (change, reason) in SPEC_DAMAGE.items()
+        for kind, (change, reason) in SKELETON_DAMAGE.items()
     ]
 
 
