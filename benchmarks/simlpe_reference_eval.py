@@ -41,7 +41,8 @@ ACTIONS = [
     "walkingdog",
     "walkingtogether",
 ]
-USED = [2, 3, 4, 5, 7, 8, 9, 10, 12, 13, 14, 15, 17, 18, 19, 21, 22, 25, 26, 27, 29, 30]  # SPEC §7
+# the 22 predicted joints and the twins of the end sites: docs/protocols/mpjpe.md#predicted-joints
+USED = [2, 3, 4, 5, 7, 8, 9, 10, 12, 13, 14, 15, 17, 18, 19, 21, 22, 25, 26, 27, 29, 30]
 TWINS = ([16, 20, 23, 24, 28, 31], [13, 19, 22, 13, 27, 30])
 HORIZONS = {80: 1, 160: 3, 320: 7, 400: 9, 560: 13, 720: 17, 880: 21, 1000: 24}  # ms → 0-based target frame
 
@@ -138,7 +139,7 @@ def evaluate(raw: Path, weights: Path) -> dict:
     for action in ACTIONS:
         files = [raw / "S5" / f"{action}_{sub}.txt" for sub in (1, 2)]
         if not all(f.is_file() or f.with_suffix(".npz").is_file() for f in files):
-            continue  # protocol: SPEC §7 — the development copy lacks a few S5 files
+            continue  # protocol: docs/protocols/mpjpe.md#h36m-3d-256-and-h36m-3d-8 — a copy may lack S5 files
         seqs = [positions(read_rows(f), parents, offsets) for f in files]
         picks = windows_256(len(seqs[0]), len(seqs[1]))
         clips = np.stack([seqs[s][i : i + 75] for s, i in picks]) / 1000.0  # (256, 75, 32, 3) metres

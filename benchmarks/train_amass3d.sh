@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# AMASS 3D joints (SPEC §10) on a 2-core CPU: the staged ACCAD subset stands in for the papers' eight training
-# sub-datasets and BMLrub (its train/ and test/ folders become the train and test splits), so the numbers are
-# not the published ones. Zero- and constant-velocity on amass-3d's windows, then amass3d/simlpe-cpu and
+# AMASS 3D joints (docs/protocols/mpjpe.md#amass-3d-and-3dpw-3d) on a 2-core CPU: the staged ACCAD subset stands
+# in for the papers' eight training sub-datasets and BMLrub (its train/ and test/ folders become the train and test
+# splits), so the numbers are not the published ones. Zero- and constant-velocity on amass-3d's windows, then amass3d/simlpe-cpu and
 # amass3d/simlpe-spl-cpu, 2 seeds each, two runs side by side (one torch thread each). Each run is one training
 # continued with --resume to each step count of STEPS; after each segment its *last* weights (no selection: the
 # stand-in validates on its test split) are scored on amass-3d: the learning curve.
