@@ -10,11 +10,20 @@ import pytest
 import torch
 from torch import nn
 
+from posecast.api import create_model, load
 from posecast.cli import main
 from posecast.config import load_config
 from posecast.data.synthetic import write_synthetic_store
 from posecast.errors import InputError
-from posecast.models import MotionModel, build_head, build_model, list_models, register_model, unregister_model
+from posecast.models import (
+    Importer,
+    MotionModel,
+    build_head,
+    build_model,
+    list_models,
+    register_model,
+    unregister_model,
+)
 from posecast.models.base import ModelOutput
 from posecast.models.options import Options, positive
 
@@ -111,3 +120,50 @@ def test_an_unregistered_backbone_is_gone_from_the_schema(store):
         load_config("synthetic/rnn-spl", ["model.backbone=toy"])
     with pytest.raises(InputError, match="unknown key 'model.toy'"):
         load_config("synthetic/rnn-spl", ["model.toy.hidden=3"])
+
+
+# ------------------------------------------------------------------ released weights: the entry's importer
+
+
+def _load_toy_weights(model: Toy, state: dict, *, source: str, what: str) -> dict:
+    """The released file is the toy's own state dict; what it says goes into the run's ``imported_from``."""
+    missing, unexpected = model.load_state_dict(state, strict=False)
+    if missing or unexpected:
+        raise InputError(f"{source}: not {what} (missing {missing}, unexpected {unexpected})")
+    return {"tensors": len(state)}
+
+
+@pytest.fixture
+def released_toy(tmp_path):
+    """A backbone whose entry carries an ``Importer``: its preset (a YAML file here) and how to read the file."""
+    preset = tmp_path / "toy-released.yaml"
+    preset.write_text(
+        "base: synthetic/rnn-spl\n"
+        "model: {backbone: toy_released, toy_released: {hidden: 6}, head: dense, dense: {hidden: 5}}\n"
+    )
+    importer = Importer(preset=str(preset), what="toy weights", load=_load_toy_weights)
+    register_model("toy_released", options=ToyConfig, representations=("rotmat",), importer=importer)(Toy)
+    try:
+        yield "toy_released"
+    finally:
+        unregister_model("toy_released")
+
+
+def test_a_registered_importer_turns_released_weights_into_a_run(released_toy, store, tmp_path, capsys):
+    """``posecast import`` needs nothing but the entry's ``Importer``: the released file becomes a run folder
+    whose best checkpoint holds the file's weights, and ``evaluate`` scores it like a trained run."""
+    released = create_model(released_toy, rep="rotmat", head="dense", toy_released={"hidden": 6}, dense={"hidden": 5})
+    weights = tmp_path / "released.pt"
+    torch.save(released.state_dict(), weights)
+
+    run = tmp_path / "run"
+    assert main(["import", released_toy, str(weights), "--out", str(run)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    forecaster = load(run)
+    for name, tensor in released.state_dict().items():
+        torch.testing.assert_close(forecaster.model.state_dict()[name], tensor, rtol=0, atol=0)
+    assert forecaster.meta["imported_from"]["tensors"] == len(released.state_dict())
+
+    scores = tmp_path / "eval.json"
+    assert main(["evaluate", str(run), "--protocol", "amass-spl", "--data", str(store), "--json", str(scores)]) == 0
+    assert json.loads(scores.read_text())["protocol"] == "amass-spl"
