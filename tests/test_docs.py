@@ -244,3 +244,21 @@ def test_every_docs_pointer_in_the_code_reaches_a_page_and_its_heading():
         if (why := _pointer_problem(page, anchor))
     ]
     assert not bad, "\n  ".join(["broken docs pointers:", *bad])
+
+
+# --- tests the pages name -------------------------------------------------------------------------------------
+
+_TEST_REFERENCE = re.compile(r"`(tests/[\w/]+\.py)(?:::(\w+))?`")
+
+
+def test_every_test_a_page_names_exists():
+    """The pages show each "one entry" example by the test that runs it: the file and the test must exist."""
+    missing = []
+    for page in PAGES:
+        for path, name in _TEST_REFERENCE.findall("\n".join(_split(page.read_text())[0])):
+            file = ROOT / path
+            if not file.is_file():
+                missing.append(f"{page.relative_to(ROOT)}: {path} does not exist")
+            elif name and not re.search(rf"^\s*(?:async\s+)?def {name}\(|^class {name}\b", file.read_text(), re.M):
+                missing.append(f"{page.relative_to(ROOT)}: {path} has no test {name}")
+    assert not missing, "\n  ".join(["tests named in the docs that are not there:", *missing])
