@@ -262,3 +262,38 @@ def test_every_test_a_page_names_exists():
             elif name and not re.search(rf"^\s*(?:async\s+)?def {name}\(|^class {name}\b", file.read_text(), re.M):
                 missing.append(f"{page.relative_to(ROOT)}: {path} has no test {name}")
     assert not missing, "\n  ".join(["tests named in the docs that are not there:", *missing])
+
+
+# --- the Python API page against the code ---------------------------------------------------------------------
+
+
+def _plain_signatures(module_file: Path) -> dict[str, str]:
+    """``{name: "name(a, *, b=1, **kw)"}`` of a module's top-level functions, annotations dropped, read with ``ast``
+    (no import: the clip functions load torch)."""
+    import ast
+    import copy
+
+    found = {}
+    for node in ast.parse(module_file.read_text()).body:
+        if isinstance(node, ast.FunctionDef):
+            args = copy.deepcopy(node.args)
+            for arg in [*args.posonlyargs, *args.args, *args.kwonlyargs, args.vararg, args.kwarg]:
+                if arg is not None:
+                    arg.annotation = None
+            found[node.name] = f"{node.name}({ast.unparse(args)})"
+    return found
+
+
+def test_the_python_api_page_gives_every_function_its_signature():
+    """docs/python-api.md's tables hold `name(signature)` of every name of `posecast.__all__` and `posecast.api`."""
+    import posecast
+    import posecast.api as api
+
+    source = ROOT / "src" / "posecast"
+    signatures = _plain_signatures(source / "api.py")
+    for module in ("data/datasets.py", "evaluation/clips.py"):  # what posecast.api re-exports
+        signatures |= _plain_signatures(source / module)
+    page = "\n".join(_split((ROOT / "docs" / "python-api.md").read_text())[0])
+    assert set(posecast.__all__) <= set(api.__all__)
+    missing = [signatures[name] for name in api.__all__ if f"`{signatures[name]}`" not in page]
+    assert not missing, "docs/python-api.md lacks (or misstates) these signatures:\n  " + "\n  ".join(missing)
