@@ -216,7 +216,8 @@ def _pointer_problem(page: str, anchor: str | None) -> str | None:
 
 
 def test_the_code_cites_no_file_outside_the_repository():
-    """The engineers' specification is not shipped: code and presets point at docs/ pages instead."""
+    """No comment, docstring, help text or preset cites a file the repository does not hold (`SPEC §n`, `SPEC.md`):
+    they point at the docs page that explains the rule."""
     cited = [f"{rel}:{n}: {line.strip()[:100]}" for rel, n, line in _source_lines() if _OUTSIDE_SPEC.search(line)]
     assert not cited, "cite the docs page that explains the rule instead:\n  " + "\n  ".join(cited)
 
