@@ -4,7 +4,7 @@
 deviation, a quirk its authors kept because it trained better on AMASS (the paper's setting).
 ``mode="std"``: ``(x − mean) / std``. ``mode="none"``: identity (QuaterNet).
 
-Channels whose variance is below ``VARIANCE_FLOOR`` (1e-4) get scale 1. SPL's code does this for
+Channels whose variance is below ``VARIANCE_FLOOR`` (1e-4) get scale 1. The protocol sets this for
 H3.6M (whose exp-map release has constant zero channels); it is applied to every dataset since
 it only touches near-constant channels, where dividing by a tiny number would blow noise up.
 Statistics are population moments (ddof 0) over all training frames, accumulated in float64.
