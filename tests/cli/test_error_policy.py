@@ -163,6 +163,8 @@ def test_ctrl_c_in_a_real_process_while_it_starts(tmp_path):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     text = err.decode()
+    if proc.returncode == 0 and "interrupted" not in text:  # it ended between poll() and the signal (a warm machine)
+        pytest.skip("the command ended before the signal landed")
     # 130, or ended by SIGINT itself (CPython does that where the interrupt landed inside an extension's own run
     # of Python code, torch's import): a shell reports both as 130
     assert proc.returncode in (130, -signal.SIGINT) and "Traceback" not in text, (proc.returncode, text)
