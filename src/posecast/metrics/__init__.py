@@ -1,4 +1,5 @@
-"""Metrics of the SPL evaluation (SPEC §4): Euler, joint angle, positional, PCK and their tables."""
+"""Metrics: Euler, joint angle, positional, PCK and their tables; MPJPE; the stochastic benchmark (APD,
+ADE, FDE, MMADE, MMFDE, CMD, FID)."""
 
 from posecast.lazy import lazy_exports
 
@@ -10,10 +11,30 @@ __all__, __getattr__, __dir__ = lazy_exports(
             "auc_threshold_count",
             "until",
         ),
+        "posecast.metrics.cmd": (
+            "H36M_ACTIONS",
+            "H36M_CMD_CONSTANTS",
+            "HUMANEVA_ACTIONS",
+            "HUMANEVA_CMD_CONSTANTS",
+            "action_class",
+            "action_classes",
+            "cmd",
+            "cmd_constants",
+            "motion_curves",
+        ),
         "posecast.metrics.euler": (
             "euler_error_batched",
             "euler_error_from_angles",
             "euler_error_per_sample",
+        ),
+        "posecast.metrics.fid": (
+            "FIDClassifier",
+            "FIDScorer",
+            "FeatureMoments",
+            "INITIAL_STATES",
+            "frechet_distance",
+            "initial_states",
+            "load_fid_classifier",
         ),
         "posecast.metrics.kinematic": (
             "PCK_THRESHOLDS",
@@ -26,6 +47,22 @@ __all__, __getattr__, __dir__ = lazy_exports(
         "posecast.metrics.positions": (
             "complete_positions",
             "mpjpe",
+        ),
+        "posecast.metrics.multimodal": (
+            "AVERAGING_RULES",
+            "Averaged",
+            "MultimodalSets",
+            "average",
+            "multimodal_sets",
+        ),
+        "posecast.metrics.stochastic": (
+            "JOINT_METRICS",
+            "METRICS",
+            "MULTIMODAL_JOINT_METRICS",
+            "StochasticScorer",
+            "augmented_futures",
+            "score_chunks",
+            "window_metrics",
         ),
     },
 )

@@ -1,0 +1,299 @@
+"""The diverse-futures benchmark of DLow, GSPS, STARS, HumanMAC and BeLFusion: multimodal ground truth,
+per-window APD, ADE, FDE, MMADE, MMFDE (and per-joint variants), streamed chunk by chunk, and the two
+averaging rules.
+
+Poses are flat root-relative vectors with the root dropped, joint-major ``[x1, y1, z1, x2, …]``, metres:
+a window's future is (T, D), D = 3·J. ``‖·‖`` of the published metrics is the Euclidean norm of a frame's
+**whole** D-vector, so "ADE 0.217" on HumanEva-I is about √14 times a mean per-joint error; the mean
+per-joint variants are kept under other names (``*_joint``).
+
+A caller feeds chunks of windows::
+
+    sets = multimodal_sets(last_observed)                     # (N, D) → MultimodalSets (metrics.multimodal)
+    scorer = StochasticScorer(futures, sets)                   # futures (N, T, D)
+    for ids, pred in chunks:                                   # pred (n, K, T, D), any window order
+        scorer.add(ids, pred)
+    values = scorer.per_window()                               # {"apd": (N,), "ade": (N,), …}
+    table = average(values, sets.sizes, rule="skip-singletons")
+
+Memory is bounded by the chunk (and ``budget``), not by N·K: only the N true futures stay.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+import torch
+
+from posecast.errors import InputError, all_finite
+from posecast.metrics.cmd import motion_curves
+from posecast.metrics.multimodal import Averaged, MultimodalSets, average
+
+__all__ = [
+    "METRICS",
+    "JOINT_METRICS",
+    "MULTIMODAL_JOINT_METRICS",
+    "StochasticScorer",
+    "window_metrics",
+    "augmented_futures",
+    "score_chunks",
+]
+
+#: The published metrics (whole-pose norms, metres) and the mean per-joint variants beside them.
+METRICS = ("apd", "ade", "fde", "mmade", "mmfde")
+JOINT_METRICS = ("ade_joint", "fde_joint")
+MULTIMODAL_JOINT_METRICS = ("mmade_joint", "mmfde_joint")
+#: elements of the largest temporary of one batch (8 MB of float64)
+BUDGET = 1 << 20
+
+
+def augmented_futures(targets) -> torch.Tensor:
+    """(N, T, D) true futures → (T, N, D + 2) float64 rows ``[−2·y, 1, ‖y‖²]`` of every frame, time-major.
+
+    With a frame's prediction written as ``[ŷ, ‖ŷ‖², 1]``, one matrix product gives ‖ŷ − y‖² for all pairs
+    of samples and member futures at once (float64: the cancellation costs ~1e-15 m², far below any
+    printed digit); time-major, a batch of windows is gathered with no copy before the product.
+    """
+    y = torch.as_tensor(targets).transpose(0, 1)  # (T, N, D)
+    out = torch.empty(*y.shape[:2], y.shape[2] + 2, dtype=torch.float64, device=y.device)
+    out[..., :-2] = y
+    out[..., -1] = torch.linalg.vector_norm(out[..., :-2], dim=-1).square_()
+    out[..., :-2] *= -2
+    out[..., -2] = 1
+    return out
+
+
+def window_metrics(
+    pred,
+    window_ids,
+    targets,
+    sets: MultimodalSets,
+    *,
+    augmented: torch.Tensor | None = None,
+    multimodal_joint: bool = False,
+    budget: int = BUDGET,
+) -> dict[str, torch.Tensor]:
+    """Per-window metrics of one chunk: ``pred`` (n, K, T, D) for the windows ``window_ids`` (n,).
+
+    ``targets`` (N, T, D): the true futures of **all** windows (the multimodal sets reach any of them);
+    ``augmented``: their :func:`augmented_futures`, if already at hand. The computation runs on the
+    targets' device. Returns (n,) float64 tensors :data:`METRICS` and :data:`JOINT_METRICS` (and
+    :data:`MULTIMODAL_JOINT_METRICS` when ``multimodal_joint``: |M_i| times the per-joint work, so off by
+    default). Windows are scored in batches of similar |M_i| (padding wastes little) whose largest
+    temporary holds at most ``budget`` elements: small temporaries are reused by the allocator instead
+    of being mapped afresh, which on the CPU costs more than the arithmetic.
+    """
+    targets = torch.as_tensor(targets)
+    augmented = augmented_futures(targets) if augmented is None else augmented
+    ids = torch.as_tensor(np.asarray(window_ids), dtype=torch.int64).flatten()
+    pred = torch.as_tensor(pred).to(targets.device)
+    n, k, t, d = pred.shape
+    members, valid = _padded_members(ids, sets)  # (n, m) on the CPU, i itself included
+    sizes = valid.sum(1)
+    names = METRICS + JOINT_METRICS + (MULTIMODAL_JOINT_METRICS if multimodal_joint else ())
+    out = {name: torch.empty(n, dtype=torch.float64, device=targets.device) for name in names}
+    # Buckets of |M_i| within 19 % of each other; each cut into batches within the budget.
+    bucket = torch.floor(4 * torch.log2(sizes.double())).long()
+    for key in bucket.unique().tolist():
+        rows = (bucket == key).nonzero().flatten()
+        width = int(sizes[rows].max())
+        per_window = k * t * max(d + 2, width) * (width if multimodal_joint else 1)
+        step = max(1, budget // per_window)
+        for begin in range(0, rows.numel(), step):
+            r = rows[begin : begin + step]
+            dev = r.to(targets.device)
+            part = _score_batch(
+                pred[dev],
+                ids[r].to(targets.device),
+                members[r, :width].to(targets.device),
+                valid[r, :width].to(targets.device),
+                targets,
+                augmented,
+                multimodal_joint=multimodal_joint,
+            )
+            for name, value in part.items():
+                out[name][dev] = value
+    return out
+
+
+def _padded_members(ids: torch.Tensor, sets: MultimodalSets) -> tuple[torch.Tensor, torch.Tensor]:
+    """M_i of each window, left-aligned and padded with i itself: (n, m) int64, (n, m) bool (valid slots)."""
+    start, size = sets.offsets[ids], sets.sizes[ids]
+    slot = torch.arange(int(size.max()) if ids.numel() else 0)
+    valid = slot[None] < size[:, None]  # (n, m)
+    pos = (start[:, None] + slot[None]).clamp_max(max(sets.indices.numel() - 1, 0))
+    return torch.where(valid, sets.indices[pos], ids[:, None]), valid
+
+
+def _score_batch(pred, ids, members, valid, targets, augmented, *, multimodal_joint: bool) -> dict:
+    """All metrics of b windows with m member slots: pred (b, K, T, D), members and valid (b, m)."""
+    b, k, t, d = pred.shape
+    sizes = valid.sum(1).to(torch.float64)
+    # Frames as [ŷ, ‖ŷ‖², 1], time-major like ``augmented``: (T, b, K, D + 2).
+    rows = torch.empty(t, b, k, d + 2, dtype=torch.float64, device=pred.device)
+    rows[..., :d].copy_(pred.permute(2, 0, 1, 3))
+    rows[..., d] = torch.linalg.vector_norm(rows[..., :d], dim=-1).square_()
+    rows[..., d + 1] = 1
+    # protocol: docs/protocols/stochastic.md#metrics — ‖·‖ of the whole flattened pose of a frame.
+    dist = (rows @ augmented[:, members].transpose(-1, -2)).clamp_min_(0).sqrt_()  # (T, b, K, m)
+    ade = dist.mean(0).amin(1)  # (b, m): min over samples for each member separately
+    fde = dist[-1].amin(1)
+    own = (members == ids[:, None]).to(torch.int64).argmax(1, keepdim=True)  # i's slot in M_i
+    # protocol: docs/protocols/stochastic.md#metrics — MMADE: the mean over j ∈ M_i (i included) of
+    # the minimum over samples against y^(j); a singleton has MMADE = ADE.
+    out = {
+        "apd": _apd(pred),
+        "ade": ade.gather(1, own)[:, 0],
+        "fde": fde.gather(1, own)[:, 0],
+        "mmade": (ade * valid).sum(1) / sizes,
+        "mmfde": (fde * valid).sum(1) / sizes,
+    }
+    # Per-joint variants (the mean over joints of each joint's distance), directly from the differences.
+    truth = targets[ids].to(torch.promote_types(pred.dtype, targets.dtype))
+    joint = torch.linalg.vector_norm((pred - truth[:, None]).view(b, k, t, d // 3, 3), dim=-1)  # (b, K, T, J)
+    out["ade_joint"] = joint.mean((2, 3), dtype=torch.float64).amin(1)
+    out["fde_joint"] = joint[:, :, -1].mean(-1, dtype=torch.float64).amin(1)
+    if multimodal_joint:
+        truth = targets[members].to(truth.dtype)  # (b, m, T, D)
+        diff = pred[:, :, None] - truth[:, None]  # (b, K, m, T, D)
+        joint = torch.linalg.vector_norm(diff.view(b, k, -1, t, d // 3, 3), dim=-1).mean(-1, dtype=torch.float64)
+        out["mmade_joint"] = (joint.mean(-1).amin(1) * valid).sum(1) / sizes
+        out["mmfde_joint"] = (joint[..., -1].amin(1) * valid).sum(1) / sizes
+    return out
+
+
+def _apd(pred: torch.Tensor) -> torch.Tensor:
+    """2/(K(K−1)) Σ_{k<l} ‖vec(Ŷ_k) − vec(Ŷ_l)‖ over all T·D values (not divided by T or J); 0 for K = 1."""
+    b, k = pred.shape[:2]
+    if k == 1:
+        # protocol: docs/protocols/stochastic.md#metrics — one sample has no pairs: APD 0.
+        return torch.zeros(b, dtype=torch.float64, device=pred.device)
+    # Relative to sample 0 (exact in float64): smaller Gram entries, and equal samples give exact zeros.
+    flat = pred.flatten(2).to(torch.float64, copy=True)  # (b, K, T·D)
+    flat -= flat[:, :1].clone()
+    gram = flat @ flat.transpose(1, 2)  # (b, K, K)
+    sq = gram.diagonal(dim1=1, dim2=2)
+    upper = torch.triu_indices(k, k, 1, device=pred.device)
+    dist_sq = sq[:, upper[0]] + sq[:, upper[1]] - 2 * gram[:, upper[0], upper[1]]  # (b, K(K−1)/2)
+    return dist_sq.clamp_min_(0).sqrt_().mean(-1)
+
+
+class StochasticScorer:
+    """Per-window metrics of K-sample predictions fed in chunks of windows, in any order, each window once.
+
+    ``targets`` (N, T, D): the true futures of all N windows, in window order (the order of ``sets``);
+    they stay on their device (the computation follows it), with their :func:`augmented_futures`
+    (float64, (D + 2)/D times their size in float64). ``motion``: also keep each window's motion curve
+    for CMD (:func:`posecast.metrics.cmd.cmd`). ``budget``: see :func:`window_metrics`.
+    """
+
+    def __init__(
+        self,
+        targets,
+        sets: MultimodalSets,
+        *,
+        multimodal_joint: bool = False,
+        motion: bool = False,
+        budget: int = BUDGET,
+    ):
+        targets = torch.as_tensor(targets)
+        if targets.ndim != 3 or targets.shape[-1] % 3 or targets.shape[1] < 1:
+            raise InputError(f"targets must have shape (N, T, 3·J), got {tuple(targets.shape)}")
+        if targets.shape[0] != sets.num_windows:
+            raise InputError(f"targets hold {targets.shape[0]} windows, the multimodal sets {sets.num_windows}")
+        if not all_finite(targets):
+            raise InputError("targets hold NaN or Inf values")
+        self.targets = targets if targets.is_floating_point() else targets.to(torch.float64)
+        self.augmented = augmented_futures(self.targets)  # (T, N, D + 2)
+        self.sets = sets
+        self.multimodal_joint = multimodal_joint
+        self.budget = budget
+        self.num_samples: int | None = None
+        names = METRICS + JOINT_METRICS + (MULTIMODAL_JOINT_METRICS if multimodal_joint else ())
+        n, t = targets.shape[:2]
+        self._values = {name: self.augmented.new_full((n,), float("nan")) for name in names}
+        self._curves = self.augmented.new_full((n, t - 1), float("nan")) if motion else None
+        self._seen = torch.zeros(n, dtype=torch.bool)
+
+    @property
+    def num_windows(self) -> int:
+        return self._seen.numel()
+
+    @property
+    def complete(self) -> bool:
+        return bool(self._seen.all())
+
+    def add(self, window_ids, pred) -> None:
+        """Score ``pred`` (n, K, T, D) (float32 or float64; numpy or torch) of the windows ``window_ids`` (n,)."""
+        ids = torch.as_tensor(np.asarray(window_ids), dtype=torch.int64).flatten()
+        pred = torch.as_tensor(pred)
+        self._check(ids, pred)
+        self._seen[ids] = True
+        if ids.numel() == 0:
+            return
+        pred = pred.to(self.targets.device)
+        values = window_metrics(
+            pred,
+            ids,
+            self.targets,
+            self.sets,
+            augmented=self.augmented,
+            multimodal_joint=self.multimodal_joint,
+            budget=self.budget,
+        )
+        dev = ids.to(self.targets.device)
+        for name, value in values.items():
+            self._values[name][dev] = value
+        if self._curves is not None:
+            step = max(1, self.budget // pred[0].numel())
+            for begin in range(0, ids.numel(), step):
+                self._curves[dev[begin : begin + step]] = motion_curves(pred[begin : begin + step])
+
+    def _check(self, ids: torch.Tensor, pred: torch.Tensor) -> None:
+        n, t, d = self.targets.shape
+        if pred.ndim != 4 or pred.shape[0] != ids.numel() or tuple(pred.shape[2:]) != (t, d):
+            raise InputError(
+                f"predictions must have shape ({ids.numel()} windows, K, {t} frames, {d} values), "
+                f"got {tuple(pred.shape)}"
+            )
+        if pred.shape[1] < 1 or (self.num_samples is not None and pred.shape[1] != self.num_samples):
+            raise InputError(f"predictions hold {pred.shape[1]} samples a window, earlier ones {self.num_samples}")
+        if ids.numel() and (int(ids.min()) < 0 or int(ids.max()) >= n):
+            raise InputError(f"window ids must lie in [0, {n}), got {int(ids.min())}…{int(ids.max())}")
+        if ids.unique().numel() != ids.numel() or bool(self._seen[ids].any()):
+            raise InputError("a window was given twice: every window is scored once")
+        if not pred.is_floating_point() or not all_finite(pred):
+            raise InputError("predictions must be finite floating-point values")
+        self.num_samples = pred.shape[1]
+
+    def _require_complete(self) -> None:
+        if not self.complete:
+            missing = int((~self._seen).sum())
+            raise InputError(f"{missing} of {self.num_windows} windows have no predictions yet")
+
+    def per_window(self) -> dict[str, torch.Tensor]:
+        """(N,) float64 of every metric, in window order (all windows must have been added)."""
+        self._require_complete()
+        return {name: value.clone() for name, value in self._values.items()}
+
+    def motion_curves(self) -> torch.Tensor:
+        """(N, T − 1) float64: each window's mean-over-samples motion curve (needs ``motion=True``)."""
+        if self._curves is None:
+            raise InputError("motion curves were not kept: make the scorer with motion=True")
+        self._require_complete()
+        return self._curves.clone()
+
+    def average(self, *, rule: str) -> Averaged:
+        return average(self.per_window(), self.sets.sizes, rule=rule)
+
+
+def score_chunks(
+    chunks: Iterable, targets, sets: MultimodalSets, *, multimodal_joint: bool = False, motion: bool = False
+) -> StochasticScorer:
+    """A :class:`StochasticScorer` fed every ``(window_ids, pred)`` of ``chunks`` (an iterator: one chunk
+    in memory at a time)."""
+    scorer = StochasticScorer(targets, sets, multimodal_joint=multimodal_joint, motion=motion)
+    for ids, pred in chunks:
+        scorer.add(ids, pred)
+    return scorer
