@@ -6,7 +6,9 @@ on a synthetic set of Human3.6M's size, beside DLow's own evaluation loop on the
     python benchmarks/bench_stochastic_metrics.py --humaneva ../shared/datasets/humaneva15/data_3d_humaneva15.npz
 
 Each side runs in its own process under ``/usr/bin/time`` (wall seconds, peak RSS) and also reports the
-seconds spent in the metric code alone (the synthetic predictions are made outside the timed part).
+wall and CPU seconds spent in the metric code alone (the synthetic predictions are made outside the timed
+part; on a shared machine the CPU seconds are the fairer comparison). posecast runs on ``--threads``
+torch threads (1 by default, as DLow's numpy loop).
 ``--dlow-eval`` is Khrylx/DLow's ``motion_pred/eval.py`` (fetched into a scratch folder, never part of this
 repository): its function definitions are executed as written — ``get_multimodal_gt`` and
 ``compute_stats`` with ``compute_diversity``, ``compute_ade``, ``compute_fde``, ``compute_mmade``,
@@ -18,8 +20,8 @@ only (``--dlow-python``, e.g. a system python3 with scipy; posecast does not dep
 The synthetic set: sequences of smooth motion around a few prototype poses, cut by DLow's window rule
 (start frames every t_his), so the multimodal sets have a spread of sizes; predictions are each
 window's true future plus K random-walk offsets from a fixed bank, drawn chunk by chunk from the seed
-(never all N·K in memory). ``--humaneva FILE`` runs posecast on the real 188 HumanEva-I test windows with
-K synthetic samples (15 → 60 frames, 14 joints).
+(never all N·K in memory). ``--humaneva FILE`` uses the real 188 HumanEva-I test windows instead, with K
+synthetic samples (15 → 60 frames, 14 joints), read by the tests' reader (tests/metrics/conftest.py).
 """
 
 from __future__ import annotations
@@ -84,10 +86,7 @@ def run_posecast(args) -> dict:
     from posecast.metrics.stochastic import StochasticScorer, augmented_futures, window_metrics
 
     torch.set_num_threads(args.threads)
-    if args.humaneva:
-        last, future = _humaneva(args.humaneva)
-    else:
-        last, future = synthetic_windows(args)
+    last, future = _humaneva(args.humaneva) if args.humaneva else synthetic_windows(args)
     make = Predictions(future, args.samples, args.seed)
     scored = args.limit or len(future)
     begin, cpu = time.perf_counter(), time.process_time()
@@ -167,7 +166,7 @@ def run_dlow(args) -> dict:
     exec(imports, ns)
     exec(compile(ast.Module(body=keep, type_ignores=[]), args.dlow_eval, "exec"), ns)
 
-    last, future = synthetic_windows(args)
+    last, future = _humaneva(args.humaneva) if args.humaneva else synthetic_windows(args)
     make = Predictions(future, args.samples, args.seed)
     n, t, d = future.shape
     # DLow's data: (1, t_his + t_pred, 1 + J, 3) windows with a root joint; only the last observed pose and

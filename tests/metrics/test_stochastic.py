@@ -115,6 +115,16 @@ def test_one_sample_has_apd_zero_and_a_singleton_mm_equals_ade():
     assert_close(copies["ade"], got["ade"])
 
 
+def test_a_perfect_prediction_scores_exactly_zero():
+    last, futures, _ = small_case()
+    sets = multimodal_sets(last, threshold=0.35)
+    perfect = np.repeat(futures[:, None], 3, axis=1).astype(np.float32)
+    got = window_metrics(perfect, np.arange(7), futures.astype(np.float32), sets)
+    for name in ("apd", "ade", "fde", "ade_joint", "fde_joint"):
+        assert torch.equal(got[name], torch.zeros(7, dtype=torch.float64)), name
+    assert torch.equal(got["mmade"][0], torch.tensor(0.0, dtype=torch.float64))  # the singleton
+
+
 def test_chunked_in_any_order_equals_unchunked():
     last, futures, pred = small_case(seed=3, n=19, k=6)
     sets = multimodal_sets(last, threshold=0.4)
@@ -174,6 +184,8 @@ def test_humaneva_windows_sets_and_zero_velocity_golden_numbers(humaneva_test):
     w = humaneva_test
     assert w.future.shape == (188, 60, 42)
     assert w.fingerprint == "431785f422150cb685b63062121bc0b8696026c78811ba549bfbea8ddb346fc1"
+    subjects = [subject for subject, _, _ in w.keys]
+    assert [subjects.count(f"Validate/S{s}") for s in (1, 2, 3)] == [64, 71, 53]
     sets = multimodal_sets(w.seed[:, -1], threshold=0.5)
     assert round(float(sets.sizes.double().mean()), 4) == 9.2979
     assert sets.singletons.tolist() == [4, 64, 141, 164, 182]

@@ -88,6 +88,11 @@ def window_metrics(
     augmented = augmented_futures(targets) if augmented is None else augmented
     ids = torch.as_tensor(np.asarray(window_ids), dtype=torch.int64).flatten()
     pred = torch.as_tensor(pred).to(targets.device)
+    if pred.ndim != 4 or pred.shape[0] != ids.numel() or pred.shape[2:] != targets.shape[1:]:
+        raise InputError(
+            f"predictions must have shape ({ids.numel()} windows, K, {targets.shape[1]} frames, "
+            f"{targets.shape[2]} values), got {tuple(pred.shape)}"
+        )
     n, k, t, d = pred.shape
     members, valid = _padded_members(ids, sets)  # (n, m) on the CPU, i itself included
     sizes = valid.sum(1)
@@ -130,51 +135,55 @@ def _score_batch(pred, ids, members, valid, targets, augmented, *, multimodal_jo
     """All metrics of b windows with m member slots: pred (b, K, T, D), members and valid (b, m)."""
     b, k, t, d = pred.shape
     sizes = valid.sum(1).to(torch.float64)
-    # Frames as [ŷ, ‖ŷ‖², 1], time-major like ``augmented``: (T, b, K, D + 2).
+    # Against the window's own future directly, in float64 (exact for float32 inputs; 0 when perfect).
+    err = pred.to(torch.float64, copy=True)
+    err -= targets[ids].to(torch.float64)[:, None]  # (b, K, T, D)
+    joint = torch.linalg.vector_norm(err.view(b, k, t, d // 3, 3), dim=-1)  # (b, K, T, J)
+    # protocol: docs/protocols/stochastic.md#metrics — ‖·‖ of the whole flattened pose of a frame.
+    frame = joint.square().sum(-1).sqrt_()  # (b, K, T)
+    out = {
+        "apd": _apd(err),  # differences of errors are differences of samples
+        "ade": frame.mean(-1).amin(1),
+        "fde": frame[..., -1].amin(1),
+        # posecast's per-joint variants: the mean over joints of each joint's distance
+        "ade_joint": joint.mean((2, 3)).amin(1),
+        "fde_joint": joint[:, :, -1].mean(-1).amin(1),
+    }
+    # Every member future at once: frames as [ŷ, ‖ŷ‖², 1], time-major like ``augmented``: (T, b, K, D + 2).
     rows = torch.empty(t, b, k, d + 2, dtype=torch.float64, device=pred.device)
     rows[..., :d].copy_(pred.permute(2, 0, 1, 3))
     rows[..., d] = torch.linalg.vector_norm(rows[..., :d], dim=-1).square_()
     rows[..., d + 1] = 1
-    # protocol: docs/protocols/stochastic.md#metrics — ‖·‖ of the whole flattened pose of a frame.
     dist = (rows @ augmented[:, members].transpose(-1, -2)).clamp_min_(0).sqrt_()  # (T, b, K, m)
-    ade = dist.mean(0).amin(1)  # (b, m): min over samples for each member separately
+    ade = dist.mean(0).amin(1)  # (b, m): the minimum over samples for each member separately
     fde = dist[-1].amin(1)
     own = (members == ids[:, None]).to(torch.int64).argmax(1, keepdim=True)  # i's slot in M_i
+    ade.scatter_(1, own, out["ade"][:, None])  # i's own term: the direct value
+    fde.scatter_(1, own, out["fde"][:, None])
     # protocol: docs/protocols/stochastic.md#metrics — MMADE: the mean over j ∈ M_i (i included) of
     # the minimum over samples against y^(j); a singleton has MMADE = ADE.
-    out = {
-        "apd": _apd(pred),
-        "ade": ade.gather(1, own)[:, 0],
-        "fde": fde.gather(1, own)[:, 0],
-        "mmade": (ade * valid).sum(1) / sizes,
-        "mmfde": (fde * valid).sum(1) / sizes,
-    }
-    # Per-joint variants (the mean over joints of each joint's distance), directly from the differences.
-    truth = targets[ids].to(torch.promote_types(pred.dtype, targets.dtype))
-    joint = torch.linalg.vector_norm((pred - truth[:, None]).view(b, k, t, d // 3, 3), dim=-1)  # (b, K, T, J)
-    out["ade_joint"] = joint.mean((2, 3), dtype=torch.float64).amin(1)
-    out["fde_joint"] = joint[:, :, -1].mean(-1, dtype=torch.float64).amin(1)
+    out["mmade"] = (ade * valid).sum(1) / sizes
+    out["mmfde"] = (fde * valid).sum(1) / sizes
     if multimodal_joint:
-        truth = targets[members].to(truth.dtype)  # (b, m, T, D)
-        diff = pred[:, :, None] - truth[:, None]  # (b, K, m, T, D)
-        joint = torch.linalg.vector_norm(diff.view(b, k, -1, t, d // 3, 3), dim=-1).mean(-1, dtype=torch.float64)
+        diff = pred.to(torch.float64)[:, :, None] - targets[members].to(torch.float64)[:, None]  # (b, K, m, T, D)
+        joint = torch.linalg.vector_norm(diff.view(b, k, -1, t, d // 3, 3), dim=-1).mean(-1)  # (b, K, m, T)
         out["mmade_joint"] = (joint.mean(-1).amin(1) * valid).sum(1) / sizes
         out["mmfde_joint"] = (joint[..., -1].amin(1) * valid).sum(1) / sizes
     return out
 
 
-def _apd(pred: torch.Tensor) -> torch.Tensor:
+def _apd(err: torch.Tensor) -> torch.Tensor:
     """2/(K(K−1)) Σ_{k<l} ‖vec(Ŷ_k) − vec(Ŷ_l)‖ over all T·D values (not divided by T or J); 0 for K = 1."""
-    b, k = pred.shape[:2]
+    b, k = err.shape[:2]
     if k == 1:
         # protocol: docs/protocols/stochastic.md#metrics — one sample has no pairs: APD 0.
-        return torch.zeros(b, dtype=torch.float64, device=pred.device)
-    # Relative to sample 0 (exact in float64): smaller Gram entries, and equal samples give exact zeros.
-    flat = pred.flatten(2).to(torch.float64, copy=True)  # (b, K, T·D)
-    flat -= flat[:, :1].clone()
+        return err.new_zeros(b)
+    # Relative to sample 0: small Gram entries, and equal samples give exact zeros.
+    flat = err.flatten(2)
+    flat = flat - flat[:, :1]  # (b, K, T·D)
     gram = flat @ flat.transpose(1, 2)  # (b, K, K)
     sq = gram.diagonal(dim1=1, dim2=2)
-    upper = torch.triu_indices(k, k, 1, device=pred.device)
+    upper = torch.triu_indices(k, k, 1, device=err.device)
     dist_sq = sq[:, upper[0]] + sq[:, upper[1]] - 2 * gram[:, upper[0], upper[1]]  # (b, K(K−1)/2)
     return dist_sq.clamp_min_(0).sqrt_().mean(-1)
 
