@@ -94,7 +94,8 @@ def run_posecast(args) -> dict:
     if args.limit:  # the first windows only (their sets reach all): the kernel the scorer runs
         augmented = augmented_futures(future)
         parts = [
-            window_metrics(make(ids), ids, future, sets, augmented=augmented) for ids in _chunks(scored, args.chunk)
+            window_metrics(make(ids), ids, targets=future, sets=sets, augmented=augmented)
+            for ids in _chunks(scored, args.chunk)
         ]
         values = {name: torch.cat([part[name] for part in parts]) for name in parts[0]}
     else:

@@ -45,7 +45,7 @@ def test_cmd_hand_computed():
     classes = torch.tensor([0, 1, 0])
     constants = (1.0, 0.0, 9.0)
     # class 0: M = [2, 2, 2], |M − 1| = 1 each, weights 3, 2, 1 → 6; class 1: |0.5| · (3 + 2 + 1) = 3
-    assert cmd(curves, classes, constants) == pytest.approx(2 / 3 * 6 + 1 / 3 * 3)
+    assert cmd(curves, classes, constants=constants) == pytest.approx(2 / 3 * 6 + 1 / 3 * 3)
 
 
 def test_cmd_equals_belfusions_loop_on_random_curves():
@@ -91,11 +91,13 @@ def test_cmd_constants_are_per_class_means_of_the_futures_motion():
     futures, classes = rng.normal(size=(6, 4, 6)), np.array([0, 1, 0, 0, 1, 1])
     per_window = motion_curves(torch.as_tensor(futures)[:, None]).mean(-1)
     want = torch.stack([per_window[classes == c].mean() for c in (0, 1)] + [torch.tensor(float("nan"))])
-    assert_close(cmd_constants(futures, classes, 3), want.double(), equal_nan=True)
+    assert_close(cmd_constants(futures, classes, num_classes=3), want.double(), equal_nan=True)
 
 
 def test_posecasts_humaneva_constants_come_from_the_training_windows(humaneva_train):
     assert humaneva_train.future.shape == (181, 60, 42)
     names = [name for _, name, _ in humaneva_train.keys]
-    got = cmd_constants(humaneva_train.future, action_classes(names, HUMANEVA_ACTIONS), len(HUMANEVA_ACTIONS))
+    got = cmd_constants(
+        humaneva_train.future, action_classes(names, HUMANEVA_ACTIONS), num_classes=len(HUMANEVA_ACTIONS)
+    )
     assert_close(got, torch.tensor(HUMANEVA_CMD_CONSTANTS, dtype=torch.float64), rtol=1e-9, atol=0)

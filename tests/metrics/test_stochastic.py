@@ -95,7 +95,7 @@ def test_every_metric_equals_the_written_out_formula(k):
     last, futures, pred = small_case(seed=k, k=k)
     sets = multimodal_sets(last, threshold=0.35)
     assert int(sets.sizes.max()) > 1 and int(sets.sizes.min()) == 1
-    got = window_metrics(torch.as_tensor(pred), torch.arange(7), torch.as_tensor(futures), sets, multimodal_joint=True)
+    got = window_metrics(pred, np.arange(7), targets=futures, sets=sets, multimodal_joint=True)
     want = naive(pred, futures, members_by_hand(last, 0.35))
     assert set(got) == set(want)
     for name, value in want.items():
@@ -105,12 +105,12 @@ def test_every_metric_equals_the_written_out_formula(k):
 def test_one_sample_has_apd_zero_and_a_singleton_mm_equals_ade():
     last, futures, pred = small_case(k=1)
     sets = multimodal_sets(last, threshold=0.35)
-    got = window_metrics(torch.as_tensor(pred), torch.arange(7), torch.as_tensor(futures), sets)
+    got = window_metrics(pred, np.arange(7), targets=futures, sets=sets)
     assert torch.equal(got["apd"], torch.zeros(7, dtype=torch.float64))
     assert_close(got["mmade"][0], got["ade"][0])
     assert_close(got["mmfde"][0], got["fde"][0])
     # K copies of one sample: APD 0 as well (to float tolerance)
-    copies = window_metrics(torch.as_tensor(pred).expand(7, 6, 5, 6), torch.arange(7), torch.as_tensor(futures), sets)
+    copies = window_metrics(torch.as_tensor(pred).expand(7, 6, 5, 6), np.arange(7), targets=futures, sets=sets)
     assert_close(copies["apd"], torch.zeros(7, dtype=torch.float64), atol=1e-12, rtol=0)
     assert_close(copies["ade"], got["ade"])
 
@@ -119,7 +119,7 @@ def test_a_perfect_prediction_scores_exactly_zero():
     last, futures, _ = small_case()
     sets = multimodal_sets(last, threshold=0.35)
     perfect = np.repeat(futures[:, None], 3, axis=1).astype(np.float32)
-    got = window_metrics(perfect, np.arange(7), futures.astype(np.float32), sets)
+    got = window_metrics(perfect, np.arange(7), targets=futures.astype(np.float32), sets=sets)
     for name in ("apd", "ade", "fde", "ade_joint", "fde_joint"):
         assert torch.equal(got[name], torch.zeros(7, dtype=torch.float64)), name
     assert torch.equal(got["mmade"][0], torch.tensor(0.0, dtype=torch.float64))  # the singleton
@@ -144,7 +144,7 @@ def test_chunked_in_any_order_equals_unchunked():
             whole.per_window()[name], value, rtol=1e-6, atol=1e-6, msg=lambda m, name=name: f"{name}: {m}"
         )  # float32 inputs
     assert_close(parts.motion_curves(), exact.motion_curves(), rtol=1e-12, atol=1e-12)
-    iterated = score_chunks(iter(chunks), futures, sets)
+    iterated = score_chunks(iter(chunks), targets=futures, sets=sets)
     assert_close(iterated.per_window()["mmade"], exact.per_window()["mmade"], rtol=1e-12, atol=1e-12)
 
 

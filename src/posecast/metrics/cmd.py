@@ -112,7 +112,7 @@ def motion_curves(pred) -> torch.Tensor:
     return torch.linalg.vector_norm(step, dim=-1).mean((1, 3))
 
 
-def cmd(curves, classes, constants: Sequence[float] = H36M_CMD_CONSTANTS) -> float:
+def cmd(curves, classes, *, constants: Sequence[float] = H36M_CMD_CONSTANTS) -> float:
     """CMD of the windows' motion curves ``curves`` (N, T − 1) with class indices ``classes`` (N,), against
     the per-class mean motions ``constants`` (C,). Classes without a window do not count (n_c = 0)."""
     curves = torch.as_tensor(curves, dtype=torch.float64)
@@ -135,7 +135,7 @@ def cmd(curves, classes, constants: Sequence[float] = H36M_CMD_CONSTANTS) -> flo
     return float((per_class_cmd * count[present]).sum() / n)
 
 
-def cmd_constants(futures, classes, num_classes: int) -> torch.Tensor:
+def cmd_constants(futures, classes, *, num_classes: int) -> torch.Tensor:
     """(C,) float64 mean motions of true futures ``futures`` (N, T, D) by class ``classes`` (N,): per class,
     the mean over its windows of the per-joint displacement between consecutive frames, averaged over
     frames and joints. That is the definition of BeLFusion's constants: its repository hard-codes them

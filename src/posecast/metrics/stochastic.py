@@ -67,9 +67,9 @@ def augmented_futures(targets) -> torch.Tensor:
 def window_metrics(
     pred,
     window_ids,
+    *,
     targets,
     sets: MultimodalSets,
-    *,
     augmented: torch.Tensor | None = None,
     multimodal_joint: bool = False,
     budget: int = BUDGET,
@@ -245,8 +245,8 @@ class StochasticScorer:
         values = window_metrics(
             pred,
             ids,
-            self.targets,
-            self.sets,
+            targets=self.targets,
+            sets=self.sets,
             augmented=self.augmented,
             multimodal_joint=self.multimodal_joint,
             budget=self.budget,
@@ -298,7 +298,7 @@ class StochasticScorer:
 
 
 def score_chunks(
-    chunks: Iterable, targets, sets: MultimodalSets, *, multimodal_joint: bool = False, motion: bool = False
+    chunks: Iterable, *, targets, sets: MultimodalSets, multimodal_joint: bool = False, motion: bool = False
 ) -> StochasticScorer:
     """A :class:`StochasticScorer` fed every ``(window_ids, pred)`` of ``chunks`` (an iterator: one chunk
     in memory at a time)."""
