@@ -94,12 +94,12 @@ def run_posecast(args) -> dict:
     if args.limit:  # the first windows only (their sets reach all): the kernel the scorer runs
         augmented = augmented_futures(future)
         parts = [
-            window_metrics(make(ids), ids, targets=future, sets=sets, augmented=augmented)
+            window_metrics(make(ids), ids, targets=future, sets=sets, augmented=augmented, joint=not args.no_joint)
             for ids in _chunks(scored, args.chunk)
         ]
         values = {name: torch.cat([part[name] for part in parts]) for name in parts[0]}
     else:
-        scorer = StochasticScorer(future, sets)
+        scorer = StochasticScorer(future, sets, joint=not args.no_joint)
         for ids in _chunks(scored, args.chunk):
             scorer.add(ids, make(ids))
         values = scorer.per_window()
@@ -223,7 +223,8 @@ def run_dlow(args) -> dict:
 
 def _child(side: str, args, python: str) -> tuple[dict, float, int]:
     out = os.path.join(args.workdir, f"{side}.npy")
-    flags = [f"--{k.replace('_', '-')}={v}" for k, v in vars(args).items() if v not in (None, False) and k != "child"]
+    chosen = {k.replace("_", "-"): v for k, v in vars(args).items() if v not in (None, False) and k != "child"}
+    flags = [f"--{k}" if v is True else f"--{k}={v}" for k, v in chosen.items()]
     command = ["/usr/bin/time", "-f", "%e %M", python, HERE, f"--child={side}", *flags, f"--out={out}"]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([os.path.join(os.path.dirname(HERE), "..", "src"),
                                                         os.environ.get("PYTHONPATH", "")]))  # fmt: skip
@@ -245,6 +246,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--limit", type=int, default=None, help="score only the first windows (a quick estimate)")
     parser.add_argument("--threads", type=int, default=1, help="torch threads (DLow's loop runs on one)")
+    parser.add_argument("--no-joint", action="store_true", help="posecast without its per-joint variants (DLow's set)")
     parser.add_argument("--humaneva", default=None, help="the staged HumanEva-I npz: its 188 test windows instead")
     parser.add_argument("--dlow-eval", default=None, help="Khrylx/DLow's motion_pred/eval.py: time its loop beside")
     parser.add_argument("--dlow-python", default=None, help="interpreter with numpy and scipy for --dlow-eval")
@@ -262,7 +264,8 @@ def main() -> None:
     print(f"command: {' '.join(sys.argv)}")
     ours, wall, rss = _child("posecast", args, sys.executable)
     print(
-        f"posecast: {ours['windows']} windows × K={args.samples} × {args.frames} frames × {args.joints} joints, "
+        f"posecast{' (no per-joint variants)' if args.no_joint else ''}: {ours['windows']} windows × K={args.samples} "
+        f"× {args.frames} frames × {args.joints} joints, "
         f"{ours['threads']} threads: metrics {ours['metric_seconds']:.2f} s wall, "
         f"{ours['metric_cpu_seconds']:.2f} s CPU "
         f"(+ {ours['prediction_seconds']:.2f} s making predictions), process {wall:.2f} s wall, "

@@ -61,15 +61,16 @@ def multimodal_sets(last_observed, *, threshold: float = 0.5, block: int = 128) 
         raise InputError(f"multimodal threshold must be > 0, got {threshold}")
     sq = x.square().sum(1)  # (N,)
     limit = float(threshold) ** 2
+    # rounding bound of ‖a‖² + ‖b‖² − 2a·b, a few ulps of the largest ‖a‖² + ‖b‖² per term
+    tol = 8 * x.shape[1] * torch.finfo(torch.float64).eps * 2 * float(sq.max())
     indices, counts = [], []
     for begin in range(0, x.shape[0], block):
         rows = slice(begin, begin + block)
-        scale = sq[rows, None] + sq[None]  # (b, N)
-        dist_sq = scale - 2 * x[rows] @ x.T
+        dist_sq = torch.addmm(sq[rows, None] + sq[None], x[rows], x.T, alpha=-2)  # (b, N)
         # protocol: docs/protocols/stochastic.md#multimodal-ground-truth — strict "<", i ∈ M_i, pooled.
         near = dist_sq < limit
-        unsure = ((dist_sq - limit).abs() <= 8 * x.shape[1] * torch.finfo(torch.float64).eps * scale).nonzero()
-        if unsure.numel():
+        unsure = ((dist_sq - limit).abs_() <= tol).nonzero()
+        if unsure.numel():  # decided again directly, as scipy's pdist computes them
             i, j = unsure[:, 0], unsure[:, 1]
             near[i, j] = torch.linalg.vector_norm(x[begin + i] - x[j], dim=-1) < threshold
         counts.append(near.sum(1))

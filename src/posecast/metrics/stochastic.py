@@ -64,6 +64,7 @@ def augmented_futures(targets) -> torch.Tensor:
     return out
 
 
+@torch.no_grad()
 def window_metrics(
     pred,
     window_ids,
@@ -71,6 +72,7 @@ def window_metrics(
     targets,
     sets: MultimodalSets,
     augmented: torch.Tensor | None = None,
+    joint: bool = True,
     multimodal_joint: bool = False,
     budget: int = BUDGET,
 ) -> dict[str, torch.Tensor]:
@@ -78,11 +80,11 @@ def window_metrics(
 
     ``targets`` (N, T, D): the true futures of **all** windows (the multimodal sets reach any of them);
     ``augmented``: their :func:`augmented_futures`, if already at hand. The computation runs on the
-    targets' device. Returns (n,) float64 tensors :data:`METRICS` and :data:`JOINT_METRICS` (and
-    :data:`MULTIMODAL_JOINT_METRICS` when ``multimodal_joint``: |M_i| times the per-joint work, so off by
-    default). Windows are scored in batches of similar |M_i| (padding wastes little) whose largest
-    temporary holds at most ``budget`` elements: small temporaries are reused by the allocator instead
-    of being mapped afresh, which on the CPU costs more than the arithmetic.
+    targets' device. Returns (n,) float64 tensors: :data:`METRICS`, :data:`JOINT_METRICS` unless
+    ``joint=False``, and :data:`MULTIMODAL_JOINT_METRICS` if ``multimodal_joint`` (|M_i| times the
+    per-joint work, so off by default). Windows are scored a few at a time, each temporary holding at
+    most about ``budget`` elements: small temporaries are reused by the allocator instead of being
+    mapped afresh, which on the CPU costs more than the arithmetic.
     """
     targets = torch.as_tensor(targets)
     augmented = augmented_futures(targets) if augmented is None else augmented
@@ -95,30 +97,25 @@ def window_metrics(
         )
     n, k, t, d = pred.shape
     members, valid = _padded_members(ids, sets)  # (n, m) on the CPU, i itself included
-    sizes = valid.sum(1)
-    names = METRICS + JOINT_METRICS + (MULTIMODAL_JOINT_METRICS if multimodal_joint else ())
+    width = members.shape[1]
+    names = METRICS + (JOINT_METRICS if joint else ()) + (MULTIMODAL_JOINT_METRICS if multimodal_joint else ())
     out = {name: torch.empty(n, dtype=torch.float64, device=targets.device) for name in names}
-    # Buckets of |M_i| within 19 % of each other; each cut into batches within the budget.
-    bucket = torch.floor(4 * torch.log2(sizes.double())).long()
-    for key in bucket.unique().tolist():
-        rows = (bucket == key).nonzero().flatten()
-        width = int(sizes[rows].max())
-        per_window = k * t * max(d + 2, width) * (width if multimodal_joint else 1)
-        step = max(1, budget // per_window)
-        for begin in range(0, rows.numel(), step):
-            r = rows[begin : begin + step]
-            dev = r.to(targets.device)
-            part = _score_batch(
-                pred[dev],
-                ids[r].to(targets.device),
-                members[r, :width].to(targets.device),
-                valid[r, :width].to(targets.device),
-                targets,
-                augmented,
-                multimodal_joint=multimodal_joint,
-            )
-            for name, value in part.items():
-                out[name][dev] = value
+    step = max(1, budget // (k * t * max(d + 2, width) * (width if multimodal_joint else 1)))
+    for begin in range(0, n, step):
+        rows = slice(begin, begin + step)
+        used = int(valid[rows].sum(1).max())  # this batch's widest set: the padding it needs
+        part = _score_batch(
+            pred[rows],
+            ids[rows].to(targets.device),
+            members[rows, :used].to(targets.device),
+            valid[rows, :used].to(targets.device),
+            targets,
+            augmented,
+            joint=joint,
+            multimodal_joint=multimodal_joint,
+        )
+        for name, value in part.items():
+            out[name][rows] = value
     return out
 
 
@@ -131,30 +128,31 @@ def _padded_members(ids: torch.Tensor, sets: MultimodalSets) -> tuple[torch.Tens
     return torch.where(valid, sets.indices[pos], ids[:, None]), valid
 
 
-def _score_batch(pred, ids, members, valid, targets, augmented, *, multimodal_joint: bool) -> dict:
+def _score_batch(pred, ids, members, valid, targets, augmented, *, joint: bool, multimodal_joint: bool) -> dict:
     """All metrics of b windows with m member slots: pred (b, K, T, D), members and valid (b, m)."""
     b, k, t, d = pred.shape
     sizes = valid.sum(1).to(torch.float64)
     # Against the window's own future directly, in float64 (exact for float32 inputs; 0 when perfect).
     err = pred.to(torch.float64, copy=True)
     err -= targets[ids].to(torch.float64)[:, None]  # (b, K, T, D)
-    joint = torch.linalg.vector_norm(err.view(b, k, t, d // 3, 3), dim=-1)  # (b, K, T, J)
     # protocol: docs/protocols/stochastic.md#metrics — ‖·‖ of the whole flattened pose of a frame.
-    frame = joint.square().sum(-1).sqrt_()  # (b, K, T)
+    frame = torch.linalg.vector_norm(err, dim=-1)  # (b, K, T)
     out = {
         "apd": _apd(err),  # differences of errors are differences of samples
         "ade": frame.mean(-1).amin(1),
         "fde": frame[..., -1].amin(1),
-        # posecast's per-joint variants: the mean over joints of each joint's distance
-        "ade_joint": joint.mean((2, 3)).amin(1),
-        "fde_joint": joint[:, :, -1].mean(-1).amin(1),
     }
+    if joint:  # posecast's per-joint variants: the mean over joints of each joint's distance
+        per_joint = torch.linalg.vector_norm(err.view(b, k, t, d // 3, 3), dim=-1)  # (b, K, T, J)
+        out["ade_joint"] = per_joint.mean((2, 3)).amin(1)
+        out["fde_joint"] = per_joint[:, :, -1].mean(-1).amin(1)
     # Every member future at once: frames as [ŷ, ‖ŷ‖², 1], time-major like ``augmented``: (T, b, K, D + 2).
     rows = torch.empty(t, b, k, d + 2, dtype=torch.float64, device=pred.device)
     rows[..., :d].copy_(pred.permute(2, 0, 1, 3))
     rows[..., d] = torch.linalg.vector_norm(rows[..., :d], dim=-1).square_()
     rows[..., d + 1] = 1
-    dist = (rows @ augmented[:, members].transpose(-1, -2)).clamp_min_(0).sqrt_()  # (T, b, K, m)
+    futures = augmented.index_select(1, members.flatten()).view(t, b, -1, d + 2)  # (T, b, m, D + 2)
+    dist = _sqrt_((rows @ futures.transpose(-1, -2)).clamp_min_(0))  # (T, b, K, m)
     ade = dist.mean(0).amin(1)  # (b, m): the minimum over samples for each member separately
     fde = dist[-1].amin(1)
     own = (members == ids[:, None]).to(torch.int64).argmax(1, keepdim=True)  # i's slot in M_i
@@ -166,9 +164,9 @@ def _score_batch(pred, ids, members, valid, targets, augmented, *, multimodal_jo
     out["mmfde"] = (fde * valid).sum(1) / sizes
     if multimodal_joint:
         diff = pred.to(torch.float64)[:, :, None] - targets[members].to(torch.float64)[:, None]  # (b, K, m, T, D)
-        joint = torch.linalg.vector_norm(diff.view(b, k, -1, t, d // 3, 3), dim=-1).mean(-1)  # (b, K, m, T)
-        out["mmade_joint"] = (joint.mean(-1).amin(1) * valid).sum(1) / sizes
-        out["mmfde_joint"] = (joint[..., -1].amin(1) * valid).sum(1) / sizes
+        per_joint = torch.linalg.vector_norm(diff.view(b, k, -1, t, d // 3, 3), dim=-1).mean(-1)  # (b, K, m, T)
+        out["mmade_joint"] = (per_joint.mean(-1).amin(1) * valid).sum(1) / sizes
+        out["mmfde_joint"] = (per_joint[..., -1].amin(1) * valid).sum(1) / sizes
     return out
 
 
@@ -185,7 +183,17 @@ def _apd(err: torch.Tensor) -> torch.Tensor:
     sq = gram.diagonal(dim1=1, dim2=2)
     upper = torch.triu_indices(k, k, 1, device=err.device)
     dist_sq = sq[:, upper[0]] + sq[:, upper[1]] - 2 * gram[:, upper[0], upper[1]]  # (b, K(K−1)/2)
-    return dist_sq.clamp_min_(0).sqrt_().mean(-1)
+    return _sqrt_(dist_sq.clamp_min_(0)).mean(-1)
+
+
+def _sqrt_(x: torch.Tensor) -> torch.Tensor:
+    """``x.sqrt_()``; on the CPU through numpy, whose float64 square root is correctly rounded and ~1.6×
+    faster than torch's (which is 1 ulp off for ~1 % of values, torch 2.13)."""
+    if x.device.type == "cpu" and x.dtype == torch.float64 and x.is_contiguous():
+        array = x.detach().numpy()
+        np.sqrt(array, out=array)
+        return x
+    return x.sqrt_()
 
 
 class StochasticScorer:
@@ -194,7 +202,8 @@ class StochasticScorer:
     ``targets`` (N, T, D): the true futures of all N windows, in window order (the order of ``sets``);
     they stay on their device (the computation follows it), with their :func:`augmented_futures`
     (float64, (D + 2)/D times their size in float64). ``motion``: also keep each window's motion curve
-    for CMD (:func:`posecast.metrics.cmd.cmd`). ``budget``: see :func:`window_metrics`.
+    for CMD (:func:`posecast.metrics.cmd.cmd`). ``joint``, ``multimodal_joint``, ``budget``: see
+    :func:`window_metrics`.
     """
 
     def __init__(
@@ -202,6 +211,7 @@ class StochasticScorer:
         targets,
         sets: MultimodalSets,
         *,
+        joint: bool = True,
         multimodal_joint: bool = False,
         motion: bool = False,
         budget: int = BUDGET,
@@ -216,10 +226,10 @@ class StochasticScorer:
         self.targets = targets if targets.is_floating_point() else targets.to(torch.float64)
         self.augmented = augmented_futures(self.targets)  # (T, N, D + 2)
         self.sets = sets
-        self.multimodal_joint = multimodal_joint
+        self.joint, self.multimodal_joint = joint, multimodal_joint
         self.budget = budget
         self.num_samples: int | None = None
-        names = METRICS + JOINT_METRICS + (MULTIMODAL_JOINT_METRICS if multimodal_joint else ())
+        names = METRICS + (JOINT_METRICS if joint else ()) + (MULTIMODAL_JOINT_METRICS if multimodal_joint else ())
         n, t = targets.shape[:2]
         self._values = {name: self.augmented.new_full((n,), float("nan")) for name in names}
         self._curves = self.augmented.new_full((n, t - 1), float("nan")) if motion else None
@@ -248,6 +258,7 @@ class StochasticScorer:
             targets=self.targets,
             sets=self.sets,
             augmented=self.augmented,
+            joint=self.joint,
             multimodal_joint=self.multimodal_joint,
             budget=self.budget,
         )
