@@ -176,13 +176,28 @@ def _apd(err: torch.Tensor) -> torch.Tensor:
     if k == 1:
         # protocol: docs/protocols/stochastic.md#metrics — one sample has no pairs: APD 0.
         return err.new_zeros(b)
-    # Relative to sample 0: small Gram entries, and equal samples give exact zeros.
+    # Samples 1 … K−1 relative to sample 0 (differences of errors are differences of samples): small
+    # Gram entries, equal samples give exact zeros, and sample 0's distances are the norms.
     flat = err.flatten(2)
-    flat = flat - flat[:, :1]  # (b, K, T·D)
-    gram = flat @ flat.transpose(1, 2)  # (b, K, K)
-    sq = gram.diagonal(dim1=1, dim2=2)
-    upper = torch.triu_indices(k, k, 1, device=err.device)
-    dist_sq = sq[:, upper[0]] + sq[:, upper[1]] - 2 * gram[:, upper[0], upper[1]]  # (b, K(K−1)/2)
+    x = flat[:, 1:] - flat[:, :1]  # (b, K − 1, T·D)
+    h = (k - 1) // 2  # two halves: three products instead of one full Gram matrix (¾ of the work)
+    first, second = x[:, :h], x[:, h:]
+    g11, g22, g12 = first @ first.transpose(1, 2), second @ second.transpose(1, 2), first @ second.transpose(1, 2)
+    s1, s2 = g11.diagonal(dim1=1, dim2=2), g22.diagonal(dim1=1, dim2=2)
+    u1, u2 = (
+        torch.triu_indices(h, h, 1, device=err.device),
+        torch.triu_indices(k - 1 - h, k - 1 - h, 1, device=err.device),
+    )
+    dist_sq = torch.cat(  # (b, K(K−1)/2): to sample 0, within each half, across the halves
+        [
+            s1,
+            s2,
+            s1[:, u1[0]] + s1[:, u1[1]] - 2 * g11[:, u1[0], u1[1]],
+            s2[:, u2[0]] + s2[:, u2[1]] - 2 * g22[:, u2[0], u2[1]],
+            (s1[:, :, None] + s2[:, None] - 2 * g12).flatten(1),
+        ],
+        1,
+    )
     return _sqrt_(dist_sq.clamp_min_(0)).mean(-1)
 
 
@@ -200,10 +215,10 @@ class StochasticScorer:
     """Per-window metrics of K-sample predictions fed in chunks of windows, in any order, each window once.
 
     ``targets`` (N, T, D): the true futures of all N windows, in window order (the order of ``sets``);
-    they stay on their device (the computation follows it), with their :func:`augmented_futures`
-    (float64, (D + 2)/D times their size in float64). ``motion``: also keep each window's motion curve
-    for CMD (:func:`posecast.metrics.cmd.cmd`). ``joint``, ``multimodal_joint``, ``budget``: see
-    :func:`window_metrics`.
+    they stay in memory on their device (the computation follows it) beside their
+    :func:`augmented_futures` (float64; 207 MB for Human3.6M's 5,168 windows). ``motion``: also keep each
+    window's motion curve for CMD (:func:`posecast.metrics.cmd.cmd`). ``joint``, ``multimodal_joint``,
+    ``budget``: see :func:`window_metrics`.
     """
 
     def __init__(
@@ -248,7 +263,6 @@ class StochasticScorer:
         ids = torch.as_tensor(np.asarray(window_ids), dtype=torch.int64).flatten()
         pred = torch.as_tensor(pred)
         self._check(ids, pred)
-        self._seen[ids] = True
         if ids.numel() == 0:
             return
         pred = pred.to(self.targets.device)
@@ -269,6 +283,7 @@ class StochasticScorer:
             step = max(1, self.budget // pred[0].numel())
             for begin in range(0, ids.numel(), step):
                 self._curves[dev[begin : begin + step]] = motion_curves(pred[begin : begin + step])
+        self._seen[ids] = True
 
     def _check(self, ids: torch.Tensor, pred: torch.Tensor) -> None:
         n, t, d = self.targets.shape
