@@ -2,13 +2,14 @@
 on a synthetic set of Human3.6M's size, beside DLow's own evaluation loop on the same predictions.
 
     python benchmarks/bench_stochastic_metrics.py [--windows 5168 --samples 50 --frames 100 --joints 16]
-    python benchmarks/bench_stochastic_metrics.py --dlow-eval EVAL_PY [--dlow-python PY]
+    python benchmarks/bench_stochastic_metrics.py --dlow-eval EVAL_PY [--dlow-python PY] [--no-joint]
     python benchmarks/bench_stochastic_metrics.py --humaneva ../shared/datasets/humaneva15/data_3d_humaneva15.npz
 
 Each side runs in its own process under ``/usr/bin/time`` (wall seconds, peak RSS) and also reports the
 wall and CPU seconds spent in the metric code alone (the synthetic predictions are made outside the timed
 part; on a shared machine the CPU seconds are the fairer comparison). posecast runs on ``--threads``
-torch threads (1 by default, as DLow's numpy loop).
+torch threads (1 by default, as DLow's numpy loop); ``--no-joint`` leaves out posecast's per-joint variants,
+so that both sides compute the same five metrics.
 ``--dlow-eval`` is Khrylx/DLow's ``motion_pred/eval.py`` (fetched into a scratch folder, never part of this
 repository): its function definitions are executed as written — ``get_multimodal_gt`` and
 ``compute_stats`` with ``compute_diversity``, ``compute_ade``, ``compute_fde``, ``compute_mmade``,
