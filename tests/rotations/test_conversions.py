@@ -92,3 +92,21 @@ def test_unknown_representation_and_wrong_size():
         convert(torch.zeros(3), "euler", "quat")
     with pytest.raises(ValueError, match="4 values"):
         convert(torch.zeros(3), "quat", "rotmat")
+
+
+@pytest.mark.parametrize("dtype", DTYPES)
+def test_expmap_to_rotmat_is_romas_rodrigues_bit_for_bit(dtype):
+    """posecast's Rodrigues (written out so that computing positions never imports roma) gives roma's
+    values exactly, small-angle branch included, for any leading shape."""
+    torch.manual_seed(3)
+    for shape in [(), (7,), (4, 5, 6)]:
+        e = _random_expmap(shape, dtype)
+        e.view(-1, 3)[::3] *= 1e-7  # below roma's 1e-6 threshold: the first-order branch
+        e.view(-1, 3)[::5] = 0.0
+        got = expmap_to_rotmat(e)
+        assert got.shape == (*shape, 3, 3) and got.dtype == dtype
+        assert torch.equal(got, roma.rotvec_to_rotmat(e))
+    e = _random_expmap((6,), torch.float64).requires_grad_()
+    (g,) = torch.autograd.grad(expmap_to_rotmat(e).sum(), e)
+    (expected,) = torch.autograd.grad(roma.rotvec_to_rotmat(e).sum(), e)
+    assert_close(g, expected)

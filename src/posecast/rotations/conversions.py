@@ -3,6 +3,9 @@
 Shape contract: any leading shape ``(...)``; exp-maps are ``(..., 3)``, rotation matrices
 ``(..., 3, 3)``, quaternions ``(..., 4)`` **w first**. float32 and float64, differentiable.
 roma does the work; this module fixes posecast's quaternion convention (roma is x, y, z, w).
+:func:`expmap_to_rotmat` alone is written here, with roma's formula, so the commands that need only
+Rodrigues (the positions of every 3D-protocol window) never import roma (its import loads
+``torch._dynamo``: about a second of CPU and 70 MB); tests/rotations checks it equals roma's bit for bit.
 """
 
 from __future__ import annotations
@@ -32,9 +35,45 @@ def _roma():
     return roma
 
 
+_SMALL_ANGLE = 1e-6  # roma's threshold: below it the first-order expansion ``I + [e]×``
+
+
 def expmap_to_rotmat(expmap: torch.Tensor) -> torch.Tensor:
     """(..., 3) axis-angle → (..., 3, 3) rotation matrix (Rodrigues)."""
-    return _roma().rotvec_to_rotmat(expmap)
+    theta = torch.norm(expmap, dim=-1)  # (...)
+    ex, ey, ez = expmap.movedim(-1, 0).contiguous()  # (...) each
+    return torch.stack(rodrigues_components(ex, ey, ez, theta), dim=-1).unflatten(-1, (3, 3))
+
+
+def rodrigues_components(
+    ex: torch.Tensor, ey: torch.Tensor, ez: torch.Tensor, theta: torch.Tensor
+) -> list[torch.Tensor]:
+    """The nine entries (row-major) of the rotation matrices of exp-maps given as component tensors of
+    one shape, ``theta`` their norms (``torch.norm(expmap, dim=-1)``).
+
+    The operations of ``roma.rotvec_to_rotmat``, one by one (the same values to the last bit), on
+    contiguous component vectors: the axis divides by the angle clamped at 1e-6, and angles below 1e-6
+    take the first-order ``I + [e]×`` instead (so the gradient is finite at 0).
+    """
+    clamped = torch.clamp_min(theta, _SMALL_ANGLE)
+    kx, ky, kz = ex / clamped, ey / clamped, ez / clamped
+    sin, one_minus_cos = torch.sin(theta), 1 - torch.cos(theta)
+    xs, ys, zs = kx * sin, ky * sin, kz * sin
+    xyc, xzc, yzc = kx * ky * one_minus_cos, kx * kz * one_minus_cos, ky * kz * one_minus_cos
+    xxc, yyc, zzc = kx * kx * one_minus_cos, ky * ky * one_minus_cos, kz * kz * one_minus_cos
+    # fmt: off
+    rows = [1 - yyc - zzc, xyc - zs, xzc + ys,
+            xyc + zs, 1 - xxc - zzc, -xs + yzc,
+            xzc - ys, xs + yzc, 1 - xxc - yyc]
+    small = theta < _SMALL_ANGLE
+    if small.any():
+        one = torch.ones_like(ex)
+        first_order = [one, -ez, ey,
+                       ez, one, -ex,
+                       -ey, ex, one]
+        rows = [torch.where(small, f, r) for f, r in zip(first_order, rows)]
+    # fmt: on
+    return rows
 
 
 def rotmat_to_expmap(rotmat: torch.Tensor) -> torch.Tensor:
