@@ -144,3 +144,37 @@ def test_skeleton_dict_round_trip_keeps_the_position_fields(name):
 
     skel = get_skeleton(name)
     assert skeleton_from_dict(skel.to_dict()) == skel
+
+
+@pytest.mark.parametrize("name", SKELETON_NAMES)
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_fast_forward_kinematics_equals_the_level_by_level_products_bit_for_bit(name, dtype):
+    """forward_kinematics / positions_mm / expmap_positions_mm (component-major, in pieces of frames) give
+    the values of local_to_global + positions_from_global (batched 3×3 products) to the last bit, with the
+    root turned or not, for any leading shape; exp-maps with zero and tiny angles included."""
+    skel = get_skeleton(name)
+    gen = torch.Generator().manual_seed(5)
+    expmap = (torch.rand(3, 1500, skel.num_joints, 3, generator=gen, dtype=torch.float64) - 0.5) * 4
+    expmap[:, ::7, ::2] = 0.0
+    expmap[:, ::5, 1::3] *= 1e-7
+    expmap = expmap.to(dtype)
+    local = expmap_to_rotmat(expmap)  # (3, 1500, J, 3, 3): more frames than one piece
+    assert torch.equal(skel.forward_kinematics(local), skel.positions_from_global(skel.local_to_global(local)))
+    unturned = local.clone()
+    unturned[..., list(skel.levels[0]), :, :] = torch.eye(3, dtype=dtype)
+    expected = skel.positions_from_global(skel.local_to_global(unturned)) * skel.mm_per_unit
+    assert torch.equal(skel.positions_mm(local), expected)
+    assert torch.equal(skel.expmap_positions_mm(expmap), expected)
+    assert skel.positions_mm(local[0, 0]).shape == (skel.num_joints, 3)  # no leading axes
+    assert skel.expmap_positions_mm(expmap[:, :0]).shape == (3, 0, skel.num_joints, 3)
+
+
+def test_forward_kinematics_keeps_gradients():
+    """Positions are differentiable: the same gradients as through the batched 3×3 products."""
+    skel = get_skeleton("h36m")
+    expmap = (0.3 * torch.randn(2, 4, 32, 3, dtype=torch.float64)).requires_grad_()
+    (grad,) = torch.autograd.grad(skel.forward_kinematics(expmap_to_rotmat(expmap)).square().sum(), expmap)
+    fk = skel.positions_from_global(skel.local_to_global(expmap_to_rotmat(expmap)))
+    (expected,) = torch.autograd.grad(fk.square().sum(), expmap)
+    assert_close(grad, expected)
+    assert grad.abs().sum() > 0

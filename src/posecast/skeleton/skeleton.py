@@ -193,16 +193,86 @@ class Skeleton:
 
     def forward_kinematics(self, local: torch.Tensor) -> torch.Tensor:
         """(..., J, 3, 3) local rotations → (..., J, 3) joint positions, root at the origin (SPEC §3)."""
-        return self.positions_from_global(self.local_to_global(local))
+        self._check_joints(local.shape[-3])
+        return self._chunked(local.reshape(-1, self.num_joints, 9), local.shape[:-3], self._rotmat_rows, True)
 
     def positions_mm(self, local: torch.Tensor) -> torch.Tensor:
         """(..., J, 3, 3) local rotations of every joint → (..., J, 3) positions in mm, root at the
         origin; the root's own rotation is not applied (SPEC §7, §9: root position and rotation removed)."""
+        self._check_joints(local.shape[-3])
+        rows = local.reshape(-1, self.num_joints, 9)
+        return self._chunked(rows, local.shape[:-3], self._rotmat_rows, False) * self.mm_per_unit
+
+    def expmap_positions_mm(self, expmap: torch.Tensor) -> torch.Tensor:
+        """(..., J, 3) local exp-maps → (..., J, 3) positions in mm: the values of
+        ``positions_mm(expmap_to_rotmat(expmap))``, the rotations made component-major from the start."""
+        self._check_joints(expmap.shape[-2])
+        rows = expmap.reshape(-1, self.num_joints, 3)
+        return self._chunked(rows, expmap.shape[:-2], self._expmap_rows, False) * self.mm_per_unit
+
+    def _rotmat_rows(self, frames: torch.Tensor) -> torch.Tensor:
+        """(F, J, 9) local rotations → (J, 3, 3, F), joints in level order."""
+        order = self._fk_plan.index("order", frames.device)
+        return frames.index_select(1, order).permute(1, 2, 0).reshape(self.num_joints, 3, 3, -1)
+
+    def _expmap_rows(self, frames: torch.Tensor) -> torch.Tensor:
+        """(F, J, 3) local exp-maps → (J, 3, 3, F) rotations, joints in level order (Rodrigues on the
+        joints' component vectors; the angles computed as ``expmap_to_rotmat`` computes them)."""
         import torch
 
-        local = local.clone()
-        local[..., list(self.levels[0]), :, :] = torch.eye(3, dtype=local.dtype, device=local.device)
-        return self.forward_kinematics(local) * self.mm_per_unit
+        from posecast.rotations.conversions import rodrigues_components
+
+        frames = frames.index_select(1, self._fk_plan.index("order", frames.device))  # (F, J, 3)
+        theta = torch.norm(frames, dim=-1).T.contiguous()  # (J, F)
+        ex, ey, ez = frames.permute(2, 1, 0).contiguous()  # (J, F) each
+        return torch.stack(rodrigues_components(ex, ey, ez, theta), dim=1).view(self.num_joints, 3, 3, -1)
+
+    def _chunked(self, rows: torch.Tensor, lead: tuple, to_rotations, turn_roots: bool) -> torch.Tensor:
+        """Positions (..., J, 3) of ``rows`` (F, J, D), in pieces of frames whose temporaries stay in cache."""
+        out = rows.new_empty(rows.shape[0], self.num_joints, 3)
+        for begin in range(0, rows.shape[0], _FK_FRAMES):
+            piece = rows[begin : begin + _FK_FRAMES]
+            out[begin : begin + len(piece)] = self._level_positions(to_rotations(piece), turn_roots=turn_roots)
+        return out.reshape(*lead, self.num_joints, 3)
+
+    def _level_positions(self, r: torch.Tensor, *, turn_roots: bool) -> torch.Tensor:
+        """Forward kinematics component-major: local rotations ``r`` (J, 3, 3, F) with the joints in level
+        order (:class:`_FKPlan`) and the frames last, so a tree level is a slice of rows and its 3×3
+        products one broadcast product and one sum over k (the order of a 3×3 matrix product: the
+        values of :meth:`local_to_global` and :meth:`positions_from_global`, several times faster than
+        batched 3×3 matmuls). Only the joints with children get a global rotation; ``turn_roots=False``
+        takes the roots' rotations as the identity. → (F, J, 3) positions, joints in skeleton order.
+        """
+        import torch
+
+        plan, frames = self._fk_plan, r.shape[-1]
+        index = functools.partial(plan.index, device=r.device)
+        glob = torch.empty_like(r)  # (J, 3, 3, F) global rotations; the leaves' rows stay unset
+        roots = plan.num_roots
+        if turn_roots:
+            glob[:roots] = r[:roots]
+        else:
+            glob[:roots] = torch.eye(3, dtype=r.dtype, device=r.device)[..., None]
+        for start, stop, parents in plan.turned:  # a level's joints with children: rows start:stop
+            a, b = r[start:stop], glob.index_select(0, index(parents))  # (L, 3, 3, F) each
+            if self.composition == "right":  # G_j = G_p @ R_j, else ("left") R_j @ G_p
+                a, b = b, a
+            _write(glob[start:stop], torch.sum, a[:, :, :, None] * b[:, None], dim=2)  # (L, 3, 3, 3, F) over k
+        offsets = self.offsets_tensor(r).index_select(0, index("order"))[roots:, :, None, None]  # (J - R, 3, 1, 1)
+        parent = glob.index_select(0, index("parents"))  # (J - R, 3, 3, F): each bone's parent rotation
+        if self.composition == "right":  # bone = G_p @ offset
+            bones = (parent * offsets.transpose(1, 2)).sum(2)  # (J - R, 3, F)
+        else:  # bone = offsetᵀ @ G_p
+            bones = (offsets * parent).sum(1)
+        pos = r.new_zeros(len(plan.order), 3, frames)  # (J, 3, F) in level order; the roots at the origin
+        for start, stop in plan.levels:
+            parents = index(plan.parents[start - roots : stop - roots])
+            _write(pos[start:stop], torch.add, pos.index_select(0, parents), bones[start - roots : stop - roots])
+        return pos.index_select(0, index("inverse")).permute(2, 0, 1)
+
+    @cached_property
+    def _fk_plan(self) -> _FKPlan:
+        return _FKPlan.of(self)
 
     def positions_from_global(self, glob: torch.Tensor) -> torch.Tensor:
         """(..., J, 3, 3) global rotations → (..., J, 3) positions, root at the origin.
@@ -241,6 +311,72 @@ class Skeleton:
     def _check_joints(self, n: int) -> None:
         if n != self.num_joints:
             raise ValueError(f"skeleton {self.name!r} has {self.num_joints} joints, got {n}")
+
+
+def _write(out: torch.Tensor, op, *args, **kwargs) -> None:
+    """``out[...] = op(*args)``, straight into ``out`` where no gradient is recorded (autograd refuses ``out=``)."""
+    import torch
+
+    if torch.is_grad_enabled() and any(isinstance(a, torch.Tensor) and a.requires_grad for a in args):
+        out.copy_(op(*args, **kwargs))
+    else:
+        op(*args, **kwargs, out=out)
+
+
+_FK_FRAMES = 2048  # frames a piece of forward kinematics: its (J, 3, 3, F) float64 temporaries stay in cache
+
+
+@dataclass(frozen=True)
+class _FKPlan:
+    """The rows of :meth:`Skeleton._level_positions`: the joints in level order, each tree level's joints
+    with children first, so a level and its inner joints are slices.
+
+    ``order``: the joint of each row; ``inverse``: the row of each joint; ``parents``: the parent's row of
+    each row below the roots; ``turned``: (start, stop, parent rows) of each level's joints with children;
+    ``levels``: (start, stop) of each level below the roots.
+    """
+
+    order: tuple[int, ...]
+    inverse: tuple[int, ...]
+    parents: tuple[int, ...]
+    num_roots: int
+    turned: tuple[tuple[int, int, tuple[int, ...]], ...]
+    levels: tuple[tuple[int, int], ...]
+    _tensors: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @classmethod
+    def of(cls, skeleton: Skeleton) -> _FKPlan:
+        inner = {p for p in skeleton.parents if p >= 0}
+        levels = [sorted(level, key=lambda j: j not in inner) for level in skeleton.levels]
+        order = [j for level in levels for j in level]
+        row = {j: k for k, j in enumerate(order)}
+        turned, spans, start = [], [], len(levels[0])
+        for level in levels[1:]:
+            with_children = [j for j in level if j in inner]
+            if with_children:
+                turned.append(
+                    (start, start + len(with_children), tuple(row[skeleton.parents[j]] for j in with_children))
+                )
+            spans.append((start, start + len(level)))
+            start += len(level)
+        return cls(
+            order=tuple(order),
+            inverse=tuple(row[j] for j in range(len(order))),
+            parents=tuple(row[skeleton.parents[j]] for j in order[len(levels[0]) :]),
+            num_roots=len(levels[0]),
+            turned=tuple(turned),
+            levels=tuple(spans),
+        )
+
+    def index(self, name: str | tuple[int, ...], device) -> torch.Tensor:
+        """A field of index lists (by name), or a tuple of rows, as a long tensor on ``device``, made once."""
+        import torch
+
+        key = (name, str(device))
+        if key not in self._tensors:
+            values = getattr(self, name) if isinstance(name, str) else name
+            self._tensors[key] = torch.tensor(values, dtype=torch.long, device=device)
+        return self._tensors[key]
 
 
 def skeletons_from_json(data: Mapping) -> dict[str, Skeleton]:
