@@ -75,3 +75,25 @@ def test_positions_of_distinct_frames_equal_frame_by_frame(name):
     got = expmap_positions_mm(windows, skeleton)
     assert got.shape == (4, 4, skeleton.num_joints, 3) and got.dtype == torch.float64
     assert torch.equal(got, expected)
+
+
+def test_distinct_frames_are_exact_even_when_keys_collide(monkeypatch):
+    """The frames are found by one key a frame; a key shared by different frames falls back to the exact
+    comparison, so the positions stay those of each frame."""
+    from posecast.data import features
+
+    skeleton = get_skeleton("h36m")
+    gen = torch.Generator().manual_seed(1)
+    frames = torch.randn(9, 32, 3, generator=gen)
+    windows = torch.stack([frames[i : i + 5] for i in range(5)])  # (5, 5, J, 3), shared frames
+    expected = skeleton.positions_mm(expmap_to_rotmat(windows.to(torch.float64)))
+    distinct, back = features._distinct_frames(windows.reshape(-1, 32, 3))
+    assert len(distinct) == 9 and torch.equal(distinct[back], windows.reshape(-1, 32, 3))
+    monkeypatch.setattr(features, "_frame_keys", lambda flat: torch.zeros(len(flat), dtype=torch.float64))
+    distinct, back = features._distinct_frames(windows.reshape(-1, 32, 3))
+    assert len(distinct) == 9 and torch.equal(distinct[back], windows.reshape(-1, 32, 3))
+    assert torch.equal(expmap_positions_mm(windows, skeleton), expected)
+    xyz = to_features(windows, skeleton, "xyz")
+    torch.testing.assert_close(
+        features_to_positions(xyz, skeleton, "xyz"), expected[..., list(skeleton.position_joints), :].float()
+    )

@@ -58,10 +58,11 @@ def to_features(expmap: torch.Tensor, skeleton: Skeleton | str, rep: str) -> tor
         raise ValueError(
             f"expected (..., T, {skel.num_joints}, 3) exp-maps for skeleton {skel.name!r}, got {tuple(expmap.shape)}"
         )
-    if rep == "xyz":
-        positions = expmap_positions_mm(expmap, skel)  # (..., T, J, 3) mm
-        metres = positions[..., list(skel.position_joints), :] / _MM_PER_METRE
-        return metres.to(expmap.dtype).flatten(-2)
+    if rep == "xyz":  # each distinct frame once (expmap_positions_mm), expanded after the joints are picked
+        distinct, back = _distinct_frames(expmap.reshape(-1, *expmap.shape[-2:]))
+        positions = skel.expmap_positions_mm(distinct.to(torch.float64))  # (F', J, 3) mm
+        metres = (positions[:, list(skel.position_joints)] / _MM_PER_METRE).to(expmap.dtype).flatten(-2)
+        return metres[back].reshape(*expmap.shape[:-2], -1)
     major = expmap[..., list(skel.major_joints), :]  # (..., T, K, 3)
     x = convert(major, "expmap", rep)  # (..., T, K, D)
     if rep == "quat":
@@ -76,11 +77,36 @@ def expmap_positions_mm(expmap, skeleton: Skeleton) -> torch.Tensor:
     target frames hold 28k distinct ones), and a frame's positions depend on that frame alone, so
     the values equal the frame-by-frame ones exactly.
     """
-    expmap = torch.as_tensor(expmap).to(torch.float64)
-    frames = expmap.reshape(-1, expmap.shape[-2] * 3)
-    distinct, back = torch.unique(frames, dim=0, return_inverse=True)
-    positions = skeleton.positions_mm(expmap_to_rotmat(distinct.unflatten(-1, (-1, 3))))  # (F, J, 3)
-    return positions[back].reshape(expmap.shape)
+    expmap = torch.as_tensor(expmap)
+    distinct, back = _distinct_frames(expmap.reshape(-1, *expmap.shape[-2:]))
+    positions = skeleton.expmap_positions_mm(distinct.to(torch.float64))  # (F', J, 3)
+    return positions[back].reshape(*expmap.shape[:-2], *positions.shape[-2:])
+
+
+def _distinct_frames(frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(F, ...) frames → the distinct ones (F', ...) and ``back`` (F,) with ``frames == distinct[back]``.
+
+    Only one key a frame is sorted (:func:`_frame_keys`; exact ``torch.unique(dim=0)`` sorts whole
+    frames, 3–5× slower). Equal frames get equal keys; frames that differ but share a key fail the
+    check that every frame equals its key's representative, and then the exact ``torch.unique`` decides.
+    """
+    flat = frames.reshape(len(frames), -1)
+    if len(flat) == 0:
+        return frames, torch.zeros(0, dtype=torch.long, device=frames.device)
+    unique_keys, back = torch.unique(_frame_keys(flat), return_inverse=True)
+    first = torch.empty(len(unique_keys), dtype=torch.long, device=flat.device)
+    first.scatter_(0, back, torch.arange(len(back), device=flat.device))  # one frame of each key
+    distinct = flat[first]
+    if not torch.equal(distinct[back], flat):  # two different frames with one key
+        distinct, back = torch.unique(flat, dim=0, return_inverse=True)
+    return distinct.reshape(-1, *frames.shape[1:]), back
+
+
+def _frame_keys(flat: torch.Tensor) -> torch.Tensor:
+    """(F, D) → (F,) float64: each frame's dot product with a fixed random vector, in pieces (no float64 copy)."""
+    weights = torch.randn(flat.shape[1], generator=torch.Generator().manual_seed(0), dtype=torch.float64)
+    weights = weights.to(flat.device)
+    return torch.cat([piece.to(torch.float64) @ weights for piece in flat.split(8192)])
 
 
 def from_features(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -> torch.Tensor:
