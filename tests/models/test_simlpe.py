@@ -77,6 +77,21 @@ def test_predict_is_three_rollouts_of_ten_each_appending_and_dropping_the_oldest
         torch.testing.assert_close(model.predict(seed, 10), pred[:, :10])
 
 
+def test_predict_without_autograd_equals_the_training_path():
+    """Without autograd, predict runs pieces of windows with the blocks updated in place; every window's
+    prediction is the one the autograd path (out-of-place blocks, the whole batch) gives."""
+    model = simlpe(blocks=3).eval()
+    randomize(model)
+    seed = torch.randn(150, 50, 66)  # more than one piece
+    with torch.no_grad():
+        fast = model.predict(seed, 25)
+    with torch.enable_grad():
+        reference = model.predict(seed, 25).detach()
+    torch.testing.assert_close(fast, reference, rtol=1e-6, atol=1e-6)
+    with torch.no_grad():
+        torch.testing.assert_close(model.predict(seed[:7], 25), fast[:7], rtol=1e-6, atol=1e-6)
+
+
 def test_forward_trains_on_its_own_rollouts():
     model = simlpe(blocks=2)
     randomize(model)
