@@ -48,6 +48,12 @@ def mpjpe(pred: torch.Tensor, target: torch.Tensor, skeleton: Skeleton) -> tuple
     count with error 0, the copied ones again). The second is the mean over the P predicted joints
     only. A truth of the P joints only is completed the same way (from itself).
     """
+    if pred.dim() > 2 and len(pred) > _PIECE:  # windows in pieces: the completed copies stay small
+        parts = [mpjpe(p, t, skeleton) for p, t in zip(pred.split(_PIECE), target.split(_PIECE))]
+        return torch.cat([a for a, _ in parts]), torch.cat([b for _, b in parts])
     full_truth = target if target.shape[-2] == skeleton.num_joints else complete_positions(target, target, skeleton)
     distance = (complete_positions(pred, full_truth, skeleton) - full_truth).norm(dim=-1)  # (N, T, J)
     return distance.mean(-1), distance[..., list(skeleton.position_joints)].mean(-1)
+
+
+_PIECE = 256  # windows at a time in mpjpe (each its own distances: the values of the whole batch)
