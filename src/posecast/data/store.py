@@ -315,8 +315,7 @@ def _check_arrays(path: Path, index: dict, poses: np.ndarray, trans: np.ndarray 
         if array is None:
             continue
         step = max(1, (1 << 22) // max(1, int(np.prod(array.shape[1:]))))  # about 16 MB a chunk
-        for begin in range(0, len(array), step):
-            chunk = np.asarray(array[begin : begin + step])
+        for begin, chunk in _read_chunks(path / name, array, step):
             if not np.isfinite(chunk).all():
                 bad_rows = ~np.isfinite(chunk.reshape(len(chunk), -1)).all(axis=1)
                 frame = begin + int(np.argmax(bad_rows))
@@ -324,6 +323,27 @@ def _check_arrays(path: Path, index: dict, poses: np.ndarray, trans: np.ndarray 
                     f"{path / name}: NaN or Inf values (first at frame {frame}); "
                     "the store is damaged (prepare it again)"
                 )
+
+
+def _read_chunks(file: Path, array: np.ndarray, step: int):
+    """``(first row, rows)`` of a mapped ``.npy`` array, ``step`` rows at a time, read from the file into one
+    buffer rather than through the mapping: touching every page of the map would keep the whole file in
+    the process's memory (a command reads only its split's frames)."""
+    offset = getattr(array, "offset", None)
+    if offset is None or not array.flags.c_contiguous or array.dtype.byteorder not in "=|":
+        for begin in range(0, len(array), step):
+            yield begin, np.asarray(array[begin : begin + step])
+        return
+    row = array[:1]
+    buffer = np.empty((step, *array.shape[1:]), dtype=array.dtype)
+    with open(file, "rb") as f:
+        f.seek(offset)
+        for begin in range(0, len(array), step):
+            chunk = buffer[: min(step, len(array) - begin)]
+            if f.readinto(memoryview(chunk).cast("B")) != chunk.nbytes:
+                raise InputError(f"{file}: shorter than its header says; the store is damaged (prepare it again)")
+            yield begin, chunk
+    del row
 
 
 def _is_record_list(values) -> bool:
