@@ -222,12 +222,18 @@ def _window_frames(proto: Protocol, target_frames: int) -> np.ndarray:
     return np.arange(_SRNN_SEED - proto.seed_frames, _SRNN_SEED + target_frames)
 
 
-def _cut(sequences: list[np.ndarray], which: np.ndarray, starts: np.ndarray, frames: np.ndarray) -> np.ndarray:
-    """Windows ``sequences[which[n]][starts[n] + frames]`` → (N, W, J, 3)."""
-    out = np.empty((len(starts), len(frames), *sequences[0].shape[1:]), dtype=np.float32)
-    for k, sequence in enumerate(sequences):  # one gather per source sequence (two or one), not per window
-        pick = which == k
-        out[pick] = sequence[starts[pick][:, None] + frames]
+def _cut(pieces: list[tuple[list[np.ndarray], np.ndarray, np.ndarray]], frames: np.ndarray) -> np.ndarray:
+    """Windows ``sequences[which[n]][starts[n] + frames]`` of every ``(sequences, which, starts)`` piece, in
+    order → (N, W, J, 3), written straight into one array (no per-action copies to concatenate)."""
+    total = sum(len(starts) for _, _, starts in pieces)
+    out = np.empty((total, len(frames), *pieces[0][0][0].shape[1:]), dtype=np.float32)
+    begin = 0
+    for sequences, which, starts in pieces:
+        block = out[begin : begin + len(starts)]
+        for k, sequence in enumerate(sequences):  # one gather per source sequence (two or one), not per window
+            pick = which == k
+            block[pick] = sequence[starts[pick][:, None] + frames]
+        begin += len(starts)
     return out
 
 
@@ -252,13 +258,13 @@ def _srnn_samples(data, proto: Protocol, split: str, target_frames: int) -> Prot
                     f"25 fps; the {proto.name} windows need more than {_SRNN_FIRST + _SRNN_MARGIN}"
                 )
         subs, starts = srnn_windows(len(sequences[1]), len(sequences[2]), rounds=rounds)
-        windows.append(_cut([sequences[1], sequences[2]], subs - 1, starts, frames))
+        windows.append(([sequences[1], sequences[2]], subs - 1, starts))
         actions += [action] * len(starts)
         names += [f"S{subject}/{action}_{sub}" for sub in subs.tolist()]
         firsts.append(starts + frames[0])
     if not windows:
         raise InputError(f"{getattr(data, 'path', data)}: no H3.6M action of subject {subject} is complete")
-    return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split, names, firsts)
+    return _split_windows(proto, _cut(windows, frames), np.array(actions), tuple(skipped), split, names, firsts)
 
 
 def _cmu_test_file(data, action: str, split: str) -> tuple[np.ndarray | None, str]:
@@ -283,13 +289,13 @@ def _cmu_samples(data, proto: Protocol, split: str, target_frames: int) -> Proto
             skipped.append(action)
             continue
         starts = cmu_windows(len(sequence), draws=proto.rounds, name=where)
-        windows.append(_cut([sequence], np.zeros(len(starts), dtype=np.int64), starts, frames))
+        windows.append(([sequence], np.zeros(len(starts), dtype=np.int64), starts))
         actions += [action] * len(starts)
         names += [f"{action}/{action}_1"] * len(starts)
         firsts.append(starts + frames[0])
     if not windows:
         raise InputError(f"{getattr(data, 'path', data)}: no CMU test file of the {len(CMU_ACTIONS)} actions was found")
-    return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split, names, firsts)
+    return _split_windows(proto, _cut(windows, frames), np.array(actions), tuple(skipped), split, names, firsts)
 
 
 def _split_windows(proto, windows, actions, skipped, split, names, firsts) -> ProtocolSamples:
