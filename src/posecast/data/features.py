@@ -80,6 +80,7 @@ def expmap_positions_mm(expmap, skeleton: Skeleton) -> torch.Tensor:
     expmap = torch.as_tensor(expmap)
     distinct, back = _distinct_frames(expmap.reshape(-1, *expmap.shape[-2:]))
     positions = skeleton.expmap_positions_mm(distinct.to(torch.float64))  # (F', J, 3)
+    del distinct
     return positions[back].reshape(*expmap.shape[:-2], *positions.shape[-2:])
 
 
@@ -97,7 +98,8 @@ def _distinct_frames(frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     first = torch.empty(len(unique_keys), dtype=torch.long, device=flat.device)
     first.scatter_(0, back, torch.arange(len(back), device=flat.device))  # one frame of each key
     distinct = flat[first]
-    if not torch.equal(distinct[back], flat):  # two different frames with one key
+    pieces = zip(back.split(_PIECE), flat.split(_PIECE))
+    if not all(torch.equal(distinct[b], f) for b, f in pieces):  # two different frames with one key
         distinct, back = torch.unique(flat, dim=0, return_inverse=True)
     return distinct.reshape(-1, *frames.shape[1:]), back
 
@@ -106,7 +108,10 @@ def _frame_keys(flat: torch.Tensor) -> torch.Tensor:
     """(F, D) → (F,) float64: each frame's dot product with a fixed random vector, in pieces (no float64 copy)."""
     weights = torch.randn(flat.shape[1], generator=torch.Generator().manual_seed(0), dtype=torch.float64)
     weights = weights.to(flat.device)
-    return torch.cat([piece.to(torch.float64) @ weights for piece in flat.split(8192)])
+    return torch.cat([piece.to(torch.float64) @ weights for piece in flat.split(_PIECE)])
+
+
+_PIECE = 8192  # frames at a time in the key and the check: small float64 copies
 
 
 def from_features(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -> torch.Tensor:

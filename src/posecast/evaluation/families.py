@@ -121,7 +121,7 @@ def register_family(family: MetricFamily) -> MetricFamily:
 
 
 def _seed(samples: ProtocolSamples) -> torch.Tensor:
-    return torch.from_numpy(np.ascontiguousarray(samples.seed, dtype=np.float32))
+    return torch.from_numpy(np.asarray(samples.seed, dtype=np.float32))  # a view: the forecaster reads it in batches
 
 
 def _rotmat(expmap: np.ndarray) -> torch.Tensor:
@@ -220,7 +220,7 @@ ROTATION = register_family(
 
 
 def _predict_positions(forecaster: Forecaster, samples: ProtocolSamples) -> torch.Tensor:
-    return forecaster.predict_positions(_seed(samples), samples.target.shape[1]).to(torch.float64)
+    return forecaster.predict_positions(_seed(samples), samples.target.shape[1])  # mpjpe scores in float64
 
 
 def _score_position_windows(pred: torch.Tensor, samples: ProtocolSamples) -> dict:

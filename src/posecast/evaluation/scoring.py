@@ -178,7 +178,8 @@ def score_positions(
         raise InputError(f"pred {tuple(pred.shape)} and target {tuple(target.shape)} differ in windows or frames")
     if n == 0 or t == 0:
         raise InputError(f"nothing to score: {n} samples of {t} frames")
-    all_joints, predicted = mpjpe(pred.to(torch.float64), target.to(torch.float64), skeleton)  # (N, T) each
+    # float64: a float32 prediction promotes to it window piece by window piece inside mpjpe (no whole copy)
+    all_joints, predicted = mpjpe(pred, target.to(torch.float64), skeleton)  # (N, T) each
     if protocol.mpjpe_joints == "predicted":
         all_joints = predicted  # protocol: SPEC §10 — the published tables average the 18 predicted joints
     key = f"mpjpe{len(skeleton.position_joints)}"

@@ -46,9 +46,11 @@ def mpjpe(pred: torch.Tensor, target: torch.Tensor, skeleton: Skeleton) -> tuple
     The first is what the published tables report: the distance between
     :func:`complete_positions` and the truth, averaged over all J joints (the never-predicted ones
     count with error 0, the copied ones again). The second is the mean over the P predicted joints
-    only. A truth of the P joints only is completed the same way (from itself).
+    only. A truth of the P joints only is completed the same way (from itself). Computed in the dtype
+    the two promote to (a float32 prediction of a float64 truth: float64), in pieces of windows (the
+    completed copies stay small).
     """
-    if pred.dim() > 2 and len(pred) > _PIECE:  # windows in pieces: the completed copies stay small
+    if pred.dim() > 2 and len(pred) > _PIECE:
         parts = [mpjpe(p, t, skeleton) for p, t in zip(pred.split(_PIECE), target.split(_PIECE))]
         return torch.cat([a for a, _ in parts]), torch.cat([b for _, b in parts])
     full_truth = target if target.shape[-2] == skeleton.num_joints else complete_positions(target, target, skeleton)

@@ -323,7 +323,7 @@ def _write(out: torch.Tensor, op, *args, **kwargs) -> None:
         op(*args, **kwargs, out=out)
 
 
-_FK_FRAMES = 2048  # frames a piece of forward kinematics: its (J, 3, 3, F) float64 temporaries stay in cache
+_FK_FRAMES = 1024  # frames a piece of forward kinematics: its (J, 3, 3, F) float64 temporaries stay in cache
 
 
 @dataclass(frozen=True)
