@@ -334,7 +334,6 @@ def _read_chunks(file: Path, array: np.ndarray, step: int):
         for begin in range(0, len(array), step):
             yield begin, np.asarray(array[begin : begin + step])
         return
-    row = array[:1]
     buffer = np.empty((step, *array.shape[1:]), dtype=array.dtype)
     with open(file, "rb") as f:
         f.seek(offset)
@@ -343,7 +342,6 @@ def _read_chunks(file: Path, array: np.ndarray, step: int):
             if f.readinto(memoryview(chunk).cast("B")) != chunk.nbytes:
                 raise InputError(f"{file}: shorter than its header says; the store is damaged (prepare it again)")
             yield begin, chunk
-    del row
 
 
 def _is_record_list(values) -> bool:
