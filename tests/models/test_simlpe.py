@@ -434,3 +434,85 @@ def test_the_imported_model_gives_simlpes_own_numbers_on_walking(h36m_dir, tmp_p
         assert abs(got[frame] - theirs[ms]) < 0.05, (ms, got[frame], theirs[ms])
     # and the published order of magnitude (siMLPe's paper, walking: 9.9 mm at 80 ms)
     assert 9.0 < got[1] < 10.5 and 50.0 < got[24] < 62.0
+
+
+# --- the training path: the block stack as one autograd node (models/simlpe_stack.py) -------------
+
+
+def _plain_blocks(h, blocks):
+    """The blocks as autograd sees them one by one (Block.forward): the reference of the stack."""
+    for block in blocks:
+        h = block(h)
+    return h
+
+
+def test_block_stack_gradients_pass_gradcheck(monkeypatch):
+    from posecast.models import simlpe_stack
+    from posecast.models.simlpe import Block
+
+    torch.manual_seed(0)
+    blocks = torch.nn.ModuleList(Block(6, 4) for _ in range(3)).double()
+    weights = [(torch.randn_like(p)).requires_grad_() for p in blocks.parameters()]
+    h = torch.randn(6, 5, 4, dtype=torch.float64, requires_grad=True)
+    # 5 windows in pieces of 2, 2 and 1
+    assert torch.autograd.gradcheck(lambda h, *w: simlpe_stack._BlockStack.apply(h, 2, 1e-5, *w), (h, *weights))
+    monkeypatch.setattr(simlpe_stack, "TRAINING_PIECE", 2)
+    torch.testing.assert_close(simlpe_stack.block_stack(h, blocks), _plain_blocks(h, blocks))
+
+
+def _with_stack(monkeypatch, stack):
+    from posecast.models import simlpe as module
+
+    monkeypatch.setattr(module, "block_stack", stack)
+
+
+def test_block_stack_equals_autograd_of_the_blocks(monkeypatch):
+    """Outputs equal, and every gradient equals autograd's block by block to float rounding."""
+    from posecast.models.simlpe_stack import block_stack
+
+    model = simlpe(blocks=6)
+    randomize(model)
+    seed, target = torch.randn(150, 50, 66), torch.randn(150, 10, 66)  # three pieces of windows, one short
+
+    def run(stack):
+        _with_stack(monkeypatch, stack)
+        model.zero_grad()
+        out = model(seed, target)
+        (out.pred - out.target).square().mean().backward()
+        return out.pred.detach(), {n: p.grad.clone() for n, p in model.named_parameters()}
+
+    pred, grads = run(block_stack)
+    reference, expected = run(_plain_blocks)
+    torch.testing.assert_close(pred, reference)
+    scale = max(g.abs().max() for g in expected.values())
+    for name, grad in grads.items():  # relative to the largest gradient: the fc biases' are 0 but for rounding
+        torch.testing.assert_close(grad / scale, expected[name] / scale, rtol=0, atol=1e-5, msg=name)
+
+
+def test_training_losses_equal_those_of_the_autograd_blocks(monkeypatch):
+    """Six Adam steps of siMLPe's objective give the losses of the block-by-block autograd path (the
+    old code, written above) to float tolerance."""
+    from posecast.models.simlpe_stack import block_stack
+    from posecast.training.losses import position_velocity_loss
+
+    gen = torch.Generator().manual_seed(3)
+    walk = torch.cumsum(0.01 * torch.randn(96, 60, 66, generator=gen), dim=1)  # smooth trajectories
+    batches = [walk[i : i + 32] for i in range(0, 96, 32)] * 2
+
+    def losses(stack):
+        _with_stack(monkeypatch, stack)
+        model = simlpe(blocks=8)
+        randomize(model, scale=0.05)  # blocks far from the identity start, so that each one shows
+        optimizer = torch.optim.Adam(model.parameters(), lr=3e-4, weight_decay=1e-4)
+        out = []
+        for batch in batches:
+            loss = position_velocity_loss(model(batch[:, :50], batch[:, 50:]).pred, batch[:, 50:], joint_size=3)
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            out.append(loss.item())
+        return torch.tensor(out)
+
+    reference = losses(_plain_blocks)
+    torch.testing.assert_close(losses(block_stack), reference, rtol=1e-5, atol=0)
+    assert (reference[3:] < reference[:3]).all()  # the second pass over the same batches: the steps train

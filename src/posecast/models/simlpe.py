@@ -58,6 +58,7 @@ from posecast.models.base import ModelOutput, MotionModel
 from posecast.models.heads import HeadSpec, SPLHead, build_head
 from posecast.models.options import Options, non_negative, positive
 from posecast.models.registry import register_model
+from posecast.models.simlpe_stack import block_stack
 from posecast.skeleton import Skeleton
 
 __all__ = ["SiMLPe", "SiMLPeConfig", "SiMLPeHeadOn", "dct_matrix", "released_state_dict", "load_released"]
@@ -168,9 +169,8 @@ class SiMLPe(MotionModel):
         batch, frames, channels = window.shape
         x = torch.mm(self.dct, window.transpose(0, 1).reshape(frames, -1))  # (S, B·C): DCT over time
         h = self.fc_in(x.view(frames, batch, channels))  # (S, B, C): fc_in on each coefficient row
-        if torch.is_grad_enabled():
-            for block in self.blocks:
-                h = block(h)
+        if torch.is_grad_enabled():  # training: one autograd node, in pieces of windows (simlpe_stack.py)
+            h = block_stack(h, self.blocks)
         else:  # inference: the blocks update h in place (fc_in's output is ours), one scratch tensor
             y = torch.empty_like(h)
             for block in self.blocks:
