@@ -184,3 +184,23 @@ def test_the_gcn_line_trains_end_to_end_on_a_store(small_h36m_store, tmp_path):
     for run in ("ltd", "hisrep"):
         losses = [json.loads(line).get("loss") for line in (tmp_path / run / "log.jsonl").read_text().splitlines()]
         assert all(np.isfinite(x) for x in losses if x is not None)
+
+
+def test_a_graph_convolution_of_a_batch_is_each_samples_and_keeps_its_gradients():
+    """att @ (x W) + b computed as one batched product: the values and gradients of the plain matrix
+    formula to float rounding, for a batch and for a single (node_n, F) sample."""
+    from posecast.models.gcn import GraphConvolution
+
+    torch.manual_seed(0)
+    gc = GraphConvolution(12, 7, node_n=9)
+    x = torch.randn(4, 9, 12, requires_grad=True)
+    out = gc(x)
+    for b in range(4):
+        torch.testing.assert_close(out[b], gc(x[b]))
+    g = torch.randn_like(out)
+    ours = torch.autograd.grad(out, (x, gc.weight, gc.att, gc.bias), g)
+    plain = torch.matmul(gc.att, torch.matmul(x, gc.weight)) + gc.bias  # the formula as written
+    expected = torch.autograd.grad(plain, (x, gc.weight, gc.att, gc.bias), g)
+    torch.testing.assert_close(plain, out)
+    for a, b in zip(ours, expected):
+        torch.testing.assert_close(a, b)

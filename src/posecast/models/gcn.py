@@ -53,7 +53,11 @@ class GraphConvolution(nn.Module):
             nn.init.uniform_(p, -bound, bound)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return torch.matmul(self.att, torch.matmul(x, self.weight)) + self.bias
+        support = torch.matmul(x, self.weight)  # (B, node_n, out): one GEMM over B·node_n rows
+        # att @ support as a batched product: torch.matmul of a matrix with a batch folds it as
+        # (supportᵀ attᵀ)ᵀ, which copies supportᵀ and leaves a transposed result (and its gradient) to copy.
+        att = self.att.expand(support.shape[0], -1, -1) if support.dim() == 3 else self.att
+        return torch.matmul(att, support) + self.bias
 
 
 def _norm_act(bn: nn.BatchNorm1d, y: torch.Tensor, drop: nn.Dropout) -> torch.Tensor:
