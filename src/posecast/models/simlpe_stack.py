@@ -1,13 +1,16 @@
 """siMLPe's stack of blocks ``h ← h + LN(W h + b)`` for training, as one autograd node run in pieces.
 
-Autograd over the 48 blocks keeps every intermediate of the whole batch (siMLPe's 256 windows: 3.4 MB a
-tensor), so each operation streams from memory. :func:`block_stack` runs a piece of windows through all
-the blocks while it stays in cache, keeping what the backward needs (each block's input, the norm's
-input and statistics: what autograd keeps too); the backward runs each piece back through the blocks,
-accumulating the weights' gradients over the pieces. The operations are the blocks' own (``addmm``,
-``native_layer_norm`` and its backward), so the outputs are the same and the gradients equal autograd's
-to float rounding (a weight's gradient is a sum over pieces instead of one product;
-tests/models/test_simlpe.py). 10% less CPU a training step of ``h36m3d/simlpe`` (benchmarks/bench_train_throughput.py).
+Autograd over the 48 blocks records five nodes a block, keeps every intermediate of the whole batch
+(siMLPe's 256 windows: 3.4 MB a tensor, so each operation streams from memory) and adds the residual's
+gradient to the product's in a pass of its own. :func:`block_stack` runs a piece of windows through all
+the blocks while its temporaries stay in cache, keeping what the backward needs (each block's input, the
+norm's input and statistics: what autograd keeps too); the backward runs each piece back through the
+blocks, with the residual's gradient as the ``C`` of ``C += Wᵀ gy`` and the weight gradients accumulated
+over the pieces in place. The operations are the blocks' own (``addmm``, ``native_layer_norm`` and its
+backward), so the outputs are the same and the gradients equal autograd's to float rounding (a weight's
+gradient is a sum over pieces instead of one product; tests/models/test_simlpe.py). On the development
+CPU a training step of ``h36m3d/simlpe`` takes about 15% less CPU; pieces of 64 windows against one
+piece of 256: 12% less in the forward, 3% in the backward (benchmarks/bench_train_throughput.py).
 """
 
 from __future__ import annotations
