@@ -1,18 +1,26 @@
 """Training throughput of the paper's presets on this machine, and the FLOP rate it achieves.
 
-For each preset: samples/s of full training steps (forward, joint-wise loss, backward, gradient
-clip, Adam) on random normalized batches of the preset's shape, the FLOPs of one step counted by
-``torch.utils.flop_counter.FlopCounterMode``, and the achieved GFLOP/s against a float32
-matrix-multiply peak measured in the same run. FlopCounterMode has no formula for the fused
-``aten.lstm`` kernel (a GRU on CPU decomposes into counted matrix products), so recurrent layers
-it does not see are counted analytically: ``2·G·H·(I + H)`` per layer, frame and sample forward
-(G = 4 gates for LSTM, 3 for GRU) and twice that backward. siMLPe (``h36m3d/simlpe``) is all
-matrix products (DCT, linear layers), which FlopCounterMode counts; its layer norms are not counted.
-The GCN line (``h36m3d/{ltd,ltd-spl,hisrep,hisrep-spl}``: graph convolutions, HisRep's attention
-convolutions) is matrix products and convolutions, all counted; its BatchNorms and tanh are not.
+For each preset: the time of full training steps (forward, the preset's loss, backward, gradient clip,
+Adam) on random normalized batches of the preset's shape, the FLOPs of one step counted by
+``torch.utils.flop_counter.FlopCounterMode`` (forward + backward), and the achieved GFLOP/s as a
+fraction of a float32 matrix-multiply peak measured in the same run (the best of ten 2048² products,
+before and after the presets). Times are CPU seconds of this thread (``time.thread_time``; on a CPU
+device), the best of ``--repeats`` rounds of ``--steps`` steps: on shared cores wall time measures the
+other jobs, CPU time much less so. Wall seconds are printed beside them.
 
-    python benchmarks/bench_train_throughput.py [--presets amass/rnn-spl h36m/rnn-spl h36m3d/simlpe] [--steps 5]
-        [--batch B] [--threads N] [--device cpu] [--json benchmarks/out/train_throughput.json]
+FlopCounterMode has no formula for the fused ``aten.lstm`` kernel (a GRU on CPU decomposes into
+counted matrix products), so recurrent layers it does not see are counted analytically:
+``2·G·H·(I + H)`` per layer, frame and sample forward (G = 4 gates for LSTM, 3 for GRU) and twice that
+backward. Layer norms, batch norms, tanh, dropout and Adam are not counted (no matrix products).
+
+``--profile N`` prints, per preset, the N operators that take the most CPU in one step (torch.profiler,
+self time) and the share of matrix products (mm, addmm, bmm, convolutions) in the step: what keeps the
+rest from the peak. ``--compile`` also times the step of ``torch.compile(model)`` (the first, compiling
+step excluded; its compile time printed).
+
+    python benchmarks/bench_train_throughput.py [--presets h36m3d/simlpe h36m3d/hisrep h36m3d/ltd h36m/rnn-spl]
+        [--steps 5] [--repeats 3] [--batch B] [--threads 1] [--profile 8] [--compile] [--device cpu]
+        [--json benchmarks/out/train_throughput.json]
 
 ``--batch`` defaults to each preset's own batch size (RNNs 64, siMLPe 256, LTD 16, HisRepItself 32).
 """
@@ -22,28 +30,48 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import os
 import time
 from pathlib import Path
 
 import torch
+from torch.utils import flop_counter
 from torch.utils.flop_counter import FlopCounterMode
 
 from posecast.config import load_config
 from posecast.models import build_model
 from posecast.training.losses import LOSSES
 
+try:  # the trainer's optimizer (the fused kernel where there is one)
+    from posecast.training.trainer import _adam
+except ImportError:  # an older tree (--compare with git archive): the plain Adam it trained with
+
+    def _adam(model, *, lr, weight_decay):
+        return torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
+
+
+DEFAULT_PRESETS = ("h36m3d/simlpe", "h36m3d/hisrep", "h36m3d/ltd", "h36m/rnn-spl")
+MATMUL_OPS = ("aten::mm", "aten::addmm", "aten::addmm_", "aten::bmm", "aten::baddbmm", "aten::mkldnn_convolution",
+              "aten::convolution_backward", "aten::_convolution", "aten::linear")  # fmt: skip
+
 
 def matmul_peak(device: torch.device, *, size: int = 2048, repeats: int = 10) -> float:
-    """GFLOP/s of a square float32 matrix product (the best of ``repeats``)."""
+    """GFLOP/s of a square float32 matrix product (the best of ``repeats``), in this thread's CPU time
+    on a CPU device, else in wall time."""
     a, b = torch.randn(size, size, device=device), torch.randn(size, size, device=device)
+    clock = _clock(device)
     best = float("inf")
     for _ in range(repeats):
         _sync(device)
-        t0 = time.perf_counter()
+        t0 = clock()
         a @ b
         _sync(device)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return 2 * size**3 / best / 1e9
+
+
+def _clock(device: torch.device):
+    return time.thread_time if device.type == "cpu" else time.perf_counter
 
 
 def _sync(device: torch.device) -> None:
@@ -51,7 +79,7 @@ def _sync(device: torch.device) -> None:
         torch.cuda.synchronize(device)
 
 
-def _setup(preset: str, *, batch: int, device: torch.device):
+def _setup(preset: str, *, batch: int | None, device: torch.device):
     cfg = load_config(preset)
     skeleton = "h36m" if cfg.data.dataset == "h36m" else "smpl"
     batch = batch or cfg.data.batch_size
@@ -60,7 +88,7 @@ def _setup(preset: str, *, batch: int, device: torch.device):
     target = torch.randn(batch, cfg.data.target_frames, model.feature_size, device=device)
     loss_name = model.default_loss if cfg.train.loss == "auto" else cfg.train.loss
     loss_fn = functools.partial(LOSSES[loss_name], joint_size=model.joint_size)
-    optimizer = torch.optim.Adam(model.parameters(), lr=cfg.train.lr, weight_decay=cfg.train.weight_decay)
+    optimizer = _adam(model, lr=cfg.train.lr, weight_decay=cfg.train.weight_decay)  # the trainer's
     return cfg, model, (seed, target), loss_fn, optimizer
 
 
@@ -103,76 +131,147 @@ def _step(model, batch, loss_fn, optimizer, clip: float) -> None:
     optimizer.step()
 
 
-def bench_preset(preset: str, *, batch: int, steps: int, device: torch.device, peak: float) -> dict:
-    cfg, model, data, loss_fn, optimizer = _setup(preset, batch=batch, device=device)
-    batch = data[0].shape[0]
-    model.train()
-    counter = FlopCounterMode(display=False)
+def _addmm_in_place(*args, **kwargs) -> int:
+    """FLOPs of ``addmm_``: those of ``addmm`` (the registry's formula takes the tensors)."""
+    return flop_counter.flop_registry[torch.ops.aten.addmm](*args, **kwargs)
+
+
+_addmm_in_place._get_raw = True  # FlopCounterMode: already takes the op's arguments, not their shapes
+
+
+def _count_flops(model, data, loss_fn, optimizer, clip: float) -> int:
+    # in-place products (``addmm_``: siMLPe's block stack accumulates its weight gradients) count as addmm
+    counter = FlopCounterMode(display=False, custom_mapping={torch.ops.aten.addmm_: _addmm_in_place})
     calls, handles = _rnn_calls(model)
     with counter:  # one step, counted (also the warm-up)
-        _step(model, data, loss_fn, optimizer, cfg.train.clip)
+        _step(model, data, loss_fn, optimizer, clip)
     for handle in handles:
         handle.remove()
-    flops = counter.get_total_flops() + sum(_rnn_flops(m, shape) for m, shape in calls if not _counted(m))
-    _sync(device)
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        _step(model, data, loss_fn, optimizer, cfg.train.clip)
-    _sync(device)
-    seconds = (time.perf_counter() - t0) / steps
-    gflops = flops / seconds / 1e9
+    return counter.get_total_flops() + sum(_rnn_flops(m, shape) for m, shape in calls if not _counted(m))
+
+
+def _time_steps(
+    model, data, loss_fn, optimizer, clip: float, *, steps: int, repeats: int, device
+) -> tuple[float, float]:
+    """(best CPU or device seconds a step, best wall seconds a step) over ``repeats`` rounds of ``steps``."""
+    clock, best, best_wall = _clock(device), float("inf"), float("inf")
+    for _ in range(repeats):
+        _sync(device)
+        t0, w0 = clock(), time.perf_counter()
+        for _ in range(steps):
+            _step(model, data, loss_fn, optimizer, clip)
+        _sync(device)
+        best = min(best, (clock() - t0) / steps)
+        best_wall = min(best_wall, (time.perf_counter() - w0) / steps)
+    return best, best_wall
+
+
+def _profile(model, data, loss_fn, optimizer, clip: float, top: int) -> dict:
+    """The ``top`` operators by self CPU time in one step, and the share of the matrix products."""
+    from torch.profiler import profile
+
+    with profile() as prof:
+        _step(model, data, loss_fn, optimizer, clip)
+    events = [e for e in prof.key_averages() if e.self_cpu_time_total > 0]
+    total = sum(e.self_cpu_time_total for e in events)
+    events.sort(key=lambda e: -e.self_cpu_time_total)
+    matmul = sum(e.self_cpu_time_total for e in events if e.key in MATMUL_OPS)
     return {
+        "matmul_share": matmul / total,
+        "top": [{"op": e.key, "share": e.self_cpu_time_total / total, "calls": e.count} for e in events[:top]],
+    }
+
+
+def bench_preset(preset: str, *, args, device: torch.device, peak: float) -> dict:
+    cfg, model, data, loss_fn, optimizer = _setup(preset, batch=args.batch, device=device)
+    batch = data[0].shape[0]
+    model.train()
+    load = os.getloadavg()[0]
+    flops = _count_flops(model, data, loss_fn, optimizer, cfg.train.clip)
+    seconds, wall = _time_steps(
+        model, data, loss_fn, optimizer, cfg.train.clip, steps=args.steps, repeats=args.repeats, device=device
+    )
+    row = {
         "preset": preset,
         "batch": batch,
         "frames": cfg.data.seed_frames + cfg.data.target_frames,
         "parameters": sum(p.numel() for p in model.parameters()),
         "step_s": seconds,
-        "steps_per_s": 1 / seconds,
+        "step_wall_s": wall,
         "samples_per_s": batch / seconds,
         "gflop_per_step": flops / 1e9,
-        "gflop_per_s": gflops,
-        "fraction_of_matmul_peak": gflops / peak,
+        "gflop_per_s": flops / seconds / 1e9,
+        "fraction_of_matmul_peak": flops / seconds / 1e9 / peak,
+        "load": load,
     }
+    if args.profile:
+        row["profile"] = _profile(model, data, loss_fn, optimizer, cfg.train.clip, args.profile)
+    if args.compile:
+        row.update(_compiled(cfg, model, data, loss_fn, optimizer, args=args, device=device, flops=flops, peak=peak))
+    return row
+
+
+def _compiled(cfg, model, data, loss_fn, optimizer, *, args, device, flops: int, peak: float) -> dict:
+    compiled = torch.compile(model)
+    t0 = time.perf_counter()
+    _step(compiled, data, loss_fn, optimizer, cfg.train.clip)  # compiles
+    compile_s = time.perf_counter() - t0
+    seconds, _ = _time_steps(
+        compiled, data, loss_fn, optimizer, cfg.train.clip, steps=args.steps, repeats=args.repeats, device=device
+    )
+    return {"compiled_step_s": seconds, "compile_s": compile_s, "compiled_fraction": flops / seconds / 1e9 / peak}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--presets",
-        nargs="+",
-        default=[
-            "amass/rnn-spl",
-            "h36m/rnn-spl",
-            "h36m3d/simlpe",
-            "h36m3d/ltd",
-            "h36m3d/ltd-spl",
-            "h36m3d/hisrep",
-            "h36m3d/hisrep-spl",
-        ],
-    )
-    parser.add_argument("--steps", type=int, default=5)
+    parser.add_argument("--presets", nargs="+", default=list(DEFAULT_PRESETS))
+    parser.add_argument("--steps", type=int, default=5, help="steps a timing round")
+    parser.add_argument("--repeats", type=int, default=3, help="timing rounds; the best is kept")
     parser.add_argument("--batch", type=int, default=None, help="default: each preset's data.batch_size")
-    parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--profile", type=int, default=0, metavar="N", help="print the N costliest operators")
+    parser.add_argument("--compile", action="store_true", help="also time torch.compile(model)")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--json", default="benchmarks/out/train_throughput.json")
     args = parser.parse_args()
-    if args.threads:
-        torch.set_num_threads(args.threads)
+    torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     device = torch.device(args.device)
-    peak = matmul_peak(device)
-    rows = [bench_preset(p, batch=args.batch, steps=args.steps, device=device, peak=peak) for p in args.presets]
-    print(f"device {device}, {torch.get_num_threads()} threads, float32 matmul peak {peak:.1f} GFLOP/s")
+    peak_before = matmul_peak(device)
+    rows = [bench_preset(p, args=args, device=device, peak=peak_before) for p in args.presets]
+    peak_after = matmul_peak(device)
+    peak = max(peak_before, peak_after)
+    for row in rows:  # every fraction against the better of the two peaks
+        row["fraction_of_matmul_peak"] = row["gflop_per_s"] / peak
+        if "compiled_step_s" in row:
+            row["compiled_fraction"] = row["gflop_per_step"] / row["compiled_step_s"] / peak
+    clock = "CPU" if device.type == "cpu" else "wall"
     print(
-        f"{'preset':<20} {'batch':>5} {'params':>10} {'step s':>8} {'steps/s':>8} {'samples/s':>10} "
-        f"{'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8}"
+        f"device {device}, {torch.get_num_threads()} threads, float32 matmul peak {peak:.1f} GFLOP/s "
+        f"(before {peak_before:.1f}, after {peak_after:.1f}; {clock} time), load {os.getloadavg()[0]:.2f}"
+    )
+    print(
+        f"{'preset':<20} {'batch':>5} {'params':>10} {'step s':>8} {'wall s':>8} {'samples/s':>10} "
+        f"{'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8} {'load':>5}"
     )
     for r in rows:
         print(
-            f"{r['preset']:<20} {r['batch']:>5} {r['parameters']:>10,} {r['step_s']:>8.3f} {r['steps_per_s']:>8.2f} "
-            f"{r['samples_per_s']:>10.1f} "
-            f"{r['gflop_per_step']:>11.2f} {r['gflop_per_s']:>8.1f} {r['fraction_of_matmul_peak']:>8.1%}"
+            f"{r['preset']:<20} {r['batch']:>5} {r['parameters']:>10,} {r['step_s']:>8.3f} {r['step_wall_s']:>8.3f} "
+            f"{r['samples_per_s']:>10.1f} {r['gflop_per_step']:>11.2f} {r['gflop_per_s']:>8.1f} "
+            f"{r['fraction_of_matmul_peak']:>8.1%} {r['load']:>5.1f}"
         )
+        if "compiled_step_s" in r:
+            print(
+                f"{'  torch.compile':<20} {'':>5} {'':>10} {r['compiled_step_s']:>8.3f} {'':>8} {'':>10} {'':>11} "
+                f"{r['gflop_per_step'] / r['compiled_step_s']:>8.1f} {r['compiled_fraction']:>8.1%}  "
+                f"(compiling: {r['compile_s']:.1f} s wall)"
+            )
+    for r in rows:
+        if "profile" in r:
+            prof = r["profile"]
+            print(f"\n{r['preset']}: matrix products {prof['matmul_share']:.0%} of the step's CPU")
+            for op in prof["top"]:
+                print(f"  {op['op']:<45} {op['share']:>6.1%}  {op['calls']:>5} calls")
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(
