@@ -63,7 +63,7 @@ def main() -> None:
                 print(
                     f"{case:<28} {label:<12} run {repeat + 1}: {result['cpu_s']:6.2f} s CPU "
                     f"({result['user_s']:.2f} user + {result['sys_s']:.2f} sys), {result['wall_s']:6.2f} s wall, "
-                    f"peak RSS {result['peak_rss_mb']:5.0f} MB, load {result['load']:.2f}",
+                    f"peak RSS {result['peak_rss_mb']:5.0f} MiB, load {result['load']:.2f}",
                     flush=True,
                 )
     _summary(runs, args.cases, list(trees))
@@ -129,7 +129,7 @@ def _time(argv: list[str], src: Path) -> dict:
 
 
 def _summary(runs: list[dict], cases: list[str], trees: list[str]) -> None:
-    print(f"\n{'case':<28} {'tree':<12} {'best CPU s':>10} {'best wall s':>11} {'peak RSS MB':>11}  load")
+    print(f"\n{'case':<28} {'tree':<12} {'best CPU s':>10} {'best wall s':>11} {'peak RSS MiB':>12}  load")
     for case in cases:
         for tree in trees:
             mine = [r for r in runs if r["case"] == case and r["tree"] == tree]
@@ -137,7 +137,7 @@ def _summary(runs: list[dict], cases: list[str], trees: list[str]) -> None:
             loads = ", ".join(f"{r['load']:.1f}" for r in mine)
             print(
                 f"{case:<28} {tree:<12} {best['cpu_s']:>10.2f} {min(r['wall_s'] for r in mine):>11.2f} "
-                f"{max(r['peak_rss_mb'] for r in mine):>11.0f}  {loads}"
+                f"{max(r['peak_rss_mb'] for r in mine):>12.0f}  {loads}"
             )
         if len(trees) == 2:
             old, new = ([r for r in runs if r["case"] == case and r["tree"] == t] for t in trees)
