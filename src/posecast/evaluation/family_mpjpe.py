@@ -38,8 +38,8 @@ MPJPE_METRICS = metric_registry(
 
 
 def _predict_positions(forecaster: Forecaster, samples: ProtocolSamples) -> torch.Tensor:
-    seed = torch.from_numpy(np.ascontiguousarray(samples.seed, dtype=np.float32))
-    return forecaster.predict_positions(seed, samples.target.shape[1]).to(torch.float64)
+    seed = torch.from_numpy(np.asarray(samples.seed, dtype=np.float32))  # a view: the forecaster reads it in batches
+    return forecaster.predict_positions(seed, samples.target.shape[1])  # mpjpe scores in float64
 
 
 def _score_position_windows(pred: torch.Tensor, samples: ProtocolSamples) -> dict:

@@ -32,7 +32,7 @@ __all__ = ["ROTATION"]
 
 
 def _seed(samples: ProtocolSamples) -> torch.Tensor:
-    return torch.from_numpy(np.ascontiguousarray(samples.seed, dtype=np.float32))
+    return torch.from_numpy(np.asarray(samples.seed, dtype=np.float32))  # a view: the forecaster reads it in batches
 
 
 def _rotmat(expmap: np.ndarray) -> torch.Tensor:
