@@ -200,7 +200,8 @@ def score_positions(
         raise InputError(f"pred {tuple(pred.shape)} and target {tuple(target.shape)} differ in windows or frames")
     if n == 0 or t == 0:
         raise InputError(f"nothing to score: {n} samples of {t} frames")
-    pred, target = pred.to(torch.float64), target.to(torch.float64)
+    # float64: a float32 prediction promotes to it window piece by window piece inside mpjpe (no whole copy)
+    target = target.to(torch.float64)
     all_joints, predicted = mpjpe(pred, target, skeleton)  # (N, T) each
     if protocol.mpjpe_joints == "predicted":
         # protocol: docs/protocols/mpjpe.md#amass-3d-and-3dpw-3d — the published tables average the 18 predicted joints
