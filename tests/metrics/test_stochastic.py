@@ -1,5 +1,6 @@
 """The stochastic benchmark's kernel: multimodal sets, per-window metrics against written-out loops, streaming,
-both averaging rules, and the zero-velocity golden numbers of HumanEva-I (SPEC values, DLow's code)."""
+both averaging rules, and the zero-velocity golden numbers of HumanEva-I, recomputed with DLow's code
+(docs/protocols/stochastic.md#reference-numbers)."""
 
 import itertools
 import math

@@ -1,5 +1,5 @@
-"""Metrics: Euler, joint angle, positional, PCK and their tables; MPJPE; the stochastic benchmark (APD,
-ADE, FDE, MMADE, MMFDE, CMD, FID)."""
+"""Metrics: Euler, joint angle, positional, PCK and their tables (docs/protocols/rotation.md); MPJPE
+(docs/protocols/mpjpe.md); the stochastic benchmark (APD, ADE, FDE, MMADE, MMFDE, CMD, FID)."""
 
 from posecast.lazy import lazy_exports
 

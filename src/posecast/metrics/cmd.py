@@ -30,7 +30,7 @@ __all__ = [
     "cmd_constants",
 ]
 
-# protocol: docs/protocols/stochastic.md#cmd — BeLFusion's class order (data_loader/h36m.py) and its
+# protocol: docs/protocols/stochastic.md#cmd-and-fid-human36m — BeLFusion's class order (data_loader/h36m.py) and its
 # per-class mean motions (metres per frame at 50 Hz, 16 root-relative joints), in that order.
 H36M_ACTIONS = (
     "Directions",
@@ -66,7 +66,7 @@ H36M_CMD_CONSTANTS = (
     0.007066049169369122,
     0.006754175094952483,
 )
-# protocol: docs/protocols/stochastic.md#cmd — posecast's own constants (none are published): the
+# protocol: docs/protocols/stochastic.md#cmd-and-fid-human36m — posecast's own constants (none are published): the
 # cmd_constants of the training windows of humaneva-dlow (Train/S1–S3 without the two excluded chunks,
 # DLow's start rule: 181 windows × 60 frames at 60 Hz, 14 joints; 61 / 43 / 29 / 29 / 19 windows a class),
 # metres per frame, recomputed from the file in the tests.
@@ -83,7 +83,7 @@ HUMANEVA_CMD_CONSTANTS = (
 def action_class(sequence: str, classes: Sequence[str] = H36M_ACTIONS) -> int:
     """The class index of a sequence name: its action with any suffix removed (``"Walking 1"`` → Walking,
     ``"WalkDog"`` → WalkDog, ``"Box 1 chunk2"`` → Box)."""
-    # protocol: docs/protocols/stochastic.md#cmd — BeLFusion keeps the name up to the first space.
+    # protocol: docs/protocols/stochastic.md#cmd-and-fid-human36m — BeLFusion keeps the name up to the first space.
     action = sequence.split(" ")[0]
     try:
         return list(classes).index(action)
@@ -108,7 +108,8 @@ def motion_curves(pred) -> torch.Tensor:
     n, k, t, d = pred.shape
     pred = pred.to(torch.float64)
     step = (pred[:, :, 1:] - pred[:, :, :-1]).view(n, k, t - 1, d // 3, 3)
-    # protocol: docs/protocols/stochastic.md#cmd — per-joint displacement, mean over joints and samples.
+    # protocol: docs/protocols/stochastic.md#cmd-and-fid-human36m — per-joint displacement, mean over joints and
+    # samples.
     return torch.linalg.vector_norm(step, dim=-1).mean((1, 3))
 
 

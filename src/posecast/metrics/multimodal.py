@@ -67,7 +67,7 @@ def multimodal_sets(last_observed, *, threshold: float = 0.5, block: int = 128) 
     for begin in range(0, x.shape[0], block):
         rows = slice(begin, begin + block)
         dist_sq = torch.addmm(sq[rows, None] + sq[None], x[rows], x.T, alpha=-2)  # (b, N)
-        # protocol: docs/protocols/stochastic.md#multimodal-ground-truth — strict "<", i ∈ M_i, pooled.
+        # protocol: docs/protocols/stochastic.md#the-multimodal-ground-truth — strict "<", i ∈ M_i, pooled.
         near = dist_sq < limit
         unsure = ((dist_sq - limit).abs_() <= tol).nonzero()
         if unsure.numel():  # decided again directly, as scipy's pdist computes them
@@ -96,8 +96,8 @@ def average(per_window: dict, sizes, *, rule: str) -> Averaged:
     (only windows with |M_i| > 1, for every metric, APD, ADE and FDE too)."""
     check_choice("rule", rule, AVERAGING_RULES)
     sizes = torch.as_tensor(sizes)
-    # protocol: docs/protocols/stochastic.md#averaging-rules — GSPS and STARS drop the singleton
-    # windows from every metric; DLow, HumanMAC and BeLFusion keep all windows.
+    # protocol: docs/protocols/stochastic.md#averaging-rules-name-the-rule-in-every-table — GSPS and STARS drop the
+    # singleton windows from every metric; DLow, HumanMAC and BeLFusion keep all windows.
     keep = torch.ones_like(sizes, dtype=torch.bool) if rule == "all" else sizes > 1
     values = {}
     for name, value in per_window.items():
