@@ -1,4 +1,4 @@
-"""siMLPe (Guo et al., *Back to MLP: A Simple Baseline for Human Motion Prediction*, WACV 2023; SPEC §8).
+"""siMLPe (Guo et al., *Back to MLP: A Simple Baseline for Human Motion Prediction*, WACV 2023; docs/models/simlpe.md).
 
 One roll-out maps the last S = 50 frames of the flat pose vector (H3.6M: the 22 position joints in
 metres, 66 values) to the next 10:
@@ -12,7 +12,7 @@ metres, 66 values) to the next 10:
 - A block: ``FC_t`` = ``Linear(S, S)`` along the coefficient axis, then a layer norm over the C
   channels of each coefficient row (ε 1e-5, learned scale and shift of shape C), added to its input.
 - No residual around the whole stack: an early ``model.py`` of siMLPe added the stack's input to
-  its output once more (``h₀ + blocks(h₀)``); the released code (``motion_mlp``) does not, nor SPEC §8,
+  its output once more (``h₀ + blocks(h₀)``); the released code (``motion_mlp``) does not, nor does the paper,
   and only without it do the released weights give siMLPe's published errors (h36m-3d-256, 80 ms:
   walking 9.7 mm, not 14.5; benchmarks/RESULTS.md).
 - Initialisation: ``FC_t`` and ``fc_out`` Xavier-uniform with gain 1e-8, zero bias, so the network
@@ -58,6 +58,7 @@ from posecast.models.dct import dct_matrix
 from posecast.models.heads import HeadSpec, SPLHead, build_head
 from posecast.models.options import Options, non_negative, positive
 from posecast.models.registry import Importer, register_model
+from posecast.models.simlpe_stack import block_stack
 from posecast.skeleton import Skeleton
 
 __all__ = ["SiMLPe", "SiMLPeConfig", "SiMLPeHeadOn", "released_state_dict", "load_released"]
@@ -71,7 +72,7 @@ class SiMLPeHeadOn(StrEnum):
 @dataclass(frozen=True)
 class SiMLPeConfig(Options):
     """frames: input frames (the DCT length); blocks: MLP blocks; out: frames a roll-out predicts
-    (SPEC §8: 50, 48, 10); head_on: where the output layer runs."""
+    (siMLPe's: 50, 48, 10); head_on: where the output layer runs."""
 
     frames: int = positive(50)
     blocks: int = non_negative(48)
@@ -87,6 +88,7 @@ class SiMLPeConfig(Options):
             )
 
 
+_PIECE = 64  # windows a piece of predict without autograd
 _INIT_GAIN = 1e-8  # siMLPe's Xavier gain for the temporal FCs and fc_out: the network starts as the identity
 
 
@@ -110,6 +112,13 @@ class Block(nn.Module):
         y = torch.addmm(self.fc.bias.unsqueeze(1), self.fc.weight, h.reshape(s, b * c)).view(s, b, c)  # (S, B, C)
         return h + self.norm(y)  # the norm over the C channels of each coefficient row
 
+    def forward_(self, h: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        """:meth:`forward` in place, without autograd: ``h`` (S, B, C) is updated, ``y`` (its shape) is scratch.
+        The same operations, so the same values."""
+        s, b, c = h.shape
+        torch.addmm(self.fc.bias.unsqueeze(1), self.fc.weight, h.view(s, b * c), out=y.view(s, b * c))
+        return h.add_(self.norm(y))
+
 
 @register_model(
     "simlpe",
@@ -127,7 +136,7 @@ class SiMLPe(MotionModel):
         frames, channels = options.frames, self.feature_size
         self.frames, self.out_frames, self.head_on = frames, options.out, options.head_on
         if rep == "xyz":
-            self.default_loss = "position_velocity"  # siMLPe's objective (SPEC §8)
+            self.default_loss = "position_velocity"  # siMLPe's objective (docs/models/simlpe.md#presets)
         dct = dct_matrix(frames)
         self.register_buffer("dct", dct.float(), persistent=False)  # (S, S)
         self.register_buffer("idct", dct.T[: options.out].contiguous().float(), persistent=False)  # (O, S)
@@ -157,10 +166,13 @@ class SiMLPe(MotionModel):
         """The last S frames ``(B, S, C)`` → the next ``out_frames`` frames ``(B, O, C)``."""
         batch, frames, channels = window.shape
         x = torch.mm(self.dct, window.transpose(0, 1).reshape(frames, -1))  # (S, B·C): DCT over time
-        x = self.fc_in(x.view(frames, batch, channels))  # (S, B, C): fc_in on each coefficient row
-        h = x
-        for block in self.blocks:
-            h = block(h)
+        h = self.fc_in(x.view(frames, batch, channels))  # (S, B, C): fc_in on each coefficient row
+        if torch.is_grad_enabled():  # training: one autograd node, in pieces of windows (simlpe_stack.py)
+            h = block_stack(h, self.blocks)
+        else:  # inference: the blocks update h in place (fc_in's output is ours), one scratch tensor
+            y = torch.empty_like(h)
+            for block in self.blocks:
+                block.forward_(h, y)
         if self.head_on == SiMLPeHeadOn.frames:
             context = torch.mm(self.idct, h.view(frames, -1)).view(-1, batch, channels)  # (O, B, C) decoded
             offsets = self.head(context.transpose(0, 1))  # (B, O, C): one context a future frame
@@ -186,7 +198,12 @@ class SiMLPe(MotionModel):
 
     def predict(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
         self._check(seed)
-        return self._rollouts(seed, num_frames)
+        if torch.is_grad_enabled() or len(seed) <= _PIECE:
+            return self._rollouts(seed, num_frames)
+        # Pieces of windows whose activations (S × B × C floats: 50 × 64 × 66 = 845 KB) stay in a core's
+        # cache through the 48 blocks: 25% less CPU than batches of 256, and a window's values do not
+        # depend on the others in its batch (tests/models/test_simlpe.py).
+        return torch.cat([self._rollouts(piece, num_frames) for piece in seed.split(_PIECE)])
 
 
 # --- the released weights ----------------------------------------------------------------------
