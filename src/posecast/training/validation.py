@@ -31,6 +31,8 @@ from posecast.evaluation.resolve import criterion_of, family_of
 from posecast.evaluation.runner import predict_samples, score_samples
 from posecast.evaluation.samples import protocol_samples
 from posecast.forecaster import Forecaster
+from posecast.metrics.multimodal import MultimodalSets
+from posecast.metrics.stochastic import window_metrics
 
 __all__ = ["make_validator", "Validator", "criterion_label", "SampleValidator", "make_sample_validator"]
 
@@ -70,8 +72,9 @@ def criterion_label(protocol, frames: int) -> str:
 class SampleValidator:
     """``validator(forecaster) -> float``: the mean over fixed windows of the best-of-K ADE in metres,
     min_k (1/T) Σ_t ‖ŷ_{k,t} − y_t‖, the norm of a frame's whole pose vector (the stochastic benchmark's
-    ADE, docs/protocols/stochastic.md#metrics), K = ``samples`` futures a window from the model's ``sample``
-    (a deterministic model gives one: its mean frame error).
+    ADE, docs/protocols/stochastic.md#metrics, computed by ``metrics.stochastic.window_metrics``), K =
+    ``samples`` futures a window from the model's ``sample`` (a deterministic model gives one: its mean
+    frame error).
 
     ``seed`` (N, Ts, D), ``target`` (N, T, D): the windows as ``xyz`` features in metres. The noise comes from
     a generator seeded with ``noise_seed`` anew at every call, so two validations of the same weights give the
@@ -83,6 +86,8 @@ class SampleValidator:
         self.seed, self.target, self.samples = seed, target, samples
         self.noise_seed, self.batch = noise_seed, batch
         self.metric = f"best-of-{samples} ADE over {target.shape[1]} frames (m)"
+        n = len(target)
+        self._sets = MultimodalSets(torch.arange(n), torch.arange(n + 1), threshold=0.0)  # singletons: M_i = {i}
 
     @torch.no_grad()
     def __call__(self, forecaster) -> float:
@@ -91,12 +96,14 @@ class SampleValidator:
         frames, errors = self.target.shape[1], []
         for begin in range(0, len(self.seed), self.batch):
             seed = normalizer.normalize(self.seed[begin : begin + self.batch]).float().to(device)  # (B, Ts, N)
-            futures = model.sample(seed, frames, self.samples, generator=generator)  # (B, K, T, N)
-            futures = normalizer.denormalize(futures).to(self.target)
-            target = self.target[begin : begin + self.batch, None]  # (B, 1, T, D)
-            errors.append(torch.linalg.vector_norm(futures - target, dim=-1).mean(-1).amin(-1))  # (B,)
-        error = torch.cat(errors)
-        return float(error.mean()) if bool(torch.isfinite(error).all()) else float("nan")
+            futures = normalizer.denormalize(model.sample(seed, frames, self.samples, generator=generator))
+            futures = futures.to(self.target)  # (B, K, T, D)
+            if not bool(torch.isfinite(futures).all()):
+                return float("nan")
+            ids = torch.arange(begin, begin + len(futures))
+            # the benchmark's own ADE (metrics.stochastic); each window its own set, so nothing multimodal is paid
+            errors.append(window_metrics(futures, ids, targets=self.target, sets=self._sets, joint=False)["ade"])
+        return float(torch.cat(errors).mean())
 
 
 def make_sample_validator(
