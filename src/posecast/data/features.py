@@ -3,6 +3,8 @@
 ``to_features``   (B, T, J, 3) exp-maps of every joint → (B, T, K·D) over the K modelled joints.
 ``from_features`` (B, T, K·D) → (B, T, K, 3, 3) local rotation matrices of the major joints.
 ``features_to_positions`` (B, T, K·D) → (B, T, P, 3) positions in mm of the position joints.
+``positions_to_features`` (B, T, J, 3) joint positions in metres (a positions store's) → (B, T, P·3) ``xyz``.
+``pose_features`` a store's poses, exp-maps or positions (``MotionStore.pose_values``) → the network's features.
 D is 9 (``rotmat``, row-major), 4 (``quat``, w first), 3 (``expmap``) or 3 (``xyz``: positions in
 **metres**, root at the origin, of ``Skeleton.position_joints``, the input siMLPe and the 3D-joint
 papers use, SPEC §7–8). The modelled joints are the major joints for rotations, the position
@@ -25,6 +27,8 @@ __all__ = [
     "from_features",
     "features_to_positions",
     "expmap_positions_mm",
+    "positions_to_features",
+    "pose_features",
 ]
 
 _MM_PER_METRE = 1000.0
@@ -117,3 +121,34 @@ def features_to_positions(x: torch.Tensor, skeleton: Skeleton | str, rep: str) -
         return x.unflatten(-1, (-1, 3)) * _MM_PER_METRE
     local = skel.full_from_major(from_features(x, skel, rep).to(torch.float64))  # (..., J, 3, 3)
     return skel.positions_mm(local)[..., list(skel.position_joints), :]
+
+
+def positions_to_features(positions, skeleton: Skeleton | str) -> torch.Tensor:
+    """(..., T, J, 3) joint positions in metres of every joint (a positions store's, world frame) → (..., T, P·3)
+    ``xyz`` features: the root subtracted from every joint, the ``position_joints`` kept (every joint but the
+    root), flattened joint-major ``[x1, y1, z1, x2, …]``, metres, in the input's dtype.
+    """
+    # protocol: docs/protocols/stochastic.md#root-and-pose-vector — root-relative, root dropped, orientation kept
+    skel = _skeleton(skeleton)
+    positions = torch.as_tensor(positions)
+    if positions.dim() < 3 or positions.shape[-1] != 3 or positions.shape[-2] != skel.num_joints:
+        raise ValueError(
+            f"expected (..., T, {skel.num_joints}, 3) joint positions for skeleton {skel.name!r}, "
+            f"got {tuple(positions.shape)}"
+        )
+    root = skel.parents.index(-1)
+    relative = positions[..., list(skel.position_joints), :] - positions[..., root : root + 1, :]
+    return relative.flatten(-2)
+
+
+def pose_features(poses, skeleton: Skeleton | str, rep: str, *, values: str = "expmap") -> torch.Tensor:
+    """A store's poses (..., T, J, 3) → the flat features (..., T, K·D) in ``rep``: exp-maps
+    (``values="expmap"``) through :func:`to_features`, joint positions in metres (``"positions"``, the
+    stochastic benchmark's stores) through :func:`positions_to_features`, which only ``xyz`` can hold."""
+    if values == "positions":
+        if rep != "xyz":
+            raise ValueError(f"joint positions give xyz features only, not {rep!r} (no rotations exist)")
+        return positions_to_features(poses, skeleton)
+    if values != "expmap":
+        raise ValueError(f"unknown pose values {values!r}; expected 'expmap' or 'positions'")
+    return to_features(poses, skeleton, rep)

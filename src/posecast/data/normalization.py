@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from posecast.data.features import feature_size, to_features
+from posecast.data.features import feature_size, pose_features
 from posecast.errors import InputError
 
 __all__ = ["NORMALIZATION_MODES", "VARIANCE_FLOOR", "Normalizer", "fit_normalizer"]
@@ -163,9 +163,11 @@ def fit_normalizer(
     (or of ``records``, the training sequences a protocol picks).
 
     One sequence at a time (features of a whole sequence, so quaternions are sign-continuous
-    within it); ``skeleton`` defaults to the store's.
+    within it); ``skeleton`` defaults to the store's. A positions store (``MotionStore.holds_positions``)
+    gives ``xyz`` features only (:func:`~posecast.data.features.pose_features`).
     """
-    store.require_expmap("the normalizer's features")
+    if not (store.holds_positions and rep == "xyz"):  # positions give xyz features, and nothing else
+        store.require_expmap(f"the normalizer's {rep} features")
     skel = skeleton if skeleton is not None else store.skeleton_object()
     normalizer = Normalizer(mode)
     normalizer.reset(feature_size(skel, rep))
@@ -174,5 +176,5 @@ def fit_normalizer(
         raise InputError(f"{store.path}: the store has no {split} sequence to fit the normalizer on")
     for record in records:
         poses = torch.from_numpy(np.array(store.poses(record)))  # (T, J, 3), copied out of the read-only map
-        normalizer.update(to_features(poses[None], skel, rep))
+        normalizer.update(pose_features(poses[None], skel, rep, values=store.pose_values))
     return normalizer.finalize()

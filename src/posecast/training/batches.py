@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from posecast.data.features import to_features
+from posecast.data.features import pose_features
 from posecast.data.normalization import Normalizer
 from posecast.skeleton import Skeleton
 from posecast.training.sampler import WindowSampler
@@ -31,7 +31,8 @@ class TrainBatches:
     ``cache``: compute the normalized features of every training sequence once and cut windows from
     them, instead of converting every batch (default: for ``xyz``, whose forward kinematics cost as
     much as a siMLPe step; its features are per frame, so a window of the cache is the window's
-    features — quaternions, made sign-continuous per window, are never cached).
+    features — quaternions, made sign-continuous per window, are never cached). A positions store's
+    poses (``MotionStore.pose_values``) become ``xyz`` features through ``data.features.pose_features``.
     """
 
     def __init__(
@@ -115,7 +116,7 @@ class TrainBatches:
             poses = torch.from_numpy(self.store.gather(self.record_ids[seq], starts, window))  # (B, T, J, 3)
             if len(flip):
                 poses[flip] = poses[flip].flip(1)  # the whole window, seed and target, backwards in time
-            x = self.normalizer.normalize(to_features(poses, self.skeleton, self.rep)).float()  # (B, T, N)
+            x = self.normalizer.normalize(self._features(poses)).float()  # (B, T, N)
         return (x[:, : self.seed_frames].contiguous(), x[:, self.seed_frames :].contiguous()), state
 
     def _features_of_every_sequence(self) -> tuple[np.ndarray, np.ndarray]:
@@ -125,12 +126,14 @@ class TrainBatches:
         parts, first, at = [], [], 0
         for record in self.record_ids:
             poses = torch.from_numpy(np.array(self.store.poses(int(record))))  # (T, J, 3), out of the read-only map
-            parts.append(
-                self.normalizer.normalize(to_features(poses[None], self.skeleton, self.rep))[0].float().numpy()
-            )
+            parts.append(self.normalizer.normalize(self._features(poses[None]))[0].float().numpy())
             first.append(at)
             at += len(poses)
         return np.concatenate(parts), np.asarray(first, dtype=np.int64)
+
+    def _features(self, poses: torch.Tensor) -> torch.Tensor:
+        """A store's poses ``(B, T, J, 3)`` (exp-maps, or positions in metres) → features ``(B, T, N)``."""
+        return pose_features(poses, self.skeleton, self.rep, values=self.store.pose_values)
 
     def _start(self) -> None:
         self._stop.clear()
