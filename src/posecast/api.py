@@ -130,12 +130,15 @@ def score(
     seed=None,
     fingerprint: str | None = None,
     data=None,
+    **more,
 ) -> dict:
     """Score predictions of any codebase: ``pred`` and ``target`` flat arrays (N, T, F) of rotations (``rep``:
     ``rotmat``, ``quat``, ``expmap``; None infers it) or, for the 3D protocols, joint positions in mm, with the
     protocol ``protocol`` (:func:`list_protocols`); ``actions`` (N,) names each window's action. Returns the
     ``posecast score --json`` dict. The other arguments are those of :func:`posecast.evaluation.scoring.score`
-    (``seed`` rows, a ``fingerprint`` of ``posecast windows`` or ``data`` to check the targets against)."""
+    (``seed`` rows, a ``fingerprint`` of ``posecast windows`` or ``data`` to check the targets against; for a
+    stochastic protocol, ``pred`` (N, K, T, J, 3) in metres, the windows' ``subjects``, ``sequences``, ``starts``
+    and FID's ``fid_classifier``, ``fid_state``, ``fid_draws``)."""
     from posecast.evaluation.scoring import score as score_arrays
 
     return score_arrays(
@@ -148,6 +151,7 @@ def score(
         seed=seed,
         fingerprint=fingerprint,
         data=data,
+        **more,
     )
 
 
@@ -161,10 +165,14 @@ def prepare(dataset: str, *, raw: str | Path, out: str | Path, progress: bool = 
     return prepare_store(dataset, raw=raw, out=out, progress=progress, **options)
 
 
-def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, rep: str = "rotmat", data=None) -> dict:
+def score_file(
+    path: str | Path, *, protocol: str, skeleton: str | None = None, rep: str = "rotmat", data=None, **options
+) -> dict:
     """Score an ``.npz`` with ``pred``, ``target`` (N, T, J·D), optional ``actions`` (N,), ``seed`` (N, Ts, J·D)
     and ``fingerprint`` (carried on from ``posecast windows``); ``data``: a store whose protocol windows the
-    targets must be (:func:`~posecast.evaluation.window_export.check_windows`)."""
+    targets must be (:func:`~posecast.evaluation.window_export.check_windows`). A stochastic protocol's file holds
+    ``pred`` (N, K, T, J, 3) in metres and, from ``posecast windows``, ``target``, ``seed``, ``subjects``,
+    ``sequences``, ``starts`` (or ``data``); ``options``: FID's (``fid_classifier``, ``fid_state``, ``fid_draws``)."""
     from posecast.evaluation.scoring import score
 
     arrays = load_npz(path)
@@ -174,9 +182,20 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
     for key in ("pred", "target"):
         if arrays[key].dtype.kind != "f":
             raise InputError(f"{path}: {key!r} holds {arrays[key].dtype} values, expected floating-point numbers")
-    for key, what in (("actions", "action names"), ("fingerprint", "the fingerprint `posecast windows` wrote")):
+    names = (
+        ("actions", "action names"),
+        ("fingerprint", "the fingerprint `posecast windows` wrote"),
+        ("subjects", "subject names"),
+        ("sequences", "sequence names"),
+    )
+    for key, what in names:
         if key in arrays and arrays[key].dtype.kind not in "US":
             raise InputError(f"{path}: {key!r} holds {arrays[key].dtype} values, expected {what} (strings)")
+    if "starts" in arrays and arrays["starts"].dtype.kind not in "iu":
+        raise InputError(f"{path}: 'starts' holds {arrays['starts'].dtype} values, expected first frames (integers)")
+    sampled = {key: arrays[key] for key in ("subjects", "sequences", "starts") if key in arrays}
+    if _sampled(protocol):
+        options = {**sampled, **options}
     try:
         return score(
             arrays["pred"],
@@ -188,9 +207,17 @@ def score_file(path: str | Path, *, protocol: str, skeleton: str | None = None, 
             seed=arrays.get("seed"),
             fingerprint=arrays.get("fingerprint"),
             data=data,
+            **options,
         )
     except InputError as err:
         raise InputError(f"{path}: {err}") from None
+
+
+def _sampled(protocol: str) -> bool:
+    """Whether the protocol's family scores K futures a window (it takes the windows' names)."""
+    from posecast.evaluation.resolve import family_of
+
+    return family_of(protocol).sampled
 
 
 def windows(protocol: str, *, data, out: str | Path, target_frames: int | None = None) -> ProtocolWindows:
@@ -202,16 +229,18 @@ def windows(protocol: str, *, data, out: str | Path, target_frames: int | None =
     return result
 
 
-def baseline(name: str, *, protocol: str, data, target_frames: int | None = None) -> dict:
+def baseline(name: str, *, protocol: str, data, target_frames: int | None = None, **options) -> dict:
     """Score a parameter-free baseline (``posecast.models.list_baselines()``: zero-velocity,
-    constant-velocity) on ``data`` (a store, a raw H3.6M or CMU folder, or ``"synthetic"``) with any protocol."""
+    constant-velocity) on ``data`` (a store, a raw H3.6M or CMU folder, or ``"synthetic"``) with any protocol;
+    ``options``: the protocol family's (a stochastic protocol's ``samples``, ``seed``, FID's: :func:`evaluate`)."""
     from posecast.evaluation.runner import baseline_forecaster, evaluate_samples
     from posecast.evaluation.samples import protocol_samples
     from posecast.models import baseline_model
 
     baseline_model(name)  # an unknown name fails before the data are read
     samples = protocol_samples(data, protocol, target_frames=target_frames)
-    return evaluate_samples(baseline_forecaster(name, skeleton=samples.scoring_skeleton(), protocol=protocol), samples)
+    forecaster = baseline_forecaster(name, skeleton=samples.scoring_skeleton(), protocol=protocol)
+    return evaluate_samples(forecaster, samples, **options)
 
 
 def train(
@@ -255,12 +284,20 @@ def train(
 
 
 def evaluate(
-    forecaster_or_run: Forecaster | str | Path, *, protocol: str, data, target_frames: int | None = None
+    forecaster_or_run: Forecaster | str | Path,
+    *,
+    protocol: str,
+    data,
+    target_frames: int | None = None,
+    **options,
 ) -> dict:
     """Score a :class:`~posecast.forecaster.Forecaster`, or a checkpoint or run folder (read by :func:`load`),
     on the test windows of ``protocol`` (:func:`list_protocols`) from ``data`` (a prepared store, a raw
     H3.6M or CMU folder, or ``"synthetic"``); ``posecast evaluate``. Returns the ``posecast score --json``
-    dict (``until``, ``per_frame``, … in the protocol's units)."""
+    dict (``until``, ``per_frame``, … in the protocol's units). A stochastic protocol (``humaneva-dlow``,
+    ``h36m-dlow``) takes ``samples`` (K futures a window, default the protocol's 50), ``seed`` (the noise; the
+    same seed, the same futures) and FID's ``fid_classifier``, ``fid_state``, ``fid_draws``; its result holds
+    both averaging rules and every window's values (docs/protocols/stochastic.md)."""
     from posecast.evaluation.runner import evaluate_forecaster
     from posecast.forecaster import Forecaster
 
@@ -272,7 +309,7 @@ def evaluate(
         raise TypeError(
             f"evaluate takes a Forecaster or the path of a run or checkpoint, not {type(forecaster_or_run).__name__}"
         )
-    return evaluate_forecaster(forecaster, data, protocol, target_frames=target_frames)
+    return evaluate_forecaster(forecaster, data, protocol, target_frames=target_frames, **options)
 
 
 def _read_released(path: Path, importer) -> dict:

@@ -19,7 +19,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from posecast.data.features import features_to_positions, from_features, to_features
+from posecast.data.features import features_to_positions, from_features, positions_to_features, to_features
 from posecast.data.normalization import Normalizer
 from posecast.data.rows import rows_to_expmap_joints
 from posecast.errors import InputError
@@ -145,6 +145,67 @@ class Forecaster(nn.Module):
         predicted = features_to_positions(features, skel, self.rep)
         full = complete_positions(predicted, rest.to(predicted).expand(*predicted.shape[:-2], -1, -1), skel)
         return _like(full, seed_expmap)
+
+    @torch.no_grad()
+    def sample_positions(
+        self,
+        seed_positions,
+        num_frames: int,
+        num_samples: int,
+        *,
+        generator: torch.Generator | None = None,
+        batch_size: int | None = None,
+    ) -> torch.Tensor | np.ndarray:
+        """K futures of joint positions: the seed's positions (N, Ts, J, 3) in metres of every joint of the skeleton
+        (a positions store's, world frame) → (N, K, num_frames, P, 3) root-relative metres of the position joints
+        (the root subtracted and dropped: ``data.features.positions_to_features``), the stochastic protocols' poses.
+
+        Each batch of ``batch_size`` windows (default: about 1,024 rows B·K) is one ``model.sample`` pass drawing
+        all K; the noise comes from ``generator`` alone (a fixed state gives the same futures). A deterministic
+        model gives its one prediction, K = 1. The result is on the seed's device (numpy for a numpy seed).
+        """
+        if self.rep != "xyz":
+            raise InputError(
+                f"this model predicts {self.rep} rotations; futures of joint positions need a positions (xyz) model"
+            )
+        seed = torch.as_tensor(seed_positions)
+        if seed.dim() != 4 or seed.shape[-2:] != (self.skeleton.num_joints, 3):
+            raise InputError(
+                f"seed must be (N, T, {self.skeleton.num_joints}, 3) joint positions of skeleton "
+                f"{self.skeleton.name!r}, got {tuple(seed.shape)}"
+            )
+        batch = batch_size or max(1, 1024 // max(1, num_samples))
+        was_training = self.model.training
+        self.model.eval()
+        device, parts = self.device, []
+        try:
+            for begin in range(0, seed.shape[0], batch):
+                chunk = seed[begin : begin + batch].to(device=device, dtype=torch.float32)
+                features = self.normalizer.normalize(positions_to_features(chunk, self.skeleton))  # (B, Ts, P·3)
+                futures = self.model.sample(features, num_frames, num_samples, generator=generator)  # (B, K, T, P·3)
+                expected = (chunk.shape[0], num_frames, self.model.feature_size)
+                if (
+                    futures.dim() != 4
+                    or (futures.shape[0], *futures.shape[2:]) != expected
+                    or futures.shape[1]
+                    not in (
+                        1,
+                        num_samples,
+                    )
+                ):
+                    raise InputError(
+                        f"{type(self.model).__name__}.sample gave {tuple(futures.shape)}, not ({expected[0]}, "
+                        f"{num_samples} or 1, {num_frames}, {expected[2]})"
+                    )
+                parts.append(self.normalizer.denormalize(futures))
+        finally:
+            self.model.train(was_training)
+        if not parts:
+            return _like(
+                seed.new_zeros(0, num_samples, num_frames, self.model.num_joints, 3, dtype=torch.float32), seed
+            )
+        result = torch.cat(parts).unflatten(-1, (-1, 3)).to(seed.device)  # (N, K, T, P, 3)
+        return _like(result, seed_positions)
 
     @property
     def device(self) -> torch.device:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.cli._output import add_protocol_options, show_result
+from posecast.cli._output import add_protocol_options, add_sampling_options, sampling_options, show_result
 from posecast.models.manifest import known_baselines
 
 
@@ -19,11 +19,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_protocol_options(
         p, data_help="a prepared store, a raw H3.6M (S1 … S11) or CMU (train/, test/) folder, or 'synthetic'"
     )
+    add_sampling_options(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from posecast.api import baseline  # here: --help loads no torch
 
-    result = baseline(args.name, protocol=args.protocol, data=args.data, target_frames=args.target_frames)
+    result = baseline(
+        args.name, protocol=args.protocol, data=args.data, target_frames=args.target_frames, **sampling_options(args)
+    )
     return show_result(result, json_path=args.json)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from posecast.cli._output import add_protocol_options, show_result
+from posecast.cli._output import add_protocol_options, add_sampling_options, sampling_options, show_result
 from posecast.evaluation.protocols import get_protocol
 from posecast.fileio import check_writable, write_json
 from posecast.runs import RunFolder
@@ -20,18 +20,22 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Load a checkpoint (or a run folder's best.pt), predict the protocol's test windows of --data "
         "from their seeds, and print the protocol's table; --json writes the `posecast score --json` shape. "
         "For a run folder (or a checkpoint in one) the result also goes to RUN/eval/<protocol>.json, which "
-        "`posecast report` reads (other protocols' results stay); not with a --target-frames of its own.",
+        "`posecast report` reads (other protocols' results stay); not with a --target-frames (or --samples) of its "
+        "own. A stochastic protocol (humaneva-dlow, h36m-dlow) draws K futures a window, all K in one pass a batch.",
     )
     p.add_argument("checkpoint", metavar="CKPT", help="a checkpoint file, or a run folder (its best.pt)")
     add_protocol_options(p, data_help="a prepared store, or a raw H3.6M (S1 … S11) or CMU (train/, test/) folder")
+    add_sampling_options(p)
     p.set_defaults(func=run)
 
 
 def _run_result_file(args: argparse.Namespace) -> Path | None:
     """``RUN/eval/<protocol>.json`` of the run the checkpoint belongs to; None for a loose checkpoint or for
-    other target frames than the protocol's (not the protocol's result)."""
+    other target frames (or another K) than the protocol's (not the protocol's result)."""
     protocol = get_protocol(args.protocol)
     if args.target_frames not in (None, protocol.target_frames):
+        return None
+    if args.samples is not None and (protocol.stochastic is None or args.samples != protocol.stochastic.samples):
         return None
     path = Path(args.checkpoint)
     run = RunFolder(path) if path.is_dir() else RunFolder.of_checkpoint(path)
@@ -45,7 +49,9 @@ def run(args: argparse.Namespace) -> int:
 
     forecaster = Forecaster.load(args.checkpoint)
     run_file = _run_result_file(args)
-    result = evaluate_forecaster(forecaster, args.data, args.protocol, target_frames=args.target_frames)
+    result = evaluate_forecaster(
+        forecaster, args.data, args.protocol, target_frames=args.target_frames, **sampling_options(args)
+    )
     preset = forecaster.meta.get("preset", "")
     shown = {**result, "checkpoint": str(args.checkpoint), "preset": preset}
     if args.json:  # the files first: one that cannot be written fails the command before it reports success

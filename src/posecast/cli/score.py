@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from posecast.cli._help import raw_rows_help
-from posecast.cli._output import show_result
+from posecast.cli._output import add_sampling_options, sampling_options, show_result
 from posecast.evaluation import PROTOCOLS
 from posecast.rotations import REPRESENTATION_SIZES
 from posecast.skeleton import SKELETON_NAMES
@@ -20,7 +20,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "Euler mask spans them), and 'fingerprint', carried on from `posecast windows`: the targets are then "
         "checked against it. A dataset's raw exp-map rows (root position and every joint: "
         f"{raw_rows_help()} values a frame) are accepted as they are "
-        "(the representation is inferred from the values a frame).",
+        "(the representation is inferred from the values a frame). A stochastic protocol (humaneva-dlow, "
+        "h36m-dlow) takes 'pred' (windows, K, frames, joints, 3) in metres — the scored joints root-relative, or "
+        "every joint with the root — beside 'target', 'seed', 'subjects', 'sequences', 'starts' and 'fingerprint' "
+        "as `posecast windows` wrote them (or --data STORE).",
     )
     p.add_argument("--protocol", required=True, help=f"one of {', '.join(PROTOCOLS)}")
     p.add_argument("--pred", required=True, metavar="FILE.npz")
@@ -37,11 +40,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="a store (or raw folder) to cut the protocol's windows from and check the targets against",
     )
     p.add_argument("--json", default=None, metavar="OUT", help="also write the result as JSON")
+    add_sampling_options(p, predicts=False)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from posecast.api import score_file  # here: --help loads no torch
 
-    result = score_file(args.pred, protocol=args.protocol, skeleton=args.skeleton, rep=args.rep, data=args.data)
+    result = score_file(
+        args.pred,
+        protocol=args.protocol,
+        skeleton=args.skeleton,
+        rep=args.rep,
+        data=args.data,
+        **sampling_options(args),
+    )
     return show_result(result, json_path=args.json)

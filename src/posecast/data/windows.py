@@ -6,6 +6,8 @@ arrays; ``MotionStore.gather(seq_ids, starts, length)`` turns them into poses.
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from posecast.errors import InputError
@@ -23,6 +25,7 @@ __all__ = [
     "srnn_windows",
     "cmu_windows",
     "dlow_windows",
+    "window_list_sha256",
 ]
 
 AMASS_WINDOW = 180  # protocol: SPEC §5 — 120 seed + up to 60 target frames at 60 fps
@@ -146,3 +149,11 @@ def dlow_windows(lengths, *, history: int, future: int) -> tuple[np.ndarray, np.
     first = np.cumsum(counts) - counts
     starts = (np.arange(counts.sum(), dtype=np.int64) - np.repeat(first, counts)) * history
     return seq_ids, starts
+
+
+def window_list_sha256(subjects, sequences, starts) -> str:
+    """The sha256 of one line ``f"{subject},{sequence},{start}\n"`` per window, in window order, UTF-8: the
+    fingerprint of a stochastic protocol's window set (HumanEva-I's 188 test windows: ``431785f4…46fc1``)."""
+    # protocol: docs/protocols/stochastic.md#windows — the benchmark's fingerprint of its window list
+    lines = (f"{subject},{sequence},{int(start)}\n" for subject, sequence, start in zip(subjects, sequences, starts))
+    return hashlib.sha256("".join(lines).encode()).hexdigest()

@@ -8,7 +8,8 @@ viewer read these fields instead of testing the family's name, and iterate ``Met
 :class:`~posecast.metrics.entries.Metric` entry a metric) instead of spelling metric names. This module is a
 leaf of types: the built-in families (``rotation``, ``mpjpe``) are built on the scoring and table code in
 :mod:`posecast.evaluation.family_rotation` and :mod:`posecast.evaluation.family_mpjpe`, which the
-registry imports on its first read. A new family is one :func:`register_family` call (and its tests).
+registry imports on its first read (and ``stochastic``, K futures a window:
+:mod:`posecast.evaluation.family_stochastic`). A new family is one :func:`register_family` call (and its tests).
 """
 
 from __future__ import annotations
@@ -42,6 +43,8 @@ class Table:
     report_layouts: the horizon sets (``posecast.evaluation.report.LAYOUTS``) a report prints by default.
     legend: Markdown lines on how to read the report's tables; with ``metric_legends``, each tabled
         metric's ``legend`` follows as a line of its own (:meth:`MetricFamily.legend`).
+    caption(protocol, header, rows): the report table's caption (None: ``title(protocol)``, and the actions the
+        average covers); heading: the report's section heading of the table.
     """
 
     rows: Callable[[dict, Protocol], tuple[list[str], list[list[str]]]]
@@ -50,6 +53,8 @@ class Table:
     report_layouts: tuple[str, ...]
     legend: tuple[str, ...] = ()
     metric_legends: bool = True
+    caption: Callable[[Protocol, list[str], list[list]], str] | None = None
+    heading: str = "per action"
 
 
 @dataclass(frozen=True)
@@ -86,7 +91,14 @@ class MetricFamily:
     result_keys: the tables a result of the family holds besides ``per_frame`` (result files are checked for them).
     pck: whether the report draws PCK curves.
     windows(exp-maps (N, T, J, 3), skeleton): a window's seed or target as ``score`` takes it (``posecast
-        windows``); None: the family's windows cannot be exported.
+        windows``); None: the family's windows cannot be exported. (The samples' poses: exp-maps, or positions
+        where the protocol's sampler reads positions.)
+    window_arrays(samples): more arrays of the windows file (``posecast windows``) than seed, target and names.
+    evaluate(forecaster, samples, **options): predict and score in one pass, chunk by chunk (memory bounded);
+        None: ``score_windows(predict(...))``. options: the names of the options ``evaluate`` and ``score`` take
+        (``posecast evaluate --samples K`` is ``samples``); a family without them takes none.
+    sampled: its predictions hold K samples a window (N, K, T, …); ``score`` then also takes the windows'
+        ``seed`` and names (``subjects``, ``sequences``, ``starts``).
     """
 
     name: str
@@ -104,6 +116,10 @@ class MetricFamily:
     view: FamilyView
     pck: bool = False
     windows: Callable[[np.ndarray, Skeleton], np.ndarray] | None = None
+    window_arrays: Callable[[ProtocolSamples], dict] | None = None
+    evaluate: Callable[..., dict] | None = None
+    options: tuple[str, ...] = ()
+    sampled: bool = False
 
     @property
     def curves(self) -> dict[str, str]:
@@ -122,7 +138,12 @@ class MetricFamily:
 
 #: the registered families; the first read imports the built-in ones
 FAMILIES: Registry[MetricFamily] = Registry(
-    "metric family", builtins=("posecast.evaluation.family_rotation", "posecast.evaluation.family_mpjpe")
+    "metric family",
+    builtins=(
+        "posecast.evaluation.family_rotation",
+        "posecast.evaluation.family_mpjpe",
+        "posecast.evaluation.family_stochastic",
+    ),
 )
 
 

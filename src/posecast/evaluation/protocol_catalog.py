@@ -6,7 +6,7 @@ Each entry is plain data: the settings its dataset's protocols share (the dicts 
 
 from __future__ import annotations
 
-from posecast.evaluation.protocols import PROTOCOLS, Protocol
+from posecast.evaluation.protocols import PROTOCOLS, Protocol, PublishedRow, StochasticSettings
 
 __all__ = ["BUILT_IN"]
 
@@ -72,6 +72,60 @@ _3D_30FPS = dict(
     report_frames=(1, 3, 7, 9, 13, 17, 21, 24),
     report_labels_ms=(80, 160, 320, 400, 560, 720, 880, 1000),
     **_PER_ACTION_MPJPE,
+)
+
+# protocol: docs/protocols/stochastic.md — DLow's benchmark: windows every t_his frames of the test split, the
+# root subtracted and dropped, K = 50 futures scored in metres by best-of-K and multimodal accuracy and APD.
+_STOCHASTIC = dict(sampler="dlow", metric="stochastic", layout="stochastic", validation="best_of_k_ade")
+
+
+def _published(model: str, source: str, rule: str, apd, ade, fde, mmade, mmfde, **more) -> PublishedRow:
+    values = dict(apd=apd, ade=ade, fde=fde, mmade=mmade, mmfde=mmfde, **more)
+    return PublishedRow(model, source, rule, {key: float(v) for key, v in values.items() if v is not None})
+
+
+# protocol: docs/protocols/stochastic.md#reference-numbers — the published rows at K = 50 (as the papers print
+# them) and the averaging rule each paper's evaluation code uses.
+_DLOW, _STARS, _HUMANMAC = "Yuan & Kitani, ECCV 2020", "Xu, Wang & Gui, ECCV 2022", "Chen et al., ICCV 2023"
+_NOT_STATED = "not stated"
+_HUMANEVA_PUBLISHED = (
+    _published("DLow", _DLOW, "all", 4.855, 0.251, 0.268, 0.362, 0.339),
+    _published("DivSamp", "Dang et al., ACM MM 2022", "all", 6.109, 0.220, 0.234, 0.342, 0.316),
+    _published("STARS", _STARS, "skip-singletons", 6.031, 0.217, 0.241, 0.328, 0.321),
+    _published("HumanMAC", _HUMANMAC, "all", 6.554, 0.209, 0.223, 0.342, 0.320),
+    _published("SLD", "ECCV 2024", _NOT_STATED, 4.066, 0.193, 0.209, 0.305, 0.293),
+)
+_H36M_PUBLISHED = (
+    _published("Zero-velocity", "BeLFusion's table, ICCV 2023", "all", 0.0, 0.597, 0.884, 0.683, 0.909, cmd=22.812),
+    _published("DLow", _DLOW, "all", 11.741, 0.425, 0.518, 0.495, 0.531),
+    _published("GSPS", "Mao, Liu & Salzmann, ICCV 2021", "skip-singletons", 14.757, 0.389, 0.496, 0.476, 0.525),
+    _published("STARS", _STARS, "skip-singletons", 15.884, 0.358, 0.445, 0.442, 0.471),
+    _published(
+        "BeLFusion",
+        "Barquero, Escalera & Palmero, ICCV 2023",
+        "all",
+        7.602,
+        0.372,
+        0.474,
+        0.473,
+        0.507,
+        cmd=5.988,
+        fid=0.209,
+    ),
+    _published("HumanMAC", _HUMANMAC, "all", 6.301, 0.369, 0.480, 0.509, 0.545),
+    _published(
+        "CoMusion",
+        "Sun & Chowdhary, ECCV 2024",
+        "singletons left out of MMADE/MMFDE only",
+        7.632,
+        0.350,
+        0.458,
+        0.494,
+        0.506,
+        cmd=3.202,
+        fid=0.102,
+    ),
+    _published("SLD", "ECCV 2024", _NOT_STATED, 8.741, 0.348, 0.436, 0.435, 0.463),
 )
 
 #: the built-in protocols, in the order `posecast list` shows them: each a name, a description and
@@ -141,6 +195,48 @@ BUILT_IN = (
         description="3DPW MPJPE (mm, 18 joints), windows every 5 frames, models trained on AMASS",
         dataset="3dpw",
         **_3D_30FPS,
+    ),
+    # protocol: docs/protocols/stochastic.md#settings — HumanEva-I at 60 Hz, 15 → 60 frames, 188 test windows.
+    Protocol(
+        name="humaneva-dlow",
+        description="HumanEva-I, K = 50 futures of 60 frames from 15 (DLow, GSPS, STARS, HumanMAC): APD, ADE, "
+        "FDE, MMADE, MMFDE in metres",
+        dataset="humaneva",
+        skeleton="humaneva15",
+        fps=60.0,
+        seed_frames=15,
+        target_frames=60,
+        stochastic=StochasticSettings(
+            samples=50,
+            threshold=0.5,
+            windows=188,
+            windows_sha256="431785f422150cb685b63062121bc0b8696026c78811ba549bfbea8ddb346fc1",
+            cmd="posecast-humaneva",
+            published=_HUMANEVA_PUBLISHED,
+        ),
+        **_STOCHASTIC,
+    ),
+    # protocol: docs/protocols/stochastic.md#settings — Human3.6M at 50 Hz, 25 → 100 frames, 5,168 test windows
+    # (no hash of them is known: the count is the check); CMD with BeLFusion's constants, FID with its classifier.
+    Protocol(
+        name="h36m-dlow",
+        description="Human3.6M positions, K = 50 futures of 100 frames from 25 (DLow, GSPS, STARS, BeLFusion, "
+        "HumanMAC): APD, ADE, FDE, MMADE, MMFDE in metres, CMD, FID",
+        dataset="h36m-positions",
+        skeleton="h36m17",
+        fps=50.0,
+        seed_frames=25,
+        target_frames=100,
+        stochastic=StochasticSettings(
+            samples=50,
+            threshold=0.5,
+            windows=5168,
+            validation_windows=1000,
+            cmd="belfusion-h36m",
+            fid=True,
+            published=_H36M_PUBLISHED,
+        ),
+        **_STOCHASTIC,
     ),
 )
 # added as plain data (their names are checked by tests/evaluation/test_protocols.py, which runs every entry through

@@ -21,6 +21,8 @@ from posecast.registry import Registry
 
 __all__ = [
     "Protocol",
+    "StochasticSettings",
+    "PublishedRow",
     "PROTOCOLS",
     "get_protocol",
     "list_protocols",
@@ -41,7 +43,8 @@ class Protocol:
         then the target.
     subjects: H3.6M subjects of each split (``{"test": (5,), ...}``); None: the store's own splits.
     metric: the name of its metric family (:data:`posecast.evaluation.families.FAMILIES`: ``"rotation"``,
-        the metrics of SPEC §4; ``"mpjpe"``, MPJPE in mm of SPEC §7, §9).
+        the metrics of SPEC §4; ``"mpjpe"``, MPJPE in mm of SPEC §7, §9; ``"stochastic"``, K futures a window,
+        docs/protocols/stochastic.md).
     euler: the Euler error's mask — ``"spl"`` (per batch of ``euler_batch`` windows), ``"martinez"``
         (full skeleton, per window over its target frames), ``"li"`` (full skeleton, per window over seed
         and target frames).
@@ -53,6 +56,7 @@ class Protocol:
     shift: the ``shift`` sampler's step between window starts.
     mpjpe_joints: what the headline MPJPE averages over, ``"all"`` joints of the skeleton (SPEC §7, §9) or
         the ``"predicted"`` ones (SPEC §10: joints 4..21 of ``smpl_p3d0``).
+    stochastic: the settings of a protocol of K futures a window (:class:`StochasticSettings`), else None.
     validation: one of the family's criteria, what early stopping watches on the validation split, lower
         is better — ``"joint_angle_sum"`` over the first ``validation_frames`` frames, ``"euler_mean"``
         or ``"mpjpe_mean"`` over all target frames; validation_rounds: SRNN rounds at validation (0: as test).
@@ -81,6 +85,7 @@ class Protocol:
     validation_rounds: int = 0
     shift: int = 0
     mpjpe_joints: str = "all"
+    stochastic: StochasticSettings | None = None
 
     def __post_init__(self):
         for name, allowed in (("euler", _EULER), ("mpjpe_joints", _MPJPE_JOINTS)):
@@ -106,6 +111,45 @@ class Protocol:
     def split_subjects(self, split: str) -> tuple[int, ...] | None:
         """The H3.6M subjects of ``split``, or None where the store's own split decides."""
         return None if self.subjects is None else tuple(self.subjects[split])
+
+
+@dataclass(frozen=True)
+class PublishedRow:
+    """One published result to print beside posecast's (``posecast report``), as its paper prints it.
+
+    model, source: who and where (``"DLow"``, ``"Yuan & Kitani, ECCV 2020"``); rule: the averaging rule its
+    evaluation code uses (``"all"``, ``"skip-singletons"``), or a few words where it is neither or not stated;
+    values: ``{metric key: value}`` (the metrics it printed).
+    """
+
+    model: str
+    source: str
+    rule: str
+    values: Mapping[str, float]
+
+
+@dataclass(frozen=True)
+class StochasticSettings:
+    """What a protocol of K futures a window fixes besides its windows (docs/protocols/stochastic.md).
+
+    samples: K, futures a window (a result at another K says so in its label); threshold: the multimodal
+    ground truth's distance (metres, strict ``<``); windows, windows_sha256: the test windows' count and the
+    sha256 of their ``"{subject},{sequence},{start}\n"`` lines (empty: unknown, the count is the check);
+    validation_samples: K at validation during training (best-of-K ADE); validation_windows: at most this many
+    validation windows, spread evenly (0: all); cmd: the CMD constants (a key of
+    ``posecast.evaluation.family_stochastic.CMD_CONSTANTS``; empty: no CMD); fid: FID is defined (its
+    classifier reads this dataset's futures); published: the papers' rows at K = ``samples``.
+    """
+
+    samples: int
+    threshold: float
+    windows: int
+    windows_sha256: str = ""
+    validation_samples: int = 10
+    validation_windows: int = 0
+    cmd: str = ""
+    fid: bool = False
+    published: tuple[PublishedRow, ...] = ()
 
 
 def check_choice(protocol: Protocol, name: str, allowed) -> str:

@@ -3,11 +3,11 @@
 ``Protocol.sampler`` names an entry; ``resolve.sampler_of(protocol)`` returns it. The entry carries
 everything that differs between samplers: the function that cuts the windows, the longest target it
 allows, whether it needs a prepared store (or also reads a raw folder), how many windows complete data
-give, and whether it steps by the protocol's ``shift``. The built-in samplers (SPL's AMASS windows,
-Martinez's SRNN draws, Li et al.'s CMU draws, a window every ``shift`` frames) are registered beside
-their window functions in :mod:`posecast.evaluation.samples`; a new sampler is one
-:func:`register_sampler` call (``tests/evaluation/test_samplers.py`` adds one and runs a protocol with it).
-This module is a leaf of types.
+give, whether it steps by the protocol's ``shift`` and what the store's poses must be. The built-in samplers
+(SPL's AMASS windows, Martinez's SRNN draws, Li et al.'s CMU draws, a window every ``shift`` frames, DLow's
+windows of joint positions) are registered beside their window functions in
+:mod:`posecast.evaluation.samples`; a new sampler is one :func:`register_sampler` call
+(``tests/evaluation/test_samplers.py`` adds one and runs a protocol with it). This module is a leaf of types.
 """
 
 from __future__ import annotations
@@ -36,6 +36,8 @@ class Sampler:
     needs_store: the windows come from a prepared store only (``posecast prepare`` first).
     expected(protocol): the number of test windows on complete data (every action); None where the store decides.
     takes_shift: the sampler steps by ``Protocol.shift`` (a protocol of it has a positive shift, others none).
+    values: what the store's poses must be (``MotionStore.pose_values``): ``"expmap"`` (local exp-maps) or
+        ``"positions"`` (joint positions in metres: the stochastic benchmark's stores).
     """
 
     name: str
@@ -45,6 +47,7 @@ class Sampler:
     needs_store: bool = True
     expected: Callable[[Protocol], int | None] = lambda protocol: None
     takes_shift: bool = False
+    values: str = "expmap"
 
 
 #: the registered samplers; the first read imports the built-in ones (:mod:`posecast.evaluation.samples`)

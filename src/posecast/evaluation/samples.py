@@ -24,7 +24,9 @@ from posecast.data.windows import (
     amass_test_windows,
     amass_validation_windows,
     cmu_windows,
+    dlow_windows,
     srnn_windows,
+    window_list_sha256,
 )
 from posecast.errors import InputError, warn
 from posecast.evaluation.protocols import Protocol, get_protocol
@@ -39,13 +41,16 @@ _SRNN_SEED = 50  # the SRNN and CMU draws place the seed/target boundary 50 fram
 
 @dataclass(frozen=True)
 class ProtocolSamples:
-    """Seed and target windows of a protocol, local exp-maps of every skeleton joint.
+    """Seed and target windows of a protocol: local exp-maps of every skeleton joint, or — for a sampler of
+    positions (``Sampler.values``, the stochastic protocols) — joint positions in metres of every joint, world
+    frame, the root not subtracted (the protocol's family subtracts it: ``data.features.positions_to_features``).
 
     ``seed`` (N, Ts, J, 3), ``target`` (N, Tt, J, 3); ``actions`` (N,) names or None;
     ``skipped``: actions left out because files were missing (each named in a warning);
     ``skeleton``: the skeleton the windows are scored on (the protocol's preset, or the store's own);
     ``sequences`` (N,): the sequence each window is cut from; ``starts`` (N,): its first seed frame there
-    (at the protocol's rate).
+    (at the protocol's rate); ``subjects`` (N,): its subject, where the sampler says (the stochastic protocols:
+    the sequence is then its name within the subject).
     """
 
     protocol: Protocol
@@ -57,6 +62,7 @@ class ProtocolSamples:
     split: str = "test"
     sequences: np.ndarray | None = None
     starts: np.ndarray | None = None
+    subjects: np.ndarray | None = None
 
     def scoring_skeleton(self) -> Skeleton:
         """The skeleton to score with: the samples' own, else the protocol's preset."""
@@ -119,7 +125,7 @@ def protocol_samples(
     if not 1 <= target_frames <= most:
         raise InputError(f"--target-frames must lie in 1..{most} for protocol {proto.name}, got {target_frames}")
     if isinstance(data, MotionStore):
-        _check_store(data, proto)
+        _check_store(data, proto, sampler)
     elif sampler.needs_store:
         raise InputError(
             f"{data}: the {proto.name} protocol needs a prepared store (run `posecast prepare {proto.dataset}` first)"
@@ -127,8 +133,14 @@ def protocol_samples(
     return sampler.windows(data, proto, split, target_frames)
 
 
-def _check_store(store: MotionStore, proto: Protocol) -> None:
-    store.require_expmap(f"protocol {proto.name}")  # every sampler here cuts exp-map windows
+def _check_store(store: MotionStore, proto: Protocol, sampler: Sampler) -> None:
+    if sampler.values == "expmap":
+        store.require_expmap(f"protocol {proto.name}")
+    elif store.pose_values != sampler.values:
+        raise InputError(
+            f"{store.path}: holds {store.pose_values} values (a `posecast prepare {store.dataset}` store), not the "
+            f"joint positions in metres protocol {proto.name} reads; `posecast prepare {proto.dataset}` prepares them"
+        )
     if not proto.accepts_skeleton(store.skeleton):
         hint = "; score a store with its own skeleton with --protocol bvh-spl" if "skeleton_spec" in store.index else ""
         made = "a generated store" if store.dataset == "synthetic" else f"a store of `posecast prepare {store.dataset}`"
@@ -185,6 +197,66 @@ def _shift_samples(store: MotionStore, proto: Protocol, split: str, target_frame
     frames = store.gather(ids, starts, proto.seed_frames + target_frames)
     seed, target = frames[:, : proto.seed_frames], frames[:, proto.seed_frames :]
     return ProtocolSamples(proto, seed, target, None, skeleton=store.skeleton_object(), split=split)
+
+
+def _sequence_name(record: SequenceRecord) -> str:
+    """A record's sequence within its subject (``"Validate/S1/Walking 1 chunk0"`` → ``"Walking 1 chunk0"``)."""
+    prefix = f"{record.subject}/"
+    return record.name[len(prefix) :] if record.subject and record.name.startswith(prefix) else record.name
+
+
+def _dlow_samples(store: MotionStore, proto: Protocol, split: str, target_frames: int) -> ProtocolSamples:
+    """DLow's windows of joint positions: starts 0, t_his, 2·t_his, … before L − (t_his + t_pred) in every sequence
+    of the split, in the store's record order (the file's subjects, then its sequences), starts ascending."""
+    settings = proto.stochastic
+    # protocol: docs/protocols/stochastic.md#validation — the benchmark has no validation split: validation
+    # reads DLow's windows of the training split (early stopping on the test windows would select on them).
+    source = "train" if split == "validation" else split
+    records = [r for r in store.records if r.split == source]
+    if not records:
+        raise InputError(f"{store.path}: the store has no {source} sequences (the {proto.name} {split} windows)")
+    # protocol: docs/protocols/stochastic.md#windows — range(0, L − (t_his + t_pred), t_his): the bound excluded
+    local, starts = dlow_windows([r.length for r in records], history=proto.seed_frames, future=proto.target_frames)
+    if len(local) == 0:
+        full = proto.seed_frames + proto.target_frames
+        raise InputError(
+            f"{store.path}: no {source} sequence is longer than the {full} frames of a {proto.name} window"
+        )
+    if split == "validation" and 0 < settings.validation_windows < len(local):
+        keep = np.unique(np.linspace(0, len(local) - 1, settings.validation_windows).round().astype(np.int64))
+        local, starts = local[keep], starts[keep]
+    frames = store.gather(np.array([r.id for r in records])[local], starts, proto.seed_frames + target_frames)
+    subjects = np.array([r.subject or "" for r in records], dtype=str)[local]
+    sequences = np.array([_sequence_name(r) for r in records], dtype=str)[local]
+    if split == "test":
+        _check_benchmark_windows(store, proto, subjects, sequences, starts)
+    return ProtocolSamples(
+        proto,
+        frames[:, : proto.seed_frames],
+        frames[:, proto.seed_frames :],
+        np.array([r.action or "" for r in records], dtype=str)[local],
+        skeleton=store.skeleton_object(),
+        split=split,
+        sequences=sequences,
+        starts=np.asarray(starts, dtype=np.int64),
+        subjects=subjects,
+    )
+
+
+def _check_benchmark_windows(store: MotionStore, proto: Protocol, subjects, sequences, starts) -> None:
+    """A warning where the store's test windows are not the benchmark's: another count, or another fingerprint."""
+    settings = proto.stochastic
+    count = len(starts)
+    if count != settings.windows:
+        warn(
+            f"{store.path}: {count} test windows of {proto.name}, the benchmark has {settings.windows}: "
+            "not comparable with its published numbers"
+        )
+    elif settings.windows_sha256 and window_list_sha256(subjects, sequences, starts) != settings.windows_sha256:
+        warn(
+            f"{store.path}: the {count} test windows of {proto.name} are not the benchmark's (their subjects, "
+            "sequences and starts have another fingerprint): not comparable with its published numbers"
+        )
 
 
 def _raw_sequence(data: Path, entry: Dataset, **where) -> tuple[np.ndarray | None, str]:
@@ -319,9 +391,10 @@ def _srnn_expected(proto: Protocol) -> int:
     return len(get_dataset(proto.dataset).actions) * len(srnn_windows(long_enough, long_enough, rounds=proto.rounds)[1])
 
 
-# protocol: SPEC §5, §9, §10 — the built-in samplers. AMASS windows are 180 frames (120 seed + at most 60
-# target); Martinez's SRNN draws keep 150 frames clear after the draw (50 seed + at most 100 target); a CMU
-# draw leaves 75 frames (50 + 25); the shift windows are the protocol's seed + target frames.
+# protocol: SPEC §5, §9, §10 — the built-in samplers (DLow's: docs/protocols/stochastic.md#windows). AMASS windows
+# are 180 frames (120 seed + at most 60 target); Martinez's SRNN draws keep 150 frames clear after the draw (50
+# seed + at most 100 target); a CMU draw leaves 75 frames (50 + 25); the shift and DLow windows are the protocol's
+# seed + target frames.
 for _sampler in (
     Sampler(
         "amass",
@@ -352,6 +425,15 @@ for _sampler in (
         windows=_shift_samples,
         longest_target=lambda proto: proto.target_frames,
         takes_shift=True,
+    ),
+    Sampler(
+        "dlow",
+        "DLow's windows of joint positions: starts every t_his frames before each sequence's last window, the test "
+        "split (validation: the training split's)",
+        windows=_dlow_samples,
+        longest_target=lambda proto: proto.target_frames,
+        expected=lambda proto: proto.stochastic.windows if proto.stochastic else None,
+        values="positions",
     ),
 ):
     register_sampler(_sampler)

@@ -13,14 +13,14 @@ import torch
 
 from posecast.data.rows import check_rotations, rows_to_rotations
 from posecast.errors import InputError, all_finite
-from posecast.evaluation.protocols import Protocol, get_protocol
+from posecast.evaluation.protocols import PROTOCOLS, Protocol, get_protocol
 from posecast.evaluation.resolve import family_of
-from posecast.evaluation.window_export import check_windows
+from posecast.evaluation.window_export import check_windows, protocol_windows
 from posecast.metrics import PCK_THRESHOLDS, euler_error_per_sample, mpjpe, per_frame_metrics, until
 from posecast.rotations import project_to_rotation
 from posecast.skeleton import Skeleton, get_skeleton
 
-__all__ = ["score", "parse_rotations", "to_positions", "score_rotations", "score_positions"]
+__all__ = ["score", "parse_rotations", "to_positions", "check_metres", "score_rotations", "score_positions"]
 
 #: the data's bones over the skeleton's in mm (median): people differ in size, units by 10× and 1000× (cm, m);
 #: far above: no unit (data of no body at all, such as 1e200)
@@ -184,6 +184,29 @@ def _check_millimetres(x: torch.Tensor, *, skeleton: Skeleton, name: str) -> Non
     )
 
 
+#: (lowest scale, unit, factor to metres) of positions that are not metres, judged by the bones
+_NOT_METRES = ((300.0, "millimetres", 1000), (30.0, "centimetres", 100))
+
+
+def check_metres(x: torch.Tensor, *, skeleton: Skeleton, name: str) -> None:
+    """Joint positions (…, T, P or J, 3) of ``skeleton`` must be metres: judged by the bones' lengths against the
+    skeleton's rest pose (as :func:`to_positions` judges millimetres), so one outlier does not decide."""
+    scale = _bone_scale(x.to(torch.float64) * 1000.0, skeleton)
+    low, high = _BONE_SCALE_RANGE
+    if low <= scale <= high:
+        return
+    unit, factor = next(((u, f) for lowest, u, f in _NOT_METRES if lowest <= scale < 1000 * lowest), (None, None))
+    guess = (
+        f"it looks like {unit}; the stochastic protocols take metres (÷ {factor})"
+        if unit
+        else "no body is that size; the stochastic protocols take metres of this skeleton"
+    )
+    raise InputError(
+        f"{name}: its bones are {scale:.3g} × the {skeleton.name} skeleton's in metres (median joint-to-parent "
+        f"distance); {guess}"
+    )
+
+
 def score_positions(
     pred: torch.Tensor, target: torch.Tensor, *, protocol: Protocol, skeleton: Skeleton, actions=None
 ) -> dict:
@@ -237,6 +260,10 @@ def score(
     seed=None,
     fingerprint: str | None = None,
     data=None,
+    subjects=None,
+    sequences=None,
+    starts=None,
+    **options,
 ) -> dict:
     """Score flat predictions (N, T, F) against targets with a named protocol.
 
@@ -249,6 +276,10 @@ def score(
     or ``data`` (a store to cut the windows from) check that the targets are the protocol's
     (:func:`~posecast.evaluation.window_export.check_windows`; without them, a count of windows other
     than the protocol's is a warning).
+
+    A stochastic protocol (its family ``sampled``) takes K futures a window, ``pred`` (N, K, T, J, 3) in metres, the
+    true ``seed`` (its multimodal sets) and the windows' ``subjects``, ``sequences``, ``starts`` (the per-window
+    values' names), all from ``data`` where not given; ``options`` are the family's (FID's classifier).
     """
     proto = get_protocol(protocol)
     if skeleton is None and proto.uses_data_skeleton:
@@ -260,12 +291,34 @@ def score(
     if not proto.accepts_skeleton(skel.name):
         raise InputError(f"protocol {proto.name} scores the {proto.skeleton} skeleton, not {skel.name}")
     family = family_of(proto)
+    names = {}
+    if family.sampled:
+        names = {"subjects": subjects, "sequences": sequences, "starts": starts}
+        if data is not None and (seed is None or any(v is None for v in names.values()) or actions is None):
+            exported = protocol_windows(data, proto, target_frames=np.shape(target)[1] if np.ndim(target) > 1 else None)
+            seed = exported.seed if seed is None else seed
+            actions = exported.actions if actions is None else actions
+            known = {"subjects": exported.extra["subjects"], "sequences": exported.sequences, "starts": exported.starts}
+            names = {key: known[key] if value is None else value for key, value in names.items()}
+    elif options:
+        raise unknown_options(proto, options)
     given = target
     pred = family.parse(pred, skeleton=skel, rep=rep, name="pred")
     target = family.parse(target, skeleton=skel, rep=rep, name="target")
     seed = None if seed is None else family.parse(seed, skeleton=skel, rep=rep, name="seed")
     check_windows(given, actions, protocol=proto, skeleton=skel, rep=rep, fingerprint=fingerprint, data=data)
-    return family.score(pred, target, protocol=proto, skeleton=skel, actions=actions, seed=seed)
+    return family.score(pred, target, protocol=proto, skeleton=skel, actions=actions, seed=seed, **names, **options)
+
+
+def unknown_options(protocol: Protocol, options) -> InputError:
+    """The error for options a protocol's family does not take (``--samples`` on a protocol of one future)."""
+    family = family_of(protocol)
+    flags = ", ".join(f"--{name.replace('_', '-')}" for name in options)
+    takes = [p.name for p in PROTOCOLS.values() if set(options) <= set(family_of(p).options)]
+    return InputError(
+        f"{flags}: protocol {protocol.name} ({family.name}) predicts one future a window and takes no such option"
+        + (f"; it goes with {', '.join(takes)}" if takes else "")
+    )
 
 
 def parse_rotations(x, *, skeleton: Skeleton, rep: str | None, name: str) -> torch.Tensor:

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import hashlib
 import io
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +46,9 @@ class ProtocolWindows:
 
     seed (N, Ts, F) / target (N, Tt, F) exp-map rows of the major joints (rotation protocols), or
     (N, Ts, J, 3) / (N, Tt, J, 3) positions in mm of every joint (3D protocols); actions, sequences (N,)
-    names; starts (N,) the first seed frame in its sequence at the protocol's rate; unit: ``"rad"`` or ``"mm"``.
+    names; starts (N,) the first seed frame in its sequence at the protocol's rate; unit: ``"rad"``, ``"mm"`` or
+    ``"m"`` (the stochastic protocols: (N, T, P, 3) root-relative positions of the scored joints); extra: the
+    family's other arrays (``MetricFamily.window_arrays``: the stochastic protocols' subjects and multimodal sets).
     """
 
     protocol: str
@@ -58,10 +61,12 @@ class ProtocolWindows:
     fps: float
     unit: str
     fingerprint: str
+    extra: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The ``.npz`` arrays of :func:`write_windows` (the names and numbers as 0-d arrays)."""
-        return {name: np.asarray(getattr(self, name)) for name in _FILE_FIELDS}
+        arrays = {name: np.asarray(getattr(self, name)) for name in _FILE_FIELDS}
+        return {**arrays, **{name: np.asarray(value) for name, value in self.extra.items()}}
 
 
 _FILE_FIELDS = (
@@ -118,6 +123,7 @@ def _as_windows(samples: ProtocolSamples) -> ProtocolWindows:
         fps=float(proto.fps),
         unit=family.unit,
         fingerprint=window_fingerprint(proto.name, target, samples.actions),
+        extra=family.window_arrays(samples) if family.window_arrays is not None else {},
     )
 
 

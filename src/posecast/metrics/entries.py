@@ -23,8 +23,9 @@ __all__ = ["Metric", "AGGREGATIONS", "ROTATION_METRICS", "metric_registry"]
 
 #: how a table turns per-frame values into one number at horizon t (``Metric.aggregation``):
 #: ``sum``: the sum over frames 1..t ("until t", the rotation tables); ``auc``: the mean over frames 1..t of
-#: per-threshold values, as the area under that curve (PCK); ``at``: the value of frame t (the MPJPE tables).
-AGGREGATIONS = ("sum", "auc", "at")
+#: per-threshold values, as the area under that curve (PCK); ``at``: the value of frame t (the MPJPE tables);
+#: ``mean``: the mean over windows of one value a window, by an averaging rule (the stochastic tables).
+AGGREGATIONS = ("sum", "auc", "at", "mean")
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,9 @@ class Metric:
     per_frame(pred, target, skeleton) → (N, T): its per-window, per-frame values, for a metric the family's
         own per-frame pass does not compute (None: the family computes it). The inputs are what the family
         scores: local rotations (N, T, K or J, 3, 3), or positions in mm (N, T, P or J, 3).
+    per_window(pred, target) → (n,): one value a window of K-sample predictions (n, K, T, D) against the true
+        futures (n, T, D) (flat root-relative metres), for a metric of the stochastic family its kernel does not
+        compute (None: the kernel computes it).
     """
 
     key: str
@@ -54,6 +58,7 @@ class Metric:
     tabled: bool = True
     table_key: str | None = None
     per_frame: Callable | None = None
+    per_window: Callable | None = None
 
     def __post_init__(self):
         if self.aggregation not in AGGREGATIONS:

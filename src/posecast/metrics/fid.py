@@ -140,10 +140,21 @@ class FIDScorer:
 
     ``targets`` (N, T, D): the true futures; each chunk's own are featurised with it. ``seeds``: one FID
     per seed of the random initial state (``initial_state="random"``); ``"zeros"`` gives one FID.
-    ``rows``: sequences through the GRU at a time (memory ~ rows · T · hidden floats).
+    ``rows``: sequences through the GRU at a time (memory ~ rows · T · hidden floats). ``subsets``: ``{name:
+    (N,) bool}`` sets of windows with an FID of their own (an averaging rule's windows), from the same features
+    (the GRU runs once); ``"all"`` is every window.
     """
 
-    def __init__(self, classifier: FIDClassifier, targets, *, initial_state: str = "random", seeds=(0,), rows=1024):
+    def __init__(
+        self,
+        classifier: FIDClassifier,
+        targets,
+        *,
+        initial_state: str = "random",
+        seeds=(0,),
+        rows=1024,
+        subsets=None,
+    ):
         check_choice("initial_state", initial_state, INITIAL_STATES)
         self.classifier = classifier.eval()
         self.targets = torch.as_tensor(targets)
@@ -157,8 +168,17 @@ class FIDScorer:
             raise InputError("FID with a random initial state needs at least one seed")
         self.rows = rows
         size = classifier.linear1.out_features
-        self._moments = {s: (FeatureMoments(size), FeatureMoments(size)) for s in self.seeds}  # (truth, pred)
-        self._seen = torch.zeros(self.targets.shape[0], dtype=torch.bool)
+        n = self.targets.shape[0]
+        self.subsets = {"all": torch.ones(n, dtype=torch.bool)}
+        for name, mask in (subsets or {}).items():
+            mask = torch.as_tensor(mask, dtype=torch.bool).cpu()
+            if mask.shape != (n,):
+                raise InputError(f"FID subset {name!r} must be a (N,) mask of the {n} windows, got {tuple(mask.shape)}")
+            self.subsets[name] = mask
+        self._moments = {  # (truth, pred) of each subset and seed
+            (subset, s): (FeatureMoments(size), FeatureMoments(size)) for subset in self.subsets for s in self.seeds
+        }
+        self._seen = torch.zeros(n, dtype=torch.bool)
 
     def add(self, window_ids, pred) -> None:
         """Featurise ``pred`` (n, K, T, D) of the windows ``window_ids`` (n,) and their true futures."""
@@ -176,9 +196,13 @@ class FIDScorer:
         self._seen[ids] = True
         k = pred.shape[1]
         for seed in self.seeds:
-            truth, samples = self._moments[seed]
-            truth.add(self._features(self.targets[ids.to(self.targets.device)], ids, 1, seed, stream=0))
-            samples.add(self._features(pred.flatten(0, 1), ids, k, seed, stream=1))  # rows window-major
+            truth = self._features(self.targets[ids.to(self.targets.device)], ids, 1, seed, stream=0)  # (n, F)
+            samples = self._features(pred.flatten(0, 1), ids, k, seed, stream=1)  # (n·K, F), rows window-major
+            for subset, mask in self.subsets.items():
+                keep = mask[ids].to(truth.device)
+                moments = self._moments[subset, seed]
+                moments[0].add(truth[keep])
+                moments[1].add(samples.unflatten(0, (-1, k))[keep].flatten(0, 1))
 
     @torch.no_grad()
     def _features(self, motion: torch.Tensor, ids: torch.Tensor, per_window: int, seed, *, stream: int):
@@ -201,14 +225,16 @@ class FIDScorer:
             out.append(self.classifier.features(motion[rows].to(device), initial))
         return torch.cat(out)
 
-    def result(self) -> dict:
-        """``{"initial_state", "seeds", "fid" (one a seed), "mean", "std"}`` (all windows must have been added);
-        ``std`` is the spread over the seeds' draws (0 for one draw)."""
+    def result(self, subset: str = "all") -> dict:
+        """``{"initial_state", "seeds", "fid" (one a seed), "mean", "std"}`` of the windows of ``subset`` (all windows
+        must have been added); ``std`` is the spread over the seeds' draws (0 for one draw)."""
         if not bool(self._seen.all()):
             raise InputError(f"{int((~self._seen).sum())} of {self._seen.numel()} windows have no predictions yet")
+        if subset not in self.subsets:
+            raise InputError(f"no FID subset {subset!r}; the scorer has {', '.join(self.subsets)}")
         values = []
         for seed in self.seeds:
-            truth, samples = self._moments[seed]
+            truth, samples = self._moments[subset, seed]
             values.append(frechet_distance(truth.mean, truth.covariance(), samples.mean, samples.covariance()))
         spread = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
         return {

@@ -38,6 +38,7 @@ __all__ = [
     "window_metrics",
     "augmented_futures",
     "score_chunks",
+    "best_samples",
 ]
 
 #: The published metrics (whole-pose norms, metres) and the mean per-joint variants beside them.
@@ -74,6 +75,7 @@ def window_metrics(
     augmented: torch.Tensor | None = None,
     joint: bool = True,
     multimodal_joint: bool = False,
+    best: bool = False,
     budget: int = BUDGET,
 ) -> dict[str, torch.Tensor]:
     """Per-window metrics of one chunk: ``pred`` (n, K, T, D) for the windows ``window_ids`` (n,).
@@ -82,7 +84,9 @@ def window_metrics(
     ``augmented``: their :func:`augmented_futures`, if already at hand. The computation runs on the
     targets' device. Returns (n,) float64 tensors: :data:`METRICS`, :data:`JOINT_METRICS` unless
     ``joint=False``, and :data:`MULTIMODAL_JOINT_METRICS` if ``multimodal_joint`` (|M_i| times the
-    per-joint work, so off by default). Windows are scored a few at a time, each temporary holding at
+    per-joint work, so off by default); with ``best``, also ``"best"`` (n,) int64, the sample of least ADE (the
+    first of equal ones), and ``"best_frames"`` (n, T), its error at each frame (their mean is the ADE). Windows
+    are scored a few at a time, each temporary holding at
     most about ``budget`` elements: small temporaries are reused by the allocator instead of being
     mapped afresh, which on the CPU costs more than the arithmetic.
     """
@@ -100,6 +104,9 @@ def window_metrics(
     width = members.shape[1]
     names = METRICS + (JOINT_METRICS if joint else ()) + (MULTIMODAL_JOINT_METRICS if multimodal_joint else ())
     out = {name: torch.empty(n, dtype=torch.float64, device=targets.device) for name in names}
+    if best:
+        out["best"] = torch.empty(n, dtype=torch.int64, device=targets.device)
+        out["best_frames"] = torch.empty(n, t, dtype=torch.float64, device=targets.device)
     step = max(1, budget // (k * t * max(d + 2, width) * (width if multimodal_joint else 1)))
     for begin in range(0, n, step):
         rows = slice(begin, begin + step)
@@ -115,7 +122,8 @@ def window_metrics(
             multimodal_joint=multimodal_joint,
         )
         for name, value in part.items():
-            out[name][rows] = value
+            if name in out:
+                out[name][rows] = value
     return out
 
 
@@ -137,10 +145,13 @@ def _score_batch(pred, ids, members, valid, targets, augmented, *, joint: bool, 
     err -= targets[ids].to(torch.float64)[:, None]  # (b, K, T, D)
     # protocol: docs/protocols/stochastic.md#metrics — ‖·‖ of the whole flattened pose of a frame.
     frame = torch.linalg.vector_norm(err, dim=-1)  # (b, K, T)
+    ade, best = frame.mean(-1).min(1)  # (b,): the least ADE over samples and its sample (the first of equals)
     out = {
         "apd": _apd(err),  # differences of errors are differences of samples
-        "ade": frame.mean(-1).amin(1),
+        "ade": ade,
         "fde": frame[..., -1].amin(1),
+        "best": best,
+        "best_frames": frame.gather(1, best[:, None, None].expand(b, 1, t))[:, 0],  # (b, T)
     }
     if joint:  # posecast's per-joint variants: the mean over joints of each joint's distance
         per_joint = torch.linalg.vector_norm(err.view(b, k, t, d // 3, 3), dim=-1)  # (b, K, T, J)
@@ -168,6 +179,21 @@ def _score_batch(pred, ids, members, valid, targets, augmented, *, joint: bool, 
         out["mmade_joint"] = (per_joint.mean(-1).amin(1) * valid).sum(1) / sizes
         out["mmfde_joint"] = (per_joint[..., -1].amin(1) * valid).sum(1) / sizes
     return out
+
+
+@torch.no_grad()
+def best_samples(pred, target) -> tuple[torch.Tensor, torch.Tensor]:
+    """The best of K samples by ADE: ``pred`` (n, K, T, D), ``target`` (n, T, D) → (n,) int64 sample indices (the
+    first of equal ones) and (n, T) float64 their errors at each frame (‖·‖ of the whole pose vector), as
+    :func:`window_metrics` scores them."""
+    pred, target = torch.as_tensor(pred), torch.as_tensor(target)
+    if pred.ndim != 4 or target.ndim != 3 or pred.shape[:1] + pred.shape[2:] != target.shape:
+        raise InputError(
+            f"pred (n, K, T, D) and target (n, T, D) expected, got {tuple(pred.shape)}, {tuple(target.shape)}"
+        )
+    frame = torch.linalg.vector_norm(pred.to(torch.float64) - target.to(torch.float64)[:, None], dim=-1)  # (n, K, T)
+    best = frame.mean(-1).min(1).indices
+    return best, frame.gather(1, best[:, None, None].expand(-1, 1, frame.shape[-1]))[:, 0]
 
 
 def _apd(err: torch.Tensor) -> torch.Tensor:
@@ -217,8 +243,9 @@ class StochasticScorer:
     ``targets`` (N, T, D): the true futures of all N windows, in window order (the order of ``sets``);
     they stay in memory on their device (the computation follows it) beside their
     :func:`augmented_futures` (float64; 207 MB for Human3.6M's 5,168 windows). ``motion``: also keep each
-    window's motion curve for CMD (:func:`posecast.metrics.cmd.cmd`). ``joint``, ``multimodal_joint``,
-    ``budget``: see :func:`window_metrics`.
+    window's motion curve for CMD (:func:`posecast.metrics.cmd.cmd`); ``best``: also each window's best sample by
+    ADE and its error at each frame (:meth:`best_samples`). ``joint``, ``multimodal_joint``, ``budget``: see
+    :func:`window_metrics`.
     """
 
     def __init__(
@@ -229,6 +256,7 @@ class StochasticScorer:
         joint: bool = True,
         multimodal_joint: bool = False,
         motion: bool = False,
+        best: bool = False,
         budget: int = BUDGET,
     ):
         targets = torch.as_tensor(targets)
@@ -248,6 +276,12 @@ class StochasticScorer:
         n, t = targets.shape[:2]
         self._values = {name: self.augmented.new_full((n,), float("nan")) for name in names}
         self._curves = self.augmented.new_full((n, t - 1), float("nan")) if motion else None
+        self.best = best
+        if best:
+            self._best = (
+                torch.zeros(n, dtype=torch.int64, device=targets.device),
+                self.augmented.new_full((n, t), 0.0),
+            )
         self._seen = torch.zeros(n, dtype=torch.bool)
 
     @property
@@ -274,9 +308,12 @@ class StochasticScorer:
             augmented=self.augmented,
             joint=self.joint,
             multimodal_joint=self.multimodal_joint,
+            best=self.best,
             budget=self.budget,
         )
         dev = ids.to(self.targets.device)
+        if self.best:
+            self._best[0][dev], self._best[1][dev] = values.pop("best"), values.pop("best_frames")
         for name, value in values.items():
             self._values[name][dev] = value
         if self._curves is not None:
@@ -318,6 +355,13 @@ class StochasticScorer:
             raise InputError("motion curves were not kept: make the scorer with motion=True")
         self._require_complete()
         return self._curves.clone()
+
+    def best_samples(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """(N,) int64 each window's best sample by ADE, (N, T) float64 its error at each frame (needs ``best=True``)."""
+        if not self.best:
+            raise InputError("best samples were not kept: make the scorer with best=True")
+        self._require_complete()
+        return self._best[0].clone(), self._best[1].clone()
 
     def average(self, *, rule: str) -> Averaged:
         return average(self.per_window(), self.sets.sizes, rule=rule)
