@@ -152,3 +152,74 @@ def fk_by_hand():
         return pos
 
     return fk
+
+
+def write_videopose3d(path: Path, data: dict) -> Path:
+    """A VideoPose3D positions file: one member ``positions_3d``, the pickled dict in a 0-d object array."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(path, positions_3d=np.array(data, dtype=object))
+    return path
+
+
+def moving_positions(rng: np.random.Generator, frames: int, joints: int, *, fps: float = 60.0) -> np.ndarray:
+    """(frames, joints, 3) float32 joint positions in metres: a body ~0.3 m across whose joints sway (0.05–0.15 m,
+    0.2–0.6 Hz) while the whole drifts, so that a joint's root-relative motion grows over a second or two."""
+    t = np.arange(frames)[:, None, None] / fps
+    rest = rng.normal(scale=0.3, size=(1, joints, 3))
+    sway = rng.uniform(0.05, 0.15, (1, joints, 3)) * np.sin(
+        2 * np.pi * rng.uniform(0.2, 0.6, (1, joints, 3)) * t + rng.uniform(0, 2 * np.pi, (1, joints, 3))
+    )
+    return (rest + sway + 0.5 * t).astype(np.float32)
+
+
+@pytest.fixture(scope="session")
+def small_humaneva_store(tmp_path_factory) -> Path:
+    """A ``humaneva`` store of a HumanEva-I-shaped file: train Train/S1 (two chunks), test Validate/S1–S2 (12 windows
+    of 15 + 60 frames: 7, 3, 2), the excluded take Validate/S3 'Walking 1 chunk4'."""
+    rng = np.random.default_rng(21)
+    data = {
+        "Train/S1": {
+            "Walking 1 chunk0": moving_positions(rng, 200, 15),
+            "Jog 1 chunk0": moving_positions(rng, 150, 15),
+        },
+        "Validate/S1": {
+            "Walking 1 chunk0": moving_positions(rng, 180, 15),
+            "Box 1 chunk0": moving_positions(rng, 120, 15),
+        },
+        "Validate/S2": {"Gestures 1 chunk0": moving_positions(rng, 100, 15)},
+        "Validate/S3": {"Walking 1 chunk4": moving_positions(rng, 90, 15)},
+    }
+    raw = write_videopose3d(tmp_path_factory.mktemp("humaneva-raw") / "data_3d_humaneva15.npz", data)
+    out = tmp_path_factory.mktemp("humaneva-store") / "store"
+    prepare("humaneva", raw=raw, out=out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
+def small_h36m_positions_store(tmp_path_factory) -> Path:
+    """An ``h36m-positions`` store of a ``data_3d_h36m.npz``-shaped file (32 joints, 50 Hz): train S1, test S9 and
+    S11 (3 windows of 25 + 100 frames each of their three sequences)."""
+    rng = np.random.default_rng(22)
+    data = {
+        subject: {name: moving_positions(rng, 200, 32, fps=50.0) for name in names}
+        for subject, names in (
+            ("S1", ("Walking", "Eating 1")),
+            ("S9", ("Walking 1", "Phoning")),
+            ("S11", ("Eating",)),
+        )
+    }
+    raw = write_videopose3d(tmp_path_factory.mktemp("h36m-positions-raw") / "data_3d_h36m.npz", data)
+    out = tmp_path_factory.mktemp("h36m-positions-store") / "store"
+    prepare("h36m-positions", raw=raw, out=out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
+def humaneva_store(datasets_dir: Path, tmp_path_factory) -> Path:
+    """The staged HumanEva-I file (VideoPose3D's data_3d_humaneva15.npz) prepared as a store; skips where absent."""
+    raw = datasets_dir / "humaneva15" / "data_3d_humaneva15.npz"
+    if not raw.is_file():
+        pytest.skip(f"HumanEva-I positions not found at {raw}")
+    out = tmp_path_factory.mktemp("humaneva-staged") / "store"
+    prepare("humaneva", raw=raw, out=out, progress=False)
+    return out

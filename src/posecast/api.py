@@ -335,8 +335,10 @@ def import_model(kind: str, checkpoint: str | Path, *, out: str | Path) -> Path:
     ``simlpe``: siMLPe's H3.6M ``state_dict`` (``h36m_model_40000.pth``; key names
     ``motion_transformer.transformer.N`` or ``motion_mlp.mlps.N``). ``ltd``, ``hisrep``: the authors'
     ``ckpt_best.pth.tar`` (``{"epoch", "lr", "err", "state_dict", "optimizer"}``, or the bare ``state_dict``;
-    ``module.`` keys of DataParallel too), checked key by key and shape by shape. Files are read with
-    ``weights_only``: nothing in them runs. ``out`` gets ``config.yaml`` (the resolved preset of the model's
+    ``module.`` keys of DataParallel too), checked key by key and shape by shape. ``stars``: STARS's released
+    ``humaneva_0500.p`` or ``h36m_0500.p`` (plain pickles read by a restricted unpickler), a run of
+    ``humaneva/stars`` or ``h36m-pos/stars`` as the file's anchors say. Files are read with ``weights_only`` (or that
+    unpickler): nothing in them runs. ``out`` gets ``config.yaml`` (the resolved preset of the model's
     ``Importer``, ``posecast.models.manifest.known_importers()``) and ``checkpoints/best.pt``, which
     ``Forecaster.load``, ``posecast evaluate``, ``render``, ``view`` and ``report`` read like a trained run's.
     Returns the checkpoint.
@@ -388,8 +390,8 @@ def _released_forecaster(kind: str, checkpoint: Path):
     from posecast.models import build_model, check_finite_weights, model_entry
 
     importer = model_entry(kind).importer
-    state = _read_released(checkpoint, importer)
-    cfg = load_config(importer.preset)
+    state = importer.read(checkpoint) if importer.read is not None else _read_released(checkpoint, importer)
+    cfg = load_config(importer.preset_of(state) if importer.preset_of is not None else importer.preset)
     dataset = get_dataset(cfg.data.dataset)  # the preset's dataset: its skeleton and protocol rate
     skeleton = dataset.skeleton
     with torch.random.fork_rng():  # the weights are overwritten: building must not move the caller's RNG

@@ -199,7 +199,7 @@ def test_a_positions_model_on_a_rotation_protocol_names_the_positions_protocols(
 
 
 # one small data source per dataset (synthetic stands in for AMASS), as tests/evaluation/test_protocols.py
-_DATA = {"amass": "synthetic", "h36m": "small_h36m_store", "cmu": "small_cmu_store"}
+_DATA = {"amass": "synthetic", "h36m": "small_h36m_store", "cmu": "small_cmu_store", "humaneva": "small_humaneva_store"}
 
 
 def _largest_gap(pred: torch.Tensor, target: torch.Tensor, skeleton) -> torch.Tensor:
@@ -207,19 +207,28 @@ def _largest_gap(pred: torch.Tensor, target: torch.Tensor, skeleton) -> torch.Te
     return (pred.to(torch.float64) - target.to(torch.float64)).flatten(2).abs().amax(-1)
 
 
+def _largest_gap_of_k(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """(n,): the largest difference of any value of any future (n, K, T, D) from the truth (n, T, D) (metres)."""
+    return (pred.to(torch.float64) - target.to(torch.float64)[:, None]).flatten(1).abs().amax(-1)
+
+
 @pytest.fixture(params=list(FAMILIES))
 def family_with_a_new_metric(request):
     family = FAMILIES[request.param]
     headline = next(iter(family.metrics.values()))
+    # the family's tables aggregate every metric alike (until-t sums, at t, or a mean over windows of one value a
+    # window of K futures: the stochastic family's, whose metrics compute themselves per window)
+    per_window = headline.aggregation == "mean"
     metric = Metric(
         "largest_gap",
         "Largest gap",
         family.unit,
         4,
-        headline.aggregation,  # the family's tables aggregate every metric alike (until-t sums, or at t)
+        headline.aggregation,
         legend="the largest difference of any value of a frame, mean over the windows.",
-        curve="largest gap (a metric of the test)",
-        per_frame=_largest_gap,
+        curve=None if per_window else "largest gap (a metric of the test)",
+        per_frame=None if per_window else _largest_gap,
+        per_window=_largest_gap_of_k if per_window else None,
     )
     family.metrics.add(metric.key, metric)
     try:
@@ -240,22 +249,30 @@ def test_a_new_metric_is_one_entry(family_with_a_new_metric, request, tmp_path, 
         samples = protocol_samples(data, proto)
     skeleton = samples.scoring_skeleton()
     target = family.windows(samples.target, skeleton)
-    pred = target + np.float32(0.01)
+    pred = (target[:, None] if family.sampled else target) + np.float32(0.01)  # one future a window: K = 1
+    more = {"seed": family.windows(samples.seed, skeleton)} if family.sampled else {}
 
-    # score's JSON: the metric's per-frame values are its function's on the parsed arrays, averaged over windows
-    result = score(pred, target, protocol=proto.name, skeleton=skeleton, rep=None, actions=samples.actions)
-    parsed = [family.parse(x, skeleton=skeleton, rep=None, name="x") for x in (pred, target)]
-    expected = _largest_gap(*parsed, skeleton).mean(0)
-    torch.testing.assert_close(torch.tensor(result["per_frame"][metric.key], dtype=torch.float64), expected)
+    # score's JSON: the metric's values are its function's on the parsed arrays, averaged over windows
+    result = score(pred, target, protocol=proto.name, skeleton=skeleton, rep=None, actions=samples.actions, **more)
+    parsed = [family.parse(x, skeleton=skeleton, rep=None, name=n) for x, n in ((pred, "pred"), (target, "target"))]
+    if metric.per_window is not None:
+        ((_, futures),) = parsed[0].chunks()  # K futures a window, read a chunk at a time (here one)
+        expected = _largest_gap_of_k(futures, parsed[1]).mean()
+        torch.testing.assert_close(torch.tensor(result["rules"]["all"][metric.key], dtype=torch.float64), expected)
+    else:
+        expected = _largest_gap(*parsed, skeleton).mean(0)
+        torch.testing.assert_close(torch.tensor(result["per_frame"][metric.key], dtype=torch.float64), expected)
     for horizon in result.get("until", {}).values():  # the "until t" tables sum it as the other metrics
         assert metric.column in horizon
     for action in result.get("actions", {}).values():  # the per-action tables hold it as the other metrics
         assert len(action[metric.key]) == proto.target_frames
 
-    # the table score prints
+    # the table score prints: a row of the metric, or a column (the stochastic table's rows are averaging rules)
     header, rows = result_table(result)
     printed = [row for row in rows if metric.label in row]
-    assert printed and len(printed[0]) == len(header) and re.fullmatch(r"\d+\.\d{4}", printed[0][-1])  # its digits
+    if metric.label in header:
+        printed = [[row[header.index(metric.label)]] for row in rows]
+    assert printed and re.fullmatch(r"\d+\.\d{4}", printed[0][-1])  # its digits
 
     # the report: its legend line, its columns, its curve
     (tmp_path / "run.json").write_text(json.dumps({**result, "preset": "largest-gap"}))
@@ -266,7 +283,7 @@ def test_a_new_metric_is_one_entry(family_with_a_new_metric, request, tmp_path, 
     assert (tmp_path / "report" / "errors.png").stat().st_size > 0
     assert metric.label in capsys.readouterr().out
     figure = plot_error_curves({"run": result}, metrics=family.curves)
-    assert metric.curve in [ax.get_ylabel() for ax in figure.axes]
+    assert metric.curve is None or metric.curve in [ax.get_ylabel() for ax in figure.axes]
 
 
 def test_the_new_metric_is_gone_after_its_test():

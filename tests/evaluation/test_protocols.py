@@ -30,6 +30,8 @@ DATA = {
     "amass": "synthetic",
     "amass-3d": "small_amass3d_store",
     "3dpw": "small_3dpw_store",
+    "humaneva": "small_humaneva_store",
+    "h36m-positions": "small_h36m_positions_store",
 }
 
 

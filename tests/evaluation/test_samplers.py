@@ -25,6 +25,8 @@ DATA = {
     "amass": "synthetic",
     "amass-3d": "small_amass3d_store",
     "3dpw": "small_3dpw_store",
+    "humaneva": "small_humaneva_store",
+    "h36m-positions": "small_h36m_positions_store",
 }
 CASES = [(name, p.name) for name in SAMPLERS for p in PROTOCOLS.values() if p.sampler == name and p.dataset in DATA]
 

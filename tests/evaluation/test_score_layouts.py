@@ -14,13 +14,17 @@ import roma
 import torch
 
 from posecast.data.rows import expmap_joints_to_rows
-from posecast.evaluation import score
+from posecast.evaluation import family_of, score
 from posecast.evaluation.protocols import get_protocol, list_protocols
 from posecast.rotations import REPRESENTATION_SIZES, convert
 from posecast.skeleton import get_skeleton, skeleton_from_dict
 
 _N = 3
 _NOT_SCORES = {"protocol", "n_samples", "fps", "unit", "horizons_ms", "report_frames"}
+# the stochastic results' facts besides their scores (the per-window table names and counts windows)
+_NOT_SCORES |= {"distance", "samples", "sampling_seed", "multimodal_threshold", "singletons", "per_frame_rule"}
+_NOT_SCORES |= {"windows", "windows_sha256", "cmd"}
+_COUNTS = {"num_windows", "cmd"}  # a rule's window count; CMD measures motion against constants, not the truth
 
 
 def _skeleton(proto):
@@ -33,7 +37,7 @@ def _scores(result: dict, path: str = "") -> dict[str, float]:
     """Every number of a ``score`` result that is a score, by its path."""
     out = {}
     for key, value in result.items():
-        if not path and key in _NOT_SCORES:
+        if (not path and key in _NOT_SCORES) or key in _COUNTS or value is None:  # None: a rule without windows
             continue
         where = f"{path}/{key}"
         if isinstance(value, dict):
@@ -93,6 +97,21 @@ def _cases(proto, skel) -> dict[str, tuple[torch.Tensor, torch.Tensor, dict]]:
     frames = proto.seed_frames + proto.target_frames
     rotations = roma.random_rotmat((_N, frames, skel.num_major), dtype=torch.float64)
     seed, target = rotations[:, : proto.seed_frames], rotations[:, proto.seed_frames :]
+    if family_of(proto).sampled:  # K futures a window of positions in metres: the scored joints, or all with the root
+        world = 0.3 * torch.randn(_N, frames, skel.num_joints, 3, dtype=torch.float64) + 2.0  # off the origin
+        noisy_world = world[:, None, proto.seed_frames :] + 0.02 * torch.randn(
+            _N, 3, proto.target_frames, *world.shape[2:]
+        )
+
+        def layouts(x):  # (..., J, 3) world positions → {"P": root-relative scored joints, "J": as they are}
+            return {"P": x[..., list(skel.position_joints), :] - x[..., :1, :], "J": x}
+
+        seeds, truths = layouts(world[:, : proto.seed_frames]), layouts(world[:, proto.seed_frames :])
+        exact, noisy = layouts(world[:, None, proto.seed_frames :]), layouts(noisy_world)
+        return {
+            f"pred {p}, target {t}": (exact[p], noisy[p], {"target": truths[t], "seed": seeds[t]})
+            for p, t in itertools.product(truths, repeat=2)
+        }
     if proto.metric == "mpjpe":
         truth_mm = skel.positions_mm(skel.full_from_major(target))  # (N, T, J, 3): twins coincide, as in real data
         truths = _position_layouts(truth_mm, skel)

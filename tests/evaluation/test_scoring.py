@@ -7,7 +7,7 @@ import torch
 
 from posecast.cli import main
 from posecast.errors import InputError
-from posecast.evaluation import score
+from posecast.evaluation import family_of, score
 from posecast.evaluation.protocols import get_protocol, list_protocols
 from posecast.evaluation.runner import baseline_forecaster, evaluate_samples, predict_samples
 from posecast.evaluation.samples import protocol_samples
@@ -167,6 +167,8 @@ def stores(request, tmp_path_factory):
         "h36m": lambda: request.getfixturevalue("small_h36m_store"),
         "cmu": lambda: request.getfixturevalue("small_cmu_store"),
         "amass": lambda: write_synthetic_store(tmp_path_factory.mktemp("amass") / "store", 8, seed=1, length=420).path,
+        "humaneva": lambda: request.getfixturevalue("small_humaneva_store"),
+        "h36m-positions": lambda: request.getfixturevalue("small_h36m_positions_store"),
     }
 
 
@@ -183,6 +185,21 @@ def test_a_predictions_file_scores_as_evaluate(name, stores):
     expected = evaluate_samples(forecaster, samples)
     expected.pop("skipped_actions", None)
     pred = predict_samples(forecaster, samples)
+    family = family_of(proto)
+    if family.sampled:  # K futures of the scored joints in metres, as `posecast windows` gives the windows
+        got = score(
+            pred.numpy(),
+            family.windows(samples.target, skel),
+            protocol=name,
+            actions=samples.actions,
+            seed=family.windows(samples.seed, skel),
+            subjects=samples.subjects,
+            sequences=samples.sequences,
+            starts=samples.starts,
+        )
+        assert got.pop("sampling_seed") is None and expected.pop("sampling_seed") == 0  # evaluate drew with seed 0
+        assert _leaves(got) == _leaves(expected)  # the same numbers, bit for bit
+        return
     target = expmap_to_rotmat(torch.from_numpy(samples.target).double())  # (N, T, J, 3, 3)
     if proto.metric == "mpjpe":
         rows = (pred.flatten(-2), skel.positions_mm(target))

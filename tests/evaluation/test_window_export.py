@@ -18,7 +18,7 @@ from posecast.evaluation.window_export import expected_windows, protocol_windows
 from posecast.rotations import expmap_to_rotmat
 
 # one small data source per dataset of the registry (synthetic stands in for AMASS; BVH scores a store's own skeleton)
-DATA = {"h36m": "small_h36m_store", "cmu": "small_cmu_store", "amass": "synthetic"}
+DATA = {"h36m": "small_h36m_store", "cmu": "small_cmu_store", "amass": "synthetic", "humaneva": "small_humaneva_store"}
 EXPORTABLE = [p for p in list_protocols() if get_protocol(p).dataset in DATA]
 
 
@@ -44,6 +44,8 @@ def _numbers(result: dict) -> dict:
     for key, value in result.items():
         if isinstance(value, dict):
             out.update({f"{key}.{k}": v for k, v in _numbers(value).items()})
+        elif isinstance(value, list) and any(isinstance(v, str) for v in value):
+            continue  # names (the stochastic results' per-window subjects and sequences)
         elif isinstance(value, (list, float)) or (isinstance(value, int) and not isinstance(value, bool)):
             out[key] = value
     return out
@@ -57,6 +59,10 @@ def test_windows_then_numpy_zero_velocity_scores_as_the_baseline(request, name):
     assert windows.seed.shape[:2] == (len(windows.target), proto.seed_frames)
     assert windows.target.shape[1] == proto.target_frames and windows.unit == family_of(proto).unit
     pred = _zero_velocity(windows.seed, windows.target.shape[1])
+    names = {}
+    if family_of(proto).sampled:  # one future a window (K = 1), the windows named by subject, sequence, start
+        pred = pred[:, None]
+        names = {"subjects": windows.extra["subjects"], "sequences": windows.sequences, "starts": windows.starts}
     got = _quiet(
         score,
         pred,
@@ -66,9 +72,12 @@ def test_windows_then_numpy_zero_velocity_scores_as_the_baseline(request, name):
         actions=windows.actions,  # AMASS: empty names
         seed=windows.seed,
         fingerprint=windows.fingerprint,
+        **names,
     )
     expected = _quiet(api.baseline, "zero-velocity", protocol=name, data=data)
     expected.pop("skipped_actions", None)
+    for result in (got, expected):
+        result.pop("sampling_seed", None)  # the baseline records its seed; a file's futures have none
     want, have = _numbers(expected), _numbers(got)
     assert have.keys() == want.keys()
     for key in want:

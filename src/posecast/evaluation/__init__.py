@@ -1,5 +1,5 @@
-"""Evaluation: the protocol, family and sampler registries, windows, scoring (rotation metrics and MPJPE),
-tables and reports."""
+"""Evaluation: the protocol, family and sampler registries, windows, scoring (rotation metrics, MPJPE, K futures a
+window), tables and reports."""
 
 from posecast.lazy import lazy_exports
 
@@ -11,9 +11,14 @@ __all__, __getattr__, __dir__ = lazy_exports(
             "MetricFamily",
             "register_family",
         ),
+        "posecast.evaluation.futures": (
+            "WindowFutures",
+            "window_futures",
+        ),
         "posecast.evaluation.protocols": (
             "PROTOCOLS",
             "Protocol",
+            "StochasticSettings",
             "get_protocol",
             "list_protocols",
         ),

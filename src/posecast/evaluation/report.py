@@ -55,6 +55,7 @@ LAYOUTS = {
     "short": (100, 200, 300, 400),  # Table 7 and the paper's Table 2
     "h36m": (80, 160, 320, 400),  # Table 6
     "3d": (80, 160, 320, 400, 560, 720, 880, 1000),  # the 3D-joint papers (SPEC §7, §9): MPJPE per action
+    "stochastic": (),  # K futures a window (docs/protocols/stochastic.md): one value a window, no horizons
 }
 #: (a protocol's table says which of them it prints: ``resolve.table_of(protocol).report_layouts``)
 
@@ -422,7 +423,10 @@ def table_caption(protocol: str, header: list[str], rows: list[list]) -> str:
     naming the skipped ones: ``MPJPE (mm, all 32 joints) per action; the average covers 11 of 15 actions
     (skipped: …)``."""
     proto = get_protocol(protocol)
-    caption = table_of(proto).title(proto)
+    table = table_of(proto)
+    if table.caption is not None:  # a table that says itself what its values are (the stochastic tables)
+        return table.caption(proto, header, rows)
+    caption = table.title(proto)
     if any(" ± " in cell for row in rows for cell in row if isinstance(cell, str)):
         caption += f"; {STD_NOTE}"
     if "action" not in header:
@@ -476,7 +480,7 @@ def _write_report_files(out: Path, groups, tables, *, protocol: str, title, intr
     proto, family = get_protocol(protocol), family_of(protocol)
     markdown += [*family.legend(table_of(proto)), ""]
     for layout, (header, rows) in tables.items():
-        heading = f"## {layout} term" if layout in ("short", "long") else "## per action"
+        heading = f"## {layout} term" if layout in ("short", "long") else f"## {table_of(proto).heading}"
         caption = table_caption(protocol, header, rows)
         markdown += [heading, "", f"{caption}.", "", render_table(header, rows, style="markdown")]
         csv = _csv(*comparison_table(groups, layout=layout, numbers=True))

@@ -52,12 +52,13 @@ __all__ = [
     "batch_windows",
 ]
 
-#: rows B·K of one model pass (and windows · K of one scored chunk)
-_ROWS = 1024
+#: rows B·K of one model pass (and windows · K of one scored chunk): temporaries of a few MB, which the allocator
+#: reuses (STARS's 50 futures of 20 windows a pass, 1,000 rows, spend a third of their time in fresh pages)
+_ROWS = 256
 
 
 def batch_windows(num_samples: int) -> int:
-    """Windows a batch of K futures each (about 1,024 rows): the model's passes and the scored chunks alike, so a
+    """Windows a batch of K futures each (about 256 rows): the model's passes and the scored chunks alike, so a
     file of futures scores bit for bit as ``evaluate`` of the same futures."""
     return max(1, _ROWS // max(1, int(num_samples)))
 
@@ -278,11 +279,14 @@ class StochasticRun:
         rules = {}
         for rule in AVERAGING_RULES:
             averaged = average(per_window, sets.sizes, rule=rule)
-            rules[rule] = {"num_windows": averaged.num_windows, **averaged.values}
+            # a rule without windows (every window a singleton) has no mean: null, "—" in the tables
+            values = averaged.values if averaged.num_windows else dict.fromkeys(averaged.values)
+            rules[rule] = {"num_windows": averaged.num_windows, **values}
         if self.cmd is not None:
             curves = self.scorer.motion_curves()
             for rule, mask in self.masks.items():
-                rules[rule]["cmd"] = cmd(curves[mask], self.classes[mask], constants=self.cmd.values)
+                kept = bool(mask.any())
+                rules[rule]["cmd"] = cmd(curves[mask], self.classes[mask], constants=self.cmd.values) if kept else None
         result = {
             "protocol": protocol.name,
             "n_samples": windows.num_windows,
@@ -303,13 +307,14 @@ class StochasticRun:
         elif self.cmd_note:
             result["cmd"] = {"note": self.cmd_note}
         if self.fid is not None:
-            draws = {rule: self.fid.result(rule) for rule in AVERAGING_RULES}
-            for rule, fid in draws.items():
+            draws = {rule: self.fid.result(rule) for rule in AVERAGING_RULES if int(self.masks[rule].sum()) > 1}
+            for rule in AVERAGING_RULES:
+                fid = draws.get(rule, {"mean": None, "std": None})  # FID needs two windows' features at least
                 rules[rule]["fid"], rules[rule]["fid_std"] = fid["mean"], fid["std"]
             result["fid"] = {
                 "classifier": str(self.fid_file),
-                "initial_state": draws["all"]["initial_state"],
-                "seeds": draws["all"]["seeds"],
+                "initial_state": self.fid.initial_state,
+                "seeds": list(self.fid.seeds) if self.fid.initial_state == "random" else None,
                 "draws": {rule: fid["fid"] for rule, fid in draws.items()},
             }
         known = bool((windows.starts >= 0).all()) and bool((windows.subjects != "").all())
@@ -336,7 +341,7 @@ def _stochastic_protocols() -> list[Protocol]:
 def sampled_futures(
     forecaster, positions: np.ndarray, *, num_frames: int, num_samples: int, generator: torch.Generator
 ) -> Iterator[tuple[np.ndarray, torch.Tensor]]:
-    """``(window ids, futures (n, K, T, D))`` of the forecaster, a model batch at a time (about 1,024 rows B·K):
+    """``(window ids, futures (n, K, T, D))`` of the forecaster, a model batch at a time (about 256 rows B·K):
     ``positions`` (N, Ts, J, 3) the observations in metres of every joint. The batches are the same for any caller
     with the same N and K, so one generator state gives the same futures (``Forecaster.sample_positions``). A
     deterministic model draws one future whatever K asks, so its batches are those of K = 1."""

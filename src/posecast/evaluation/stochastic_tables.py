@@ -9,7 +9,7 @@ import math
 from posecast.evaluation.protocols import Protocol
 from posecast.evaluation.report import STD_NOTE, _cell
 from posecast.evaluation.resolve import family_of
-from posecast.evaluation.stochastic_scoring import settings_of
+from posecast.evaluation.stochastic_scoring import CMD_CONSTANTS, settings_of
 from posecast.metrics.multimodal import AVERAGING_RULES
 from posecast.skeleton import get_skeleton
 
@@ -119,6 +119,8 @@ def stochastic_caption(protocol: Protocol, header: list[str], rows: list[list]) 
         "futures a window unless the K column says otherwise; each row averages the windows of its rule: "
         + "; ".join(f"{rule} = {count} windows" for rule, count in counts.items())
     )
+    if "CMD" in header and settings.cmd in CMD_CONSTANTS:
+        caption += f"; CMD with {CMD_CONSTANTS[settings.cmd].label}"
     if any("(published" in str(row[0]) for row in rows):
         caption += "; published rows: the papers' numbers, each under the rule its evaluation code uses"
     if any(" ± " in cell for row in rows for cell in row if isinstance(cell, str)):

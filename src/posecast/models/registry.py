@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, TypeVar
 
@@ -50,12 +51,17 @@ class Importer:
     file's state dict onto the built model (an ``InputError`` for a key or shape it does not expect) and
     returns facts about the file for the run's ``imported_from`` (or None); ``numpy_scalars``: the file
     pickles numpy scalars beside the weights (the authors' ``err``), data that ``weights_only`` may read.
+    ``read(path)``: the file's state, for a file that is no torch file (None: ``torch.load`` with
+    ``weights_only``); ``preset_of(state)``: the preset of this file, for a model with several releases
+    (STARS's HumanEva-I and Human3.6M networks; None: ``preset``, which is also the one the manifest names).
     """
 
     preset: str
     what: str
     load: Callable[..., dict | None]
     numpy_scalars: bool = False
+    read: Callable[[Path], object] | None = None
+    preset_of: Callable[[object], str] | None = None
 
 
 @dataclass(frozen=True)

@@ -50,7 +50,7 @@ from posecast.models.base import ModelOutput, MotionModel
 from posecast.models.dct import dct_matrix
 from posecast.models.heads import HeadSpec
 from posecast.models.options import Options, fraction, non_negative, positive
-from posecast.models.registry import register_model
+from posecast.models.registry import Importer, register_model
 from posecast.skeleton import Skeleton, get_skeleton
 
 __all__ = [
@@ -167,11 +167,32 @@ def _anchor(*shape: int) -> nn.Parameter:
     return nn.Parameter(torch.empty(*shape).uniform_(-1.0, 1.0))
 
 
+#: the skeleton of a released file → the preset of its run (``posecast import stars``)
+_RELEASE_PRESETS = {"humaneva15": "humaneva/stars", "h36m17": "h36m-pos/stars"}
+
+
+def _release_preset(state: dict) -> str:
+    return _RELEASE_PRESETS[released_config(state).skeleton]
+
+
+def _import_released(model: STARS, state: dict, *, source: str, what: str) -> dict:
+    release = released_config(state)
+    load_released(model, state, where=source)
+    return {"release": release.skeleton, "dct_n": release.options.dct_n}
+
+
 @register_model(
     "stars",
     options=STARSConfig,
     representations=("xyz",),
     tiny={"dct_n": 3, "t_his": 4, "t_pred": 5, "channels": [4, 3, 4, 3, 6, 3, 4], "latent_hidden": 2},
+    importer=Importer(
+        preset="humaneva/stars",
+        what="STARS weights",
+        load=_import_released,
+        read=lambda path: read_released(path),  # defined below, with the other readers of the released files
+        preset_of=_release_preset,
+    ),
 )
 class STARS(MotionModel):
     """The STARS prediction network on root-relative joint positions in metres (no normalisation)."""
@@ -334,10 +355,12 @@ def released_config(source: str | Path | dict) -> ReleasedSTARS:
     return ReleasedSTARS(STARSConfig(dct_n=key[0], joints=key[1], t_his=t_his, t_pred=t_pred), skeleton)
 
 
-def load_released(model: STARS, source: str | Path | dict) -> None:
+def load_released(model: STARS, source: str | Path | dict, *, where: str | None = None) -> None:
     """Load a released file (or its state dict) into ``model``: every key and shape checked, and the stored copies
-    of the shared ``gcn.A`` tensors checked equal (a file whose copies differ is refused)."""
-    state, where = _state(source)
+    of the shared ``gcn.A`` tensors checked equal (a file whose copies differ is refused). ``where``: the file
+    the messages name (a state dict's source)."""
+    state, found = _state(source)
+    where = where or found
     for block, owner in _SHARED_A.items():
         copy, original = f"st_gcnns.{block}.gcn.A", f"st_gcnns.{owner}.gcn.A"
         if copy in state and original in state and not torch.equal(state[copy], state[original]):

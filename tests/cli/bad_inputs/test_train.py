@@ -10,6 +10,7 @@ import pytest
 import torch
 
 from posecast.config import list_presets
+from posecast.errors import InputError
 
 from .kit import (
     CHECKPOINT_DAMAGE,
@@ -391,8 +392,15 @@ def test_a_full_disk_at_the_first_checkpoint_leaves_no_run(w, tmp_path, monkeypa
 
 @pytest.mark.parametrize("preset", list_presets())
 def test_every_preset_passes_the_start_up_checks(preset):
-    """The checks that refuse a config before anything is written refuse no shipped preset."""
+    """The checks that refuse a config before anything is written refuse no shipped preset, but those of released
+    weights that posecast imports and does not train (STARS), which say so and name `posecast import`."""
     from posecast.config import load_config
+    from posecast.models import model_entry
     from posecast.training.experiment import _check_config  # the one start-up check of a config
 
-    _check_config(load_config(preset))
+    cfg = load_config(preset)
+    importer = model_entry(cfg.model.backbone).importer
+    try:
+        _check_config(cfg)
+    except InputError as err:
+        assert importer is not None and f"posecast import {cfg.model.backbone}" in str(err), err
