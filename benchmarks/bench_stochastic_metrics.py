@@ -22,7 +22,8 @@ The synthetic set: sequences of smooth motion around a few prototype poses, cut 
 (start frames every t_his), so the multimodal sets have a spread of sizes; predictions are each
 window's true future plus K random-walk offsets from a fixed bank, drawn chunk by chunk from the seed
 (never all N·K in memory). ``--humaneva FILE`` uses the real 188 HumanEva-I test windows instead, with K
-synthetic samples (15 → 60 frames, 14 joints), read by the tests' reader (tests/metrics/conftest.py).
+synthetic samples (15 → 60 frames, 14 joints), as the humaneva-dlow protocol cuts them (the file prepared into a
+temporary store).
 """
 
 from __future__ import annotations
@@ -131,16 +132,17 @@ def _chunks(count: int, size: int):
 
 
 def _humaneva(path: str) -> tuple[np.ndarray, np.ndarray]:
-    # the test-only reader until posecast.data.formats.videopose3d is merged
-    import importlib.util
+    """The last observed poses (188, 42) and futures (188, 60, 42) of humaneva-dlow's test windows, as the protocol
+    cuts them (the file prepared into a temporary store)."""
+    from posecast.data.prepare import prepare
+    from posecast.evaluation.samples import protocol_samples
+    from posecast.evaluation.stochastic_scoring import scored_windows
 
-    spec = importlib.util.spec_from_file_location(
-        "stochastic_conftest", os.path.join(os.path.dirname(HERE), "..", "tests", "metrics", "conftest.py")
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    windows = module.humaneva_windows(path, "test")
-    return windows.seed[:, -1], windows.future
+    with tempfile.TemporaryDirectory() as folder:
+        store = os.path.join(folder, "store")
+        prepare("humaneva", raw=path, out=store, progress=False)
+        windows = scored_windows(protocol_samples(store, "humaneva-dlow"))
+    return windows.seed[:, -1].numpy(), windows.target.numpy()
 
 
 class _Recorder:

@@ -223,3 +223,12 @@ def humaneva_store(datasets_dir: Path, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("humaneva-staged") / "store"
     prepare("humaneva", raw=raw, out=out, progress=False)
     return out
+
+
+@pytest.fixture(scope="session")
+def positions_files():
+    """The writers above, for tests: ``positions_files.write(path, {subject: {sequence: (T, J, 3)}})``,
+    ``positions_files.motion(rng, frames, joints, fps=60.0)``."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(write=write_videopose3d, motion=moving_positions)

@@ -391,7 +391,8 @@ def _released_forecaster(kind: str, checkpoint: Path):
 
     importer = model_entry(kind).importer
     state = importer.read(checkpoint) if importer.read is not None else _read_released(checkpoint, importer)
-    cfg = load_config(importer.preset_of(state) if importer.preset_of is not None else importer.preset)
+    preset = importer.preset if importer.preset_of is None else importer.preset_of(state, source=str(checkpoint))
+    cfg = load_config(preset)
     dataset = get_dataset(cfg.data.dataset)  # the preset's dataset: its skeleton and protocol rate
     skeleton = dataset.skeleton
     with torch.random.fork_rng():  # the weights are overwritten: building must not move the caller's RNG

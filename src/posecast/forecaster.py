@@ -160,7 +160,7 @@ class Forecaster(nn.Module):
         (a positions store's, world frame) → (N, K, num_frames, P, 3) root-relative metres of the position joints
         (the root subtracted and dropped: ``data.features.positions_to_features``), the stochastic protocols' poses.
 
-        Each batch of ``batch_size`` windows (default: about 256 rows B·K) is one ``model.sample`` pass drawing
+        Each batch of ``batch_size`` windows (default: about 128 rows B·K) is one ``model.sample`` pass drawing
         all K; the noise comes from ``generator`` alone (a fixed state gives the same futures). A deterministic
         model gives its one prediction, K = 1. The result is on the seed's device (numpy for a numpy seed).
         """
@@ -174,7 +174,7 @@ class Forecaster(nn.Module):
                 f"seed must be (N, T, {self.skeleton.num_joints}, 3) joint positions of skeleton "
                 f"{self.skeleton.name!r}, got {tuple(seed.shape)}"
             )
-        batch = batch_size or max(1, 256 // max(1, num_samples))
+        batch = batch_size or max(1, 128 // max(1, num_samples))
         was_training = self.model.training
         self.model.eval()
         device, parts = self.device, []

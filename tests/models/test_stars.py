@@ -3,9 +3,11 @@ listed edges, the restricted weight loader, the sampling contract, and the relea
 
 from __future__ import annotations
 
+import collections
 import math
 import os
 import pickle
+import re
 from pathlib import Path
 
 import numpy as np
@@ -309,3 +311,109 @@ def test_released_humaneva_weights_on_test_windows_keep_their_errors(datasets_di
     assert_close(error.mean(-1).min(1), np.array([0.254767, 0.104643, 0.424799, 0.455107, 0.264108]), atol=2e-6, rtol=0)
     assert_close(error[..., -1].min(1), np.array([0.3748, 0.141899, 0.465647, 0.335826, 0.355088]), atol=2e-6, rtol=0)
     assert_close(apd, np.array([6.97179, 6.28804, 5.15377, 7.36988, 5.48826]), atol=2e-5, rtol=0)
+
+
+# --------------------------------------------------------------------------- evaluation's fused path, the import
+
+
+def test_the_fused_evaluation_path_is_the_modules_numbers():
+    """In evaluation mode the network runs channels last with the batch norms folded in; the modules' layout (the
+    released code's) gives the same futures to float32 rounding, with ε and with z = μ."""
+    model = randomise_statistics(stars(**TINY)).eval()
+    seed = torch.randn(3, TINY["t_his"], model.feature_size, generator=torch.Generator().manual_seed(2))
+    eps = torch.randn(150, TINY["channels"][3], TINY["dct_n"], model.num_joints, generator=torch.Generator())
+    with torch.no_grad():
+        for noise in (eps, None):
+            assert_close(model._futures(seed, noise), model._module_futures(seed, noise), atol=1e-5, rtol=1e-5)
+
+
+def _import(path, out: Path, capsys) -> Path:
+    from posecast.cli import main
+
+    assert main(["import", "stars", str(path), "--out", str(out)]) == 0
+    assert f"wrote {out / 'checkpoints' / 'best.pt'}" in capsys.readouterr().out
+    return out
+
+
+def test_import_then_evaluate_reproduces_stars_own_numbers_under_both_rules(humaneva_store, tmp_path, capsys):
+    """`posecast import stars humaneva_0500.p`, then `posecast evaluate` on humaneva-dlow: STARS's own test code's
+    numbers (docs/models/stars.md#expected-numbers) to ±0.0005, both averaging rules (50 futures of 188 windows:
+    about 13 s of CPU on one thread)."""
+    import json
+
+    from posecast.cli import main
+
+    run = _import(released("humaneva_0500.p"), tmp_path / "stars", capsys)
+    assert (run / "config.yaml").read_text().startswith("name: humaneva/stars")
+    out = tmp_path / "stars.json"
+    assert (
+        main(["evaluate", str(run), "--protocol", "humaneva-dlow", "--data", str(humaneva_store), "--json", str(out)])
+        == 0
+    )
+    result = json.loads(out.read_text())
+    expected = {  # APD, ADE, FDE, MMADE, MMFDE of STARS's diverse/main.py, seeds 1–3 agreeing within 1e-5
+        "skip-singletons": (6.0323, 0.2166, 0.2415, 0.3283, 0.3207),
+        "all": (6.0409, 0.2180, 0.2431, 0.3268, 0.3202),
+    }
+    for rule, numbers in expected.items():
+        got = [result["rules"][rule][key] for key in ("apd", "ade", "fde", "mmade", "mmfde")]
+        assert_close(
+            torch.tensor(got, dtype=torch.float64), torch.tensor(numbers, dtype=torch.float64), atol=5e-4, rtol=0
+        )
+    assert result["samples"] == 50 and result["sampling_seed"] == 0
+    assert (run / "eval" / "humaneva-dlow.json").is_file()
+    capsys.readouterr()
+    assert main(["report", str(run)]) == 0
+    published = r"STARS \(published: Xu, Wang & Gui, ECCV 2022\) +skip-singletons +183 +50 +6\.0310 +0\.2170"
+    assert re.search(published, capsys.readouterr().out)
+
+
+def test_the_h36m_weights_import_and_run_on_h36m_dlow(small_h36m_positions_store, tmp_path, capsys):
+    import json
+    import warnings
+
+    from posecast.cli import main
+
+    run = _import(released("h36m_0500.p"), tmp_path / "stars-h36m", capsys)
+    assert (run / "config.yaml").read_text().startswith("name: h36m-pos/stars")
+    out = tmp_path / "h36m.json"
+    argv = ["evaluate", str(run), "--protocol", "h36m-dlow", "--data", str(small_h36m_positions_store)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a small file: not the benchmark's 5,168 windows
+        assert main([*argv, "--samples", "10", "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert result["samples"] == 10 and result["n_samples"] == 9 and result["rules"]["all"]["apd"] > 0
+    assert not (run / "eval" / "h36m-dlow.json").exists()  # another K than the protocol's: not the run's result
+
+
+@pytest.mark.parametrize(
+    ("kind", "problem"),
+    [
+        ("code", "refused to load: the pickle names"),
+        ("torch-file", "cannot read pickle"),
+        ("no-model-dict", "not a released STARS file"),
+        ("other-sizes", "match no released STARS network"),
+        ("missing-tensor", "tensors missing"),
+    ],
+)
+def test_a_bad_stars_file_is_one_line_naming_it_and_nothing_runs(kind, problem, tmp_path, capsys):
+    from posecast.cli import main
+
+    marker, path = tmp_path / "ran", tmp_path / "weights.p"
+    if kind == "code":
+        path.write_bytes(pickle.dumps({"model_dict": RunsCode(marker), "meta": {}}))
+    elif kind == "torch-file":
+        torch.save({"model_dict": {}}, path)
+    elif kind == "no-model-dict":
+        path.write_bytes(pickle.dumps({"meta": {}}))
+    else:
+        state = read_released(released("humaneva_0500.p"))
+        if kind == "other-sizes":
+            state["T1"] = torch.zeros(5, 1, 128, 9, 1)
+        else:
+            del state["st_gcnns.7.prelu.weight"]
+        path.write_bytes(pickle.dumps({"model_dict": collections.OrderedDict(state), "meta": {}}))
+    assert main(["import", "stars", str(path), "--out", str(tmp_path / "run")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "weights.p" in lines[0] and problem in lines[0], lines
+    assert not marker.exists() and not (tmp_path / "run").exists()

@@ -63,7 +63,7 @@ def predict_samples(forecaster: Forecaster, samples: ProtocolSamples) -> torch.T
     return family_of(samples.protocol).predict(forecaster, samples)
 
 
-def evaluate_samples(forecaster: Forecaster, samples: ProtocolSamples, **options) -> dict:
+def evaluate_samples(forecaster: Forecaster, samples: ProtocolSamples, /, **options) -> dict:
     """Predict every window of ``samples`` and score it with the samples' protocol; ``options``: the family's
     (``MetricFamily.options``: the stochastic protocols' ``samples``, ``seed``, FID's), None values left out."""
     family = family_of(samples.protocol)

@@ -54,11 +54,11 @@ __all__ = [
 
 #: rows B·K of one model pass (and windows · K of one scored chunk): temporaries of a few MB, which the allocator
 #: reuses (STARS's 50 futures of 20 windows a pass, 1,000 rows, spend a third of their time in fresh pages)
-_ROWS = 256
+_ROWS = 128
 
 
 def batch_windows(num_samples: int) -> int:
-    """Windows a batch of K futures each (about 256 rows): the model's passes and the scored chunks alike, so a
+    """Windows a batch of K futures each (about 128 rows): the model's passes and the scored chunks alike, so a
     file of futures scores bit for bit as ``evaluate`` of the same futures."""
     return max(1, _ROWS // max(1, int(num_samples)))
 
@@ -341,7 +341,7 @@ def _stochastic_protocols() -> list[Protocol]:
 def sampled_futures(
     forecaster, positions: np.ndarray, *, num_frames: int, num_samples: int, generator: torch.Generator
 ) -> Iterator[tuple[np.ndarray, torch.Tensor]]:
-    """``(window ids, futures (n, K, T, D))`` of the forecaster, a model batch at a time (about 256 rows B·K):
+    """``(window ids, futures (n, K, T, D))`` of the forecaster, a model batch at a time (about 128 rows B·K):
     ``positions`` (N, Ts, J, 3) the observations in metres of every joint. The batches are the same for any caller
     with the same N and K, so one generator state gives the same futures (``Forecaster.sample_positions``). A
     deterministic model draws one future whatever K asks, so its batches are those of K = 1."""

@@ -52,7 +52,7 @@ class Importer:
     returns facts about the file for the run's ``imported_from`` (or None); ``numpy_scalars``: the file
     pickles numpy scalars beside the weights (the authors' ``err``), data that ``weights_only`` may read.
     ``read(path)``: the file's state, for a file that is no torch file (None: ``torch.load`` with
-    ``weights_only``); ``preset_of(state)``: the preset of this file, for a model with several releases
+    ``weights_only``); ``preset_of(state, *, source)``: the preset of this file, for a model with several releases
     (STARS's HumanEva-I and Human3.6M networks; None: ``preset``, which is also the one the manifest names).
     """
 

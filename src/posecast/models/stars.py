@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import ClassVar, NamedTuple
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from posecast.errors import InputError
@@ -171,12 +172,12 @@ def _anchor(*shape: int) -> nn.Parameter:
 _RELEASE_PRESETS = {"humaneva15": "humaneva/stars", "h36m17": "h36m-pos/stars"}
 
 
-def _release_preset(state: dict) -> str:
-    return _RELEASE_PRESETS[released_config(state).skeleton]
+def _release_preset(state: dict, *, source: str) -> str:
+    return _RELEASE_PRESETS[released_config(state, where=source).skeleton]
 
 
 def _import_released(model: STARS, state: dict, *, source: str, what: str) -> dict:
-    release = released_config(state)
+    release = released_config(state, where=source)
     load_released(model, state, where=source)
     return {"release": release.skeleton, "dct_n": release.options.dct_n}
 
@@ -268,7 +269,14 @@ class STARS(MotionModel):
             )
 
     def _futures(self, seed: torch.Tensor, eps: torch.Tensor | None) -> torch.Tensor:
-        """All 50 futures (B, 50, t_pred, 3V); ε None: z = μ."""
+        """All 50 futures (B, 50, t_pred, 3V); ε None: z = μ. In evaluation mode the same network runs on
+        channels-last tensors with the batch norms folded in (:func:`_fused_futures`, about 3× less CPU time)."""
+        if not self.training:
+            return _fused_futures(self, seed, eps)
+        return self._module_futures(seed, eps)
+
+    def _module_futures(self, seed: torch.Tensor, eps: torch.Tensor | None) -> torch.Tensor:
+        """All 50 futures through the modules as the released code lays them out, (M, C, n, V)."""
         batch, joints, n = seed.shape[0], self.num_joints, self.dct_n
         window = seed[:, -self.t_his :].index_select(1, self.pad)  # (B, L, 3V), the last seed frame repeated
         frames = window.shape[1]
@@ -298,6 +306,87 @@ class STARS(MotionModel):
         frames_out = torch.matmul(self.idct, coefficients)  # (50, B, L, 3V) coordinate-major
         joint_major = frames_out.reshape(STARS_SAMPLES, batch, frames, 3, joints).transpose(3, 4)
         return joint_major.reshape(STARS_SAMPLES, batch, frames, 3 * joints).transpose(0, 1)[:, :, self.t_his :]
+
+
+# --------------------------------------------------------------------------- evaluation, channels last
+
+
+def _folded(conv: nn.Conv2d, norm: nn.BatchNorm2d) -> tuple[torch.Tensor, torch.Tensor]:
+    """A convolution followed by an evaluation-mode batch norm as one: weights (C_out, C_in, kh, kw), bias (C_out,)."""
+    scale = norm.weight / torch.sqrt(norm.running_var + norm.eps)
+    bias = conv.bias if conv.bias is not None else torch.zeros_like(norm.running_mean)
+    return conv.weight * scale[:, None, None, None], (bias - norm.running_mean) * scale + norm.bias
+
+
+def _fused_block(block: _Block, x: torch.Tensor) -> torch.Tensor:
+    """A block on channels-last x (n, V, M, C_in) → (n, V, M, C_out): the graph mixings as two batched products
+    (per joint over the coefficients by T[v], per coefficient over the joints by A[k]); the (3, 1) convolution and
+    its batch norm folded, three products accumulated in place, one a tap, each reading the coefficients shifted by
+    one; the residual's 1×1 convolution likewise (no temporary larger than the output: fresh pages cost more than
+    the arithmetic)."""
+    n, joints, rows, c_in = x.shape
+    graph = block.gcn
+    adjacency = graph.A if graph.mask is None else graph.A * graph.mask  # (n, V, V)
+    by_joint = x.transpose(0, 1).reshape(joints, n, rows * c_in)  # (V, n, M·C)
+    mixed = torch.bmm(graph.T.transpose(1, 2), by_joint)  # (V, n, M·C): Σ_k T[v, k, q] x[k, v]
+    mixed = mixed.view(joints, n, rows * c_in).transpose(0, 1)  # (n, V, M·C)
+    mixed = torch.bmm(adjacency.transpose(1, 2), mixed)  # (n, V, M·C): Σ_v A[k, v, w] x[k, v]
+    weight, bias = _folded(block.tcn[0], block.tcn[1])  # (C_out, C_in, 3, 1): taps k − 1, k, k + 1
+    c_out = weight.shape[0]
+    taps = weight[..., 0].permute(2, 1, 0)  # (3, C_in, C_out)
+    identity = isinstance(block.residual, nn.Identity)
+    if not identity:
+        r_weight, r_bias = _folded(block.residual[0], block.residual[1])
+        bias = bias + r_bias
+    mixed = mixed.view(n, joints * rows, c_in)
+    out = torch.addmm(bias, mixed.view(-1, c_in), taps[1]).view(n, joints * rows, c_out)
+    # coefficient k reads k − 1 through tap 0 and k + 1 through tap 2 (zero padding at the ends)
+    out[1:].view(-1, c_out).addmm_(mixed[:-1].reshape(-1, c_in), taps[0])
+    out[:-1].view(-1, c_out).addmm_(mixed[1:].reshape(-1, c_in), taps[2])
+    if identity:
+        out += x.view(n, joints * rows, c_in)
+    else:
+        out.view(-1, c_out).addmm_(x.reshape(-1, c_in), r_weight[:, :, 0, 0].T)
+    return F.prelu(out, block.prelu.weight).view(n, joints, rows, c_out)
+
+
+def _anchors(temporal: torch.Tensor, spatial: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Anchors (A, 1, C, n, 1) and (B, 1, C, 1, V) → channels last (n, A, C) and (V, B, C)."""
+    return temporal[:, 0, :, :, 0].permute(2, 0, 1), spatial[:, 0, :, 0, :].permute(2, 0, 1)
+
+
+@torch.no_grad()
+def _fused_futures(model: STARS, seed: torch.Tensor, eps: torch.Tensor | None) -> torch.Tensor:
+    """:meth:`STARS._module_futures` in evaluation mode on channels-last tensors (n, V, M, C), M the rows (sample
+    m, window i) in the same order m·B + i: the same numbers to float32 rounding."""
+    batch, joints, n = seed.shape[0], model.num_joints, model.dct_n
+    window = seed[:, -model.t_his :].index_select(1, model.pad)  # (B, L, 3V), the last seed frame repeated
+    res = torch.einsum("kl,blvc->kvbc", model.dct, window.view(batch, -1, joints, 3))  # (n, V, B, 3)
+    h = res
+    for block in model.st_gcnns[:3]:
+        h = _fused_block(block, h)  # (n, V, B, C2)
+    t1, a1 = _anchors(model.T1, model.A1)  # (n, 5, C2), (V, 10, C2)
+    # level 1: sample m1 = 10a + b of temporal anchor a and spatial anchor b: rows (10a + b)·B + i
+    h = h[:, :, None, None] + t1[:, None, :, None, None] + a1[None, :, None, :, None]  # (n, V, 5, 10, B, C2)
+    u = _fused_block(model.st_gcnns[3], h.reshape(n, joints, STARS_SAMPLES * batch, -1))  # (n, V, 50B, C3)
+    mu = model.e_mu_2(_fused_block(model.e_mu_1, u).mean(dim=(0, 1)))  # (50B, C3)
+    if eps is None:
+        z = mu.expand_as(u)
+    else:
+        logvar = model.e_logvar_2(_fused_block(model.e_logvar_1, u).mean(dim=(0, 1)))
+        z = mu + eps.permute(2, 3, 0, 1) * torch.exp(0.5 * logvar)  # ε (50B, C3, n, V) as drawn, channels last
+    g = _fused_block(model.st_gcnns[4], torch.cat([u, z], dim=-1))  # (n, V, 50B, C4)
+    # level 2: output m2 = 5b + a reads level-1 sample 10a + b and adds T2[b] + A2[a]
+    g = g.view(n, joints, TEMPORAL_ANCHORS, SPATIAL_ANCHORS, batch, -1).transpose(2, 3)  # (n, V, 10, 5, B, C4)
+    t2, a2 = _anchors(model.T2, model.A2)  # (n, 10, C4), (V, 5, C4)
+    g = g + t2[:, None, :, None, None] + a2[None, :, None, :, None]
+    out = g.reshape(n, joints, STARS_SAMPLES * batch, -1)
+    for block in model.st_gcnns[5:]:
+        out = _fused_block(block, out)  # (n, V, 50B, 3)
+    out = out.view(n, joints, STARS_SAMPLES, batch, 3) + res[:, :, None]  # the DCT of the padded seed added back
+    frames = model.idct[model.t_his :] @ out.view(n, -1)  # (t_pred, V·50·B·3): the predicted frames only
+    frames = frames.view(-1, joints, STARS_SAMPLES, batch, 3).permute(3, 2, 0, 1, 4)  # (B, 50, t_pred, V, 3)
+    return frames.reshape(batch, STARS_SAMPLES, -1, 3 * joints)
 
 
 # --------------------------------------------------------------------------- the released weights
@@ -342,10 +431,12 @@ def _state(source: str | Path | dict) -> tuple[dict[str, torch.Tensor], str]:
     return (source, "state dict") if isinstance(source, dict) else (read_released(source), str(source))
 
 
-def released_config(source: str | Path | dict) -> ReleasedSTARS:
+def released_config(source: str | Path | dict, *, where: str | None = None) -> ReleasedSTARS:
     """The options and skeleton of a released file (or its state dict), from the shapes of its anchors:
-    n = ``T1.shape[3]``, V = ``A1.shape[4]`` (HumanEva-I 8 and 14, Human3.6M 20 and 16)."""
-    state, where = _state(source)
+    n = ``T1.shape[3]``, V = ``A1.shape[4]`` (HumanEva-I 8 and 14, Human3.6M 20 and 16); ``where``: the file the
+    messages name (a state dict's source)."""
+    state, found = _state(source)
+    where = where or found
     if "T1" not in state or "A1" not in state or state["T1"].dim() != 5 or state["A1"].dim() != 5:
         raise InputError(f"{where}: not a STARS state dict (no anchors T1, A1 of 5 dimensions)")
     key = (int(state["T1"].shape[3]), int(state["A1"].shape[4]))
