@@ -26,7 +26,6 @@ from posecast.data.windows import (
     cmu_windows,
     dlow_windows,
     srnn_windows,
-    window_list_sha256,
 )
 from posecast.errors import InputError, warn
 from posecast.evaluation.protocols import Protocol, get_protocol
@@ -137,9 +136,10 @@ def _check_store(store: MotionStore, proto: Protocol, sampler: Sampler) -> None:
     if sampler.values == "expmap":
         store.require_expmap(f"protocol {proto.name}")
     elif store.pose_values != sampler.values:
+        made = "a generated store" if store.dataset == "synthetic" else f"a `posecast prepare {store.dataset}` store"
         raise InputError(
-            f"{store.path}: holds {store.pose_values} values (a `posecast prepare {store.dataset}` store), not the "
-            f"joint positions in metres protocol {proto.name} reads; `posecast prepare {proto.dataset}` prepares them"
+            f"{store.path}: holds {store.pose_values} values ({made}), not the joint positions in metres protocol "
+            f"{proto.name} reads; `posecast prepare {proto.dataset}` prepares them"
         )
     if not proto.accepts_skeleton(store.skeleton):
         hint = "; score a store with its own skeleton with --protocol bvh-spl" if "skeleton_spec" in store.index else ""
@@ -228,8 +228,6 @@ def _dlow_samples(store: MotionStore, proto: Protocol, split: str, target_frames
     frames = store.gather(np.array([r.id for r in records])[local], starts, proto.seed_frames + target_frames)
     subjects = np.array([r.subject or "" for r in records], dtype=str)[local]
     sequences = np.array([_sequence_name(r) for r in records], dtype=str)[local]
-    if split == "test":
-        _check_benchmark_windows(store, proto, subjects, sequences, starts)
     return ProtocolSamples(
         proto,
         frames[:, : proto.seed_frames],
@@ -241,22 +239,6 @@ def _dlow_samples(store: MotionStore, proto: Protocol, split: str, target_frames
         starts=np.asarray(starts, dtype=np.int64),
         subjects=subjects,
     )
-
-
-def _check_benchmark_windows(store: MotionStore, proto: Protocol, subjects, sequences, starts) -> None:
-    """A warning where the store's test windows are not the benchmark's: another count, or another fingerprint."""
-    settings = proto.stochastic
-    count = len(starts)
-    if count != settings.windows:
-        warn(
-            f"{store.path}: {count} test windows of {proto.name}, the benchmark has {settings.windows}: "
-            "not comparable with its published numbers"
-        )
-    elif settings.windows_sha256 and window_list_sha256(subjects, sequences, starts) != settings.windows_sha256:
-        warn(
-            f"{store.path}: the {count} test windows of {proto.name} are not the benchmark's (their subjects, "
-            "sequences and starts have another fingerprint): not comparable with its published numbers"
-        )
 
 
 def _raw_sequence(data: Path, entry: Dataset, **where) -> tuple[np.ndarray | None, str]:

@@ -15,7 +15,7 @@ from posecast.data.rows import check_rotations, rows_to_rotations
 from posecast.errors import InputError, all_finite
 from posecast.evaluation.protocols import PROTOCOLS, Protocol, get_protocol
 from posecast.evaluation.resolve import family_of
-from posecast.evaluation.window_export import check_windows, protocol_windows
+from posecast.evaluation.window_export import check_windows, protocol_windows, warn_window_count
 from posecast.metrics import PCK_THRESHOLDS, euler_error_per_sample, mpjpe, per_frame_metrics, until
 from posecast.rotations import project_to_rotation
 from posecast.skeleton import Skeleton, get_skeleton
@@ -306,8 +306,13 @@ def score(
     pred = family.parse(pred, skeleton=skel, rep=rep, name="pred")
     target = family.parse(target, skeleton=skel, rep=rep, name="target")
     seed = None if seed is None else family.parse(seed, skeleton=skel, rep=rep, name="seed")
-    check_windows(given, actions, protocol=proto, skeleton=skel, rep=rep, fingerprint=fingerprint, data=data)
-    return family.score(pred, target, protocol=proto, skeleton=skel, actions=actions, seed=seed, **names, **options)
+    how = check_windows(
+        given, actions, protocol=proto, skeleton=skel, rep=rep, fingerprint=fingerprint, data=data, count_warning=False
+    )
+    result = family.score(pred, target, protocol=proto, skeleton=skel, actions=actions, seed=seed, **names, **options)
+    if not family.sampled:  # a stochastic result says itself whether its windows are the benchmark's
+        warn_window_count(proto, len(target), how)  # after the scoring: a refused input is one line
+    return result
 
 
 def unknown_options(protocol: Protocol, options) -> InputError:

@@ -117,11 +117,12 @@ class ScoredWindows:
 
     seed (N, Ts, D), target (N, T, D): flat root-relative pose vectors of the position joints, joint-major, metres;
     sets: the multimodal sets of the last observed poses; subjects, sequences, actions (N,) str (empty where
-    unknown); starts (N,) int64 (−1 where unknown).
+    unknown); starts (N,) int64 (−1 where unknown); split: ``"test"`` or ``"validation"``.
     """
 
     protocol: Protocol
     skeleton: Skeleton
+    split: str
     seed: torch.Tensor
     target: torch.Tensor
     sets: MultimodalSets
@@ -154,6 +155,7 @@ def windows_of(
     sequences=None,
     starts=None,
     actions=None,
+    split: str = "test",
 ) -> ScoredWindows:
     """:class:`ScoredWindows` of flat root-relative observations (N, Ts, D) and futures (N, T, D)."""
     if seed.ndim != 3 or target.ndim != 3 or seed.shape[0] != target.shape[0] or seed.shape[2] != target.shape[2]:
@@ -168,6 +170,7 @@ def windows_of(
     return ScoredWindows(
         protocol,
         skeleton,
+        split,
         seed,
         target,
         sets,
@@ -191,6 +194,7 @@ def scored_windows(samples: ProtocolSamples) -> ScoredWindows:
         sequences=samples.sequences,
         starts=samples.starts,
         actions=samples.actions,
+        split=samples.split,
     )
 
 
@@ -320,6 +324,8 @@ class StochasticRun:
         known = bool((windows.starts >= 0).all()) and bool((windows.subjects != "").all())
         if known:
             result["windows_sha256"] = window_list_sha256(windows.subjects, windows.sequences, windows.starts)
+        if windows.split == "test":
+            _warn_unless_benchmark(protocol, windows.num_windows, result.get("windows_sha256"))
         result["windows"] = {
             "index": list(range(windows.num_windows)),
             "subject": windows.subjects.tolist(),
@@ -330,6 +336,22 @@ class StochasticRun:
             **{name: values.tolist() for name, values in per_window.items()},
         }
         return result
+
+
+def _warn_unless_benchmark(protocol: Protocol, count: int, sha256: str | None) -> None:
+    """A warning where the scored windows are not the benchmark's: another count, or another fingerprint of the
+    subjects, sequences and starts (once the windows are scored: a refused input stays one line)."""
+    settings = settings_of(protocol)
+    if count != settings.windows:
+        warn(
+            f"{count} test windows of {protocol.name} scored, the benchmark has {settings.windows}: not comparable "
+            "with its published numbers"
+        )
+    elif settings.windows_sha256 and sha256 is not None and sha256 != settings.windows_sha256:
+        warn(
+            f"the {count} test windows of {protocol.name} are not the benchmark's (their subjects, sequences and "
+            "starts have another fingerprint): not comparable with its published numbers"
+        )
 
 
 def _stochastic_protocols() -> list[Protocol]:

@@ -33,6 +33,7 @@ __all__ = [
     "window_fingerprint",
     "expected_windows",
     "check_windows",
+    "warn_window_count",
 ]
 
 _CHUNK = 256  # windows converted at a time (FK of a few thousand 75-frame windows in float64 takes GBs at once)
@@ -161,7 +162,15 @@ def _fingerprint_parts(given: str) -> tuple[str, str]:
 
 
 def check_windows(
-    target, actions, *, protocol: str | Protocol, skeleton=None, rep: str | None = None, fingerprint=None, data=None
+    target,
+    actions,
+    *,
+    protocol: str | Protocol,
+    skeleton=None,
+    rep: str | None = None,
+    fingerprint=None,
+    data=None,
+    count_warning: bool = True,
 ) -> str | None:
     """Check submitted targets against the protocol's windows; returns how they were checked (None: not).
 
@@ -169,7 +178,8 @@ def check_windows(
     protocol's and match the targets; ``data``: recompute the windows and compare the targets, as the
     family parses them (``skeleton``: a name or :class:`Skeleton`, default the protocol's; ``rep`` as
     ``score`` takes it), so rotation matrices match exported exp-maps. Without
-    either, a number of windows other than the protocol's (:func:`expected_windows`) is a warning.
+    either, a number of windows other than the protocol's (:func:`expected_windows`) is a warning
+    (``count_warning=False``: the caller warns, :func:`warn_window_count`, once the windows are scored).
     Mismatches are :class:`InputError`s: the numbers would not be the protocol's.
     """
     proto = get_protocol(protocol)
@@ -206,6 +216,15 @@ def check_windows(
         if actions is not None and not np.array_equal(np.asarray(actions).astype(str), windows.actions):
             raise InputError(f"'actions' are not those of the {proto.name} windows of {data}")
         how = "data"
+    if count_warning:
+        warn_window_count(proto, n, how)
+    return how
+
+
+def warn_window_count(protocol: str | Protocol, n: int, how: str | None) -> None:
+    """A warning where ``n`` scored windows are not the protocol's number (:func:`expected_windows`); ``how``: what
+    :func:`check_windows` checked them against (None: nothing)."""
+    proto = get_protocol(protocol)
     expected = expected_windows(proto)
     if expected is not None and n != expected:
         if how:
@@ -218,4 +237,3 @@ def check_windows(
                 f"{n} windows scored, the {proto.name} protocol has {expected}: not the protocol's numbers "
                 "(export its windows with `posecast windows`, or give --data to check them)"
             )
-    return how

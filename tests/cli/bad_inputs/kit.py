@@ -8,8 +8,10 @@ command line. The one stderr line must name ``where`` (the file, key or argument
 
 from __future__ import annotations
 
+import functools
 import os
 import shutil
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -625,3 +627,58 @@ def humaneva_chunks(frames: int = 90, joints: int = 15, value: float = 0.1) -> d
     """HumanEva-I's layout with one train and one test chunk of ``frames`` (T, joints, 3) float32 frames."""
     poses = np.full((frames, joints, 3), value, dtype=np.float32)
     return {"Train/S1": {"Walking 1 chunk0": poses}, "Validate/S1": {"Walking 1 chunk0": poses.copy()}}
+
+
+# --------------------------------------------------------------------------- the stochastic protocols' inputs
+
+
+@functools.cache
+def positions_store() -> Path:
+    """A small ``humaneva`` store (12 test windows of humaneva-dlow), made once in a folder of its own: no case
+    writes there (a case's bad file is its own folder's)."""
+    from posecast.data.prepare import prepare
+
+    root = Path(tempfile.mkdtemp(prefix="posecast-bad-inputs-"))
+    rng = np.random.default_rng(3)
+    t = np.arange(200)[:, None, None] / 60.0
+
+    def motion(frames):
+        return rng.normal(scale=0.3, size=(1, 15, 3)) + 0.1 * np.sin(2 * np.pi * 0.4 * t[:frames]) + t[:frames]
+
+    data = {
+        "Train/S1": {"Walking 1 chunk0": motion(150).astype(np.float32)},
+        "Validate/S1": {
+            "Walking 1 chunk0": motion(180).astype(np.float32),
+            "Box 1 chunk0": motion(120).astype(np.float32),
+        },
+        "Validate/S2": {"Jog 1 chunk0": motion(100).astype(np.float32)},
+    }
+    prepare("humaneva", raw=positions_npz(root / "data_3d_humaneva15.npz", data), out=root / "store", progress=False)
+    return root / "store"
+
+
+@functools.cache
+def positions_windows() -> dict[str, np.ndarray]:
+    """``posecast windows --protocol humaneva-dlow`` of :func:`positions_store`, as the arrays of its file."""
+    import warnings
+
+    from posecast.evaluation.window_export import protocol_windows
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return protocol_windows(positions_store(), "humaneva-dlow").arrays()
+
+
+def sampled_predictions(change: Callable | None = None, *, drop: tuple[str, ...] = ()) -> Callable:
+    """A setup writing ``d/bad.npz``: K = 2 futures of the small store's windows (the last seen pose held, and held
+    a centimetre off) beside the windows file's arrays; ``change(arrays)`` spoils them, ``drop`` leaves keys out."""
+
+    def setup(w, d):
+        arrays = dict(positions_windows())
+        held = np.repeat(arrays["seed"][:, None, -1:], arrays["target"].shape[1], axis=2)  # (N, 1, T, 14, 3)
+        arrays["pred"] = np.concatenate([held, held + np.float32(0.01)], axis=1)  # (N, 2, T, 14, 3) metres
+        if change is not None:
+            arrays = change(arrays)
+        np.savez(d / "bad.npz", **{k: v for k, v in arrays.items() if k not in drop})
+
+    return setup

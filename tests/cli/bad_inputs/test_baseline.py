@@ -12,6 +12,7 @@ from .kit import (
     humaneva_chunks,
     other_amass_store_cases,
     positions_npz,
+    positions_store,
     s,
     spec_cases,
     store_cases,
@@ -25,7 +26,47 @@ def _positions_store(w, d):
     prepare("humaneva", raw=raw, out=d / "store", progress=False)
 
 
+def _stochastic(*more):
+    return lambda w, d: s(
+        "baseline",
+        "zero-velocity",
+        "--protocol",
+        "humaneva-dlow",
+        "--data",
+        positions_store(),
+        *more,
+        "--json",
+        d / "o",
+    )
+
+
 CASES = [
+    Case(
+        "baseline-samples-on-a-protocol-of-one-future",
+        lambda w, d: s("baseline", "zero-velocity", "--protocol", "amass-spl", "--data", w.store, "--samples", "5"),
+        "--samples",
+        "predicts one future a window and takes no such option; it goes with humaneva-dlow, h36m-dlow",
+    ),
+    Case("baseline-samples-zero", _stochastic("--samples", "0"), "--samples", "must be at least 1"),
+    Case("baseline-seed-negative", _stochastic("--seed", "-1"), "--seed", "must not be negative"),
+    Case(
+        "baseline-fid-state-unknown",
+        lambda w, d: _stochastic("--fid-classifier", d / "c.pth", "--fid-state", "blue")(w, d),
+        "--fid-state='blue'",
+        "expected one of ['random', 'zeros']",
+    ),
+    Case(
+        "baseline-fid-draws-zero",
+        lambda w, d: _stochastic("--fid-classifier", d / "c.pth", "--fid-draws", "0")(w, d),
+        "--fid-draws",
+        "must be at least 1",
+    ),
+    Case(
+        "baseline-stochastic-exp-map-store",
+        lambda w, d: s("baseline", "zero-velocity", "--protocol", "humaneva-dlow", "--data", w.store),
+        "store",
+        "holds expmap values (a generated store), not the joint positions in metres protocol humaneva-dlow reads",
+    ),
     *file_output_cases(
         "baseline",
         lambda w, o: s("baseline", "zero-velocity", "--protocol", "amass-spl", "--data", w.store, "--json", o),

@@ -14,6 +14,7 @@ from .kit import (
     file_output_cases,
     other_amass_store_cases,
     output_is_input_case,
+    positions_store,
     s,
     store_cases,
     usage,
@@ -28,6 +29,26 @@ def _run_whose_eval_is_a_file(w, d):
 
 
 CASES = [
+    Case(
+        "evaluate-samples-on-a-protocol-of-one-future",
+        lambda w, d: s("evaluate", w.ckpt, "--protocol", "amass-spl", "--data", w.store, "--samples", "5"),
+        "--samples",
+        "predicts one future a window and takes no such option",
+    ),
+    Case(
+        "evaluate-rotation-model-on-a-stochastic-protocol",
+        lambda w, d: s("evaluate", w.ckpt, "--protocol", "humaneva-dlow", "--data", positions_store()),
+        "skeleton 'smpl'",
+        "does not match protocol humaneva-dlow",
+    ),
+    Case(
+        "evaluate-fid-classifier-missing",
+        lambda w, d: s(
+            "evaluate", w.ckpt, "--protocol", "amass-spl", "--data", w.store, "--fid-classifier", d / "missing.pth"
+        ),
+        "--fid-classifier",
+        "takes no such option",
+    ),
     Case(
         "evaluate-run-eval-not-a-folder",
         lambda w, d: s("evaluate", d / "run", "--protocol", "amass-spl", "--data", w.store),

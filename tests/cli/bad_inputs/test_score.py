@@ -15,6 +15,7 @@ from .kit import (
     prediction_cases,
     rotmats,
     s,
+    sampled_predictions,
     usage,
     write,
 )
@@ -74,6 +75,52 @@ THREAD_COUNTS = {
 }
 
 LONG_NAME = "x" * 300  # longer than a file name may be (255 bytes)
+
+
+def _nan(arrays):
+    pred = arrays["pred"].copy()
+    pred[3, 1, 10, 5, 0] = np.nan
+    return {**arrays, "pred": pred}
+
+
+def _set(key, change):
+    return lambda arrays: {**arrays, key: change(arrays)}
+
+
+#: kind → (change of the windows file's arrays, keys left out, what the line names, the problem): K futures a window
+STOCHASTIC_DAMAGE = {
+    "no-k-axis": (_set("pred", lambda a: a["pred"][:, 0]), (), "pred", "a K axis even for one future"),
+    "k-axis-first": (
+        _set("pred", lambda a: a["pred"].swapaxes(0, 1)),
+        (),
+        "pred",
+        "the layout is (windows, K, frames, joints, 3)",
+    ),
+    "frames-before-k": (
+        _set("pred", lambda a: np.repeat(a["pred"].swapaxes(1, 2)[:, :, :1], 2, axis=2)),
+        (),
+        "pred",
+        "does not hold K futures of the 12 windows × 60 frames",
+    ),
+    "joints": (_set("pred", lambda a: a["pred"][..., :13, :]), (), "pred", "the joints 14 (the scored ones"),
+    "nan": (_nan, (), "pred", "NaN"),
+    "millimetres": (_set("pred", lambda a: a["pred"] * 1000), (), "pred", "it looks like millimetres"),
+    "target-millimetres": (_set("target", lambda a: a["target"] * 1000), (), "target", "it looks like millimetres"),
+    "fewer-windows": (_set("pred", lambda a: a["pred"][:-1]), (), "pred", "does not hold K futures of the 12 windows"),
+    "no-seed": (None, ("seed",), "seed", "the multimodal sets are built from the windows' observations"),
+    "other-targets": (
+        _set("target", lambda a: a["target"] + np.float32(0.001)),
+        (),
+        "fingerprint",
+        "are not the windows whose 'fingerprint'",
+    ),
+    "subjects-numbers": (
+        _set("subjects", lambda a: np.arange(len(a["target"]))),
+        (),
+        "'subjects'",
+        "expected subject names",
+    ),
+}
 
 
 def _score(w, d, predictions):
@@ -193,6 +240,38 @@ CASES = [
         "p.json",
         "neither a zip of arrays nor an .npy array",
         setup=lambda w, d: write(d / "p.json", '{"pred": [[1, 2]], "target": [[1, 2]]}\n'),
+    ),
+    *(
+        Case(
+            f"score-stochastic-{kind}",
+            lambda w, d: s("score", "--protocol", "humaneva-dlow", "--pred", d / "bad.npz", "--json", d / "o.json"),
+            where,
+            reason,
+            setup=sampled_predictions(change, drop=drop),
+        )
+        for kind, (change, drop, where, reason) in STOCHASTIC_DAMAGE.items()
+    ),
+    Case(
+        "score-stochastic-fid-on-humaneva",
+        lambda w, d: s(
+            "score", "--protocol", "humaneva-dlow", "--pred", d / "bad.npz", "--fid-classifier", d / "c.pth"
+        ),
+        "--fid-classifier",
+        "FID is defined on h36m-dlow only",
+        setup=sampled_predictions(),
+    ),
+    Case(
+        "score-stochastic-fid-state-alone",
+        lambda w, d: s("score", "--protocol", "humaneva-dlow", "--pred", d / "bad.npz", "--fid-state", "zeros"),
+        "--fid-state",
+        "go with --fid-classifier",
+        setup=sampled_predictions(),
+    ),
+    Case(
+        "score-fid-on-a-protocol-of-one-future",
+        lambda w, d: s("score", "--protocol", "amass-spl", "--pred", w.preds, "--fid-classifier", d / "c.pth"),
+        "--fid-classifier",
+        "predicts one future a window and takes no such option",
     ),
     *usage(
         "score",

@@ -16,6 +16,12 @@ CASES = [
     *store_cases("windows", lambda w, d: _windows(d / "store", d / "w.npz")),
     *spec_cases("windows", lambda w, d: _windows(d / "store", d / "w.npz", "bvh-spl")),
     Case(
+        "windows-stochastic-exp-map-store",
+        lambda w, d: _windows(w.store, d / "w.npz", "h36m-dlow"),
+        "store",
+        "not the joint positions in metres protocol h36m-dlow reads",
+    ),
+    Case(
         "windows-target-frames-huge",
         lambda w, d: [*_windows(w.store, d / "w.npz"), "--target-frames", "9999"],
         "target-frames",
