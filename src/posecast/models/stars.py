@@ -47,7 +47,7 @@ from torch import nn
 
 from posecast.errors import InputError
 from posecast.fileio import load_restricted_pickle
-from posecast.models.base import ModelOutput, MotionModel
+from posecast.models.base import ModelOutput, MotionModel, standard_normal
 from posecast.models.dct import dct_matrix
 from posecast.models.heads import HeadSpec
 from posecast.models.options import Options, fraction, non_negative, positive
@@ -254,7 +254,7 @@ class STARS(MotionModel):
         self._check_sampling(seed, num_frames, num_samples)
         width = self.e_mu_2.out_features
         shape = (STARS_SAMPLES * seed.shape[0], width, self.dct_n, self.num_joints)
-        eps = torch.randn(shape, generator=generator, dtype=seed.dtype, device=seed.device)
+        eps = standard_normal(shape, like=seed, generator=generator)  # a CPU generator may drive a GPU model
         return self._futures(seed, eps)[:, :num_samples, :num_frames]
 
     def _check_sampling(self, seed: torch.Tensor, num_frames: int, num_samples: int) -> None:
