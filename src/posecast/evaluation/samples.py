@@ -162,10 +162,11 @@ def _amass_samples(store: MotionStore, proto: Protocol, split: str, target_frame
     lengths = np.array([r.length for r in records])
     window = proto.seed_frames + target_frames
     if split == "test":
-        # protocol: SPEC §5 — windows of seed + 60 frames (180) with stride 120 over every test sequence.
+        # protocol: docs/protocols/rotation.md#amass-spl — windows of seed + 60 frames (180) with stride 120 over
+        # every test sequence.
         local, starts = amass_test_windows(lengths)
     else:
-        # protocol: SPEC §5 — validation: one centred window per sequence.
+        # protocol: docs/protocols/rotation.md#amass-spl — validation: one centred window per sequence.
         local, starts = amass_validation_windows(lengths, window=window)
         if len(local) == 0:
             raise InputError(f"{store.path}: no {split} sequence has the {window} frames a validation window needs")
@@ -189,7 +190,8 @@ def _shift_samples(store: MotionStore, proto: Protocol, split: str, target_frame
     if not records:
         raise InputError(f"{store.path}: the store has no {split} sequences")
     full = proto.seed_frames + proto.target_frames
-    # protocol: SPEC §10 — valid_frames = arange(0, T − 75 + 1, 5) per sequence (HisRepItself's shift_step)
+    # protocol: docs/protocols/mpjpe.md#amass-3d-and-3dpw-3d — valid_frames = arange(0, T − 75 + 1, 5) per
+    # sequence (HisRepItself's shift_step)
     local, starts = amass_test_windows([r.length for r in records], window=full, stride=proto.shift)
     if len(local) == 0:
         raise InputError(f"{store.path}: no {split} sequence has the {full} frames of a {proto.name} window")
@@ -265,7 +267,7 @@ def _h36m_pair(data, subject: int, action: str, entry: Dataset) -> tuple[dict[in
             else:
                 missing.append(f"{data.path}: S{subject}/{action}_{sub}")
         else:
-            # 25 fps, protocol: SPEC §1
+            # protocol: docs/datasets.md#h36m — 25 fps
             frames, where = _raw_sequence(data, entry, split=None, subject=subject, action=action, subaction=sub)
             if frames is None:
                 missing.append(where)
@@ -275,17 +277,23 @@ def _h36m_pair(data, subject: int, action: str, entry: Dataset) -> tuple[dict[in
 
 
 def _window_frames(proto: Protocol, target_frames: int) -> np.ndarray:
-    # protocol: SPEC §7, §9 — frames [draw + 50 − I, draw + 50 + T): the target always starts 50
-    # frames after the draw; a protocol with fewer input frames I takes the last ones.
+    # protocol: docs/protocols/mpjpe.md#h36m-3d-256-and-h36m-3d-8 — frames [draw + 50 − I, draw + 50 + T): the target
+    # always starts 50 frames after the draw; a protocol with fewer input frames I takes the last ones.
     return np.arange(_SRNN_SEED - proto.seed_frames, _SRNN_SEED + target_frames)
 
 
-def _cut(sequences: list[np.ndarray], which: np.ndarray, starts: np.ndarray, frames: np.ndarray) -> np.ndarray:
-    """Windows ``sequences[which[n]][starts[n] + frames]`` → (N, W, J, 3)."""
-    out = np.empty((len(starts), len(frames), *sequences[0].shape[1:]), dtype=np.float32)
-    for k, sequence in enumerate(sequences):  # one gather per source sequence (two or one), not per window
-        pick = which == k
-        out[pick] = sequence[starts[pick][:, None] + frames]
+def _cut(pieces: list[tuple[list[np.ndarray], np.ndarray, np.ndarray]], frames: np.ndarray) -> np.ndarray:
+    """Windows ``sequences[which[n]][starts[n] + frames]`` of every ``(sequences, which, starts)`` piece, in
+    order → (N, W, J, 3), written straight into one array (no per-action copies to concatenate)."""
+    total = sum(len(starts) for _, _, starts in pieces)
+    out = np.empty((total, len(frames), *pieces[0][0][0].shape[1:]), dtype=np.float32)
+    begin = 0
+    for sequences, which, starts in pieces:
+        block = out[begin : begin + len(starts)]
+        for k, sequence in enumerate(sequences):  # one gather per source sequence (two or one), not per window
+            pick = which == k
+            block[pick] = sequence[starts[pick][:, None] + frames]
+        begin += len(starts)
     return out
 
 
@@ -311,21 +319,22 @@ def _srnn_samples(data, proto: Protocol, split: str, target_frames: int) -> Prot
                     f"25 fps; the {proto.name} windows need more than {_SRNN_FIRST + _SRNN_MARGIN}"
                 )
         subs, starts = srnn_windows(len(sequences[1]), len(sequences[2]), rounds=rounds)
-        windows.append(_cut([sequences[1], sequences[2]], subs - 1, starts, frames))
+        windows.append(([sequences[1], sequences[2]], subs - 1, starts))
         actions += [action] * len(starts)
         names += [f"S{subject}/{action}_{sub}" for sub in subs.tolist()]
         firsts.append(starts + frames[0])
     if not windows:
         raise InputError(f"{getattr(data, 'path', data)}: no H3.6M action of subject {subject} is complete")
-    return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split, names, firsts)
+    return _split_windows(proto, _cut(windows, frames), np.array(actions), tuple(skipped), split, names, firsts)
 
 
 def _cmu_test_file(data, action: str, split: str, entry: Dataset) -> tuple[np.ndarray | None, str]:
-    """The 60 Hz exp-maps (T, 38, 3) of ``{action}_1`` of the split (SPEC §9: one test file per action)."""
+    """The 60 Hz exp-maps (T, 38, 3) of ``{action}_1`` of the split (one test file per action:
+    docs/protocols/rotation.md#cmu-euler-8)."""
     if isinstance(data, MotionStore):
         recs = [r for r in data.sequences(split) if r.action == action and r.name.split("/")[-1] == f"{action}_1"]
         return (np.asarray(data.poses(recs[0])) if recs else None), f"{data.path}: {split} {action}/{action}_1"
-    folder = entry.split_aliases.get(split, split)  # protocol: SPEC §1 — a raw folder validates on its test files
+    folder = entry.split_aliases.get(split, split)  # protocol: docs/datasets.md#cmu — validation reads test files
     return _raw_sequence(data, entry, split=folder, subject=None, action=action, subaction=1)
 
 
@@ -342,7 +351,7 @@ def _cmu_samples(data, proto: Protocol, split: str, target_frames: int) -> Proto
             skipped.append(action)
             continue
         starts = cmu_windows(len(sequence), draws=proto.rounds, name=where)
-        windows.append(_cut([sequence], np.zeros(len(starts), dtype=np.int64), starts, frames))
+        windows.append(([sequence], np.zeros(len(starts), dtype=np.int64), starts))
         actions += [action] * len(starts)
         names += [f"{action}/{action}_1"] * len(starts)
         firsts.append(starts + frames[0])
@@ -350,7 +359,7 @@ def _cmu_samples(data, proto: Protocol, split: str, target_frames: int) -> Proto
         raise InputError(
             f"{getattr(data, 'path', data)}: no CMU test file of the {len(entry.actions)} actions was found"
         )
-    return _split_windows(proto, np.concatenate(windows), np.array(actions), tuple(skipped), split, names, firsts)
+    return _split_windows(proto, _cut(windows, frames), np.array(actions), tuple(skipped), split, names, firsts)
 
 
 def _split_windows(proto, windows, actions, skipped, split, names, firsts) -> ProtocolSamples:
@@ -373,10 +382,10 @@ def _srnn_expected(proto: Protocol) -> int:
     return len(get_dataset(proto.dataset).actions) * len(srnn_windows(long_enough, long_enough, rounds=proto.rounds)[1])
 
 
-# protocol: SPEC §5, §9, §10 — the built-in samplers (DLow's: docs/protocols/stochastic.md#windows). AMASS windows
-# are 180 frames (120 seed + at most 60 target); Martinez's SRNN draws keep 150 frames clear after the draw (50
-# seed + at most 100 target); a CMU draw leaves 75 frames (50 + 25); the shift and DLow windows are the protocol's
-# seed + target frames.
+# protocol: docs/protocols/rotation.md, docs/protocols/mpjpe.md, docs/protocols/stochastic.md#windows — the built-in
+# samplers. AMASS windows are 180 frames (120 seed + at most 60 target); Martinez's SRNN draws keep 150 frames clear
+# after the draw (50 seed + at most 100 target); a CMU draw leaves 75 frames (50 + 25); the shift and DLow windows
+# are the protocol's seed + target frames.
 for _sampler in (
     Sampler(
         "amass",

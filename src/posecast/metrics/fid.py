@@ -75,8 +75,8 @@ def initial_states(window_ids, rows_per_window: int, *, layers: int, hidden: int
     Each window's rows come from their own generator, seeded by (seed, stream, window): the draw does
     not depend on how the windows are chunked. ``stream`` tells the true futures (0) from the samples (1).
     """
-    # protocol: docs/protocols/stochastic.md#fid — BeLFusion draws torch.randn(layers, rows, hidden) per
-    # call; here the draw is seeded and stated, one independent normal state per sequence.
+    # protocol: docs/protocols/stochastic.md#cmd-and-fid-human36m — BeLFusion draws torch.randn(layers, rows,
+    # hidden) per call; here the draw is seeded and stated, one independent normal state per sequence.
     blocks = []
     for window in np.asarray(window_ids, dtype=np.int64).tolist():  # a generator per window: chunking-free
         entropy = np.random.SeedSequence([seed, stream, window]).generate_state(2, np.uint32)
@@ -123,7 +123,7 @@ def frechet_distance(mu1, sigma1, mu2, sigma2) -> float:
     if mu1.shape != mu2.shape or s1.shape != s2.shape or s1.shape != (mu1.numel(), mu1.numel()):
         shapes = ", ".join(str(tuple(x.shape)) for x in (mu1, s1, mu2, s2))
         raise InputError(f"means (F,) and covariances (F, F) expected, got {shapes}")
-    # protocol: docs/protocols/stochastic.md#fid — BeLFusion adds 1e-6·I to both covariances only when
+    # protocol: docs/protocols/stochastic.md#cmd-and-fid-human36m — BeLFusion adds 1e-6·I to both covariances only when
     # scipy's sqrtm returns non-finite values (a defective product); this form always has a finite
     # trace (the limit of that regularisation), and 1e-6·I on a rank-deficient covariance would move it
     # by about √1e-6 per missing rank, so none is added.
