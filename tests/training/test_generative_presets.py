@@ -6,12 +6,17 @@ from __future__ import annotations
 import pytest
 import torch
 
-from posecast.config import list_presets, load_config
+from posecast.config import list_presets, load_config, preset_value
 from posecast.data.datasets import get_dataset
-from posecast.models import build_model
+from posecast.models import build_model, model_entry
 from posecast.training.schedules import learning_rate
 
-GENERATIVE = [p for p in list_presets() if p.split("/")[0] in ("humaneva", "h36m-pos")]
+# the presets of the models trained here (STARS's, humaneva/stars and h36m-pos/stars, describe its imported weights)
+GENERATIVE = [
+    p
+    for p in list_presets()
+    if p.split("/")[0] in ("humaneva", "h36m-pos") and model_entry(preset_value(p, "model.backbone")).importer is None
+]
 #: DLow stage 2 → the stage-1 preset whose run it starts from
 STAGES = {p: p.replace("/dlow", "/dlow-vae") for p in GENERATIVE if "/dlow" in p and "/dlow-vae" not in p}
 
