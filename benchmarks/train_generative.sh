@@ -5,7 +5,10 @@
 # weights (the EMA copy for HumanMAC) are kept as RUN/stages/step-K.pt, the points of the learning curve. The runs keep
 # their last weights (no selection), as the authors do.
 #
-#   benchmarks/train_generative.sh train [OUT]    train every run (environment: HUMANEVA_RAW, SEEDS="1 2")
+#   benchmarks/train_generative.sh train [OUT]    train every run (environment: HUMANEVA_RAW, SEEDS="1 2" for DLow,
+#                                                 MAC_SEEDS for HumanMAC (default SEEDS), and the step counts of the
+#                                                 stages: VAE_STAGES, MAP_STAGES, DIFF_STAGES; defaults the full
+#                                                 recipes)
 #   benchmarks/train_generative.sh score [OUT]    score every stage on humaneva-dlow at K = 50 (both rules) into
 #                                                 RUN/eval/curve-K.json; the baselines into OUT/eval_<name>.json
 #
@@ -16,6 +19,7 @@ WHAT=${1:?train or score}
 OUT=${2:-benchmarks/out/generative}
 RAW=${HUMANEVA_RAW:-../shared/datasets/humaneva15}
 read -r -a SEEDS <<< "${SEEDS:-1 2}"
+read -r -a MAC_SEEDS <<< "${MAC_SEEDS:-${SEEDS[*]}}"
 STORE="$OUT/store"
 export OMP_NUM_THREADS=1
 mkdir -p "$OUT"
@@ -43,23 +47,23 @@ stages() {  # preset seed "steps…" [init-from run]: train to each step count, 
 }
 
 dlow() {  # stage-1 preset, stage-2 preset, seed
-    stages "$1" "$3" "2500 5000 7500"
-    stages "$2" "$3" "1000 2000 3000" "$(run_name "$1" "$3")"
+    stages "$1" "$3" "${VAE_STAGES:-2500 5000 7500}"
+    stages "$2" "$3" "${MAP_STAGES:-1000 2000 3000}" "$(run_name "$1" "$3")"
 }
 
 humanmac() {  # preset seed
-    stages "$1" "$2" "2000 4000 6000 8000"
+    stages "$1" "$2" "${DIFF_STAGES:-2000 4000 6000 8000}"
 }
 
-lane_a() {
+lane_a() {  # the slower DLow pair first, then the x0 variant
     for seed in "${SEEDS[@]}"; do dlow humaneva/dlow-vae-spl-cpu humaneva/dlow-spl-cpu "$seed"; done
-    for seed in "${SEEDS[@]}"; do humanmac humaneva/humanmac-cpu "$seed"; done
+    for seed in "${MAC_SEEDS[@]}"; do humanmac humaneva/humanmac-x0-cpu "$seed"; done
 }
 
 lane_b() {
     for seed in "${SEEDS[@]}"; do dlow humaneva/dlow-vae-cpu humaneva/dlow-cpu "$seed"; done
-    for seed in "${SEEDS[@]}"; do humanmac humaneva/humanmac-x0-cpu "$seed"; done
-    for seed in "${SEEDS[@]}"; do humanmac humaneva/humanmac-spl-cpu "$seed"; done
+    for seed in "${MAC_SEEDS[@]}"; do humanmac humaneva/humanmac-cpu "$seed"; done
+    for seed in "${MAC_SEEDS[@]}"; do humanmac humaneva/humanmac-spl-cpu "$seed"; done
 }
 
 score() {  # every stage of every run, then the baselines

@@ -279,6 +279,21 @@ def test_validation_scores_best_of_k_ade_of_the_training_windows(small_humaneva_
     assert "best of k ade" in validator.metric
 
 
+def test_validation_draws_no_more_futures_than_a_dlow_mapping_has(small_humaneva_store):
+    """A DLow mapping trained for K = 3 latents validates on its 3 futures, not the protocol's 10; the test draws
+    the protocol's 50 and a mapping of fewer latents is refused there, never silently scored on fewer."""
+    options = {"nz": 4, "rnn": 8, "mlp": 8, "mlp_out": 6, "samples": 3, "map_mlp": 8, "map_mlp_out": 6}
+    cfg = model_config(backbone="dlow", dlow={**options, "stage": "dlow"})
+    torch.manual_seed(0)
+    model = build_model(cfg, skeleton="humaneva15", rep="xyz").eval()
+    dlow = Forecaster(model, model_config=cfg, skeleton="humaneva15", rep="xyz", normalizer=Normalizer.identity(42))
+    assert model.max_samples == 3
+    validator = make_validator(small_humaneva_store, protocol="humaneva-dlow")
+    assert evaluate_samples(dlow, validator.samples)["samples"] == 3 and np.isfinite(validator(dlow))
+    with pytest.raises(InputError, match="samples=3 futures, not 50"):
+        evaluate_samples(dlow, _quiet(protocol_samples, small_humaneva_store, "humaneva-dlow"))
+
+
 def test_options_of_k_futures_are_refused_where_they_do_not_belong(small_humaneva_store, small_h36m_store):
     samples = _quiet(protocol_samples, small_humaneva_store, "humaneva-dlow")
     zero = baseline_forecaster("zero-velocity", skeleton=samples.skeleton, protocol="humaneva-dlow")

@@ -194,6 +194,8 @@ def test_stage1_samples_are_prior_draws_and_stage2_samples_one_eps_per_seed(huma
     h_x = dlow.vae.encode_x(seed)
     expected = torch.stack([dlow.vae.decode(h_x, seed[:, -1], (a * eps + b)[:, k], 3) for k in range(5)], 1)
     torch.testing.assert_close(dlow.sample(seed, 3, 5, generator=torch.Generator().manual_seed(5)), expected)
+    # fewer futures (a cheaper validation) are the first of the mapping's latents, with the same ε
+    torch.testing.assert_close(dlow.sample(seed, 3, 2, generator=torch.Generator().manual_seed(5)), expected[:, :2])
     with pytest.raises(InputError, match="samples=5 futures, not 7"):
         dlow.sample(seed, 3, 7)
 

@@ -161,8 +161,8 @@ def _budget(cfg) -> list[str]:
 def test_a_run_without_a_protocol_validates_with_best_of_k_and_writes_no_test(
     generative_config, positions_store, tmp_path, capsys
 ):
-    cfg = generative_config("humaneva/humanmac", "train.validate_every=0", "train.max_steps=3")
-    assert cfg.eval.protocol == "none" and not cfg.train.restore_best
+    cfg = generative_config("humaneva/humanmac", "eval.protocol=none", "train.validate_every=0", "train.max_steps=3")
+    assert not cfg.train.restore_best  # the authors keep the last epoch
     result = train_experiment(cfg, run_dir=tmp_path / "a", evaluate=False, progress=False)
     validations = [line for line in _log(tmp_path / "a") if "validation" in line]
     assert [line["step"] for line in validations] == [3] and math.isfinite(result.best_score)  # at the end only
@@ -172,7 +172,7 @@ def test_a_run_without_a_protocol_validates_with_best_of_k_and_writes_no_test(
     last = load_torch_file(tmp_path / "a" / "checkpoints" / "last.pt")
     for key, value in forecaster.model.state_dict().items():
         assert_close(value, last["model"][key], rtol=0, atol=0)
-    tiny = generative_overrides("humaneva/humanmac", positions_store, "train.max_steps=2")
+    tiny = generative_overrides("humaneva/humanmac", positions_store, "eval.protocol=none", "train.max_steps=2")
     argv = ["train", "humaneva/humanmac", *tiny, "--out", str(tmp_path / "b"), "--no-progress"]
     assert main(argv) == 0
     assert "no test: eval.protocol=none" in capsys.readouterr().out

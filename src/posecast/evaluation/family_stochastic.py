@@ -235,12 +235,16 @@ def _score(
     return run.result()
 
 
-def _num_samples(samples: ProtocolSamples, given: int | None) -> int:
+def _num_samples(samples: ProtocolSamples, given: int | None, forecaster: Forecaster) -> int:
     settings = settings_of(samples.protocol)
     if given is not None:
         return int(given)
-    # protocol: docs/protocols/stochastic.md#validation — validation draws fewer futures (best-of-K ADE, cheaper)
-    return settings.validation_samples if samples.split == "validation" else settings.samples
+    if samples.split != "validation":
+        return settings.samples
+    # protocol: docs/protocols/stochastic.md#validation — validation draws fewer futures (best-of-K ADE, cheaper),
+    # at most what the model can draw (a DLow mapping trained for fewer than the validation's K)
+    most = forecaster.model.max_samples
+    return settings.validation_samples if most is None else min(settings.validation_samples, most)
 
 
 def _evaluate(
@@ -263,7 +267,7 @@ def _evaluate(
         forecaster,
         protocol_samples.seed,
         num_frames=protocol_samples.target.shape[1],
-        num_samples=_num_samples(protocol_samples, samples),
+        num_samples=_num_samples(protocol_samples, samples, forecaster),
         generator=generator,
     )
     for ids, pred in futures:
@@ -274,7 +278,7 @@ def _evaluate(
 def _predict(forecaster: Forecaster, samples: ProtocolSamples) -> torch.Tensor:
     """All windows' futures (N, K, T, P, 3) root-relative metres, noise seeded with 0 (as ``evaluate`` draws them)."""
     generator = torch.Generator().manual_seed(0)
-    k = _num_samples(samples, None)
+    k = _num_samples(samples, None, forecaster)
     parts = [
         pred
         for _, pred in sampled_futures(

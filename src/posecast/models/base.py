@@ -80,6 +80,11 @@ class MotionModel(nn.Module):
         """Autoregressive test pass: seed ``(B, Ts, N)`` → ``(B, num_frames, N)``, own output fed back."""
         raise NotImplementedError
 
+    @property
+    def max_samples(self) -> int | None:
+        """The most futures ``sample`` draws for one seed: None for any number, a DLow mapping's K, STARS's 50."""
+        return None
+
     def sample(
         self, seed: torch.Tensor, num_frames: int, num_samples: int, *, generator: torch.Generator | None = None
     ) -> torch.Tensor:

@@ -341,20 +341,25 @@ class DLow(MotionModel):
         a, b = self.mapping(seed)
         return a * eps + b
 
+    @property
+    def max_samples(self) -> int | None:
+        return None if self.mapping is None else self.options.samples  # the mapping's K latents
+
     @torch.no_grad()
     def sample(
         self, seed: torch.Tensor, num_frames: int, num_samples: int, *, generator: torch.Generator | None = None
     ) -> torch.Tensor:
         """``(B, Ts, D)`` → ``(B, K, num_frames, D)``. Stage ``vae``: K prior draws z ~ N(0, I) a seed;
-        stage ``dlow``: one ε a seed and the mapping's K latents (``num_samples`` must equal ``samples``)."""
+        stage ``dlow``: one ε a seed and the first ``num_samples`` of the mapping's ``samples`` latents (a cheaper
+        validation draws fewer; more than the mapping has is refused)."""
         self._check(seed)
         nz, batch = self.options.nz, seed.shape[0]
-        if self.mapping is not None and num_samples != self.options.samples:
+        if self.mapping is not None and num_samples > self.options.samples:
             raise InputError(
                 f"DLow's mapping draws model.dlow.samples={self.options.samples} futures, not {num_samples}"
             )
         shape = (batch, num_samples if self.mapping is None else 1, nz)
-        z = self._latents(seed, standard_normal(shape, like=seed, generator=generator))  # (B, K, nz)
+        z = self._latents(seed, standard_normal(shape, like=seed, generator=generator))[:, :num_samples]  # (B, K, nz)
         return self._decode_latents(self.vae.encode_x(seed), seed[:, -1], z, num_frames)
 
     @torch.no_grad()

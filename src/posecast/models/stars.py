@@ -246,6 +246,10 @@ class STARS(MotionModel):
         self._check_sampling(seed, num_frames, 1)
         return self._futures(seed, None)[:, 0, :num_frames]
 
+    @property
+    def max_samples(self) -> int:
+        return STARS_SAMPLES  # the anchor pairs
+
     def sample(
         self, seed: torch.Tensor, num_frames: int, num_samples: int, *, generator: torch.Generator | None = None
     ) -> torch.Tensor:

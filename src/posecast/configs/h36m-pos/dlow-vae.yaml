@@ -14,5 +14,4 @@ train:
   validate_every: 7800
   checkpoint_every: 1000
 eval:
-  protocol: none                # h36m-dlow once the stochastic protocols are registered
-  validation_windows: 512       # of the 5,168 test windows, spread evenly
+  protocol: h36m-dlow           # validated on the training windows (K = 10), tested at K = 50

@@ -15,5 +15,4 @@ data:
 train:
   max_steps: 781781             # 1,001 epochs
 eval:
-  protocol: none                # h36m-dlow once the stochastic protocols are registered
-  validation_windows: 512       # of the 5,168 test windows, spread evenly
+  protocol: h36m-dlow           # validated on the training windows (K = 10), tested at K = 50

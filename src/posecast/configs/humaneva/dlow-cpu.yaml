@@ -9,5 +9,3 @@ train:
   lr_constant_epochs: 20
   max_steps: 3000
   validate_every: 1000
-eval:
-  validation_windows: 32

@@ -25,11 +25,10 @@ train:
   max_steps: 7500               # 500 epochs
   weight_decay: 0
   clip: 0                       # the authors do not clip
-  validate_every: 1500          # watched only: the authors keep their last epoch
+  validate_every: 1500          # watched only (best-of-10 ADE on the training windows): the authors keep their last epoch
   restore_best: false
   patience: 0
   checkpoint_every: 500
   log_every: 50
 eval:
-  protocol: none                # humaneva-dlow once the stochastic protocols are registered
-  samples: 50                   # K: best-of-50 ADE of prior draws at validation
+  protocol: humaneva-dlow       # validated on the training windows (K = 10), tested at K = 50

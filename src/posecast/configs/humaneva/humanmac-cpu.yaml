@@ -13,5 +13,3 @@ train:
   validate_every: 2000
   checkpoint_every: 1000
   log_every: 100
-eval:
-  validation_windows: 16

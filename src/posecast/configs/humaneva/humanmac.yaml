@@ -49,5 +49,4 @@ train:
   checkpoint_every: 7810
   log_every: 781
 eval:
-  protocol: none                # humaneva-dlow once the stochastic protocols are registered
-  samples: 50
+  protocol: humaneva-dlow       # validated on the training windows (K = 10), tested at K = 50
