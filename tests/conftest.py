@@ -233,3 +233,23 @@ def positions_files():
     from types import SimpleNamespace
 
     return SimpleNamespace(write=write_videopose3d, motion=moving_positions)
+
+
+@pytest.fixture(scope="session")
+def tiny_stars():
+    """A builder of a STARS network of HumanEva-I's frames (15 → 60) with tiny widths and random weights (seed 0): a
+    stochastic model of 50 futures a window that runs in milliseconds."""
+    from posecast.data.normalization import Normalizer
+    from posecast.forecaster import Forecaster
+    from posecast.models import build_model, model_config
+
+    def build() -> Forecaster:
+        options = {"dct_n": 4, "t_his": 15, "t_pred": 60, "channels": [4, 3, 4, 3, 6, 3, 4], "latent_hidden": 2}
+        cfg = model_config(backbone="stars", stars=options)
+        torch.manual_seed(0)
+        model = build_model(cfg, skeleton="humaneva15", rep="xyz").eval()
+        with torch.no_grad():  # a latent that is not collapsed: the noise matters
+            model.e_logvar_2.bias.fill_(0.0)
+        return Forecaster(model, model_config=cfg, skeleton="humaneva15", rep="xyz", normalizer=Normalizer.identity(42))
+
+    return build

@@ -221,19 +221,8 @@ def test_windows_then_numpy_zero_velocity_scores_as_the_baseline(small_humaneva_
 # ------------------------------------------------------------------------------- the prediction path
 
 
-def _tiny_stars() -> Forecaster:
-    """A STARS network of HumanEva-I's frames (15 → 60) with tiny widths and random weights."""
-    options = {"dct_n": 4, "t_his": 15, "t_pred": 60, "channels": [4, 3, 4, 3, 6, 3, 4], "latent_hidden": 2}
-    cfg = model_config(backbone="stars", stars=options)
-    torch.manual_seed(0)
-    model = build_model(cfg, skeleton="humaneva15", rep="xyz").eval()
-    with torch.no_grad():  # a latent that is not collapsed: the noise matters
-        model.e_logvar_2.bias.fill_(0.0)
-    return Forecaster(model, model_config=cfg, skeleton="humaneva15", rep="xyz", normalizer=Normalizer.identity(42))
-
-
-def test_k_futures_one_seed_the_same_futures_and_every_path_agrees(small_humaneva_store):
-    stars = _tiny_stars()
+def test_k_futures_one_seed_the_same_futures_and_every_path_agrees(small_humaneva_store, tiny_stars):
+    stars = tiny_stars()
     samples = _quiet(protocol_samples, small_humaneva_store, "humaneva-dlow")
     first, again = (evaluate_samples(stars, samples, seed=3) for _ in range(2))
     assert first == again and first["samples"] == 50 and first["sampling_seed"] == 3
@@ -266,10 +255,10 @@ def test_k_futures_one_seed_the_same_futures_and_every_path_agrees(small_humanev
     assert some.sequences.tolist() == [samples.sequences[3], samples.sequences[0]]
 
 
-def test_validation_scores_best_of_k_ade_of_the_training_windows(small_humaneva_store):
+def test_validation_scores_best_of_k_ade_of_the_training_windows(small_humaneva_store, tiny_stars):
     """The seam of training: make_validator → the protocol's validation windows (the training split's), K = 10,
     reduced by the family's criterion, the validation result's best-of-K ADE."""
-    stars = _tiny_stars()
+    stars = tiny_stars()
     validator = make_validator(small_humaneva_store, protocol="humaneva-dlow")
     assert validator.samples.split == "validation" and set(validator.samples.subjects) == {"Train/S1"}
     score = validator(stars)
@@ -346,9 +335,11 @@ def test_h36m_cmd_with_belfusions_constants_and_fid_with_a_classifier_of_its_lay
 # ------------------------------------------------------------------------------- the report
 
 
-def test_the_report_prints_the_published_rows_beside_a_run_of_the_benchmarks_windows(designed, tmp_path, capsys):
+def test_the_report_prints_the_published_rows_beside_a_run_of_the_benchmarks_windows(
+    designed, tmp_path, capsys, tiny_stars
+):
     _, store = designed
-    result = _quiet(evaluate_samples, _tiny_stars(), _quiet(protocol_samples, store, "humaneva-dlow"))
+    result = _quiet(evaluate_samples, tiny_stars(), _quiet(protocol_samples, store, "humaneva-dlow"))
     benchmark = {**result, "n_samples": 188, "windows_sha256": HUMANEVA_SHA256, "preset": "stars-released"}
     (tmp_path / "run.json").write_text(json.dumps(benchmark))
     header, rows = comparison_table(group_runs([load_run(tmp_path / "run.json")]), layout="stochastic")

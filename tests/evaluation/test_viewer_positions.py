@@ -28,7 +28,7 @@ def test_the_view_draws_what_mpjpe_scores(name, request):
     samples = protocol_samples(request.getfixturevalue(stores[proto.dataset]), proto)
     skel = samples.scoring_skeleton()
     forecaster = baseline_forecaster("constant-velocity", skeleton=skel, protocol=proto)
-    view = forecasters_view_set({"cv": forecaster}, samples, windows=None)
+    view = forecasters_view_set({"cv": forecaster}, samples, windows=len(samples.seed))  # every window
     pred = np.stack([w.predictions["cv"] for w in view.windows])  # (N, T, J, 3) mm
     truth = np.stack([w.truth for w in view.windows])
     for dst, src in skel.coinciding:

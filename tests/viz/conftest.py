@@ -76,3 +76,23 @@ def predictions_file(tmp_path) -> Path:
 def predictions_maker():
     """:func:`make_predictions`, for tests that need several files."""
     return make_predictions
+
+
+@pytest.fixture(scope="session")
+def futures_inputs(tmp_path_factory, small_humaneva_store, tiny_stars) -> dict:
+    """``{"store", "checkpoint", "page"}``: a HumanEva-I-shaped store, a tiny STARS checkpoint (50 futures a window)
+    and the page of its futures beside the zero-velocity baseline on 4 windows of ``humaneva-dlow``."""
+    from posecast.evaluation.viewer import view
+
+    folder = tmp_path_factory.mktemp("view-futures")
+    checkpoint = tiny_stars().save(folder / "stars.pt")
+    page = view(
+        [checkpoint],
+        out=folder / "futures.html",
+        data=str(small_humaneva_store),
+        protocol="humaneva-dlow",
+        baselines=["zero-velocity"],
+        windows=4,
+        echo=lambda _: None,
+    )
+    return {"store": small_humaneva_store, "checkpoint": checkpoint, "page": page}

@@ -33,12 +33,14 @@ def page_json(html: str) -> dict:
 
 
 def decode_positions(data: dict) -> list[np.ndarray]:
-    """The page's position buffer decoded as the page does it: one (T, J, 3) block per track of each window."""
+    """The page's position buffer decoded as the page does it: one (T, J, 3) block per track of each window, then one
+    per future of the models of K futures."""
     q = np.frombuffer(gzip.decompress(base64.b64decode(data["positions"])), dtype="<i2")
     joints = len(data["skeleton"]["joints"])
     blocks, offset = [], 0
     for w in data["windows"]:
-        for frames in (w["seed_frames"], w["frames"], *([w["frames"]] * len(data["models"]))):
+        tracks = len(data["models"]) + sum(data["futures"])
+        for frames in (w["seed_frames"], w["frames"], *([w["frames"]] * tracks)):
             block = q[offset : offset + frames * joints * 3].reshape(frames, joints, 3)
             offset += block.size
             blocks.append(np.cumsum(block, axis=0, dtype=np.int16) * data["step"])  # int16 wrap-around, as in the page

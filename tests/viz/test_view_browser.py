@@ -236,3 +236,31 @@ def test_the_picture_does_not_depend_on_the_unit(browser, tmp_path):
         tab.close()
     changed = np.abs(pictures[0] - pictures[1]).max(axis=-1) > 24
     assert pictures[0].std() > 10 and changed.mean() < 0.002, f"{changed.sum()} pixels differ"
+
+
+def test_k_futures_draw_faint_beside_the_best_and_the_ground_truth(browser, futures_inputs):
+    """A stochastic model's page: its best future and the ground truth in their full colours, its 50 futures faint in
+    its place (a checkbox of their own), the baseline of one future without any."""
+    tab = _open(browser, futures_inputs["page"])
+    tracks = {t["name"]: t for t in tab.evaluate("window.posecastView.tracks")}
+    assert list(tracks) == ["seed", "ground truth", "stars (best of 50)", "zero-velocity", "stars: 50 futures"]
+    tab.locator("#frame").focus()
+    tab.keyboard.press("End")  # the last frame: the futures spread most
+    shown = canvas_pixels(tab)
+    for name in ("ground truth", "stars (best of 50)"):
+        left, right, _ = tracks[name]["colors"]
+        assert count_colour(shown, left) > 20 and count_colour(shown, right) > 20, name
+    tab.locator("input[data-track='stars: 50 futures']").uncheck()
+    hidden = canvas_pixels(tab)
+    changed = np.abs(shown - hidden).max(axis=-1) > 12
+    assert changed.sum() > 500
+    # faint: most of what the futures add lies nearer the background than the model's own colour does
+    background = np.array([0xF3, 0xF4, 0xF6])
+    model = np.array([int(tracks["stars (best of 50)"]["colors"][0][i : i + 2], 16) for i in (1, 3, 5)])
+    added = np.abs(shown[changed] - background).mean(-1)
+    assert np.median(added) < 0.5 * np.abs(model - background).mean()
+    # the best future is drawn whole over its siblings: its pixels barely change when they go
+    left = tracks["stars (best of 50)"]["colors"][0]
+    assert count_colour(hidden, left) == pytest.approx(count_colour(shown, left), rel=0.35)
+    assert tab.errors == []
+    tab.close()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from posecast.cli._args import add_up_option, options, port_number, positive_float
+from posecast.cli._args import add_up_option, options, port_number, positive_float, positive_int
 from posecast.cli._help import motion_file_help
 from posecast.models.manifest import known_baselines
 from posecast.rotations import REPRESENTATION_SIZES
@@ -40,7 +40,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--protocol", default=None, help="protocol of the windows (default: the skeleton's usual one)")
     p.add_argument(
-        "--windows", type=int, default=256, metavar="N", help="at most N windows, spread over the set (default 256)"
+        "--windows",
+        type=int,
+        default=None,
+        metavar="N",
+        help="at most N windows, spread over the set (default 256; 16 with K futures a window)",
+    )
+    p.add_argument(
+        "--samples",
+        type=positive_int,
+        default=None,
+        metavar="K",
+        help="K futures a window of a stochastic protocol's models, drawn faint (default: the protocol's K)",
     )
     p.add_argument("--skeleton", default=None, choices=SKELETON_NAMES, help="skeleton of predictions files")
     p.add_argument(
@@ -66,6 +77,6 @@ def run(args: argparse.Namespace) -> int:
 
     if args.port is not None and not args.serve:
         raise InputError(f"--port {args.port}: only --serve uses a port; add --serve or leave --port out")
-    names = ("out", "serve", "port", "title", "data", "protocol", "skeleton", "rep", "fps", "windows", "up")
+    names = ("out", "serve", "port", "title", "data", "protocol", "skeleton", "rep", "fps", "windows", "up", "samples")
     view(args.sources, baselines=args.baseline, **options(args, *names))
     return 0

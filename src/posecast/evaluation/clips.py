@@ -14,12 +14,13 @@ import torch
 
 from posecast.errors import InputError
 from posecast.evaluation.protocols import get_protocol
-from posecast.evaluation.resolve import default_protocol
+from posecast.evaluation.resolve import default_protocol, family_of
 from posecast.evaluation.samples import protocol_samples
 from posecast.fileio import atomic_output
 from posecast.forecaster import Forecaster
 from posecast.rotations import expmap_to_rotmat, project_to_rotation, rotmat_to_expmap
 from posecast.skeleton import SKELETON_NAMES
+from posecast.viz.colors import GROUND_TRUTH
 from posecast.viz.inputs import Clip, is_predictions_file, motion_clip, prediction_clip, read_motion_file
 
 __all__ = ["load_clip", "checkpoint_clip", "render_clip", "export_clip", "render_path", "bvh_path"]
@@ -71,6 +72,10 @@ def checkpoint_clip(
         raise InputError(
             f"{checkpoint}: model skeleton {skel.name!r} does not match protocol {proto.name} ({proto.skeleton})"
         )
+    if family_of(proto).sampled:
+        if data is None:
+            raise InputError(f"render --checkpoint: protocol {proto.name} draws K futures of its windows; give --data")
+        return _futures_clip(forecaster, protocol_samples(data, proto), sample, source=f"{data} ({proto.name})")
     if data is not None:
         samples = protocol_samples(data, proto)
         if not samples.scoring_skeleton().same_joints(skel):
@@ -126,6 +131,27 @@ def checkpoint_clip(
     return Clip(skeleton=skel, fps=proto.fps, tracks=tracks, seed=seed_rot, source=source)
 
 
+def _futures_clip(forecaster: Forecaster, samples, sample: int, *, source: str) -> Clip:
+    """Window ``sample`` of a stochastic protocol: the K futures ``evaluate`` draws (noise seeded with 0), the best
+    of them by ADE as the prediction, the observation and the truth, in metres with the root at the origin."""
+    from posecast.evaluation.futures import window_futures  # here: `export` samples nothing
+
+    n = samples.seed.shape[0]
+    if not 0 <= sample < n:
+        raise InputError(f"{source}: --sample {sample} is outside the {n} windows")
+    found = window_futures({"prediction": forecaster}, samples, windows=[sample])
+    futures = found.futures["prediction"][0]  # (K, T, J, 3)
+    return Clip(
+        skeleton=found.skeleton,
+        fps=found.fps,
+        tracks={},
+        positions={"prediction": futures[found.best["prediction"][0]], GROUND_TRUTH: found.truth[0]},
+        seed_positions=found.observation[0],
+        futures={"prediction": futures} if len(futures) > 1 else {},
+        source=f"{source} window {sample}",
+    )
+
+
 def render_path(out: str | Path) -> Path:
     """``out`` if :func:`render_clip` can write it (by its suffix), else an InputError (check before the work)."""
     out = Path(out)
@@ -154,19 +180,21 @@ def render_clip(
     """Draw ``clip`` into ``out`` by its suffix: ``.png`` (every ``every``-th frame), ``.gif`` or ``.mp4``
     (the last ``seed_frames`` seed frames first; None: all). ``up``: the data axis that points up, or
     ``"auto"`` (from the root rotation)."""
-    from posecast.viz.render import detect_up, positions_from_rotations, render  # matplotlib only here
+    from posecast.viz.render import detect_up, positions_from_rotations, positions_up, render  # matplotlib only here
 
     out = render_path(out)
     if every < 1:
         raise InputError(f"--every must be at least 1, got {every}")
     skel = clip.skeleton
-    if up == "auto":
+    if up == "auto" and (clip.seed is not None or clip.tracks):
         first = clip.seed if clip.seed is not None else next(iter(clip.tracks.values()))
         up = detect_up(first[:, 0].numpy(), composition=skel.composition)
+    elif up == "auto":  # positions alone: no root rotation to ask
+        up = positions_up(next(iter(clip.positions.values())), skel)
     tracks = {k: np.asarray(v) for k, v in clip.positions.items()}  # positions already (a positions model)
     tracks.update({k: positions_from_rotations(v, skel, trans=clip.trans.get(k)) for k, v in clip.tracks.items()})
-    seed = None if clip.seed is None else positions_from_rotations(clip.seed, skel)
-    options = {"layout": layout, "up": up}
+    seed = clip.seed_positions if clip.seed is None else positions_from_rotations(clip.seed, skel)
+    options = {"layout": layout, "up": up, "futures": clip.futures}
     if out.suffix.lower() == ".png":
         options["every"] = every
     elif seed is not None and seed_frames is not None:
@@ -191,6 +219,8 @@ def export_clip(
 
     out = bvh_path(out)
     label = {"prediction": "prediction", "target": "ground truth"}[track]
+    if not clip.tracks:
+        raise InputError(f"{clip.source}: holds joint positions; export bvh writes rotations")
     if label not in clip.tracks:
         label = next(iter(clip.tracks))  # a motion file has the one track "sequence"
     local = clip.tracks[label]  # (T, J, 3, 3)

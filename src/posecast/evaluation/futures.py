@@ -25,7 +25,7 @@ from posecast.forecaster import Forecaster
 from posecast.metrics.stochastic import best_samples
 from posecast.skeleton import Skeleton
 
-__all__ = ["WindowFutures", "window_futures"]
+__all__ = ["WindowFutures", "window_futures", "drawn_futures"]
 
 
 @dataclass(frozen=True)
@@ -100,9 +100,7 @@ def window_futures(
             )
         ]
         pred = torch.cat(parts) if parts else scored.target.new_zeros(0, 1, *scored.target.shape[1:])
-        index, frames = best_samples(pred, scored.target)  # (n,), (n, T)
-        futures[label] = drawn_positions(pred, skeleton)
-        best[label], ade[label] = index.numpy(), frames.mean(-1).numpy()
+        futures[label], best[label], ade[label] = drawn_futures(pred, scored.target, skeleton)
     return WindowFutures(
         protocol=samples.protocol.name,
         skeleton=skeleton,
@@ -119,3 +117,11 @@ def window_futures(
         ade=ade,
         seed=int(seed),
     )
+
+
+def drawn_futures(pred, target, skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Flat root-relative futures ``pred`` (n, K, T, P·3) of windows whose truth is ``target`` (n, T, P·3) →
+    their positions (n, K, T, J, 3) as drawn, each window's best future by ADE (n,) and that future's ADE (n,),
+    as ``evaluate`` picks and scores it (:func:`~posecast.metrics.stochastic.best_samples`)."""
+    index, frames = best_samples(pred, target)  # (n,), (n, T)
+    return drawn_positions(pred, skeleton), index.numpy(), frames.mean(-1).numpy()

@@ -18,6 +18,7 @@ import torch
 
 from posecast.data.rows import fits_rotation_rows
 from posecast.errors import InputError
+from posecast.evaluation.futures import window_futures
 from posecast.evaluation.protocols import PROTOCOLS, Protocol, get_protocol
 from posecast.evaluation.resolve import default_protocol, family_of
 from posecast.evaluation.runner import baseline_forecaster, predict_samples
@@ -48,11 +49,15 @@ __all__ = [
     "pick_windows",
     "is_checkpoint",
     "DEFAULT_WINDOWS",
+    "DEFAULT_FUTURE_WINDOWS",
 ]
 
 #: at most this many windows of a protocol go into one page (h36m-256 has 3840): 256 H3.6M windows
 #: with three models make a page of about 10 MB
 DEFAULT_WINDOWS = 256
+#: with K futures a window (a stochastic protocol) a window weighs K predictions: 16 HumanEva-I windows of
+#: K = 50 futures make a page of about 5 MB a model
+DEFAULT_FUTURE_WINDOWS = 16
 
 
 def is_checkpoint(path: str | Path) -> bool:
@@ -62,7 +67,7 @@ def is_checkpoint(path: str | Path) -> bool:
 
 
 def pick_windows(count: int, limit: int | None) -> np.ndarray:
-    """Indices of at most ``limit`` of ``count`` windows, spread evenly so every action keeps some."""
+    """Indices of at most ``limit`` of ``count`` windows (None: all), spread evenly so every action keeps some."""
     if limit is not None and limit < 1:
         raise InputError(f"--windows must be at least 1, got {limit}")
     if limit is None or limit >= count:
@@ -75,18 +80,26 @@ def forecasters_view_set(
     samples: ProtocolSamples,
     *,
     data: str = "",
-    windows: int | None = DEFAULT_WINDOWS,
+    windows: int | None = None,
+    num_samples: int | None = None,
 ) -> ViewSet:
-    """Each forecaster's prediction of the windows of ``samples`` (at most ``windows`` of them).
+    """Each forecaster's prediction of the windows of ``samples`` (at most ``windows`` of them; None:
+    :data:`DEFAULT_WINDOWS`, :data:`DEFAULT_FUTURE_WINDOWS` on a stochastic protocol).
 
     As the protocol's metric family shows them (``resolve.family_of(protocol).view``): rotation protocols:
     positions by forward kinematics in thigh units, the joints the models do not predict (SMPL: the
     root) at rest in all tracks; MPJPE protocols: positions in mm as they are scored, the joints a
-    model does not predict taken from the ground truth (scored as exact).
+    model does not predict taken from the ground truth (scored as exact); stochastic protocols: each model's
+    K futures (``num_samples``, default the protocol's) as ``evaluate`` draws them, its best by ADE in front.
     """
-    skel = samples.scoring_skeleton()
     count = len(samples.seed)
-    pick = pick_windows(count, windows)
+    if family_of(samples.protocol).sampled:
+        pick = pick_windows(count, DEFAULT_FUTURE_WINDOWS if windows is None else windows)
+        return _futures_view_set(forecasters, samples, pick, data=data, num_samples=num_samples)
+    if num_samples is not None:
+        raise InputError(f"--samples: protocol {samples.protocol.name} predicts one future a window")
+    skel = samples.scoring_skeleton()
+    pick = pick_windows(count, DEFAULT_WINDOWS if windows is None else windows)
     actions = samples.actions[pick] if samples.actions is not None else None
     sub = dataclasses.replace(samples, seed=samples.seed[pick], target=samples.target[pick], actions=actions)
     view = family_of(samples.protocol).view
@@ -117,6 +130,44 @@ def forecasters_view_set(
     )
 
 
+def _futures_view_set(forecasters, samples: ProtocolSamples, pick, *, data: str, num_samples: int | None) -> ViewSet:
+    """The K futures of the windows ``pick`` (``evaluation.futures.window_futures``), turned upright: the windows
+    table's error is the ADE of each model's best future, the number ``evaluate`` scores for that window."""
+    from posecast.viz.render import positions_up  # matplotlib is imported there
+
+    found = window_futures(forecasters, samples, windows=pick, num_samples=num_samples)
+    family, skel = family_of(samples.protocol), found.skeleton
+    turn = up_rotation(positions_up(found.truth, skel)).T
+    seed, truth = found.observation @ turn, found.truth @ turn
+    futures = {label: f @ turn for label, f in found.futures.items()}
+    view_windows = [
+        ViewWindow(
+            str(found.actions[n]) if samples.actions is not None else found.subjects[n],
+            _index_in_action(samples, int(pick[n])),
+            seed[n],
+            truth[n],
+            {label: f[n, found.best[label][n]] for label, f in futures.items()},
+            futures={label: f[n] for label, f in futures.items() if f.shape[1] > 1},
+            errors={label: float(found.ade[label][n]) for label in futures},
+        )
+        for n in range(len(pick))
+    ]
+    count = len(samples.seed)
+    return ViewSet(
+        skel,
+        found.fps,
+        view_windows,
+        tuple(forecasters),
+        protocol=samples.protocol.name,
+        data=data,
+        note=f"{len(pick)} of the {count} windows" if len(pick) < count else "",
+        units=family.view.units,
+        metric=family.view.metric,
+        error_joints=family.view.error_joints(skel),
+        window_error="the ADE of the model's best future (m), as evaluate scores the window",
+    )
+
+
 def _index_in_action(samples: ProtocolSamples, n: int) -> int:
     """Window ``n``'s index among the windows of its action (its index in the protocol where there are no actions)."""
     if samples.actions is None:
@@ -129,11 +180,12 @@ def checkpoint_view_set(
     *,
     data: str | Path,
     protocol: str | None = None,
-    windows: int | None = DEFAULT_WINDOWS,
+    windows: int | None = None,
     baselines: Sequence[str] = (),
+    num_samples: int | None = None,
 ) -> ViewSet:
     """Predictions of each checkpoint (or run folder), and of the named baselines, on the windows of
-    ``protocol`` from ``data``."""
+    ``protocol`` from ``data`` (``windows``, ``num_samples``: as :func:`forecasters_view_set` takes them)."""
     forecasters = {label: Forecaster.load(path) for label, path in zip(_labels(checkpoints), checkpoints)}
     if protocol is None:
         if not forecasters:
@@ -150,7 +202,7 @@ def checkpoint_view_set(
     for name in baselines:
         label = name if name not in forecasters else f"{name} (baseline)"
         forecasters[label] = baseline_forecaster(name, skeleton=samples.scoring_skeleton(), protocol=proto)
-    return forecasters_view_set(forecasters, samples, data=str(data), windows=windows)
+    return forecasters_view_set(forecasters, samples, data=str(data), windows=windows, num_samples=num_samples)
 
 
 def _labels(paths: Sequence[str | Path]) -> list[str]:
@@ -175,12 +227,15 @@ def collect_view(
     skeleton: str | None = None,
     rep: str | None = None,
     fps: float | None = None,
-    windows: int | None = DEFAULT_WINDOWS,
+    windows: int | None = None,
     up: str = "auto",
     baselines: Sequence[str] = (),
+    samples: int | None = None,
 ) -> ViewSet:
     """The :class:`ViewSet` of ``sources``: checkpoints and ``baselines`` (with ``data``),
-    predictions files or motion files.
+    predictions files or motion files. ``windows``: at most that many (None: :data:`DEFAULT_WINDOWS`,
+    :data:`DEFAULT_FUTURE_WINDOWS` on a stochastic protocol); ``samples``: K futures a window of a stochastic
+    protocol (default: the protocol's).
     """
     if not sources and not baselines:
         raise InputError(
@@ -198,7 +253,11 @@ def collect_view(
                 f"{(list(sources) or ['--baseline'])[0]}: models predict on a protocol's windows; give --data STORE "
                 f"(and --protocol)"
             )
-        return checkpoint_view_set(sources, data=data, protocol=protocol, windows=windows, baselines=baselines)
+        return checkpoint_view_set(
+            sources, data=data, protocol=protocol, windows=windows, baselines=baselines, num_samples=samples
+        )
+    if samples is not None:
+        raise InputError(f"{sources[0]}: --samples draws K futures of models; files hold their own")
     if baselines:
         raise InputError(
             f"{sources[0]}: --baseline predicts on a protocol's windows; it goes with checkpoints and --data, not files"
@@ -212,7 +271,7 @@ def collect_view(
         view_set = positions_view_set(list(sources), protocol=positions, fps=fps, up=up)
     else:
         view_set = files_view_set(list(sources), skeleton=skeleton, rep=rep, fps=fps, protocol=protocol, up=up)
-    pick = pick_windows(len(view_set.windows), windows)
+    pick = pick_windows(len(view_set.windows), DEFAULT_WINDOWS if windows is None else windows)
     if len(pick) < len(view_set.windows):
         view_set.note = f"{len(pick)} of the {len(view_set.windows)} windows"
         view_set.windows = [view_set.windows[i] for i in pick]

@@ -45,7 +45,9 @@ class Clip:
     composition); ``seed``: (Ts, J, 3, 3) or None; ``trans``: ``{label: (T, 3)}`` root positions
     in the skeleton's units where known (BVH files); ``fps``; ``source`` for messages.
     ``positions``: ``{label: (T, J, 3)}`` tracks that are positions already, in the skeleton's units
-    (a positions model's prediction), drawn before the rotation tracks.
+    (a positions model's prediction), drawn before the rotation tracks; ``seed_positions`` (Ts, J, 3): a seed of
+    positions (a clip of positions alone); ``futures``: ``{label: (K, T, J, 3)}`` the K futures of a track of a
+    stochastic model (the track is the best of them), drawn faint in its panel.
     """
 
     skeleton: Skeleton
@@ -55,6 +57,8 @@ class Clip:
     trans: dict[str, np.ndarray] = field(default_factory=dict)
     source: str = ""
     positions: dict[str, np.ndarray] = field(default_factory=dict)
+    seed_positions: np.ndarray | None = None
+    futures: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def is_predictions_file(path: str | Path) -> bool:

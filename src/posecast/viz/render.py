@@ -33,16 +33,18 @@ from matplotlib import animation
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_hex, to_rgb
 from matplotlib.figure import Figure
+from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from posecast.data.frames import ms_at_frame
 from posecast.errors import InputError
-from posecast.skeleton import LEFT, RIGHT, Skeleton, joint_sides
+from posecast.skeleton import CENTRE, LEFT, RIGHT, Skeleton, joint_sides
 from posecast.viz.colors import GROUND_TRUTH, SEED_COLOR, tint, track_colors
 
 __all__ = [
     "RenderStyle",
     "positions_from_rotations",
     "detect_up",
+    "positions_up",
     "view_rotation",
     "prediction_tracks",
     "motion_azimuth",
@@ -98,6 +100,19 @@ def detect_up(root_rotation: torch.Tensor | np.ndarray, *, composition: str = "r
     up["xyz".index(rest_up[1])] = 1.0 if rest_up[0] == "+" else -1.0
     turned = rot @ up if composition == "right" else up @ rot  # (T, 3)
     mean = turned.mean(axis=0)
+    k = int(np.argmax(np.abs(mean)))
+    return ("+" if mean[k] >= 0 else "-") + "xyz"[k]
+
+
+def positions_up(positions: np.ndarray, skeleton: Skeleton) -> str:
+    """The signed data axis that points up, from joint positions (..., J, 3): the mean direction from the root to
+    the skeleton's other centre joints (spine, thorax, neck, head), which stand above it (a positions file has no
+    root rotation to ask, and HumanEva-I's and Human3.6M's positions stand along +z)."""
+    sides = joint_sides(skeleton.joint_names)
+    centre = [j for j, side in enumerate(sides) if side == CENTRE and skeleton.parents[j] >= 0]
+    root = [j for j, p in enumerate(skeleton.parents) if p < 0][0]
+    arr = np.asarray(positions, dtype=np.float64).reshape(-1, skeleton.num_joints, 3)
+    mean = (arr[:, centre] - arr[:, root : root + 1]).reshape(-1, 3).mean(axis=0) if centre else np.array([0, 1, 0])
     k = int(np.argmax(np.abs(mean)))
     return ("+" if mean[k] >= 0 else "-") + "xyz"[k]
 
@@ -179,10 +194,14 @@ class RenderStyle:
         return fig
 
 
+#: the opacity of one of K futures' bones, drawn under their track's best one
+FUTURE_ALPHA = 0.12
+
+
 class _Scene:
     """Tracks in plot coordinates, the panel layout, fixed limits, and one set of lines per panel."""
 
-    def __init__(self, tracks, *, parents, seed, style: RenderStyle):
+    def __init__(self, tracks, *, parents, seed, style: RenderStyle, futures=None):
         if not tracks:
             raise InputError("nothing to render: no tracks")
         if style.layout not in ("side", "overlay"):
@@ -197,6 +216,17 @@ class _Scene:
             raise InputError(f"tracks differ in length: { {k: v.shape[0] for k, v in self.tracks.items()} }")
         self.num_frames = lengths.pop()
         self.seed = None if seed is None else self._check(seed, "seed") @ rot.T
+        self.futures = {}
+        for label, arr in (futures or {}).items():
+            if label not in self.tracks:
+                raise InputError(f"futures of {label!r}, which is no track ({list(self.tracks)})")
+            arr = np.asarray(arr, dtype=np.float64)
+            if arr.ndim != 4 or arr.shape[1:] != self.tracks[label].shape or not np.isfinite(arr).all():
+                raise InputError(
+                    f"futures of {label}: (K, {self.num_frames}, {len(self.parents)}, 3) finite positions expected, "
+                    f"got {arr.shape}"
+                )
+            self.futures[label] = arr @ rot.T
         self.colors = style.track_colors(list(self.tracks))
         self.rows = [[k] for k in self.tracks] if style.layout == "side" else [list(self.tracks)]
         every = np.concatenate(
@@ -255,6 +285,29 @@ class _Scene:
             lines[k].set_data_3d(seg[:, 0], seg[:, 1], seg[:, 2])
             k += 1
 
+    def panel_label(self, labels) -> str:
+        """The names of a panel's tracks, a track of K futures named as the best of them."""
+        return " / ".join(
+            f"{k} (best of {len(self.futures[k])}; all faint)" if k in self.futures else k for k in labels
+        )
+
+    def faint(self, ax, label):
+        """The K futures of track ``label`` as one faint line collection (None without futures), to draw_faint."""
+        if label not in self.futures:
+            return None
+        colors = [_tint(self.colors[label], side) for side in self.bone_sides] * len(self.futures[label])
+        lines = Line3DCollection([], colors=colors, alpha=FUTURE_ALPHA, linewidths=0.6 * self.style.linewidth)
+        ax.add_collection3d(lines, autolim=False)  # the limits are the scene's, fixed
+        return lines
+
+    def draw_faint(self, lines, label, frame):
+        """Put every future's bones at ``frame`` into the collection of :meth:`faint`."""
+        if lines is None:
+            return
+        bones = [(p, j) for j, p in enumerate(self.parents) if p >= 0]
+        poses = self.futures[label][:, frame]  # (K, J, 3)
+        lines.set_segments(poses[:, bones].reshape(-1, 2, 3))  # (K · bones, 2, 3): each future's bones in order
+
     def set_color(self, lines, color):
         for line, side in zip(lines, self.bone_sides):
             line.set_color(_tint(color, side))
@@ -272,6 +325,7 @@ def render_strip(
     seed: np.ndarray | None = None,
     every: int = 5,
     fps: float | None = None,
+    futures: Mapping[str, np.ndarray] | None = None,
     **style,
 ) -> Path:
     """A PNG strip: the last seed pose (if ``seed`` (Ts, J, 3) is given), then every ``every``-th frame.
@@ -280,10 +334,11 @@ def render_strip(
     (1-based multiples of ``every``) after a seed, ``0, every, ...`` without one, plus the last frame.
     The image is exactly ``(columns · panel_px) × (rows · panel_px)`` pixels; rows = tracks for
     ``layout="side"``, 1 for ``"overlay"``. ``fps`` labels the columns in ms instead of frame numbers.
+    ``futures``: ``{label: (K, T, J, 3)}`` K futures of a track, drawn faint under it.
     ``style``: the fields of :class:`RenderStyle` (``layout``, ``up``, ``colors``, ``joint_names``, ...).
     """
     path = Path(path)
-    scene = _Scene(tracks, parents=parents, seed=seed, style=RenderStyle(**style))
+    scene = _Scene(tracks, parents=parents, seed=seed, style=RenderStyle(**style), futures=futures)
     if every < 1:
         raise InputError(f"every must be at least 1, got {every}")
     first = every - 1 if scene.seed is not None else 0  # after a seed, frame 0 is already one step ahead
@@ -301,12 +356,13 @@ def render_strip(
                 caption = "seed"
             else:
                 for label in labels:
+                    scene.draw_faint(scene.faint(ax, label), label, frame)
                     scene.draw(scene.bones(ax, scene.colors[label]), scene.tracks[label][frame])
                 step = frame + (1 if scene.seed is not None else 0)  # time after the last seed frame, or since frame 0
                 caption = f"{ms_at_frame(step, fps)} ms" if fps else f"frame {step}"
             ax.text2D(0.5, 0.02, caption, transform=ax.transAxes, ha="center", fontsize=8)
             if c == 0:
-                ax.text2D(0.02, 0.95, " / ".join(labels), transform=ax.transAxes, fontsize=8, va="top")
+                ax.text2D(0.02, 0.95, scene.panel_label(labels), transform=ax.transAxes, fontsize=8, va="top")
     scene.legend(fig)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=scene.style.dpi)
@@ -336,13 +392,15 @@ def render_animation(
     parents: Sequence[int],
     fps: float,
     seed: np.ndarray | None = None,
+    futures: Mapping[str, np.ndarray] | None = None,
     **style,
 ) -> Path:
     """A GIF (``.gif``, Pillow) or MP4 (``.mp4``, needs ffmpeg) of the seed frames then the tracks.
 
     Panels are laid out side by side (one a track) or overlaid. The animation has ``Ts + T``
     frames, drawn at ``fps``: during the seed every panel shows the seed in black. Pillow merges
-    consecutive identical frames of a GIF into one longer frame. ``style``: the fields of :class:`RenderStyle`.
+    consecutive identical frames of a GIF into one longer frame. ``futures``: as :func:`render_strip` takes them
+    (hidden during the seed). ``style``: the fields of :class:`RenderStyle`.
     """
     path = Path(path)
     suffix = path.suffix.lower()
@@ -353,20 +411,25 @@ def render_animation(
         raise InputError(
             f"{path}: MP4 needs an ffmpeg encoder; install ffmpeg or `pip install imageio-ffmpeg`, or write a .gif"
         )
-    scene = _Scene(tracks, parents=parents, seed=seed, style=RenderStyle(**style))
+    scene = _Scene(tracks, parents=parents, seed=seed, style=RenderStyle(**style), futures=futures)
     num_seed = 0 if scene.seed is None else scene.seed.shape[0]
     fig = scene.style.figure(1, len(scene.rows), panel_px=320)
     panels = []
     for c, labels in enumerate(scene.rows):
         ax = fig.add_subplot(1, len(scene.rows), c + 1, projection="3d")
         scene.setup_axes(ax)
-        ax.text2D(0.02, 0.95, " / ".join(labels), transform=ax.transAxes, fontsize=8, va="top")
+        ax.text2D(0.02, 0.95, scene.panel_label(labels), transform=ax.transAxes, fontsize=8, va="top")
         caption = ax.text2D(0.5, 0.02, "", transform=ax.transAxes, ha="center", fontsize=8)
-        panels.append((labels, [scene.bones(ax, scene.colors[k]) for k in labels], caption))
+        faint = [scene.faint(ax, k) for k in labels]
+        panels.append((labels, [scene.bones(ax, scene.colors[k]) for k in labels], faint, caption))
 
     def update(i):
-        for labels, line_sets, caption in panels:
-            for label, lines in zip(labels, line_sets):
+        for labels, line_sets, faint, caption in panels:
+            for label, lines, futures in zip(labels, line_sets, faint):
+                if futures is not None:
+                    futures.set_visible(i >= num_seed)
+                    if i >= num_seed:
+                        scene.draw_faint(futures, label, i - num_seed)
                 if i < num_seed:
                     scene.set_color(lines, SEED_COLOR)
                     scene.draw(lines, scene.seed[i])

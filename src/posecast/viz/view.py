@@ -7,9 +7,11 @@ through an import map of ``data:`` URLs, and the positions travel as one gzip'd,
 of int16 values, delta-coded along time (motion is smooth, so the deltas compress well). The page
 decodes it with the browser's ``DecompressionStream``.
 
-Buffer layout: window after window, each ``[seed (Ts), truth (T), pred_1 (T), ...]`` blocks of
-``(frames, J, 3)`` int16 in units of ``step``, every block delta-coded along its frames with
-16-bit wrap-around (the page sums them back in an ``Int16Array``, which wraps the same way).
+Buffer layout: window after window, each ``[seed (Ts), truth (T), pred_1 (T), ..., futures of model 1
+(K_1 × T), futures of model 2 (K_2 × T), ...]`` blocks of ``(frames, J, 3)`` int16 in units of ``step``, every
+block delta-coded along its frames with 16-bit wrap-around (the page sums them back in an ``Int16Array``, which
+wraps the same way). A model of a stochastic protocol has K futures a window (``futures``), drawn faint, and its
+prediction is the best of them; a model of one future a window has none (K = 0).
 """
 
 from __future__ import annotations
@@ -63,13 +65,18 @@ _ERROR_SCALE_QUANTILE = 0.99
 
 @dataclass
 class ViewWindow:
-    """One window: ``seed`` (Ts, J, 3) (Ts may be 0), ``truth`` (T, J, 3), ``predictions`` ``{label: (T, J, 3)}``."""
+    """One window: ``seed`` (Ts, J, 3) (Ts may be 0), ``truth`` (T, J, 3), ``predictions`` ``{label: (T, J, 3)}``;
+    ``futures`` ``{label: (K, T, J, 3)}``: a model's K futures where it draws several (its prediction is then the
+    best of them); ``errors`` ``{label: error}``: the window's errors where the family defines them (default:
+    :func:`window_errors`)."""
 
     action: str
     index: int
     seed: np.ndarray
     truth: np.ndarray
     predictions: dict[str, np.ndarray] = field(default_factory=dict)
+    futures: dict[str, np.ndarray] = field(default_factory=dict)
+    errors: dict[str, float] | None = None
 
 
 @dataclass
@@ -77,7 +84,8 @@ class ViewSet:
     """Everything the page shows: windows of positions (y up) on ``skeleton`` at ``fps``, and their names.
 
     ``error_joints``: the joints a window's error averages over (default: the major joints, as the
-    positional metric of docs/protocols/rotation.md#the-metrics; the position joints for MPJPE).
+    positional metric of docs/protocols/rotation.md#the-metrics; the position joints for MPJPE);
+    ``window_error``: what the windows table's error is.
     """
 
     skeleton: Skeleton
@@ -90,6 +98,12 @@ class ViewSet:
     note: str = ""
     metric: str = POSITIONAL_METRIC
     error_joints: tuple[int, ...] | None = None
+    window_error: str = "its mean over the major joints and predicted frames"
+
+    def future_counts(self) -> list[int]:
+        """K of each model: its futures a window (0: one prediction a window), from the first window."""
+        first = self.windows[0].futures if self.windows else {}
+        return [len(first[m]) if m in first else 0 for m in self.models]
 
 
 # --------------------------------------------------------------------------------------- positions
@@ -255,6 +269,17 @@ def _check(view: ViewSet) -> None:
             )
         if len(w.truth) == 0:
             raise InputError(f"{view.data}: window {w.action} {w.index} has no frames")
+    counts = view.future_counts()
+    for w in view.windows:
+        if sorted(w.futures) != sorted(m for m, k in zip(view.models, counts) if k):
+            raise InputError(f"{view.data}: window {w.action} {w.index} has futures of other models than the first")
+        for m, k in zip(view.models, counts):
+            arr = w.futures.get(m)
+            if arr is not None and (arr.shape != (k, *w.truth.shape) or not np.isfinite(arr).all()):
+                raise InputError(
+                    f"{view.data}: the futures of {m} in window {w.action} {w.index} have shape {arr.shape} or hold "
+                    f"NaN, expected {k} finite futures of shape {w.truth.shape}"
+                )
 
 
 def _encode(view: ViewSet) -> tuple[str, float]:
@@ -264,7 +289,8 @@ def _encode(view: ViewSet) -> tuple[str, float]:
     step = max(4.0 * reach, 1e-6) / _QMAX
     blocks = []
     for w in view.windows:
-        for arr in (w.seed, w.truth, *(w.predictions[m] for m in view.models)):
+        futures = [f for m in view.models if m in w.futures for f in w.futures[m]]
+        for arr in (w.seed, w.truth, *(w.predictions[m] for m in view.models), *futures):
             q = np.clip(np.rint(arr / step), -_QMAX, _QMAX).astype("<i2")  # (T, J, 3)
             if len(q):
                 q[1:] = np.diff(q, axis=0)  # int16 arithmetic wraps, as the page's Int16Array does
@@ -287,7 +313,7 @@ def page_data(view: ViewSet, *, title: str | None = None) -> dict:
             "index": w.index,
             "seed_frames": len(w.seed),
             "frames": len(w.truth),
-            "errors": window_errors(w, joints),
+            "errors": w.errors if w.errors is not None else window_errors(w, joints),
         }
         for w in view.windows
     ]
@@ -298,6 +324,7 @@ def page_data(view: ViewSet, *, title: str | None = None) -> dict:
         "data": view.data,
         "metric": view.metric,
         "units": view.units,
+        "window_error": view.window_error,
         "note": view.note,
         "fps": view.fps,
         "skeleton": {
@@ -308,6 +335,7 @@ def page_data(view: ViewSet, *, title: str | None = None) -> dict:
             "error_joints": joints,
         },
         "models": list(view.models),
+        "futures": view.future_counts(),
         # the palette's (left, right, centre) shades: each model in its colour of the report's curves and the renders
         "colors": {
             "seed": side_shades(SEED_COLOR),

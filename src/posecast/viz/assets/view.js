@@ -17,12 +17,17 @@ const ERROR_STOPS = ["#d1d5db", "#fde047", "#f97316", "#dc2626", "#7f1d1d"].map(
 const skel = data.skeleton;
 const J = skel.joints.length;
 const bones = skel.parents.map((p, j) => [p, j]).filter(([p]) => p >= 0);
+// a model of K futures a window: its track is the best of them, and a "futures" track draws all K faint beside it
+const FUTURES = data.futures || data.models.map(() => 0);
+const FAINT = 0.12; // the opacity of one future's bones
 const tracks = [
   { name: "seed", kind: "seed", colors: SEED },
   { name: "ground truth", kind: "truth", colors: TRUTH },
-  ...data.models.map((m, i) => ({ name: m, kind: "pred", model: i, colors: MODELS[i] })),
+  ...data.models.map((m, i) => ({ name: FUTURES[i] ? `${m} (best of ${FUTURES[i]})` : m, kind: "pred", model: i, colors: MODELS[i] })),
+  ...data.models.flatMap((m, i) =>
+    FUTURES[i] ? [{ name: `${m}: ${FUTURES[i]} futures`, kind: "futures", model: i, colors: MODELS[i] }] : []),
 ];
-api.tracks = tracks.map((t) => ({ name: t.name, colors: t.colors }));
+api.tracks = tracks.map((t) => ({ name: t.name, kind: t.kind, colors: t.colors }));
 
 function message(text) {
   document.getElementById("message").textContent = text;
@@ -55,6 +60,7 @@ async function decodePositions() {
     w.seed = block(w.seed_frames);
     w.truth = block(w.frames);
     w.preds = data.models.map(() => block(w.frames));
+    w.futures = FUTURES.map((k) => Array.from({ length: k }, () => block(w.frames)));
   }
   if (offset !== q.length) throw new Error(`position buffer has ${q.length} values, the windows need ${offset}`);
 }
@@ -115,9 +121,23 @@ function buildScene() {
   const boneGeometry = new THREE.CylinderGeometry(1, 1, 1, 10);
   const jointGeometry = new THREE.SphereGeometry(1, 12, 8);
   for (const t of tracks) {
+    if (t.kind === "futures") {
+      // all K futures' bones in one mesh, in the model's colour, see-through: where futures agree they darken
+      const material = new THREE.MeshBasicMaterial({ color: "#ffffff", transparent: true, opacity: FAINT, depthWrite: false });
+      t.bones = new THREE.InstancedMesh(boneGeometry, material, bones.length * FUTURES[t.model]);
+      t.bones.frustumCulled = false;
+      t.bones.renderOrder = -1; // under the solid figures
+      scene.add(t.bones);
+      continue;
+    }
     t.bones = new THREE.InstancedMesh(boneGeometry, new THREE.MeshBasicMaterial({ color: "#ffffff" }), bones.length);
     t.joints = new THREE.InstancedMesh(jointGeometry, new THREE.MeshBasicMaterial({ color: "#ffffff" }), J);
     t.bones.frustumCulled = t.joints.frustumCulled = false; // instances move every frame
+    if (t.kind === "pred" && FUTURES[t.model]) {
+      // the best future over its faint siblings (which write no depth): drawn after them, in the transparent pass
+      for (const mesh of [t.bones, t.joints]) Object.assign(mesh.material, { transparent: true, opacity: 1 });
+      t.bones.renderOrder = t.joints.renderOrder = 1;
+    }
     scene.add(t.bones, t.joints);
     t.label = document.createElement("div");
     t.label.textContent = t.name;
@@ -147,9 +167,36 @@ function errorColor(value, out) {
   return out.copy(ERROR_STOPS[k]).lerp(ERROR_STOPS[k + 1], x - k);
 }
 
+// the tracks that take a place of their own (the futures are drawn in their model's place)
 function shownTracks() {
   const w = data.windows[state.window];
-  return tracks.filter((t, i) => state.visible[i] && (t.kind !== "seed" || w.seed_frames > 0));
+  return tracks.filter((t, i) => state.visible[i] && t.kind !== "futures" && (t.kind !== "seed" || w.seed_frames > 0));
+}
+
+function modelTrack(t) {
+  return tracks.find((u) => u.kind === "pred" && u.model === t.model);
+}
+
+function drawFutures(t, w, xs, r) {
+  const home = modelTrack(t);
+  const shown = state.visible[tracks.indexOf(t)] && xs.has(home) && state.frame >= w.seed_frames;
+  t.bones.visible = shown;
+  if (!shown) return;
+  const x0 = xs.get(home), f = state.frame - w.seed_frames;
+  w.futures[t.model].forEach((arr, k) => {
+    const at = (j, v) => v.set(arr[(f * J + j) * 3] + x0, arr[(f * J + j) * 3 + 1], arr[(f * J + j) * 3 + 2]);
+    bones.forEach(([p, j], b) => {
+      at(p, _a);
+      at(j, _b);
+      const length = _d.subVectors(_b, _a).length();
+      _q.setFromUnitVectors(_up, length > 1e-9 ? _d.divideScalar(length) : _up);
+      _m.compose(_p.addVectors(_a, _b).multiplyScalar(0.5), _q, _s.set(0.6 * r, length, 0.6 * r));
+      t.bones.setMatrixAt(k * bones.length + b, _m);
+      t.bones.setColorAt(k * bones.length + b, _c.set(sideColor(t, j)));
+    });
+  });
+  t.bones.instanceMatrix.needsUpdate = true;
+  t.bones.instanceColor.needsUpdate = true;
 }
 
 function offsets() {
@@ -168,6 +215,10 @@ function drawFrame() {
   const xs = offsets();
   const r = 0.018 * figure.height;
   for (const t of tracks) {
+    if (t.kind === "futures") {
+      drawFutures(t, w, xs, r);
+      continue;
+    }
     const shown = xs.has(t);
     t.bones.visible = t.joints.visible = shown;
     t.label.style.display = shown ? "" : "none";
@@ -210,7 +261,7 @@ function placeLabels() {
   const stage = document.getElementById("stage");
   let k = 0; // overlaid figures share one anchor: their labels stack upwards
   for (const t of tracks) {
-    if (t.label.style.display === "none" || !t.anchor) continue;
+    if (!t.label || t.label.style.display === "none" || !t.anchor) continue;
     _p.copy(t.anchor).project(camera);
     const lift = state.layout === "overlay" ? 20 * k++ : 0;
     t.label.style.left = `${((_p.x + 1) / 2) * stage.clientWidth}px`;
@@ -301,7 +352,7 @@ function buildPanel() {
   const names = [
     ["protocol", data.protocol || "none (files)"],
     ["data", data.data],
-    ["metric", `${data.metric} (${data.units}); window error: its mean over the major joints and predicted frames`],
+    ["metric", `${data.metric} (${data.units}); window error: ${data.window_error}`],
     ["skeleton", `${skel.name}, ${J} joints · ${data.fps} fps · ${data.windows.length} windows`],
   ];
   if (data.note) names.push(["note", data.note]);
