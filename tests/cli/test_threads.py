@@ -221,3 +221,25 @@ def test_every_computing_command_takes_threads(module):
     parser = build_parser(name)
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[name]
     assert ("--threads" in sub._option_string_actions) == (name not in _WITHOUT_TORCH), name
+
+
+def test_the_command_lines_torch_import_runs_no_collection_and_freezes_its_objects():
+    """torch's import makes some 165,000 long-lived objects: the command line imports it with the cyclic collector
+    paused (hundreds of collections otherwise) and freezes them, so that later collections skip them; the
+    collector is left as it was (enabled, or disabled by the caller)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import gc, sys\n"
+        "from posecast.cli._threads import ThreadChoice, command_threads\n"
+        "if sys.argv[1] == 'off': gc.disable()\n"
+        "collections = []\n"
+        "gc.callbacks.append(lambda phase, info: phase == 'start' and collections.append(info))\n"
+        "with command_threads(ThreadChoice(1, 'test')): pass\n"
+        "print(len(collections), gc.isenabled(), gc.get_freeze_count())\n"
+    )
+    for state, enabled in (("on", "True"), ("off", "False")):
+        out = subprocess.run([sys.executable, "-c", code, state], capture_output=True, text=True, check=True)
+        collections, still, frozen = out.stdout.split()
+        assert int(collections) == 0 and still == enabled and int(frozen) > 50_000, out.stdout

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import os
 import sys
 from dataclasses import dataclass
@@ -101,8 +102,7 @@ def choose_threads(option: int | None = None, *, fixed: int | None = None) -> Th
         return ThreadChoice(env, f"{ENV_VAR}={env}")
     if fixed is not None:
         return ThreadChoice(fixed, "this command's own setting")
-    import torch
-
+    torch = _torch()
     load, cores = _load_and_cores()
     idle, most = max(1, _idle(load, cores)), torch.get_num_threads()
     if _idle(load, cores):
@@ -130,14 +130,34 @@ def add_threads_option(p: argparse.ArgumentParser) -> None:
 def command_threads(choice: ThreadChoice):
     """Run a command on ``choice.threads`` torch threads; the setting before is restored after, for a
     caller that runs several commands."""
-    import torch
-
+    torch = _torch()
     before = torch.get_num_threads()
     torch.set_num_threads(choice.threads)
     try:
         yield choice
     finally:
         torch.set_num_threads(before)
+
+
+def _torch():
+    """torch, imported with the cyclic garbage collector paused, its objects then frozen (``gc.freeze``).
+
+    Importing torch makes some 165,000 objects that live as long as the process and no garbage: the
+    collections that their allocation would trigger, each scanning everything made so far, cost about
+    0.2 s of CPU, and every later full collection (and the one at the interpreter's exit, about 0.5 s)
+    would scan them again. Frozen, they are skipped; what the command allocates is collected as usual.
+    Done once, when torch is first imported.
+    """
+    if "torch" not in sys.modules:
+        enabled = gc.isenabled()
+        gc.disable()
+        try:
+            import torch  # noqa: F401
+        finally:
+            if enabled:
+                gc.enable()
+        gc.freeze()
+    return sys.modules["torch"]
 
 
 def announce(choice: ThreadChoice) -> None:
