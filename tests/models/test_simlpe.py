@@ -93,6 +93,29 @@ def test_predict_without_autograd_equals_the_training_path():
         torch.testing.assert_close(model.predict(seed[:7], 25), fast[:7], rtol=1e-6, atol=1e-6)
 
 
+def test_equal_windows_are_predicted_once_and_get_the_prediction_each_gets_alone(monkeypatch):
+    """Without autograd each distinct window is run once (equal bits: -0.0 and 0.0 differ) and every copy gets
+    the prediction that window gets alone, to the last bit."""
+    model = simlpe(blocks=2).eval()
+    randomize(model)
+    distinct = torch.randn(5, 60, 66)
+    distinct[4] = distinct[3]
+    distinct[4, -1, 0], distinct[3, -1, 0] = 0.0, -0.0  # differ in the sign of a zero alone
+    distinct[2, :10] += 1.0  # frames before the last 50 are not read: the same window as distinct[1] from there
+    distinct[2, 10:] = distinct[1, 10:]
+    seed = distinct[[0, 1, 3, 0, 4, 2, 1]]
+    run = []
+    rollouts = model._rollouts
+    monkeypatch.setattr(model, "_rollouts", lambda window, n: run.append(len(window)) or rollouts(window, n))
+    with torch.no_grad():
+        pred = model.predict(seed, 25)
+        assert sum(run) == 4  # windows 0, 1 (= 2), 3 and 4
+        alone = [model.predict(window[None], 25)[0] for window in seed]
+    for k, window in enumerate(alone):
+        assert torch.equal(pred[k], window), k
+    assert torch.equal(pred[0], pred[3]) and torch.equal(pred[1], pred[6]) and torch.equal(pred[1], pred[5])
+
+
 def test_forward_trains_on_its_own_rollouts():
     model = simlpe(blocks=2)
     randomize(model)

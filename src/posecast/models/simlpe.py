@@ -89,6 +89,7 @@ class SiMLPeConfig(Options):
 
 
 _PIECE = 64  # windows a piece of predict without autograd
+_SAME_SIZE_INT = {2: torch.int16, 4: torch.int32, 8: torch.int64}  # a float's bits, compared exactly
 _INIT_GAIN = 1e-8  # siMLPe's Xavier gain for the temporal FCs and fc_out: the network starts as the identity
 
 
@@ -198,12 +199,22 @@ class SiMLPe(MotionModel):
 
     def predict(self, seed: torch.Tensor, num_frames: int) -> torch.Tensor:
         self._check(seed)
-        if torch.is_grad_enabled() or len(seed) <= _PIECE:
+        if torch.is_grad_enabled():
             return self._rollouts(seed, num_frames)
+        # A window's values do not depend on the others in its batch (tests/models/test_simlpe.py), so equal
+        # windows get equal predictions: each distinct one is predicted once (h36m-3d-256 draws 2,816
+        # windows, 2,683 of them distinct), compared bit for bit (-0.0 is not 0.0 here).
+        window = seed[:, -self.frames :]
+        bits = window.reshape(len(window), -1).view(_SAME_SIZE_INT[window.element_size()])  # (B, S·C)
+        distinct, back = torch.unique(bits, dim=0, return_inverse=True)
+        if len(distinct) < len(window):
+            return self._pieces(distinct.view(window.dtype).view(-1, *window.shape[1:]), num_frames)[back]
+        return self._pieces(window, num_frames)
+
+    def _pieces(self, window: torch.Tensor, num_frames: int) -> torch.Tensor:
         # Pieces of windows whose activations (S × B × C floats: 50 × 64 × 66 = 845 KB) stay in a core's
-        # cache through the 48 blocks: 25% less CPU than batches of 256, and a window's values do not
-        # depend on the others in its batch (tests/models/test_simlpe.py).
-        return torch.cat([self._rollouts(piece, num_frames) for piece in seed.split(_PIECE)])
+        # cache through the 48 blocks: 25% less CPU than batches of 256.
+        return torch.cat([self._rollouts(piece, num_frames) for piece in window.split(_PIECE)])
 
 
 # --- the released weights ----------------------------------------------------------------------
