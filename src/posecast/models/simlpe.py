@@ -113,12 +113,24 @@ class Block(nn.Module):
         y = torch.addmm(self.fc.bias.unsqueeze(1), self.fc.weight, h.reshape(s, b * c)).view(s, b, c)  # (S, B, C)
         return h + self.norm(y)  # the norm over the C channels of each coefficient row
 
-    def forward_(self, h: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
-        """:meth:`forward` in place, without autograd: ``h`` (S, B, C) is updated, ``y`` (its shape) is scratch.
-        The same operations, so the same values."""
-        s, b, c = h.shape
-        torch.addmm(self.fc.bias.unsqueeze(1), self.fc.weight, h.view(s, b * c), out=y.view(s, b * c))
-        return h.add_(self.norm(y))
+
+def _block_tensors(blocks: nn.ModuleList) -> list[tuple]:
+    """Each block's ``(W, b as a column, γ, β, ε)``, fetched once for a series of roll-outs."""
+    return [(b.fc.weight, b.fc.bias.unsqueeze(1), b.norm.weight, b.norm.bias, b.norm.eps) for b in blocks]
+
+
+def _blocks_in_place(h: torch.Tensor, blocks: list[tuple]) -> torch.Tensor:
+    """Every :meth:`Block.forward` in turn without autograd, updating ``h`` (S, B, C) in place with one scratch
+    tensor. The same operations (``addmm``, the layer norm's kernel, an add), so the same values; the blocks'
+    tensors come from :func:`_block_tensors`, so no module call or attribute lookup runs per block (4–8% of the
+    inference's CPU at 64 windows a piece)."""
+    s, b, c = h.shape
+    y = torch.empty_like(h)
+    flat_h, flat_y = h.view(s, b * c), y.view(s, b * c)
+    for weight, bias, gamma, beta, eps in blocks:
+        torch.addmm(bias, weight, flat_h, out=flat_y)  # (S, B·C)
+        h.add_(torch.layer_norm(y, (c,), gamma, beta, eps))
+    return h
 
 
 @register_model(
@@ -163,17 +175,16 @@ class SiMLPe(MotionModel):
                 nn.init.xavier_uniform_(self.head.out.weight, gain=_INIT_GAIN)
                 nn.init.zeros_(self.head.out.bias)
 
-    def _rollout(self, window: torch.Tensor) -> torch.Tensor:
-        """The last S frames ``(B, S, C)`` → the next ``out_frames`` frames ``(B, O, C)``."""
+    def _rollout(self, window: torch.Tensor, blocks: list[tuple] | None = None) -> torch.Tensor:
+        """The last S frames ``(B, S, C)`` → the next ``out_frames`` frames ``(B, O, C)``; ``blocks``: the blocks'
+        tensors for inference (:func:`_block_tensors`, fetched here if not given)."""
         batch, frames, channels = window.shape
         x = torch.mm(self.dct, window.transpose(0, 1).reshape(frames, -1))  # (S, B·C): DCT over time
         h = self.fc_in(x.view(frames, batch, channels))  # (S, B, C): fc_in on each coefficient row
         if torch.is_grad_enabled():  # training: one autograd node, in pieces of windows (simlpe_stack.py)
             h = block_stack(h, self.blocks)
-        else:  # inference: the blocks update h in place (fc_in's output is ours), one scratch tensor
-            y = torch.empty_like(h)
-            for block in self.blocks:
-                block.forward_(h, y)
+        else:  # inference: the blocks update h in place (fc_in's output is ours)
+            _blocks_in_place(h, _block_tensors(self.blocks) if blocks is None else blocks)
         if self.head_on == SiMLPeHeadOn.frames:
             context = torch.mm(self.idct, h.view(frames, -1)).view(-1, batch, channels)  # (O, B, C) decoded
             offsets = self.head(context.transpose(0, 1))  # (B, O, C): one context a future frame
@@ -186,8 +197,9 @@ class SiMLPe(MotionModel):
         if seed.shape[1] < self.frames:
             raise InputError(f"siMLPe reads the last {self.frames} seed frames, got a seed of {seed.shape[1]}")
         window, outs, done = seed[:, -self.frames :], [], 0
+        blocks = None if torch.is_grad_enabled() else _block_tensors(self.blocks)
         while done < num_frames:
-            out = self._rollout(window)  # (B, O, C)
+            out = self._rollout(window, blocks)  # (B, O, C)
             outs.append(out)
             done += out.shape[1]
             window = torch.cat([window[:, out.shape[1] :], out], dim=1)  # append, drop the oldest
