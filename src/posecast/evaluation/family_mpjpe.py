@@ -39,7 +39,9 @@ MPJPE_METRICS = metric_registry(
 
 def _predict_positions(forecaster: Forecaster, samples: ProtocolSamples) -> torch.Tensor:
     seed = torch.from_numpy(np.asarray(samples.seed, dtype=np.float32))  # a view: the forecaster reads it in batches
-    return forecaster.predict_positions(seed, samples.target.shape[1])  # mpjpe scores in float64
+    # (N, T, P, 3), the predicted joints alone: scoring and the viewer complete them from the truth
+    # (complete_positions), so the model's own completion of every joint would be thrown away
+    return forecaster.predict_positions(seed, samples.target.shape[1], joints="predicted")  # mpjpe scores in float64
 
 
 def _score_position_windows(pred: torch.Tensor, samples: ProtocolSamples) -> dict:
