@@ -13,8 +13,10 @@ its wall seconds from the clock, and the 1-minute load average is read before it
 
 ``--compare-ref REF`` also runs the same commands on the source of an older commit (``git archive REF
 src`` unpacked beside the work folder, on ``PYTHONPATH``), alternating with this tree run by run, so that
-both see the same machine; it says whether the two print the same table and the largest difference of
-their JSON numbers. On shared cores compare the best CPU seconds (the least disturbed run), not wall.
+both see the same machine; it says whether the two print the same table, write the same ``--json`` bytes
+(run by run), and the largest difference of their JSON numbers. On shared cores compare the best CPU
+seconds (the least disturbed run), not wall. Where ``PYTHONDONTWRITEBYTECODE`` is set, every run compiles
+posecast's sources (0.1–0.3 s of CPU an installed copy does not spend); it says so.
 """
 
 from __future__ import annotations
@@ -52,6 +54,8 @@ def main() -> None:
     if args.compare_ref:
         trees = {f"{args.compare_ref}": _unpack(args.compare_ref, args.work), **trees}
     store, run = _setup(args, REPO / "src")
+    if sys.flags.dont_write_bytecode:  # the runs inherit it: each compiles posecast's sources (0.1-0.3 s of CPU)
+        print("python writes no bytecode cache here (PYTHONDONTWRITEBYTECODE): every run compiles posecast's sources")
     runs = []
     for repeat in range(args.repeats):
         for case in args.cases:
@@ -142,12 +146,14 @@ def _summary(runs: list[dict], cases: list[str], trees: list[str]) -> None:
         if len(trees) == 2:
             old, new = ([r for r in runs if r["case"] == case and r["tree"] == t] for t in trees)
             same = all(o["table"] == n["table"] for o, n in zip(old, new))
+            same_bytes = all(Path(o["json"]).read_bytes() == Path(n["json"]).read_bytes() for o, n in zip(old, new))
             diff = _largest_difference(
                 json.loads(Path(old[0]["json"]).read_text()), json.loads(Path(new[0]["json"]).read_text())
             )
             ratio = min(r["cpu_s"] for r in old) / min(r["cpu_s"] for r in new)
             print(
-                f"{'':<28} the same printed table: {'yes' if same else 'NO'}; largest JSON difference {diff:.3g}; "
+                f"{'':<28} the same printed table: {'yes' if same else 'NO'}; the same JSON bytes: "
+                f"{'yes' if same_bytes else 'NO'}; largest JSON difference {diff:.3g}; "
                 f"CPU {ratio:.2f}x"
             )
 
