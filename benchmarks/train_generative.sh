@@ -66,9 +66,11 @@ lane_b() {
     for seed in "${MAC_SEEDS[@]}"; do humanmac humaneva/humanmac-spl-cpu "$seed"; done
 }
 
-score() {  # every stage of every run, then the baselines
-    local ckpt run k
+score_lane() {  # lane (0 or 1): every other stage of every run, scored on humaneva-dlow at K = 50 with seed 0
+    local ckpt run k i=0
     for ckpt in "$OUT"/*-seed*/stages/step-*.pt; do
+        i=$((i + 1))
+        [ $((i % 2)) -eq "$1" ] || continue
         run=$(dirname "$(dirname "$ckpt")")
         k=$(basename "$ckpt" .pt)
         k=${k#step-}
@@ -78,6 +80,12 @@ score() {  # every stage of every run, then the baselines
             --json "$run/eval/curve-$k.json" > /dev/null
         echo "scored $ckpt"
     done
+}
+
+score() {  # every stage of every run in two lanes, then the baselines
+    score_lane 0 &
+    score_lane 1 &
+    wait
     for name in zero-velocity constant-velocity; do
         python -m posecast baseline "$name" --protocol humaneva-dlow --data "$STORE" --json "$OUT/eval_$name.json" \
             > /dev/null
