@@ -9,14 +9,21 @@
 #                                                 MAC_SEEDS for HumanMAC (default SEEDS), and the step counts of the
 #                                                 stages: VAE_STAGES, MAP_STAGES, DIFF_STAGES; defaults the full
 #                                                 recipes)
+#   benchmarks/train_generative.sh stages PRESET SEED "STEPS" [OUT]   one run's stages (a HumanMAC run, or a run
+#                                                 continued to more steps; log lines on stdout)
 #   benchmarks/train_generative.sh score [OUT]    score every stage on humaneva-dlow at K = 50 (both rules) into
 #                                                 RUN/eval/curve-K.json; the baselines into OUT/eval_<name>.json
 #
 # A lane logs one line a finished stage (preset, seed, steps, wall seconds) to OUT/lane-*.log.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-WHAT=${1:?train or score}
-OUT=${2:-benchmarks/out/generative}
+WHAT=${1:?train, stages or score}
+if [ "$WHAT" = stages ]; then
+    ONE=("${2:?preset}" "${3:?seed}" "${4:?step counts}")
+    OUT=${5:-benchmarks/out/generative}
+else
+    OUT=${2:-benchmarks/out/generative}
+fi
 RAW=${HUMANEVA_RAW:-../shared/datasets/humaneva15}
 read -r -a SEEDS <<< "${SEEDS:-1 2}"
 read -r -a MAC_SEEDS <<< "${MAC_SEEDS:-${SEEDS[*]}}"
@@ -98,6 +105,7 @@ case "$WHAT" in
         lane_b > "$OUT/lane-b.log" 2>&1 &
         wait
         ;;
+    stages) stages "${ONE[@]}" ;;
     score) score ;;
-    *) echo "usage: $0 train|score [OUT]" >&2; exit 2 ;;
+    *) echo "usage: $0 train|score [OUT], or $0 stages PRESET SEED STEPS [OUT]" >&2; exit 2 ;;
 esac
