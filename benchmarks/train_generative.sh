@@ -9,6 +9,7 @@
 #                                                 MAC_SEEDS for HumanMAC (default SEEDS), and the step counts of the
 #                                                 stages: VAE_STAGES, MAP_STAGES, DIFF_STAGES; defaults the full
 #                                                 recipes)
+#   benchmarks/train_generative.sh score-lane [OUT]   one scoring lane, e.g. beside a training still running
 #   benchmarks/train_generative.sh stages PRESET SEED "STEPS" [OUT]   one run's stages (a HumanMAC run, or a run
 #                                                 continued to more steps; log lines on stdout)
 #   benchmarks/train_generative.sh score [OUT]    score every stage on humaneva-dlow at K = 50 (both rules) into
@@ -73,25 +74,26 @@ lane_b() {
     for seed in "${MAC_SEEDS[@]}"; do humanmac humaneva/humanmac-spl-cpu "$seed"; done
 }
 
-score_lane() {  # lane (0 or 1): every other stage of every run, scored on humaneva-dlow at K = 50 with seed 0
-    local ckpt run k i=0
+score_lane() {  # every stage not yet scored nor claimed by another lane, on humaneva-dlow at K = 50 with seed 0
+    local ckpt run k
     for ckpt in "$OUT"/*-seed*/stages/step-*.pt; do
-        i=$((i + 1))
-        [ $((i % 2)) -eq "$1" ] || continue
         run=$(dirname "$(dirname "$ckpt")")
         k=$(basename "$ckpt" .pt)
         k=${k#step-}
         [ -f "$run/eval/curve-$k.json" ] && continue
         mkdir -p "$run/eval"
+        # a claim: another lane (score-lane beside a training) scores it; a killed lane's claim stays, remove it
+        mkdir "$run/eval/curve-$k.claim" 2> /dev/null || continue
         python -m posecast evaluate "$ckpt" --protocol humaneva-dlow --data "$STORE" --seed 0 \
             --json "$run/eval/curve-$k.json" > /dev/null
+        rmdir "$run/eval/curve-$k.claim"
         echo "scored $ckpt"
     done
 }
 
 score() {  # every stage of every run in two lanes, then the baselines
-    score_lane 0 &
-    score_lane 1 &
+    score_lane &
+    score_lane &
     wait
     for name in zero-velocity constant-velocity; do
         python -m posecast baseline "$name" --protocol humaneva-dlow --data "$STORE" --json "$OUT/eval_$name.json" \
@@ -106,6 +108,7 @@ case "$WHAT" in
         wait
         ;;
     stages) stages "${ONE[@]}" ;;
+    score-lane) score_lane ;;
     score) score ;;
-    *) echo "usage: $0 train|score [OUT], or $0 stages PRESET SEED STEPS [OUT]" >&2; exit 2 ;;
+    *) echo "usage: $0 train|score|score-lane [OUT], or $0 stages PRESET SEED STEPS [OUT]" >&2; exit 2 ;;
 esac
