@@ -4,6 +4,7 @@ table's error the number ``evaluate`` scores for the window."""
 
 from __future__ import annotations
 
+import json
 import warnings
 
 import numpy as np
@@ -152,3 +153,54 @@ def test_render_and_export_of_a_stochastic_checkpoint_through_the_command_line(f
             rc = _quiet(main, [*head, *argv, *data, *extra, "--out", out])
         err = capsys.readouterr().err.strip().splitlines()
         assert rc == 2 and len(err) == 1 and message in err[0], (command, err)
+
+
+def test_a_file_of_k_futures_draws_them_and_scores_each_window_as_score_does(futures_inputs, tmp_path):
+    """A predictions file of another codebase (pred (N, K, T, J, 3) m beside the windows' target): the page holds its
+    K futures, the best of them in front, and each window's error is ``posecast score``'s per-window ADE."""
+    store = str(futures_inputs["store"])
+    argv = ["windows", "--protocol", "humaneva-dlow", "--data", store, "--out", str(tmp_path / "w.npz")]
+    assert _quiet(main, argv) == 0
+    w = dict(np.load(tmp_path / "w.npz"))
+    rng = np.random.default_rng(4)
+    offsets = rng.normal(scale=0.05, size=(1, 6, 1, 14, 3)).astype(np.float32)  # K = 6 futures
+    pred = np.repeat(w["seed"][:, None, -1:], 60, axis=2) + offsets  # (12, 6, 60, 14, 3) m
+    np.savez(tmp_path / "preds.npz", pred=pred, target=w["target"], seed=w["seed"])
+    out = tmp_path / "files.html"
+    assert _quiet(main, ["view", str(tmp_path / "preds.npz"), "--protocol", "humaneva-dlow", "--out", str(out)]) == 0
+    data = page_json(out.read_text())
+    assert data["futures"] == [6] and len(data["windows"]) == 12 and data["units"] == "m"
+    view_set = _quiet(collect_view, [tmp_path / "preds.npz"], protocol="humaneva-dlow", windows=12)
+    score = ["score", "--protocol", "humaneva-dlow", "--pred", str(tmp_path / "preds.npz"), "--data", store]
+    assert _quiet(main, [*score, "--json", str(tmp_path / "s.json")]) == 0
+    scored = json.loads((tmp_path / "s.json").read_text())["windows"]
+    np.testing.assert_allclose([v.errors["preds"] for v in view_set.windows], scored["ade"], rtol=1e-6)
+    for window, k in zip(view_set.windows, scored["best_sample"]):
+        np.testing.assert_array_equal(window.predictions["preds"], window.futures["preds"][k])
+    assert positions_up(np.stack([v.truth for v in view_set.windows]), view_set.skeleton) == "+y"
+    assert [w["errors"]["preds"] for w in data["windows"]] == pytest.approx(scored["ade"], rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("what", "arrays", "message"),
+    [
+        ("NaN futures", lambda w, p: {"pred": np.where(p > 0, np.nan, p), "target": w["target"]}, "NaN"),
+        ("other windows", lambda w, p: {"pred": p[:5], "target": w["target"]}, "differ in windows or frames"),
+        ("no target", lambda w, p: {"pred": p}, "needs 'pred' and 'target'"),
+        ("no K axis", lambda w, p: {"pred": p[:, 0], "target": w["target"]}, "a K axis even for one future"),
+    ],
+)
+def test_a_bad_file_of_k_futures_is_one_line(futures_inputs, tmp_path, capsys, what, arrays, message):
+    store = str(futures_inputs["store"])
+    assert (
+        _quiet(main, ["windows", "--protocol", "humaneva-dlow", "--data", store, "--out", str(tmp_path / "w.npz")]) == 0
+    )
+    w = dict(np.load(tmp_path / "w.npz"))
+    pred = np.repeat(w["seed"][:, None, -1:], 60, axis=2)
+    np.savez(tmp_path / "bad.npz", **arrays(w, pred))
+    capsys.readouterr()
+    argv = ["view", str(tmp_path / "bad.npz"), "--protocol", "humaneva-dlow", "--out", str(tmp_path / "v.html")]
+    assert _quiet(main, argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bad.npz" in err[0] and message in err[0], (what, err)
+    assert not (tmp_path / "v.html").exists()

@@ -151,6 +151,14 @@ class SampledPredictions:
                 )
             yield np.arange(begin, begin + part.shape[0]), _flat(part, self.skeleton)
 
+    def windows(self, indices) -> torch.Tensor:
+        """The futures of the windows ``indices`` as :meth:`chunks` gives them: (n, K, T, P·3) flat root-relative
+        metres (only those windows read from a memory-mapped member)."""
+        part = torch.as_tensor(np.ascontiguousarray(self.array[np.asarray(indices, dtype=np.int64)]))
+        if not all_finite(part):
+            raise InputError(f"{self.name} holds NaN or Inf values")
+        return _flat(part, self.skeleton)
+
 
 def _flat(x: torch.Tensor, skeleton: Skeleton) -> torch.Tensor:
     """(…, T, P or J, 3) → (…, T, P·3): the scored joints as given, or every joint with the root subtracted."""

@@ -18,7 +18,8 @@ import torch
 
 from posecast.data.rows import fits_rotation_rows
 from posecast.errors import InputError
-from posecast.evaluation.futures import window_futures
+from posecast.evaluation.family_stochastic import drawn_positions
+from posecast.evaluation.futures import drawn_futures, window_futures
 from posecast.evaluation.protocols import PROTOCOLS, Protocol, get_protocol
 from posecast.evaluation.resolve import default_protocol, family_of
 from posecast.evaluation.runner import baseline_forecaster, predict_samples
@@ -46,6 +47,7 @@ __all__ = [
     "checkpoint_view_set",
     "positions_view_set",
     "forecasters_view_set",
+    "futures_files_view_set",
     "pick_windows",
     "is_checkpoint",
     "DEFAULT_WINDOWS",
@@ -267,6 +269,9 @@ def collect_view(
         skeleton = skeleton or proto.skeleton
         fps = fps or proto.fps
     positions = _positions_protocol(sources, protocol=protocol, skeleton=skeleton)
+    if positions is not None and family_of(positions).sampled:
+        limit = DEFAULT_FUTURE_WINDOWS if windows is None else windows
+        return futures_files_view_set(list(sources), protocol=positions, fps=fps, up=up, windows=limit)
     if positions is not None:
         view_set = positions_view_set(list(sources), protocol=positions, fps=fps, up=up)
     else:
@@ -366,6 +371,74 @@ def positions_view_set(paths: Sequence[str | Path], *, protocol: Protocol, fps: 
         units=family.view.units,
         metric=family.view.metric,
         error_joints=family.view.error_joints(skel),
+    )
+
+
+def futures_files_view_set(
+    paths: Sequence[str | Path], *, protocol: Protocol, fps: float | None, up: str, windows: int
+) -> ViewSet:
+    """Predictions files of K futures a window (what ``posecast score`` takes for a stochastic ``protocol``: pred
+    (N, K, T, P or J, 3) metres beside target (N, T, P or J, 3)), ``windows`` of them spread over the set: each
+    file's futures faint, its best by ADE in front (``evaluation.futures.drawn_futures``), as ``score`` picks it."""
+    from posecast.viz.render import positions_up  # matplotlib is imported there
+
+    family, skel = family_of(protocol), get_skeleton(protocol.skeleton)
+
+    def read(path, key, arrays):
+        try:
+            return family.parse(arrays[key], skeleton=skel, rep=None, name=key)
+        except InputError as err:
+            raise InputError(f"{path}: {err}") from None
+
+    files = [(path, load_npz(path)) for path in paths]
+    for path, arrays in files:
+        if "target" not in arrays or "pred" not in arrays:
+            raise InputError(f"{path}: a view of K futures needs 'pred' and 'target' arrays")
+    first_path, first = files[0]
+    target = read(first_path, "target", first)  # (N, T, P·3) root-relative metres
+    pick = pick_windows(target.shape[0], windows)
+    futures, best, errors = {}, {}, {}
+    for label, (path, arrays) in zip(_labels(paths), files):
+        other, pred = read(path, "target", arrays), read(path, "pred", arrays)
+        if other.shape != target.shape or not torch.allclose(other, target, atol=1e-6):
+            raise InputError(f"{path}: another target than {first_path}'s; a view compares futures of the same windows")
+        if pred.shape[0] != target.shape[0] or pred.shape[2] != target.shape[1]:
+            raise InputError(f"{path}: pred {pred.shape} and target {tuple(target.shape)} differ in windows or frames")
+        try:
+            drawn = pred.windows(pick)  # the picked windows alone are read: NaN is found there
+        except InputError as err:
+            raise InputError(f"{path}: {err}") from None
+        futures[label], best[label], errors[label] = drawn_futures(drawn, target[pick], skel)
+    truth = drawn_positions(target[pick], skel)
+    seed = drawn_positions(read(first_path, "seed", first)[pick], skel) if "seed" in first else truth[:, :0]
+    turn = up_rotation(positions_up(truth, skel) if up == "auto" else up).T
+    truth, seed = truth @ turn, seed @ turn
+    futures = {label: f @ turn for label, f in futures.items()}
+    view_windows = [
+        ViewWindow(
+            "window",
+            int(w),
+            seed[n],
+            truth[n],
+            {label: f[n, best[label][n]] for label, f in futures.items()},
+            futures={label: f[n] for label, f in futures.items() if f.shape[1] > 1},
+            errors={label: float(errors[label][n]) for label in futures},
+        )
+        for n, w in enumerate(pick)
+    ]
+    count = target.shape[0]
+    return ViewSet(
+        skel,
+        fps or protocol.fps,
+        view_windows,
+        tuple(futures),
+        protocol=protocol.name,
+        data=", ".join(str(p) for p in paths),
+        note=f"{len(pick)} of the {count} windows" if len(pick) < count else "",
+        units=family.view.units,
+        metric=family.view.metric,
+        error_joints=family.view.error_joints(skel),
+        window_error="the ADE of the file's best future (m), as score scores the window",
     )
 
 
