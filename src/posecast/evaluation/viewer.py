@@ -133,40 +133,63 @@ def forecasters_view_set(
 
 
 def _futures_view_set(forecasters, samples: ProtocolSamples, pick, *, data: str, num_samples: int | None) -> ViewSet:
-    """The K futures of the windows ``pick`` (``evaluation.futures.window_futures``), turned upright: the windows
-    table's error is the ADE of each model's best future, the number ``evaluate`` scores for that window."""
+    """The K futures of the windows ``pick`` (``evaluation.futures.window_futures``): the windows table's error is the
+    ADE of each model's best future, the number ``evaluate`` scores for that window."""
+    found = window_futures(forecasters, samples, windows=pick, num_samples=num_samples)
+    names = [
+        (str(found.actions[n]) if samples.actions is not None else found.subjects[n], _index_in_action(samples, int(w)))
+        for n, w in enumerate(pick)
+    ]
+    return _futures_set(
+        found.observation,
+        found.truth,
+        found.futures,
+        found.best,
+        found.ade,
+        names=names,
+        protocol=samples.protocol,
+        fps=found.fps,
+        data=data,
+        count=len(samples.seed),
+        up="auto",
+        window_error="the ADE of the model's best future (m), as evaluate scores the window",
+    )
+
+
+def _futures_set(seed, truth, futures, best, errors, *, names, protocol, fps, data, count, up, window_error) -> ViewSet:
+    """The view of K futures a model (positions (n, K, T, J, 3) m, root at the origin), each model's best (n,) in
+    front, ``errors`` (n,) its table's values, everything turned upright (``up``: the data's up axis, or ``"auto"``:
+    where the spine and head stand, ``viz.render.positions_up``)."""
     from posecast.viz.render import positions_up  # matplotlib is imported there
 
-    found = window_futures(forecasters, samples, windows=pick, num_samples=num_samples)
-    family, skel = family_of(samples.protocol), found.skeleton
-    turn = up_rotation(positions_up(found.truth, skel)).T
-    seed, truth = found.observation @ turn, found.truth @ turn
-    futures = {label: f @ turn for label, f in found.futures.items()}
+    family, skel = family_of(protocol), get_skeleton(protocol.skeleton)
+    turn = up_rotation(positions_up(truth, skel) if up == "auto" else up).T
+    seed, truth = seed @ turn, truth @ turn
+    futures = {label: f @ turn for label, f in futures.items()}
     view_windows = [
         ViewWindow(
-            str(found.actions[n]) if samples.actions is not None else found.subjects[n],
-            _index_in_action(samples, int(pick[n])),
+            action,
+            index,
             seed[n],
             truth[n],
-            {label: f[n, found.best[label][n]] for label, f in futures.items()},
+            {label: f[n, best[label][n]] for label, f in futures.items()},
             futures={label: f[n] for label, f in futures.items() if f.shape[1] > 1},
-            errors={label: float(found.ade[label][n]) for label in futures},
+            errors={label: float(errors[label][n]) for label in futures},
         )
-        for n in range(len(pick))
+        for n, (action, index) in enumerate(names)
     ]
-    count = len(samples.seed)
     return ViewSet(
         skel,
-        found.fps,
+        fps,
         view_windows,
-        tuple(forecasters),
-        protocol=samples.protocol.name,
+        tuple(futures),
+        protocol=protocol.name,
         data=data,
-        note=f"{len(pick)} of the {count} windows" if len(pick) < count else "",
+        note=f"{len(names)} of the {count} windows" if len(names) < count else "",
         units=family.view.units,
         metric=family.view.metric,
         error_joints=family.view.error_joints(skel),
-        window_error="the ADE of the model's best future (m), as evaluate scores the window",
+        window_error=window_error,
     )
 
 
@@ -380,8 +403,6 @@ def futures_files_view_set(
     """Predictions files of K futures a window (what ``posecast score`` takes for a stochastic ``protocol``: pred
     (N, K, T, P or J, 3) metres beside target (N, T, P or J, 3)), ``windows`` of them spread over the set: each
     file's futures faint, its best by ADE in front (``evaluation.futures.drawn_futures``), as ``score`` picks it."""
-    from posecast.viz.render import positions_up  # matplotlib is imported there
-
     family, skel = family_of(protocol), get_skeleton(protocol.skeleton)
 
     def read(path, key, arrays):
@@ -411,33 +432,18 @@ def futures_files_view_set(
         futures[label], best[label], errors[label] = drawn_futures(drawn, target[pick], skel)
     truth = drawn_positions(target[pick], skel)
     seed = drawn_positions(read(first_path, "seed", first)[pick], skel) if "seed" in first else truth[:, :0]
-    turn = up_rotation(positions_up(truth, skel) if up == "auto" else up).T
-    truth, seed = truth @ turn, seed @ turn
-    futures = {label: f @ turn for label, f in futures.items()}
-    view_windows = [
-        ViewWindow(
-            "window",
-            int(w),
-            seed[n],
-            truth[n],
-            {label: f[n, best[label][n]] for label, f in futures.items()},
-            futures={label: f[n] for label, f in futures.items() if f.shape[1] > 1},
-            errors={label: float(errors[label][n]) for label in futures},
-        )
-        for n, w in enumerate(pick)
-    ]
-    count = target.shape[0]
-    return ViewSet(
-        skel,
-        fps or protocol.fps,
-        view_windows,
-        tuple(futures),
-        protocol=protocol.name,
+    return _futures_set(
+        seed,
+        truth,
+        futures,
+        best,
+        errors,
+        names=[("window", int(w)) for w in pick],
+        protocol=protocol,
+        fps=fps or protocol.fps,
         data=", ".join(str(p) for p in paths),
-        note=f"{len(pick)} of the {count} windows" if len(pick) < count else "",
-        units=family.view.units,
-        metric=family.view.metric,
-        error_joints=family.view.error_joints(skel),
+        count=target.shape[0],
+        up=up,
         window_error="the ADE of the file's best future (m), as score scores the window",
     )
 
