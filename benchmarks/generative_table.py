@@ -42,24 +42,22 @@ def _row(values) -> str:
 
 
 def stage_table(found) -> None:
-    """Every (preset, steps) with each seed's row and, for two seeds or more, their mean and half-range."""
+    """Every (preset, steps) under both rules: the mean over its seeds ± half their range (one seed: its values);
+    each seed's own values are in :func:`curves`."""
     by_stage: dict[tuple[str, int], dict[int, dict]] = defaultdict(dict)
     for (preset, seed), stages in found.items():
         for steps, result in stages.items():
             by_stage[(preset, steps)][seed] = result
-    print("| preset | steps | seed | rule | APD | ADE | FDE | MMADE | MMFDE |")
+    print("| preset | steps | seeds | rule | APD | ADE | FDE | MMADE | MMFDE |")
     print("|---|---|---|---|---|---|---|---|---|")
     for (preset, steps), seeds in sorted(by_stage.items()):
         for rule in ("all", "skip-singletons"):
-            values = {s: [r["rules"][rule][m] for m in METRICS] for s, r in sorted(seeds.items())}
-            for seed, row in values.items():
-                print(f"| {preset} | {steps} | {seed} | {rule} | {_row(row)} |")
-            if len(values) > 1:
-                stack = np.array(list(values.values()))
-                cells = " | ".join(
-                    f"{m:.4f} ± {h:.4f}" for m, h in zip(stack.mean(0), (stack.max(0) - stack.min(0)) / 2)
-                )
-                print(f"| {preset} | {steps} | mean ± half-range | {rule} | {cells} |")
+            stack = np.array([[r["rules"][rule][m] for m in METRICS] for _, r in sorted(seeds.items())])
+            half = (stack.max(0) - stack.min(0)) / 2
+            cells = " | ".join(
+                f"{m:.4f} ± {h:.4f}" if len(stack) > 1 else f"{m:.4f}" for m, h in zip(stack.mean(0), half)
+            )
+            print(f"| {preset} | {steps} | {', '.join(map(str, sorted(seeds)))} | {rule} | {cells} |")
 
 
 def curves(found) -> None:
