@@ -6,7 +6,8 @@ averaging rules), the seeds side by side and their mean, the learning curves, an
 OUT (default benchmarks/out/generative) holds the runs ``PRESET-seedS`` with ``stages/step-K.pt`` and, after
 ``train_generative.sh score``, ``eval/curve-K.json``. The bone-length spread (``posecast.metrics.realism``: each
 bone's standard deviation over the K futures and the frames of a window, mean over bones and windows, mm) is
-computed here on ``--realism-windows`` test windows spread over the set, from each run's last stage, beside the
+computed here on ``--realism-windows`` test windows spread over the set, from the last stage all seeds of a preset
+reached, beside the
 same spread of the true futures (over their frames: HumanEva-I's bones are not rigid), and of any ``--extra``
 checkpoint (e.g. the imported STARS).
 """
@@ -81,12 +82,16 @@ def realism(found, out: Path, store: Path, count: int, extra: dict[str, Path]) -
         samples = protocol_samples(store, "humaneva-dlow")
     pick = pick_windows(len(samples.seed), count)
     print(
-        f"\nBone-length spread (mm) over K = 50 futures × 60 frames of {len(pick)} test windows, last stage of each run"
+        f"\nBone-length spread (mm) over K = 50 futures × 60 frames of {len(pick)} test windows, at the last stage "
+        "all seeds of a preset reached"
     )
     print("\n| run | steps | bone-length spread (mm) |\n|---|---|---|")
     truth = None
+    shared: dict[str, set[int]] = {}  # a preset's stages that all its seeds reached: compared at the same budget
+    for (preset, _), stages in found.items():
+        shared[preset] = shared.get(preset, set(stages)) & set(stages)
     checkpoints = {
-        (f"{preset} seed {seed}", max(stages)): out / f"{preset.replace('/', '-')}-seed{seed}" / "stages"
+        (f"{preset} seed {seed}", max(shared[preset])): out / f"{preset.replace('/', '-')}-seed{seed}" / "stages"
         for (preset, seed), stages in sorted(found.items())
     }
     checkpoints = {key: folder / f"step-{key[1]}.pt" for key, folder in checkpoints.items()}
