@@ -217,18 +217,6 @@ def test_the_built_in_criterion_is_the_mean_best_of_k_ade_written_out():
 # --------------------------------------------------------------------------- the staged HumanEva-I file
 
 
-@pytest.fixture(scope="module")
-def humaneva_store(datasets_dir, tmp_path_factory):
-    from posecast.data.prepare import prepare
-
-    raw = datasets_dir / "humaneva15" / "data_3d_humaneva15.npz"
-    if not raw.is_file():
-        pytest.skip(f"HumanEva-I file not found at {raw}")
-    out = tmp_path_factory.mktemp("humaneva") / "store"
-    prepare("humaneva", raw=raw, out=out, progress=False)
-    return out
-
-
 #: small networks (the authors' layers, narrower) and a budget of a few seconds
 _SMALL = {
     "dlow": [

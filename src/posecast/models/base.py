@@ -24,6 +24,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "MotionModel",
+    "load_checked",
     "ModelOutput",
     "Cell",
     "RecurrentConfig",
@@ -41,6 +42,26 @@ class ModelOutput(NamedTuple):
     pred: torch.Tensor  # (B, T, N)
     target: torch.Tensor  # (B, T, N), the frames ``pred`` predicts
     extra_loss: torch.Tensor  # () model-specific term (QuaterNet's norm penalty), else 0
+
+
+def load_checked(
+    module: nn.Module, state: Mapping[str, torch.Tensor], *, source: str, what: str, prefix: str = ""
+) -> None:
+    """Load ``state`` into ``module`` after checking it holds exactly the module's tensors in the module's shapes: a
+    missing or unknown key or another shape is an :class:`InputError` naming ``source`` (``what`` says what the
+    weights should have been; ``prefix`` is put before a tensor's name, e.g. ``"vae."`` for a submodule)."""
+    own = module.state_dict()
+    missing, extra = sorted(set(own) - set(state)), sorted(set(state) - set(own))
+    if missing or extra:
+        raise InputError(
+            f"{source}: not {what} ({len(missing)} tensors missing {missing[:3]}, {len(extra)} unknown {extra[:3]})"
+        )
+    for name, tensor in own.items():
+        if state[name].shape != tensor.shape:
+            raise InputError(
+                f"{source}: {prefix}{name} has shape {tuple(state[name].shape)}, this model needs {tuple(tensor.shape)}"
+            )
+    module.load_state_dict(state)
 
 
 class MotionModel(nn.Module):
@@ -104,16 +125,7 @@ class MotionModel(nn.Module):
         that do not fit are an :class:`InputError` naming ``source``."""
         if state is None:
             return
-        own = self.state_dict()
-        missing, extra = sorted(set(own) - set(state)), sorted(set(state) - set(own))
-        if missing or extra:
-            raise InputError(f"{source}: not weights of this model (missing {missing[:3]}, unexpected {extra[:3]})")
-        for name, tensor in own.items():
-            if state[name].shape != tensor.shape:
-                raise InputError(
-                    f"{source}: {name} has shape {tuple(state[name].shape)}, this model needs {tuple(tensor.shape)}"
-                )
-        self.load_state_dict(state)
+        load_checked(self, state, source=source, what="weights of this model")
 
     def on_epoch_end(self) -> None:
         """Called by the trainer after every epoch (QuaterNet decays its teacher-forcing ratio)."""

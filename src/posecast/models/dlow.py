@@ -56,7 +56,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from posecast.errors import InputError
-from posecast.models.base import ModelOutput, MotionModel, standard_normal
+from posecast.models.base import ModelOutput, MotionModel, load_checked, standard_normal
 from posecast.models.heads import HeadSpec, build_head
 from posecast.models.options import Options, non_negative, positive
 from posecast.models.registry import register_model
@@ -262,19 +262,8 @@ class DLow(MotionModel):
         """Load a stage-1 model's weights into the VAE: the ``state_dict()`` of a ``dlow`` model (either stage:
         its ``vae.*`` keys) or of its ``vae`` alone. A missing or unexpected key or a shape that differs is an
         :class:`InputError` naming ``source``."""
-        own = self.vae.state_dict()
         vae = {k.removeprefix("vae."): v for k, v in state.items() if k.startswith("vae.")} or dict(state)
-        missing, extra = sorted(set(own) - set(vae)), sorted(set(vae) - set(own))
-        if missing or extra:
-            raise InputError(
-                f"{source}: not a DLow VAE of this configuration (missing {missing[:3]}, unexpected {extra[:3]})"
-            )
-        for name, tensor in own.items():
-            if vae[name].shape != tensor.shape:
-                raise InputError(
-                    f"{source}: vae.{name} has shape {tuple(vae[name].shape)}, this model needs {tuple(tensor.shape)}"
-                )
-        self.vae.load_state_dict(vae)
+        load_checked(self.vae, vae, source=source, what="a DLow VAE of this configuration", prefix="vae.")
 
     def start_from(self, state: Mapping[str, torch.Tensor] | None, *, source: str) -> None:
         """The start of a fresh run (``train.init_from``): stage ``dlow`` needs the trained VAE of stage 1 (a

@@ -47,7 +47,7 @@ from torch import nn
 
 from posecast.errors import InputError
 from posecast.fileio import load_restricted_pickle
-from posecast.models.base import ModelOutput, MotionModel, standard_normal
+from posecast.models.base import ModelOutput, MotionModel, load_checked, standard_normal
 from posecast.models.dct import dct_matrix
 from posecast.models.heads import HeadSpec
 from posecast.models.options import Options, fraction, non_negative, positive
@@ -460,14 +460,4 @@ def load_released(model: STARS, source: str | Path | dict, *, where: str | None 
         copy, original = f"st_gcnns.{block}.gcn.A", f"st_gcnns.{owner}.gcn.A"
         if copy in state and original in state and not torch.equal(state[copy], state[original]):
             raise InputError(f"{where}: {copy} differs from {original}; the network shares one tensor there")
-    expected = model.state_dict()
-    missing, extra = sorted(set(expected) - set(state)), sorted(set(state) - set(expected))
-    if missing or extra:
-        what = f"{len(missing)} tensors missing (e.g. {missing[0]!r})" if missing else f"unknown tensors ({extra[0]!r})"
-        raise InputError(f"{where}: not a STARS state dict of this network: {what}")
-    for name, tensor in expected.items():
-        if state[name].shape != tensor.shape:
-            raise InputError(
-                f"{where}: {name} has shape {tuple(state[name].shape)}, this network needs {tuple(tensor.shape)}"
-            )
-    model.load_state_dict(state)
+    load_checked(model, state, source=where, what="a STARS state dict of this network")
