@@ -3,10 +3,13 @@
 For each preset: the time of full training steps (forward, the preset's loss, backward, gradient clip,
 Adam) on random normalized batches of the preset's shape, the FLOPs of one step counted by
 ``torch.utils.flop_counter.FlopCounterMode`` (forward + backward), and the achieved GFLOP/s as a
-fraction of a float32 matrix-multiply peak measured in the same run (the best of ten 2048² products,
-before and after the presets). Times are CPU seconds of this thread (``time.thread_time``; on a CPU
-device), the best of ``--repeats`` rounds of ``--steps`` steps: on shared cores wall time measures the
-other jobs, CPU time much less so. Wall seconds are printed beside them.
+fraction of a float32 matrix-multiply peak measured in the same run (2048² products: the best of ten
+before and after the presets, of three after every round; "of peak" is against the best of all of them).
+Times are CPU seconds of this thread (``time.thread_time``; on a CPU device), the best of ``--repeats``
+rounds of ``--steps`` steps: on shared cores wall time measures the other jobs, CPU time much less so.
+Wall seconds are printed beside them. The host's clock drifts too (the development CPU's peak read 60 to
+83 GFLOP/s within an hour), moving step and peak together: "beside" is the median over the rounds of each
+round's rate against the peak measured right after it.
 
 FlopCounterMode has no formula for the fused ``aten.lstm`` kernel (a GRU on CPU decomposes into
 counted matrix products), so recurrent layers it does not see are counted analytically:
@@ -31,6 +34,7 @@ import argparse
 import functools
 import json
 import os
+import statistics
 import time
 from pathlib import Path
 
@@ -152,18 +156,20 @@ def _count_flops(model, data, loss_fn, optimizer, clip: float) -> int:
 
 def _time_steps(
     model, data, loss_fn, optimizer, clip: float, *, steps: int, repeats: int, device
-) -> tuple[float, float]:
-    """(best CPU or device seconds a step, best wall seconds a step) over ``repeats`` rounds of ``steps``."""
-    clock, best, best_wall = _clock(device), float("inf"), float("inf")
+) -> tuple[float, float, list[tuple[float, float]]]:
+    """(best CPU or device seconds a step, best wall seconds a step, [(seconds a step, matmul peak)] a round)
+    over ``repeats`` rounds of ``steps``; each round's peak is measured right after it (:func:`matmul_peak`)."""
+    clock, best, best_wall, rounds = _clock(device), float("inf"), float("inf"), []
     for _ in range(repeats):
         _sync(device)
         t0, w0 = clock(), time.perf_counter()
         for _ in range(steps):
             _step(model, data, loss_fn, optimizer, clip)
         _sync(device)
-        best = min(best, (clock() - t0) / steps)
-        best_wall = min(best_wall, (time.perf_counter() - w0) / steps)
-    return best, best_wall
+        seconds = (clock() - t0) / steps
+        best, best_wall = min(best, seconds), min(best_wall, (time.perf_counter() - w0) / steps)
+        rounds.append((seconds, matmul_peak(device, repeats=3)))
+    return best, best_wall, rounds
 
 
 def _profile(model, data, loss_fn, optimizer, clip: float, top: int) -> dict:
@@ -188,7 +194,7 @@ def bench_preset(preset: str, *, args, device: torch.device, peak: float) -> dic
     model.train()
     load = os.getloadavg()[0]
     flops = _count_flops(model, data, loss_fn, optimizer, cfg.train.clip)
-    seconds, wall = _time_steps(
+    seconds, wall, rounds = _time_steps(
         model, data, loss_fn, optimizer, cfg.train.clip, steps=args.steps, repeats=args.repeats, device=device
     )
     row = {
@@ -202,6 +208,9 @@ def bench_preset(preset: str, *, args, device: torch.device, peak: float) -> dic
         "gflop_per_step": flops / 1e9,
         "gflop_per_s": flops / seconds / 1e9,
         "fraction_of_matmul_peak": flops / seconds / 1e9 / peak,
+        "round_peaks": [round_peak for _, round_peak in rounds],
+        # each round against the peak measured right after it: steady where the host's clock drifts
+        "fraction_beside": statistics.median(flops / s / 1e9 / round_peak for s, round_peak in rounds),
         "load": load,
     }
     if args.profile:
@@ -216,7 +225,7 @@ def _compiled(cfg, model, data, loss_fn, optimizer, *, args, device, flops: int,
     t0 = time.perf_counter()
     _step(compiled, data, loss_fn, optimizer, cfg.train.clip)  # compiles
     compile_s = time.perf_counter() - t0
-    seconds, _ = _time_steps(
+    seconds, _, _ = _time_steps(
         compiled, data, loss_fn, optimizer, cfg.train.clip, steps=args.steps, repeats=args.repeats, device=device
     )
     return {"compiled_step_s": seconds, "compile_s": compile_s, "compiled_fraction": flops / seconds / 1e9 / peak}
@@ -240,7 +249,7 @@ def main() -> None:
     peak_before = matmul_peak(device)
     rows = [bench_preset(p, args=args, device=device, peak=peak_before) for p in args.presets]
     peak_after = matmul_peak(device)
-    peak = max(peak_before, peak_after)
+    peak = max(peak_before, peak_after, *(p for row in rows for p in row["round_peaks"]))
     for row in rows:  # every fraction against the better of the two peaks
         row["fraction_of_matmul_peak"] = row["gflop_per_s"] / peak
         if "compiled_step_s" in row:
@@ -248,17 +257,18 @@ def main() -> None:
     clock = "CPU" if device.type == "cpu" else "wall"
     print(
         f"device {device}, {torch.get_num_threads()} threads, float32 matmul peak {peak:.1f} GFLOP/s "
-        f"(before {peak_before:.1f}, after {peak_after:.1f}; {clock} time), load {os.getloadavg()[0]:.2f}"
+        f"(the best of the run; before {peak_before:.1f}, after {peak_after:.1f}; {clock} time), "
+        f"load {os.getloadavg()[0]:.2f}"
     )
     print(
         f"{'preset':<20} {'batch':>5} {'params':>10} {'step s':>8} {'wall s':>8} {'samples/s':>10} "
-        f"{'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8} {'load':>5}"
+        f"{'GFLOP/step':>11} {'GFLOP/s':>8} {'of peak':>8} {'beside':>7} {'load':>5}"
     )
     for r in rows:
         print(
             f"{r['preset']:<20} {r['batch']:>5} {r['parameters']:>10,} {r['step_s']:>8.3f} {r['step_wall_s']:>8.3f} "
             f"{r['samples_per_s']:>10.1f} {r['gflop_per_step']:>11.2f} {r['gflop_per_s']:>8.1f} "
-            f"{r['fraction_of_matmul_peak']:>8.1%} {r['load']:>5.1f}"
+            f"{r['fraction_of_matmul_peak']:>8.1%} {r['fraction_beside']:>7.1%} {r['load']:>5.1f}"
         )
         if "compiled_step_s" in r:
             print(

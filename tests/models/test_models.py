@@ -495,3 +495,39 @@ def test_a_section_name_is_an_identifier_and_not_one_of_the_config_s_own():
             register_model(bad)(MotionModel)
     with pytest.raises(ValueError, match="a head's"):
         register_model("spl")(MotionModel)
+
+
+def _with_torch_dropout(model: MotionModel) -> MotionModel:
+    """A copy of ``model`` whose dropout layers are torch's ``nn.Dropout`` (the reference of posecast's)."""
+    model = copy.deepcopy(model)
+    for module in list(model.modules()):
+        for name, child in list(module.named_children()):
+            if isinstance(child, torch.nn.Dropout):
+                setattr(module, name, torch.nn.Dropout(child.p))
+    return model
+
+
+@pytest.mark.parametrize(("name", "head"), CASES)
+def test_dropout_draws_torchs_masks(name, head):
+    """Every dropout layer is posecast's (models/dropout.py), and a training pass gives torch's ``nn.Dropout``'s
+    loss and gradients to the last bit, leaving the generator where torch's leaves it."""
+    from posecast.models.dropout import Dropout
+
+    model = build(name, head)
+    assert not any(type(m) is torch.nn.Dropout for m in model.modules()), "use posecast.models.dropout.Dropout"
+    if not any(isinstance(m, Dropout) and m.p > 0 for m in model.modules()):
+        return  # no dropout at this size: nothing drawn
+    seed, target = inputs(model)
+
+    def step(m):
+        torch.manual_seed(1)
+        out = m(seed, target)
+        loss = (out.pred - out.target).square().mean() + out.extra_loss
+        loss.backward()
+        return loss.detach(), {n: p.grad for n, p in m.named_parameters() if p.grad is not None}, torch.rand(3)
+
+    loss, grads, after = step(model)
+    expected_loss, expected_grads, expected_after = step(_with_torch_dropout(model))
+    assert torch.equal(loss, expected_loss) and torch.equal(after, expected_after)
+    assert grads.keys() == expected_grads.keys()
+    assert all(torch.equal(grads[n], expected_grads[n]) for n in grads), name

@@ -30,6 +30,7 @@ import torch
 from torch import nn
 
 from posecast.errors import InputError
+from posecast.models.dropout import Dropout
 from posecast.models.heads.dense import DenseConfig, DenseHead
 from posecast.models.heads.registry import HeadSpec
 from posecast.models.heads.spl import SPLConfig, SPLHead, spl_inputs
@@ -70,7 +71,7 @@ class GraphConvolution(nn.Module):
         return torch.matmul(att, support) + self.bias
 
 
-def _norm_act(bn: nn.BatchNorm1d, y: torch.Tensor, drop: nn.Dropout) -> torch.Tensor:
+def _norm_act(bn: nn.BatchNorm1d, y: torch.Tensor, drop: Dropout) -> torch.Tensor:
     """BatchNorm over the node_n·F values of each sample, tanh, dropout."""
     return drop(torch.tanh(bn(y.flatten(1)).view_as(y)))
 
@@ -84,7 +85,7 @@ class GC_Block(nn.Module):  # noqa: N801  (the authors' class name: their state_
         self.bn1 = nn.BatchNorm1d(node_n * features)
         self.gc2 = GraphConvolution(features, features, node_n=node_n)
         self.bn2 = nn.BatchNorm1d(node_n * features)
-        self.do = nn.Dropout(dropout)
+        self.do = Dropout(dropout)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         y = _norm_act(self.bn1, self.gc1(x), self.do)
@@ -117,7 +118,7 @@ class GCN(nn.Module):
             self.gc7 = GraphConvolution(hidden_feature, input_feature, node_n=node_n)
         else:
             self.spl = out_layer
-        self.do = nn.Dropout(dropout)
+        self.do = Dropout(dropout)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         y = _norm_act(self.bn1, self.gc1(x), self.do)

@@ -57,6 +57,7 @@ from posecast.errors import InputError
 from posecast.models import diffusion
 from posecast.models.base import ModelOutput, MotionModel, standard_normal
 from posecast.models.dct import dct_matrix
+from posecast.models.dropout import Dropout
 from posecast.models.heads import HeadSpec, SPLHead, build_head
 from posecast.models.options import Options, config_section, fraction, positive, probability
 from posecast.models.registry import register_model
@@ -127,7 +128,7 @@ class Stylization(nn.Module):
         super().__init__()
         self.emb = nn.Linear(width, 2 * width)
         self.norm = nn.LayerNorm(width)
-        self.dropout = nn.Dropout(dropout)
+        self.dropout = Dropout(dropout)
         self.out = nn.Linear(width, width)
         nn.init.zeros_(self.out.weight)
         nn.init.zeros_(self.out.bias)
@@ -149,7 +150,7 @@ class Block(nn.Module):
         self.value = nn.Linear(width, width, bias=False)
         self.attn_out = Stylization(width, dropout)
         self.ffn_in = nn.Linear(width, ffn)
-        self.ffn_drop = nn.Dropout(dropout)
+        self.ffn_drop = Dropout(dropout)
         self.ffn_out = nn.Linear(ffn, width)
         nn.init.zeros_(self.ffn_out.weight)
         nn.init.zeros_(self.ffn_out.bias)

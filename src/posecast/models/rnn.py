@@ -16,6 +16,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from posecast.models.base import ModelOutput, MotionModel, RecurrentConfig, make_cell, unroll
+from posecast.models.dropout import Dropout
 from posecast.models.heads import HeadSpec, build_head
 from posecast.models.options import fraction, positive
 from posecast.models.registry import register_model
@@ -37,7 +38,7 @@ class RNNConfig(RecurrentConfig):
 class RNN(MotionModel):
     def __init__(self, options: RNNConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep, head=head)
-        self.input_dropout = nn.Dropout(options.input_dropout)
+        self.input_dropout = Dropout(options.input_dropout)
         self.embed = nn.Linear(self.feature_size, options.embed)
         self.cell = make_cell(options.cell, options.embed, options.hidden, num_layers=options.num_layers)
         self.head = build_head(head, context_size=options.hidden, skeleton=skeleton, rep=rep)

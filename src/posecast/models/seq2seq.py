@@ -14,9 +14,9 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 import torch
-from torch import nn
 
 from posecast.models.base import ModelOutput, MotionModel, RecurrentConfig, make_cell, unroll
+from posecast.models.dropout import Dropout
 from posecast.models.heads import HeadSpec, build_head
 from posecast.models.options import fraction
 from posecast.models.registry import register_model
@@ -45,7 +45,7 @@ class Seq2seq(MotionModel):
     def __init__(self, options: Seq2seqConfig, *, head: HeadSpec, skeleton: Skeleton, rep: str):
         super().__init__(skeleton=skeleton, rep=rep, head=head)
         self.variant = options.variant
-        self.input_dropout = nn.Dropout(options.input_dropout if self.variant == Seq2seqVariant.dropout else 0.0)
+        self.input_dropout = Dropout(options.input_dropout if self.variant == Seq2seqVariant.dropout else 0.0)
         self.cell = make_cell(options.cell, self.feature_size, options.hidden, num_layers=options.num_layers)
         self.head = build_head(head, context_size=options.hidden, skeleton=skeleton, rep=rep)
 

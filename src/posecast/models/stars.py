@@ -49,6 +49,7 @@ from posecast.errors import InputError
 from posecast.fileio import load_restricted_pickle
 from posecast.models.base import ModelOutput, MotionModel, load_checked, standard_normal
 from posecast.models.dct import dct_matrix
+from posecast.models.dropout import Dropout
 from posecast.models.heads import HeadSpec
 from posecast.models.options import Options, fraction, non_negative, positive
 from posecast.models.registry import Importer, register_model
@@ -151,7 +152,7 @@ class _Block(nn.Module):
         super().__init__()
         self.gcn = _Graph(n, joints, mask=mask, shared_a=shared_a)
         self.tcn = nn.Sequential(
-            nn.Conv2d(c_in, c_out, kernel_size=(3, 1), padding=(1, 0)), nn.BatchNorm2d(c_out), nn.Dropout(dropout)
+            nn.Conv2d(c_in, c_out, kernel_size=(3, 1), padding=(1, 0)), nn.BatchNorm2d(c_out), Dropout(dropout)
         )
         self.residual = (
             nn.Identity()
