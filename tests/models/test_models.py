@@ -123,8 +123,29 @@ def test_gradient_reaches_every_parameter(name, head):
     out = model(seed, target)
     ((out.pred - out.target).square().mean() + out.extra_loss).backward()
     trained = [(n, p) for n, p in model.named_parameters() if p.requires_grad]  # frozen ones are not trained
-    missing = [n for n, p in trained if p.grad is None or not p.grad.abs().sum() > 0]
+    inert = model.inert_parameters()
+    missing = [n for n, p in trained if n not in inert and (p.grad is None or not p.grad.abs().sum() > 0)]
     assert not missing, f"{name}/{head}: no gradient for {missing}"
+    assert all(p.grad is None or not p.grad.any() for n, p in trained if n in inert)  # their exact gradient
+
+
+@pytest.mark.parametrize(("name", "head"), CASES)
+def test_inert_parameters_change_no_output(name, head):
+    """What ``inert_parameters`` names moves neither ``forward`` nor ``predict`` (beyond float rounding)."""
+    model = build(name, head).eval()
+    inert = model.inert_parameters()
+    assert inert <= dict(model.named_parameters()).keys()
+    if not inert:
+        return
+    seed, target = inputs(model)
+    with torch.no_grad():
+        before = model(seed, target).pred, model.predict(seed, 4)
+        for n, p in model.named_parameters():
+            if n in inert:
+                p.add_(torch.randn_like(p))
+        after = model(seed, target).pred, model.predict(seed, 4)
+    for a, b in zip(before, after):
+        torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-5)
 
 
 @pytest.mark.parametrize(("name", "head"), DETERMINISTIC)

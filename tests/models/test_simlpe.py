@@ -80,7 +80,8 @@ def test_predict_is_three_rollouts_of_ten_each_appending_and_dropping_the_oldest
 
 def test_predict_without_autograd_equals_the_training_path():
     """Without autograd, predict runs pieces of windows with the blocks updated in place; every window's
-    prediction is the one the autograd path (out-of-place blocks, the whole batch) gives."""
+    prediction is the one the autograd path (out-of-place blocks, the whole batch) gives, to float rounding: the
+    training path leaves out the FC biases that the norm cancels (here of size 0.1), inference adds them."""
     model = simlpe(blocks=3).eval()
     randomize(model)
     seed = torch.randn(150, 50, 66)  # more than one piece
@@ -88,7 +89,7 @@ def test_predict_without_autograd_equals_the_training_path():
         fast = model.predict(seed, 25)
     with torch.enable_grad():
         reference = model.predict(seed, 25).detach()
-    torch.testing.assert_close(fast, reference, rtol=1e-6, atol=1e-6)
+    torch.testing.assert_close(fast, reference, rtol=0, atol=3e-5)
     with torch.no_grad():
         torch.testing.assert_close(model.predict(seed[:7], 25), fast[:7], rtol=1e-6, atol=1e-6)
 

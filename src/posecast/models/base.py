@@ -130,6 +130,11 @@ class MotionModel(nn.Module):
     def on_epoch_end(self) -> None:
         """Called by the trainer after every epoch (QuaterNet decays its teacher-forcing ratio)."""
 
+    def inert_parameters(self) -> frozenset[str]:
+        """Names of parameters no output depends on, kept so that the authors' weights load (siMLPe's FC biases,
+        which the layer norm after them cancels); the training pass gives them the gradient zero."""
+        return frozenset()
+
     @property
     def is_trainable(self) -> bool:
         """False for models without parameters (zero-velocity): the trainer only evaluates them."""

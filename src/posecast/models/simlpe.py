@@ -158,6 +158,10 @@ class SiMLPe(MotionModel):
         self.head = build_head(head, context_size=channels, skeleton=skeleton, rep=rep)
         self._start_as_identity()
 
+    def inert_parameters(self) -> frozenset[str]:
+        # FC_t's bias adds b[s] to every channel of coefficient row s; the norm subtracts each row's channel mean
+        return frozenset(f"blocks.{i}.fc.bias" for i in range(len(self.blocks)))
+
     @classmethod
     def check_config(cls, options: SiMLPeConfig, *, seed_frames: int) -> None:
         if seed_frames < options.frames:

@@ -6,11 +6,15 @@ gradient to the product's in a pass of its own. :func:`block_stack` runs a piece
 the blocks while its temporaries stay in cache, keeping what the backward needs (each block's input, the
 norm's input and statistics: what autograd keeps too); the backward runs each piece back through the
 blocks, with the residual's gradient as the ``C`` of ``C += Wᵀ gy`` and the weight gradients accumulated
-over the pieces in place. The operations are the blocks' own (``addmm``, ``native_layer_norm`` and its
-backward), so the outputs are the same and the gradients equal autograd's to float rounding (a weight's
-gradient is a sum over pieces instead of one product; tests/models/test_simlpe.py). On the development
-CPU a training step of ``h36m3d/simlpe`` takes about 15% less CPU; pieces of 64 windows against one
-piece of 256: 12% less in the forward, 3% in the backward (benchmarks/bench_train_throughput.py).
+over the pieces in place. The operations are the blocks' own (the product, ``native_layer_norm`` and its
+backward), so the outputs equal theirs and the gradients autograd's to float rounding (a weight's gradient
+is a sum over pieces instead of one product; tests/models/test_simlpe.py), but for the FC's bias: it adds
+``b[s]`` to every channel of coefficient row s and the norm subtracts each row's mean over its channels, so
+it cancels exactly (``SiMLPe.inert_parameters``). The stack leaves it out, sparing a copy of it into every
+product and a sum for its gradient, which is zero. Each block's output takes the memory of its norm's
+output, which nothing keeps. On the development CPU a training step of ``h36m3d/simlpe`` takes about 15%
+less CPU than autograd's; pieces of 64 windows against one piece of 256: 12% less in the forward, 3% in the
+backward; the bias left out and the outputs in place: another 10% (benchmarks/RESULTS.md).
 """
 
 from __future__ import annotations
@@ -38,18 +42,18 @@ class _BlockStack(torch.autograd.Function):
     @staticmethod
     def forward(ctx, h: torch.Tensor, piece: int, eps: float, *params: torch.Tensor) -> torch.Tensor:
         s, _, c = h.shape
-        outs, saved = [], []
-        for x in h.split(piece, dim=1):
+        out, saved = torch.empty_like(h, memory_format=torch.contiguous_format), []
+        for x, last in zip(h.split(piece, dim=1), out.split(piece, dim=1)):
             x = x.contiguous()  # (S, p, C)
-            for w, b, gamma, beta in zip(*[iter(params)] * 4):
-                y = torch.addmm(b.unsqueeze(1), w, x.view(s, -1)).view_as(x)  # (S, p, C)
+            for w, _, gamma, beta in zip(*[iter(params)] * 4):
+                y = torch.mm(w, x.view(s, -1)).view_as(x)  # (S, p, C); the bias cancels in the norm
                 n, mean, rstd = torch.native_layer_norm(y, (c,), gamma, beta, eps)
                 saved += [x, y, mean, rstd]
-                x = x + n
-            outs.append(x)
+                x = n.add_(x)  # the norm's output is not kept: the block's output takes its memory
+            last.copy_(x)
         ctx.piece, ctx.num_params = piece, len(params)
         ctx.save_for_backward(*params, *saved)
-        return torch.cat(outs, dim=1)
+        return out
 
     @staticmethod
     @once_differentiable
@@ -68,8 +72,7 @@ class _BlockStack(torch.autograd.Function):
                 gy, ggamma, gbeta = torch.ops.aten.native_layer_norm_backward(
                     g, y, (c,), mean, rstd, gamma, beta, [True, True, True]
                 )
-                grads[4 * i].addmm_(gy.view(s, -1), x.view(s, -1).T)  # dW = gy xᵀ
-                grads[4 * i + 1].add_(gy.sum((1, 2)))
+                grads[4 * i].addmm_(gy.view(s, -1), x.view(s, -1).T)  # dW = gy xᵀ; the bias's stays 0
                 grads[4 * i + 2].add_(ggamma)
                 grads[4 * i + 3].add_(gbeta)
                 g.view(s, -1).addmm_(w.T, gy.view(s, -1))  # the residual's gradient + Wᵀ gy: block i's input
