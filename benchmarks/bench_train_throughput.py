@@ -7,8 +7,8 @@ fraction of a float32 matrix-multiply peak measured in the same run (2048² prod
 before and after the presets, of three after every round; "of peak" is against the best of all of them).
 Times are CPU seconds of this thread (``time.thread_time``; on a CPU device), the best of ``--repeats``
 rounds of ``--steps`` steps: on shared cores wall time measures the other jobs, CPU time much less so.
-Wall seconds are printed beside them. The host's clock drifts too (the development CPU's peak read 60 to
-83 GFLOP/s within an hour), moving step and peak together: "beside" is the median over the rounds of each
+Wall seconds are printed beside them. The host's clock drifts too (the development CPU's peak read 59 to
+91 GFLOP/s within an hour), moving step and peak together: "beside" is the median over the rounds of each
 round's rate against the peak measured right after it.
 
 FlopCounterMode has no formula for the fused ``aten.lstm`` kernel (a GRU on CPU decomposes into
@@ -250,7 +250,7 @@ def main() -> None:
     rows = [bench_preset(p, args=args, device=device, peak=peak_before) for p in args.presets]
     peak_after = matmul_peak(device)
     peak = max(peak_before, peak_after, *(p for row in rows for p in row["round_peaks"]))
-    for row in rows:  # every fraction against the better of the two peaks
+    for row in rows:  # every fraction against the best peak of the run
         row["fraction_of_matmul_peak"] = row["gflop_per_s"] / peak
         if "compiled_step_s" in row:
             row["compiled_fraction"] = row["gflop_per_step"] / row["compiled_step_s"] / peak

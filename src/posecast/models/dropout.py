@@ -1,13 +1,13 @@
 """``nn.Dropout`` with torch's own masks, drawn faster on a CPU where torch draws them one by one.
 
 On a CPU, ``nn.Dropout`` draws its mask with ``bernoulli_(1 - p)``. Where torch does that with its own generator
-(the development CPU, an AMD EPYC, with torch 2.13), every element takes one float64
-uniform from the generator and keeps the element if it is below ``1 - p``: the draws of ``torch.rand(...,
-dtype=float64) < 1 - p``, in the same order, which torch produces about 30% faster. :class:`Dropout` draws its
-masks that way where the two agree (checked once a process on generators of their own, :func:`same_masks`),
-else, on other devices and for non-contiguous inputs it is ``nn.Dropout``: the same masks everywhere, so the same
-outputs, gradients and fixed-seed loss curves. LTD's and HisRepItself's training steps spend a fifth to a quarter
-of their CPU on masks (benchmarks/RESULTS.md).
+(on the development CPU, an AMD EPYC, with torch 2.13), every element takes one float64 uniform from the generator
+and is kept if the uniform is below ``1 - p``: the draws of ``torch.rand(..., dtype=float64) < 1 - p``, in the
+same order, which torch makes about 30% faster. :class:`Dropout` draws its masks that way where the two agree
+(checked once a process, on generators of its own: :func:`same_masks`); elsewhere, on other devices and for
+non-contiguous inputs it is ``nn.Dropout``. The same masks everywhere, so the same outputs, gradients and
+fixed-seed loss curves. LTD's and HisRepItself's training steps spent a fifth to a quarter of their CPU on
+masks (benchmarks/RESULTS.md).
 """
 
 from __future__ import annotations
