@@ -55,7 +55,8 @@ def test_the_fast_path_draws_uniforms_where_they_are_torchs_masks(monkeypatch):
 
 
 def test_the_check_fails_where_bernoulli_draws_otherwise(monkeypatch):
-    """A build whose masks are not float64 uniforms below q (MKL's stream on Intel CPUs) keeps nn.Dropout."""
+    """A build whose masks are not float64 uniforms below q (some torch builds draw them from MKL's stream) keeps
+    nn.Dropout."""
     monkeypatch.setattr(
         torch.Tensor,
         "bernoulli_",
