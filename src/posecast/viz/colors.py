@@ -17,6 +17,7 @@ __all__ = [
     "GROUND_TRUTH_COLOR",
     "SEED_COLOR",
     "GROUND_TRUTH",
+    "FUTURE_ALPHA",
     "model_color",
     "track_colors",
     "tint",
@@ -29,6 +30,8 @@ GROUND_TRUTH_COLOR = "#2ca02c"
 SEED_COLOR = "#262626"
 #: the track label of the ground truth (render's tracks, the viewer's)
 GROUND_TRUTH = "ground truth"
+#: the opacity of one of a model's K futures, drawn under its best one (the renders and the viewer)
+FUTURE_ALPHA = 0.12
 #: how far each side's limbs are lightened towards white
 _SIDE_TINT = {LEFT: 0.0, CENTRE: 0.3, RIGHT: 0.55}
 

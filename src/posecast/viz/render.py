@@ -38,7 +38,7 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection
 from posecast.data.frames import ms_at_frame
 from posecast.errors import InputError
 from posecast.skeleton import CENTRE, LEFT, RIGHT, Skeleton, joint_sides
-from posecast.viz.colors import GROUND_TRUTH, SEED_COLOR, tint, track_colors
+from posecast.viz.colors import FUTURE_ALPHA, GROUND_TRUTH, SEED_COLOR, tint, track_colors
 
 __all__ = [
     "RenderStyle",
@@ -194,10 +194,6 @@ class RenderStyle:
         return fig
 
 
-#: the opacity of one of K futures' bones, drawn under their track's best one
-FUTURE_ALPHA = 0.12
-
-
 class _Scene:
     """Tracks in plot coordinates, the panel layout, fixed limits, and one set of lines per panel."""
 
@@ -242,6 +238,7 @@ class _Scene:
         # without names every bone is drawn untinted, as a left one
         sides = joint_sides(joint_names) if joint_names is not None else (LEFT,) * len(self.parents)
         self.bone_sides = [sides[j] for j, p in enumerate(self.parents) if p >= 0]  # a bone: its child's side
+        self.bone_pairs = np.array([(p, j) for j, p in enumerate(self.parents) if p >= 0]).reshape(-1, 2)  # (B, 2)
         self.has_sides = RIGHT in self.bone_sides
         self.azim = motion_azimuth(tracks, up=up)
 
@@ -304,9 +301,8 @@ class _Scene:
         """Put every future's bones at ``frame`` into the collection of :meth:`faint`."""
         if lines is None:
             return
-        bones = [(p, j) for j, p in enumerate(self.parents) if p >= 0]
         poses = self.futures[label][:, frame]  # (K, J, 3)
-        lines.set_segments(poses[:, bones].reshape(-1, 2, 3))  # (K · bones, 2, 3): each future's bones in order
+        lines.set_segments(poses[:, self.bone_pairs].reshape(-1, 2, 3))  # (K · bones, 2, 3), future by future
 
     def set_color(self, lines, color):
         for line, side in zip(lines, self.bone_sides):

@@ -35,7 +35,7 @@ import torch
 from posecast.errors import InputError
 from posecast.fileio import atomic_write_text, load_npz
 from posecast.skeleton import Skeleton
-from posecast.viz.colors import GROUND_TRUTH_COLOR, SEED_COLOR, side_shades, track_colors
+from posecast.viz.colors import FUTURE_ALPHA, GROUND_TRUTH_COLOR, SEED_COLOR, side_shades, track_colors
 
 __all__ = [
     "ViewWindow",
@@ -336,6 +336,7 @@ def page_data(view: ViewSet, *, title: str | None = None) -> dict:
         },
         "models": list(view.models),
         "futures": view.future_counts(),
+        "future_alpha": FUTURE_ALPHA,  # one future's opacity, the renders' too
         # the palette's (left, right, centre) shades: each model in its colour of the report's curves and the renders
         "colors": {
             "seed": side_shades(SEED_COLOR),

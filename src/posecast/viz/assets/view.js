@@ -19,7 +19,7 @@ const J = skel.joints.length;
 const bones = skel.parents.map((p, j) => [p, j]).filter(([p]) => p >= 0);
 // a model of K futures a window: its track is the best of them, and a "futures" track draws all K faint beside it
 const FUTURES = data.futures || data.models.map(() => 0);
-const FAINT = 0.12; // the opacity of one future's bones
+const FAINT = data.future_alpha; // the opacity of one future's bones (viz/colors.py, as the renders draw them)
 const tracks = [
   { name: "seed", kind: "seed", colors: SEED },
   { name: "ground truth", kind: "truth", colors: TRUTH },
